@@ -1,0 +1,15 @@
+"""Errors the solvers raise; adapters turn them into HTTP 422 or a message in a panel."""
+
+
+class ParameterError(ValueError):
+    """A parameter is outside its valid range; names the field and the rule."""
+
+    def __init__(self, field: str, rule: str, value: object = None):
+        self.field = field
+        self.rule = rule
+        self.value = value
+        super().__init__(f"{field}: must be {rule} (got {value!r})")
+
+
+class NoSolutionError(ValueError):
+    """The configuration has no answer (singular Jacobian, M not positive definite, ...)."""

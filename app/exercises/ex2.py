@@ -1,0 +1,105 @@
+"""Exercise 2: the integral h of the generalized momentum along trajectory (1)."""
+
+from functools import cache
+
+import numpy as np
+import sympy as sp
+
+from app import numeric
+from app import symbols as s
+from app.model import generalized_momentum
+from app.robot import Robot
+from app.steps import Step
+from app.trajectory import Trajectory
+
+TRAJ_ARGS = (s.a, s.b, s.k, s.T)
+
+
+def trajectory_position() -> sp.Matrix:
+    """Eq. (1): q(t) = (a + b (1 - cos(pi t / T)), k)."""
+    return sp.Matrix([s.a + s.b * (1 - sp.cos(sp.pi * s.t / s.T)), s.k])
+
+
+def trajectory_velocity() -> sp.Matrix:
+    """dq/dt of eq. (1)."""
+    return sp.diff(trajectory_position(), s.t)
+
+
+def trajectory_acceleration() -> sp.Matrix:
+    """d2q/dt2 of eq. (1)."""
+    return sp.diff(trajectory_position(), s.t, 2)
+
+
+def along_trajectory(expr: sp.Basic) -> sp.Basic:
+    """Substitute eq. (1) and its derivatives for q, dq, ddq."""
+    qt, dqt, ddqt = trajectory_position(), trajectory_velocity(), trajectory_acceleration()
+    sub = {s.q1: qt[0], s.q2: qt[1], s.dq1: dqt[0], s.dq2: dqt[1], s.ddq1: ddqt[0], s.ddq2: ddqt[1]}
+    return expr.subs(sub)
+
+
+@cache
+def derivation() -> dict[str, Step]:
+    """p(t) along (1), its running integral H(t), and h = H(T)."""
+    tau_ = sp.Symbol("tau", positive=True)  # dummy integration variable
+    p_t = along_trajectory(generalized_momentum()).applyfunc(sp.simplify)
+    running = p_t.subs(s.t, tau_).applyfunc(lambda e: sp.simplify(sp.integrate(e, (tau_, 0, s.t))))
+    h = running.subs(s.t, s.T).applyfunc(sp.factor)
+    return {
+        "q_t": Step("q_t", "Trajectory (1)", r"q(t)", trajectory_position()),
+        "p_t": Step("p_t", "Generalized momentum along (1)", r"p(t)", p_t),
+        "H_t": Step("H_t", "Running integral of p", r"\int_0^t p\,d\tau", running),
+        "h": Step("h", "Integral of the momentum over [0, T]", r"h", h),
+    }
+
+
+def independent_of() -> list[str]:
+    """The trajectory parameters that h does not depend on (the insight of Ex. 2)."""
+    h = derivation()["h"].expr
+    return [sym.name for sym in TRAJ_ARGS if not h.has(sym)]
+
+
+@cache
+def _compiled():
+    d = derivation()
+    args = (*TRAJ_ARGS, *s.ROBOT_SYMBOLS)
+    return (
+        numeric.compile_vector(args, d["h"].expr),
+        numeric.compile_vector((s.t, *args), d["p_t"].expr),
+        numeric.compile_vector((s.t, *args), d["H_t"].expr),
+        numeric.compile_vector((s.t, *TRAJ_ARGS), trajectory_position()),
+        numeric.compile_vector((s.t, *TRAJ_ARGS), trajectory_velocity()),
+    )
+
+
+def _times(t) -> np.ndarray:
+    return np.atleast_1d(np.asarray(t, dtype=float))
+
+
+def momentum_integral(robot: Robot, traj: Trajectory) -> np.ndarray:
+    """Ex. 2: h = integral of p(t) over [0, T], closed form from the symbolic model."""
+    return _compiled()[0](*traj.values(), *robot.values())
+
+
+def joint_trajectory(traj: Trajectory, t) -> tuple[np.ndarray, np.ndarray]:
+    """q(t) and dq(t) of eq. (1) at the times t, each of shape (N, 2)."""
+    t = _times(t)
+    return _compiled()[3](t, *traj.values()), _compiled()[4](t, *traj.values())
+
+
+def momentum_along(robot: Robot, traj: Trajectory, t) -> np.ndarray:
+    """p(t) along (1) at the times t, shape (N, 2)."""
+    return _compiled()[1](_times(t), *traj.values(), *robot.values())
+
+
+def running_integral(robot: Robot, traj: Trajectory, t) -> np.ndarray:
+    """The integral of p from 0 to t, shape (N, 2)."""
+    return _compiled()[2](_times(t), *traj.values(), *robot.values())
+
+
+def momentum_quadrature(robot: Robot, traj: Trajectory, nodes: int = 32) -> np.ndarray:
+    """h by Gauss-Legendre quadrature of p = M(q(t)) dq(t), evaluated numerically point by point."""
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    t = 0.5 * traj.T * (x + 1.0)
+    q, dq = joint_trajectory(traj, t)
+    p = np.array([numeric.inertia(robot, qi) @ dqi for qi, dqi in zip(q, dq, strict=True)])
+    return 0.5 * traj.T * (w @ p)

@@ -1,0 +1,289 @@
+"""Exercise 4: feedback-linearizing force/impedance regulation against a compliant wall."""
+
+import math
+from dataclasses import asdict, dataclass
+from functools import cache
+
+import numpy as np
+import sympy as sp
+
+from app import numeric
+from app import symbols as s
+from app.errors import NoSolutionError
+from app.model import derivation as model_derivation
+from app.robot import Robot, check_number
+from app.steps import Step
+
+# A Jacobian with |det J| = |q2 + l2| below this is treated as singular.
+SINGULAR_TOLERANCE = 1e-6
+MAX_SIMULATION_STEPS = 200_000
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Target impedance (2) and position loop (3); all positive."""
+
+    Md: float = 2.0
+    Dd: float = 60.0
+    Kd: float = 500.0
+    KD: float = 20.0
+    KP: float = 100.0
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            object.__setattr__(self, name, check_number(name, value))
+
+
+@dataclass(frozen=True)
+class Task:
+    """The desired contact force Fd > 0 and the contact point (xE, yE) on the wall x = xE."""
+
+    Fd: float = 5.0
+    xE: float = 0.6
+    yE: float = -0.3
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "Fd", check_number("Fd", self.Fd))
+        for name in ("xE", "yE"):
+            object.__setattr__(self, name, check_number(name, getattr(self, name), -math.inf))
+
+
+@dataclass(frozen=True)
+class Wall:
+    """A frictionless compliant wall at x = xE: stiffness Ke > 0, damping De >= 0."""
+
+    stiffness: float = 2000.0
+    damping: float = 20.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stiffness", check_number("stiffness", self.stiffness))
+        object.__setattr__(self, "damping", check_number("damping", self.damping, 0.0, strict=False))
+
+
+UNITS = {
+    "Md": "kg",
+    "Dd": "N s/m",
+    "Kd": "N/m",
+    "KD": "1/s",
+    "KP": "1/s^2",
+    "Fd": "N",
+    "xE": "m",
+    "yE": "m",
+    "stiffness": "N/m",
+    "damping": "N s/m",
+}
+
+GAIN_ARGS = (s.Md, s.Dd, s.Kd, s.KD, s.KP, s.Fd, s.xE, s.yE)
+
+
+def acceleration_command_law() -> sp.Matrix:
+    """Eqs. (7)-(8): solve the target dynamics (2)-(3) for the accelerations (ax, ay)."""
+    target_x = s.Md * s.ax + s.Dd * s.dx + s.Kd * (s.x - s.xE) - s.Fd
+    target_y = s.ay + s.KD * s.dy + s.KP * (s.y - s.yE)
+    sol = sp.solve([target_x, target_y], [s.ax, s.ay], dict=True)[0]
+    return sp.Matrix([sp.expand(sol[s.ax]), sp.expand(sol[s.ay])])
+
+
+@cache
+def derivation() -> dict[str, Step]:
+    """Acceleration command, the control law (6) in joint terms, and the equilibrium."""
+    d = model_derivation()
+    M, c, g, J, Jdot, pee = d["M"], d["c"], d["g"], d["J"], d["Jdot"], d["p_ee"]
+    a_cmd = acceleration_command_law()
+    vee = J * s.dq
+    a_of_q = a_cmd.subs({s.x: pee[0], s.y: pee[1], s.dx: vee[0], s.dy: vee[1]})
+    F = sp.Matrix([s.Fx, s.Fy])
+    tau = M * J.inv() * (a_of_q - Jdot * s.dq) + c + g - J.T * F
+    rest = sp.solve(list(a_cmd.subs({s.dx: 0, s.dy: 0})), [s.x, s.y], dict=True)[0]
+    x_eq, y_eq = sp.expand(rest[s.x]), sp.expand(rest[s.y])
+    return {
+        "a_cmd": Step("a_cmd", "Acceleration command, eqs. (7)-(8)", r"a", a_cmd),
+        "tau_law": Step("tau_law", "Control law (6) in the joint variables", r"\tau", tau),
+        "x_eq": Step("x_eq", "Equilibrium abscissa", r"\bar{x}", x_eq),
+        "y_eq": Step("y_eq", "Equilibrium ordinate", r"\bar{y}", y_eq),
+        "impedance_force": Step(
+            "impedance_force", "Impedance force at rest", r"K_{d}(\bar{x}-x_{E})", sp.simplify(s.Kd * (x_eq - s.xE))
+        ),
+        "wall_force": Step(
+            "wall_force", "Force the wall really exerts at rest", r"K_{e}(\bar{x}-x_{E})", sp.simplify(s.Ke * (x_eq - s.xE))
+        ),
+    }
+
+
+@cache
+def _compiled():
+    d = derivation()
+    law_args = (s.q1, s.q2, s.dq1, s.dq2, s.Fx, s.Fy, *GAIN_ARGS, *s.ROBOT_SYMBOLS)
+    tau_law = sp.lambdify(law_args, list(d["tau_law"].expr), modules="math", cse=True)
+    md = model_derivation()
+    pee, J = md["p_ee"], md["J"]
+    state_args = (s.q1, s.q2, s.dq1, s.dq2, *s.ROBOT_SYMBOLS)
+    ee_state = sp.lambdify(state_args, [*pee, *(J * s.dq)], modules="math", cse=True)
+    accel = sp.lambdify(
+        (s.q1, s.q2, s.dq1, s.dq2, s.x, s.y, s.dx, s.dy, *GAIN_ARGS),
+        list(acceleration_command_law()),
+        modules="math",
+    )
+    tau1, tau2 = sp.symbols("tau1 tau2")
+    plant = md["M"].LUsolve(sp.Matrix([tau1, tau2]) + J.T * sp.Matrix([s.Fx, s.Fy]) - md["c"] - md["g"])
+    forward = sp.lambdify(
+        (s.q1, s.q2, s.dq1, s.dq2, tau1, tau2, s.Fx, s.Fy, *s.ROBOT_SYMBOLS),
+        list(plant),
+        modules="math",
+        cse=True,
+    )
+    return tau_law, ee_state, accel, forward
+
+
+def _gain_values(gains: Gains, task: Task) -> tuple[float, ...]:
+    return (gains.Md, gains.Dd, gains.Kd, gains.KD, gains.KP, task.Fd, task.xE, task.yE)
+
+
+def check_regular(robot: Robot, q) -> None:
+    """Raise NoSolutionError at the singularity q2 = -l2, where det J = -(q2 + l2) = 0."""
+    if abs(q[1] + robot.l2) < SINGULAR_TOLERANCE:
+        raise NoSolutionError(
+            f"The Jacobian is singular at q2 = -l2 = {-robot.l2:g} m (det J = -(q2 + l2) = 0): "
+            "the end-effector sits on joint 2's line and cannot move along the prismatic axis's normal."
+        )
+
+
+def end_effector_state(robot: Robot, q, dq) -> tuple[float, float, float, float]:
+    """(x, y, dx, dy) of the end-effector from p_ee(q) and J(q) dq."""
+    return tuple(_compiled()[1](q[0], q[1], dq[0], dq[1], *robot.values()))
+
+
+def acceleration_command(gains: Gains, task: Task, x: float, y: float, dx: float, dy: float):
+    """Eqs. (7)-(8): (ax, ay) from the end-effector state."""
+    return tuple(_compiled()[2](0.0, 0.0, 0.0, 0.0, x, y, dx, dy, *_gain_values(gains, task)))
+
+
+def control_torque(robot: Robot, gains: Gains, task: Task, q, dq, F) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (6): tau = M J^-1 (a - Jdot dq) + c + g - J^T F; returns (tau, a)."""
+    check_regular(robot, q)
+    x, y, dx, dy = end_effector_state(robot, q, dq)
+    a = acceleration_command(gains, task, x, y, dx, dy)
+    tau = _compiled()[0](q[0], q[1], dq[0], dq[1], F[0], F[1], *_gain_values(gains, task), *robot.values())
+    return np.array(tau, dtype=float), np.array(a, dtype=float)
+
+
+def wall_force(wall: Wall, task: Task, x: float, dx: float) -> float:
+    """Normal force of the wall on the end-effector: -(Ke (x - xE) + De dx) in contact, never pulling."""
+    penetration = x - task.xE
+    if penetration <= 0.0:
+        return 0.0
+    return -max(0.0, wall.stiffness * penetration + wall.damping * dx)
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """Rest point of eqs. (2)-(3) and the two forces there (N)."""
+
+    x: float
+    y: float
+    impedance_force: float
+    wall_force: float
+
+
+def equilibrium(gains: Gains, task: Task, wall: Wall) -> Equilibrium:
+    """x_eq = xE + Fd / Kd, y_eq = yE; impedance force Kd (x_eq - xE) and wall force Ke (x_eq - xE)."""
+    values = _equilibrium_fn()(gains.Kd, gains.KP, task.Fd, task.xE, task.yE, wall.stiffness)
+    return Equilibrium(*(float(v) for v in values))
+
+
+@cache
+def _equilibrium_fn():
+    d = derivation()
+    exprs = [d[k].expr for k in ("x_eq", "y_eq", "impedance_force", "wall_force")]
+    return sp.lambdify((s.Kd, s.KP, s.Fd, s.xE, s.yE, s.Ke), exprs, modules="math")
+
+
+def inverse_kinematics(robot: Robot, x: float, y: float) -> tuple[float, float]:
+    """Joint position that puts the end-effector at (x, y), with q2 + l2 > 0."""
+    reach2 = x * x + y * y - robot.l1**2
+    if reach2 <= SINGULAR_TOLERANCE**2:
+        raise NoSolutionError(
+            f"The point ({x:g}, {y:g}) m is not reachable: it must lie farther than l1 = {robot.l1:g} m from the base."
+        )
+    d = math.sqrt(reach2)
+    return math.atan2(y, x) - math.atan2(-d, robot.l1), d - robot.l2
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Samples of the closed loop: times (N,), joint states (N, 2), end-effector, forces, torques."""
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    contact_force: np.ndarray
+    tau: np.ndarray
+
+
+def simulate(
+    plant: Robot,
+    gains: Gains,
+    task: Task,
+    wall: Wall,
+    q0,
+    dq0,
+    duration: float = 4.0,
+    dt: float = 1e-3,
+    belief: Robot | None = None,
+) -> Simulation:
+    """Ex. 4: the real plant (5) under law (6), RK4 with a fixed step dt, against the wall.
+
+    The controller computes with ``belief`` (default: the plant itself), so a
+    student can see what a wrong model does to the closed loop.
+    """
+    belief = belief or plant
+    duration = check_number("duration", duration)
+    dt = check_number("dt", dt)
+    steps = int(round(duration / dt))
+    if steps > MAX_SIMULATION_STEPS:
+        raise NoSolutionError(f"duration / dt = {steps} steps; at most {MAX_SIMULATION_STEPS} are allowed.")
+    steps = max(steps, 1)
+    check_regular(belief, q0)
+    tau_law, ee_state, _, forward = _compiled()
+    gv = _gain_values(gains, task)
+    pv, bv = plant.values(), belief.values()
+    Ke, De, xE = wall.stiffness, wall.damping, task.xE
+
+    def closed_loop(q1, q2, dq1, dq2):
+        # The wall acts on the real end-effector; the controller measures that force.
+        x, _, dx, _ = ee_state(q1, q2, dq1, dq2, *pv)
+        pen = x - xE
+        Fx = -max(0.0, Ke * pen + De * dx) if pen > 0.0 else 0.0
+        if abs(q2 + belief.l2) < SINGULAR_TOLERANCE:
+            raise NoSolutionError("The motion reached the singularity q2 = -l2, where the law (6) is undefined.")
+        t1, t2 = tau_law(q1, q2, dq1, dq2, Fx, 0.0, *gv, *bv)
+        ddq1, ddq2 = forward(q1, q2, dq1, dq2, t1, t2, Fx, 0.0, *pv)
+        return dq1, dq2, ddq1, ddq2, t1, t2, -Fx
+
+    out = np.empty((steps + 1, 7))
+    state = np.array([q0[0], q0[1], dq0[0], dq0[1]], dtype=float)
+    for i in range(steps + 1):
+        k1 = closed_loop(*state)
+        x, y, _, _ = ee_state(*state, *pv)
+        out[i] = (state[0], state[1], state[2], state[3], k1[6], k1[4], k1[5])
+        if i == steps:
+            break
+        k1 = np.array(k1[:4])
+        k2 = np.array(closed_loop(*(state + 0.5 * dt * k1))[:4])
+        k3 = np.array(closed_loop(*(state + 0.5 * dt * k2))[:4])
+        k4 = np.array(closed_loop(*(state + dt * k3))[:4])
+        state = state + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if not np.all(np.isfinite(state)) or np.abs(state).max() > 1e6:
+            raise NoSolutionError(f"The closed loop diverged at t = {(i + 1) * dt:.3f} s.")
+    xy = np.array([ee_state(*row[:4], *pv)[:2] for row in out])
+    return Simulation(
+        t=np.arange(steps + 1) * dt,
+        q=out[:, 0:2],
+        dq=out[:, 2:4],
+        x=xy[:, 0],
+        y=xy[:, 1],
+        contact_force=out[:, 4],
+        tau=out[:, 5:7],
+    )

@@ -1,0 +1,90 @@
+"""Exercise 5: inverse dynamics on a horizontal plane, minimum time T*, tau2 where tau1 saturates."""
+
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+import sympy as sp
+
+from app import numeric
+from app import symbols as s
+from app.errors import NoSolutionError
+from app.exercises.ex2 import TRAJ_ARGS, along_trajectory
+from app.model import derivation as model_derivation
+from app.robot import Robot, check_number
+from app.steps import Step
+from app.trajectory import Trajectory
+
+MAX_SAMPLES = 100_000
+
+
+@cache
+def derivation() -> dict[str, Step]:
+    """tau(t) along (1) with g0 = 0, the peak of |tau1|, T* and tau2 at the saturation instants."""
+    tau_t = along_trajectory(model_derivation()["tau"].subs(s.g0, 0)).applyfunc(sp.simplify)
+    tau1 = tau_t[0]
+    # tau1 is a multiple of cos(pi t / T): its peak is the amplitude, reached at t = 0 and t = T.
+    amplitude = sp.simplify(tau1.subs(s.t, 0))
+    shape = sp.simplify(tau1 / amplitude)
+    if sp.simplify(shape - sp.cos(sp.pi * s.t / s.T)) != 0:
+        raise RuntimeError(f"tau1 is not amplitude * cos(pi t / T): shape {shape}")
+    T_star = [r for r in sp.solve(sp.Eq(amplitude, s.tau_max1), s.T) if r.is_positive][0]
+    saturation_times = [sp.Integer(0), T_star]
+    tau2_sat = [sp.simplify(tau_t[1].subs(s.t, ts).subs(s.T, T_star)) for ts in saturation_times]
+    return {
+        "tau_t": Step("tau_t", "Inverse dynamics along (1) on a horizontal plane", r"\tau(t)", tau_t),
+        "tau1_peak": Step("tau1_peak", "Peak of |tau1|, at t = 0 and t = T", r"\max_t |\tau_{1}(t)|", amplitude),
+        "T_star": Step("T_star", "Minimum motion time", r"T^{*}", T_star),
+        "tau2_at_0": Step("tau2_at_0", "Force at joint 2 when tau1 saturates at t = 0", r"\tau_{2}(0)", tau2_sat[0]),
+        "tau2_at_T": Step("tau2_at_T", "Force at joint 2 when tau1 saturates at t = T*", r"\tau_{2}(T^{*})", tau2_sat[1]),
+    }
+
+
+@cache
+def _compiled():
+    d = derivation()
+    args = (s.t, *TRAJ_ARGS, *s.ROBOT_SYMBOLS)
+    sat_args = (s.a, s.b, s.k, s.tau_max1, *s.ROBOT_SYMBOLS)
+    return (
+        numeric.compile_vector(args, d["tau_t"].expr),
+        sp.lambdify((*TRAJ_ARGS, *s.ROBOT_SYMBOLS), d["tau1_peak"].expr, modules="math"),
+        sp.lambdify(sat_args, [d["T_star"].expr, d["tau2_at_0"].expr, d["tau2_at_T"].expr], modules="math"),
+    )
+
+
+def torque_along(robot: Robot, traj: Trajectory, t) -> np.ndarray:
+    """Ex. 5: tau(t) along (1) with g0 = 0, shape (N, 2)."""
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    return _compiled()[0](t, *traj.values(), *robot.values())
+
+
+def inverse_dynamics(robot: Robot, traj: Trajectory, samples: int = 201) -> tuple[np.ndarray, np.ndarray]:
+    """Ex. 5: times t in [0, T] and tau(t), shapes (samples,) and (samples, 2)."""
+    if isinstance(samples, bool) or not isinstance(samples, int) or not 2 <= samples <= MAX_SAMPLES:
+        raise NoSolutionError(f"samples must be an integer in 2..{MAX_SAMPLES}; got {samples!r}.")
+    t = np.linspace(0.0, traj.T, samples)
+    return t, torque_along(robot, traj, t)
+
+
+def tau1_peak(robot: Robot, traj: Trajectory) -> float:
+    """max |tau1(t)| over [0, T] (N m)."""
+    return float(_compiled()[1](*traj.values(), *robot.values()))
+
+
+@dataclass(frozen=True)
+class MinTime:
+    """T* (s), the instants where |tau1| = tau_max1 (s), and tau2 there (N)."""
+
+    T_star: float
+    saturation_times: list[float]
+    tau2_at_saturation: list[float]
+
+
+def min_motion_time(robot: Robot, a: float, b: float, k: float, tau_max1: float) -> MinTime:
+    """Ex. 5: T* = pi sqrt((a1 + m2 k^2) b / tau_max1) and tau2 at t = 0 and t = T*."""
+    a = check_number("a", a, -np.inf)
+    b, k, tau_max1 = check_number("b", b), check_number("k", k), check_number("tau_max1", tau_max1)
+    T_star, tau2_0, tau2_T = _compiled()[2](a, b, k, tau_max1, *robot.values())
+    if not np.isfinite(T_star) or T_star <= 0:
+        raise NoSolutionError("No positive minimum time exists for these values.")
+    return MinTime(float(T_star), [0.0, float(T_star)], [float(tau2_0), float(tau2_T)])

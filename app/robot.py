@@ -1,0 +1,88 @@
+"""The RP robot's parameters: defaults, units and validation (Exercise 1, Fig. 1)."""
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+from app.errors import ParameterError
+
+UNITS: dict[str, str] = {
+    "l1": "m",
+    "l2": "m",
+    "dc1": "m",
+    "m1": "kg",
+    "m2": "kg",
+    "I1": "kg m^2",
+    "I2": "kg m^2",
+    "g0": "m/s^2",
+}
+
+MEANINGS: dict[str, str] = {
+    "l1": "distance between the two joint axes (DH a1, the base offset)",
+    "l2": "distance from link 2's centre of mass to the end-effector",
+    "dc1": "distance of link 1's centre of mass from joint 1",
+    "m1": "mass of link 1",
+    "m2": "mass of link 2",
+    "I1": "inertia of link 1 about its centre of mass, axis normal to the plane",
+    "I2": "inertia of link 2 about its centre of mass, axis normal to the plane",
+    "g0": "gravity acceleration (0 on a horizontal plane)",
+}
+
+# Rule per field: (strict lower bound?, lower bound). Every value must also be finite.
+RULES: dict[str, tuple[bool, float]] = {
+    "l1": (True, 0.0),
+    "l2": (False, 0.0),
+    "dc1": (False, 0.0),
+    "m1": (True, 0.0),
+    "m2": (True, 0.0),
+    "I1": (False, 0.0),
+    "I2": (False, 0.0),
+    "g0": (False, 0.0),
+}
+
+
+def check_number(field: str, value: float, lower: float = 0.0, strict: bool = True) -> float:
+    """Return value as a float, or raise ParameterError naming the field and the rule."""
+    rule = "finite" if lower == -math.inf else f"{'>' if strict else '>='} {lower:g} and finite"
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ParameterError(field, f"a number {rule}", value)
+    v = float(value)
+    if not math.isfinite(v) or (v <= lower if strict else v < lower):
+        raise ParameterError(field, rule, value)
+    return v
+
+
+@dataclass(frozen=True)
+class Robot:
+    """Kinematic and dynamic parameters of the RP robot (SI units).
+
+    The defaults are a table-top arm: a 0.5 m offset, a 3 kg slider with its
+    centre of mass 0.2 m behind the tip, so the animations fill the view and
+    the torques are a few newton metres.
+    """
+
+    l1: float = 0.5
+    l2: float = 0.2
+    dc1: float = 0.25
+    m1: float = 5.0
+    m2: float = 3.0
+    I1: float = 0.1
+    I2: float = 0.05
+    g0: float = 9.81
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            strict, lower = RULES[f.name]
+            object.__setattr__(self, f.name, check_number(f.name, getattr(self, f.name), lower, strict))
+
+    def values(self) -> tuple[float, ...]:
+        """The parameters in the order of app.symbols.ROBOT_SYMBOLS."""
+        return (self.l1, self.l2, self.dc1, self.m1, self.m2, self.I1, self.I2, self.g0)
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    def replace(self, **changes: float) -> "Robot":
+        return Robot(**{**self.as_dict(), **changes})
+
+
+DEFAULT_ROBOT = Robot()
