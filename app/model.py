@@ -115,10 +115,17 @@ def derivation() -> Derivation:
         "T2",
         "Kinetic energy of link 2 (König)",
         r"T_{2}",
-        sp.expand(sp.simplify(sp.Rational(1, 2) * s.m2 * (vc2.T * vc2)[0] + sp.Rational(1, 2) * s.I2 * omega**2)),
+        sp.expand(
+            sp.simplify(sp.Rational(1, 2) * s.m2 * (vc2.T * vc2)[0] + sp.Rational(1, 2) * s.I2 * omega**2)
+        ),
     )
     T = step("T", "Kinetic energy", r"T", sp.expand(T1 + T2))
-    M = step("M", "Inertia matrix, the Hessian of T in the joint velocities", r"M(q)", sp.hessian(T, dq).applyfunc(sp.factor_terms))
+    M = step(
+        "M",
+        "Inertia matrix, the Hessian of T in the joint velocities",
+        r"M(q)",
+        sp.hessian(T, dq).applyfunc(sp.factor_terms),
+    )
     C1 = step("C1", "Christoffel matrix of the first row", r"C_{1}(q)", christoffel_matrix(M, 0))
     C2 = step("C2", "Christoffel matrix of the second row", r"C_{2}(q)", christoffel_matrix(M, 1))
     c = step(
@@ -145,7 +152,12 @@ def derivation() -> Derivation:
     pee = step("p_ee", "End-effector position", r"p_{ee}", end_effector(q))
     J = step("J", "Jacobian of the end-effector position", r"J(q)", pee.jacobian(q))
     step("detJ", "Determinant of the Jacobian", r"\det J", sp.simplify(J.det()))
-    step("Jdot", "Time derivative of the Jacobian", r"\dot{J}(q,\dot{q})", time_derivative(J).applyfunc(sp.factor_terms))
+    step(
+        "Jdot",
+        "Time derivative of the Jacobian",
+        r"\dot{J}(q,\dot{q})",
+        time_derivative(J).applyfunc(sp.factor_terms),
+    )
     return Derivation({st.key: st for st in steps})
 
 

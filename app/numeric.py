@@ -1,8 +1,8 @@
 """The derived model compiled once to numpy functions of (state, robot parameters)."""
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
-from typing import Callable
 
 import numpy as np
 import sympy as sp

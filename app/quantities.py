@@ -44,24 +44,36 @@ def quantities() -> dict[str, Quantity]:
         Quantity(1, "a2", "a_{2}", "second dynamic coefficient", a[1]),
         Quantity(1, "a3", "a_{3}", "third dynamic coefficient", a[2]),
         *(
-            Quantity(1, f"Y{i + 1}{j + 1}", f"Y_{{{i + 1}{j + 1}}}", f"regressor entry ({i + 1},{j + 1})", Y[i, j])
+            Quantity(
+                1, f"Y{i + 1}{j + 1}", f"Y_{{{i + 1}{j + 1}}}", f"regressor entry ({i + 1},{j + 1})", Y[i, j]
+            )
             for i in range(2)
             for j in range(3)
         ),
         Quantity(2, "h1", "h_{1}", "first component of the momentum integral h", e2["h"].expr[0]),
         Quantity(2, "h2", "h_{2}", "second component of the momentum integral h", e2["h"].expr[1]),
-        Quantity(3, "dq1_star", r"\dot{q}^{*}_{1}", "optimal velocity of joint 1 (RP robot)", e3["dq_star"].expr[0]),
-        Quantity(3, "dq2_star", r"\dot{q}^{*}_{2}", "optimal velocity of joint 2 (RP robot)", e3["dq_star"].expr[1]),
+        Quantity(
+            3, "dq1_star", r"\dot{q}^{*}_{1}", "optimal velocity of joint 1 (RP robot)", e3["dq_star"].expr[0]
+        ),
+        Quantity(
+            3, "dq2_star", r"\dot{q}^{*}_{2}", "optimal velocity of joint 2 (RP robot)", e3["dq_star"].expr[1]
+        ),
         Quantity(4, "x_eq", r"\bar{x}", "equilibrium abscissa of the end-effector", e4["x_eq"].expr),
         Quantity(4, "y_eq", r"\bar{y}", "equilibrium ordinate of the end-effector", e4["y_eq"].expr),
         *(
-            Quantity(4, f"J{i + 1}{j + 1}", f"J_{{{i + 1}{j + 1}}}", f"Jacobian entry ({i + 1},{j + 1})", J[i, j])
+            Quantity(
+                4, f"J{i + 1}{j + 1}", f"J_{{{i + 1}{j + 1}}}", f"Jacobian entry ({i + 1},{j + 1})", J[i, j]
+            )
             for i in range(2)
             for j in range(2)
         ),
         Quantity(4, "detJ", r"\det J", "determinant of the Jacobian", d["detJ"]),
-        Quantity(5, "tau1", r"\tau_{1}(t)", "torque at joint 1 along (1), horizontal plane", e5["tau_t"].expr[0]),
-        Quantity(5, "tau2", r"\tau_{2}(t)", "force at joint 2 along (1), horizontal plane", e5["tau_t"].expr[1]),
+        Quantity(
+            5, "tau1", r"\tau_{1}(t)", "torque at joint 1 along (1), horizontal plane", e5["tau_t"].expr[0]
+        ),
+        Quantity(
+            5, "tau2", r"\tau_{2}(t)", "force at joint 2 along (1), horizontal plane", e5["tau_t"].expr[1]
+        ),
         Quantity(5, "T_star", r"T^{*}", "minimum motion time with |tau1| <= tau_max1", e5["T_star"].expr),
     ]
     return {q.name: q for q in items}

@@ -45,7 +45,27 @@ a1, a2, a3 = sp.symbols("a1 a2 a3", real=True)
 BY_NAME: dict[str, sp.Symbol] = {
     s.name: s
     for s in (
-        q1, q2, dq1, dq2, ddq1, ddq2, *ROBOT_SYMBOLS, a, b, k, T, t, c,
-        Md, Dd, Kd, KD, KP, Fd, xE, yE, tau_max1,
+        q1,
+        q2,
+        dq1,
+        dq2,
+        ddq1,
+        ddq2,
+        *ROBOT_SYMBOLS,
+        a,
+        b,
+        k,
+        T,
+        t,
+        c,
+        Md,
+        Dd,
+        Kd,
+        KD,
+        KP,
+        Fd,
+        xE,
+        yE,
+        tau_max1,
     )
 }

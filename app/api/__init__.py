@@ -2,9 +2,10 @@
 
 from fastapi import FastAPI
 
-from app.api import health
+from app.api import check, health
 
 
 def install(app: FastAPI) -> None:
     """Add every API router and the error handlers to the app."""
     app.include_router(health.router)
+    app.include_router(check.router)

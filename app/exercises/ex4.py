@@ -7,7 +7,6 @@ from functools import cache
 import numpy as np
 import sympy as sp
 
-from app import numeric
 from app import symbols as s
 from app.errors import NoSolutionError
 from app.model import derivation as model_derivation
@@ -102,10 +101,16 @@ def derivation() -> dict[str, Step]:
         "x_eq": Step("x_eq", "Equilibrium abscissa", r"\bar{x}", x_eq),
         "y_eq": Step("y_eq", "Equilibrium ordinate", r"\bar{y}", y_eq),
         "impedance_force": Step(
-            "impedance_force", "Impedance force at rest", r"K_{d}(\bar{x}-x_{E})", sp.simplify(s.Kd * (x_eq - s.xE))
+            "impedance_force",
+            "Impedance force at rest",
+            r"K_{d}(\bar{x}-x_{E})",
+            sp.simplify(s.Kd * (x_eq - s.xE)),
         ),
         "wall_force": Step(
-            "wall_force", "Force the wall really exerts at rest", r"K_{e}(\bar{x}-x_{E})", sp.simplify(s.Ke * (x_eq - s.xE))
+            "wall_force",
+            "Force the wall really exerts at rest",
+            r"K_{e}(\bar{x}-x_{E})",
+            sp.simplify(s.Ke * (x_eq - s.xE)),
         ),
     }
 
@@ -257,7 +262,9 @@ def simulate(
         pen = x - xE
         Fx = -max(0.0, Ke * pen + De * dx) if pen > 0.0 else 0.0
         if abs(q2 + belief.l2) < SINGULAR_TOLERANCE:
-            raise NoSolutionError("The motion reached the singularity q2 = -l2, where the law (6) is undefined.")
+            raise NoSolutionError(
+                "The motion reached the singularity q2 = -l2, where the law (6) is undefined."
+            )
         t1, t2 = tau_law(q1, q2, dq1, dq2, Fx, 0.0, *gv, *bv)
         ddq1, ddq2 = forward(q1, q2, dq1, dq2, t1, t2, Fx, 0.0, *pv)
         return dq1, dq2, ddq1, ddq2, t1, t2, -Fx

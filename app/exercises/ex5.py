@@ -33,10 +33,16 @@ def derivation() -> dict[str, Step]:
     tau2_sat = [sp.simplify(tau_t[1].subs(s.t, ts).subs(s.T, T_star)) for ts in saturation_times]
     return {
         "tau_t": Step("tau_t", "Inverse dynamics along (1) on a horizontal plane", r"\tau(t)", tau_t),
-        "tau1_peak": Step("tau1_peak", "Peak of |tau1|, at t = 0 and t = T", r"\max_t |\tau_{1}(t)|", amplitude),
+        "tau1_peak": Step(
+            "tau1_peak", "Peak of |tau1|, at t = 0 and t = T", r"\max_t |\tau_{1}(t)|", amplitude
+        ),
         "T_star": Step("T_star", "Minimum motion time", r"T^{*}", T_star),
-        "tau2_at_0": Step("tau2_at_0", "Force at joint 2 when tau1 saturates at t = 0", r"\tau_{2}(0)", tau2_sat[0]),
-        "tau2_at_T": Step("tau2_at_T", "Force at joint 2 when tau1 saturates at t = T*", r"\tau_{2}(T^{*})", tau2_sat[1]),
+        "tau2_at_0": Step(
+            "tau2_at_0", "Force at joint 2 when tau1 saturates at t = 0", r"\tau_{2}(0)", tau2_sat[0]
+        ),
+        "tau2_at_T": Step(
+            "tau2_at_T", "Force at joint 2 when tau1 saturates at t = T*", r"\tau_{2}(T^{*})", tau2_sat[1]
+        ),
     }
 
 
