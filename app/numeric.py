@@ -104,3 +104,15 @@ def jacobian(robot: Robot, q) -> np.ndarray:
 def jacobian_derivative(robot: Robot, q, dq) -> np.ndarray:
     """Jdot(q, dq), 2x2."""
     return np.asarray(compiled().Jdot(*_args(robot, q, dq)), dtype=float)
+
+
+def joint_acceleration(robot: Robot, q, dq, tau, F=(0.0, 0.0)) -> np.ndarray:
+    """Forward dynamics of eq. (5): ddq = M^-1 (tau + J^T F - c - g)."""
+    rhs = np.asarray(tau, dtype=float) + jacobian(robot, q).T @ np.asarray(F, dtype=float)
+    return np.linalg.solve(inertia(robot, q), rhs - coriolis(robot, q, dq) - gravity(robot, q))
+
+
+def kinetic_energy(robot: Robot, q, dq) -> float:
+    """T = 1/2 dq^T M(q) dq."""
+    dq = np.asarray(dq, dtype=float)
+    return 0.5 * float(dq @ inertia(robot, q) @ dq)

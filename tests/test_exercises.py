@@ -1,0 +1,257 @@
+"""Exercises 2-5 against independent routes: quadrature, KKT solves, simulation, grid search."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from app import numeric
+from app.errors import NoSolutionError, ParameterError
+from app.exercises import ex2, ex3, ex4, ex5
+from app.robot import Robot
+from app.trajectory import Trajectory
+from tests.strategies import random_robot, robots
+
+trajectories = st.builds(
+    Trajectory, a=st.floats(-3, 3), b=st.floats(0.05, 2), k=st.floats(0.05, 1.5), T=st.floats(0.2, 10)
+)
+
+
+# Exercise 2 ---------------------------------------------------------------------------------
+
+
+def trapezoid_momentum_integral(robot: Robot, traj: Trajectory, n: int = 4001) -> np.ndarray:
+    """The test's own route: p = M(q) dq from eq. (1) written here, trapezoidal rule."""
+    t = np.linspace(0, traj.T, n)
+    w = np.pi / traj.T
+    p = []
+    for ti in t:
+        q = np.array([traj.a + traj.b * (1 - np.cos(w * ti)), traj.k])
+        dq = np.array([traj.b * w * np.sin(w * ti), 0.0])
+        p.append(numeric.inertia(robot, q) @ dq)
+    return np.trapezoid(np.array(p), t, axis=0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(robots, trajectories)
+def test_momentum_integral_closed_form_matches_quadrature(robot, traj):
+    h = ex2.momentum_integral(robot, traj)
+    np.testing.assert_allclose(ex2.momentum_quadrature(robot, traj), h, rtol=1e-9, atol=1e-9)
+
+
+def test_momentum_integral_matches_the_tests_own_trapezoid():
+    robot, traj = Robot(), Trajectory()
+    np.testing.assert_allclose(
+        ex2.momentum_integral(robot, traj), trapezoid_momentum_integral(robot, traj), rtol=1e-6
+    )
+
+
+def test_momentum_integral_depends_on_neither_a_nor_T():
+    assert ex2.independent_of() == ["a", "T"]
+    robot = Robot()
+    h = ex2.momentum_integral(robot, Trajectory(a=0.1, T=1.0))
+    np.testing.assert_allclose(ex2.momentum_integral(robot, Trajectory(a=-2.0, T=7.0)), h)
+    assert not np.allclose(ex2.momentum_integral(robot, Trajectory(b=0.9)), h)
+
+
+def test_running_integral_is_the_integral_of_the_momentum():
+    robot, traj = Robot(), Trajectory()
+    t = np.linspace(0, traj.T, 2001)
+    p = ex2.momentum_along(robot, traj, t)
+    cumulative = np.concatenate([[[0, 0]], np.cumsum((p[1:] + p[:-1]) / 2 * np.diff(t)[:, None], axis=0)])
+    np.testing.assert_allclose(ex2.running_integral(robot, traj, t), cumulative, atol=1e-5)
+    np.testing.assert_allclose(
+        ex2.running_integral(robot, traj, [traj.T])[0], ex2.momentum_integral(robot, traj)
+    )
+
+
+# Exercise 3 ---------------------------------------------------------------------------------
+
+
+def kkt_solution(M: np.ndarray, na: int, c: np.ndarray) -> np.ndarray:
+    """min dq^T M dq s.t. M[:na] dq = c, by solving the KKT system directly."""
+    n = M.shape[0]
+    A = M[:na]
+    K = np.block([[2 * M, A.T], [A, np.zeros((na, na))]])
+    return np.linalg.solve(K, np.concatenate([np.zeros(n), c]))[:n]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(2, 8), st.data())
+def test_optimal_velocity_matches_a_kkt_solve(n, data):
+    seed = data.draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    A = rng.normal(size=(n, n))
+    M = A @ A.T + 0.5 * np.eye(n)
+    na = data.draw(st.integers(1, n - 1))
+    c = rng.uniform(0.1, 3, na)
+    expected = kkt_solution(M, na, c)
+    np.testing.assert_allclose(ex3.optimal_velocity_general(M, na, c), expected, atol=1e-8)
+    np.testing.assert_allclose(ex3.optimal_velocity_pseudoinverse(M, na, c), expected, atol=1e-8)
+    np.testing.assert_allclose((M @ expected)[:na], c, atol=1e-8)
+
+
+def test_optimal_velocity_for_the_rp_robot():
+    rng = np.random.default_rng(6)
+    for _ in range(10):
+        robot, q, c = random_robot(rng), rng.uniform(-2, 2, 2), rng.uniform(0.1, 5)
+        M = numeric.inertia(robot, q)
+        dq = ex3.optimal_velocity(robot, q, c)
+        np.testing.assert_allclose(dq, kkt_solution(M, 1, np.array([c])), atol=1e-10)
+        assert dq[1] == 0.0
+
+
+def test_optimal_velocity_rejects_bad_problems():
+    with pytest.raises(NoSolutionError, match="symmetric"):
+        ex3.optimal_velocity_general([[1, 2], [0, 1]], 1, [1])
+    with pytest.raises(NoSolutionError, match="positive definite"):
+        ex3.optimal_velocity_general([[1, 2], [2, 1]], 1, [1])
+    with pytest.raises(ParameterError) as err:
+        ex3.optimal_velocity_general(np.eye(3), 3, [1, 1, 1])
+    assert err.value.field == "na"
+    with pytest.raises(ParameterError):
+        ex3.optimal_velocity_general(np.eye(3), 1, [1, 1])
+
+
+def test_printed_identity_of_exercise_3_is_a_typo():
+    # Ma M^-1 Ma^T = Maa holds; the printed Ma^T M^-1 Ma does not even conform (na x n times n x n).
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(4, 4))
+    M = A @ A.T + np.eye(4)
+    Ma = M[:2]
+    np.testing.assert_allclose(Ma @ np.linalg.solve(M, Ma.T), M[:2, :2], atol=1e-10)
+    with pytest.raises(ValueError):
+        Ma.T @ np.linalg.solve(M, Ma)
+
+
+# Exercise 4 ---------------------------------------------------------------------------------
+
+
+def test_closed_loop_settles_at_the_equilibrium():
+    robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall()
+    sim = ex4.simulate(robot, gains, task, wall, (0.0, 0.2), (0.0, 0.0), duration=4.0, dt=1e-3)
+    eq = ex4.equilibrium(gains, task, wall)
+    assert eq.x == pytest.approx(task.xE + task.Fd / gains.Kd)
+    assert eq.y == pytest.approx(task.yE)
+    assert eq.impedance_force == pytest.approx(task.Fd)
+    assert eq.wall_force == pytest.approx(wall.stiffness * task.Fd / gains.Kd)
+    assert sim.x[-1] == pytest.approx(eq.x, abs=1e-5)
+    assert sim.y[-1] == pytest.approx(eq.y, abs=1e-5)
+    assert sim.contact_force[-1] == pytest.approx(eq.wall_force, rel=1e-3)
+    assert np.all(sim.contact_force >= 0.0)
+
+
+def test_closed_loop_follows_the_target_dynamics():
+    # With the exact model, x and y obey eqs. (2)-(3) whatever the wall does.
+    robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall()
+    dt = 1e-3
+    sim = ex4.simulate(robot, gains, task, wall, (0.0, 0.2), (0.0, 0.0), duration=1.0, dt=dt)
+    dx, ddx = np.gradient(sim.x, dt), np.gradient(np.gradient(sim.x, dt), dt)
+    dy, ddy = np.gradient(sim.y, dt), np.gradient(np.gradient(sim.y, dt), dt)
+    inner = slice(5, -5)
+    res_x = gains.Md * ddx + gains.Dd * dx + gains.Kd * (sim.x - task.xE) - task.Fd
+    res_y = ddy + gains.KD * dy + gains.KP * (sim.y - task.yE)
+    assert np.abs(res_x[inner]).max() < 1e-2 * task.Fd
+    assert np.abs(res_y[inner]).max() < 1e-2
+
+
+def test_simulated_torque_is_the_control_law():
+    robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall()
+    sim = ex4.simulate(robot, gains, task, wall, (0.0, 0.2), (0.0, 0.0), duration=0.5, dt=1e-3)
+    for i in (0, 100, 250, 500):
+        F = (-sim.contact_force[i], 0.0)
+        tau, _ = ex4.control_torque(robot, gains, task, sim.q[i], sim.dq[i], F)
+        np.testing.assert_allclose(sim.tau[i], tau, rtol=1e-9, atol=1e-9)
+
+
+def test_control_law_linearizes_the_end_effector_dynamics():
+    rng = np.random.default_rng(8)
+    gains, task = ex4.Gains(), ex4.Task()
+    for _ in range(10):
+        robot = random_robot(rng)
+        q, dq, F = (
+            np.array([rng.uniform(-2, 2), rng.uniform(0.1, 1)]),
+            rng.uniform(-1, 1, 2),
+            rng.uniform(-5, 5, 2),
+        )
+        tau, a = ex4.control_torque(robot, gains, task, q, dq, F)
+        ddq = numeric.joint_acceleration(robot, q, dq, tau, F)
+        ddp = numeric.jacobian(robot, q) @ ddq + numeric.jacobian_derivative(robot, q, dq) @ dq
+        np.testing.assert_allclose(ddp, a, rtol=1e-8, atol=1e-8)
+
+
+def test_wrong_model_in_the_controller_changes_the_rest_point():
+    robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall()
+    belief = robot.replace(m2=robot.m2 * 1.5)
+    sim = ex4.simulate(robot, gains, task, wall, (0.0, 0.2), (0.0, 0.0), duration=4.0, belief=belief)
+    eq = ex4.equilibrium(gains, task, wall)
+    assert abs(sim.y[-1] - eq.y) > 1e-3
+
+
+def test_singular_jacobian_is_a_clear_error():
+    robot = Robot()
+    with pytest.raises(NoSolutionError, match="singular"):
+        ex4.control_torque(robot, ex4.Gains(), ex4.Task(), (0.3, -robot.l2), (0, 0), (0, 0))
+
+
+def test_inverse_kinematics_round_trip():
+    robot = Robot()
+    q = ex4.inverse_kinematics(robot, 0.61, -0.3)
+    np.testing.assert_allclose(numeric.end_effector(robot, q), [0.61, -0.3], atol=1e-12)
+    assert q[1] + robot.l2 > 0
+    with pytest.raises(NoSolutionError, match="not reachable"):
+        ex4.inverse_kinematics(robot, 0.1, 0.1)
+
+
+def test_wall_never_pulls():
+    task, wall = ex4.Task(), ex4.Wall()
+    assert ex4.wall_force(wall, task, task.xE - 0.01, -5.0) == 0.0
+    assert ex4.wall_force(wall, task, task.xE + 1e-4, -50.0) == 0.0
+    assert ex4.wall_force(wall, task, task.xE + 0.01, 0.0) == pytest.approx(-wall.stiffness * 0.01)
+
+
+# Exercise 5 ---------------------------------------------------------------------------------
+
+
+def test_inverse_dynamics_matches_the_model_on_the_trajectory():
+    robot, traj = Robot(), Trajectory()
+    t, tau = ex5.inverse_dynamics(robot, traj, 101)
+    flat = robot.replace(g0=0.0)
+    w = np.pi / traj.T
+    for ti, tau_i in zip(t, tau, strict=True):
+        q = (traj.a + traj.b * (1 - np.cos(w * ti)), traj.k)
+        dq = (traj.b * w * np.sin(w * ti), 0.0)
+        ddq = (traj.b * w**2 * np.cos(w * ti), 0.0)
+        np.testing.assert_allclose(tau_i, numeric.torque(flat, q, dq, ddq), atol=1e-10)
+
+
+def peak_tau1_on_grid(robot, a, b, k, T) -> float:
+    t, tau = ex5.inverse_dynamics(robot, Trajectory(a, b, k, T), 4001)
+    return float(np.abs(tau[:, 0]).max())
+
+
+@settings(max_examples=15, deadline=None)
+@given(robots, st.floats(0.05, 2), st.floats(0.05, 1.5), st.floats(0.5, 50))
+def test_min_time_matches_a_numerical_search(robot, b, k, tau_max):
+    result = ex5.min_motion_time(robot, 0.0, b, k, tau_max)
+    lo, hi = 1e-3, 100.0
+    for _ in range(80):  # bisection on the grid maximum of |tau1|
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if peak_tau1_on_grid(robot, 0.0, b, k, mid) > tau_max else (lo, mid)
+    assert result.T_star == pytest.approx(hi, rel=1e-6)
+    traj = Trajectory(0.0, b, k, result.T_star)
+    tau = ex5.torque_along(robot, traj, result.saturation_times)
+    np.testing.assert_allclose(np.abs(tau[:, 0]), tau_max, rtol=1e-9)
+    np.testing.assert_allclose(tau[:, 1], result.tau2_at_saturation, rtol=1e-9, atol=1e-12)
+
+
+def test_torque_does_not_depend_on_a():
+    robot = Robot()
+    _, t1 = ex5.inverse_dynamics(robot, Trajectory(a=0.0), 50)
+    _, t2 = ex5.inverse_dynamics(robot, Trajectory(a=2.5), 50)
+    np.testing.assert_allclose(t1, t2)
+
+
+def test_samples_are_bounded():
+    with pytest.raises(NoSolutionError):
+        ex5.inverse_dynamics(Robot(), Trajectory(), 10**9)
