@@ -145,7 +145,7 @@ def test_closed_loop_follows_the_target_dynamics():
     # With the exact model, x and y obey eqs. (2)-(3) whatever the wall does.
     robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall()
     dt = 1e-3
-    sim = ex4.simulate(robot, gains, task, wall, (0.0, 0.2), (0.0, 0.0), duration=1.0, dt=dt)
+    sim = ex4.simulate_rk4(robot, gains, task, wall, (0.0, 0.2), (0.0, 0.0), duration=1.0, dt=dt)
     dx, ddx = np.gradient(sim.x, dt), np.gradient(np.gradient(sim.x, dt), dt)
     dy, ddy = np.gradient(sim.y, dt), np.gradient(np.gradient(sim.y, dt), dt)
     inner = slice(5, -5)
@@ -155,13 +155,33 @@ def test_closed_loop_follows_the_target_dynamics():
     assert np.abs(res_y[inner]).max() < 1e-2
 
 
-def test_simulated_torque_is_the_control_law():
+@pytest.mark.parametrize("simulate", [ex4.simulate_rk4, ex4.simulate_exact])
+def test_simulated_torque_is_the_control_law(simulate):
     robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall()
-    sim = ex4.simulate(robot, gains, task, wall, (0.0, 0.2), (0.0, 0.0), duration=0.5, dt=1e-3)
+    sim = simulate(robot, gains, task, wall, (0.0, 0.2), (0.0, 0.0), duration=0.5, dt=1e-3)
     for i in (0, 100, 250, 500):
         F = (-sim.contact_force[i], 0.0)
         tau, _ = ex4.control_torque(robot, gains, task, sim.q[i], sim.dq[i], F)
         np.testing.assert_allclose(sim.tau[i], tau, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "gains",
+    [
+        ex4.Gains(),
+        ex4.Gains(Md=1.0, Dd=5.0, Kd=300.0, KD=4.0, KP=200.0),
+        ex4.Gains(Md=1.0, Dd=200.0, Kd=100.0, KD=50.0, KP=20.0),
+    ],
+    ids=["critical", "underdamped", "overdamped"],
+)
+def test_closed_form_path_agrees_with_rk4(gains):
+    robot, task, wall = Robot(), ex4.Task(), ex4.Wall()
+    q0, dq0 = (0.1, 0.25), (0.3, -0.2)
+    a = ex4.simulate_rk4(robot, gains, task, wall, q0, dq0, duration=2.0, dt=1e-3)
+    b = ex4.simulate_exact(robot, gains, task, wall, q0, dq0, duration=2.0, dt=1e-3)
+    for field in ("q", "dq", "x", "y", "contact_force", "tau"):
+        np.testing.assert_allclose(getattr(b, field), getattr(a, field), rtol=1e-4, atol=1e-4, err_msg=field)
+    assert ex4.simulate(robot, gains, task, wall, q0, dq0, duration=2.0).t.shape == a.t.shape
 
 
 def test_control_law_linearizes_the_end_effector_dynamics():

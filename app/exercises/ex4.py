@@ -7,6 +7,7 @@ from functools import cache
 import numpy as np
 import sympy as sp
 
+from app import numeric
 from app import symbols as s
 from app.errors import NoSolutionError
 from app.model import derivation as model_derivation
@@ -214,6 +215,15 @@ def inverse_kinematics(robot: Robot, x: float, y: float) -> tuple[float, float]:
     return math.atan2(y, x) - math.atan2(-d, robot.l1), d - robot.l2
 
 
+def _step_count(duration: float, dt: float) -> int:
+    duration = check_number("duration", duration)
+    dt = check_number("dt", dt)
+    steps = int(round(duration / dt))
+    if steps > MAX_SIMULATION_STEPS:
+        raise NoSolutionError(f"duration / dt = {steps} steps; at most {MAX_SIMULATION_STEPS} are allowed.")
+    return max(steps, 1)
+
+
 @dataclass(frozen=True)
 class Simulation:
     """Samples of the closed loop: times (N,), joint states (N, 2), end-effector, forces, torques."""
@@ -227,7 +237,7 @@ class Simulation:
     tau: np.ndarray
 
 
-def simulate(
+def simulate_rk4(
     plant: Robot,
     gains: Gains,
     task: Task,
@@ -244,12 +254,7 @@ def simulate(
     student can see what a wrong model does to the closed loop.
     """
     belief = belief or plant
-    duration = check_number("duration", duration)
-    dt = check_number("dt", dt)
-    steps = int(round(duration / dt))
-    if steps > MAX_SIMULATION_STEPS:
-        raise NoSolutionError(f"duration / dt = {steps} steps; at most {MAX_SIMULATION_STEPS} are allowed.")
-    steps = max(steps, 1)
+    steps = _step_count(duration, dt)
     check_regular(belief, q0)
     tau_law, ee_state, _, forward = _compiled()
     gv = _gain_values(gains, task)
@@ -294,3 +299,100 @@ def simulate(
         contact_force=out[:, 4],
         tau=out[:, 5:7],
     )
+
+
+def control_law_structure() -> dict[str, Step]:
+    """Eqs. (5)-(6) of the Ex. 4 solution in matrix symbols: the model in contact and the linearizing law."""
+    M, J, Jdot = (sp.MatrixSymbol(name, 2, 2) for name in ("M", "J", r"\dot{J}"))
+    dq, a, c, g, F, tau = (sp.MatrixSymbol(name, 2, 1) for name in (r"\dot{q}", "a", "c", "g", "F", r"\tau"))
+    return {
+        "contact_model": Step(
+            "contact_model", "Dynamic model in contact, eq. (5)", r"M\ddot{q} + c + g", tau + J.T * F
+        ),
+        "law": Step(
+            "law",
+            "Feedback-linearizing law, eq. (6)",
+            r"\tau",
+            M * J.inv() * (a - Jdot * dq) + c + g - J.T * F,
+        ),
+    }
+
+
+def target_response(mass: float, damping: float, stiffness: float, z0: float, dz0: float, t: np.ndarray):
+    """Free response of m z'' + d z' + k z = 0 from (z0, dz0): returns z(t), z'(t), z''(t).
+
+    Uses expm(A t) = exp(-sigma t) (cosh(w t) I + sinh(w t)/w (A + sigma I)) for the 2x2
+    companion matrix A (Cayley-Hamilton), with sigma = d/2m and w = sqrt(sigma^2 - k/m),
+    valid for under-, over- and critically damped cases alike.
+    """
+    sigma = damping / (2.0 * mass)
+    w = np.sqrt(complex(sigma**2 - stiffness / mass))
+    wt = w * t
+    sinhc = t if abs(w) < 1e-12 else np.sinh(wt) / w  # sinh(w t) / w, its limit t at w = 0
+    decay = np.exp(-sigma * t)
+    cosh = np.cosh(wt)
+    z = (decay * (cosh * z0 + sinhc * (sigma * z0 + dz0))).real
+    dz = (decay * (cosh * dz0 + sinhc * (-stiffness / mass * z0 - sigma * dz0))).real
+    ddz = -(damping * dz + stiffness * z) / mass
+    return z, dz, ddz
+
+
+@cache
+def _compiled_vectors():
+    d = derivation()
+    law_args = (s.q1, s.q2, s.dq1, s.dq2, s.Fx, s.Fy, *GAIN_ARGS, *s.ROBOT_SYMBOLS)
+    J = model_derivation()["J"]
+    return (
+        numeric.compile_vector(law_args, d["tau_law"].expr),
+        numeric.compile_vector((s.q1, s.q2, *s.ROBOT_SYMBOLS), J.reshape(4, 1)),
+    )
+
+
+def simulate_exact(
+    plant: Robot, gains: Gains, task: Task, wall: Wall, q0, dq0, duration: float = 4.0, dt: float = 1e-3
+) -> Simulation:
+    """Ex. 4 with the exact model: law (6) makes x and y obey eqs. (2)-(3) exactly, solved in closed form.
+
+    The joint motion follows by inverse kinematics on the branch of q0, the torque from the law
+    with the wall's force at each instant. Agrees with simulate_rk4 to the integrator's accuracy.
+    """
+    steps = _step_count(duration, dt)
+    check_regular(plant, q0)
+    t = np.arange(steps + 1) * dt
+    x0, y0, dx0, dy0 = end_effector_state(plant, q0, dq0)
+    eq = equilibrium(gains, task, wall)
+    xr, dx, ddx = target_response(gains.Md, gains.Dd, gains.Kd, x0 - eq.x, dx0, t)
+    yr, dy, ddy = target_response(1.0, gains.KD, gains.KP, y0 - eq.y, dy0, t)
+    x, y = xr + eq.x, yr + eq.y
+    # Inverse kinematics on the branch of q0: |p|^2 = l1^2 + (q2 + l2)^2.
+    branch = 1.0 if q0[1] + plant.l2 > 0 else -1.0
+    reach = branch * np.sqrt(np.maximum(x**2 + y**2 - plant.l1**2, 0.0))
+    if np.abs(reach).min() < SINGULAR_TOLERANCE:
+        raise NoSolutionError("The motion reached the singularity q2 = -l2, where the law (6) is undefined.")
+    q1 = np.unwrap(np.arctan2(y, x) - np.arctan2(-reach, plant.l1))
+    q1 += 2 * np.pi * np.round((q0[0] - q1[0]) / (2 * np.pi))
+    q2 = reach - plant.l2
+    tau_fn, J_fn = _compiled_vectors()
+    J = J_fn(q1, q2, *plant.values()).reshape(-1, 2, 2)
+    dq = np.linalg.solve(J, np.stack([dx, dy], axis=1)[..., None])[..., 0]
+    pen = x - task.xE
+    push = np.where(pen > 0.0, np.maximum(0.0, wall.stiffness * pen + wall.damping * dx), 0.0)
+    tau = tau_fn(q1, q2, dq[:, 0], dq[:, 1], -push, 0.0, *_gain_values(gains, task), *plant.values())
+    return Simulation(t=t, q=np.stack([q1, q2], axis=1), dq=dq, x=x, y=y, contact_force=push, tau=tau)
+
+
+def simulate(
+    plant: Robot,
+    gains: Gains,
+    task: Task,
+    wall: Wall,
+    q0,
+    dq0,
+    duration: float = 4.0,
+    dt: float = 1e-3,
+    belief: Robot | None = None,
+) -> Simulation:
+    """Ex. 4: the closed loop against the wall; closed form when the controller's model is exact, else RK4."""
+    if belief is None or belief == plant:
+        return simulate_exact(plant, gains, task, wall, q0, dq0, duration, dt)
+    return simulate_rk4(plant, gains, task, wall, q0, dq0, duration, dt, belief)
