@@ -134,6 +134,18 @@ def derivation() -> Derivation:
         r"c(q,\dot{q})",
         sp.Matrix([sp.expand((dq.T * C1 * dq)[0]), sp.expand((dq.T * C2 * dq)[0])]),
     )
+    S = step(
+        "S",
+        "Factorization matrix with rows dq^T C_i: c = S dq",
+        r"S(q,\dot{q})",
+        sp.Matrix.vstack(dq.T * C1, dq.T * C2).applyfunc(sp.expand),
+    )
+    step(
+        "N",
+        "dM/dt - 2S, skew-symmetric",
+        r"\dot{M} - 2S",
+        (time_derivative(M) - 2 * S).applyfunc(sp.expand),
+    )
     U1 = step("U1", "Potential energy of link 1", r"U_{1}", sp.expand(-s.m1 * (GRAVITY.T * pc1)[0]))
     U2 = step("U2", "Potential energy of link 2", r"U_{2}", sp.expand(-s.m2 * (GRAVITY.T * pc2)[0]))
     U = step("U", "Potential energy", r"U", U1 + U2)
@@ -178,8 +190,7 @@ def gravity_vector() -> sp.Matrix:
 
 def factorization_matrix() -> sp.Matrix:
     """S(q, dq) with rows dq^T C_i(q): c = S dq, and dM/dt - 2S is skew-symmetric."""
-    d = derivation()
-    return sp.Matrix.vstack((s.dq.T * d["C1"]), (s.dq.T * d["C2"]))
+    return derivation()["S"]
 
 
 def inertia_matrix_derivative() -> sp.Matrix:
