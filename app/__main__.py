@@ -33,11 +33,14 @@ def main(argv: list[str] | None = None) -> int:
 def serve(args: argparse.Namespace) -> int:
     import uvicorn
 
+    from app import cache
     from app.main import create_app
     from app.warmup import warm_up
 
     print("rplab: deriving the model from the Lagrangian ...", end=" ", flush=True)
-    print(f"done in {warm_up():.2f} s", flush=True)
+    seconds = warm_up()
+    source = f" (loaded from {cache.cache_dir()})" if cache.loaded else ""
+    print(f"done in {seconds:.2f} s{source}", flush=True)
     settings = Settings(
         host=args.host, port=args.port, lab=not args.no_lab, cors_origins=tuple(args.cors_origin)
     )

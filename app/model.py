@@ -11,6 +11,7 @@ from functools import cache
 import sympy as sp
 
 from app import symbols as s
+from app.cache import disk_cached
 from app.steps import Step
 
 # Gravity acts along -y of the plane of motion (Fig. 1: a vertical plane).
@@ -90,6 +91,7 @@ def _derive_parametrization(tau: sp.Matrix, M: sp.Matrix, g: sp.Matrix) -> tuple
 
 
 @cache
+@disk_cached("model")
 def derivation() -> Derivation:
     """Derive the whole model once: kinematics, T, M, Christoffel, c, U, g, tau, Y a."""
     q, dq, ddq = s.q, s.dq, s.ddq

@@ -7,6 +7,7 @@ import sympy as sp
 
 from app import numeric
 from app import symbols as s
+from app.cache import disk_cached
 from app.model import generalized_momentum
 from app.robot import Robot
 from app.steps import Step
@@ -38,6 +39,7 @@ def along_trajectory(expr: sp.Basic) -> sp.Basic:
 
 
 @cache
+@disk_cached("ex2")
 def derivation() -> dict[str, Step]:
     """p(t) along (1), its running integral H(t), and h = H(T)."""
     tau_ = sp.Symbol("tau", positive=True)  # dummy integration variable

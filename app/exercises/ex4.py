@@ -9,6 +9,7 @@ import sympy as sp
 
 from app import numeric
 from app import symbols as s
+from app.cache import disk_cached
 from app.errors import NoSolutionError
 from app.model import derivation as model_derivation
 from app.robot import Robot, check_number
@@ -85,6 +86,7 @@ def acceleration_command_law() -> sp.Matrix:
 
 
 @cache
+@disk_cached("ex4")
 def derivation() -> dict[str, Step]:
     """Acceleration command, the control law (6) in joint terms, and the equilibrium."""
     d = model_derivation()

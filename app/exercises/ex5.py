@@ -8,6 +8,7 @@ import sympy as sp
 
 from app import numeric
 from app import symbols as s
+from app.cache import disk_cached
 from app.errors import NoSolutionError
 from app.exercises.ex2 import TRAJ_ARGS, along_trajectory
 from app.model import derivation as model_derivation
@@ -19,6 +20,7 @@ MAX_SAMPLES = 100_000
 
 
 @cache
+@disk_cached("ex5")
 def derivation() -> dict[str, Step]:
     """tau(t) along (1) with g0 = 0, the peak of |tau1|, T* and tau2 at the saturation instants."""
     tau_t = along_trajectory(model_derivation()["tau"].subs(s.g0, 0)).applyfunc(sp.simplify)

@@ -1,0 +1,80 @@
+"""A disk cache for the symbolic derivations, keyed by the source that produces them.
+
+Deriving takes about 1.5 s; loading the pickled result takes a few milliseconds.
+The key hashes every module that shapes an expression and sympy's version, so a
+change to any of them derives afresh. Set RPLAB_NO_CACHE=1 to bypass it.
+"""
+
+import functools
+import hashlib
+import os
+import pickle
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import sympy as sp
+
+from app import ROOT
+
+# Names of the derivations this process loaded from disk instead of deriving.
+loaded: set[str] = set()
+
+_SOURCES = ("app/symbols.py", "app/steps.py", "app/model.py", "app/cache.py", "app/exercises")
+
+
+def cache_dir() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "rplab"
+
+
+@functools.cache
+def fingerprint() -> str:
+    """Hash of the deriving source files and sympy's version."""
+    digest = hashlib.sha256(sp.__version__.encode())
+    for name in _SOURCES:
+        path = ROOT / name
+        for file in sorted(path.rglob("*.py")) if path.is_dir() else [path]:
+            digest.update(file.relative_to(ROOT).as_posix().encode())
+            digest.update(file.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def enabled() -> bool:
+    return os.environ.get("RPLAB_NO_CACHE", "") not in ("1", "true", "yes")
+
+
+def disk_cached(name: str) -> Callable:
+    """Decorate a derivation: load its pickled result if the source is unchanged, else derive and store."""
+
+    def decorate(derive: Callable) -> Callable:
+        @functools.wraps(derive)
+        def wrapper():
+            if not enabled():
+                return derive()
+            path = cache_dir() / f"{name}-{fingerprint()}.pickle"
+            try:
+                with open(path, "rb") as f:
+                    result = pickle.load(f)
+                loaded.add(name)
+                return result
+            except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
+                pass
+            result = derive()
+            _store(path, result)
+            return result
+
+        return wrapper
+
+    return decorate
+
+
+def _store(path: Path, result: object) -> None:
+    # Written atomically so that parallel processes never read half a file; failures only cost speed.
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path.parent, delete=False) as f:
+            pickle.dump(result, f, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(f.name, path)
+    except OSError:
+        pass
