@@ -1,0 +1,52 @@
+"""`python -m bench [--quick]`: run every benchmark, print a table, write a JSON report."""
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+from bench import evaluation, simulation, startup
+
+FIGURES = [evaluation, simulation, startup]
+
+
+def machine() -> dict:
+    return {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()}
+
+
+def table(rows: list[dict]) -> str:
+    lines = [f"{'figure':52} {'value':>12} {'baseline':>12} {'ratio':>8}  target (met?)"]
+    for r in rows:
+        base = f"{r['baseline_value']:.3f}" if "baseline_value" in r else ""
+        ratio = f"{r['ratio']:.1f}x" if "ratio" in r else ""
+        met = {True: "yes", False: "NO", None: "-"}[r["met"]]
+        lines.append(
+            f"{r['figure']:52} {r['value']:>10.3f} {r['unit']:<2}{base:>11} {ratio:>8}  {r['target']} ({met})"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(prog="python -m bench")
+    parser.add_argument("--quick", action="store_true", help="fewer repeats and smaller loads")
+    parser.add_argument("--json", type=Path, default=Path("bench/results/latest.json"), help="report path")
+    args = parser.parse_args()
+    rows: list[dict] = []
+    for module in FIGURES:
+        rows.extend(module.run(quick=args.quick))
+    print(table(rows))
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    report = {
+        "when": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "quick": args.quick,
+        "machine": machine(),
+        "figures": rows,
+    }
+    args.json.write_text(json.dumps(report, indent=2))
+    print(f"\nreport written to {args.json}")
+
+
+if __name__ == "__main__":
+    main()
