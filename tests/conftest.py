@@ -64,7 +64,8 @@ class LiveServer:
         raise RuntimeError(f"rplab did not answer within {timeout} s:\n{self.log()}")
 
     def log(self) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         return self.log_path.read_text()
 
     def stop(self) -> None:

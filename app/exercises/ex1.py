@@ -76,3 +76,20 @@ def minimality(robot: Robot) -> dict:
             "horizontal plane (g0 = 0) the third column of Y vanishes and a3 cannot be identified."
         ),
     }
+
+
+def regressor_torque(robot: Robot, q, dq, ddq) -> np.ndarray:
+    """Ex. 1b: Y(q, dq, ddq) a, the linear parametrization that must reproduce tau."""
+    return numeric.regressor(robot, q, dq, ddq) @ numeric.coefficients(robot)
+
+
+@cache
+def _balanced_coefficients():
+    from app.symbols import ROBOT_SYMBOLS
+
+    return numeric.compile_expr(ROBOT_SYMBOLS, model.balanced_parametrization()[0])
+
+
+def balanced_coefficients(robot: Robot) -> np.ndarray:
+    """Ex. 1b with dc1 = 0: the two remaining dynamic coefficients (a1, a2) of the balanced link."""
+    return np.asarray(_balanced_coefficients()(*robot.values()), dtype=float).reshape(-1)

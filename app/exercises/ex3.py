@@ -7,6 +7,7 @@ import sympy as sp
 
 from app import numeric
 from app import symbols as s
+from app.cache import disk_cached
 from app.errors import NoSolutionError, ParameterError
 from app.model import inertia_matrix
 from app.robot import Robot, check_number
@@ -72,6 +73,7 @@ def pseudoinverse_solution(M: sp.Matrix, na: int, c: sp.Matrix) -> sp.Matrix:
 
 
 @cache
+@disk_cached("ex3")
 def derivation() -> dict[str, Step]:
     """Eq. (4) applied to the RP robot's M(q) with na = 1, simplified by sympy."""
     dq_star = pseudoinverse_solution(inertia_matrix(), 1, sp.Matrix([s.c]))
@@ -98,3 +100,58 @@ def kinetic_energy(M, dq) -> float:
     """T = 1/2 dq^T M dq (the objective is p^T dq = 2 T)."""
     dq = np.asarray(dq, dtype=float)
     return 0.5 * float(dq @ np.asarray(M, dtype=float) @ dq)
+
+
+def weighted_pseudoinverse_formula() -> sp.MatrixExpr:
+    """Eq. (4) of the Ex. 3 solution in matrix symbols: M^-1 Ma^T (Ma M^-1 Ma^T)^-1 c."""
+    n, na = sp.Symbol("n", integer=True, positive=True), sp.Symbol("n_a", integer=True, positive=True)
+    M, Ma, c = sp.MatrixSymbol("M", n, n), sp.MatrixSymbol("M_a", na, n), sp.MatrixSymbol("c", na, 1)
+    return M.inv() * Ma.T * (Ma * M.inv() * Ma.T).inv() * c
+
+
+@cache
+def general_derivation(n: int = 3, na: int = 2) -> dict[str, Step]:
+    """Ex. 3, any n: eq. (4), and sympy applying it to a generic symmetric M to reach (Maa^-1 c, 0)."""
+    M = sp.Matrix(n, n, lambda i, j: sp.Symbol(f"M_{{{min(i, j) + 1}{max(i, j) + 1}}}"))
+    c = sp.Matrix([sp.Symbol(f"c_{{{i + 1}}}") for i in range(na)])
+    generic = pseudoinverse_solution(M, na, c)
+    # The closed form of the solution: the first na rows solve Maa dq_a = c, the others are zero.
+    reduced = (M[:na, :na].inv() * c).applyfunc(sp.simplify).col_join(sp.zeros(n - na, 1))
+    if (generic - reduced).applyfunc(sp.simplify) != sp.zeros(n, 1):
+        raise RuntimeError("eq. (4) did not reduce to (Maa^-1 c, 0)")
+    return {
+        "eq4": Step(
+            "eq4",
+            "M-weighted pseudoinverse solution, eq. (4)",
+            r"\dot{q}^{*}",
+            weighted_pseudoinverse_formula(),
+        ),
+        "generic_M": Step("generic_M", f"A generic symmetric {n} x {n} inertia matrix", r"M", M),
+        "generic": Step("generic", f"Eq. (4) for n = {n}, n_a = {na}", r"\dot{q}^{*}", generic),
+        "reduced": Step(
+            "reduced",
+            "The same vector as (Maa^-1 c, 0)",
+            r"\begin{pmatrix}M_{aa}^{-1} c\\ 0\end{pmatrix}",
+            reduced,
+        ),
+    }
+
+
+def momentum(robot: Robot, q, dq) -> np.ndarray:
+    """Ex. 3: the generalized momentum p = M(q) dq; at dq* its first entry is the constrained p_a = c."""
+    return numeric.inertia(robot, q) @ np.asarray(dq, dtype=float)
+
+
+def motion_under_optimal_velocity(robot: Robot, q0, c: float, t) -> np.ndarray:
+    """Ex. 3: q(t) of the robot commanded dq = dq*(q) from q0, RK4 on the times t (N,), shape (N, 2)."""
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    q = np.empty((len(t), 2))
+    q[0] = np.asarray(q0, dtype=float)
+    for i in range(1, len(t)):
+        h = t[i] - t[i - 1]
+        k1 = optimal_velocity(robot, q[i - 1], c)
+        k2 = optimal_velocity(robot, q[i - 1] + 0.5 * h * k1, c)
+        k3 = optimal_velocity(robot, q[i - 1] + 0.5 * h * k2, c)
+        k4 = optimal_velocity(robot, q[i - 1] + h * k3, c)
+        q[i] = q[i - 1] + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return q

@@ -1,15 +1,111 @@
-"""The Viser 3D lab (placeholder until the lab issue lands)."""
+"""The Viser 3D lab: one small Viser server per lab (all five exercises, or one), one session per tab.
 
+Users never see these servers' ports: FastAPI serves Viser's client under ``/lab/`` and proxies the
+websocket (``app.lab.routes``). One animation thread ticks every playing tab at about 30 Hz.
+"""
+
+import contextlib
+import io
+import logging
+import threading
+import time
+import warnings
+
+import viser
+
+from app.lab.session import PANELS, Session
 from app.settings import Settings
+
+log = logging.getLogger("rplab.lab")
+
+# The labs served: path name -> exercises it offers. "all" is /lab/, "ex4" is /lab/ex4/.
+LABS: dict[str, tuple[int, ...]] = {"all": tuple(PANELS), **{f"ex{n}": (n,) for n in PANELS}}
+TICK_HZ = 30.0
 
 
 class Lab:
-    """Handle to the running lab; stop() releases it."""
+    """The running lab: Viser servers by name, the sessions of connected tabs, the animation thread."""
+
+    def __init__(self, settings: Settings):
+        self._lock = threading.Lock()
+        self.sessions: dict[tuple[str, int], Session] = {}
+        self._departed: set[tuple[str, int]] = set()
+        self.servers: dict[str, viser.ViserServer] = {}
+        self._stop = threading.Event()
+        for i, (name, exercises) in enumerate(LABS.items()):
+            port = settings.lab_port + i if settings.lab_port else 0
+            # Viser prints a banner on start; keep it out of the server log.
+            with contextlib.redirect_stdout(io.StringIO()):
+                server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
+            server.gui.configure_theme(control_layout="fixed", control_width="large", show_logo=False)
+            self._wire(server, name, exercises)
+            self.servers[name] = server
+        self._ticker = threading.Thread(target=self._run_ticker, name="rplab-lab-ticker", daemon=True)
+        self._ticker.start()
+
+    def _wire(self, server: viser.ViserServer, name: str, exercises: tuple[int, ...]) -> None:
+        @server.on_client_connect
+        def _connected(client: viser.ClientHandle) -> None:
+            key = (name, client.client_id)
+            session = Session(client, exercises)
+            with self._lock:
+                # Connect and disconnect callbacks run concurrently on the pool: a tab may be gone already.
+                if key in self._departed or self._stop.is_set():
+                    self._departed.discard(key)
+                    return
+                self.sessions[key] = session
+            session.build()
+
+        @server.on_client_disconnect
+        def _disconnected(client: viser.ClientHandle) -> None:
+            key = (name, client.client_id)
+            with self._lock:
+                session = self.sessions.pop(key, None)
+                if session is None:
+                    self._departed.add(key)
+            if session is not None:
+                session.close()
+
+    def port(self, name: str) -> int:
+        """The internal port of lab `name` (for the websocket proxy only)."""
+        return self.servers[name].get_port()
+
+    def session_count(self) -> int:
+        with self._lock:
+            return len(self.sessions)
+
+    def _run_ticker(self) -> None:
+        period = 1.0 / TICK_HZ
+        last = time.monotonic()
+        while not self._stop.wait(period):
+            now = time.monotonic()
+            dt, last = min(now - last, 0.25), now
+            with self._lock:
+                sessions = list(self.sessions.values())
+            for session in sessions:
+                try:
+                    session.tick(dt)
+                except Exception:  # one tab's bug must not stop every tab's animation
+                    log.exception("lab animation tick failed")
 
     def stop(self) -> None:
-        pass
+        """Stop the animation thread and every Viser server (idempotent)."""
+        self._stop.set()
+        if self._ticker.is_alive() and self._ticker is not threading.current_thread():
+            self._ticker.join(timeout=2.0)
+        with self._lock:
+            sessions = list(self.sessions.values())
+            self.sessions.clear()
+        for session in sessions:
+            session.close()
+        for server in self.servers.values():
+            with contextlib.redirect_stdout(io.StringIO()):
+                server.stop()
 
 
 def start_lab(settings: Settings) -> Lab:
-    """Start the lab's Viser server(s)."""
-    return Lab()
+    """Start the lab's Viser servers on 127.0.0.1 (free ports unless settings.lab_port is given)."""
+    # A tab can close between a tick's look-up and its write; Viser then drops the message and warns.
+    # That race is expected (sessions are released on the disconnect callback right after), not a fault.
+    warnings.filterwarnings("ignore", message=r"Queued a \w+ on a closed connection", category=UserWarning)
+    return Lab(settings)

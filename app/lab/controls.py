@@ -1,0 +1,133 @@
+"""Panel building blocks: number formatting with units, clamped sliders, the animation player."""
+
+import math
+import threading
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import viser
+
+SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "4×": 4.0}
+
+
+def fmt(value: float, unit: str = "") -> str:
+    """A number with 4 significant digits and its unit; never 'nan' (shown as an em dash)."""
+    v = float(value)
+    if not math.isfinite(v):
+        return "—"
+    if abs(v) < 5e-13:
+        v = 0.0
+    text = f"{v:.4g}"
+    return f"{text} {unit}".strip()
+
+
+def fmt_vector(values: Sequence[float], units: Sequence[str]) -> str:
+    """A column vector as (v1 unit1, v2 unit2)."""
+    return "(" + ", ".join(fmt(v, u) for v, u in zip(values, units, strict=True)) + ")"
+
+
+def fmt_matrix(rows, units) -> str:
+    """A matrix as an HTML table, each entry with its unit."""
+    cells = "".join(
+        "<tr>"
+        + "".join(f"<td style='padding:0 8px'>{fmt(v, u)}</td>" for v, u in zip(row, urow, strict=True))
+        + "</tr>"
+        for row, urow in zip(np.asarray(rows), units, strict=True)
+    )
+    return f"<table style='font-family:monospace;font-size:0.85em'>{cells}</table>"
+
+
+def all_finite(*arrays) -> bool:
+    """True if every number in the arrays is finite (a panel never shows NaN)."""
+    return all(np.all(np.isfinite(np.asarray(a, dtype=float))) for a in arrays)
+
+
+class Slider:
+    """A slider whose value is read back clamped to its range and finite, whatever a client sent."""
+
+    def __init__(
+        self, gui: viser.GuiApi, label: str, lo: float, hi: float, step: float, default: float, on_change
+    ):
+        self.lo, self.hi, self.default = lo, hi, default
+        self.handle = gui.add_slider(label, min=lo, max=hi, step=step, initial_value=default)
+        self.handle.on_update(lambda _event: on_change())
+
+    def read(self) -> float:
+        v = self.handle.value
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            return self.default
+        if not math.isfinite(v):
+            return self.default
+        return min(max(v, self.lo), self.hi)
+
+    def set(self, value: float) -> None:
+        self.handle.value = min(max(float(value), self.lo), self.hi)
+
+    def reset(self) -> None:
+        self.handle.value = self.default
+
+
+class Player:
+    """Play, pause, a time scrubber, speed 0.25x-4x and loop over an animation of some duration."""
+
+    SCRUB_EVERY = 3  # ticks between scrubber updates while playing (10 Hz at 30 Hz)
+
+    def __init__(self, gui: viser.GuiApi, lock: threading.RLock, on_seek: Callable[[float], None]):
+        self.lock = lock
+        self.on_seek = on_seek
+        self.t = 0.0
+        self.duration = 1.0
+        self.playing = True
+        self._ticks = 0
+        self.button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
+        self.scrubber = gui.add_slider("t (s)", min=0.0, max=1.0, step=0.01, initial_value=0.0)
+        self.speed = gui.add_dropdown("speed", tuple(SPEEDS), initial_value="1×")
+        self.loop = gui.add_checkbox("loop", initial_value=True)
+        self.button.on_click(lambda _event: self.toggle())
+        self.scrubber.on_update(self._scrubbed)
+
+    def toggle(self) -> None:
+        with self.lock:
+            self.playing = not self.playing
+            if self.playing and self.t >= self.duration:
+                self.t = 0.0
+            self._show_button()
+
+    def _show_button(self) -> None:
+        self.button.label = "Pause" if self.playing else "Play"
+        self.button.icon = viser.Icon.PLAYER_PAUSE if self.playing else viser.Icon.PLAYER_PLAY
+
+    def _scrubbed(self, event: viser.GuiEvent) -> None:
+        if event.client is None:  # our own update while playing: nothing to do
+            return
+        with self.lock:
+            value = self.scrubber.value
+            self.t = min(max(float(value), 0.0), self.duration) if math.isfinite(value) else 0.0
+            self.on_seek(self.t)
+
+    def set_duration(self, duration: float) -> None:
+        """A new animation length (s): keep the time inside it."""
+        with self.lock:
+            self.duration = max(float(duration), 1e-3)
+            self.scrubber.max = self.duration
+            self.scrubber.step = max(round(self.duration / 200, 3), 0.001)
+            self.t = min(self.t, self.duration)
+
+    def advance(self, dt: float) -> bool:
+        """Move the clock by dt wall-clock seconds times the speed; False when nothing moved."""
+        if not self.playing:
+            return False
+        self.t += dt * SPEEDS.get(self.speed.value, 1.0)
+        if self.t > self.duration:
+            if self.loop.value:
+                self.t = self.t % self.duration
+            else:
+                self.t = self.duration
+                self.playing = False
+                self._show_button()
+        self._ticks += 1
+        if self._ticks % self.SCRUB_EVERY == 0 or not self.playing:
+            self.scrubber.value = round(self.t, 3)
+        return True

@@ -1,0 +1,159 @@
+"""A panel per exercise: controls, readouts with units, charts; the solvers do every computation.
+
+A panel's life in one browser tab: ``build()`` adds its controls (inside the session's folder),
+``compute()`` reads the controls and calls the solvers (pure, may raise NoSolutionError or
+ParameterError, runs outside the tab's lock), ``apply(result)`` shows the result (under the lock),
+``show(t)`` poses the robot at animation time t (under the lock, every tick while playing).
+"""
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import viser
+import viser.uplot as uplot
+
+from app import numeric
+from app.lab.controls import Slider
+from app.lab.geometry import Plane
+from app.robot import Robot
+
+
+@dataclass
+class Motion:
+    """Samples of an animation: times (N,) and joint positions (N, 2)."""
+
+    t: np.ndarray
+    q: np.ndarray
+
+    def index(self, t: float) -> int:
+        """The sample shown at time t (the last one not after t)."""
+        return int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 1))
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+
+def end_effector_path(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """End-effector positions (N, 2) along joint positions q (N, 2), from the compiled kinematics."""
+    return np.array([numeric.end_effector(robot, qi) for qi in q])
+
+
+class Chart:
+    """A uPlot chart over time with a shaded 'elapsed' region that marks the current time."""
+
+    MARK_PERIOD = 0.2  # s between time-marker updates (bandwidth: one data update per period)
+
+    def __init__(
+        self, gui: viser.GuiApi, title: str, series: list[tuple[str, str]], dashed: tuple[int, ...] = ()
+    ):
+        self.title = title
+        self.x = np.array([0.0, 1.0])
+        self.ys = [np.zeros(2) for _ in series]
+        self._marked = -1.0
+        specs = [uplot.Series(label="t (s)")]
+        for i, (label, color) in enumerate(series):
+            spec = uplot.Series(label=label, stroke=color, width=2)
+            if i in dashed:
+                spec["dash"] = [6, 4]
+            specs.append(spec)
+        specs.append(
+            uplot.Series(
+                label="elapsed", scale="elapsed", stroke="rgba(0,0,0,0)", fill="rgba(40,90,200,0.08)", width=0
+            )
+        )
+        self.handle = gui.add_uplot(
+            data=(self.x, *self.ys, np.zeros(2)),
+            series=tuple(specs),
+            scales={
+                "x": uplot.Scale(time=False, auto=True),
+                "elapsed": uplot.Scale(auto=False, range=(0.0, 1.0)),
+            },
+            title=title,
+            aspect=1.6,
+        )
+
+    def set_data(self, x: np.ndarray, ys: list[np.ndarray], t: float) -> None:
+        self.x = np.asarray(x, dtype=float)
+        self.ys = [np.asarray(y, dtype=float) for y in ys]
+        self.mark(t, force=True)
+
+    def mark(self, t: float, force: bool = False) -> None:
+        """Shade [0, t]; at most every MARK_PERIOD seconds unless forced."""
+        now = time.monotonic()
+        if not force and now - self._marked < self.MARK_PERIOD:
+            return
+        self._marked = now
+        elapsed = (self.x <= t + 1e-9).astype(float)
+        self.handle.data = (self.x, *self.ys, elapsed)
+
+
+class Panel:
+    """Base class: the controls, status line and readouts of one exercise in one tab."""
+
+    number: int = 0
+    title: str = ""
+    plane: Plane = "vertical"
+    animated: bool = True
+
+    def __init__(self, session):
+        self.session = session
+        self.gui: viser.GuiApi = session.client.gui
+        self.scene = session.scene
+        self.sliders: list[Slider] = []
+        self.charts: list[Chart] = []
+        self.motion: Motion | None = None
+        self.status = self.gui.add_html("", visible=False)
+
+    # -- helpers for subclasses
+    def slider(self, label: str, lo: float, hi: float, step: float, default: float) -> Slider:
+        s = Slider(self.gui, label, lo, hi, step, default, self.session.request_recompute)
+        self.sliders.append(s)
+        return s
+
+    def show_error(self, message: str) -> None:
+        """A plain message in the panel; the last valid result stays on screen."""
+        self.status.content = (
+            "<div style='background:#fff3cd;color:#664d03;border:1px solid #e0c36a;padding:6px 8px;"
+            f"border-radius:4px;font-size:0.85em'>⚠ {_escape(message)}</div>"
+        )
+        self.status.visible = True
+
+    def clear_error(self) -> None:
+        if self.status.visible:
+            self.status.visible = False
+
+    def reset(self) -> None:
+        for s in self.sliders:
+            s.reset()
+
+    # -- the life cycle, overridden per exercise
+    def build(self) -> None:
+        raise NotImplementedError
+
+    def compute(self) -> object:
+        raise NotImplementedError
+
+    def apply(self, result: object, t: float) -> None:
+        raise NotImplementedError
+
+    def show(self, t: float) -> None:
+        """Pose the robot at time t of the motion and mark t on the charts."""
+        if self.motion is None:
+            return
+        self.scene.set_pose(self.motion.q[self.motion.index(t)])
+        for chart in self.charts:
+            chart.mark(t)
+
+    def remove(self) -> None:
+        """Remove scene nodes that only this exercise added (GUI goes with the session's folder)."""
+
+
+def _escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def escape(text: str) -> str:
+    """HTML-escape a message before it goes into an html readout."""
+    return _escape(text)

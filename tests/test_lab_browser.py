@@ -1,0 +1,56 @@
+"""The lab in a real Chromium: scene and panel render, a keyboard-moved slider changes the readout.
+
+Kept to one test: Chromium animating a WebGL scene takes both cores of this machine.
+"""
+
+import re
+from urllib.parse import urlsplit
+
+from app.exercises import ex5
+from app.lab.panels.ex5 import DEFAULT_TAU_MAX
+from app.robot import DEFAULT_ROBOT
+from app.trajectory import DEFAULT_TRAJECTORY as D
+
+
+def close_software_webgl_toast(page) -> None:
+    """Viser warns about software WebGL in headless Chromium; the toast never closes by itself."""
+    toast = page.locator(".mantine-Notification-root", has_text="Software WebGL")
+    try:
+        toast.wait_for(timeout=5000)
+    except Exception:
+        return  # no toast (hardware WebGL): nothing to close
+    toast.locator("button").last.click()
+    toast.wait_for(state="detached", timeout=5000)
+
+
+def test_lab_ex5_in_chromium(browser, live_server, artifacts):
+    requests: list[str] = []
+    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    page.on("request", lambda r: requests.append(r.url))
+    try:
+        page.goto(live_server.url + "/lab/ex5/")
+        page.locator("canvas").first.wait_for(timeout=30000)
+        page.get_by_text("T (s)", exact=True).wait_for(timeout=30000)
+        readout = page.locator("#feasibility")
+        readout.wait_for(timeout=30000)
+        assert "feasible" in readout.inner_text() and "INFEASIBLE" not in readout.inner_text()
+        close_software_webgl_toast(page)
+
+        # The T slider (range 0.2 .. 5 s): to its minimum with the keyboard, far below T*.
+        thumb = page.locator('[role="slider"][aria-valuemin="0.2"][aria-valuemax="5"]')
+        thumb.focus()
+        page.keyboard.press("Home")
+        page.wait_for_function(
+            "() => (document.querySelector('#feasibility') || {}).innerText?.includes('INFEASIBLE')",
+            timeout=20000,
+        )
+        text = readout.inner_text()
+        T_star = ex5.min_motion_time(DEFAULT_ROBOT, D.a, D.b, D.k, DEFAULT_TAU_MAX).T_star
+        shown = float(re.search(r"T\* = ([0-9.]+) s", text).group(1))
+        assert abs(shown - T_star) <= 1e-3 * T_star
+        assert "T = 0.2 s" in text
+        page.screenshot(path=str(artifacts / "lab_ex5.png"))
+    finally:
+        page.close()
+    hosts = {urlsplit(u).hostname for u in requests if not u.startswith(("data:", "blob:"))}
+    assert hosts == {"127.0.0.1"}, hosts
