@@ -1,0 +1,307 @@
+"""Fig. 1 and Fig. 2 of the exam, drawn as SVG from the same kinematics the solvers use.
+
+Every point comes from the model's position functions (compiled once); this
+module only maps metres to drawing units and places labels.
+"""
+
+import html
+import math
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+
+from app import model, numeric
+from app import symbols as s
+from app.exercises import ex2, ex4
+from app.robot import DEFAULT_ROBOT, Robot
+from app.trajectory import DEFAULT_TRAJECTORY, Trajectory
+
+SCALE = 400.0  # drawing units per metre
+MARGIN = 70.0
+# The configuration of Fig. 1: link 1 raised, the slider half out.
+FIG1_Q = (0.45, 0.35)
+
+
+@cache
+def _points():
+    """The model's position functions compiled once: link 1's CoM, joint 2, link 2's CoM, end-effector."""
+    return {
+        name: numeric.compile_vector(numeric.ARGS, fn(s.q))
+        for name, fn in (
+            ("com1", model.link1_com),
+            ("joint2", model.joint2_position),
+            ("com2", model.link2_com),
+            ("ee", model.end_effector),
+        )
+    }
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Where the parts of the robot are at one configuration (metres)."""
+
+    q: tuple[float, float]
+    base: np.ndarray
+    com1: np.ndarray
+    joint2: np.ndarray
+    com2: np.ndarray
+    ee: np.ndarray
+
+
+def pose(robot: Robot, q) -> Pose:
+    """Positions of the robot's parts at q, from app.model's kinematics."""
+    args = (q[0], q[1], 0.0, 0.0, 0.0, 0.0, *robot.values())
+    pts = {name: np.asarray(fn(*args), dtype=float).reshape(2) for name, fn in _points().items()}
+    return Pose((float(q[0]), float(q[1])), np.zeros(2), **pts)
+
+
+class Canvas:
+    """An SVG drawing in metres, y up; converts to drawing units on output."""
+
+    def __init__(self, ident: str):
+        self.ident = ident
+        self.items: list[str] = []
+        self.extent: list[np.ndarray] = []
+
+    def xy(self, p) -> tuple[float, float]:
+        return float(p[0]) * SCALE, -float(p[1]) * SCALE
+
+    def include(self, *points) -> None:
+        self.extent.extend(np.asarray(p, dtype=float) for p in points)
+
+    def line(self, p, r, cls: str, marker: bool = False) -> None:
+        self.include(p, r)
+        (x1, y1), (x2, y2) = self.xy(p), self.xy(r)
+        end = f' marker-end="url(#{self.ident}-arrow)"' if marker else ""
+        self.items.append(
+            f'<line class="{cls}" x1="{x1:.1f}" y1="{y1:.1f}" x2="{x2:.1f}" y2="{y2:.1f}"{end}/>'
+        )
+
+    def polyline(self, points, cls: str) -> None:
+        self.include(*points)
+        coords = " ".join("{:.1f},{:.1f}".format(*self.xy(p)) for p in points)
+        self.items.append(f'<polyline class="{cls}" points="{coords}"/>')
+
+    def circle(self, p, radius: float, cls: str) -> None:
+        x, y = self.xy(p)
+        self.items.append(f'<circle class="{cls}" cx="{x:.1f}" cy="{y:.1f}" r="{radius:.1f}"/>')
+
+    def com(self, p) -> None:
+        """The centre-of-mass symbol: a circle with two opposite filled quadrants."""
+        x, y = self.xy(p)
+        r = 9.0
+        self.items.append(
+            f'<g class="com"><circle cx="{x:.1f}" cy="{y:.1f}" r="{r}"/>'
+            f'<path d="M{x:.1f},{y:.1f} h{r} a{r},{r} 0 0,0 {-r},{-r} z '
+            f'M{x:.1f},{y:.1f} h{-r} a{r},{r} 0 0,0 {r},{r} z"/></g>'
+        )
+
+    def label(self, p, body: str, dx: float = 0.0, dy: float = 0.0, anchor: str = "middle") -> None:
+        """A label at p offset by (dx, dy) drawing units; body is trusted SVG text markup."""
+        x, y = self.xy(p)
+        self.include(np.asarray(p) + np.array([dx, -dy]) / SCALE)
+        self.items.append(
+            f'<text x="{x + dx:.1f}" y="{y + dy:.1f}" text-anchor="{anchor}" dominant-baseline="middle">'
+            f"{body}</text>"
+        )
+
+    def arc(self, centre, radius_m: float, start: float, stop: float, cls: str) -> None:
+        angles = np.linspace(start, stop, 24)
+        points = [np.asarray(centre) + radius_m * np.array([math.cos(a), math.sin(a)]) for a in angles]
+        self.polyline(points, cls)
+
+    def dimension(self, p, r, offset_m: float, body: str, side: float = 1.0) -> None:
+        """A dimension line parallel to p-r, offset to one side, with its label."""
+        p, r = np.asarray(p, dtype=float), np.asarray(r, dtype=float)
+        along = (r - p) / max(np.linalg.norm(r - p), 1e-9)
+        normal = side * np.array([-along[1], along[0]])
+        a, b = p + offset_m * normal, r + offset_m * normal
+        self.line(p + 0.3 * offset_m * normal, a + 0.2 * offset_m * normal, "extension")
+        self.line(r + 0.3 * offset_m * normal, b + 0.2 * offset_m * normal, "extension")
+        self.line(a, b, "dim", marker=True)
+        self.line(b, a, "dim", marker=True)
+        mid = (a + b) / 2 + 0.05 * normal
+        self.label(mid, body, *(np.array([normal[0], -normal[1]]) * 14))
+
+    def svg(self, title: str, desc: str, css_class: str) -> str:
+        pts = np.array(self.extent) * np.array([SCALE, -SCALE])
+        x0, y0 = pts.min(axis=0) - MARGIN
+        x1, y1 = pts.max(axis=0) + MARGIN
+        w, h = x1 - x0, y1 - y0
+        return (
+            f'<svg class="figure {css_class}" viewBox="{x0:.0f} {y0:.0f} {w:.0f} {h:.0f}" '
+            f'role="img" aria-labelledby="{self.ident}-title {self.ident}-desc" '
+            f'xmlns="http://www.w3.org/2000/svg">'
+            f'<title id="{self.ident}-title">{html.escape(title)}</title>'
+            f'<desc id="{self.ident}-desc">{html.escape(desc)}</desc>'
+            f'<defs><marker id="{self.ident}-arrow" viewBox="0 0 10 10" refX="9" refY="5" '
+            f'markerWidth="7" markerHeight="7" orient="auto-start-reverse">'
+            f'<path d="M0,0 L10,5 L0,10 z" class="arrowhead"/></marker></defs>'
+            + "".join(self.items)
+            + "</svg>"
+        )
+
+
+def sym(name: str, sub: str = "") -> str:
+    """An italic symbol with an optional subscript, as SVG text."""
+    if not sub:
+        return f'<tspan class="sym">{name}</tspan>'
+    return f'<tspan class="sym">{name}</tspan><tspan class="sub" baseline-shift="sub">{sub}</tspan>'
+
+
+def _draw_robot(c: Canvas, p: Pose, ghost: bool = False) -> None:
+    """Base, link 1 up to joint 2, the prismatic guide and link 2 out to the end-effector."""
+    k = "ghost " if ghost else ""
+    axis = (p.ee - p.joint2) / max(np.linalg.norm(p.ee - p.joint2), 1e-9)
+    guide = 0.06
+    c.line(p.base, p.joint2, k + "link")
+    c.line(p.joint2 - guide * axis, p.joint2 + guide * axis, k + "guide")
+    c.line(p.joint2, p.ee, k + "slider")
+    if not ghost:
+        c.circle(p.base, 10, "joint")
+        c.com(p.com1)
+        c.com(p.com2)
+    c.circle(p.ee, 5 if not ghost else 4, k + "tip")
+
+
+def _draw_base_and_axes(c: Canvas, length: float = 0.16) -> None:
+    o = np.zeros(2)
+    c.items.append(
+        '<path class="ground" d="M-22,22 L22,22 M-22,22 l-8,10 M-8,22 l-8,10 M6,22 l-8,10 M20,22 l-8,10"/>'
+    )
+    c.items.append('<path class="pedestal" d="M0,0 L-14,22 L14,22 z"/>')
+    c.line(o, (length, 0.0), "axis", marker=True)
+    c.line(o, (0.0, length), "axis", marker=True)
+    c.label((length, 0.0), sym("x", "0"), 16, 12)
+    c.label((0.0, length), sym("y", "0"), -18, -4)
+
+
+def _draw_gravity(c: Canvas, at) -> None:
+    at = np.asarray(at, dtype=float)
+    c.line(at, at + (0.0, -0.16), "gravity", marker=True)
+    c.label(at + (0.0, -0.08), sym("g", "0"), 16, 0, "start")
+
+
+def _draw_gravity_normal(c: Canvas, at) -> None:
+    """Gravity into the page (a horizontal plane of motion): the crossed-circle symbol."""
+    at = np.asarray(at, dtype=float)
+    x, y = c.xy(at)
+    c.include(at + (0.05, 0.05), at - (0.05, 0.05))
+    c.items.append(
+        f'<g class="gravity-normal"><circle cx="{x:.1f}" cy="{y:.1f}" r="12"/>'
+        f'<path d="M{x - 8:.1f},{y - 8:.1f} l16,16 M{x + 8:.1f},{y - 8:.1f} l-16,16"/></g>'
+    )
+    c.label(at, sym("g", "0"), 18, 0, "start")
+
+
+def _robot_desc(robot: Robot, p: Pose) -> str:
+    return (
+        f"Drawn at q1 = {p.q[0]:.2f} rad and q2 = {p.q[1]:.2f} m, with l1 = {robot.l1:.2f} m, "
+        f"dc1 = {robot.dc1:.2f} m and l2 = {robot.l2:.2f} m. Joint 1 (revolute) is at the origin; link 1 "
+        f"reaches joint 2 at ({p.joint2[0]:.2f} m, {p.joint2[1]:.2f} m), its centre of mass at dc1 "
+        "along it. The prismatic joint slides link 2 at right angles to link 1; q2 is the distance "
+        f"from joint 2 to link 2's centre of mass at ({p.com2[0]:.2f} m, {p.com2[1]:.2f} m), and the "
+        f"end-effector lies l2 further, at ({p.ee[0]:.2f} m, {p.ee[1]:.2f} m)."
+    )
+
+
+def figure1(
+    robot: Robot = DEFAULT_ROBOT,
+    q=FIG1_Q,
+    ident: str = "fig1",
+    gravity: bool = True,
+    trajectory: Trajectory | None = None,
+) -> str:
+    """Fig. 1: the RP robot with q1, q2, l1, dc1, l2, the axes and gravity (optionally the motion (1))."""
+    c = Canvas(ident)
+    _draw_base_and_axes(c)
+    notes = []
+    if trajectory is not None:
+        t = np.linspace(0.0, trajectory.T, 41)
+        qs, _ = ex2.joint_trajectory(trajectory, t)
+        trail = [pose(robot, qi).ee for qi in qs]
+        c.polyline(trail, "trail")
+        start, end = pose(robot, qs[0]), pose(robot, qs[-1])
+        _draw_robot(c, end, ghost=True)
+        q = qs[0]
+        notes.append(
+            f" The robot is drawn at the start of trajectory (1) (q1 = {start.q[0]:.2f} rad), the faint "
+            f"one at its end (q1 = {end.q[0]:.2f} rad), with a = {trajectory.a:g} rad, "
+            f"b = {trajectory.b:g} rad, k = {trajectory.k:g} m; the dotted curve is the end-effector's path."
+        )
+    p = pose(robot, q)
+    _draw_robot(c, p)
+    # q1: from the x0 axis to link 1.
+    c.arc((0.0, 0.0), 0.2, 0.0, p.q[0], "angle")
+    mid = 0.5 * p.q[0]
+    c.label(0.2 * np.array([math.cos(mid), math.sin(mid)]), sym("q", "1"), 6, 0, "start")
+    # Dimensions along link 1 (above it) and along link 2 (beside it).
+    c.dimension(p.base, p.joint2, 0.12, sym("l", "1"), side=1.0)
+    c.dimension(p.base, p.com1, 0.055, sym("d", "c1"), side=1.0)
+    c.dimension(p.joint2, p.com2, 0.06, sym("q", "2"), side=1.0)
+    c.dimension(p.com2, p.ee, 0.06, sym("l", "2"), side=1.0)
+    if gravity:
+        _draw_gravity(c, (-0.22, 0.25))
+    else:
+        _draw_gravity_normal(c, (-0.22, 0.2))
+    title = "Fig. 1: the RP robot" + ("" if gravity else " on a horizontal plane")
+    desc = _robot_desc(robot, p) + (
+        " Gravity g0 points down, along minus y0."
+        if gravity
+        else " The plane is horizontal: gravity g0 points into the page, normal to the plane of motion."
+    )
+    return c.svg(title, desc + "".join(notes), "fig-robot")
+
+
+def figure2(robot: Robot = DEFAULT_ROBOT, task: ex4.Task | None = None, ident: str = "fig2") -> str:
+    """Fig. 2: the RP robot touching the compliant wall x = xE at the contact point (xE, yE)."""
+    task = task or ex4.Task()
+    q = ex4.inverse_kinematics(robot, task.xE, task.yE)
+    p = pose(robot, q)
+    c = Canvas(ident)
+    _draw_base_and_axes(c)
+    top, bottom = max(p.joint2[1], 0.2) + 0.1, min(p.ee[1], 0.0) - 0.2
+    wall = [np.array([task.xE, bottom]), np.array([task.xE, top])]
+    c.items.append(
+        f'<rect class="wall" x="{task.xE * SCALE:.1f}" y="{-top * SCALE:.1f}" width="{0.08 * SCALE:.1f}" '
+        f'height="{(top - bottom) * SCALE:.1f}"/>'
+    )
+    c.include(*wall, wall[1] + (0.08, 0.0))
+    c.line(*wall, "wall-face")
+    for yy in np.arange(bottom + 0.04, top, 0.06):
+        c.line((task.xE, yy), (task.xE + 0.05, yy + 0.04), "hatch")
+    _draw_robot(c, p)
+    c.line(p.ee + (-0.17, 0.0), p.ee + (-0.02, 0.0), "force", marker=True)
+    c.label(p.ee + (-0.1, 0.0), sym("F", "d"), 0, -14)
+    c.label(p.ee, "(" + sym("x", "E") + ", " + sym("y", "E") + ")", -14, 22, "end")
+    c.label((task.xE + 0.04, top), "compliant wall", 0, -14)
+    _draw_gravity(c, (-0.18, 0.25))
+    desc = (
+        f"The robot of Fig. 1 touching a vertical compliant wall at x = xE = {task.xE:.2f} m; the "
+        f"end-effector is at the contact point (xE, yE) = ({task.xE:.2f} m, {task.yE:.2f} m), reached "
+        f"with q1 = {p.q[0]:.2f} rad and q2 = {p.q[1]:.2f} m. The desired force Fd = {task.Fd:g} N "
+        "pushes horizontally into the wall. Gravity points down."
+    )
+    return c.svg("Fig. 2: the RP robot in contact with a compliant wall", desc, "fig-wall")
+
+
+def exercise_figure(exercise: int) -> tuple[str, str]:
+    """The SVG and the caption shown with each exercise."""
+    if exercise == 1:
+        return figure1(ident="fig1"), "Figure 1: an RP planar robot with an offset at the base."
+    if exercise == 2:
+        return (
+            figure1(ident="fig1-ex2", trajectory=DEFAULT_TRAJECTORY),
+            "Figure 1 with the motion of trajectory (1): q2 stays at k while q1 sweeps from a to a + 2b.",
+        )
+    if exercise == 3:
+        return figure1(ident="fig1-ex3"), "Figure 1 again: the robot whose optimal velocity is asked for."
+    if exercise == 4:
+        return figure2(), "Figure 2: the RP robot in contact with a compliant wall."
+    if exercise == 5:
+        return (
+            figure1(ident="fig1-ex5", gravity=False, trajectory=DEFAULT_TRAJECTORY),
+            "Figure 1 on a horizontal plane, with the motion of trajectory (1).",
+        )
+    raise ValueError(f"no exercise {exercise}")

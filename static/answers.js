@@ -1,0 +1,53 @@
+// "Check your answer": POST {exercise, quantity, answer} to /api/check and show its feedback inline.
+
+function describeError(status, body) {
+  if (status === 404) return "The answer checker is not available on this server yet.";
+  const detail = body?.detail;
+  if (Array.isArray(detail)) {
+    return detail.map((d) => `${(d.loc || []).slice(1).join(".") || "answer"}: ${d.msg}`).join("\n");
+  }
+  if (typeof detail === "string") return detail;
+  return `The checker answered HTTP ${status}.`;
+}
+
+async function check(form) {
+  const output = form.querySelector("output");
+  const answer = form.elements.answer.value.trim();
+  output.className = "feedback";
+  if (!answer) {
+    output.textContent = "Type an expression first.";
+    return;
+  }
+  output.textContent = "Checking…";
+  try {
+    const response = await fetch("/api/check", {
+      method: "POST",
+      headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({
+        exercise: Number(form.dataset.exercise),
+        quantity: form.dataset.quantity,
+        answer,
+      }),
+    });
+    const body = await response.json().catch(() => null);
+    if (!response.ok) {
+      output.classList.add("error");
+      output.textContent = describeError(response.status, body);
+      return;
+    }
+    output.classList.add(body.correct ? "correct" : "wrong");
+    output.textContent = (body.correct ? "✓ " : "✗ ") + (body.feedback ?? "");
+  } catch {
+    output.classList.add("error");
+    output.textContent = "Could not reach the checker.";
+  }
+}
+
+export function initAnswers() {
+  for (const form of document.querySelectorAll("form.answer")) {
+    form.addEventListener("submit", (event) => {
+      event.preventDefault();
+      check(form);
+    });
+  }
+}
