@@ -161,6 +161,9 @@ def derivation() -> Derivation:
     coefficients, Y = _derive_parametrization(tau, M, g)
     step("a", "Dynamic coefficients (the exam's choice and order)", r"a", coefficients)
     step("Y", "Regressor matrix, extracted from tau", r"Y(q,\dot{q},\ddot{q})", Y)
+    a_bal, Y_bal = _derive_balanced(coefficients, Y)
+    step("a_bal", "Coefficients of the balanced link (dc1 = 0)", r"a_{\mathrm{bal}}", a_bal)
+    step("Y_bal", "Regressor of the balanced link (dc1 = 0)", r"Y_{\mathrm{bal}}", Y_bal)
 
     # Ex. 4 kinematics: from the end-effector position, never typed.
     pee = step("p_ee", "End-effector position", r"p_{ee}", end_effector(q))
@@ -210,19 +213,20 @@ def regressor() -> sp.Matrix:
     return derivation()["Y"]
 
 
-def balanced_parametrization() -> tuple[sp.Matrix, sp.Matrix]:
-    """Exercise 1b with dc1 = 0: a3 becomes a known multiple of a2, so r = 2.
-
-    Returns the two remaining coefficients and the 2x2 regressor that multiplies them.
-    """
-    a = dynamic_coefficients()
-    Y = regressor()
+def _derive_balanced(a: sp.Matrix, Y: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
+    """Ex. 1b with dc1 = 0: a3 becomes a known multiple of a2, so two coefficients remain."""
     a_bal = a.subs(s.dc1, 0)
     ratio = sp.simplify(a_bal[2] / a_bal[1])  # a3 / a2 when the first link is balanced
     if ratio.free_symbols & set(DYNAMIC_PARAMETERS):
         raise RuntimeError("a3 is not a known multiple of a2 when dc1 = 0")
     Y_bal = sp.Matrix.hstack(Y[:, 0], (Y[:, 1] + ratio * Y[:, 2]).applyfunc(sp.factor_terms))
     return sp.Matrix(a_bal[:2]), Y_bal
+
+
+def balanced_parametrization() -> tuple[sp.Matrix, sp.Matrix]:
+    """Ex. 1b with dc1 = 0: the two remaining coefficients and the 2x2 regressor that multiplies them."""
+    d = derivation()
+    return d["a_bal"], d["Y_bal"]
 
 
 def generalized_momentum() -> sp.Matrix:

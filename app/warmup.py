@@ -12,6 +12,8 @@ def warm_up() -> float:
 
     numeric.compiled()
     ex1._balanced_regressor()
+    ex1._regressor_vectors()
+    ex3._optimal_flow_is_uniform()
     for module in (ex2, ex3, ex4, ex5):
         module.derivation()
         module._compiled()

@@ -43,15 +43,24 @@ def balanced_regressor(robot: Robot, q, dq, ddq) -> np.ndarray:
     return np.asarray(_balanced_regressor()(*q, *dq, *ddq, *robot.values()), dtype=float)
 
 
+@cache
+def _regressor_vectors():
+    # Both regressors flattened, compiled for arrays of states (one call for many samples).
+    return (
+        numeric.compile_vector(numeric.ARGS, model.regressor().reshape(6, 1)),
+        numeric.compile_vector(numeric.ARGS, model.balanced_parametrization()[1].reshape(4, 1)),
+    )
+
+
 def stacked_regressor(robot: Robot, samples: int = 40, seed: int = 0, balanced: bool = False) -> np.ndarray:
     """Y evaluated at random states and stacked, (2 samples) x r."""
     rng = np.random.default_rng(seed)
-    regressor = balanced_regressor if balanced else numeric.regressor
-    rows = [
-        regressor(robot, rng.uniform(-3, 3, 2), rng.uniform(-2, 2, 2), rng.uniform(-2, 2, 2))
-        for _ in range(samples)
-    ]
-    return np.vstack(rows)
+    q = rng.uniform(-3, 3, (2, samples))
+    dq, ddq = rng.uniform(-2, 2, (2, samples)), rng.uniform(-2, 2, (2, samples))
+    fn = _regressor_vectors()[1 if balanced else 0]
+    r = 2 if balanced else 3
+    values = fn(*q, *dq, *ddq, *(np.full(samples, v) for v in robot.values()))
+    return values.reshape(samples * 2, r)
 
 
 def regressor_rank(robot: Robot, samples: int = 40, seed: int = 0, balanced: bool = False) -> int:

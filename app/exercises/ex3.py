@@ -142,16 +142,20 @@ def momentum(robot: Robot, q, dq) -> np.ndarray:
     return numeric.inertia(robot, q) @ np.asarray(dq, dtype=float)
 
 
+@cache
+def _optimal_flow_is_uniform() -> bool:
+    """True if dq* depends on q2 only and dq2* = 0, so q2 stays put and q1 turns at a constant rate."""
+    dq_star = derivation()["dq_star"].expr
+    return sp.simplify(dq_star[1]) == 0 and not dq_star.has(s.q1)
+
+
 def motion_under_optimal_velocity(robot: Robot, q0, c: float, t) -> np.ndarray:
-    """Ex. 3: q(t) of the robot commanded dq = dq*(q) from q0, RK4 on the times t (N,), shape (N, 2)."""
+    """Ex. 3: q(t) of the robot commanded dq = dq*(q) from q0, on the times t (N,), shape (N, 2).
+
+    dq* = (c / M11(q2), 0) leaves q2 fixed, so the flow is uniform: q(t) = q0 + t dq*(q0).
+    """
+    if not _optimal_flow_is_uniform():
+        raise RuntimeError("dq* is not uniform along its own flow; integrate it instead")
     t = np.atleast_1d(np.asarray(t, dtype=float))
-    q = np.empty((len(t), 2))
-    q[0] = np.asarray(q0, dtype=float)
-    for i in range(1, len(t)):
-        h = t[i] - t[i - 1]
-        k1 = optimal_velocity(robot, q[i - 1], c)
-        k2 = optimal_velocity(robot, q[i - 1] + 0.5 * h * k1, c)
-        k3 = optimal_velocity(robot, q[i - 1] + 0.5 * h * k2, c)
-        k4 = optimal_velocity(robot, q[i - 1] + h * k3, c)
-        q[i] = q[i - 1] + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return q
+    q0 = np.asarray(q0, dtype=float)
+    return q0 + t[:, None] * optimal_velocity(robot, q0, c)[None, :]

@@ -1,0 +1,70 @@
+"""N headless Viser tabs in one process: `python -m bench.wsload URL N SECONDS [WARMUP]`.
+
+Each tab connects through the app's public port, sends the camera message that makes it a client,
+then only counts the frames and bytes it receives (no decoding, so the load generator stays light).
+Prints one JSON line: per-client frames/s and bytes/s over the measuring window.
+"""
+
+import asyncio
+import json
+import sys
+import time
+
+import msgspec
+import viser
+import websockets
+
+CAMERA = {
+    "type": "ViewerCameraMessage",
+    "wxyz": (1.0, 0.0, 0.0, 0.0),
+    "position": (0.0, -2.0, 0.5),
+    "fov": 0.8,
+    "near": 0.01,
+    "far": 100.0,
+    "image_height": 720,
+    "image_width": 1280,
+    "look_at": (0.0, 0.0, 0.0),
+    "up_direction": (0.0, 0.0, 1.0),
+}
+
+
+async def tab(url: str, start_at: float, stop_at: float, stats: list[int]) -> None:
+    async with websockets.connect(
+        url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None, compression=None, open_timeout=60
+    ) as ws:
+        await ws.send(msgspec.msgpack.encode(CAMERA))
+        while True:
+            remaining = stop_at - time.monotonic()
+            if remaining <= 0:
+                return
+            try:
+                frame = await asyncio.wait_for(ws.recv(), timeout=remaining)
+            except TimeoutError:
+                return
+            if time.monotonic() >= start_at:
+                stats[0] += 1
+                stats[1] += len(frame)
+
+
+async def main(url: str, n: int, seconds: float, warmup: float) -> None:
+    start_at = time.monotonic() + warmup
+    stop_at = start_at + seconds
+    stats = [[0, 0] for _ in range(n)]
+    await asyncio.gather(*(tab(url, start_at, stop_at, s) for s in stats), return_exceptions=True)
+    fps = sorted(s[0] / seconds for s in stats)
+    print(
+        json.dumps(
+            {
+                "clients": n,
+                "fps_median": fps[len(fps) // 2],
+                "fps_min": fps[0],
+                "bytes_per_s_median": sorted(s[1] / seconds for s in stats)[n // 2],
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    url, n, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+    warmup = float(sys.argv[4]) if len(sys.argv) > 4 else 3.0
+    asyncio.run(main(url, n, seconds, warmup))
