@@ -7,9 +7,10 @@ import platform
 import time
 from pathlib import Path
 
-from bench import evaluation, simulation, startup
+from bench import api_load, evaluation, lab_cost, lab_scale, simulation, startup
 
-FIGURES = [evaluation, simulation, startup]
+# In the order of the figures 1-6.
+FIGURES = [evaluation, lab_cost, simulation, api_load, startup, lab_scale]
 
 
 def machine() -> dict:
