@@ -2,10 +2,15 @@
 
 from fastapi import FastAPI
 
-from app.api import check, health
+from app.api import check, docs, errors, ex1, ex2, ex3, ex4, ex5, health, robot
 
 
 def install(app: FastAPI) -> None:
-    """Add every API router and the error handlers to the app."""
+    """Add every API router, the offline docs and the 422 error handlers to the app."""
+    errors.install_handlers(app)
     app.include_router(health.router)
+    app.include_router(robot.router)
+    for exercise in (ex1, ex2, ex3, ex4, ex5):
+        app.include_router(exercise.router)
     app.include_router(check.router)
+    docs.install_docs(app)

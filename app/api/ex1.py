@@ -1,0 +1,77 @@
+"""Exercise 1: the symbolic model (GET /api/ex1/model) and its terms at a state (POST /api/ex1/dynamics)."""
+
+from functools import cache
+
+from fastapi import APIRouter
+
+from app import model, printed
+from app.api import schemas
+from app.api.convert import robot_from
+from app.api.errors import blame, finite
+from app.exercises import ex1
+from app.robot import DEFAULT_ROBOT
+from app.steps import latex, text
+
+router = APIRouter(tags=["exercise 1"])
+
+
+def formula(symbol: str, expr) -> schemas.Formula:
+    """A sympy result as LaTeX and as checker text."""
+    return schemas.Formula(symbol=symbol, latex=latex(expr), text=text(expr))
+
+
+def step_formula(key: str) -> schemas.Formula:
+    """One step of the Lagrangian derivation as a Formula."""
+    st = model.derivation().steps[key]
+    return formula(st.symbol, st.expr)
+
+
+@cache
+def symbolic_model() -> schemas.ModelOut:
+    """Built once: every step, the named results, minimality and the printed solution's errors."""
+    a_bal, Y_bal = model.balanced_parametrization()
+    minimality = ex1.minimality(DEFAULT_ROBOT)
+    return schemas.ModelOut(
+        steps=[schemas.StepOut(**st.as_dict()) for st in model.derivation().steps.values()],
+        **{key: step_formula(key) for key in ("M", "c", "g", "C1", "C2", "Y", "a")},
+        coefficients=step_formula("a"),
+        r=minimality["r"],
+        minimality=schemas.MinimalityOut(
+            **minimality,
+            balanced_a=formula(r"a_{\mathrm{bal}}", a_bal),
+            balanced_Y=formula(r"Y_{\mathrm{bal}}", Y_bal),
+        ),
+        differences=[
+            schemas.DifferenceOut(
+                exercise=d.exercise,
+                quantity=d.quantity,
+                printed=formula(d.quantity, d.printed),
+                derived=formula(d.quantity, d.derived),
+                explanation=d.explanation,
+            )
+            for d in printed.differences()
+        ],
+        remarks=[schemas.RemarkOut(exercise=r.exercise, key=r.key, text=r.text) for r in printed.REMARKS],
+    )
+
+
+@router.get("/api/ex1/model", response_model=schemas.ModelOut, summary="Symbolic dynamic model, step by step")
+def ex1_model() -> schemas.ModelOut:
+    """Ex. 1: M, c, g, C1, C2, Y, a derived from the Lagrangian; is r = 3 minimal; printed-solution errors."""
+    return symbolic_model()
+
+
+@router.post("/api/ex1/dynamics", response_model=schemas.DynamicsOut, summary="M, c, g, tau, Y, a at a state")
+def ex1_dynamics(body: schemas.DynamicsIn) -> schemas.DynamicsOut:
+    """Ex. 1: M(q), c(q, dq), g(q), tau = M ddq + c + g = Y a at the state."""
+    robot = robot_from(body.robot)
+    with blame():
+        d = ex1.dynamics(robot, body.q, body.dq, body.ddq)
+    return schemas.DynamicsOut(
+        M=finite("M", d.M),
+        c=finite("c", d.c),
+        g=finite("g", d.g),
+        tau=finite("tau", d.tau),
+        Y=finite("Y", d.Y),
+        coefficients=finite("coefficients", d.coefficients),
+    )

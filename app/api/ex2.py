@@ -1,0 +1,27 @@
+"""Exercise 2: POST /api/ex2/momentum-integral."""
+
+from fastapi import APIRouter
+
+from app.api import schemas
+from app.api.convert import robot_from, trajectory_from
+from app.api.errors import blame, finite
+from app.exercises import ex2
+
+router = APIRouter(tags=["exercise 2"])
+
+
+@router.post(
+    "/api/ex2/momentum-integral",
+    response_model=schemas.MomentumIntegralOut,
+    summary="Integral h of the generalized momentum",
+)
+def ex2_momentum_integral(body: schemas.MomentumIntegralIn) -> schemas.MomentumIntegralOut:
+    """Ex. 2: h = integral of the generalized momentum over [0, T], closed form and by quadrature."""
+    robot, traj = robot_from(body.robot), trajectory_from(body.trajectory)
+    with blame():
+        h, h_quadrature = ex2.momentum_integral(robot, traj), ex2.momentum_quadrature(robot, traj)
+    return schemas.MomentumIntegralOut(
+        h=finite("h", h),
+        h_quadrature=finite("h_quadrature", h_quadrature),
+        independent_of=ex2.independent_of(),
+    )

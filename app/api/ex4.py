@@ -1,0 +1,60 @@
+"""Exercise 4: POST /api/ex4/control-torque (law (6) at a state) and /api/ex4/simulate (the closed loop)."""
+
+from fastapi import APIRouter
+
+from app.api import schemas
+from app.api.convert import gains_from, robot_from, task_from, wall_from
+from app.api.errors import blame, finite
+from app.exercises import ex4
+
+router = APIRouter(tags=["exercise 4"])
+
+
+@router.post(
+    "/api/ex4/control-torque", response_model=schemas.ControlTorqueOut, summary="Control law (6) at a state"
+)
+def ex4_control_torque(body: schemas.ControlTorqueIn) -> schemas.ControlTorqueOut:
+    """Ex. 4: tau = M J^-1 (a - Jdot dq) + c + g - J^T F, with a from the target dynamics (2)-(3)."""
+    robot, gains, task = robot_from(body.robot), gains_from(body.gains), task_from(body)
+    with blame("q"):
+        ex4.check_regular(robot, body.q)
+    with blame():
+        tau, a = ex4.control_torque(robot, gains, task, body.q, body.dq, body.F)
+        state = ex4.end_effector_state(robot, body.q, body.dq)
+    return schemas.ControlTorqueOut(
+        tau=finite("tau", tau),
+        acceleration_command=finite("acceleration_command", a),
+        end_effector=finite("end_effector", state),
+    )
+
+
+@router.post("/api/ex4/simulate", response_model=schemas.SimulateOut, summary="Closed loop against the wall")
+def ex4_simulate(body: schemas.SimulateIn) -> schemas.SimulateOut:
+    """Ex. 4: the plant (5) under law (6) against the wall, RK4 with step dt; the controller may use `belief`."""
+    plant, gains, task, wall = (
+        robot_from(body.robot),
+        gains_from(body.gains),
+        task_from(body),
+        wall_from(body.wall),
+    )
+    belief = robot_from(body.belief, "belief") if body.belief is not None else None
+    with blame("q0"):
+        ex4.check_regular(belief or plant, body.q0)
+    with blame():
+        sim = ex4.simulate(plant, gains, task, wall, body.q0, body.dq0, body.duration, body.dt, belief=belief)
+        eq = ex4.equilibrium(gains, task, wall)
+    return schemas.SimulateOut(
+        t=finite("t", sim.t),
+        q=finite("q", sim.q),
+        dq=finite("dq", sim.dq),
+        x=finite("x", sim.x),
+        y=finite("y", sim.y),
+        contact_force=finite("contact_force", sim.contact_force),
+        tau=finite("tau", sim.tau),
+        equilibrium=schemas.EquilibriumOut(
+            x=finite("x", eq.x),
+            y=finite("y", eq.y),
+            impedance_force=finite("impedance_force", eq.impedance_force),
+            wall_force=finite("wall_force", eq.wall_force),
+        ),
+    )

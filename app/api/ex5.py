@@ -1,0 +1,42 @@
+"""Exercise 5: POST /api/ex5/inverse-dynamics and /api/ex5/min-time (horizontal plane, g0 = 0)."""
+
+from fastapi import APIRouter
+
+from app.api import schemas
+from app.api.convert import robot_from, trajectory_from
+from app.api.errors import blame, finite
+from app.exercises import ex5
+
+router = APIRouter(tags=["exercise 5"])
+
+
+@router.post(
+    "/api/ex5/inverse-dynamics",
+    response_model=schemas.InverseDynamicsOut,
+    summary="Inverse dynamics along trajectory (1)",
+)
+def ex5_inverse_dynamics(body: schemas.InverseDynamicsIn) -> schemas.InverseDynamicsOut:
+    """Ex. 5: tau(t) along trajectory (1) on a horizontal plane, at `samples` equally spaced times."""
+    robot, traj = robot_from(body.robot), trajectory_from(body.trajectory)
+    with blame():
+        t, tau = ex5.inverse_dynamics(robot, traj, body.samples)
+        peak = ex5.tau1_peak(robot, traj)
+    return schemas.InverseDynamicsOut(
+        t=finite("t", t),
+        tau1=finite("tau1", tau[:, 0]),
+        tau2=finite("tau2", tau[:, 1]),
+        tau1_peak=finite("tau1_peak", peak),
+    )
+
+
+@router.post("/api/ex5/min-time", response_model=schemas.MinTimeOut, summary="Minimum motion time T*")
+def ex5_min_time(body: schemas.MinTimeIn) -> schemas.MinTimeOut:
+    """Ex. 5: the least T with |tau1(t)| <= tau_max1, and tau2 where tau1 saturates."""
+    robot, shape = robot_from(body.robot), body.trajectory
+    with blame():
+        result = ex5.min_motion_time(robot, shape.a, shape.b, shape.k, body.tau_max1)
+    return schemas.MinTimeOut(
+        T_star=finite("T_star", result.T_star),
+        saturation_times=finite("saturation_times", result.saturation_times),
+        tau2_at_saturation=finite("tau2_at_saturation", result.tau2_at_saturation),
+    )
