@@ -1,5 +1,112 @@
-"""POST /api/check and GET /api/check/quantities (filled in by the answer-checker issue)."""
+"""POST /api/check and GET /api/check/quantities: a thin adapter over app.check (issue 6)."""
 
-from fastapi import APIRouter
+from typing import Any
+
+from fastapi import APIRouter, HTTPException
+from pydantic import BaseModel, Field
+
+from app import check as checker
 
 router = APIRouter(tags=["check"])
+
+
+class CheckRequest(BaseModel):
+    """One answer to judge."""
+
+    exercise: int = Field(ge=1, le=5, description="exercise number of the exam, 1..5")
+    quantity: str = Field(max_length=40, description="a name listed by GET /api/check/quantities")
+    answer: str = Field(
+        description=f"the expression in the checker's ASCII syntax (at most {checker.MAX_LENGTH} characters)"
+    )
+
+    model_config = {
+        "json_schema_extra": {
+            "examples": [
+                {"exercise": 1, "quantity": "M11", "answer": "I1 + I2 + m1*dc1^2 + m2*(l1^2 + q2^2)"}
+            ]
+        }
+    }
+
+
+class CheckResponse(BaseModel):
+    """The verdict: whether the answer is right, why, and which test decided."""
+
+    exercise: int
+    quantity: str
+    correct: bool
+    feedback: str = Field(description="a sentence for the student")
+    decided_by: str = Field(
+        description="which test decided: 'symbolic' (the difference simplified to 0, or to a nonzero number), "
+        "'numeric' (random points of the domain), 'timeout' or 'error' (not judged: counted as not equivalent)"
+    )
+    answer_read_as: str = Field(description="the answer as the parser read it, in the same syntax")
+    mistakes: list[str] = Field(
+        description="kinds of mistake: sign, factor, missing_term, extra_term, term_coefficient, units, "
+        "printed_solution, other_quantity, rounding, zero, not_zero, undefined, wrong"
+    )
+    checks: dict[str, Any] = Field(description="what each test found (numeric points, symbolic stage)")
+    units: dict[str, str | None] | None = None
+    factor: str | None = None
+    term_depends_on: list[str] | None = None
+    difference_depends_on: list[str] | None = None
+
+
+class QuantityInfo(BaseModel):
+    """One checkable quantity."""
+
+    name: str
+    symbol: str = Field(description="LaTeX")
+    meaning: str
+    unit: str | None = Field(description="SI units (None for a quantity that is identically 0)")
+    symbols: list[str] = Field(description="the symbols the expected answer uses")
+    shorthand: list[str] = Field(description="shorthand names that may stand in (s1 = sin q1, c1 = cos q1)")
+    example: str = Field(description="an answer in the accepted syntax (the derived expression)")
+
+
+class ExerciseQuantities(BaseModel):
+    exercise: int
+    quantities: list[QuantityInfo]
+
+
+class QuantitiesResponse(BaseModel):
+    syntax: dict[str, Any]
+    exercises: list[ExerciseQuantities]
+
+
+def _unprocessable(field: str, rule: str, msg: str, **ctx: Any) -> HTTPException:
+    """A 422 in FastAPI's usual detail-list form, naming the field and the rule."""
+    return HTTPException(
+        status_code=422,
+        detail=[{"loc": ["body", field], "msg": msg, "type": f"check.{rule}", "ctx": {"rule": rule, **ctx}}],
+    )
+
+
+@router.get("/api/check/quantities", response_model=QuantitiesResponse)
+def check_quantities() -> dict:
+    """Per exercise, the checkable quantities, and the accepted answer syntax."""
+    checker.warm_in_background()  # the page asks for this first: start a judging process now
+    return {"syntax": checker.syntax(), "exercises": checker.catalogue()}
+
+
+@router.post(
+    "/api/check",
+    response_model=CheckResponse,
+    response_model_exclude_none=True,
+    responses={
+        422: {"description": "unknown quantity, or an answer that breaks the syntax (column, rule)"},
+        503: {"description": "every judging process is busy; retry after a second"},
+    },
+)
+def check_answer(body: CheckRequest) -> dict:
+    """Judge a typed answer against the solver's expression, with feedback that names the mistake."""
+    try:
+        return checker.check(body.exercise, body.quantity, body.answer)
+    except checker.UnknownQuantity as exc:
+        raise _unprocessable("quantity", "unknown_quantity", str(exc), allowed=exc.names) from None
+    except checker.AnswerSyntaxError as exc:
+        extra = {"allowed": exc.allowed} if exc.allowed else {}
+        raise _unprocessable(
+            "answer", exc.rule, f"column {exc.column}: {exc.message}", column=exc.column, **extra
+        ) from None
+    except checker.CheckerBusy as exc:
+        raise HTTPException(status_code=503, detail=str(exc), headers={"Retry-After": "1"}) from None

@@ -1,0 +1,136 @@
+"""Answer checking (issue 6): parse a student's formula safely, judge it against the solver's, teach.
+
+- parser.py: the whitelist grammar (never eval/exec/sympify/parse_expr of user text);
+- sampling.py: random points of the valid domain and a tree-walking numeric evaluator;
+- judge.py: numeric and symbolic equivalence, and which test decided;
+- feedback.py: the kind of mistake (sign, factor, missing/extra term, units, printed form);
+- dimensions.py: SI units of the exam's symbols;
+- pool.py: worker processes that enforce the time budget.
+"""
+
+from functools import cache
+
+from app.check.dimensions import unit_of
+from app.check.feedback import Context
+from app.check.parser import FUNCTIONS, MAX_DEPTH, MAX_LENGTH, MAX_NODES, SHORTHAND, AnswerSyntaxError, parse
+from app.check.pool import BUDGET, CheckerBusy, pool, warm_in_background
+from app.steps import text
+
+__all__ = [
+    "AnswerSyntaxError",
+    "CheckerBusy",
+    "UnknownQuantity",
+    "catalogue",
+    "check",
+    "parse",
+    "syntax",
+    "warm_in_background",
+]
+
+
+class UnknownQuantity(ValueError):
+    """The quantity is not one of the exercise's checkable quantities."""
+
+    def __init__(self, exercise: int, quantity: str, names: list[str]):
+        self.exercise, self.quantity, self.names = exercise, quantity, names
+        super().__init__(
+            f"{quantity!r} is not a checkable quantity of exercise {exercise}; it has: {', '.join(names)}"
+        )
+
+
+def _quantities() -> dict:
+    from app.quantities import quantities
+
+    return quantities()
+
+
+def names_of(exercise: int) -> list[str]:
+    """The checkable quantities of one exercise, in the exam's order."""
+    return [name for name, q in _quantities().items() if q.exercise == exercise]
+
+
+@cache
+def context(name: str) -> Context:
+    """What the feedback on quantity `name` may refer to (its units, printed form, neighbours)."""
+    from app.printed import differences, printed_forms
+
+    qs = _quantities()
+    q = qs[name]
+    corrected = {d.quantity: d for d in differences()}
+    others = {n: (o.meaning, o.expr) for n, o in qs.items() if o.exercise == q.exercise and n != name}
+    return Context(
+        name=name,
+        meaning=q.meaning,
+        unit=unit_of(q.expr) if q.expr != 0 else None,
+        printed=printed_forms()[name] if name in corrected else None,
+        explanation=corrected[name].explanation if name in corrected else None,
+        others=others,
+    )
+
+
+def check(exercise: int, quantity: str, answer: str) -> dict:
+    """Judge one answer: {"correct", "feedback", "decided_by", "checks", "mistakes", ...}.
+
+    Raises UnknownQuantity, AnswerSyntaxError (both for a 422) or CheckerBusy (503).
+    """
+    names = names_of(exercise)
+    if quantity not in names:
+        raise UnknownQuantity(exercise, quantity, names)
+    expr = parse(answer)
+    expected = _quantities()[quantity].expr
+    final, partial, status = pool().run((expr, expected, context(quantity)), BUDGET)
+    verdict = final or partial
+    if verdict is None:
+        verdict = {
+            "correct": False,
+            "decided_by": "timeout" if status == "stopped" else "error",
+            "feedback": (
+                f"Not judged equivalent: your answer could not be evaluated within {BUDGET:g} s. "
+                "Simplify it and try again."
+                if status == "stopped"
+                else "Not judged equivalent: your answer could not be evaluated on the domain."
+            ),
+            "checks": {},
+            "mistakes": [],
+        }
+    elif final is None:
+        verdict["checks"]["symbolic"] = {"result": "stopped", "after_s": BUDGET}
+    return {"exercise": exercise, "quantity": quantity, "answer_read_as": text(expr), **verdict}
+
+
+def syntax() -> dict:
+    """The accepted syntax, for the page and for error messages."""
+    from app.check.parser import NAMES
+
+    return {
+        "symbols": list(NAMES),
+        "shorthand": {name: text(expr) for name, expr in SHORTHAND.items()},
+        "functions": list(FUNCTIONS),
+        "operators": ["+", "-", "*", "/", "^", "**", "(", ")"],
+        "numbers": "decimal numbers such as 2, 0.5, .25 (read exactly: 0.5 is 1/2)",
+        "notes": [
+            "multiplication must be written: 2*q2, not 2q2 or 2 q2",
+            "^ and ** are the same power, right-associative: a^b^c = a^(b^c); -q1^2 = -(q1^2)",
+            "s1 and c1 stand for sin(q1) and cos(q1)",
+        ],
+        "limits": {"length": MAX_LENGTH, "depth": MAX_DEPTH, "nodes": MAX_NODES},
+    }
+
+
+def catalogue() -> list[dict]:
+    """Per exercise, each checkable quantity with its meaning, symbol, units, symbols and an example."""
+    by_exercise: dict[int, list[dict]] = {}
+    for name, q in _quantities().items():
+        uses = q.symbols
+        by_exercise.setdefault(q.exercise, []).append(
+            {
+                "name": name,
+                "symbol": q.symbol,
+                "meaning": q.meaning,
+                "unit": unit_of(q.expr) if q.expr != 0 else None,
+                "symbols": uses,
+                "shorthand": [n for n in SHORTHAND if "q1" in uses],
+                "example": text(q.expr),
+            }
+        )
+    return [{"exercise": n, "quantities": items} for n, items in sorted(by_exercise.items())]

@@ -1,0 +1,117 @@
+"""Physical dimensions of the exam's symbols, to tell a student their answer has the wrong units.
+
+A dimension is a tuple of exponents of (kg, m, s). Angles (q1, a, b) are dimensionless;
+q2 and k are lengths because joint 2 is prismatic.
+"""
+
+from fractions import Fraction
+
+import sympy as sp
+
+from app import symbols as s
+
+Dimension = tuple[Fraction, Fraction, Fraction]
+
+
+def _dim(kg: int = 0, m: int = 0, sec: int = 0) -> Dimension:
+    return (Fraction(kg), Fraction(m), Fraction(sec))
+
+
+NONE = _dim()
+DIMENSIONS: dict[sp.Symbol, Dimension] = {
+    s.q1: NONE,
+    s.q2: _dim(m=1),
+    s.dq1: _dim(sec=-1),
+    s.dq2: _dim(m=1, sec=-1),
+    s.ddq1: _dim(sec=-2),
+    s.ddq2: _dim(m=1, sec=-2),
+    s.l1: _dim(m=1),
+    s.l2: _dim(m=1),
+    s.dc1: _dim(m=1),
+    s.m1: _dim(kg=1),
+    s.m2: _dim(kg=1),
+    s.I1: _dim(kg=1, m=2),
+    s.I2: _dim(kg=1, m=2),
+    s.g0: _dim(m=1, sec=-2),
+    s.a: NONE,
+    s.b: NONE,
+    s.k: _dim(m=1),
+    s.T: _dim(sec=1),
+    s.t: _dim(sec=1),
+    s.c: _dim(kg=1, m=2, sec=-1),  # the constrained momentum of the revolute joint 1
+    s.Md: _dim(kg=1),
+    s.Dd: _dim(kg=1, sec=-1),
+    s.Kd: _dim(kg=1, sec=-2),
+    s.KD: _dim(sec=-1),
+    s.KP: _dim(sec=-2),
+    s.Fd: _dim(kg=1, m=1, sec=-2),
+    s.xE: _dim(m=1),
+    s.yE: _dim(m=1),
+    s.tau_max1: _dim(kg=1, m=2, sec=-2),
+}
+
+
+class Inconsistent(ValueError):
+    """The expression adds unlike quantities or applies sin/cos/exp to a dimensioned one."""
+
+
+def dimension(expr: sp.Basic) -> Dimension:
+    """The dimension of an expression; raises Inconsistent if it has none."""
+    if expr.is_Symbol:
+        return DIMENSIONS[expr]
+    if not expr.free_symbols:
+        return NONE
+    if expr.is_Add:
+        dims = {dimension(arg) for arg in expr.args}
+        if len(dims) > 1:
+            raise Inconsistent("it adds terms with different units: " + " and ".join(sorted(map(unit, dims))))
+        return dims.pop()
+    if expr.is_Mul:
+        total = [Fraction(0)] * 3
+        for arg in expr.args:
+            total = [x + y for x, y in zip(total, dimension(arg), strict=True)]
+        return tuple(total)  # type: ignore[return-value]
+    if expr.is_Pow:
+        base, exponent = expr.args
+        if exponent.is_Rational:
+            return tuple(x * Fraction(int(exponent.p), int(exponent.q)) for x in dimension(base))  # type: ignore[return-value]
+        if dimension(base) != NONE or dimension(exponent) != NONE:
+            raise Inconsistent("a power with a symbolic exponent needs a dimensionless base and exponent")
+        return NONE
+    if expr.func is sp.Abs:
+        return dimension(expr.args[0])
+    inner = dimension(expr.args[0])
+    if inner != NONE:
+        raise Inconsistent(
+            f"{expr.func.__name__} is applied to a quantity in {unit(inner)}, not to a pure number"
+        )
+    return NONE
+
+
+def unit(dim: Dimension) -> str:
+    """SI units of a dimension, e.g. 'kg m^2/s^2' (or '1' for a pure number)."""
+    up, down = [], []
+    for name, power in zip(("kg", "m", "s"), dim, strict=True):
+        target = up if power > 0 else down
+        if power:
+            p = abs(power)
+            target.append(name if p == 1 else f"{name}^{p}")
+    text = " ".join(up) or "1"
+    return text + ("/" + " ".join(down) if down else "")
+
+
+def unit_of(expr: sp.Basic) -> str | None:
+    """The SI units of an expression, or None if its dimension is inconsistent."""
+    try:
+        return unit(dimension(expr))
+    except Inconsistent:
+        return None
+
+
+def dimension_problem(expr: sp.Basic) -> str | None:
+    """Why an expression has no consistent dimension, or None if it has one."""
+    try:
+        dimension(expr)
+    except Inconsistent as exc:
+        return str(exc)
+    return None
