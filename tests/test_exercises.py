@@ -275,3 +275,22 @@ def test_torque_does_not_depend_on_a():
 def test_samples_are_bounded():
     with pytest.raises(NoSolutionError):
         ex5.inverse_dynamics(Robot(), Trajectory(), 10**9)
+
+
+@pytest.mark.parametrize(
+    "robot,gains",
+    [
+        (Robot(), ex4.Gains(Md=5e-324)),  # found by schemathesis: overflow in the closed form
+        (Robot(I1=0.0, I2=5e-324, dc1=0.0), ex4.Gains()),  # found by schemathesis: math domain error
+    ],
+)
+def test_extreme_settings_are_a_clear_error_not_a_crash(robot, gains):
+    for belief in (None, robot.replace(m2=robot.m2 * 1.1)):
+        try:
+            sim = ex4.simulate(
+                robot, gains, ex4.Task(), ex4.Wall(), (0.0, 0.2), (0.0, 0.0), 0.2, belief=belief
+            )
+        except NoSolutionError as e:
+            assert str(e)
+        else:
+            assert np.all(np.isfinite(sim.tau)) and np.all(np.isfinite(sim.q))

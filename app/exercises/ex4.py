@@ -10,7 +10,7 @@ import sympy as sp
 from app import numeric
 from app import symbols as s
 from app.cache import disk_cached
-from app.errors import NoSolutionError
+from app.errors import NoSolutionError, ParameterError
 from app.model import derivation as model_derivation
 from app.robot import Robot, check_number
 from app.steps import Step
@@ -395,6 +395,16 @@ def simulate(
     belief: Robot | None = None,
 ) -> Simulation:
     """Ex. 4: the closed loop against the wall; closed form when the controller's model is exact, else RK4."""
-    if belief is None or belief == plant:
-        return simulate_exact(plant, gains, task, wall, q0, dq0, duration, dt)
-    return simulate_rk4(plant, gains, task, wall, q0, dq0, duration, dt, belief)
+    try:
+        with np.errstate(all="ignore"):
+            if belief is None or belief == plant:
+                sim = simulate_exact(plant, gains, task, wall, q0, dq0, duration, dt)
+            else:
+                sim = simulate_rk4(plant, gains, task, wall, q0, dq0, duration, dt, belief)
+    except (NoSolutionError, ParameterError):
+        raise
+    except (ArithmeticError, ValueError) as e:  # overflow or a math domain error in extreme settings
+        raise NoSolutionError(f"The closed loop cannot be computed for these values ({e}).") from e
+    if not all(np.all(np.isfinite(a)) for a in (sim.q, sim.dq, sim.tau, sim.contact_force)):
+        raise NoSolutionError("The closed loop leaves the range of floating-point numbers for these values.")
+    return sim
