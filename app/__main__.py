@@ -2,6 +2,7 @@
 
 import argparse
 import sys
+import threading
 
 from app.settings import Settings
 
@@ -45,6 +46,12 @@ def serve(args: argparse.Namespace) -> int:
         host=args.host, port=args.port, lab=not args.no_lab, cors_origins=tuple(args.cors_origin)
     )
     print(f"rplab: open http://{args.host}:{args.port}/ in a browser", flush=True)
+    # Start an answer-checking worker soon after start-up, so the first check is not a cold start.
+    from app.check.pool import warm_in_background
+
+    timer = threading.Timer(1.0, warm_in_background)
+    timer.daemon = True
+    timer.start()
     uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="warning")
     return 0
 
