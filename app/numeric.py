@@ -57,6 +57,18 @@ def compiled() -> CompiledModel:
     return CompiledModel(**{name: compile_expr(ARGS, d[name]) for name in CompiledModel.__annotations__})
 
 
+@cache
+def _inertia_vector() -> Callable:
+    return compile_vector(ARGS, derivation()["M"].reshape(4, 1))
+
+
+def inertia_along(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """M(q) at many joint positions q (N, 2) in one call, shape (N, 2, 2)."""
+    q = np.asarray(q, dtype=float)
+    zeros = np.zeros(len(q))
+    return _inertia_vector()(q[:, 0], q[:, 1], zeros, zeros, zeros, zeros, *robot.values()).reshape(-1, 2, 2)
+
+
 def _args(robot: Robot, q, dq=(0.0, 0.0), ddq=(0.0, 0.0)) -> tuple[float, ...]:
     return (q[0], q[1], dq[0], dq[1], ddq[0], ddq[1], *robot.values())
 

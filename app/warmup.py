@@ -11,6 +11,7 @@ def warm_up() -> float:
     from app.quantities import quantities
 
     numeric.compiled()
+    numeric._inertia_vector()
     ex1._balanced_regressor()
     ex1._regressor_vectors()
     ex3._optimal_flow_is_uniform()

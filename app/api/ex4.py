@@ -5,6 +5,7 @@ from fastapi import APIRouter
 from app.api import schemas
 from app.api.convert import gains_from, robot_from, task_from, wall_from
 from app.api.errors import blame, finite
+from app.api.fastjson import FastJSONResponse, checked
 from app.exercises import ex4
 
 router = APIRouter(tags=["exercise 4"])
@@ -29,7 +30,7 @@ def ex4_control_torque(body: schemas.ControlTorqueIn) -> schemas.ControlTorqueOu
 
 
 @router.post("/api/ex4/simulate", response_model=schemas.SimulateOut, summary="Closed loop against the wall")
-def ex4_simulate(body: schemas.SimulateIn) -> schemas.SimulateOut:
+def ex4_simulate(body: schemas.SimulateIn) -> FastJSONResponse:
     """Ex. 4: the plant (5) under law (6) against the wall, RK4 with step dt; the controller may use `belief`."""
     plant, gains, task, wall = (
         robot_from(body.robot),
@@ -43,18 +44,20 @@ def ex4_simulate(body: schemas.SimulateIn) -> schemas.SimulateOut:
     with blame():
         sim = ex4.simulate(plant, gains, task, wall, body.q0, body.dq0, body.duration, body.dt, belief=belief)
         eq = ex4.equilibrium(gains, task, wall)
-    return schemas.SimulateOut(
-        t=finite("t", sim.t),
-        q=finite("q", sim.q),
-        dq=finite("dq", sim.dq),
-        x=finite("x", sim.x),
-        y=finite("y", sim.y),
-        contact_force=finite("contact_force", sim.contact_force),
-        tau=finite("tau", sim.tau),
-        equilibrium=schemas.EquilibriumOut(
-            x=finite("x", eq.x),
-            y=finite("y", eq.y),
-            impedance_force=finite("impedance_force", eq.impedance_force),
-            wall_force=finite("wall_force", eq.wall_force),
-        ),
+    return FastJSONResponse(
+        {
+            "t": checked("t", sim.t),
+            "q": checked("q", sim.q),
+            "dq": checked("dq", sim.dq),
+            "x": checked("x", sim.x),
+            "y": checked("y", sim.y),
+            "contact_force": checked("contact_force", sim.contact_force),
+            "tau": checked("tau", sim.tau),
+            "equilibrium": {
+                "x": finite("x", eq.x),
+                "y": finite("y", eq.y),
+                "impedance_force": finite("impedance_force", eq.impedance_force),
+                "wall_force": finite("wall_force", eq.wall_force),
+            },
+        }
     )

@@ -5,6 +5,7 @@ from fastapi import APIRouter
 from app.api import schemas
 from app.api.convert import robot_from, trajectory_from
 from app.api.errors import blame, finite
+from app.api.fastjson import FastJSONResponse, checked
 from app.exercises import ex5
 
 router = APIRouter(tags=["exercise 5"])
@@ -15,17 +16,19 @@ router = APIRouter(tags=["exercise 5"])
     response_model=schemas.InverseDynamicsOut,
     summary="Inverse dynamics along trajectory (1)",
 )
-def ex5_inverse_dynamics(body: schemas.InverseDynamicsIn) -> schemas.InverseDynamicsOut:
+def ex5_inverse_dynamics(body: schemas.InverseDynamicsIn) -> FastJSONResponse:
     """Ex. 5: tau(t) along trajectory (1) on a horizontal plane, at `samples` equally spaced times."""
     robot, traj = robot_from(body.robot), trajectory_from(body.trajectory)
     with blame():
         t, tau = ex5.inverse_dynamics(robot, traj, body.samples)
         peak = ex5.tau1_peak(robot, traj)
-    return schemas.InverseDynamicsOut(
-        t=finite("t", t),
-        tau1=finite("tau1", tau[:, 0]),
-        tau2=finite("tau2", tau[:, 1]),
-        tau1_peak=finite("tau1_peak", peak),
+    return FastJSONResponse(
+        {
+            "t": checked("t", t),
+            "tau1": checked("tau1", tau[:, 0]),
+            "tau2": checked("tau2", tau[:, 1]),
+            "tau1_peak": finite("tau1_peak", peak),
+        }
     )
 
 

@@ -98,10 +98,15 @@ def running_integral(robot: Robot, traj: Trajectory, t) -> np.ndarray:
     return _compiled()[2](_times(t), *traj.values(), *robot.values())
 
 
+@cache
+def _gauss_legendre(nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.polynomial.legendre.leggauss(nodes)
+
+
 def momentum_quadrature(robot: Robot, traj: Trajectory, nodes: int = 32) -> np.ndarray:
     """h by Gauss-Legendre quadrature of p = M(q(t)) dq(t), evaluated numerically point by point."""
-    x, w = np.polynomial.legendre.leggauss(nodes)
+    x, w = _gauss_legendre(nodes)
     t = 0.5 * traj.T * (x + 1.0)
     q, dq = joint_trajectory(traj, t)
-    p = np.array([numeric.inertia(robot, qi) @ dqi for qi, dqi in zip(q, dq, strict=True)])
+    p = np.einsum("nij,nj->ni", numeric.inertia_along(robot, q), dq)
     return 0.5 * traj.T * (w @ p)
