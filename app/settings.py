@@ -2,13 +2,22 @@
 
 from dataclasses import dataclass, field
 
+MAX_CONNECTIONS = 200  # lab and classroom websockets at a time
+FORWARD_RATE = 60.0  # messages/s a connection may send on to a lab (a dragged slider sends ~60)
+
 
 @dataclass(frozen=True)
 class Settings:
-    """How one rplab process serves: addresses, the lab, cross-origin access."""
+    """How one rplab process serves: addresses, the lab, cross-origin access, classroom mode."""
 
     host: str = "127.0.0.1"
     port: int = 8000
     lab: bool = True  # start the Viser lab in the lifespan
     lab_port: int = 0  # internal Viser port(s); 0 = free ephemeral ports
     cors_origins: tuple[str, ...] = field(default_factory=tuple)
+    classroom: bool = False  # a presenter drives a shared session that students follow (app.classroom)
+    # The presenter's secret: kept out of repr() so it never reaches a log by accident.
+    classroom_secret: str = field(default="", repr=False)
+    public_url: str = ""  # base URL students type (the machine address and port); "" = from the request
+    max_connections: int = MAX_CONNECTIONS  # lab and classroom websockets at a time (presenter exempt)
+    message_rate: float = FORWARD_RATE  # incoming messages/s forwarded per connection

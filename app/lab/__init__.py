@@ -10,6 +10,7 @@ import logging
 import threading
 import time
 import warnings
+from collections.abc import Callable
 
 import viser
 
@@ -27,34 +28,53 @@ class Lab:
     """The running lab: Viser servers by name, the sessions of connected tabs, the animation thread."""
 
     def __init__(self, settings: Settings):
+        self.settings = settings
         self._lock = threading.Lock()
         self.sessions: dict[tuple[str, int], Session] = {}
         self._departed: set[tuple[str, int]] = set()
         self.servers: dict[str, viser.ViserServer] = {}
+        self._seeds: dict[str, Callable[[], dict | None]] = {}
         self._stop = threading.Event()
-        for i, (name, exercises) in enumerate(LABS.items()):
-            port = settings.lab_port + i if settings.lab_port else 0
-            # Viser prints a banner on start; keep it out of the server log.
-            with contextlib.redirect_stdout(io.StringIO()):
-                server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
-            server.gui.configure_theme(control_layout="fixed", control_width="large", show_logo=False)
-            self._wire(server, name, exercises)
-            self.servers[name] = server
+        self.classroom = None
+        for name, exercises in LABS.items():
+            self.add_server(name, exercises)
         self._ticker = threading.Thread(target=self._run_ticker, name="rplab-lab-ticker", daemon=True)
         self._ticker.start()
+        if settings.classroom:
+            from app.classroom import Classroom
+
+            self.classroom = Classroom(self, settings)
+
+    def add_server(
+        self, name: str, exercises: tuple[int, ...], seed: Callable[[], dict | None] | None = None
+    ) -> viser.ViserServer:
+        """Start one more lab server; each new tab on it starts from seed() when given (classroom mode)."""
+        port = self.settings.lab_port + len(self.servers) if self.settings.lab_port else 0
+        server = quiet_viser_server(port)
+        server.gui.configure_theme(control_layout="fixed", control_width="large", show_logo=False)
+        if seed is not None:
+            self._seeds[name] = seed
+        self._wire(server, name, exercises)
+        self.servers[name] = server
+        return server
 
     def _wire(self, server: viser.ViserServer, name: str, exercises: tuple[int, ...]) -> None:
         @server.on_client_connect
         def _connected(client: viser.ClientHandle) -> None:
             key = (name, client.client_id)
             session = Session(client, exercises)
+            seed = self._seeds.get(name)
+            session.build(seed() if seed is not None else None)
+            # Registered once built and seeded, so no one reads a half-made tab. Connect and disconnect
+            # callbacks run concurrently on the pool: the tab may be gone already.
             with self._lock:
-                # Connect and disconnect callbacks run concurrently on the pool: a tab may be gone already.
-                if key in self._departed or self._stop.is_set():
+                gone = key in self._departed or self._stop.is_set()
+                if gone:
                     self._departed.discard(key)
-                    return
-                self.sessions[key] = session
-            session.build()
+                else:
+                    self.sessions[key] = session
+            if gone:
+                session.close()
 
         @server.on_client_disconnect
         def _disconnected(client: viser.ClientHandle) -> None:
@@ -74,6 +94,11 @@ class Lab:
         with self._lock:
             return len(self.sessions)
 
+    def sessions_of(self, name: str) -> list[Session]:
+        """The live sessions of lab `name`, oldest first."""
+        with self._lock:
+            return [session for (lab, _), session in self.sessions.items() if lab == name]
+
     def _run_ticker(self) -> None:
         period = 1.0 / TICK_HZ
         last = time.monotonic()
@@ -89,7 +114,9 @@ class Lab:
                     log.exception("lab animation tick failed")
 
     def stop(self) -> None:
-        """Stop the animation thread and every Viser server (idempotent)."""
+        """Stop the classroom, the animation thread and every Viser server (idempotent)."""
+        if self.classroom is not None:
+            self.classroom.stop()
         self._stop.set()
         if self._ticker.is_alive() and self._ticker is not threading.current_thread():
             self._ticker.join(timeout=2.0)
@@ -101,6 +128,12 @@ class Lab:
         for server in self.servers.values():
             with contextlib.redirect_stdout(io.StringIO()):
                 server.stop()
+
+
+def quiet_viser_server(port: int = 0) -> viser.ViserServer:
+    """A Viser server on 127.0.0.1 whose start-up banner stays out of the server log."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        return viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
 
 
 def start_lab(settings: Settings) -> Lab:

@@ -107,6 +107,29 @@ class Player:
             self.t = min(max(float(value), 0.0), self.duration) if math.isfinite(value) else 0.0
             self.on_seek(self.t)
 
+    def state(self) -> dict:
+        """Time, play/pause, speed and loop (classroom mirroring and seeding)."""
+        return {
+            "t": self.t,
+            "playing": self.playing,
+            "speed": self.speed.value,
+            "loop": bool(self.loop.value),
+        }
+
+    def load(self, state: dict) -> None:
+        """Take over another player's state (values of the wrong type are ignored)."""
+        with self.lock:
+            t = state.get("t")
+            if isinstance(t, int | float) and math.isfinite(t):
+                self.t = max(float(t), 0.0)  # the next set_duration() keeps it inside the motion
+            if state.get("speed") in SPEEDS and state["speed"] != self.speed.value:
+                self.speed.value = state["speed"]
+            if isinstance(state.get("loop"), bool) and state["loop"] != self.loop.value:
+                self.loop.value = state["loop"]
+            if isinstance(state.get("playing"), bool) and state["playing"] != self.playing:
+                self.playing = state["playing"]
+                self._show_button()
+
     def set_duration(self, duration: float) -> None:
         """A new animation length (s): keep the time inside it."""
         with self.lock:

@@ -46,13 +46,18 @@ class Session:
         self.player: Player | None = None
         self._folder = None
 
-    def build(self) -> None:
-        """Create this tab's scene and GUI (on connect); a tab that already left is skipped."""
+    def build(self, seed: dict | None = None) -> None:
+        """Create this tab's scene and GUI (on connect), from `seed` (a snapshot) if given.
+
+        Building and seeding happen under one hold of the lock, so a control the browser moves
+        meanwhile is applied after the seed, not overwritten by it. A tab that already left is skipped.
+        """
         with self.lock:
             if self.closed:
                 return
             exercises = self.exercises
-            first = PANELS[exercises[0]]
+            start = seed.get("exercise") if seed and seed.get("exercise") in exercises else exercises[0]
+            first = PANELS[start]
             self.scene = RobotScene(self.client.scene, first.plane, DEFAULT_ROBOT)
             gui = self.client.gui
             gui.add_markdown("**RP robot lab** · Robotics 2, 19 Sep 2024")
@@ -60,7 +65,12 @@ class Session:
                 options = {PANELS[n].title: n for n in exercises}
                 self.chooser = gui.add_dropdown("exercise", tuple(options), initial_value=first.title)
                 self.chooser.on_update(lambda _e: self.switch(options.get(self.chooser.value, exercises[0])))
-            self.switch(exercises[0])
+            if seed:
+                with self.suspended():
+                    self.switch(start)
+                self.restore(seed)
+            else:
+                self.switch(start)
 
     # -- exercise switching and building
     def switch(self, number: int) -> None:
@@ -167,6 +177,47 @@ class Session:
                 return
             if self.player.advance(dt):
                 self.panel.show(self.player.t)
+        finally:
+            self.lock.release()
+
+    # -- snapshots: what classroom mode mirrors and seeds (exercise, control values, player)
+    def snapshot(self) -> dict | None:
+        """The exercise shown, every control's value and the player's state; None before build."""
+        with self.lock:
+            if self.closed or self.panel is None:
+                return None
+            snap: dict = {"exercise": self.panel.number, "values": self.panel.values()}
+            if self.player is not None:
+                snap["player"] = self.player.state()
+            return snap
+
+    def restore(self, snap: dict) -> None:
+        """Show snap's exercise with its control values and player state, then recompute once."""
+        number = snap.get("exercise")
+        with self.lock:
+            if self.closed:
+                return
+            with self.suspended():
+                if number in self.exercises and (self.panel is None or self.panel.number != number):
+                    chooser = getattr(self, "chooser", None)
+                    if chooser is not None:
+                        chooser.value = PANELS[number].title  # its callback switches
+                    self.switch(number)
+                if self.panel is not None and self.panel.number == number:
+                    self.panel.load(snap.get("values") or {})
+                    if self.player is not None and isinstance(snap.get("player"), dict):
+                        self.player.load(snap["player"])
+        self.request_recompute()
+
+    def show_at(self, t: float) -> None:
+        """Pose this tab at animation time t of another clock (classroom followers); never blocks."""
+        if not self.lock.acquire(blocking=False):
+            return
+        try:
+            if self.closed or self.player is None or self.panel is None or self.panel.motion is None:
+                return
+            self.player.t = t
+            self.panel.show(t)
         finally:
             self.lock.release()
 

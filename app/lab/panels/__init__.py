@@ -128,6 +128,17 @@ class Panel:
         for s in self.sliders:
             s.reset()
 
+    def values(self) -> dict[str, float | bool | str]:
+        """Every control's current value by its label (classroom mirroring and seeding)."""
+        return {s.handle.label: s.read() for s in self.sliders}
+
+    def load(self, values: dict) -> None:
+        """Set the controls named in `values` (clamped to their ranges; unknown labels ignored)."""
+        for s in self.sliders:
+            value = values.get(s.handle.label)
+            if isinstance(value, int | float) and not isinstance(value, bool):
+                s.set(value)
+
     # -- the life cycle, overridden per exercise
     def build(self) -> None:
         raise NotImplementedError

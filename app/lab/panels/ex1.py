@@ -86,6 +86,14 @@ class Ex1Panel(Panel):
         super().reset()
         self.balanced.value = False
 
+    def values(self) -> dict[str, float | bool | str]:
+        return {**super().values(), self.balanced.label: bool(self.balanced.value)}
+
+    def load(self, values: dict) -> None:
+        super().load(values)
+        if isinstance(values.get(self.balanced.label), bool):
+            self.balanced.value = values[self.balanced.label]
+
     def compute(self) -> Ex1Result:
         values = {name: s.read() for name, s in self.params.items()}
         balanced = bool(self.balanced.value)

@@ -1,0 +1,177 @@
+"""Classroom mode's pages and sockets, all under /classroom/ on the app's own port.
+
+* ``/classroom/``: the students' page, a follow / explore switch around one frame;
+* ``/classroom/follow/`` (+ socket): the shared session, fed by the hub; nothing a follower sends
+  reaches any Viser server;
+* ``/classroom/explore/`` (+ socket): the student's own lab, seeded with the shared session's values;
+* ``/classroom/presenter/<secret>/`` (+ ``lab/`` and its socket): the presenter's page and lab.
+  A wrong or missing secret gets a bare 403, page or socket alike (uvicorn answers a socket closed
+  before its handshake with 403). uvicorn runs without access logs, so the secret is never logged.
+"""
+
+import contextlib
+from collections.abc import AsyncIterator
+
+from fastapi import APIRouter, FastAPI, Request, WebSocket
+from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
+
+from app.classroom import access
+from app.classroom.pages import presenter_page, room_full_page, students_page
+from app.lab.proxy import (
+    Intake,
+    gate,
+    message_rate,
+    receive_paced,
+    refuse_full,
+    relay,
+    viser_page,
+)
+
+
+@contextlib.asynccontextmanager
+async def _close_hub_at_shutdown(app: FastAPI) -> AsyncIterator[None]:
+    # Runs inside the app's lifespan: the hub lives on this loop, so it must close here, before the
+    # lab stops the room server (which would otherwise wait for the hub's close handshake in vain).
+    yield
+    classroom = _classroom(app)
+    if classroom is not None:
+        await classroom.hub.close()
+
+
+router = APIRouter(include_in_schema=False, lifespan=_close_hub_at_shutdown)
+
+NOT_CLASSROOM = "Classroom mode is off: start the server with `rplab serve --classroom`."
+PRIVATE = {"Cache-Control": "no-store", "Referrer-Policy": "no-referrer"}
+
+
+def _classroom(app):
+    return getattr(getattr(app.state, "lab", None), "classroom", None)
+
+
+def _off() -> Response:
+    return Response(NOT_CLASSROOM, status_code=404, media_type="text/plain")
+
+
+def _forbidden() -> Response:
+    return Response(status_code=403)
+
+
+def _base_url(request: Request) -> str:
+    settings = request.app.state.settings
+    return settings.public_url or str(request.base_url).rstrip("/")
+
+
+# -- students ------------------------------------------------------------------------------------
+
+
+@router.get("/classroom/")
+def students(request: Request) -> Response:
+    """The students' page: follow the presenter, or explore from the presenter's values."""
+    if _classroom(request.app) is None:
+        return _off()
+    g = gate(request.app)
+    if g.count >= g.limit:
+        return HTMLResponse(room_full_page(g.limit), status_code=503)
+    return HTMLResponse(students_page())
+
+
+@router.get("/classroom/follow/")
+def follow_page(request: Request) -> Response:
+    if _classroom(request.app) is None:
+        return _off()
+    return viser_page(request)
+
+
+@router.get("/classroom/explore/")
+def explore_page(request: Request) -> Response:
+    if _classroom(request.app) is None:
+        return _off()
+    return viser_page(request)
+
+
+@router.get("/classroom/status")
+def status(request: Request) -> Response:
+    """How many follow and explore, and the cap (no secret, nothing about the presenter's address)."""
+    classroom = _classroom(request.app)
+    if classroom is None:
+        return _off()
+    g = gate(request.app)
+    return JSONResponse({**classroom.counts(), "connections": g.count, "max_connections": g.limit})
+
+
+@router.websocket("/classroom/follow")
+async def follow_socket(ws: WebSocket) -> None:
+    classroom = _classroom(ws.app)
+    if classroom is None:
+        await ws.close(code=1008)
+        return
+    g = gate(ws.app)
+    if not g.enter():
+        await refuse_full(ws)
+        return
+    try:
+        await classroom.hub.serve(ws, receive_paced, Intake(message_rate(ws.app)))
+    finally:
+        g.leave()
+
+
+@router.websocket("/classroom/explore")
+async def explore_socket(ws: WebSocket) -> None:
+    classroom = _classroom(ws.app)
+    if classroom is None:
+        await ws.close(code=1008)
+        return
+    await relay(ws, classroom.lab.port("explore"))
+
+
+# -- the presenter -------------------------------------------------------------------------------
+
+
+@router.get("/classroom/presenter/{secret}/")
+def presenter(secret: str, request: Request) -> Response:
+    """The presenter's page: the students' URL and its QR code above the presenter's own lab."""
+    classroom = _classroom(request.app)
+    if classroom is None or not access.is_presenter(secret, classroom.secret):
+        return _forbidden()
+    url = access.students_url(_base_url(request))
+    return HTMLResponse(presenter_page(url, access.qr_svg(url)), headers=PRIVATE)
+
+
+@router.get("/classroom/presenter/{secret}/lab/")
+def presenter_lab(secret: str, request: Request) -> Response:
+    classroom = _classroom(request.app)
+    if classroom is None or not access.is_presenter(secret, classroom.secret):
+        return _forbidden()
+    response = viser_page(request)
+    response.headers.update(PRIVATE)
+    return response
+
+
+@router.websocket("/classroom/presenter/{secret}/lab")
+async def presenter_socket(ws: WebSocket, secret: str) -> None:
+    classroom = _classroom(ws.app)
+    if classroom is None or not access.is_presenter(secret, classroom.secret):
+        await ws.close()  # before the handshake: uvicorn answers 403
+        return
+    await relay(ws, classroom.lab.port("present"), gated=False)  # the presenter always gets in
+
+
+@router.get("/classroom/presenter/{secret}")
+def presenter_without_slash(secret: str, request: Request) -> Response:
+    classroom = _classroom(request.app)
+    if classroom is None or not access.is_presenter(secret, classroom.secret):
+        return _forbidden()
+    return RedirectResponse(f"{secret}/", headers=PRIVATE)
+
+
+@router.get("/classroom/presenter")
+@router.get("/classroom/presenter/{rest:path}")
+def presenter_without_secret(request: Request, rest: str = "") -> Response:
+    """Anything else under /classroom/presenter: a bare 403 (no hint of what exists)."""
+    return _forbidden()
+
+
+@router.websocket("/classroom/presenter")
+@router.websocket("/classroom/presenter/{rest:path}")
+async def presenter_socket_without_secret(ws: WebSocket, rest: str = "") -> None:
+    await ws.close()

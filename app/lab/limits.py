@@ -1,0 +1,130 @@
+"""Bounded load: a cap on open lab connections and a cap on each connection's incoming messages.
+
+A classroom shares one process (one core, the GIL) among every tab, so neither the number of tabs nor
+one tab's message rate may grow without bound. Each connection's incoming messages pass two budgets:
+
+* a *read* budget: beyond it the proxy stops reading, so TCP back-pressure slows the sender itself
+  (uvicorn pauses reading from a socket until the app has taken the last message); a sender that
+  stays above it for seconds is disconnected;
+* a *forward* budget, smaller: while it is exhausted the proxy keeps only the latest message per
+  control (key = message type and GUI element), so a held-down arrow key costs the lab a few
+  recomputations per second and its final value still arrives.
+"""
+
+import threading
+import time
+
+import msgspec
+
+from app.settings import MAX_CONNECTIONS
+
+FORWARD_BURST_SECONDS = 2.0  # a connection may save up this many seconds of its forward budget
+READ_FACTOR = 4.0  # messages/s read per connection = READ_FACTOR x FORWARD_RATE
+MAX_HELD = 256  # distinct controls held back per connection; more are dropped
+FLOOD_SECONDS = 5.0  # a sender over its read budget this long without a break is disconnected
+
+
+class TokenBucket:
+    """`rate` tokens per second, at most `burst` saved up (one token = one message)."""
+
+    def __init__(self, rate: float, burst: float):
+        self.rate = float(rate)
+        self.burst = float(burst)
+        self.tokens = float(burst)
+        self.last = time.monotonic()
+
+    def _refill(self) -> None:
+        now = time.monotonic()
+        self.tokens = min(self.burst, self.tokens + (now - self.last) * self.rate)
+        self.last = now
+
+    def take(self) -> bool:
+        """Spend one token if there is one."""
+        self._refill()
+        if self.tokens >= 1.0:
+            self.tokens -= 1.0
+            return True
+        return False
+
+    def delay(self) -> float:
+        """Seconds until the next token (0 if one is there now)."""
+        self._refill()
+        return 0.0 if self.tokens >= 1.0 else (1.0 - self.tokens) / self.rate
+
+    def reserve(self) -> float:
+        """Spend one token, going into debt if needed; return how long to wait to pay it back."""
+        self._refill()
+        self.tokens -= 1.0
+        return 0.0 if self.tokens >= 0.0 else -self.tokens / self.rate
+
+
+class Intake:
+    """One connection's read budget: a sender that stays above it for FLOOD_SECONDS is cut off.
+
+    No browser does that (a dragged slider sends about 60 messages/s); without the cut-off a flooder's
+    unread backlog would keep its connection, and its lab, busy long after it stopped.
+    """
+
+    def __init__(self, rate: float):
+        read_rate = rate * READ_FACTOR
+        self.bucket = TokenBucket(read_rate, read_rate * FORWARD_BURST_SECONDS)
+        self.over_since: float | None = None
+
+    def pause(self) -> float | None:
+        """Seconds to wait before reading the next message; None once the sender is cut off."""
+        wait = self.bucket.reserve()
+        if wait <= 0.0:
+            self.over_since = None
+            return 0.0
+        now = time.monotonic()
+        if self.over_since is None:
+            self.over_since = now
+        elif now - self.over_since > FLOOD_SECONDS:
+            return None
+        return wait
+
+
+def message_key(data: bytes | str) -> tuple:
+    """What a newer message replaces: the same kind of message to the same GUI element."""
+    if isinstance(data, bytes):
+        try:
+            message = msgspec.msgpack.decode(data)
+        except msgspec.DecodeError:
+            message = None
+        if isinstance(message, dict):
+            uuid = message.get("uuid", "")
+            kind = message.get("type", "")
+            return (kind if isinstance(kind, str) else "", uuid if isinstance(uuid, str) else "")
+    return ("?", id(data))  # unknown: never merged with another message
+
+
+class ConnectionGate:
+    """At most `limit` connections at a time across every lab and classroom socket of one process."""
+
+    def __init__(self, limit: int = MAX_CONNECTIONS):
+        self.limit = int(limit)
+        self._count = 0
+        self._lock = threading.Lock()
+
+    def enter(self) -> bool:
+        """Take a place; False when the room is full."""
+        with self._lock:
+            if self._count >= self.limit:
+                return False
+            self._count += 1
+            return True
+
+    def leave(self) -> None:
+        with self._lock:
+            self._count = max(self._count - 1, 0)
+
+    @property
+    def count(self) -> int:
+        with self._lock:
+            return self._count
+
+
+ROOM_FULL = (
+    "The room is full: {limit} people are connected, the most this server accepts. "
+    "Please try again in a moment."
+)

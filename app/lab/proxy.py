@@ -1,0 +1,195 @@
+"""The lab's websocket relay and client page, shared by /lab/... and /classroom/... routes.
+
+The relay forwards the ``viser-v...`` subprotocol (Viser rejects a connection without it) and the
+binary frames both ways; the internal Viser ports never reach the user. Every socket counts against
+the process's connection cap and passes its incoming-message budget (``app.lab.limits``).
+"""
+
+import asyncio
+import contextlib
+import gzip
+from functools import cache
+from pathlib import Path
+
+import viser
+import websockets
+from fastapi import HTTPException, Request, WebSocket
+from fastapi.responses import PlainTextResponse, Response
+from starlette.websockets import WebSocketDisconnect, WebSocketState
+
+from app.lab.limits import (
+    FORWARD_BURST_SECONDS,
+    MAX_CONNECTIONS,
+    MAX_HELD,
+    ROOM_FULL,
+    ConnectionGate,
+    Intake,
+    TokenBucket,
+    message_key,
+)
+from app.settings import FORWARD_RATE
+
+VISER_INDEX = Path(viser.__file__).parent / "client" / "build" / "index.html"
+NOT_RUNNING = "The 3D lab is not running (the server was started with --no-lab)."
+
+
+@cache
+def _client_page() -> tuple[bytes, bytes]:
+    """Viser's self-contained client page, plain and gzipped (read once)."""
+    page = VISER_INDEX.read_bytes()
+    return page, gzip.compress(page, compresslevel=6)
+
+
+def viser_page(request: Request) -> Response:
+    """Viser's client page (it opens the websocket of its own path)."""
+    if getattr(request.app.state, "lab", None) is None:
+        raise HTTPException(status_code=503, detail=NOT_RUNNING)
+    plain, zipped = _client_page()
+    headers = {"Cache-Control": "no-cache"}
+    if "gzip" in request.headers.get("accept-encoding", ""):
+        headers["Content-Encoding"] = "gzip"
+        return Response(zipped, media_type="text/html; charset=utf-8", headers=headers)
+    return Response(plain, media_type="text/html; charset=utf-8", headers=headers)
+
+
+def gate(app) -> ConnectionGate:
+    """The process's connection cap (created on first use from the settings)."""
+    existing = getattr(app.state, "gate", None)
+    if existing is None:
+        settings = getattr(app.state, "settings", None)
+        existing = app.state.gate = ConnectionGate(getattr(settings, "max_connections", MAX_CONNECTIONS))
+    return existing
+
+
+def message_rate(app) -> float:
+    """Incoming messages per second forwarded for one connection."""
+    return float(getattr(getattr(app.state, "settings", None), "message_rate", FORWARD_RATE))
+
+
+async def refuse_full(ws: WebSocket) -> None:
+    """The polite answer beyond the connection cap: HTTP 503 with a sentence, no websocket."""
+    text = ROOM_FULL.format(limit=gate(ws.app).limit)
+    await ws.send_denial_response(PlainTextResponse(text, status_code=503))
+
+
+async def relay(ws: WebSocket, port: int, gated: bool = True) -> None:
+    """Relay a websocket to the Viser server on `port`, frames unchanged, incoming messages capped.
+
+    `gated` connections count against the connection cap (the presenter's does not).
+    """
+    if gated and not gate(ws.app).enter():
+        await refuse_full(ws)
+        return
+    try:
+        await _relay(ws, port)
+    finally:
+        if gated:
+            gate(ws.app).leave()
+
+
+async def _relay(ws: WebSocket, port: int) -> None:
+    protocols = list(ws.scope.get("subprotocols", []))
+    try:
+        upstream = await websockets.connect(
+            f"ws://127.0.0.1:{port}",
+            subprotocols=protocols or None,
+            max_size=None,
+            compression=None,
+            open_timeout=5,
+        )
+    except (OSError, websockets.InvalidHandshake, TimeoutError):
+        await ws.close(code=1011, reason="the lab is unavailable")
+        return
+    try:
+        await ws.accept(subprotocol=upstream.subprotocol)
+        tasks = [
+            asyncio.create_task(_to_upstream(ws, upstream, message_rate(ws.app))),
+            asyncio.create_task(_to_client(ws, upstream)),
+        ]
+        try:
+            await asyncio.wait(tasks, return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            for task in tasks:
+                task.cancel()
+            await asyncio.gather(*tasks, return_exceptions=True)
+    finally:
+        await upstream.close()
+        if ws.client_state == WebSocketState.CONNECTED:
+            with contextlib.suppress(RuntimeError, WebSocketDisconnect, OSError):
+                await ws.close()
+
+
+async def receive_paced(ws: WebSocket, intake: Intake) -> bytes | str | None:
+    """The next message from the browser within its read budget (None once it left or was cut off).
+
+    Waiting before reading leaves the message in the socket: uvicorn stops reading until the app
+    takes it, so a flooding sender is slowed by TCP itself and costs this process nothing.
+    """
+    pause = intake.pause()
+    if pause is None:
+        with contextlib.suppress(RuntimeError, WebSocketDisconnect, OSError):
+            await ws.close(code=1008, reason="too many messages")
+        return None
+    if pause > 0:
+        await asyncio.sleep(pause)
+    message = await ws.receive()
+    if message["type"] == "websocket.disconnect":
+        return None
+    data = message.get("bytes")
+    return data if data is not None else message.get("text", "")
+
+
+async def _to_upstream(ws: WebSocket, upstream, rate: float) -> None:
+    """Browser -> Viser, until the browser leaves; beyond the budget the latest message per control wins."""
+    read = Intake(rate)
+    forward = TokenBucket(rate, rate * FORWARD_BURST_SECONDS)
+    held: dict[tuple, bytes | str] = {}  # messages waiting for budget, oldest first, latest per key
+    wake = asyncio.Event()
+    gone = asyncio.Event()
+
+    async def receive() -> None:
+        with contextlib.suppress(WebSocketDisconnect, RuntimeError):
+            while True:
+                data = await receive_paced(ws, read)
+                if data is None:
+                    break
+                key = message_key(data)
+                held.pop(key, None)  # a newer value moves to the back of the queue
+                if len(held) < MAX_HELD:
+                    held[key] = data
+                wake.set()
+        gone.set()
+        wake.set()
+
+    async def forward_held() -> None:
+        while True:
+            await wake.wait()
+            wake.clear()
+            while held:
+                pause = forward.delay()
+                if pause > 0:
+                    await asyncio.sleep(pause)
+                    continue  # meanwhile newer messages may have replaced the held ones
+                forward.take()
+                key = next(iter(held))
+                await upstream.send(held.pop(key))
+            if gone.is_set():
+                return
+
+    reader = asyncio.create_task(receive())
+    try:
+        with contextlib.suppress(websockets.ConnectionClosed):
+            await forward_held()
+    finally:
+        reader.cancel()
+        await asyncio.gather(reader, return_exceptions=True)
+
+
+async def _to_client(ws: WebSocket, upstream) -> None:
+    """Viser -> browser, until Viser closes (server stop) or the browser is gone."""
+    with contextlib.suppress(websockets.ConnectionClosed, WebSocketDisconnect, RuntimeError, OSError):
+        async for data in upstream:
+            if isinstance(data, bytes):
+                await ws.send_bytes(data)
+            else:
+                await ws.send_text(data)
