@@ -102,8 +102,12 @@ class Lab:
     def _run_ticker(self) -> None:
         period = 1.0 / TICK_HZ
         last = time.monotonic()
-        while not self._stop.wait(period):
+        next_tick = last + period
+        # Ticks keep to a fixed schedule (waiting `period` after the work would run slower than 30 Hz
+        # with many tabs); after a slow tick the schedule restarts rather than queueing catch-up ticks.
+        while not self._stop.wait(max(0.0, next_tick - time.monotonic())):
             now = time.monotonic()
+            next_tick = max(next_tick + period, now)
             dt, last = min(now - last, 0.25), now
             with self._lock:
                 sessions = list(self.sessions.values())

@@ -72,7 +72,7 @@ class Slider:
 class Player:
     """Play, pause, a time scrubber, speed 0.25x-4x and loop over an animation of some duration."""
 
-    SCRUB_EVERY = 3  # ticks between scrubber updates while playing (10 Hz at 30 Hz)
+    SCRUB_EVERY = 6  # ticks between scrubber updates while playing (5 Hz at 30 Hz)
 
     def __init__(self, gui: viser.GuiApi, lock: threading.RLock, on_seek: Callable[[float], None]):
         self.lock = lock

@@ -134,8 +134,15 @@ class RobotScene:
 
     def set_pose(self, q) -> None:
         """The two joint transforms: rotation of the revolute frame, translation of the prismatic one."""
-        self.j1.wxyz = revolute_wxyz(float(q[0]))
-        self.j2.position = prismatic_position(self.robot, float(q[1]))
+        q1, q2, l1 = float(q[0]), float(q[1]), self.robot.l1
+        # A setter costs ~60 us even for an unchanged value, and most animations keep q2 fixed:
+        # only send what changed since the last pose.
+        sent = getattr(self, "_sent_pose", None)
+        if sent is None or q1 != sent[0]:
+            self.j1.wxyz = revolute_wxyz(q1)
+        if sent is None or (q2, l1) != sent[1:]:
+            self.j2.position = prismatic_position(self.robot, q2)
+        self._sent_pose = (q1, q2, l1)
 
     def set_trail(self, points) -> None:
         """The end-effector path (N, 2) in the plane, drawn as a polyline."""

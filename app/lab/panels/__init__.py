@@ -6,6 +6,7 @@ ParameterError, runs outside the tab's lock), ``apply(result)`` shows the result
 ``show(t)`` poses the robot at animation time t (under the lock, every tick while playing).
 """
 
+import bisect
 import time
 from dataclasses import dataclass
 
@@ -26,9 +27,12 @@ class Motion:
     t: np.ndarray
     q: np.ndarray
 
+    def __post_init__(self) -> None:
+        self._times = np.asarray(self.t, dtype=float).tolist()  # bisect on a list: ~1 us per tick
+
     def index(self, t: float) -> int:
         """The sample shown at time t (the last one not after t)."""
-        return int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 1))
+        return min(max(bisect.bisect_right(self._times, t) - 1, 0), len(self._times) - 1)
 
     @property
     def duration(self) -> float:
@@ -43,7 +47,7 @@ def end_effector_path(robot: Robot, q: np.ndarray) -> np.ndarray:
 class Chart:
     """A uPlot chart over time with a shaded 'elapsed' region that marks the current time."""
 
-    MARK_PERIOD = 0.2  # s between time-marker updates (bandwidth: one data update per period)
+    MARK_PERIOD = 0.5  # s between time-marker updates: each resends the whole chart (CPU and bandwidth)
 
     def __init__(
         self, gui: viser.GuiApi, title: str, series: list[tuple[str, str]], dashed: tuple[int, ...] = ()
