@@ -17,6 +17,10 @@ def machine() -> dict:
     return {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()}
 
 
+# Keys every row has; any other number in a row (CPU, memory, bytes/s) is printed under it.
+CORE = {"figure", "value", "unit", "target", "met", "baseline", "baseline_value", "ratio"}
+
+
 def table(rows: list[dict]) -> str:
     lines = [f"{'figure':52} {'value':>12} {'baseline':>12} {'ratio':>8}  target (met?)"]
     for r in rows:
@@ -26,6 +30,9 @@ def table(rows: list[dict]) -> str:
         lines.append(
             f"{r['figure']:52} {r['value']:>10.3f} {r['unit']:<2}{base:>11} {ratio:>8}  {r['target']} ({met})"
         )
+        details = {k: v for k, v in r.items() if k not in CORE and isinstance(v, int | float)}
+        if details:
+            lines.append(" " * 6 + ", ".join(f"{k} {v:.1f}" for k, v in details.items()))
     return "\n".join(lines)
 
 
