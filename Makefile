@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 HOST ?= 127.0.0.1
 PORT ?= 8000
 
-.PHONY: run test lint format bench clean
+.PHONY: run classroom test lint format bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -22,6 +22,10 @@ $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
 
 run: $(VENV)/.installed-run
 	$(BIN)/rplab serve --host $(HOST) --port $(PORT)
+
+# Classroom mode binds this machine's network address unless HOST is given on the command line.
+classroom: $(VENV)/.installed-run
+	$(BIN)/rplab serve --classroom --port $(PORT) $(if $(filter command line,$(origin HOST)),--host $(HOST))
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check app tests bench
