@@ -20,27 +20,14 @@ import time
 from pathlib import Path
 
 import msgspec
-import viser
 import websockets
 
 from app import ROOT
+from app.lab.wire import CAMERA, SUBPROTOCOL
 from bench.timing import figure
 
 TARGET_FPS = 29.0
 TARGET_CPU = 100.0  # % of one core
-SUBPROTOCOL = f"viser-v{viser.__version__}"
-CAMERA = {
-    "type": "ViewerCameraMessage",
-    "wxyz": (1.0, 0.0, 0.0, 0.0),
-    "position": (0.0, -2.0, 0.5),
-    "fov": 0.8,
-    "near": 0.01,
-    "far": 100.0,
-    "image_height": 720,
-    "image_width": 1280,
-    "look_at": (0.0, 0.0, 0.0),
-    "up_direction": (0.0, 0.0, 1.0),
-}
 FLOOD_RATE = 1000.0  # messages/s
 
 

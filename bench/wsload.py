@@ -11,26 +11,14 @@ import sys
 import time
 
 import msgspec
-import viser
 import websockets
 
-CAMERA = {
-    "type": "ViewerCameraMessage",
-    "wxyz": (1.0, 0.0, 0.0, 0.0),
-    "position": (0.0, -2.0, 0.5),
-    "fov": 0.8,
-    "near": 0.01,
-    "far": 100.0,
-    "image_height": 720,
-    "image_width": 1280,
-    "look_at": (0.0, 0.0, 0.0),
-    "up_direction": (0.0, 0.0, 1.0),
-}
+from app.lab.wire import CAMERA, SUBPROTOCOL
 
 
 async def tab(url: str, start_at: float, stop_at: float, stats: list[int]) -> None:
     async with websockets.connect(
-        url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None, compression=None, open_timeout=60
+        url, subprotocols=[SUBPROTOCOL], max_size=None, compression=None, open_timeout=60
     ) as ws:
         await ws.send(msgspec.msgpack.encode(CAMERA))
         while True:

@@ -23,10 +23,11 @@ from urllib.parse import urlsplit
 
 import msgspec
 import numpy as np
-import viser
 import zstandard
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
+
+from app.lab.wire import CAMERA, SUBPROTOCOL
 
 # Create messages of GUI elements: every "Gui...Message" with a uuid and props, except the updates.
 _NOT_CREATE = {"GuiUpdateMessage", "GuiRemoveMessage", "GuiCloseModalMessage", "GuiActivateTabMessage"}
@@ -81,27 +82,14 @@ class ViserClient:
     def connect(self) -> "ViserClient":
         self._ws = connect(
             self.url,
-            subprotocols=[f"viser-v{viser.__version__}"],
+            subprotocols=[SUBPROTOCOL],
             max_size=None,
             compression=None,
             open_timeout=self.timeout,
         )
         self._reader = threading.Thread(target=self._read, name="viser-client-reader", daemon=True)
         self._reader.start()
-        self.send(
-            {
-                "type": "ViewerCameraMessage",
-                "wxyz": (1.0, 0.0, 0.0, 0.0),
-                "position": (0.0, -2.0, 0.5),
-                "fov": 0.8,
-                "near": 0.01,
-                "far": 100.0,
-                "image_height": 720,
-                "image_width": 1280,
-                "look_at": (0.0, 0.0, 0.0),
-                "up_direction": (0.0, 0.0, 1.0),
-            }
-        )
+        self.send(CAMERA)
         return self
 
     def close(self) -> None:

@@ -17,32 +17,20 @@ import contextlib
 import logging
 
 import msgspec
-import viser
 import websockets
 import zstandard
 from fastapi import WebSocket
 from starlette.websockets import WebSocketDisconnect, WebSocketState
 
+from app.lab.wire import CAMERA, SUBPROTOCOL
+
 log = logging.getLogger("rplab.classroom")
 
-SUBPROTOCOL = f"viser-v{viser.__version__}"
 MAX_HELD_FRAMES = 600  # live frames held for a newcomer during its replay (about 20 s at 30 Hz)
 REPLAY_TIMEOUT = 15.0  # s
 
-# The hub's camera report: it makes the hub a Viser client, whose per-client messages (the camera
-# framing of a new exercise) then reach every follower.
-CAMERA = {
-    "type": "ViewerCameraMessage",
-    "wxyz": (1.0, 0.0, 0.0, 0.0),
-    "position": (0.0, -2.0, 0.5),
-    "fov": 0.8,
-    "near": 0.01,
-    "far": 100.0,
-    "image_height": 720,
-    "image_width": 1280,
-    "look_at": (0.0, 0.0, 0.0),
-    "up_direction": (0.0, 0.0, 1.0),
-}
+# The hub sends a camera report (wire.CAMERA): it makes the hub a Viser client, whose per-client
+# messages (the camera framing of a new exercise) then reach every follower.
 
 
 def message_types(frame: bytes) -> list[str]:
