@@ -323,7 +323,7 @@ def test_secret_is_fresh_long_compared_exactly_and_kept_out_of_repr():
 def test_every_exercise_the_presenter_opens_is_mirrored(room, presenter):
     from app.lab.session import PANELS
 
-    control = {1: "l1 (m)", 2: "k (m)", 3: "c (kg m²/s)", 4: "Kd (N/m)", 5: "τmax,1 (N m)"}
+    control = {1: "q̈1 (rad/s²)", 2: "k (m)", 3: "c (kg m²/s)", 4: "Kd (N/m)", 5: "τmax,1 (N m)"}
     with follower(room) as f:
         for number in (1, 2, 3, 4, 5):
             title = PANELS[number].title

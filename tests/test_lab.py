@@ -96,6 +96,24 @@ def test_ex5_T_slider_moves_the_feasibility_readout_as_the_solver_says(live_serv
         assert c.value("T (s)") == pytest.approx(expected, rel=1e-9)
 
 
+def test_ex5_robot_parameters_reach_the_solver(live_server):
+    with ViserClient(live_server.url + "/lab/ex5/") as c:
+        c.wait_for_gui("m2 (kg)")
+        c.wait_until(lambda: T_STAR.search(feasibility(c)))
+        tau_max = c.value("τmax,1 (N m)")
+        a, b, k = (c.value(f"{n} ({u})") for n, u in (("a", "rad"), ("b", "rad"), ("k", "m")))
+        assert c.find("g0 (m/s²)") is None  # a horizontal plane has no gravity to set
+        c.set_value("m2 (kg)", 7.5)
+        expected = ex5.min_motion_time(DEFAULT_ROBOT.replace(m2=7.5), a, b, k, tau_max).T_star
+        assert expected != pytest.approx(
+            ex5.min_motion_time(DEFAULT_ROBOT, a, b, k, tau_max).T_star, rel=1e-2
+        )
+        text = c.wait_until(
+            lambda: (m := T_STAR.search(feasibility(c))) and abs(float(m.group(1)) / expected - 1) < 1e-3
+        )
+        assert text
+
+
 def test_hostile_values_never_show_nan_and_singular_setting_is_a_plain_message(live_server):
     with ViserClient(live_server.url + "/lab/ex4/") as c:
         c.wait_for_gui("q2(0) (m)")

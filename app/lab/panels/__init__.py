@@ -17,7 +17,19 @@ import viser.uplot as uplot
 from app import numeric
 from app.lab.controls import Slider
 from app.lab.geometry import Plane
-from app.robot import Robot
+from app.robot import DEFAULT_ROBOT, UNITS, Robot
+
+# (low, high, step) of each robot parameter's slider; defaults come from the Robot dataclass.
+ROBOT_RANGES = {
+    "l1": (0.1, 1.0, 0.01),
+    "l2": (0.0, 0.5, 0.01),
+    "dc1": (0.0, 1.0, 0.01),
+    "m1": (0.1, 20.0, 0.1),
+    "m2": (0.1, 20.0, 0.1),
+    "I1": (0.0, 1.0, 0.01),
+    "I2": (0.0, 1.0, 0.01),
+    "g0": (0.0, 20.0, 0.01),
+}
 
 
 @dataclass
@@ -115,6 +127,22 @@ class Panel:
         s = Slider(self.gui, label, lo, hi, step, default, self.session.request_recompute)
         self.sliders.append(s)
         return s
+
+    def robot_sliders(self, names=tuple(ROBOT_RANGES)) -> dict[str, Slider]:
+        """A slider per robot parameter (label with its unit); read them back with robot()."""
+        self.params = {
+            name: self.slider(
+                f"{name} ({UNITS[name].replace('^2', '²')})",
+                *ROBOT_RANGES[name],
+                getattr(DEFAULT_ROBOT, name),
+            )
+            for name in names
+        }
+        return self.params
+
+    def robot(self) -> Robot:
+        """The robot of the sliders (parameters without a slider keep their defaults)."""
+        return DEFAULT_ROBOT.replace(**{name: s.read() for name, s in getattr(self, "params", {}).items()})
 
     def show_error(self, message: str) -> None:
         """A plain message in the panel; the last valid result stays on screen."""

@@ -9,7 +9,7 @@ from app import model
 from app.exercises import ex1
 from app.lab.controls import all_finite, fmt_matrix, fmt_vector
 from app.lab.panels import Panel, escape
-from app.robot import DEFAULT_ROBOT, UNITS, Robot
+from app.robot import Robot
 
 TAU_UNITS = ("N m", "N")
 M_UNITS = (("kg m²", "kg m"), ("kg m", "kg"))
@@ -17,17 +17,6 @@ A_UNITS = ("kg m²", "kg", "kg m")
 # Y_ij a_j has the unit of tau_i, so Y_ij carries unit(tau_i) / unit(a_j).
 Y_UNITS = (("1/s²", "m²/s²", "m/s²"), ("1/(m s²)", "m/s²", "1/s²"))
 
-# (label, low, high, step) of each robot parameter's slider; defaults come from the Robot dataclass.
-ROBOT_RANGES = {
-    "l1": (0.1, 1.0, 0.01),
-    "l2": (0.0, 0.5, 0.01),
-    "dc1": (0.0, 1.0, 0.01),
-    "m1": (0.1, 20.0, 0.1),
-    "m2": (0.1, 20.0, 0.1),
-    "I1": (0.0, 1.0, 0.01),
-    "I2": (0.0, 1.0, 0.01),
-    "g0": (0.0, 20.0, 0.01),
-}
 STATE = {  # label: (low, high, step, default)
     "q1 (rad)": (-math.pi, math.pi, 0.01, 0.6),
     "q2 (m)": (-0.5, 1.0, 0.01, 0.3),
@@ -59,12 +48,7 @@ class Ex1Panel(Panel):
     def build(self) -> None:
         gui = self.gui
         with gui.add_folder("Robot parameters"):
-            self.params = {
-                name: self.slider(
-                    f"{name} ({UNITS[name].replace('^2', '²')})", lo, hi, step, getattr(DEFAULT_ROBOT, name)
-                )
-                for name, (lo, hi, step) in ROBOT_RANGES.items()
-            }
+            self.robot_sliders()
             self.balanced = gui.add_checkbox("balanced link 1 (dc1 = 0)", initial_value=False)
             self.balanced.on_update(lambda _e: self.session.request_recompute())
         with gui.add_folder("State"):

@@ -8,7 +8,7 @@ import numpy as np
 from app.exercises import ex2
 from app.lab.controls import all_finite, fmt_vector
 from app.lab.panels import Chart, Motion, Panel, end_effector_path
-from app.robot import DEFAULT_ROBOT
+from app.robot import Robot
 from app.trajectory import DEFAULT_TRAJECTORY, Trajectory
 
 SAMPLES = 151
@@ -18,6 +18,7 @@ H_UNITS = ("kg m²", "kg m")  # the time integral of p
 
 @dataclass
 class Ex2Result:
+    robot: Robot
     traj: Trajectory
     t: np.ndarray
     q: np.ndarray
@@ -41,6 +42,8 @@ class Ex2Panel(Panel):
             self.b = self.slider("b (rad)", 0.05, 2.0, 0.01, d.b)
             self.k = self.slider("k (m)", 0.05, 1.0, 0.01, d.k)
             self.T = self.slider("T (s)", 0.2, 5.0, 0.05, d.T)
+        with gui.add_folder("Robot parameters", expand_by_default=False):
+            self.robot_sliders()
         self.readout = gui.add_html("")
         gui.add_html(
             "<div style='font-size:0.8em'>"
@@ -54,7 +57,7 @@ class Ex2Panel(Panel):
 
     def compute(self) -> Ex2Result:
         traj = Trajectory(self.a.read(), self.b.read(), self.k.read(), self.T.read())
-        robot = DEFAULT_ROBOT
+        robot = self.robot()
         t = np.linspace(0.0, traj.T, SAMPLES)
         q, _ = ex2.joint_trajectory(traj, t)
         p = ex2.momentum_along(robot, traj, t)
@@ -64,10 +67,10 @@ class Ex2Panel(Panel):
         path = end_effector_path(robot, q)
         if not all_finite(q, p, running, h, hq, path):
             raise ValueError("the solvers produced a non-finite number")
-        return Ex2Result(traj, t, q, p, running, h, hq, path)
+        return Ex2Result(robot, traj, t, q, p, running, h, hq, path)
 
     def apply(self, r: Ex2Result, t: float) -> None:
-        self.scene.set_robot(DEFAULT_ROBOT)
+        self.scene.set_robot(r.robot)
         self.scene.set_trail(r.path)
         self.motion = Motion(r.t, r.q)
         self.readout.content = (

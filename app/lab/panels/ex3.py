@@ -9,7 +9,7 @@ from app import numeric
 from app.exercises import ex3
 from app.lab.controls import all_finite, fmt, fmt_vector
 from app.lab.panels import Chart, Motion, Panel, end_effector_path
-from app.robot import DEFAULT_ROBOT
+from app.robot import Robot
 
 DURATION = 4.0  # s of motion shown
 SAMPLES = 121
@@ -20,6 +20,7 @@ STILL = "q̇2* = 0: the slider stays still and only joint 1 turns."
 
 @dataclass
 class Ex3Result:
+    robot: Robot
     q: np.ndarray
     dq_star: np.ndarray
     p_star: np.ndarray
@@ -40,6 +41,8 @@ class Ex3Panel(Panel):
             self.q1 = self.slider("q1 (rad)", -math.pi, math.pi, 0.01, -1.2)
             self.q2 = self.slider("q2 (m)", -0.5, 1.0, 0.01, 0.3)
             self.c = self.slider("c (kg m²/s)", 0.05, 3.0, 0.05, 1.0)
+        with gui.add_folder("Robot parameters", expand_by_default=False):
+            self.robot_sliders()
         self.readout = gui.add_html("")
         gui.add_html(
             "<div style='font-size:0.8em;overflow-x:auto'>"
@@ -49,7 +52,7 @@ class Ex3Panel(Panel):
         self.charts = [self.chart]
 
     def compute(self) -> Ex3Result:
-        robot = DEFAULT_ROBOT
+        robot = self.robot()
         q = np.array([self.q1.read(), self.q2.read()])
         c = self.c.read()
         dq = ex3.optimal_velocity(robot, q, c)
@@ -60,10 +63,10 @@ class Ex3Panel(Panel):
         path = end_effector_path(robot, motion)
         if not all_finite(dq, p, energy, motion, path):
             raise ValueError("the solvers produced a non-finite number")
-        return Ex3Result(q, dq, p, energy, t, motion, path)
+        return Ex3Result(robot, q, dq, p, energy, t, motion, path)
 
     def apply(self, r: Ex3Result, t: float) -> None:
-        self.scene.set_robot(DEFAULT_ROBOT)
+        self.scene.set_robot(r.robot)
         self.scene.set_trail(r.path)
         self.motion = Motion(r.t, r.motion)
         self.readout.content = (

@@ -10,7 +10,7 @@ from app.exercises import ex4
 from app.lab.controls import all_finite, fmt
 from app.lab.geometry import COLORS
 from app.lab.panels import Chart, Motion, Panel, escape
-from app.robot import DEFAULT_ROBOT
+from app.robot import DEFAULT_ROBOT, Robot
 
 DURATION = 3.0  # s of closed loop simulated
 DT = 2e-3  # s, RK4 step
@@ -24,6 +24,7 @@ DEFAULT_Q0 = ex4.inverse_kinematics(DEFAULT_ROBOT, DEFAULT_TASK.xE - 0.15, DEFAU
 
 @dataclass
 class Ex4Result:
+    robot: Robot
     task: ex4.Task
     eq: ex4.Equilibrium
     sim: ex4.Simulation
@@ -53,7 +54,10 @@ class Ex4Panel(Panel):
         with gui.add_folder("Start and controller model", expand_by_default=False):
             self.q10 = self.slider("q1(0) (rad)", -math.pi, math.pi, 0.01, round(DEFAULT_Q0[0], 2))
             self.q20 = self.slider("q2(0) (m)", -0.5, 1.0, 0.01, round(DEFAULT_Q0[1], 2))
-            self.m2_belief = self.slider("controller's m2 (kg)", 0.5, 10.0, 0.1, DEFAULT_ROBOT.m2)
+            # As a ratio, so that changing the robot's m2 keeps the controller's model exact.
+            self.m2_belief = self.slider("controller's m2 (× true m2)", 0.5, 2.0, 0.05, 1.0)
+        with gui.add_folder("Robot parameters", expand_by_default=False):
+            self.robot_sliders()
         self.now = gui.add_html("")
         self.readout = gui.add_html("")
         self.xy_chart = Chart(
@@ -86,23 +90,24 @@ class Ex4Panel(Panel):
         gains = ex4.Gains(self.Md.read(), self.Dd.read(), self.Kd.read(), self.KD.read(), self.KP.read())
         task = ex4.Task(self.Fd.read(), self.xE.read(), self.yE.read())
         wall = ex4.Wall(self.Ke.read(), self.De.read())
+        robot = self.robot()
         eq = ex4.equilibrium(gains, task, wall)
         try:
-            ex4.inverse_kinematics(DEFAULT_ROBOT, eq.x, eq.y)
+            ex4.inverse_kinematics(robot, eq.x, eq.y)
             reach_warning = None
         except NoSolutionError as e:
             reach_warning = f"The equilibrium cannot be reached: {e}"
-        belief = DEFAULT_ROBOT.replace(m2=self.m2_belief.read())
+        belief = robot.replace(m2=robot.m2 * self.m2_belief.read())
         q0 = (self.q10.read(), self.q20.read())
-        sim = ex4.simulate(DEFAULT_ROBOT, gains, task, wall, q0, (0.0, 0.0), DURATION, DT, belief=belief)
+        sim = ex4.simulate(robot, gains, task, wall, q0, (0.0, 0.0), DURATION, DT, belief=belief)
         if not all_finite(sim.q, sim.x, sim.y, sim.contact_force, eq.x, eq.y, eq.wall_force):
             raise NoSolutionError("The closed loop produced a non-finite number.")
-        return Ex4Result(task, eq, sim, reach_warning)
+        return Ex4Result(robot, task, eq, sim, reach_warning)
 
     def apply(self, r: Ex4Result, t: float) -> None:
         self.result = r
         sim, eq, task = r.sim, r.eq, r.task
-        self.scene.set_robot(DEFAULT_ROBOT)
+        self.scene.set_robot(r.robot)
         self.scene.set_trail(np.column_stack([sim.x, sim.y])[::PLOT_EVERY])
         self.motion = Motion(sim.t, sim.q)
         self.wall.position = (task.xE + WALL_DEPTH / 2, task.yE, 0.0)

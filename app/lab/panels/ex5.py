@@ -9,7 +9,7 @@ import viser
 from app.exercises import ex2, ex5
 from app.lab.controls import all_finite, fmt
 from app.lab.panels import Chart, Motion, Panel, end_effector_path
-from app.robot import DEFAULT_ROBOT
+from app.robot import Robot
 from app.trajectory import DEFAULT_TRAJECTORY, Trajectory
 
 SAMPLES = 151
@@ -20,6 +20,7 @@ FEASIBILITY_SLACK = 1e-9
 
 @dataclass
 class Ex5Result:
+    robot: Robot
     traj: Trajectory
     tau_max: float
     t: np.ndarray
@@ -48,6 +49,8 @@ class Ex5Panel(Panel):
             self.k = self.slider("k (m)", 0.05, 1.0, 0.01, d.k)
             self.T = self.slider("T (s)", 0.2, 5.0, 0.01, d.T)
             self.tau_max = self.slider("τmax,1 (N m)", 0.5, 50.0, 0.1, DEFAULT_TAU_MAX)
+        with gui.add_folder("Robot parameters", expand_by_default=False):
+            self.robot_sliders(("l1", "l2", "dc1", "m1", "m2", "I1", "I2"))  # horizontal plane: no g0
         self.use_t_star = gui.add_button("use T = T*", icon=viser.Icon.CLOCK)
         self.use_t_star.on_click(lambda _e: self._use_t_star())
         self.feasibility = gui.add_html("")
@@ -64,14 +67,14 @@ class Ex5Panel(Panel):
     def _use_t_star(self) -> None:
         """Set T to T* for the current a, b, k and tau_max (clamped to the slider's range)."""
         m = ex5.min_motion_time(
-            DEFAULT_ROBOT, self.a.read(), self.b.read(), self.k.read(), self.tau_max.read()
+            self.robot(), self.a.read(), self.b.read(), self.k.read(), self.tau_max.read()
         )
         self.T.set(m.T_star)
 
     def compute(self) -> Ex5Result:
         traj = Trajectory(self.a.read(), self.b.read(), self.k.read(), self.T.read())
         tau_max = self.tau_max.read()
-        robot = DEFAULT_ROBOT
+        robot = self.robot()
         t, tau = ex5.inverse_dynamics(robot, traj, SAMPLES)
         q, _ = ex2.joint_trajectory(traj, t)
         peak = ex5.tau1_peak(robot, traj)
@@ -79,10 +82,10 @@ class Ex5Panel(Panel):
         path = end_effector_path(robot, q)
         if not all_finite(tau, q, peak, min_time.T_star, min_time.tau2_at_saturation, path):
             raise ValueError("the solvers produced a non-finite number")
-        return Ex5Result(traj, tau_max, t, tau, q, peak, min_time, path)
+        return Ex5Result(robot, traj, tau_max, t, tau, q, peak, min_time, path)
 
     def apply(self, r: Ex5Result, t: float) -> None:
-        self.scene.set_robot(DEFAULT_ROBOT)
+        self.scene.set_robot(r.robot)
         self.scene.set_trail(r.path)
         self.motion = Motion(r.t, r.q)
         T, T_star = r.traj.T, r.min_time.T_star
