@@ -7,6 +7,7 @@ ParameterError, runs outside the tab's lock), ``apply(result)`` shows the result
 """
 
 import bisect
+import math
 import time
 from dataclasses import dataclass
 
@@ -18,6 +19,7 @@ from app import numeric
 from app.lab.controls import Slider
 from app.lab.geometry import Plane
 from app.robot import DEFAULT_ROBOT, UNITS, Robot
+from app.trajectory import DEFAULT_TRAJECTORY, Trajectory
 
 # (low, high, step) of each robot parameter's slider; defaults come from the Robot dataclass.
 ROBOT_RANGES = {
@@ -139,6 +141,18 @@ class Panel:
             for name in names
         }
         return self.params
+
+    def trajectory_sliders(self) -> None:
+        """Sliders for a, b, k, T of trajectory (1); read them back with trajectory()."""
+        d = DEFAULT_TRAJECTORY
+        self.a = self.slider("a (rad)", -math.pi, math.pi, 0.01, d.a)
+        self.b = self.slider("b (rad)", 0.05, 2.0, 0.01, d.b)
+        self.k = self.slider("k (m)", 0.05, 1.0, 0.01, d.k)
+        self.T = self.slider("T (s)", 0.2, 5.0, 0.01, d.T)
+
+    def trajectory(self) -> Trajectory:
+        """Trajectory (1) of the sliders."""
+        return Trajectory(self.a.read(), self.b.read(), self.k.read(), self.T.read())
 
     def robot(self) -> Robot:
         """The robot of the sliders (parameters without a slider keep their defaults)."""

@@ -1,6 +1,5 @@
 """Exercise 2 panel: trajectory (1) animated, p(t) and its running integral, h live."""
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -9,7 +8,7 @@ from app.exercises import ex2
 from app.lab.controls import all_finite, fmt_vector
 from app.lab.panels import Chart, Motion, Panel, end_effector_path
 from app.robot import Robot
-from app.trajectory import DEFAULT_TRAJECTORY, Trajectory
+from app.trajectory import Trajectory
 
 SAMPLES = 151
 P_UNITS = ("kg m²/s", "kg m/s")
@@ -36,12 +35,8 @@ class Ex2Panel(Panel):
 
     def build(self) -> None:
         gui = self.gui
-        d = DEFAULT_TRAJECTORY
         with gui.add_folder("Trajectory (1)"):
-            self.a = self.slider("a (rad)", -math.pi, math.pi, 0.01, d.a)
-            self.b = self.slider("b (rad)", 0.05, 2.0, 0.01, d.b)
-            self.k = self.slider("k (m)", 0.05, 1.0, 0.01, d.k)
-            self.T = self.slider("T (s)", 0.2, 5.0, 0.05, d.T)
+            self.trajectory_sliders()
         with gui.add_folder("Robot parameters", expand_by_default=False):
             self.robot_sliders()
         self.readout = gui.add_html("")
@@ -56,7 +51,7 @@ class Ex2Panel(Panel):
         self.charts = [self.p_chart, self.h_chart]
 
     def compute(self) -> Ex2Result:
-        traj = Trajectory(self.a.read(), self.b.read(), self.k.read(), self.T.read())
+        traj = self.trajectory()
         robot = self.robot()
         t = np.linspace(0.0, traj.T, SAMPLES)
         q, _ = ex2.joint_trajectory(traj, t)

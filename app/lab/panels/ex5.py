@@ -1,6 +1,5 @@
 """Exercise 5 panel: inverse dynamics on a horizontal plane, the minimum time T* and tau2 at saturation."""
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -10,7 +9,7 @@ from app.exercises import ex2, ex5
 from app.lab.controls import all_finite, fmt
 from app.lab.panels import Chart, Motion, Panel, end_effector_path
 from app.robot import Robot
-from app.trajectory import DEFAULT_TRAJECTORY, Trajectory
+from app.trajectory import Trajectory
 
 SAMPLES = 151
 DEFAULT_TAU_MAX = 5.0  # N m
@@ -42,12 +41,8 @@ class Ex5Panel(Panel):
 
     def build(self) -> None:
         gui = self.gui
-        d = DEFAULT_TRAJECTORY
         with gui.add_folder("Trajectory (1) and torque limit"):
-            self.a = self.slider("a (rad)", -math.pi, math.pi, 0.01, d.a)
-            self.b = self.slider("b (rad)", 0.05, 2.0, 0.01, d.b)
-            self.k = self.slider("k (m)", 0.05, 1.0, 0.01, d.k)
-            self.T = self.slider("T (s)", 0.2, 5.0, 0.01, d.T)
+            self.trajectory_sliders()
             self.tau_max = self.slider("τmax,1 (N m)", 0.5, 50.0, 0.1, DEFAULT_TAU_MAX)
         with gui.add_folder("Robot parameters", expand_by_default=False):
             self.robot_sliders(("l1", "l2", "dc1", "m1", "m2", "I1", "I2"))  # horizontal plane: no g0
@@ -72,7 +67,7 @@ class Ex5Panel(Panel):
         self.T.set(m.T_star)
 
     def compute(self) -> Ex5Result:
-        traj = Trajectory(self.a.read(), self.b.read(), self.k.read(), self.T.read())
+        traj = self.trajectory()
         tau_max = self.tau_max.read()
         robot = self.robot()
         t, tau = ex5.inverse_dynamics(robot, traj, SAMPLES)
