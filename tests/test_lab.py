@@ -207,3 +207,16 @@ def test_200_connect_disconnect_cycles_leave_no_trace():
         assert "Traceback" not in log
     finally:
         server.stop()
+
+
+@pytest.mark.parametrize("lab,keys", [("ex1", ("Y12", "Y22")), ("ex4", ("wall_force",)), ("ex5", ("tau2",))])
+def test_each_lab_says_where_the_printed_solution_differs(live_server, lab, keys):
+    from app import printed
+
+    why = {d.quantity: d.explanation for d in printed.differences()} | {
+        r.key: r.text for r in printed.REMARKS
+    }
+    with ViserClient(live_server.url + f"/lab/{lab}/") as c:
+        note = c.wait_until(lambda: c.text_containing("Printed solution:"))
+        for key in keys:
+            assert why[key].split(":")[0] in plain(note)

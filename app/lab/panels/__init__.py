@@ -207,6 +207,20 @@ class Panel:
         """Remove scene nodes that only this exercise added (GUI goes with the session's folder)."""
 
 
+def printed_note(*keys: str) -> str:
+    """HTML notes, beside a formula, where the printed solution differs (app.printed says why)."""
+    from app import printed
+
+    why = {d.quantity: d.explanation for d in printed.differences()} | {
+        r.key: r.text for r in printed.REMARKS
+    }
+    return "".join(
+        "<div style='background:#fff4e6;color:#5c3c00;border-left:3px solid #f08c00;padding:4px 6px;"
+        f"margin:4px 0;font-size:0.8em'><b>Printed solution:</b> {_escape(why[k])}</div>"
+        for k in keys
+    )
+
+
 def _escape(text: str) -> str:
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
 

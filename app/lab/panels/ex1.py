@@ -8,7 +8,7 @@ import numpy as np
 from app import model
 from app.exercises import ex1
 from app.lab.controls import all_finite, fmt_matrix, fmt_vector
-from app.lab.panels import Panel, escape
+from app.lab.panels import Panel, escape, printed_note
 from app.robot import Robot
 
 TAU_UNITS = ("N m", "N")
@@ -57,6 +57,7 @@ class Ex1Panel(Panel):
             self.readout = gui.add_html("")
         with gui.add_folder("Linear parametrization"):
             self.param_readout = gui.add_html("")
+            gui.add_html(printed_note("Y12", "Y22"))
         with gui.add_folder("Derivation (from the Lagrangian)", expand_by_default=False):
             gui.add_html(
                 "".join(

@@ -9,7 +9,7 @@ from app.errors import NoSolutionError
 from app.exercises import ex4
 from app.lab.controls import all_finite, fmt
 from app.lab.geometry import COLORS
-from app.lab.panels import Chart, Motion, Panel, escape
+from app.lab.panels import Chart, Motion, Panel, escape, printed_note
 from app.robot import DEFAULT_ROBOT, Robot
 
 DURATION = 3.0  # s of closed loop simulated
@@ -60,6 +60,7 @@ class Ex4Panel(Panel):
             self.robot_sliders()
         self.now = gui.add_html("")
         self.readout = gui.add_html("")
+        gui.add_html(printed_note("wall_force"))
         self.xy_chart = Chart(
             gui,
             "end-effector position",
@@ -107,6 +108,7 @@ class Ex4Panel(Panel):
     def apply(self, r: Ex4Result, t: float) -> None:
         self.result = r
         sim, eq, task = r.sim, r.eq, r.task
+        d = ex4.derivation()  # the formulas shown beside the numbers come from the solver
         self.scene.set_robot(r.robot)
         self.scene.set_trail(np.column_stack([sim.x, sim.y])[::PLOT_EVERY])
         self.motion = Motion(sim.t, sim.q)
@@ -120,9 +122,11 @@ class Ex4Panel(Panel):
         )
         self.readout.content = (
             "<div style='font-size:0.85em'>"
-            f"{warn}<b>equilibrium</b> x̄ = xE + Fd/Kd = {fmt(eq.x, 'm')}, ȳ = {fmt(eq.y, 'm')}<br>"
-            f"impedance force Kd (x̄ − xE) = {fmt(eq.impedance_force, 'N')} (= Fd)<br>"
-            f"wall force Ke (x̄ − xE) = <span id='wall_force'>{fmt(eq.wall_force, 'N')}</span><br>"
+            f"{warn}<b>equilibrium</b> x̄ = {d['x_eq'].text} = {fmt(eq.x, 'm')}, "
+            f"ȳ = {d['y_eq'].text} = {fmt(eq.y, 'm')}<br>"
+            f"impedance force Kd (x̄ − xE) = {d['impedance_force'].text} = {fmt(eq.impedance_force, 'N')}<br>"
+            f"wall force Ke (x̄ − xE) = {d['wall_force'].text} = "
+            f"<span id='wall_force'>{fmt(eq.wall_force, 'N')}</span><br>"
             f"simulated contact force at t = {fmt(sim.t[-1], 's')}: {fmt(sim.contact_force[-1], 'N')}</div>"
         )
         s = slice(None, None, PLOT_EVERY)

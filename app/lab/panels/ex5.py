@@ -7,7 +7,7 @@ import viser
 
 from app.exercises import ex2, ex5
 from app.lab.controls import all_finite, fmt
-from app.lab.panels import Chart, Motion, Panel, end_effector_path
+from app.lab.panels import Chart, Motion, Panel, end_effector_path, printed_note
 from app.robot import Robot
 from app.trajectory import Trajectory
 
@@ -57,6 +57,7 @@ class Ex5Panel(Panel):
             dashed=(1, 2),
         )
         self.tau2_chart = Chart(gui, "τ2(t)", [("τ2 (N)", "#e8590c")])
+        gui.add_html(printed_note("tau2"))
         self.charts = [self.tau1_chart, self.tau2_chart]
 
     def _use_t_star(self) -> None:
