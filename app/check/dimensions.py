@@ -1,7 +1,8 @@
 """Physical dimensions of the exam's symbols, to tell a student their answer has the wrong units.
 
 A dimension is a tuple of exponents of (kg, m, s). Angles (q1, a, b) are dimensionless;
-q2 and k are lengths because joint 2 is prismatic.
+q2 and k are lengths because joint 2 is prismatic. Symbols outside the exam's table (another
+robot's l3, q4, ...) have unknown units: then no unit is claimed and unit feedback is skipped.
 """
 
 from fractions import Fraction
@@ -55,6 +56,11 @@ class Inconsistent(ValueError):
     """The expression adds unlike quantities or applies sin/cos/exp to a dimensioned one."""
 
 
+def units_known(expr: sp.Basic) -> bool:
+    """Whether every symbol of the expression has known units (the exam's symbols do)."""
+    return all(sym in DIMENSIONS for sym in expr.free_symbols)
+
+
 def dimension(expr: sp.Basic) -> Dimension:
     """The dimension of an expression; raises Inconsistent if it has none."""
     if expr.is_Symbol:
@@ -101,7 +107,9 @@ def unit(dim: Dimension) -> str:
 
 
 def unit_of(expr: sp.Basic) -> str | None:
-    """The SI units of an expression, or None if its dimension is inconsistent."""
+    """The SI units of an expression, or None if its dimension is inconsistent or unknown."""
+    if not units_known(expr):
+        return None
     try:
         return unit(dimension(expr))
     except Inconsistent:
@@ -109,7 +117,9 @@ def unit_of(expr: sp.Basic) -> str | None:
 
 
 def dimension_problem(expr: sp.Basic) -> str | None:
-    """Why an expression has no consistent dimension, or None if it has one."""
+    """Why an expression has no consistent dimension, or None if it has one (or its units are unknown)."""
+    if not units_known(expr):
+        return None
     try:
         dimension(expr)
     except Inconsistent as exc:

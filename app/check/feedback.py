@@ -13,7 +13,7 @@ from itertools import combinations
 import numpy as np
 import sympy as sp
 
-from app.check.dimensions import dimension_problem, unit_of
+from app.check.dimensions import dimension_problem, unit_of, units_known
 from app.check.sampling import Comparison, close, compare, evaluate
 
 MAX_TERMS_FOR_SUBSETS = 10  # 2^10 subsets of terms at most
@@ -69,15 +69,16 @@ def diagnose(answer: sp.Basic, expected: sp.Basic, cmp: Comparison, context: Con
     mask = cmp.usable & np.isfinite(cmp.answer)
     a, e = cmp.answer[mask], cmp.expected[mask]
 
-    # The units come first: a wrong unit explains every other symptom.
-    answer_unit = unit_of(answer)
-    extra["units"] = {"answer": answer_unit, "expected": context.unit}
-    if answer_unit is None:
-        kinds.append("units")
-        notes.append(f"Your answer has inconsistent units: {dimension_problem(answer)}.")
-    elif expected != 0 and answer != 0 and context.unit is not None and answer_unit != context.unit:
-        kinds.append("units")
-        notes.append(f"Your answer is in {answer_unit}, but {name} is in {context.unit}.")
+    # The units come first: a wrong unit explains every other symptom (skipped where units are unknown).
+    if units_known(answer) and units_known(expected):
+        answer_unit = unit_of(answer)
+        extra["units"] = {"answer": answer_unit, "expected": context.unit}
+        if answer_unit is None:
+            kinds.append("units")
+            notes.append(f"Your answer has inconsistent units: {dimension_problem(answer)}.")
+        elif expected != 0 and answer != 0 and context.unit is not None and answer_unit != context.unit:
+            kinds.append("units")
+            notes.append(f"Your answer is in {answer_unit}, but {name} is in {context.unit}.")
 
     if context.printed is not None and compare(answer, context.printed).equal:
         kinds.insert(0, "printed_solution")

@@ -15,6 +15,8 @@ looser than power, so ``-q1^2`` is ``-(q1^2)``, as in the exam)::
     atom    := NUMBER | NAME | FUNCTION "(" expr ")" | "(" expr ")"
 """
 
+import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -54,12 +56,28 @@ UNICODE_HINTS = {
 }
 
 
-VOCABULARY = {*NAMES, *SHORTHAND, *FUNCTIONS}
+CONSTANTS: dict[str, sp.Basic] = {"pi": sp.pi}
+# The exam's vocabulary: its symbols and the shorthand s1, c1 (pi comes with every vocabulary).
+EXAM_VOCABULARY: dict[str, sp.Basic] = {**s.BY_NAME, **SHORTHAND}
 
 
-def allowed_names() -> list[str]:
-    """Every name an answer may use: symbols, shorthand, pi and the functions."""
-    return [*NAMES, *SHORTHAND, *FUNCTIONS]
+def vocabulary(names: Mapping[str, sp.Basic] | None = None) -> dict[str, sp.Basic]:
+    """The names an answer may use, to their sympy values: `names` (default: the exam's) and pi."""
+    chosen = EXAM_VOCABULARY if names is None else names
+    for name in chosen:
+        if not _is_name(name) or name in FUNCTIONS or name in CONSTANTS:
+            raise ValueError(f"{name!r} cannot be a name of the vocabulary (not an identifier, or reserved)")
+    return {**chosen, **CONSTANTS}
+
+
+def _is_name(word: str) -> bool:
+    """Whether the tokenizer reads `word` as one name: ASCII letters, digits and _, not a digit first."""
+    return re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", word) is not None
+
+
+def allowed_names(names: Mapping[str, sp.Basic] | None = None) -> list[str]:
+    """Every name an answer may use: the vocabulary's symbols (and shorthand), pi and the functions."""
+    return [*vocabulary(names), *FUNCTIONS]
 
 
 @dataclass
@@ -150,8 +168,9 @@ def _bad_character(ch: str, col: int) -> AnswerSyntaxError:
 class _Parser:
     """Precedence climbing over the token list, counting depth and nodes as it goes."""
 
-    def __init__(self, tokens: list[Token]):
+    def __init__(self, tokens: list[Token], names: dict[str, sp.Basic]):
         self.tokens = tokens
+        self.names = names
         self.pos = 0
         self.depth = 0
         self.nodes = 0
@@ -253,8 +272,8 @@ class _Parser:
         else:
             raise self.unexpected(tok)
         nxt = self.peek()
-        if nxt.kind == "name" and nxt.text not in VOCABULARY:
-            raise _unknown_name(nxt)  # more useful than "missing operator" before it
+        if nxt.kind == "name" and nxt.text not in self.names and nxt.text not in FUNCTIONS:
+            raise self.unknown_name(nxt)  # more useful than "missing operator" before it
         if nxt.kind in ("number", "name") or (nxt.kind == "op" and nxt.text == "("):
             raise AnswerSyntaxError(
                 nxt.column,
@@ -279,11 +298,9 @@ class _Parser:
             self.expect_close(opening)
             self.leave()
             return FUNCTIONS[word](argument)
-        if word in SHORTHAND:
-            return SHORTHAND[word]
-        if word in NAMES:
-            return NAMES[word]
-        raise _unknown_name(tok)
+        if word in self.names:
+            return self.names[word]
+        raise self.unknown_name(tok)
 
     def expect_close(self, opening: Token) -> None:
         tok = self.advance()
@@ -297,6 +314,16 @@ class _Parser:
             )
         raise self.unexpected(tok)
 
+    def unknown_name(self, tok: Token) -> AnswerSyntaxError:
+        """The error for a name outside the vocabulary, listing every allowed one."""
+        allowed = [*self.names, *FUNCTIONS]
+        return AnswerSyntaxError(
+            tok.column,
+            "unknown_name",
+            f"unknown name {tok.text!r}; allowed names: {', '.join(allowed)}",
+            allowed,
+        )
+
     def unexpected(self, tok: Token) -> AnswerSyntaxError:
         if tok.kind == "end":
             return AnswerSyntaxError(
@@ -305,16 +332,6 @@ class _Parser:
         if tok.text == ")":
             return AnswerSyntaxError(tok.column, "parentheses", "')' without a matching '('")
         return AnswerSyntaxError(tok.column, "syntax", f"unexpected {tok.text!r}")
-
-
-def _unknown_name(tok: Token) -> AnswerSyntaxError:
-    """The error for a name outside the whitelist, listing every allowed one."""
-    return AnswerSyntaxError(
-        tok.column,
-        "unknown_name",
-        f"unknown name {tok.text!r}; allowed names: {', '.join(allowed_names())}",
-        allowed_names(),
-    )
 
 
 def _power(base: sp.Basic, exponent: sp.Basic, tok: Token) -> sp.Basic:
@@ -352,11 +369,15 @@ def _bits(r: sp.Rational) -> int:
     return max(abs(r.p).bit_length(), r.q.bit_length())
 
 
-def parse(text: str) -> sp.Basic:
-    """The sympy expression of an answer text; raises AnswerSyntaxError naming the column and rule."""
+def parse(text: str, names: Mapping[str, sp.Basic] | None = None) -> sp.Basic:
+    """The sympy expression of an answer text; raises AnswerSyntaxError naming the column and rule.
+
+    `names` maps the allowed names to sympy values (any robot's l3, m4, q3, ...); it replaces the
+    exam's symbols and shorthand, while pi and the functions stay.
+    """
     if not isinstance(text, str):
         raise AnswerSyntaxError(1, "type", "the answer must be a string")
-    expr = _Parser(tokenize(text)).parse()
+    expr = _Parser(tokenize(text), vocabulary(names)).parse()
     _check_combined_exponents(expr, 1)  # products merge powers too: q2^64*q2^64*q2^64*q2^64*q2^64
     if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
         raise AnswerSyntaxError(
