@@ -12,15 +12,18 @@ import pickle
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import sympy as sp
 
 from app import ROOT
 
+T = TypeVar("T")
+
 # Names of the derivations this process loaded from disk instead of deriving.
 loaded: set[str] = set()
 
-_SOURCES = ("app/symbols.py", "app/steps.py", "app/model.py", "app/cache.py", "app/exercises")
+_SOURCES = ("app/symbols.py", "app/steps.py", "app/model.py", "app/cache.py", "app/exercises", "app/robots")
 
 
 def cache_dir() -> Path:
@@ -44,25 +47,30 @@ def enabled() -> bool:
     return os.environ.get("RPLAB_NO_CACHE", "") not in ("1", "true", "yes")
 
 
+def cached(name: str, derive: Callable[[], T]) -> T:
+    """Load the pickled result of `name` if the deriving source is unchanged, else derive and store it."""
+    if not enabled():
+        return derive()
+    path = cache_dir() / f"{name}-{fingerprint()}.pickle"
+    try:
+        with open(path, "rb") as f:
+            result = pickle.load(f)
+        loaded.add(name)
+        return result
+    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
+        pass
+    result = derive()
+    _store(path, result)
+    return result
+
+
 def disk_cached(name: str) -> Callable:
-    """Decorate a derivation: load its pickled result if the source is unchanged, else derive and store."""
+    """Decorate a derivation of no arguments with `cached`."""
 
     def decorate(derive: Callable) -> Callable:
         @functools.wraps(derive)
         def wrapper():
-            if not enabled():
-                return derive()
-            path = cache_dir() / f"{name}-{fingerprint()}.pickle"
-            try:
-                with open(path, "rb") as f:
-                    result = pickle.load(f)
-                loaded.add(name)
-                return result
-            except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
-                pass
-            result = derive()
-            _store(path, result)
-            return result
+            return cached(name, derive)
 
         return wrapper
 

@@ -1,0 +1,82 @@
+"""Any serial robot of the course, given as a DH table (shared/API.md, "Robots").
+
+- description.py: the validated description type (DH rows, links, gravity, tool, values, units);
+- presets.py: the course's robots, including this exam's RP robot;
+- trig.py: canonical polynomials in the joints' sines and cosines;
+- derivation.py: the named steps of the Lagrangian model of any description;
+- parametrization.py: the minimal dynamic coefficients a and the regressor Y;
+- numeric.py: the model compiled once to vectorized numpy functions.
+"""
+
+import threading
+from collections import OrderedDict
+
+from app import cache
+from app.robots.derivation import Intractable, RobotModel, derive
+from app.robots.description import Description, DescriptionError, describe
+from app.robots.numeric import CompiledRobot, compile_model
+from app.robots.presets import EXAM, PRESETS, catalogue, preset
+
+__all__ = [
+    "EXAM",
+    "PRESETS",
+    "CompiledRobot",
+    "Description",
+    "DescriptionError",
+    "Intractable",
+    "RobotModel",
+    "catalogue",
+    "compiled",
+    "describe",
+    "model",
+    "preset",
+    "robot",
+]
+
+
+def robot(spec: str | dict) -> Description:
+    """A preset by name, or a description given as the contract's JSON."""
+    if isinstance(spec, str):
+        if spec not in PRESETS:
+            raise DescriptionError("robot", f"unknown preset {spec[:40]!r}; presets: {', '.join(PRESETS)}")
+        return describe(preset(spec))
+    return describe(spec)
+
+
+class _Memo:
+    """A small LRU memory of derived models and compiled functions, keyed by the description's hash."""
+
+    def __init__(self, size: int = 64):
+        self.size, self.items, self.lock = size, OrderedDict(), threading.Lock()
+
+    def get(self, key: str, make):
+        with self.lock:
+            if key in self.items:
+                self.items.move_to_end(key)
+                return self.items[key]
+        value = make()
+        with self.lock:
+            self.items[key] = value
+            while len(self.items) > self.size:
+                self.items.popitem(last=False)
+        return value
+
+
+_models, _compiled = _Memo(), _Memo()
+
+
+def model(description: Description) -> RobotModel:
+    """The derived model of a description: from memory, else from the disk cache, else derived."""
+    return _models.get(
+        description.key, lambda: cache.cached(f"robot-{description.key}", lambda: derive(description))
+    )
+
+
+def compiled(description: Description) -> CompiledRobot:
+    """The model compiled to numpy, once per robot and process."""
+
+    def make() -> CompiledRobot:
+        m = model(description)
+        return compile_model(m, m.tool)
+
+    return _compiled.get(description.key, make)

@@ -1,0 +1,311 @@
+"""The dynamic model of any described robot, derived step by step from the Lagrangian.
+
+Method: moving DH frames, with every quantity kept as a canonical polynomial in
+the joints' sines and cosines (app.robots.trig), so that simplifying is
+expanding. Each link's kinetic energy by König's theorem, T their sum, M(q) the
+Hessian of T in the joint velocities, the Christoffel matrices C_i, c = dq^T C_i
+dq, S and the skew-symmetric dM/dt - 2S, U from gravity, g = dU/dq and tau; then
+the minimal linear parametrization (app.robots.parametrization). The steps keep
+the names of the exam's derivation (Exercise 1), so the page shows any robot the
+way it shows the exam's RP robot.
+"""
+
+import dataclasses
+from dataclasses import dataclass
+
+import sympy as sp
+
+from app.robots.description import Description, joint_symbols
+from app.robots.parametrization import Parametrization, minimal_parametrization
+from app.robots.trig import NotPolynomial, TrigRing, matmul, transpose
+from app.steps import Step
+
+# Symbolic derivation is tractable up to these sizes (seconds, not minutes); beyond, numbers only.
+MAX_PLANAR_JOINTS = 4
+MAX_SPATIAL_JOINTS = 3
+
+
+class Intractable(ValueError):
+    """The description is valid, but too large for a symbolic derivation within seconds."""
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    """The named steps of one robot's derivation, and its minimal parametrization."""
+
+    key: str
+    n: int
+    joint_types: str
+    planar: bool
+    q: tuple[sp.Symbol, ...]
+    dq: tuple[sp.Symbol, ...]
+    ddq: tuple[sp.Symbol, ...]
+    parameters: tuple[sp.Symbol, ...]  # in the description's order
+    steps: dict[str, Step]
+    parametrization: Parametrization
+    frames: tuple[sp.Matrix, ...]  # T_0^i, i = 0..n, in frame 0 (for figures and the 3D lab)
+    coms: tuple[sp.Matrix, ...]  # centres of mass in frame 0 (3-vectors)
+    tool: sp.Matrix  # the tool point in frame 0 (3-vector)
+    plane_normal: int | None  # 0, 1, 2 for x0, y0, z0 when the robot is planar
+
+    def __getitem__(self, key: str) -> sp.Basic:
+        return self.steps[key].expr
+
+    @property
+    def M(self) -> sp.Matrix:
+        return self["M"]
+
+    @property
+    def c(self) -> sp.Matrix:
+        return self["c"]
+
+    @property
+    def g(self) -> sp.Matrix:
+        return self["g"]
+
+    @property
+    def tau(self) -> sp.Matrix:
+        return self["tau"]
+
+    @property
+    def Y(self) -> sp.Matrix:
+        return self["Y"]
+
+    @property
+    def coefficients(self) -> sp.Matrix:
+        return self["a"]
+
+    @property
+    def r(self) -> int:
+        return self.parametrization.r
+
+    def christoffel(self) -> list[sp.Matrix]:
+        return [self[f"C{i + 1}"] for i in range(self.n)]
+
+
+Vector = list  # of ring elements
+Matrix = list  # rows of ring elements
+
+
+def dh_matrix(ring: TrigRing, i: int, joint) -> Matrix:
+    """A_i = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha), with q_i in theta (R) or d (P)."""
+    el = ring.element
+    if joint.type == "R":
+        ct, st = ring.cos(i, joint.theta), ring.sin(i, joint.theta)
+        d = el(joint.d)
+    else:
+        ct, st = ring.constant(sp.cos(joint.theta)), ring.constant(sp.sin(joint.theta))
+        d = el(joint.d) + ring.qp[i]
+    ca, sa = ring.constant(sp.cos(joint.alpha)), ring.constant(sp.sin(joint.alpha))
+    a, zero, one = el(joint.a), ring.R.zero, ring.R.one
+    return [
+        [ct, -st * ca, st * sa, a * ct],
+        [st, ct * ca, -ct * sa, a * st],
+        [zero, sa, ca, d],
+        [zero, zero, zero, one],
+    ]
+
+
+def frames(ring: TrigRing, description: Description) -> list[Matrix]:
+    """T_0^i for i = 0..n, each reduced to canonical form."""
+    R = ring.R
+    chain = [[[R.one if r == k else R.zero for k in range(4)] for r in range(4)]]
+    for i, joint in enumerate(description.joints):
+        product = matmul(chain[-1], dh_matrix(ring, i, joint), R.zero)
+        chain.append([[ring.reduce(e) for e in row] for row in product])
+    return chain
+
+
+def rotation(frame: Matrix) -> Matrix:
+    return [row[:3] for row in frame[:3]]
+
+
+def point_in_frame(ring: TrigRing, frame: Matrix, point: tuple) -> Vector:
+    """A point given in a frame's axes, expressed in frame 0."""
+    local = [ring.element(e) for e in point]
+    return [ring.reduce(sum((frame[r][k] * local[k] for k in range(3)), frame[r][3])) for r in range(3)]
+
+
+def angular_velocities(ring: TrigRing, chain: list[Matrix]) -> list[Vector]:
+    """omega_i in frame 0: the sum of z_{j-1} dq_j over the revolute joints j <= i."""
+    omegas, omega = [], [ring.R.zero] * 3
+    for i, revolute in enumerate(ring.revolute):
+        if revolute:
+            omega = [omega[r] + chain[i][r][2] * ring.dq[i] for r in range(3)]
+        omegas.append(omega)
+    return omegas
+
+
+def plane_normal(ring: TrigRing, points: list[Vector], omegas: list[Vector]) -> int | None:
+    """The axis (0, 1, 2 for x0, y0, z0) normal to the plane of motion, if the robot is planar.
+
+    Planar: every link turns about that axis only and no point moves along it.
+    """
+    state = set(ring.R.gens[: ring.state_count])
+    for axis in (2, 1, 0):
+        still = all(not (set(p[axis].as_expr().free_symbols) & {g.as_expr() for g in state}) for p in points)
+        about_axis = all(w[k] == 0 for w in omegas for k in range(3) if k != axis)
+        if still and about_axis:
+            return axis
+    return None
+
+
+# For each normal axis, the two in-plane axes shown, ordered so that turning about the normal is counterclockwise.
+IN_PLANE = {2: (0, 1), 1: (2, 0), 0: (1, 2)}
+
+
+def check_tractable(description: Description, planar: bool) -> None:
+    limit = MAX_PLANAR_JOINTS if planar else MAX_SPATIAL_JOINTS
+    if description.n > limit:
+        kind = "planar" if planar else "spatial"
+        raise Intractable(
+            f"a symbolic derivation is offered for planar robots of up to {MAX_PLANAR_JOINTS} joints "
+            f"and spatial ones of up to {MAX_SPATIAL_JOINTS}; this {kind} robot has {description.n}. "
+            "POST /api/robots/dynamics still computes M, c, g and tau numerically."
+        )
+
+
+def _ring_of(description: Description, q, dq, ddq) -> TrigRing:
+    parameters = tuple(description.symbols[k] for k in description.values)
+    exact = TrigRing.of(q, dq, ddq, description.joint_types, parameters)
+    try:
+        for j in description.joints:
+            for angle in (j.alpha, j.theta):
+                exact.constant(sp.cos(angle)), exact.constant(sp.sin(angle))
+        return exact
+    except NotPolynomial:
+        # irrational cosines (alpha = pi/5): exact still, in the domain of all expressions
+        return TrigRing.of(q, dq, ddq, description.joint_types, parameters, exact=False)
+
+
+def derive(description: Description) -> RobotModel:
+    """Every step of the dynamic model of one robot (the general Exercise 1a and 1b)."""
+    n = description.n
+    q, dq, ddq = joint_symbols(n)
+    ring = _ring_of(description, q, dq, ddq)
+    R = ring.R
+    steps: list[Step] = []
+
+    def step(key: str, title: str, symbol: str, expr: sp.Basic) -> sp.Basic:
+        steps.append(Step(key, title, symbol, expr))
+        return expr
+
+    chain = frames(ring, description)
+    coms = [point_in_frame(ring, chain[i + 1], link.com) for i, link in enumerate(description.links)]
+    tool = point_in_frame(ring, chain[n], description.tool)
+    omegas = angular_velocities(ring, chain)
+    normal = plane_normal(ring, [*coms, tool, *([f[r][3] for r in range(3)] for f in chain)], omegas)
+    planar = normal is not None
+    check_tractable(description, planar)
+    ring = dataclasses.replace(ring, parallel=planar)
+    to_expr = ring.to_expr
+
+    def shown(v: Vector) -> sp.Matrix:
+        # A planar robot's vectors are shown in its plane, as the exam writes them.
+        return sp.Matrix([to_expr(v[k]) for k in (IN_PLANE[normal] if planar else range(3))])
+
+    def matrix(m: Matrix) -> sp.Matrix:
+        return sp.Matrix([[to_expr(e) for e in row] for row in m])
+
+    if not planar:
+        for i in range(1, n + 1):
+            step(
+                f"T0{i}",
+                f"Frame {i} in frame 0, from the DH table",
+                rf"{{}}^{{0}}T_{{{i}}}",
+                matrix(chain[i]),
+            )
+    for i, p in enumerate(coms, start=1):
+        step(f"p_c{i}", f"Centre of mass of link {i}", rf"p_{{c{i}}}", shown(p))
+    velocities = [[ring.time_derivative(e) for e in p] for p in coms]
+    for i, v in enumerate(velocities, start=1):
+        step(f"v_c{i}", f"Velocity of link {i}'s centre of mass", rf"v_{{c{i}}}", shown(v))
+    for i, w in enumerate(omegas, start=1):
+        if planar:
+            step(
+                f"omega_{i}",
+                f"Angular velocity of link {i}, about the plane's normal",
+                rf"\omega_{{{i}}}",
+                to_expr(w[normal]),
+            )
+        else:
+            step(f"omega_{i}", f"Angular velocity of link {i}, in frame 0", rf"\omega_{{{i}}}", shown(w))
+
+    kinetic = []
+    for i, (link, v, w, frame) in enumerate(
+        zip(description.links, velocities, omegas, chain[1:], strict=True)
+    ):
+        Rt = transpose(rotation(frame))
+        w_local = [ring.reduce(e[0]) for e in matmul(Rt, [[x] for x in w], R.zero)]
+        inertia = [[ring.element(e) for e in row] for row in link.inertia_matrix.tolist()]
+        Iw = matmul(inertia, [[x] for x in w_local], R.zero)
+        rotational = sum((w_local[k] * Iw[k][0] for k in range(3)), R.zero)
+        translational = ring.element(link.mass) * sum((x * x for x in v), R.zero)
+        Ti = ring.reduce(translational + rotational).quo_ground(2)
+        kinetic.append(Ti)
+        step(f"T{i + 1}", f"Kinetic energy of link {i + 1} (König)", rf"T_{{{i + 1}}}", to_expr(Ti))
+    T = sum(kinetic, R.zero)
+    step("T", "Kinetic energy", "T", to_expr(T))
+
+    M = [[T.diff(ring.dq[j]).diff(ring.dq[k]) for k in range(n)] for j in range(n)]
+    step("M", "Inertia matrix, the Hessian of T in the joint velocities", "M(q)", matrix(M))
+    C = [christoffel_matrix(ring, M, i) for i in range(n)]
+    for i, Ci in enumerate(C, start=1):
+        step(f"C{i}", f"Christoffel matrix of row {i}", rf"C_{{{i}}}(q)", matrix(Ci))
+    S = [[sum((ring.dq[j] * Ci[j][k] for j in range(n)), R.zero) for k in range(n)] for Ci in C]
+    c = [sum((S[i][k] * ring.dq[k] for k in range(n)), R.zero) for i in range(n)]
+    step(
+        "c",
+        "Coriolis and centrifugal vector, c_i = dq^T C_i dq",
+        r"c(q,\dot{q})",
+        sp.Matrix([to_expr(e) for e in c]),
+    )
+    step("S", "Factorization matrix with rows dq^T C_i: c = S dq", r"S(q,\dot{q})", matrix(S))
+    N = [[ring.time_derivative(M[i][k]) - 2 * S[i][k] for k in range(n)] for i in range(n)]
+    step("N", "dM/dt - 2S, skew-symmetric", r"\dot{M} - 2S", matrix(N))
+
+    gravity = [ring.element(e) for e in description.gravity]
+    potentials = []
+    for i, (link, p) in enumerate(zip(description.links, coms, strict=True), start=1):
+        Ui = -ring.element(link.mass) * sum((gravity[k] * p[k] for k in range(3)), R.zero)
+        potentials.append(Ui)
+        step(f"U{i}", f"Potential energy of link {i}", rf"U_{{{i}}}", to_expr(Ui))
+    U = sum(potentials, R.zero)
+    step("U", "Potential energy", "U", to_expr(U))
+    g = [ring.diff(U, i) for i in range(n)]
+    step("g", "Gravity vector, the gradient of U", "g(q)", sp.Matrix([to_expr(e) for e in g]))
+    tau = [sum((M[i][k] * ring.ddq[k] for k in range(n)), c[i] + g[i]) for i in range(n)]
+    step("tau", "Dynamic model M(q) ddq + c + g", r"\tau", sp.Matrix([to_expr(e) for e in tau]))
+
+    dynamic = tuple(description.symbols[k] for k in description.dynamic_names)
+    par = minimal_parametrization(ring, tau, dynamic)
+    step("a", "Dynamic coefficients (a minimal set)", "a", par.coefficients)
+    step("Y", "Regressor matrix, extracted from tau", r"Y(q,\dot{q},\ddot{q})", par.Y)
+
+    p_ee = shown(tool)
+    step("p_ee", "End-effector position", r"p_{ee}", p_ee)
+    step("J", "Jacobian of the end-effector position", r"J(q)", p_ee.jacobian(q))
+    return RobotModel(
+        key=description.key,
+        n=n,
+        joint_types=description.joint_types,
+        planar=planar,
+        q=q,
+        dq=dq,
+        ddq=ddq,
+        parameters=tuple(description.symbols[k] for k in description.values),
+        steps={st.key: st for st in steps},
+        parametrization=par,
+        frames=tuple(matrix(f) for f in chain),
+        coms=tuple(sp.Matrix([to_expr(e) for e in p]) for p in coms),
+        tool=sp.Matrix([to_expr(e) for e in tool]),
+        plane_normal=normal,
+    )
+
+
+def christoffel_matrix(ring: TrigRing, M: Matrix, i: int) -> Matrix:
+    """C_i(q) = 1/2 (dM_i/dq + (dM_i/dq)^T - dM/dq_i), M_i the i-th column of M."""
+    n = len(M)
+    dMi = [[ring.diff(M[r][i], k) for k in range(n)] for r in range(n)]
+    dM = [[ring.diff(M[r][k], i) for k in range(n)] for r in range(n)]
+    return [[(dMi[r][k] + dMi[k][r] - dM[r][k]).quo_ground(2) for k in range(n)] for r in range(n)]

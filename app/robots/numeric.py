@@ -1,0 +1,94 @@
+"""A robot's model compiled once to vectorized numpy functions of (q, dq, ddq, parameters).
+
+Every function takes arrays of states of shape (N, n) (or one state of shape (n,))
+and parameter values in the description's order, and returns arrays with the
+state axis first: M (N, n, n), c g tau (N, n), Y (N, n, r), tool (N, 3).
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from app.robots.derivation import RobotModel
+
+
+def _compile(args: tuple, entries: list[sp.Expr]) -> Callable:
+    """lambdify with shared subexpressions; constant entries broadcast to the states' shape."""
+    fn = sp.lambdify(args, entries, modules="numpy", cse=True)
+
+    def evaluate(*values):
+        out = [np.asarray(e, dtype=float) for e in fn(*values)]
+        shape = np.broadcast_shapes(*(e.shape for e in out)) if out else ()
+        return np.stack([np.broadcast_to(e, shape) for e in out], axis=-1) if out else np.zeros((*shape, 0))
+
+    return evaluate
+
+
+@dataclass(frozen=True)
+class CompiledRobot:
+    """Numeric M, c, g, tau, Y, a and the tool position of one robot."""
+
+    n: int
+    r: int
+    parameter_names: tuple[str, ...]
+    _M: Callable
+    _c: Callable
+    _g: Callable
+    _tau: Callable
+    _Y: Callable
+    _a: Callable
+    _tool: Callable
+
+    def _args(self, q, dq=None, ddq=None) -> list:
+        q = np.asarray(q, dtype=float)
+        zeros = np.zeros_like(q)
+        dq = zeros if dq is None else np.asarray(dq, dtype=float)
+        ddq = zeros if ddq is None else np.asarray(ddq, dtype=float)
+        return [*np.moveaxis(q, -1, 0), *np.moveaxis(dq, -1, 0), *np.moveaxis(ddq, -1, 0)]
+
+    def _values(self, values: dict[str, float]) -> list[float]:
+        return [float(values[name]) for name in self.parameter_names]
+
+    def M(self, q, values: dict[str, float]) -> np.ndarray:
+        out = self._M(*self._args(q), *self._values(values))
+        return out.reshape(*out.shape[:-1], self.n, self.n)
+
+    def c(self, q, dq, values: dict[str, float]) -> np.ndarray:
+        return self._c(*self._args(q, dq), *self._values(values))
+
+    def g(self, q, values: dict[str, float]) -> np.ndarray:
+        return self._g(*self._args(q), *self._values(values))
+
+    def tau(self, q, dq, ddq, values: dict[str, float]) -> np.ndarray:
+        return self._tau(*self._args(q, dq, ddq), *self._values(values))
+
+    def Y(self, q, dq, ddq, values: dict[str, float]) -> np.ndarray:
+        out = self._Y(*self._args(q, dq, ddq), *self._values(values))
+        return out.reshape(*out.shape[:-1], self.n, self.r)
+
+    def coefficients(self, values: dict[str, float]) -> np.ndarray:
+        return self._a(*self._values(values))
+
+    def tool(self, q, values: dict[str, float]) -> np.ndarray:
+        """The tool point in frame 0 (x, y, z)."""
+        return self._tool(*self._args(q), *self._values(values))
+
+
+def compile_model(model: RobotModel, tool_3d: sp.Matrix) -> CompiledRobot:
+    """Compile every numeric quantity of one model (once per robot and process)."""
+    state = (*model.q, *model.dq, *model.ddq)
+    args = (*state, *model.parameters)
+    return CompiledRobot(
+        n=model.n,
+        r=model.r,
+        parameter_names=tuple(p.name for p in model.parameters),
+        _M=_compile(args, list(model.M)),
+        _c=_compile(args, list(model.c)),
+        _g=_compile(args, list(model.g)),
+        _tau=_compile(args, list(model.tau)),
+        _Y=_compile(args, list(model.Y)),
+        _a=_compile(tuple(model.parameters), list(model.coefficients)),
+        _tool=_compile(args, list(tool_3d)),
+    )

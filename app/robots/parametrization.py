@@ -1,0 +1,137 @@
+"""A minimal linear parametrization Y(q, dq, ddq) a = tau of any robot (the general Exercise 1b).
+
+tau is linear in products of the dynamic parameters (m1 dc1^2, m2, I1, ...), with
+coefficients that are functions of the state and the known quantities (lengths,
+g0). Written in the basis of state monomials (s_i, c_i, prismatic q_j, dq, ddq),
+tau's coefficient on each monomial is a linear form in those products. A minimal
+a is a basis of the span of these forms: we take, in the exam's order (inertial
+terms first, then velocity terms, then gravity; joint by joint; simplest
+monomial first), every form not spanned by those already taken, with its known
+factor removed (so a1 is M11 at the zero configuration, as in the exam, and a
+gravity coefficient is free of g0). Every other form is a combination of the
+chosen ones with known coefficients; those combinations, times their
+monomials, are Y. r is the rank of that span: no smaller a can reproduce tau.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+from sympy.polys.matrices import DomainMatrix
+
+from app.robots.trig import TrigRing
+
+_SEED = 20240919
+_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class Parametrization:
+    """a (r coefficients in the dynamic parameters) and Y (n x r) with Y a = tau."""
+
+    coefficients: sp.Matrix
+    Y: sp.Matrix
+    r: int
+
+
+def _forms(ring: TrigRing, tau: list, dynamic: tuple):
+    """tau's coefficient on each (joint, state monomial), as {product of dynamic parameters: known factor}."""
+    gens = [g.as_expr() for g in ring.R.gens]
+    ns = ring.state_count
+    dyn_index = [gens.index(d) for d in dynamic]
+    known_index = [k for k in range(ns, len(gens)) if k not in dyn_index]
+    to_sympy = ring.R.domain.to_sympy
+    forms: dict[tuple[int, tuple[int, ...]], dict[tuple[int, ...], sp.Expr]] = {}
+    for i, entry in enumerate(tau):
+        for monom, coeff in entry.iterterms():
+            state, params = monom[:ns], tuple(monom[k] for k in dyn_index)
+            known = to_sympy(coeff) * sp.Mul(*(gens[k] ** monom[k] for k in known_index if monom[k]))
+            row = forms.setdefault((i, state), {})
+            row[params] = row.get(params, 0) + known
+    return gens[:ns], forms
+
+
+def _row_order(key: tuple[int, tuple[int, ...]], n: int, ns: int) -> tuple:
+    """Inertial terms, then velocity terms, then gravity; joint by joint; simplest monomial first."""
+    joint, state = key
+    ddq, dq, config = state[ns - n :], state[ns - 2 * n : ns - n], state[: ns - 2 * n]
+    kind = 0 if any(ddq) else 1 if any(dq) else 2
+    return (kind, joint, sum(config), tuple(reversed(state)))
+
+
+def _independent_rows(A: np.ndarray) -> list[int]:
+    """Greedy: each row not in the span of those chosen before it (Gram-Schmidt in floats)."""
+    basis: list[np.ndarray] = []
+    chosen = []
+    for k, row in enumerate(A):
+        norm = np.linalg.norm(row)
+        if norm == 0:
+            continue
+        residual = row / norm
+        for b in basis:
+            residual = residual - (b @ residual) * b
+        if np.linalg.norm(residual) > 1e-7:
+            basis.append(residual / np.linalg.norm(residual))
+            chosen.append(k)
+    return chosen
+
+
+def _without_known_factor(form: dict[tuple[int, ...], sp.Expr]) -> dict[tuple[int, ...], sp.Expr]:
+    """Divide a form by the common factor of its known coefficients and make its first one positive."""
+    coeffs = list(form.values())
+    common = sp.gcd_list(coeffs) if len(coeffs) > 1 else coeffs[0]
+    common = sp.factor_terms(common)
+    first = sp.cancel(coeffs[0] / common)
+    if first.could_extract_minus_sign():
+        common = -common
+    return {k: sp.cancel(v / common) for k, v in form.items()}
+
+
+def _values_for(symbols: set[sp.Symbol]) -> dict[sp.Symbol, float]:
+    rng = np.random.default_rng(_SEED)
+    return {s: float(rng.uniform(0.6, 1.9)) for s in sorted(symbols, key=str)}
+
+
+def minimal_parametrization(ring: TrigRing, tau: list, dynamic: tuple) -> Parametrization:
+    """The minimal a and Y with Y a = tau, for tau's entries in canonical ring form."""
+    n = len(tau)
+    gens, forms = _forms(ring, tau, dynamic)
+    ns = len(gens)
+    keys = sorted(forms, key=lambda k: _row_order(k, n, ns))
+    columns = sorted({p for f in forms.values() for p in f}, key=lambda p: tuple(reversed(p)))
+    if not keys:
+        return Parametrization(sp.zeros(0, 1), sp.zeros(n, 0), 0)
+    known = {s for f in forms.values() for v in f.values() for s in sp.sympify(v).free_symbols}
+    values = _values_for(known)
+    A = np.array(
+        [[float(sp.sympify(forms[k].get(p, 0)).xreplace(values)) for p in columns] for k in keys], dtype=float
+    )
+    chosen = _independent_rows(A)
+    r = len(chosen)
+    K_rows = [_without_known_factor(forms[keys[k]]) for k in chosen]
+    K = sp.Matrix([[row.get(p, 0) for p in columns] for row in K_rows])
+    pi = sp.Matrix([sp.Mul(*(d**e for d, e in zip(dynamic, p, strict=True))) for p in columns])
+    coefficients = (K * pi).applyfunc(sp.expand)
+
+    # mu K = A, solved on r independent columns of K; Y a = tau is then checked exactly.
+    K_num = np.array(K.xreplace(values).evalf(), dtype=float)
+    pivots = _independent_rows(K_num.T)
+    KP_inv = DomainMatrix.from_Matrix(K[:, pivots]).to_field().inv().to_Matrix()
+    A_P = sp.Matrix([[forms[k].get(columns[j], 0) for j in pivots] for k in keys])
+    mu = (A_P * KP_inv).applyfunc(sp.cancel)
+    Y_sum = [[[] for _ in range(r)] for _ in range(n)]
+    for row, (joint, state) in enumerate(keys):
+        monomial = sp.Mul(*(g**e for g, e in zip(gens, state, strict=True)))
+        for j in range(r):
+            if mu[row, j] != 0:
+                Y_sum[joint][j].append(mu[row, j] * monomial)
+    try:
+        Y_ring = [[ring.reduce(ring.R.from_expr(sp.Add(*terms))) for terms in row] for row in Y_sum]
+    except (ValueError, TypeError):  # known factors with denominators: not in the ring
+        raise RuntimeError("the regressor has rational coefficients; not supported") from None
+    a_ring = [ring.R.from_expr(e) for e in coefficients]
+    for i in range(n):
+        if ring.reduce(sum((Y_ring[i][j] * a_ring[j] for j in range(r)), ring.R.zero)) != tau[i]:
+            raise RuntimeError("the regressor does not reproduce tau; the parametrization is wrong")
+    Y = sp.Matrix([[sp.factor_terms(ring.to_expr(e)) for e in row] for row in Y_ring])
+    return Parametrization(coefficients, Y, r)
