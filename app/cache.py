@@ -47,6 +47,11 @@ def enabled() -> bool:
     return os.environ.get("RPLAB_NO_CACHE", "") not in ("1", "true", "yes")
 
 
+def stored(name: str) -> bool:
+    """Whether a result of `name` for the current source is on disk."""
+    return (cache_dir() / f"{name}-{fingerprint()}.pickle").exists()
+
+
 def cached(name: str, derive: Callable[[], T]) -> T:
     """Load the pickled result of `name` if the deriving source is unchanged, else derive and store it."""
     if not enabled():

@@ -1,5 +1,6 @@
 """A derivation step: one named sympy result with its LaTeX, MathML and plain-text forms."""
 
+import re
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -39,10 +40,39 @@ LATEX_NAMES = {
 }
 
 
+_PATTERNS = (
+    (re.compile(r"ddq(\d+)\Z"), lambda m: rf"\ddot{{q}}_{{{m[1]}}}"),
+    (re.compile(r"dq(\d+)\Z"), lambda m: rf"\dot{{q}}_{{{m[1]}}}"),
+    (re.compile(r"dc(\d+)\Z"), lambda m: rf"d_{{c{m[1]}}}"),
+    (re.compile(r"([A-Za-z]+)(\d+)([a-z]*)\Z"), lambda m: rf"{m[1]}_{{{m[2]}{m[3]}}}"),
+)
+
+
+def latex_name(name: str) -> str:
+    """Any robot's parameter in the exam's notation: dq3 as q3 dotted, dc2 as d_c2, I2x as I_2x."""
+    for pattern, replacement in _PATTERNS:
+        if pattern.match(name):
+            return pattern.sub(replacement, name)
+    return name
+
+
+def _shorthand(expr: sp.Basic) -> dict:
+    """sin(q1) -> s1, cos(q2 + q3) -> c23: the exam's shorthand for every trigonometric atom of q."""
+    out = {}
+    for f in expr.atoms(sp.sin, sp.cos):
+        arg = f.args[0]
+        terms = sp.Add.make_args(arg)
+        if all(t.is_Symbol and re.fullmatch(r"q\d", t.name) for t in terms):
+            digits = "".join(sorted(t.name[1:] for t in terms))
+            out[f] = sp.Symbol(f"{'s' if f.func is sp.sin else 'c'}_{{{digits}}}", real=True)
+    return out
+
+
 def latex(expr: sp.Basic) -> str:
-    """LaTeX in the exam's notation (sin q1, cos q1 shown as s1, c1)."""
-    shown = expr.subs({sp.sin(s.q1): _S1, sp.cos(s.q1): _C1}) if hasattr(expr, "subs") else expr
-    return sp.latex(shown, symbol_names=LATEX_NAMES, mat_delim="(")
+    """LaTeX in the exam's notation (sin q1, cos(q2 + q3) shown as s1, c23)."""
+    shown = expr.xreplace(_shorthand(expr)) if isinstance(expr, sp.Basic) else expr
+    names = {sym: latex_name(sym.name) for sym in getattr(shown, "free_symbols", ())}
+    return sp.latex(shown, symbol_names={**names, **LATEX_NAMES}, mat_delim="(")
 
 
 def text(expr: sp.Basic) -> str:

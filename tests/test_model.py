@@ -242,7 +242,8 @@ def test_every_step_has_latex_mathml_and_text():
     import xml.etree.ElementTree as ET
 
     steps: list[Step] = list(model.derivation().steps.values())
-    assert [st.key for st in steps][:8] == ["p_c1", "p_c2", "v_c1", "v_c2", "T1", "T2", "T", "M"]
+    keys = ["p_c1", "p_c2", "v_c1", "v_c2", "omega_1", "omega_2", "T1", "T2", "T", "M"]
+    assert [st.key for st in steps][:10] == keys
     for st in steps:
         assert st.text and st.latex.startswith(st.symbol)
         ET.fromstring(st.mathml)

@@ -2,7 +2,7 @@
 
 from fastapi import FastAPI
 
-from app.api import check, docs, errors, ex1, ex2, ex3, ex4, ex5, health, robot
+from app.api import check, derivations, docs, errors, ex1, ex2, ex3, ex4, ex5, health, robot, robots
 
 
 def install(app: FastAPI) -> None:
@@ -12,5 +12,7 @@ def install(app: FastAPI) -> None:
     app.include_router(robot.router)
     for exercise in (ex1, ex2, ex3, ex4, ex5):
         app.include_router(exercise.router)
+    app.include_router(robots.router)
+    app.add_exception_handler(derivations.Busy, derivations.busy)
     app.include_router(check.router)
     docs.install_docs(app)

@@ -2,18 +2,25 @@
 
 from typing import Any
 
+import anyio.from_thread
 from fastapi import APIRouter, HTTPException
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, model_validator
 
 from app import check as checker
+from app.api.derivations import Intractable, intractable, model_of
+from app.api.robots import RobotSpec, description_of
 
 router = APIRouter(tags=["check"])
 
 
 class CheckRequest(BaseModel):
-    """One answer to judge."""
+    """One answer to judge: about an exercise of the exam, or about any robot's M, c, g, tau."""
 
-    exercise: int = Field(ge=1, le=5, description="exercise number of the exam, 1..5")
+    exercise: int | None = Field(default=None, ge=1, le=5, description="exercise number of the exam, 1..5")
+    robot: RobotSpec | None = Field(
+        default=None,
+        description="instead of exercise: a robot (preset name or description); quantities M11..Mnn, c1.., g1.., tau1..",
+    )
     quantity: str = Field(max_length=40, description="a name listed by GET /api/check/quantities")
     answer: str = Field(
         description=f"the expression in the checker's ASCII syntax (at most {checker.MAX_LENGTH} characters)"
@@ -22,16 +29,24 @@ class CheckRequest(BaseModel):
     model_config = {
         "json_schema_extra": {
             "examples": [
-                {"exercise": 1, "quantity": "M11", "answer": "I1 + I2 + m1*dc1^2 + m2*(l1^2 + q2^2)"}
+                {"exercise": 1, "quantity": "M11", "answer": "I1 + I2 + m1*dc1^2 + m2*(l1^2 + q2^2)"},
+                {"robot": "2R", "quantity": "M22", "answer": "I2 + m2*dc2^2"},
             ]
         }
     }
+
+    @model_validator(mode="after")
+    def exercise_or_robot(self) -> "CheckRequest":
+        if (self.exercise is None) == (self.robot is None):
+            raise ValueError("give either exercise (1..5) or robot, not both")
+        return self
 
 
 class CheckResponse(BaseModel):
     """The verdict: whether the answer is right, why, and which test decided."""
 
-    exercise: int
+    exercise: int | None
+    robot: str | None = Field(default=None, description="the robot's name, for a check about a robot")
     quantity: str
     correct: bool
     feedback: str = Field(description="a sentence for the student")
@@ -100,6 +115,13 @@ def check_quantities() -> dict:
 def check_answer(body: CheckRequest) -> dict:
     """Judge a typed answer against the solver's expression, with feedback that names the mistake."""
     try:
+        if body.robot is not None:
+            d = description_of(body.robot)
+            try:
+                m = anyio.from_thread.run(model_of, d)
+            except Intractable as error:
+                raise intractable(error) from error
+            return checker.check_robot(d, m, body.quantity, body.answer)
         return checker.check(body.exercise, body.quantity, body.answer)
     except checker.UnknownQuantity as exc:
         raise _unprocessable("quantity", "unknown_quantity", str(exc), allowed=exc.names) from None

@@ -10,6 +10,8 @@
 
 from functools import cache
 
+import sympy as sp
+
 from app.check.dimensions import unit_of
 from app.check.feedback import Context
 from app.check.parser import FUNCTIONS, MAX_DEPTH, MAX_LENGTH, MAX_NODES, SHORTHAND, AnswerSyntaxError, parse
@@ -31,11 +33,10 @@ __all__ = [
 class UnknownQuantity(ValueError):
     """The quantity is not one of the exercise's checkable quantities."""
 
-    def __init__(self, exercise: int, quantity: str, names: list[str]):
+    def __init__(self, exercise: int | str, quantity: str, names: list[str]):
         self.exercise, self.quantity, self.names = exercise, quantity, names
-        super().__init__(
-            f"{quantity!r} is not a checkable quantity of exercise {exercise}; it has: {', '.join(names)}"
-        )
+        of = f"exercise {exercise}" if isinstance(exercise, int) else f"the robot {exercise!r}"
+        super().__init__(f"{quantity!r} is not a checkable quantity of {of}; it has: {', '.join(names)}")
 
 
 def _quantities() -> dict:
@@ -134,3 +135,62 @@ def catalogue() -> list[dict]:
             }
         )
     return [{"exercise": n, "quantities": items} for n, items in sorted(by_exercise.items())]
+
+
+def robot_quantities(model) -> dict[str, tuple[str, str, sp.Basic]]:
+    """A robot's checkable quantities: name -> (LaTeX symbol, meaning, derived expression)."""
+    n = model.n
+    out: dict[str, tuple[str, str, sp.Basic]] = {}
+    for i in range(n):
+        for j in range(n):
+            out[f"M{i + 1}{j + 1}"] = (
+                f"M_{{{i + 1}{j + 1}}}",
+                f"inertia matrix, entry ({i + 1},{j + 1})",
+                model.M[i, j],
+            )
+    for key, symbol, meaning in (
+        ("c", "c", "Coriolis/centrifugal term of joint"),
+        ("g", "g", "gravity term of joint"),
+        ("tau", r"\tau", "torque (force) of joint"),
+    ):
+        vector = model[key]
+        for i in range(n):
+            out[f"{key}{i + 1}"] = (f"{symbol}_{{{i + 1}}}", f"{meaning} {i + 1}", vector[i])
+    return out
+
+
+def robot_vocabulary(description, model) -> dict[str, sp.Basic]:
+    """The names an answer about this robot may use: joint variables and its parameters."""
+    names = {sym.name: sym for sym in (*model.q, *model.dq, *model.ddq)}
+    return {**names, **description.symbols}
+
+
+def check_robot(description, model, quantity: str, answer: str) -> dict:
+    """Judge one answer about any robot's M_ij, c_i, g_i or tau_i (shared/API.md, "Robots")."""
+    table = robot_quantities(model)
+    if quantity not in table:
+        raise UnknownQuantity(description.name, quantity, list(table))
+    symbol, meaning, expected = table[quantity]
+    expr = parse(answer, names=robot_vocabulary(description, model))
+    family = quantity.rstrip("0123456789")
+    others = {k: (v[1], v[2]) for k, v in table.items() if k != quantity and k.rstrip("0123456789") == family}
+    context = Context(
+        name=quantity, meaning=meaning, unit=None, printed=None, explanation=None, others=others
+    )
+    final, partial, status = pool().run((expr, expected, context), BUDGET)
+    verdict = final or partial
+    if verdict is None:
+        verdict = {
+            "correct": False,
+            "decided_by": "timeout" if status == "stopped" else "error",
+            "feedback": f"Not judged equivalent: your answer could not be evaluated within {BUDGET:g} s.",
+            "checks": {},
+            "mistakes": [],
+        }
+    return {
+        "exercise": None,
+        "robot": description.name,
+        "quantity": quantity,
+        "answer_read_as": text(expr),
+        **verdict,
+    }

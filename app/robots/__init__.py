@@ -72,6 +72,16 @@ def model(description: Description) -> RobotModel:
     )
 
 
+def in_memory(description: Description) -> bool:
+    """Whether the description's model is derived in this process already."""
+    return description.key in _models.items
+
+
+def on_disk(description: Description) -> bool:
+    """Whether the description's model is in the disk cache already."""
+    return cache.stored(f"robot-{description.key}")
+
+
 def compiled(description: Description) -> CompiledRobot:
     """The model compiled to numpy, once per robot and process."""
 

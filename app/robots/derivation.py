@@ -278,7 +278,12 @@ def derive(description: Description) -> RobotModel:
     step("tau", "Dynamic model M(q) ddq + c + g", r"\tau", sp.Matrix([to_expr(e) for e in tau]))
 
     dynamic = tuple(description.symbols[k] for k in description.dynamic_names)
-    par = minimal_parametrization(ring, tau, dynamic)
+    com_names = tuple(
+        name
+        for name in description.dynamic_names
+        if any(name in {s.name for e in lk.com for s in e.free_symbols} for lk in description.links)
+    )
+    par = minimal_parametrization(ring, tau, dynamic, description.gravity_names, com_names)
     step("a", "Dynamic coefficients (a minimal set)", "a", par.coefficients)
     step("Y", "Regressor matrix, extracted from tau", r"Y(q,\dot{q},\ddot{q})", par.Y)
 

@@ -14,6 +14,7 @@ import re
 from dataclasses import dataclass
 from functools import cached_property
 
+import numpy as np
 import sympy as sp
 
 from app.check.parser import FUNCTIONS, AnswerSyntaxError, parse
@@ -43,7 +44,7 @@ _WEAK_FIELDS = ("inertia",)
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 _JOINT_VARIABLE = re.compile(r"(dd|d)?q[0-9]+\Z")
-_RESERVED = {"pi", "e", "E", "I", "oo", "s1", "c1", "t", *FUNCTIONS}
+_RESERVED = {"pi", "e", "E", "oo", "s1", "c1", *FUNCTIONS}
 
 
 class DescriptionError(ValueError):
@@ -149,12 +150,17 @@ class Description:
         return {self.symbols[k]: v for k, v in values.items()}
 
 
+MAX_MAGNITUDE = 1e6  # |number| in a description, SI units
+MIN_MAGNITUDE = 1e-9  # smallest nonzero |number|: exact arithmetic stays small
+
+
 def _finite(field: str, value: object) -> float:
+    rule = f"must be a finite number, 0 or between {MIN_MAGNITUDE:g} and {MAX_MAGNITUDE:g} in size"
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise DescriptionError(field, "must be a finite number", value)
+        raise DescriptionError(field, rule, value)
     v = float(value)
-    if not math.isfinite(v):
-        raise DescriptionError(field, "must be a finite number", value)
+    if not math.isfinite(v) or abs(v) > MAX_MAGNITUDE or 0 < abs(v) < MIN_MAGNITUDE:
+        raise DescriptionError(field, rule, value)
     return v
 
 
@@ -374,8 +380,6 @@ def _check_values(d: Description) -> None:
         if not mass > 0:
             raise DescriptionError(f"links[{i}].mass", f"must be > 0 at the given values (it is {mass:g})")
         inertia = sp.matrix2numpy(link.inertia_matrix.xreplace(subs), dtype=float)
-        import numpy as np
-
         if not np.all(np.isfinite(inertia)) or np.linalg.eigvalsh(inertia).min() < -1e-12 * max(
             1.0, abs(inertia).max()
         ):
@@ -387,3 +391,51 @@ def _check_values(d: Description) -> None:
         for k, e in enumerate(link.com):
             if not math.isfinite(float(e.xreplace(subs))):
                 raise DescriptionError(f"links[{i}].com[{k}]", "must be finite at the given values")
+    problem = positive_definite_problem(d)
+    if problem:
+        raise DescriptionError("links", problem)
+
+
+def positive_definite_problem(d: Description, samples: int = 8) -> str | None:
+    """Why M(q) is not positive definite at the given values, or None (checked at q = 0 and sampled q).
+
+    M comes from the numeric Newton-Euler algorithm, so no derivation is needed to refuse a description.
+    """
+    from app.robots.newton_euler import NewtonEuler
+
+    dynamics = NewtonEuler(d)
+    rng = np.random.default_rng(0)
+    scale = np.where(np.array([t == "R" for t in d.joint_types]), np.pi, 1.0)
+    for q in np.vstack([np.zeros(d.n), rng.uniform(-1, 1, (samples, d.n)) * scale]):
+        M = dynamics.M(q)
+        size = max(1.0, float(np.abs(M).max())) if np.all(np.isfinite(M)) else 0.0
+        if not size or np.linalg.eigvalsh((M + M.T) / 2).min() <= 1e-12 * size:
+            shown = ", ".join(f"q{i + 1} = {v:.3g}" for i, v in enumerate(q))
+            return (
+                f"M(q) must be positive definite at the given values; it is not at {shown} "
+                "(a joint moves nothing with mass or inertia)"
+            )
+    return None
+
+
+def with_value(d: Description, name: str, value: float) -> Description:
+    """The same robot with one parameter fixed to a number (a balanced link: dc1 = 0)."""
+    sym, exact = d.symbols[name], _exact(value)
+
+    def sub(e: sp.Expr) -> sp.Expr:
+        return e.xreplace({sym: exact})
+
+    source = {**d.source, "fixed": {**d.source.get("fixed", {}), name: value}}
+    return Description(
+        name=f"{d.name} with {name} = {value:g}",
+        joints=tuple(Joint(j.type, *(sub(getattr(j, f)) for f in JOINT_FIELDS)) for j in d.joints),
+        links=tuple(
+            Link(sub(lk.mass), tuple(map(sub, lk.com)), tuple(map(sub, lk.inertia))) for lk in d.links
+        ),
+        gravity=tuple(map(sub, d.gravity)),
+        tool=tuple(map(sub, d.tool)),
+        values={k: v for k, v in d.values.items() if k != name},
+        units={k: v for k, v in d.units.items() if k != name},
+        symbols={k: v for k, v in d.symbols.items() if k != name},
+        source=source,
+    )

@@ -26,12 +26,23 @@ _TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
+class SpecialCase:
+    """A value of one name that makes fewer coefficients identifiable (g0 = 0, a balanced link)."""
+
+    name: str
+    value: float
+    r: int
+    meaning: str
+
+
+@dataclass(frozen=True)
 class Parametrization:
     """a (r coefficients in the dynamic parameters) and Y (n x r) with Y a = tau."""
 
     coefficients: sp.Matrix
     Y: sp.Matrix
     r: int
+    special_cases: tuple[SpecialCase, ...] = ()
 
 
 def _forms(ring: TrigRing, tau: list, dynamic: tuple):
@@ -92,7 +103,48 @@ def _values_for(symbols: set[sp.Symbol]) -> dict[sp.Symbol, float]:
     return {s: float(rng.uniform(0.6, 1.9)) for s in sorted(symbols, key=str)}
 
 
-def minimal_parametrization(ring: TrigRing, tau: list, dynamic: tuple) -> Parametrization:
+def _rank(A: np.ndarray) -> int:
+    if A.size == 0:
+        return 0
+    sv = np.linalg.svd(A, compute_uv=False)
+    return int((sv > 1e-9 * max(sv[0], 1.0)).sum())
+
+
+def special_cases(forms, keys, columns, dynamic, known_values, r, gravity_names, com_names) -> tuple:
+    """The ranks when g0 = 0 (no gravity) or one centre-of-mass name is 0 (a balanced link)."""
+    out = []
+    for name in gravity_names:
+        values = {s: (0.0 if s.name == name else v) for s, v in known_values.items()}
+        A = np.array(
+            [[float(sp.sympify(forms[k].get(p, 0)).xreplace(values)) for p in columns] for k in keys]
+        )
+        rank = _rank(A)
+        if rank < r:
+            out.append(
+                SpecialCase(name, 0.0, rank, f"{name} = 0 (no gravity): the gravity coefficients drop out")
+            )
+    for name in com_names:
+        index = [d.name for d in dynamic].index(name)
+        kept = [j for j, p in enumerate(columns) if p[index] == 0]
+        A = np.array(
+            [
+                [float(sp.sympify(forms[k].get(columns[j], 0)).xreplace(known_values)) for j in kept]
+                for k in keys
+            ]
+        )
+        rank = _rank(A)
+        if rank < r:
+            out.append(
+                SpecialCase(
+                    name, 0.0, rank, f"{name} = 0 (a balanced link): fewer coefficients are identifiable"
+                )
+            )
+    return tuple(out)
+
+
+def minimal_parametrization(
+    ring: TrigRing, tau: list, dynamic: tuple, gravity_names: tuple = (), com_names: tuple = ()
+) -> Parametrization:
     """The minimal a and Y with Y a = tau, for tau's entries in canonical ring form."""
     n = len(tau)
     gens, forms = _forms(ring, tau, dynamic)
@@ -134,4 +186,5 @@ def minimal_parametrization(ring: TrigRing, tau: list, dynamic: tuple) -> Parame
         if ring.reduce(sum((Y_ring[i][j] * a_ring[j] for j in range(r)), ring.R.zero)) != tau[i]:
             raise RuntimeError("the regressor does not reproduce tau; the parametrization is wrong")
     Y = sp.Matrix([[sp.factor_terms(ring.to_expr(e)) for e in row] for row in Y_ring])
-    return Parametrization(coefficients, Y, r)
+    cases = special_cases(forms, keys, columns, dynamic, values, r, gravity_names, com_names)
+    return Parametrization(coefficients, Y, r, cases)

@@ -1,0 +1,284 @@
+"""Any robot as a DH table (shared/API.md, "Robots"): presets, the symbolic model, dynamics at a state."""
+
+import asyncio
+from typing import Annotated, Literal
+
+import numpy as np
+from fastapi import APIRouter
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Strict, Tag, model_validator
+
+from app import robots
+from app.api.derivations import Intractable, intractable, model_of
+from app.api.errors import RequestError, finite
+from app.robots.newton_euler import NewtonEuler
+from app.steps import latex, text
+
+router = APIRouter(tags=["robots"])
+
+Entry = Annotated[
+    Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
+    | Annotated[str, Strict(), Field(min_length=1, max_length=robots.description.MAX_EXPRESSION_LENGTH)],
+    Field(description="a number, or an expression in the /api/check grammar over the parameter names and pi"),
+]
+Vector3 = Annotated[list[Entry], Field(min_length=3, max_length=3)]
+Number = Annotated[float, Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
+PresetName = Literal[tuple(robots.PRESETS)]  # type: ignore[valid-type]
+
+
+class JointIn(BaseModel):
+    """One standard DH row: A = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)."""
+
+    model_config = ConfigDict(extra="forbid")
+    type: Literal["R", "P"] = Field(description="R: q adds to theta; P: q adds to d")
+    alpha: Entry = 0.0
+    a: Entry = 0.0
+    d: Entry = 0.0
+    theta: Entry = 0.0
+
+
+class InertiaIn(BaseModel):
+    """Inertia tensor about the centre of mass, in the link's frame (missing components are 0) [kg m^2]."""
+
+    model_config = ConfigDict(extra="forbid")
+    xx: Entry = 0.0
+    yy: Entry = 0.0
+    zz: Entry = 0.0
+    xy: Entry = 0.0
+    xz: Entry = 0.0
+    yz: Entry = 0.0
+
+
+class LinkIn(BaseModel):
+    """The link moved by one joint; com and inertia in that joint's frame (the frame at the end of its row)."""
+
+    model_config = ConfigDict(extra="forbid")
+    mass: Entry = Field(description="> 0 at the given values [kg]")
+    com: Vector3 = Field(default=[0.0, 0.0, 0.0], description="centre of mass in the link's frame [m]")
+    inertia: InertiaIn = Field(default_factory=InertiaIn)
+
+
+class DescriptionIn(BaseModel):
+    """A robot description (shared/API.md, "Robots")."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={"examples": [robots.preset("2R")]},
+    )
+    name: str = Field(default="robot", max_length=200)
+    description: str | None = Field(default=None, max_length=300)
+    joints: list[JointIn] = Field(min_length=1, max_length=robots.description.MAX_JOINTS)
+    links: list[LinkIn] = Field(min_length=1, max_length=robots.description.MAX_JOINTS)
+    gravity: Vector3 = Field(default=[0.0, 0.0, 0.0], description="gravity acceleration in frame 0 [m/s^2]")
+    tool: Vector3 = Field(default=[0.0, 0.0, 0.0], description="end-effector point in the last frame [m]")
+    parameters: dict[Annotated[str, Field(max_length=16)], Number] = Field(
+        default_factory=dict, max_length=64, description="a value for every name used (SI units)"
+    )
+
+
+def _spec_kind(value: object) -> str:
+    return "preset" if isinstance(value, str) else "description"
+
+
+RobotSpec = Annotated[
+    Annotated[PresetName, Tag("preset")] | Annotated[DescriptionIn, Tag("description")],
+    Discriminator(_spec_kind),
+    Field(description="a preset name (GET /api/robots/presets) or a description", examples=["3R"]),
+]
+
+
+class RobotIn(BaseModel):
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{"robot": "3R"}]})
+    robot: RobotSpec
+
+
+class FormulaOut(BaseModel):
+    latex: str = Field(description="LaTeX")
+    text: str = Field(description="plain expression in the /api/check grammar")
+
+
+class StepOut(BaseModel):
+    key: str
+    title: str
+    latex: str
+    mathml: str
+    text: str
+
+
+class SpecialCaseOut(BaseModel):
+    name: str = Field(description="the parameter set to value")
+    value: float
+    r: int = Field(description="the number of identifiable coefficients then")
+    meaning: str
+
+
+class ModelOut(BaseModel):
+    name: str
+    n: int = Field(description="number of joints")
+    joint_types: str = Field(description="e.g. RRR, RP")
+    planar: bool = Field(description="all motion in one plane (vectors shown in that plane)")
+    M: FormulaOut
+    c: FormulaOut
+    g: FormulaOut
+    C: list[FormulaOut] = Field(description="the Christoffel matrices C_1..C_n, c_i = dq^T C_i dq")
+    Y: FormulaOut
+    coefficients: list[FormulaOut] = Field(description="the r dynamic coefficients a, with Y a = tau")
+    r: int = Field(
+        description="number of coefficients; minimal: the rank of tau's dependence on the parameters"
+    )
+    special_cases: list[SpecialCaseOut]
+    dynamic_parameters: list[str] = Field(
+        description="names of the masses', centres' of mass and inertias' values"
+    )
+    units: dict[str, str] = Field(description="unit of each parameter name, inferred from where it appears")
+    parameters: dict[str, float]
+    steps: list[StepOut]
+
+
+class DynamicsIn(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "robot": "3R",
+                    "q": [0.1, 0.2, 0.3],
+                    "dq": [0.5, 0, -0.5],
+                    "ddq": [1, 0, 0],
+                    "values": {"m3": 2.5},
+                }
+            ]
+        },
+    )
+    robot: RobotSpec
+    q: list[Number] = Field(description="joint positions [rad or m]", max_length=6)
+    dq: list[Number] = Field(description="joint velocities [rad/s or m/s]", max_length=6)
+    ddq: list[Number] = Field(description="joint accelerations [rad/s^2 or m/s^2]", max_length=6)
+    values: dict[Annotated[str, Field(max_length=16)], Number] | None = Field(
+        default=None, max_length=64, description="overrides of the description's parameter values"
+    )
+
+    @model_validator(mode="after")
+    def same_lengths(self) -> "DynamicsIn":
+        if not (len(self.q) == len(self.dq) == len(self.ddq)):
+            raise ValueError("q, dq and ddq must have the same length (the number of joints)")
+        return self
+
+
+class DynamicsOut(BaseModel):
+    M: list[list[float]]
+    c: list[float]
+    g: list[float]
+    tau: list[float]
+    Y: list[list[float]] | None = Field(
+        default=None, description="the regressor at the state (None if no symbolic model)"
+    )
+    coefficients: list[float] | None = Field(default=None, description="a at the values, with Y a = tau")
+    tool_position: list[float] = Field(description="the tool point in frame 0 [m]")
+    method: Literal["symbolic", "newton-euler"] = Field(
+        description="symbolic: the compiled derivation; newton-euler: numeric, for robots too large to derive"
+    )
+
+
+class PresetsOut(BaseModel):
+    presets: dict[str, str] = Field(description="name -> one-line description")
+    robots: dict[str, dict] = Field(description="name -> the full description")
+
+
+def _loc(field: str) -> tuple:
+    """'links[1].mass' -> ('links', 1, 'mass')."""
+    out: list = []
+    for part in field.replace("]", "").split("."):
+        name, *indices = part.split("[")
+        out.append(name)
+        out += [int(i) for i in indices]
+    return tuple(out)
+
+
+def description_of(spec) -> robots.Description:
+    """The validated description of a preset name or a DescriptionIn; 422 naming the field otherwise."""
+    data = spec if isinstance(spec, str) else spec.model_dump(exclude_none=True)
+    try:
+        return robots.robot(data)
+    except robots.DescriptionError as error:
+        loc = ("body", "robot") if error.field == "robot" else ("body", "robot", *_loc(error.field))
+        raise RequestError(loc, error.rule, "description_error", error.value) from error
+
+
+def formula(expr) -> FormulaOut:
+    return FormulaOut(latex=latex(expr), text=text(expr))
+
+
+@router.get("/api/robots/presets", response_model=PresetsOut, summary="The course's robots")
+def presets() -> PresetsOut:
+    """Every preset's name, one-line description and full description (usable as `robot`)."""
+    return PresetsOut(presets=robots.catalogue(), robots={k: robots.preset(k) for k in robots.PRESETS})
+
+
+@router.post("/api/robots/model", response_model=ModelOut, summary="The symbolic dynamic model of any robot")
+async def robot_model(body: RobotIn) -> ModelOut:
+    """M, c, g, the Christoffel matrices, a minimal Y a = tau and every derivation step."""
+    d = description_of(body.robot)
+    try:
+        m = await model_of(d)
+    except Intractable as error:
+        raise intractable(error) from error
+    return ModelOut(
+        name=d.name,
+        n=m.n,
+        joint_types=m.joint_types,
+        planar=m.planar,
+        M=formula(m.M),
+        c=formula(m.c),
+        g=formula(m.g),
+        C=[formula(C) for C in m.christoffel()],
+        Y=formula(m.Y),
+        coefficients=[formula(a) for a in m.coefficients],
+        r=m.r,
+        special_cases=[SpecialCaseOut(**vars(case)) for case in m.parametrization.special_cases],
+        dynamic_parameters=list(d.dynamic_names),
+        units=d.units,
+        parameters=d.values,
+        steps=[StepOut(**st.as_dict()) for st in m.steps.values()],
+    )
+
+
+@router.post(
+    "/api/robots/dynamics", response_model=DynamicsOut, summary="M, c, g, tau and Y a of any robot at a state"
+)
+async def robot_dynamics(body: DynamicsIn) -> DynamicsOut:
+    """tau = M(q) ddq + c(q, dq) + g(q) = Y a at one state, with the description's values or overrides.
+
+    Robots too large for a symbolic model (more than 4 planar or 3 spatial joints) get M, c, g and tau
+    from the numeric Newton-Euler algorithm, and no Y a.
+    """
+    d = description_of(body.robot)
+    if len(body.q) != d.n:
+        raise RequestError(("body", "q"), f"must have {d.n} entries, one per joint", "length_error", body.q)
+    try:
+        values = {s.name: v for s, v in d.numeric_values(body.values).items()}
+    except robots.DescriptionError as error:
+        raise RequestError(("body", *_loc(error.field)), error.rule, "description_error") from error
+    q, dq, ddq = (np.array(v, dtype=float) for v in (body.q, body.dq, body.ddq))
+    try:
+        await model_of(d)
+    except Intractable:
+        ne = NewtonEuler(d, body.values)
+        return DynamicsOut(
+            M=finite("M", ne.M(q)),
+            c=finite("c", ne.c(q, dq)),
+            g=finite("g", ne.g(q)),
+            tau=finite("tau", ne.tau(q, dq, ddq)),
+            tool_position=finite("tool_position", ne.tool_position(q)),
+            method="newton-euler",
+        )
+    f = await asyncio.to_thread(robots.compiled, d)
+    return DynamicsOut(
+        M=finite("M", f.M(q, values)),
+        c=finite("c", f.c(q, dq, values)),
+        g=finite("g", f.g(q, values)),
+        tau=finite("tau", f.tau(q, dq, ddq, values)),
+        Y=finite("Y", f.Y(q, dq, ddq, values)),
+        coefficients=finite("coefficients", f.coefficients(values)),
+        tool_position=finite("tool_position", f.tool(q, values)),
+        method="symbolic",
+    )

@@ -1,0 +1,194 @@
+"""The Robots routes of shared/API.md: presets, the symbolic model, dynamics, and every way to be refused."""
+
+import copy
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+from app import robots
+from app.main import create_app
+from app.robots.newton_euler import NewtonEuler
+from app.settings import Settings
+
+CONTRACT_NAMES = {
+    "rp-2024-09-19",
+    "2R",
+    "3R",
+    "4R",
+    "PR",
+    "PP",
+    "RPR",
+    "PRR",
+    "PPR",
+    "PRP",
+    "3R-spatial",
+    "RRP-polar",
+    "RPP-cylindrical",
+}
+
+
+@pytest.fixture(scope="module")
+def client():
+    with TestClient(create_app(Settings(lab=False))) as c:
+        yield c
+
+
+def six_joint_arm() -> dict:
+    row = {"type": "R", "alpha": 0, "a": "l", "d": 0, "theta": 0}
+    link = {"mass": "m", "com": ["-l/2", 0, 0], "inertia": {"zz": "J"}}
+    return {
+        "name": "planar 6R",
+        "joints": [dict(row) for _ in range(6)],
+        "links": [copy.deepcopy(link) for _ in range(6)],
+        "gravity": [0, "-g0", 0],
+        "parameters": {"l": 0.3, "m": 1.0, "J": 0.01, "g0": 9.81},
+    }
+
+
+def test_presets_list_every_robot_the_contract_names(client):
+    body = client.get("/api/robots/presets").json()
+    assert set(body["presets"]) >= CONTRACT_NAMES
+    assert all(isinstance(v, str) and v for v in body["presets"].values())
+    # every full description the route gives is itself a valid robot
+    for name, description in body["robots"].items():
+        assert robots.describe(description).n >= 1, name
+
+
+def test_model_of_the_3r_in_the_contract_form(client):
+    body = client.post("/api/robots/model", json={"robot": "3R"}).json()
+    assert body["n"] == 3 and body["joint_types"] == "RRR" and body["planar"]
+    for key in ("M", "c", "g", "Y"):
+        assert set(body[key]) == {"latex", "text"}
+    assert len(body["C"]) == 3
+    assert body["r"] == len(body["coefficients"]) == 6
+    keys = [st["key"] for st in body["steps"]]
+    for expected in (
+        "p_c1",
+        "v_c3",
+        "omega_2",
+        "T3",
+        "T",
+        "M",
+        "C1",
+        "c",
+        "S",
+        "N",
+        "U",
+        "g",
+        "tau",
+        "a",
+        "Y",
+    ):
+        assert expected in keys
+    assert body["units"]["l1"] == "m" and body["units"]["m1"] == "kg" and body["units"]["g0"] == "m/s^2"
+    assert {case["name"] for case in body["special_cases"]} >= {"g0"}
+
+
+def test_the_exam_robot_through_the_general_route_has_the_exams_coefficients(client):
+    body = client.post("/api/robots/model", json={"robot": "rp-2024-09-19"}).json()
+    texts = [a["text"] for a in body["coefficients"]]
+    assert texts == ["I1 + I2 + dc1**2*m1 + l1**2*m2", "m2", "dc1*m1 + l1*m2"]
+    assert body["r"] == 3
+
+
+def test_dynamics_tau_equals_M_ddq_plus_c_plus_g_and_Y_a(client):
+    rng = np.random.default_rng(5)
+    for name in ("3R", "PRP", "3R-spatial"):
+        d = robots.robot(name)
+        q, dq, ddq = (rng.uniform(-1, 1, d.n).tolist() for _ in range(3))
+        body = client.post("/api/robots/dynamics", json={"robot": name, "q": q, "dq": dq, "ddq": ddq}).json()
+        M, c, g, tau = (np.array(body[k]) for k in ("M", "c", "g", "tau"))
+        np.testing.assert_allclose(M @ ddq + c + g, tau, atol=1e-10)
+        np.testing.assert_allclose(np.array(body["Y"]) @ np.array(body["coefficients"]), tau, atol=1e-10)
+        # an independent route: the numeric Newton-Euler recursion
+        np.testing.assert_allclose(NewtonEuler(d).tau(q, dq, ddq), tau, atol=1e-10)
+        assert body["method"] == "symbolic"
+
+
+def test_dynamics_value_overrides_change_the_answer(client):
+    state = {"q": [0.3, 0.2, 0.1], "dq": [0, 0, 0], "ddq": [0, 0, 0]}
+    plain = client.post("/api/robots/dynamics", json={"robot": "3R", **state}).json()
+    m3 = robots.robot("3R").values["m3"]
+    heavier = client.post(
+        "/api/robots/dynamics", json={"robot": "3R", **state, "values": {"m3": 2 * m3}}
+    ).json()
+    assert heavier["g"][2] == pytest.approx(plain["g"][2] * 2)  # g3 is proportional to m3
+    wrong = client.post("/api/robots/dynamics", json={"robot": "3R", **state, "values": {"zz": 1.0}})
+    assert wrong.status_code == 422 and wrong.json()["detail"][0]["loc"][-1] == "zz"
+
+
+def test_a_six_joint_arm_is_refused_symbolically_and_computed_numerically(client):
+    arm = six_joint_arm()
+    refused = client.post("/api/robots/model", json={"robot": arm})
+    assert refused.status_code == 422
+    assert "planar robots of up to 4 joints" in refused.json()["detail"][0]["msg"]
+    state = {"q": [0.1] * 6, "dq": [0.2] * 6, "ddq": [0.3] * 6}
+    body = client.post("/api/robots/dynamics", json={"robot": arm, **state}).json()
+    assert body["method"] == "newton-euler" and body["Y"] is None
+    M, c, g, tau = (np.array(body[k]) for k in ("M", "c", "g", "tau"))
+    np.testing.assert_allclose(M @ state["ddq"] + c + g, tau, atol=1e-10)
+    assert np.all(np.linalg.eigvalsh(M) > 0)
+
+
+def hostile_descriptions():
+    base = robots.preset("2R")
+
+    def changed(path, value):
+        d = copy.deepcopy(base)
+        target = d
+        for key in path[:-1]:
+            target = target[key]
+        target[path[-1]] = value
+        return d
+
+    seven = copy.deepcopy(base)
+    seven["joints"] = [dict(base["joints"][0]) for _ in range(7)]
+    seven["links"] = [copy.deepcopy(base["links"][0]) for _ in range(7)]
+    missing = copy.deepcopy(base)
+    del missing["parameters"]["m2"]
+    return {
+        "no joints": ({**base, "joints": [], "links": []}, ("joints",)),
+        "seven joints": (seven, ("joints",)),
+        "unknown type": (changed(["joints", 0, "type"], "S"), ("joints", 0, "type")),
+        "zero mass": (changed(["links", 1, "mass"], 0), ("links", 1, "mass")),
+        "negative mass expression": (changed(["links", 1, "mass"], "m2 - 10"), ("links", 1, "mass")),
+        "missing value": (missing, ("links", 1, "mass")),
+        "import": (changed(["links", 0, "mass"], "__import__('os')"), ("links", 0, "mass")),
+        "long expression": (changed(["joints", 0, "a"], "l1+" * 3000 + "l1"), ("joints", 0, "a")),
+        "attribute": (changed(["links", 0, "mass"], "m1.real"), ("links", 0, "mass")),
+        "joint variable as a name": (changed(["parameters", "q1"], 1.0), ("parameters", "q1")),
+        "huge number": (changed(["parameters", "l1"], 1e300), ("parameters", "l1")),
+        "not positive definite": (singular_rp(), ("links",)),
+    }
+
+
+def singular_rp() -> dict:
+    """The exam's robot with I1 = I2 = dc1 = 0: M(q) is singular at q2 = 0."""
+    d = robots.preset("rp-2024-09-19")
+    d["parameters"].update(I1=0, I2=0, dc1=0)
+    return d
+
+
+def contains(loc: list, where: tuple) -> bool:
+    """`where` appears in `loc` as a contiguous run (pydantic adds the union member's name before it)."""
+    return any(tuple(loc[i : i + len(where)]) == where for i in range(len(loc)))
+
+
+@pytest.mark.parametrize("case", list(hostile_descriptions()))
+def test_a_description_that_is_not_a_robot_is_a_422_naming_the_field(client, case):
+    description, where = hostile_descriptions()[case]
+    answer = client.post("/api/robots/model", json={"robot": description})
+    assert answer.status_code == 422, answer.text
+    loc = answer.json()["detail"][0]["loc"]
+    assert loc[:2] == ["body", "robot"] and contains(loc, where), loc
+
+
+def test_non_finite_numbers_are_a_422(client):
+    text = '{"robot": {"joints": [{"type": "R", "a": NaN}], "links": [{"mass": 1}]}}'
+    answer = client.post("/api/robots/model", content=text, headers={"Content-Type": "application/json"})
+    assert answer.status_code == 422
+
+
+def test_an_unknown_preset_is_a_422(client):
+    assert client.post("/api/robots/model", json={"robot": "9R"}).status_code == 422
