@@ -188,3 +188,30 @@ def minimal_parametrization(
     Y = sp.Matrix([[sp.factor_terms(ring.to_expr(e)) for e in row] for row in Y_ring])
     cases = special_cases(forms, keys, columns, dynamic, values, r, gravity_names, com_names)
     return Parametrization(coefficients, Y, r, cases)
+
+
+def regressor(tau: sp.Matrix, coefficients: sp.Matrix, dynamic: tuple) -> sp.Matrix:
+    """The Y with Y a = tau for a given vector a (a printed grouping, say); ValueError if tau is not in a's span.
+
+    tau and a are polynomials in the dynamic parameters; Y's entries are the unique
+    state functions (over the known quantities) that combine a into tau.
+    """
+    forms = [sp.Poly(sp.expand(a), *dynamic) for a in coefficients]
+    unknowns = sp.symbols(f"y0:{len(forms)}")
+    rows = []
+    for i, entry in enumerate(tau):
+        target = sp.Poly(sp.expand(entry), *dynamic)
+        monomials = {m for f in forms for m in f.monoms()} | set(target.monoms())
+        equations = [
+            sum((y * f.coeff_monomial(m) for y, f in zip(unknowns, forms, strict=True)), sp.Integer(0))
+            - target.coeff_monomial(m)
+            for m in monomials
+        ]
+        solutions = sp.linsolve(equations, unknowns)
+        if not solutions:
+            raise ValueError(f"tau{i + 1} is not a combination of the given coefficients")
+        (solution,) = solutions
+        if any(s.free_symbols & set(unknowns) for s in solution):
+            raise ValueError("the given coefficients are not linearly independent")
+        rows.append([sp.factor_terms(sp.cancel(s)) for s in solution])
+    return sp.Matrix(rows)
