@@ -285,6 +285,14 @@ def test_an_unknown_field(edit, field):
     assert refused(changed(edit)).field == field
 
 
+def test_an_unknown_top_level_field_is_refused_not_ignored():
+    """A misspelled 'gravity' would otherwise give, silently, a robot without gravity."""
+    data = two_r()
+    data["gravty"] = data.pop("gravity")
+    error = refused(data)
+    assert error.field == "gravty" and "gravity" in error.rule
+
+
 def test_a_value_override_must_be_a_known_name_and_finite():
     d = robots.robot("2R")
     with pytest.raises(DescriptionError) as error:

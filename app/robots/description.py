@@ -25,6 +25,7 @@ MAX_NAME_LENGTH = 16
 MAX_PARAMETERS = 64
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 JOINT_FIELDS = ("alpha", "a", "d", "theta")
+FIELDS = ("name", "description", "joints", "links", "gravity", "tool", "parameters")
 
 # The unit a name takes from the field it appears in (shared/API.md).
 UNIT_OF_FIELD = {
@@ -252,6 +253,9 @@ def describe(data: object) -> Description:
     """Validate the contract's JSON and build the Description; raises DescriptionError."""
     if not isinstance(data, dict):
         raise DescriptionError("robot", "must be an object (a description) or a preset name", data)
+    unknown = sorted(str(k) for k in set(data) - set(FIELDS))
+    if unknown:  # a misspelled "gravity" must not give, silently, a robot without gravity
+        raise DescriptionError(unknown[0][:40], f"not a field of a description ({', '.join(FIELDS)})")
     name = data.get("name", "robot")
     if not isinstance(name, str) or len(name) > 200:
         raise DescriptionError("name", "a string of at most 200 characters", name)
