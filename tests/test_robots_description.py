@@ -293,6 +293,36 @@ def test_an_unknown_top_level_field_is_refused_not_ignored():
     assert error.field == "gravty" and "gravity" in error.rule
 
 
+@pytest.mark.parametrize(
+    "text",
+    ["sqrt(-1)*l1", "l1*sqrt(-1)", "sqrt(l1 - 1)"],
+)
+def test_an_entry_that_is_not_real(text):
+    data = changed(lambda d: d["joints"][0].update(a=text))
+    assert refused(data).field == "joints[0].a"
+
+
+@pytest.mark.parametrize("text", ["sqrt(l1)", "l1/l2", "1/l1", "sin(l1)", "exp(dc1)"])
+def test_a_length_that_is_not_a_polynomial_in_the_names(text):
+    """The engine derives with polynomials in the parameter names: say so here, not fail later."""
+    data = changed(lambda d: d["joints"][0].update(a=text))
+    error = refused(data)
+    assert error.field == "joints[0].a" and "polynomial" in error.rule
+
+
+@pytest.mark.parametrize("text", ["l1/2", "0.5*l1", "(l1 + dc1)^2/4", "2*l1 - dc1"])
+def test_polynomials_with_rational_coefficients_are_accepted(text):
+    data = changed(lambda d: d["joints"][0].update(a=text))
+    assert robots.describe(data).joints[0].a.free_symbols
+
+
+def test_an_angle_may_be_any_real_expression_but_not_an_imaginary_one():
+    ok = changed(lambda d: d["joints"][0].update(theta="pi/5 + sqrt(2)/10"))
+    assert robots.describe(ok).joints[0].theta.is_real
+    data = changed(lambda d: d["joints"][0].update(alpha="sqrt(-1)"))
+    assert refused(data).field == "joints[0].alpha"
+
+
 def test_a_value_override_must_be_a_known_name_and_finite():
     d = robots.robot("2R")
     with pytest.raises(DescriptionError) as error:

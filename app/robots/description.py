@@ -199,6 +199,18 @@ class _Reader:
             raise DescriptionError(path, f"an expression in the /api/check grammar: {error}", value) from None
         if not expr.is_real and expr.is_real is not None:
             raise DescriptionError(path, "must be real", value)
+        if kind in ("alpha", "theta"):
+            if not _real_at(expr, {self.vocabulary[k]: v for k, v in self.parameters.items()}):
+                raise DescriptionError(
+                    path, "an angle must be a finite real number at the given values", value
+                )
+        elif not _rational_polynomial(expr):
+            raise DescriptionError(
+                path,
+                "must be a polynomial in the parameter names with rational coefficients (like l1/2 or "
+                "dc1 - l1): sqrt, sin, cos, exp, pi or division by a name are allowed in angles only",
+                value,
+            )
         for sym in expr.free_symbols:
             self.roles.setdefault(sym.name, []).append((kind, path))
         return expr
@@ -207,6 +219,21 @@ class _Reader:
         if not isinstance(value, list | tuple) or len(value) != 3:
             raise DescriptionError(path, "must be a list of 3 entries (x, y, z)", value)
         return tuple(self.expression(f"{path}[{i}]", kind, v) for i, v in enumerate(value))  # type: ignore[return-value]
+
+
+def _rational_polynomial(expr: sp.Expr) -> bool:
+    """Whether expr is a polynomial in its names with rational coefficients, read off its tree (no expanding)."""
+    if expr.has(sp.I) or expr.atoms(sp.Function, sp.NumberSymbol):
+        return False
+    return all(p.exp.is_Integer and p.exp >= 0 for p in expr.atoms(sp.Pow))
+
+
+def _real_at(expr: sp.Expr, values: dict[sp.Symbol, float]) -> bool:
+    try:
+        value = complex(sp.sympify(expr.xreplace(values)).evalf())
+    except (TypeError, ValueError):
+        return False
+    return math.isfinite(value.real) and abs(value.imag) <= 1e-12 * max(1.0, abs(value.real))
 
 
 def _parameters(data: dict) -> dict[str, float]:
