@@ -199,7 +199,7 @@ def test_a_parameter_named_like_a_joint_variable(name):
     assert error.field == f"parameters.{name}" and "joint variable" in error.rule
 
 
-@pytest.mark.parametrize("name", ["pi", "sin", "cos", "sqrt", "E", "I"])
+@pytest.mark.parametrize("name", ["pi", "sin", "cos", "sqrt", "exp", "E", "oo"])
 def test_a_parameter_with_a_reserved_name(name):
     data = changed(lambda d: d["parameters"].update({name: 1.0}))
     error = refused(data)
@@ -333,9 +333,13 @@ def test_a_value_override_must_be_a_known_name_and_finite():
     assert error.value.field == "values.l1"
 
 
-@pytest.mark.xfail(strict=True, reason="lead adds PD check")
 def test_an_inertia_matrix_not_positive_definite_at_the_given_values():
     """Link 2 of a 2R with its centre of mass on joint 2's axis and no inertia: M22 = I2 + m2 dc2^2 = 0."""
     data = changed(lambda d: d["parameters"].update(I2=0, dc2=0))
     error = refused(data)
-    assert "positive definite" in error.rule
+    assert error.field == "links" and "positive definite" in error.rule
+
+
+def test_a_balanced_link_with_inertia_is_still_a_robot():
+    """dc2 = 0 alone keeps M22 = I2 > 0: the positive-definiteness rule must not refuse it."""
+    assert robots.describe(changed(lambda d: d["parameters"].update(dc2=0))).values["dc2"] == 0
