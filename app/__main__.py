@@ -1,10 +1,14 @@
-"""The `rplab` command line: `rplab serve [--host 127.0.0.1] [--port 8000] [--classroom]`."""
+"""The `rplab` command line: `rplab serve [--host 127.0.0.1] [--port 8000] [--classroom] [--workers N]`."""
 
 import argparse
+import os
 import sys
 import threading
+from pathlib import Path
 
-from app.settings import FORWARD_RATE, MAX_CONNECTIONS, Settings
+from app.settings import FORWARD_RATE, MAX_CONNECTIONS, Settings, settings_to_env
+
+SECRET_ENV = "RPLAB_CLASSROOM_SECRET"  # the presenter's secret shared by every replica of a course
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -44,8 +48,30 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         metavar="R",
         help=f"incoming messages per second passed on for one connection (default {FORWARD_RATE:g})",
     )
+    serve.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        metavar="N",
+        help="worker processes on the one port, each with its own labs (default 1)",
+    )
+    serve.add_argument(
+        "--redis",
+        default="",
+        metavar="URL",
+        help="classroom state, student count and connection cap through Redis (e.g. redis://127.0.0.1:6379)",
+    )
+    serve.add_argument("--certfile", type=Path, help="serve HTTPS with this certificate (PEM)")
+    serve.add_argument("--keyfile", type=Path, help="the certificate's private key (PEM)")
+    serve.add_argument(
+        "--public-url",
+        default="",
+        metavar="URL",
+        help="the address students type, when it is not this server's (behind a reverse proxy)",
+    )
     args = parser.parse_args(argv)
     if args.command == "serve":
+        check_scale_out(parser, args)
         if args.max_connections < 1:
             parser.error("--max-connections must be at least 1")
         if args.classroom and args.no_lab:
@@ -53,6 +79,26 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         if not args.max_messages_per_second > 0:
             parser.error("--max-messages-per-second must be positive")
     return args
+
+
+def check_scale_out(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Refuse combinations of --workers, --redis, --classroom and TLS files that cannot work."""
+    if args.workers < 1:
+        parser.error("--workers must be at least 1")
+    if args.classroom and args.workers > 1 and not args.redis:
+        parser.error(
+            "--classroom --workers N needs --redis URL: the presenter's tab lives in one worker and the "
+            "followers in every worker, so only Redis can carry the shared session between them"
+        )
+    if args.redis and not args.classroom:
+        parser.error("--redis carries classroom mode's shared session: add --classroom")
+    if args.redis and not args.redis.startswith(("redis://", "rediss://", "unix://")):
+        parser.error("--redis must be a URL such as redis://127.0.0.1:6379")
+    if (args.certfile is None) != (args.keyfile is None):
+        parser.error("HTTPS needs both --certfile and --keyfile")
+    for path in (args.certfile, args.keyfile):
+        if path is not None and not path.is_file():
+            parser.error(f"no such file: {path}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -76,8 +122,10 @@ def serve(args: argparse.Namespace) -> int:
     print(f"done in {seconds:.2f} s{source}", flush=True)
 
     host = access.bind_host(args.host, args.classroom)
-    base = f"http://{access.url_host(host)}:{args.port}"
-    secret = access.new_secret() if args.classroom else ""
+    scheme = "https" if args.certfile else "http"
+    base = args.public_url.rstrip("/") or f"{scheme}://{access.url_host(host)}:{args.port}"
+    # Replicas of one course (many machines) share the presenter's secret through the environment.
+    secret = (os.environ.get(SECRET_ENV) or access.new_secret()) if args.classroom else ""
     settings = Settings(
         host=host,
         port=args.port,
@@ -86,6 +134,7 @@ def serve(args: argparse.Namespace) -> int:
         classroom=args.classroom,
         classroom_secret=secret,
         public_url=base if args.classroom else "",
+        redis_url=args.redis,
         max_connections=args.max_connections,
         message_rate=args.max_messages_per_second,
     )
@@ -93,15 +142,47 @@ def serve(args: argparse.Namespace) -> int:
         print_classroom(base, secret)
     else:
         print(f"rplab: open {base}/ in a browser", flush=True)
-    # Start an answer-checking worker soon after start-up, so the first check is not a cold start.
+    # log_level="warning": no access log, so the presenter's URL is never written to a log.
+    options: dict = {"host": host, "port": args.port, "log_level": "warning"}
+    if args.certfile:
+        options.update(ssl_certfile=str(args.certfile), ssl_keyfile=str(args.keyfile))
+    if args.workers == 1:
+        warm_checker_soon()
+        uvicorn.run(create_app(settings), **options)
+        return 0
+    print(f"rplab: {args.workers} worker processes on port {args.port}", flush=True)
+    settings_to_env(settings)
+    fork_workers()
+    uvicorn.run("app.main:worker_app", factory=True, workers=args.workers, **options)
+    return 0
+
+
+def fork_workers() -> None:
+    """Let uvicorn's supervisor fork its workers from this process instead of spawning fresh ones.
+
+    uvicorn's worker model serves: the workers share one listening socket, uvicorn restarts one that
+    dies, and they run with the very uvicorn options of a single process. Forked after the model is
+    derived and every module imported, a worker is ready in the time its lifespan takes (about 0.1 s
+    instead of 1.5 s of imports and 1 s of page rendering each) and shares that memory with its
+    siblings, copy-on-write.
+    """
+    import multiprocessing
+
+    import uvicorn._subprocess
+
+    from app.page import page_html
+
+    page_html()  # rendered once here, inherited by every worker
+    uvicorn._subprocess.spawn = multiprocessing.get_context("fork")
+
+
+def warm_checker_soon() -> None:
+    """Start an answer-checking worker soon after start-up, so the first check is not a cold start."""
     from app.check.pool import warm_in_background
 
     timer = threading.Timer(1.0, warm_in_background)
     timer.daemon = True
     timer.start()
-    # log_level="warning": no access log, so the presenter's URL is never written to a log.
-    uvicorn.run(create_app(settings), host=host, port=args.port, log_level="warning")
-    return 0
 
 
 def print_classroom(base: str, secret: str) -> None:

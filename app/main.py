@@ -1,6 +1,12 @@
-"""create_app(): the FastAPI application, whose lifespan derives the model and owns the lab."""
+"""create_app(): the FastAPI application, whose lifespan derives the model and owns the lab.
+
+In classroom mode the lifespan wraps the lab in a classroom (``app.classroom``): the lab is started
+first and knows nothing of it. ``worker_app()`` is the same app for each of `rplab serve --workers N`
+processes, its settings handed over by the serving process in the environment.
+"""
 
 import contextlib
+import os
 from collections.abc import AsyncIterator
 
 from fastapi import FastAPI
@@ -8,7 +14,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.staticfiles import StaticFiles
 
 from app import ROOT, __version__
-from app.settings import Settings
+from app.settings import Settings, settings_from_env
 from app.warmup import warm_up
 
 
@@ -19,15 +25,24 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @contextlib.asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         warm_up()
-        lab = None
+        lab = classroom = None
         if settings.lab:
             from app.lab import start_lab
 
             lab = start_lab(settings)
-        app.state.lab = lab
+        if lab is not None and settings.classroom:
+            from app.classroom.room import start_classroom
+
+            classroom = start_classroom(app, lab, settings)
+        app.state.lab, app.state.classroom = lab, classroom
         try:
             yield
         finally:
+            if classroom is not None:
+                # The hub lives on this loop: close it before the room server stops (which would
+                # otherwise wait for the hub's close handshake in vain).
+                await classroom.hub.close()
+                classroom.stop()
             if lab is not None:
                 lab.stop()
 
@@ -40,7 +55,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         redoc_url=None,
     )
     app.state.settings = settings
-    app.state.lab = None
+    app.state.lab = app.state.classroom = None
+    app.add_middleware(WorkerHeader)
     if settings.cors_origins:
         app.add_middleware(
             CORSMiddleware,
@@ -50,14 +66,47 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         )
 
     from app.api import install as install_api
+    from app.classroom.routes import router as classroom_router
     from app.lab.routes import router as lab_router
     from app.page import router as page_router
 
     install_api(app)
     app.include_router(lab_router)
+    app.include_router(classroom_router)
     app.include_router(page_router)
     app.mount("/static", StaticFiles(directory=ROOT / "static"), name="static")
     return app
+
+
+class WorkerHeader:
+    """Every response and websocket handshake says which process answered (X-Rplab-Worker: pid)."""
+
+    def __init__(self, app):
+        self.app = app
+        self.header = (b"x-rplab-worker", str(os.getpid()).encode())
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] not in ("http", "websocket"):
+            return await self.app(scope, receive, send)
+
+        async def send_with_header(message):
+            if message["type"] in (
+                "http.response.start",
+                "websocket.accept",
+                "websocket.http.response.start",
+            ):
+                message = {**message, "headers": [*message.get("headers", ()), self.header]}
+            await send(message)
+
+        await self.app(scope, receive, send_with_header)
+
+
+def worker_app() -> FastAPI:
+    """The app of one `rplab serve --workers N` process, from the settings its parent exported."""
+    from app.__main__ import warm_checker_soon
+
+    warm_checker_soon()  # this worker's own answer checker, warmed a second after the fork
+    return create_app(settings_from_env())
 
 
 app = create_app()

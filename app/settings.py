@@ -1,5 +1,8 @@
 """Server settings, chosen on the command line (see app.__main__)."""
 
+import dataclasses
+import json
+import os
 from dataclasses import dataclass, field
 
 MAX_CONNECTIONS = 200  # lab and classroom websockets at a time
@@ -18,6 +21,21 @@ class Settings:
     classroom: bool = False  # a presenter drives a shared session that students follow (app.classroom)
     # The presenter's secret: kept out of repr() so it never reaches a log by accident.
     classroom_secret: str = field(default="", repr=False)
+    redis_url: str = ""  # classroom state, counts and cap through Redis (many workers); "" = in-process
     public_url: str = ""  # base URL students type (the machine address and port); "" = from the request
     max_connections: int = MAX_CONNECTIONS  # lab and classroom websockets at a time (presenter exempt)
     message_rate: float = FORWARD_RATE  # incoming messages/s forwarded per connection
+
+
+SETTINGS_ENV = "RPLAB_SETTINGS"  # how `rplab serve --workers N` hands its settings to each worker
+
+
+def settings_to_env(settings: Settings) -> None:
+    """Export the settings for the worker processes (read back by settings_from_env)."""
+    os.environ[SETTINGS_ENV] = json.dumps(dataclasses.asdict(settings))
+
+
+def settings_from_env() -> Settings:
+    """The settings a worker process was started with."""
+    fields = json.loads(os.environ.get(SETTINGS_ENV, "{}"))
+    return Settings(**{k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()})

@@ -8,7 +8,7 @@ the time of that assignment is the time from the update arriving to the last res
 import statistics
 import time
 
-from app.lab import start_lab
+from app.lab import internal, start_lab
 from app.settings import Settings
 from app.warmup import warm_up
 from bench.timing import figure
@@ -61,7 +61,7 @@ def run(quick: bool = False) -> list[dict]:
     rows = []
     try:
         for number, (name, attr, values) in SLIDERS.items():
-            with ViserClient(f"http://127.0.0.1:{lab.port(name)}/"):
+            with ViserClient(f"http://127.0.0.1:{lab.port(name)}/", headers=internal.headers()):
                 session = _session(lab, name)
                 handle = _slider_handle(session, attr)
                 if values is None:

@@ -2,6 +2,7 @@
 
 import os
 import socket
+import ssl
 import subprocess
 import sys
 import time
@@ -37,16 +38,19 @@ def free_port() -> int:
 class LiveServer:
     """A real `rplab serve` process on a free port; stopped by its pid."""
 
-    def __init__(self, *extra_args: str, lab: bool = True):
+    def __init__(self, *extra_args: str, lab: bool = True, ca: Path | None = None, env: dict | None = None):
         self.port = free_port()
-        self.url = f"http://127.0.0.1:{self.port}"
+        self.ca = ca  # the certificate to trust when the server speaks HTTPS (--certfile)
+        self.url = f"{'https' if ca else 'http'}://127.0.0.1:{self.port}"
         ARTIFACTS.mkdir(exist_ok=True)
         self.log_path = ARTIFACTS / f"server-{self.port}.log"
-        args = [sys.executable, "-m", "app", "serve", "--port", str(self.port), *extra_args]
+        args = [*self.command(), "--port", str(self.port), *extra_args]
         if not lab:
             args.append("--no-lab")
         self._log = open(self.log_path, "w")
-        self.process = subprocess.Popen(args, cwd=ROOT, stdout=self._log, stderr=subprocess.STDOUT)
+        self.process = subprocess.Popen(
+            args, cwd=ROOT, stdout=self._log, stderr=subprocess.STDOUT, env={**os.environ, **(env or {})}
+        )
         self._wait_ready()
 
     def _wait_ready(self, timeout: float = 60.0) -> None:
@@ -55,13 +59,25 @@ class LiveServer:
             if self.process.poll() is not None:
                 raise RuntimeError(f"rplab exited early:\n{self.log()}")
             try:
-                if httpx.get(self.url + "/api/health", timeout=1.0).status_code == 200:
+                if self.get("/api/health", timeout=1.0).status_code == 200:
                     return
             except httpx.HTTPError:
                 pass
             time.sleep(0.1)
         self.stop()
         raise RuntimeError(f"rplab did not answer within {timeout} s:\n{self.log()}")
+
+    @staticmethod
+    def command() -> list[str]:
+        return [sys.executable, "-m", "app", "serve"]
+
+    def get(self, path: str, **kwargs) -> httpx.Response:
+        """GET a path of this server (trusting its own certificate over HTTPS)."""
+        return httpx.get(self.url + path, verify=self.ssl_context() or True, **kwargs)
+
+    def ssl_context(self) -> ssl.SSLContext | None:
+        """A client context that trusts this server's own certificate (None over plain HTTP)."""
+        return ssl.create_default_context(cafile=str(self.ca)) if self.ca else None
 
     def log(self) -> str:
         if not self._log.closed:

@@ -184,8 +184,9 @@ def test_wrong_or_missing_secret_gets_403_and_nothing_else(room):
         assert refused.value.response.status_code in (403, 404), path
         assert refused.value.response.body in (b"", None) or b"presenter" not in refused.value.response.body
     # The right secret opens the page (with the students' QR code) and the lab.
-    page = httpx.get(presenter_url(room))
+    page = httpx.get(presenter_url(room), follow_redirects=True)
     assert page.status_code == 200 and page.headers["referrer-policy"] == "no-referrer"
+    assert str(page.url) == room.url + "/classroom/presenter/"  # the secret left the address
     students = access.students_url(room.url)
     assert students in page.text and access.qr_svg(students) in page.text
     assert secret not in page.text  # the frame's src is relative

@@ -19,6 +19,10 @@ def test_presenter_drives_and_a_student_follows_explores_and_follows(browser, ar
         presenter_url = re.search(r"presenter \(keep it to yourself\): (\S+)", server.log()).group(1)
         lecturer = context.new_page()
         lecturer.goto(presenter_url)
+        # The projected address bar shows no secret, and no script can read it (HttpOnly cookie).
+        secret = presenter_url.rstrip("/").rsplit("/", 1)[1]
+        assert lecturer.url == server.url + "/classroom/presenter/"
+        assert secret not in lecturer.evaluate("document.cookie + location.href + history.length")
         assert lecturer.locator(".qr svg").count() == 1
         assert lecturer.locator("#students-url").inner_text() == server.url + "/classroom/"
         lab = lecturer.frame_locator("#view")

@@ -67,9 +67,12 @@ def _restore(obj: Any, buffers: list[bytes]) -> Any:
 class ViserClient:
     """One headless tab: connects, identifies itself with a camera, mirrors the GUI it is sent."""
 
-    def __init__(self, page_url: str, timeout: float = 20.0):
+    def __init__(self, page_url: str, timeout: float = 20.0, headers: dict | None = None, ssl=None):
         self.url = websocket_url(page_url)
         self.timeout = timeout
+        self.headers = headers  # extra handshake headers (a cookie, the internal token of in-process labs)
+        self.ssl = ssl  # an ssl.SSLContext for wss:// URLs
+        self.response_headers: dict[str, str] = {}
         self.messages: list[dict[str, Any]] = []
         self.gui: dict[str, dict[str, Any]] = {}  # uuid -> {"type", "value", "props"}
         self.closed = threading.Event()
@@ -86,7 +89,10 @@ class ViserClient:
             max_size=None,
             compression=None,
             open_timeout=self.timeout,
+            additional_headers=self.headers,
+            ssl=self.ssl,
         )
+        self.response_headers = dict(self._ws.response.headers)
         self._reader = threading.Thread(target=self._read, name="viser-client-reader", daemon=True)
         self._reader.start()
         self.send(CAMERA)

@@ -22,6 +22,7 @@ import zstandard
 from fastapi import WebSocket
 from starlette.websockets import WebSocketDisconnect, WebSocketState
 
+from app.lab import internal
 from app.lab.wire import CAMERA, SUBPROTOCOL
 
 log = logging.getLogger("rplab.classroom")
@@ -107,7 +108,12 @@ class Hub:
     async def _run(self) -> None:
         try:
             async with websockets.connect(
-                self.url, subprotocols=[SUBPROTOCOL], max_size=None, compression=None, open_timeout=5
+                self.url,
+                subprotocols=[SUBPROTOCOL],
+                max_size=None,
+                compression=None,
+                open_timeout=5,
+                additional_headers=internal.headers(),
             ) as upstream:
                 await upstream.send(msgspec.msgpack.encode(CAMERA))
                 self._connected.set()
@@ -156,7 +162,12 @@ class Hub:
         try:
             async with asyncio.timeout(REPLAY_TIMEOUT):
                 async with websockets.connect(
-                    self.url, subprotocols=[SUBPROTOCOL], max_size=None, compression=None, open_timeout=5
+                    self.url,
+                    subprotocols=[SUBPROTOCOL],
+                    max_size=None,
+                    compression=None,
+                    open_timeout=5,
+                    additional_headers=internal.headers(),
                 ) as private:
                     async for frame in private:
                         if not isinstance(frame, bytes):

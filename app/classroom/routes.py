@@ -4,15 +4,15 @@
 * ``/classroom/follow/`` (+ socket): the shared session, fed by the hub; nothing a follower sends
   reaches any Viser server;
 * ``/classroom/explore/`` (+ socket): the student's own lab, seeded with the shared session's values;
-* ``/classroom/presenter/<secret>/`` (+ ``lab/`` and its socket): the presenter's page and lab.
+* ``/classroom/presenter/<secret>/``: sets the secret as an HttpOnly, SameSite=Strict cookie and
+  redirects to ``/classroom/presenter/``, so the projected address bar never shows the secret;
+* ``/classroom/presenter/`` (+ ``lab/`` and its socket): the presenter's page and lab, for the
+  cookie; ``/classroom/presenter/<secret>/lab/`` and its socket stay open to scripts.
   A wrong or missing secret gets a bare 403, page or socket alike (uvicorn answers a socket closed
   before its handshake with 403). uvicorn runs without access logs, so the secret is never logged.
 """
 
-import contextlib
-from collections.abc import AsyncIterator
-
-from fastapi import APIRouter, FastAPI, Request, WebSocket
+from fastapi import APIRouter, Request, WebSocket
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 
 from app.classroom import access
@@ -27,25 +27,20 @@ from app.lab.proxy import (
     viser_page,
 )
 
-
-@contextlib.asynccontextmanager
-async def _close_hub_at_shutdown(app: FastAPI) -> AsyncIterator[None]:
-    # Runs inside the app's lifespan: the hub lives on this loop, so it must close here, before the
-    # lab stops the room server (which would otherwise wait for the hub's close handshake in vain).
-    yield
-    classroom = _classroom(app)
-    if classroom is not None:
-        await classroom.hub.close()
-
-
-router = APIRouter(include_in_schema=False, lifespan=_close_hub_at_shutdown)
+router = APIRouter(include_in_schema=False)
 
 NOT_CLASSROOM = "Classroom mode is off: start the server with `rplab serve --classroom`."
 PRIVATE = {"Cache-Control": "no-store", "Referrer-Policy": "no-referrer"}
+COOKIE = "rplab_presenter"
+COOKIE_PATH = "/classroom/presenter"
 
 
 def _classroom(app):
-    return getattr(getattr(app.state, "lab", None), "classroom", None)
+    return getattr(app.state, "classroom", None)
+
+
+def _cookie_admits(classroom, cookies) -> bool:
+    return classroom is not None and access.is_presenter(cookies.get(COOKIE), classroom.secret)
 
 
 def _off() -> Response:
@@ -127,14 +122,50 @@ async def explore_socket(ws: WebSocket) -> None:
 # -- the presenter -------------------------------------------------------------------------------
 
 
-@router.get("/classroom/presenter/{secret}/")
-def presenter(secret: str, request: Request) -> Response:
-    """The presenter's page: the students' URL and its QR code above the presenter's own lab."""
+@router.get("/classroom/presenter/")
+def presenter(request: Request) -> Response:
+    """The presenter's page (for the cookie): the students' URL and QR code above the presenter's lab."""
     classroom = _classroom(request.app)
-    if classroom is None or not access.is_presenter(secret, classroom.secret):
+    if not _cookie_admits(classroom, request.cookies):
         return _forbidden()
     url = access.students_url(_base_url(request))
     return HTMLResponse(presenter_page(url, access.qr_svg(url)), headers=PRIVATE)
+
+
+@router.get("/classroom/presenter/lab/")
+def presenter_lab_by_cookie(request: Request) -> Response:
+    if not _cookie_admits(_classroom(request.app), request.cookies):
+        return _forbidden()
+    response = viser_page(request)
+    response.headers.update(PRIVATE)
+    return response
+
+
+@router.websocket("/classroom/presenter/lab")
+async def presenter_socket_by_cookie(ws: WebSocket) -> None:
+    classroom = _classroom(ws.app)
+    if not _cookie_admits(classroom, ws.cookies):
+        await ws.close()  # before the handshake: uvicorn answers 403
+        return
+    await relay(ws, classroom.lab.port("present"), gated=False)  # the presenter always gets in
+
+
+@router.get("/classroom/presenter/{secret}/")
+def presenter_login(secret: str, request: Request) -> Response:
+    """The printed presenter's URL: trade the secret for a cookie, then show an address without it."""
+    classroom = _classroom(request.app)
+    if classroom is None or not access.is_presenter(secret, classroom.secret):
+        return _forbidden()
+    response = RedirectResponse("/classroom/presenter/", status_code=303, headers=PRIVATE)
+    response.set_cookie(
+        COOKIE,
+        secret,
+        path=COOKIE_PATH,
+        httponly=True,  # no script of any page reads it
+        samesite="strict",  # no other site's page sends it
+        secure=request.url.scheme == "https",  # behind a TLS proxy too (X-Forwarded-Proto)
+    )
+    return response
 
 
 @router.get("/classroom/presenter/{secret}/lab/")
@@ -161,7 +192,7 @@ def presenter_without_slash(secret: str, request: Request) -> Response:
     classroom = _classroom(request.app)
     if classroom is None or not access.is_presenter(secret, classroom.secret):
         return _forbidden()
-    return RedirectResponse(f"{secret}/", headers=PRIVATE)
+    return RedirectResponse(f"{secret}/", headers=PRIVATE)  # then trades it for the cookie
 
 
 @router.get("/classroom/presenter")

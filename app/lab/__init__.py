@@ -1,7 +1,9 @@
 """The Viser 3D lab: one small Viser server per lab (all five exercises, or one), one session per tab.
 
 Users never see these servers' ports: FastAPI serves Viser's client under ``/lab/`` and proxies the
-websocket (``app.lab.routes``). One animation thread ticks every playing tab at about 30 Hz.
+websocket (``app.lab.routes``), and the servers refuse anyone else (``app.lab.internal``). One
+animation thread ticks every playing tab at about 30 Hz. The lab knows nothing of classroom mode:
+the classroom composes labs through ``add_server`` and its ``seed`` hook.
 """
 
 import contextlib
@@ -14,6 +16,7 @@ from collections.abc import Callable
 
 import viser
 
+from app.lab import internal
 from app.lab.session import PANELS, Session
 from app.settings import Settings
 
@@ -35,15 +38,10 @@ class Lab:
         self.servers: dict[str, viser.ViserServer] = {}
         self._seeds: dict[str, Callable[[], dict | None]] = {}
         self._stop = threading.Event()
-        self.classroom = None
         for name, exercises in LABS.items():
             self.add_server(name, exercises)
         self._ticker = threading.Thread(target=self._run_ticker, name="rplab-lab-ticker", daemon=True)
         self._ticker.start()
-        if settings.classroom:
-            from app.classroom import Classroom
-
-            self.classroom = Classroom(self, settings)
 
     def add_server(
         self, name: str, exercises: tuple[int, ...], seed: Callable[[], dict | None] | None = None
@@ -61,6 +59,8 @@ class Lab:
     def _wire(self, server: viser.ViserServer, name: str, exercises: tuple[int, ...]) -> None:
         @server.on_client_connect
         def _connected(client: viser.ClientHandle) -> None:
+            if not internal.admitted(server, client.client_id):
+                return  # a direct connection to the internal port: no session, ever
             key = (name, client.client_id)
             session = Session(client, exercises)
             seed = self._seeds.get(name)
@@ -118,9 +118,7 @@ class Lab:
                     log.exception("lab animation tick failed")
 
     def stop(self) -> None:
-        """Stop the classroom, the animation thread and every Viser server (idempotent)."""
-        if self.classroom is not None:
-            self.classroom.stop()
+        """Stop the animation thread and every Viser server (idempotent)."""
         self._stop.set()
         if self._ticker.is_alive() and self._ticker is not threading.current_thread():
             self._ticker.join(timeout=2.0)
@@ -135,9 +133,9 @@ class Lab:
 
 
 def quiet_viser_server(port: int = 0) -> viser.ViserServer:
-    """A Viser server on 127.0.0.1 whose start-up banner stays out of the server log."""
+    """A Viser server on 127.0.0.1, its banner out of the log, admitting only this process's relays."""
     with contextlib.redirect_stdout(io.StringIO()):
-        return viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
+        return internal.guard(viser.ViserServer(host="127.0.0.1", port=port, verbose=False))
 
 
 def start_lab(settings: Settings) -> Lab:

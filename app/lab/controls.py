@@ -87,6 +87,11 @@ class Player:
         self.loop = gui.add_checkbox("loop", initial_value=True)
         self.button.on_click(lambda _event: self.toggle())
         self.scrubber.on_update(self._scrubbed)
+        self.speed.on_update(self._speed_chosen)
+
+    def _speed_chosen(self, _event: viser.GuiEvent) -> None:
+        if self.speed.value not in SPEEDS:  # no option of the list (a crafted message): back to 1x
+            self.speed.value = "1×"
 
     def toggle(self) -> None:
         with self.lock:

@@ -17,6 +17,7 @@ from fastapi import HTTPException, Request, WebSocket
 from fastapi.responses import PlainTextResponse, Response
 from starlette.websockets import WebSocketDisconnect, WebSocketState
 
+from app.lab import internal
 from app.lab.limits import (
     FORWARD_BURST_SECONDS,
     MAX_CONNECTIONS,
@@ -96,6 +97,7 @@ async def _relay(ws: WebSocket, port: int) -> None:
             max_size=None,
             compression=None,
             open_timeout=5,
+            additional_headers=internal.headers(),
         )
     except (OSError, websockets.InvalidHandshake, TimeoutError):
         await ws.close(code=1011, reason="the lab is unavailable")

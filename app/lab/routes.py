@@ -3,17 +3,14 @@
 Viser's client derives its websocket URL from its page path (page /lab/ex5/ -> ws /lab/ex5), so the
 path names the lab: /lab/ offers all five exercises, /lab/ex1/ ... /lab/ex5/ one each. The relay
 (``app.lab.proxy``) forwards frames both ways; the internal Viser ports never reach the user.
-Classroom mode's routes (``app.classroom.routes``) ride on this router.
 """
 
 from fastapi import APIRouter, HTTPException, Request, WebSocket
 from fastapi.responses import Response
 
-from app.classroom.routes import router as classroom_router
 from app.lab.proxy import NOT_RUNNING, relay, viser_page
 
 router = APIRouter()
-router.include_router(classroom_router)
 
 LAB_NAMES = ("all", "ex1", "ex2", "ex3", "ex4", "ex5")
 

@@ -64,7 +64,7 @@ class Session:
             if len(exercises) > 1:
                 options = {PANELS[n].title: n for n in exercises}
                 self.chooser = gui.add_dropdown("exercise", tuple(options), initial_value=first.title)
-                self.chooser.on_update(lambda _e: self.switch(options.get(self.chooser.value, exercises[0])))
+                self.chooser.on_update(lambda _e: self._chosen(options))
             if seed:
                 with self.suspended():
                     self.switch(start)
@@ -73,6 +73,14 @@ class Session:
                 self.switch(start)
 
     # -- exercise switching and building
+    def _chosen(self, options: dict[str, int]) -> None:
+        """The chooser moved: switch, unless its value is no option (a crafted message) - then undo."""
+        number = options.get(self.chooser.value)
+        if number is not None:
+            self.switch(number)
+        elif self.panel is not None:
+            self.chooser.value = self.panel.title
+
     def switch(self, number: int) -> None:
         """Show exercise `number`: a fresh panel (and player) in a fresh folder, the right plane."""
         with self.lock:
