@@ -2,6 +2,7 @@
 
 import argparse
 import os
+import re
 import sys
 import threading
 from pathlib import Path
@@ -96,6 +97,9 @@ def check_scale_out(parser: argparse.ArgumentParser, args: argparse.Namespace) -
         parser.error("--redis must be a URL such as redis://127.0.0.1:6379")
     if (args.certfile is None) != (args.keyfile is None):
         parser.error("HTTPS needs both --certfile and --keyfile")
+    shared = os.environ.get(SECRET_ENV)
+    if args.classroom and shared is not None and not re.fullmatch(r"[A-Za-z0-9_-]{22,}", shared):
+        parser.error(f"{SECRET_ENV} must be at least 22 URL-safe characters (e.g. secrets.token_urlsafe(24))")
     for path in (args.certfile, args.keyfile):
         if path is not None and not path.is_file():
             parser.error(f"no such file: {path}")

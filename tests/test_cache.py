@@ -38,3 +38,38 @@ def test_cached_derivation_equals_a_fresh_one(tmp_path):
 def test_fingerprint_covers_the_model_source():
     assert any(p == "app/model.py" for p in cache._SOURCES)
     assert len(cache.fingerprint()) == 16
+
+
+RACE = """
+import pickle, sys
+from pathlib import Path
+from app import cache
+path = Path(sys.argv[1]) / "race.pickle"
+values = [list(range(n, n + 200_000)) for n in (0, 7)]  # ~1 MB pickles: writes take a while
+torn = 0
+for i in range(30):
+    if sys.argv[2] == "write":
+        cache._store(path, values[i % 2])
+    else:
+        try:
+            with open(path, "rb") as f:
+                value = pickle.load(f)
+        except FileNotFoundError:
+            continue
+        torn += value not in values
+print(torn)
+"""
+
+
+def test_concurrent_workers_never_read_a_half_written_cache_file(tmp_path):
+    """`--workers N` shares one cache folder: writes are atomic (write aside, then rename)."""
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", RACE, str(tmp_path), role], cwd=ROOT, stdout=subprocess.PIPE, text=True
+        )
+        for role in ("write", "write", "read", "read", "read")
+    ]
+    outputs = [p.communicate(timeout=120)[0].strip() for p in procs]
+    assert all(p.returncode == 0 for p in procs), outputs
+    assert outputs[2:] == ["0", "0", "0"]  # every read saw a whole value
+    assert [p.name for p in tmp_path.iterdir()] == ["race.pickle"]  # no temporary file left behind

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import httpx
 import pytest
+import redis as redis_client
 import websockets.sync.client
 from websockets.exceptions import InvalidStatus
 
@@ -42,11 +43,11 @@ class Redis:
         )
         deadline = time.monotonic() + 10
         while time.monotonic() < deadline:
-            ping = subprocess.run(
-                ["redis-cli", "-p", str(self.port), "ping"], capture_output=True, text=True, check=False
-            )
-            if ping.stdout.strip() == "PONG":
-                return
+            try:
+                if redis_client.Redis(port=self.port, socket_timeout=1).ping():
+                    return
+            except redis_client.RedisError:
+                pass
             time.sleep(0.05)
         raise RuntimeError("redis-server did not start")
 

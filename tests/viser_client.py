@@ -92,7 +92,7 @@ class ViserClient:
             additional_headers=self.headers,
             ssl=self.ssl,
         )
-        self.response_headers = dict(self._ws.response.headers)
+        self.response_headers = {k.lower(): v for k, v in self._ws.response.headers.raw_items()}
         self._reader = threading.Thread(target=self._read, name="viser-client-reader", daemon=True)
         self._reader.start()
         self.send(CAMERA)
