@@ -7,10 +7,10 @@ import platform
 import time
 from pathlib import Path
 
-from bench import api_load, classroom, evaluation, lab_cost, lab_scale, robots, simulation, startup
+from bench import api_load, classroom, evaluation, lab_cost, lab_scale, robots, simulation, startup, workers
 
-# In the order of the figures 1-6, then classroom mode, then any robot (figure 7).
-FIGURES = [evaluation, lab_cost, simulation, api_load, startup, lab_scale, classroom, robots]
+# In the order of the figures 1-6, then classroom mode, any robot (figure 7), 1 vs 2 workers (8).
+FIGURES = [evaluation, lab_cost, simulation, api_load, startup, lab_scale, classroom, robots, workers]
 
 
 def machine() -> dict:

@@ -20,12 +20,12 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
-def time_to_first_health(timeout: float = 30.0) -> float:
-    """Seconds from spawning `python -m app serve` to its first 200 on /api/health."""
+def time_to_first_health(*extra: str, timeout: float = 30.0) -> float:
+    """Seconds from spawning `python -m app serve [extra]` to its first 200 on /api/health."""
     port = _free_port()
     start = time.perf_counter()
     proc = subprocess.Popen(
-        [sys.executable, "-m", "app", "serve", "--port", str(port)],
+        [sys.executable, "-m", "app", "serve", "--port", str(port), *extra],
         cwd=ROOT,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -44,10 +44,18 @@ def time_to_first_health(timeout: float = 30.0) -> float:
 
 
 def run(quick: bool = False) -> list[dict]:
-    runs = [time_to_first_health() for _ in range(2 if quick else 5)]
-    value = statistics.median(runs)
-    return [
-        figure(
-            "5. start-up to first /api/health", value, "s", f"<= {TARGET_S} s", value <= TARGET_S, runs=runs
+    rows = []
+    for label, extra in (("", ()), (", --workers 2", ("--workers", "2"))):
+        runs = [time_to_first_health(*extra) for _ in range(2 if quick else 5)]
+        value = statistics.median(runs)
+        rows.append(
+            figure(
+                f"5. start-up to first /api/health{label}",
+                value,
+                "s",
+                f"<= {TARGET_S} s",
+                value <= TARGET_S,
+                runs=runs,
+            )
         )
-    ]
+    return rows

@@ -38,13 +38,20 @@ def free_port() -> int:
 class LiveServer:
     """A real `rplab serve` process on a free port; stopped by its pid."""
 
-    def __init__(self, *extra_args: str, lab: bool = True, ca: Path | None = None, env: dict | None = None):
+    def __init__(
+        self,
+        *extra_args: str,
+        lab: bool = True,
+        ca: Path | None = None,
+        env: dict | None = None,
+        prefix: tuple[str, ...] = (),
+    ):
         self.port = free_port()
         self.ca = ca  # the certificate to trust when the server speaks HTTPS (--certfile)
         self.url = f"{'https' if ca else 'http'}://127.0.0.1:{self.port}"
         ARTIFACTS.mkdir(exist_ok=True)
         self.log_path = ARTIFACTS / f"server-{self.port}.log"
-        args = [*self.command(), "--port", str(self.port), *extra_args]
+        args = [*prefix, *self.command(), "--port", str(self.port), *extra_args]  # prefix: e.g. taskset
         if not lab:
             args.append("--no-lab")
         self._log = open(self.log_path, "w")
