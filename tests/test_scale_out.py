@@ -102,11 +102,11 @@ def test_two_workers_share_one_port_and_each_tab_is_its_own(tmp_path):
             T = round(0.5 + 0.05 * i, 2)
             t.wait_until(lambda t=t, T=T: f"T = {T:.4g} s" in feasibility(t), timeout=60)
         assert all(not t.closed.is_set() for t in tabs)
+        assert "Traceback" not in server.log()
     finally:
         for t in tabs:
             t.close()
         server.stop()
-    assert "Traceback" not in server.log()
     for pid in pids:  # the workers ended with their parent
         assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text()
 
@@ -232,6 +232,6 @@ def test_health_answers_while_redis_is_down_from_the_start():
         with follower(server) as f:
             f.wait_until(lambda: "Reconnecting" in status_of(f), timeout=10)
         assert httpx.get(server.url + "/classroom/").status_code == 200
+        assert "Traceback" not in server.log()
     finally:
         server.stop()
-    assert "Traceback" not in server.log()
