@@ -9,6 +9,10 @@ from urllib.parse import urlsplit
 from tests.conftest import LiveServer
 from tests.test_lab_browser import close_software_webgl_toast
 
+# A Viser client with software WebGL took 47 s to show its first panel here while other engineers'
+# suites kept the 2 cores at a load of 16: generous waits, still bounded.
+WAIT_MS = 120_000
+
 
 def test_presenter_drives_and_a_student_follows_explores_and_follows(browser, artifacts):
     server = LiveServer("--classroom", "--host", "127.0.0.1")
@@ -26,24 +30,24 @@ def test_presenter_drives_and_a_student_follows_explores_and_follows(browser, ar
         assert lecturer.locator(".qr svg").count() == 1
         assert lecturer.locator("#students-url").inner_text() == server.url + "/classroom/"
         lab = lecturer.frame_locator("#view")
-        lab.get_by_text("exercise", exact=True).wait_for(timeout=30000)
+        lab.get_by_text("exercise", exact=True).wait_for(timeout=WAIT_MS)
 
         student = context.new_page()
         student.goto(server.url + "/classroom/")
         view = student.frame_locator("#view")
         status = view.locator("#classroom-status")
-        status.wait_for(timeout=30000)
-        assert "Following the presenter" in status.inner_text()
+        status.wait_for(timeout=WAIT_MS)
+        assert "Following the presenter" in status.inner_text(timeout=WAIT_MS)
         assert view.locator('[role="slider"]').count() == 0  # a follower has no control to touch
 
         # The lecturer opens Exercise 5 in the dropdown; the student's view follows.
         lab.get_by_role("combobox", name="exercise").click()
         lab.get_by_role("option", name="Ex. 5 · minimum time").click()
-        view.locator("#feasibility").wait_for(timeout=30000)
+        view.locator("#feasibility").wait_for(timeout=WAIT_MS)
         student.wait_for_function(
             "() => document.querySelector('#view').contentDocument.querySelector('#classroom-status')"
             ".innerText.includes('Ex. 5')",
-            timeout=20000,
+            timeout=WAIT_MS,
         )
         close_software_webgl_toast(student.frame_locator("#view"))
         student.screenshot(path=str(artifacts / "classroom_follow.png"))
@@ -51,13 +55,13 @@ def test_presenter_drives_and_a_student_follows_explores_and_follows(browser, ar
         # Explore: the student's own lab, on the presenter's exercise, with real sliders.
         student.get_by_role("button", name="Explore on my own").click()
         assert student.get_by_role("button", name="Explore on my own").get_attribute("aria-pressed") == "true"
-        view.locator('[role="slider"][aria-valuemin="0.2"][aria-valuemax="5"]').wait_for(timeout=30000)
+        view.locator('[role="slider"][aria-valuemin="0.2"][aria-valuemax="5"]').wait_for(timeout=WAIT_MS)
         assert view.locator("#classroom-status").count() == 0
         student.screenshot(path=str(artifacts / "classroom_explore.png"))
 
         # And back to following.
         student.get_by_role("button", name="Follow the presenter").click()
-        view.locator("#classroom-status").wait_for(timeout=30000)
+        view.locator("#classroom-status").wait_for(timeout=WAIT_MS)
         assert "Ex. 5" in view.locator("#classroom-status").inner_text()
         lecturer.screenshot(path=str(artifacts / "classroom_presenter.png"))
     finally:
