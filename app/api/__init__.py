@@ -2,7 +2,21 @@
 
 from fastapi import FastAPI
 
-from app.api import check, derivations, docs, errors, ex1, ex2, ex3, ex4, ex5, health, robot, robots
+from app.api import (
+    check,
+    derivations,
+    docs,
+    errors,
+    ex1,
+    ex2,
+    ex3,
+    ex4,
+    ex5,
+    health,
+    robot,
+    robot_exercises,
+    robots,
+)
 
 
 def install(app: FastAPI) -> None:
@@ -13,6 +27,7 @@ def install(app: FastAPI) -> None:
     for exercise in (ex1, ex2, ex3, ex4, ex5):
         app.include_router(exercise.router)
     app.include_router(robots.router)
+    app.include_router(robot_exercises.router)
     app.add_exception_handler(derivations.Busy, derivations.busy)
     app.include_router(check.router)
     docs.install_docs(app)

@@ -45,7 +45,7 @@ class CheckRequest(BaseModel):
 class CheckResponse(BaseModel):
     """The verdict: whether the answer is right, why, and which test decided."""
 
-    exercise: int | None
+    exercise: int | None = Field(default=None, description="the exercise, for a check about the exam")
     robot: str | None = Field(default=None, description="the robot's name, for a check about a robot")
     quantity: str
     correct: bool

@@ -1,0 +1,295 @@
+"""The exam's exercise types on any robot (issue 12): thin routes over app.robots.exercises."""
+
+import asyncio
+from typing import Annotated
+
+from fastapi import APIRouter
+from pydantic import BaseModel, ConfigDict, Field
+
+from app import robots
+from app.api.derivations import Intractable, intractable, model_of
+from app.api.errors import RequestError, finite
+from app.api.robots import RobotSpec, _loc, description_of
+from app.robots.exercises import equilibria, min_time, momentum, optimal_velocity
+from app.robots.exercises.motion import MotionError, motion
+from app.steps import latex, text
+
+router = APIRouter(tags=["robots: exercise types"])
+
+Number = Annotated[float, Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
+Expression = Annotated[str, Field(min_length=1, max_length=200)]
+Constants = Annotated[
+    dict[Annotated[str, Field(max_length=16)], Number],
+    Field(default_factory=dict, max_length=16, description="values of extra names used in the expressions"),
+]
+
+
+def _motion(d: robots.Description, texts: list[str], variable: str, constants: dict, field: str):
+    try:
+        return motion(d, texts, variable, constants, field)
+    except MotionError as error:
+        raise RequestError(("body", *_loc(error.field)), error.rule, "motion_error") from error
+
+
+async def _ready(spec) -> robots.Description:
+    """The description, with its model derived (bounded) so the compiled functions exist."""
+    d = description_of(spec)
+    try:
+        await model_of(d)
+    except Intractable as error:
+        raise intractable(error) from error
+    await asyncio.to_thread(robots.compiled, d)
+    return d
+
+
+def _solve(fn, *args):
+    try:
+        return fn(*args)
+    except MotionError as error:
+        raise RequestError(("body", *_loc(error.field)), error.rule, "motion_error") from error
+    except ValueError as error:  # ParameterError/NoSolutionError from the general Ex. 3 solver
+        raise RequestError(("body",), str(error), "no_solution") from error
+
+
+class MomentumIn(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "robot": "rp-2024-09-19",
+                    "q": ["a + b*(1 - cos(pi*t/T))", "k"],
+                    "constants": {"a": 0.3, "b": 0.6, "k": 0.4, "T": 2.0},
+                    "T": 2.0,
+                }
+            ]
+        },
+    )
+    robot: RobotSpec
+    q: list[Expression] = Field(max_length=6, description="q_i(t), one expression per joint, in t [rad or m]")
+    constants: Constants
+    T: float = Field(gt=0, le=1000, allow_inf_nan=False, description="duration [s]")
+    samples: int = Field(default=201, ge=3, le=2001, description="samples of p(t) and its running integral")
+    closed_form: bool = Field(default=False, description="also try sympy's closed form (time-limited)")
+
+
+class MomentumOut(BaseModel):
+    h: list[float] = Field(
+        description="integral of p(t) over [0, T], by adaptive quadrature [kg m^2/s * s ...]"
+    )
+    t: list[float]
+    p: list[list[float]] = Field(description="p(t) = M(q) dq at each sample")
+    running: list[list[float]] = Field(description="the running integral of p up to each sample")
+    closed_form: list[dict] | None = Field(
+        default=None, description="h in closed form (latex, text), if found"
+    )
+
+
+@router.post("/api/robots/momentum-integral", response_model=MomentumOut, summary="Ex. 2's type: h = ∫ p dt")
+async def momentum_integral(body: MomentumIn) -> MomentumOut:
+    """p(t) = M(q(t)) dq(t) along a typed motion, its running integral and h by quadrature."""
+    d = await _ready(body.robot)
+    path = _motion(d, body.q, "t", body.constants, "q")
+    result = await asyncio.to_thread(_solve, momentum.momentum_integral, d, path, body.T, body.samples)
+    closed = None
+    if body.closed_form:
+        h = await closed_form_in_worker(d, path, body.T)
+        closed = None if h is None else [{"latex": latex(e), "text": text(e)} for e in h]
+    return MomentumOut(
+        h=finite("h", result.h),
+        t=finite("t", result.t),
+        p=finite("p", result.p),
+        running=finite("running", result.running),
+        closed_form=closed,
+    )
+
+
+async def closed_form_in_worker(d, path, T):
+    """sympy's integral, stopped after a few seconds: symbolic integration has no time bound of its own."""
+    try:
+        from app.workers import TimeLimit, shared_pool
+    except ImportError:  # pragma: no cover - the pool is part of the app
+        return None
+    pool = shared_pool("integrate", size=1, queue=4)
+    try:
+        return await pool.run(
+            momentum.momentum_integral_closed_form, d, path.expressions, path.symbol, T, time_limit=5.0
+        )
+    except TimeLimit:
+        return None
+
+
+class VelocityIn(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={"examples": [{"robot": "3R", "q": [0.1, 0.2, 0.3], "na": 1, "c": [0.5]}]},
+    )
+    robot: RobotSpec
+    q: list[Number] = Field(max_length=6, description="configuration [rad or m]")
+    na: int = Field(ge=1, le=5, description="how many leading momenta are fixed (1..n-1)")
+    c: list[Number] = Field(max_length=5, description="their values")
+
+
+class VelocityOut(BaseModel):
+    dq_star: list[float] = Field(description="the optimal velocity (M_aa^-1 c, 0)")
+    momentum: list[float] = Field(description="M(q) dq*: its first na entries equal c")
+    kinetic_energy: float = Field(description="T = dq*^T M dq* / 2 [J]")
+    pseudoinverse: list[float] = Field(description="eq. (4), M^-1 Ma^T (Ma M^-1 Ma^T)^-1 c: the same vector")
+
+
+@router.post("/api/robots/optimal-velocity", response_model=VelocityOut, summary="Ex. 3's type on any robot")
+async def robot_optimal_velocity(body: VelocityIn) -> VelocityOut:
+    """The kinetic-energy-optimal dq with the first na momenta fixed to c, at q."""
+    d = await _ready(body.robot)
+    if len(body.q) != d.n:
+        raise RequestError(("body", "q"), f"must have {d.n} entries, one per joint", "length_error")
+    v = _solve(optimal_velocity.optimal_velocity, d, body.q, body.na, body.c)
+    return VelocityOut(
+        dq_star=finite("dq_star", v.dq_star),
+        momentum=finite("momentum", v.momentum),
+        kinetic_energy=finite("kinetic_energy", v.kinetic_energy),
+        pseudoinverse=finite("pseudoinverse", v.pseudoinverse),
+    )
+
+
+class MinTimeIn(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "robot": "2R",
+                    "q": ["pi/2*s^2*(3 - 2*s)", "-pi/2*s^2*(3 - 2*s)"],
+                    "tau_max": [60, 25],
+                    "T": 1.5,
+                }
+            ]
+        },
+    )
+    robot: RobotSpec
+    q: list[Expression] = Field(max_length=6, description="the path q_i(s), s = t/T in [0, 1] [rad or m]")
+    constants: Constants
+    tau_max: list[Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)]] = Field(
+        max_length=6, description="bounds |tau_i| <= tau_max_i [N m or N]"
+    )
+    T: float | None = Field(
+        default=None, gt=0, le=1e4, allow_inf_nan=False, description="a duration to check [s]"
+    )
+    samples: int = Field(default=201, ge=3, le=2001)
+
+
+class MinTimeOut(BaseModel):
+    T_star: float | None = Field(description="the minimum motion time [s] (None: no duration works)")
+    saturating: list[dict] = Field(
+        description="joint (1-based), s, t [s] and tau where |tau_i| = tau_max_i at T*"
+    )
+    reason: str | None = Field(default=None, description="why no duration works, if so")
+    warning: str | None = Field(default=None, description="set when the given T is below T*")
+    t: list[float] | None = None
+    tau: list[list[float]] | None = Field(default=None, description="tau(t) for the given T (or T*)")
+
+
+@router.post(
+    "/api/robots/min-time", response_model=MinTimeOut, summary="Ex. 5's type: tau(t) and T* on any robot"
+)
+async def robot_min_time(body: MinTimeIn) -> MinTimeOut:
+    """The minimum T with |tau_i(t)| <= tau_max_i along q(t/T), gravity included, and tau(t)."""
+    d = await _ready(body.robot)
+    path = _motion(d, body.q, "s", body.constants, "q")
+    result = await asyncio.to_thread(_solve, min_time.min_motion_time, d, path, body.tau_max)
+    T = body.T or result.T_star
+    warning = None
+    if body.T is not None and result.T_star is not None and body.T < result.T_star:
+        warning = f"T = {body.T:g} s is below T* = {result.T_star:.4g} s: the torque bounds are exceeded"
+    tau = None
+    if T:
+        tau = _solve(min_time.inverse_dynamics, d, path, T, body.samples)
+    return MinTimeOut(
+        T_star=result.T_star,
+        saturating=result.saturating,
+        reason=result.reason,
+        warning=warning,
+        t=None if tau is None else finite("t", tau["t"]),
+        tau=None if tau is None else finite("tau", tau["tau"]),
+    )
+
+
+class EquilibriaIn(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid", json_schema_extra={"examples": [{"robot": "2R", "q": [0, 0], "free": [1, 2]}]}
+    )
+    robot: RobotSpec
+    q: list[Number] = Field(max_length=6, description="configuration; the joints not in free stay here")
+    free: list[Annotated[int, Field(ge=1, le=6)]] = Field(
+        min_length=1, max_length=6, description="joints (1-based)"
+    )
+
+
+class EquilibriaOut(BaseModel):
+    g: list[float] = Field(description="g(q) at the given configuration")
+    equilibria: list[list[float]] = Field(description="configurations with g_i = 0 for the free joints")
+
+
+@router.post("/api/robots/equilibria", response_model=EquilibriaOut, summary="Where g(q) vanishes, any robot")
+async def robot_equilibria(body: EquilibriaIn) -> EquilibriaOut:
+    d = await _ready(body.robot)
+    if len(body.q) != d.n:
+        raise RequestError(("body", "q"), f"must have {d.n} entries, one per joint", "length_error")
+    found = await asyncio.to_thread(_solve, equilibria.equilibria, d, body.q, body.free)
+    return EquilibriaOut(
+        g=finite("g", equilibria.gravity(d, body.q)), equilibria=[finite("q", e) for e in found]
+    )
+
+
+class RegulationIn(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [{"robot": "2R", "q_d": [0.5, 0.5], "KP": [50, 50], "KD": [10, 10], "q0": [0, 0]}]
+        },
+    )
+    robot: RobotSpec
+    q_d: list[Number] = Field(max_length=6, description="the desired configuration")
+    KP: list[Annotated[float, Field(gt=0, le=1e4, allow_inf_nan=False)]] = Field(max_length=6)
+    KD: list[Annotated[float, Field(gt=0, le=1e4, allow_inf_nan=False)]] = Field(max_length=6)
+    q0: list[Number] = Field(max_length=6)
+    dq0: list[Number] | None = Field(default=None, max_length=6)
+    duration: float = Field(default=5.0, gt=0, le=20, allow_inf_nan=False, description="[s]")
+    samples: int = Field(default=201, ge=3, le=2001)
+
+
+class RegulationOut(BaseModel):
+    t: list[float]
+    q: list[list[float]]
+    dq: list[list[float]]
+    tau: list[list[float]]
+    final_error: float = Field(description="|q(T) - q_d|")
+
+
+@router.post(
+    "/api/robots/pd-gravity", response_model=RegulationOut, summary="PD + gravity compensation, simulated"
+)
+async def robot_pd_gravity(body: RegulationIn) -> RegulationOut:
+    d = await _ready(body.robot)
+    for name in ("q_d", "KP", "KD", "q0"):
+        if len(getattr(body, name)) != d.n:
+            raise RequestError(("body", name), f"must have {d.n} entries, one per joint", "length_error")
+    r = await asyncio.to_thread(
+        _solve,
+        equilibria.pd_gravity_compensation,
+        d,
+        body.q_d,
+        body.KP,
+        body.KD,
+        body.q0,
+        body.dq0,
+        body.duration,
+        body.samples,
+    )
+    return RegulationOut(
+        t=finite("t", r.t),
+        q=finite("q", r.q),
+        dq=finite("dq", r.dq),
+        tau=finite("tau", r.tau),
+        final_error=finite("final_error", r.final_error),
+    )

@@ -1,0 +1,96 @@
+"""Gravity and equilibria on any robot: where g(q) vanishes, and PD + gravity compensation to q_d."""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import root
+
+from app import robots
+from app.robots.description import Description
+from app.robots.exercises.motion import MotionError
+
+MAX_DURATION = 60.0
+
+
+@dataclass(frozen=True)
+class Regulation:
+    """The closed loop tau = KP (q_d - q) - KD dq + g(q), simulated from (q0, dq0)."""
+
+    t: np.ndarray
+    q: np.ndarray  # (N, n)
+    dq: np.ndarray
+    tau: np.ndarray
+    final_error: float  # |q(T) - q_d|
+
+
+def gravity(description: Description, q) -> np.ndarray:
+    """g(q) at a configuration."""
+    return robots.compiled(description).g(np.asarray(q, dtype=float), description.values)
+
+
+def equilibria(description: Description, q, free: list[int], starts: int = 24) -> list[np.ndarray]:
+    """Configurations where g_i(q) = 0 for the free joints (1-based), the others held at q.
+
+    Multi-start root finding from a grid of the free joints; revolute solutions are
+    wrapped to (-pi, pi] and duplicates removed.
+    """
+    q = np.asarray(q, dtype=float)
+    n = description.n
+    if not free or any(not 1 <= i <= n for i in free) or len(set(free)) != len(free):
+        raise MotionError("free", f"distinct joint numbers in 1..{n}")
+    index = [i - 1 for i in free]
+    revolute = np.array([description.joint_types[i] == "R" for i in index])
+    rng = np.random.default_rng(0)
+    span = np.where(revolute, np.pi, 1.0)
+    found: list[np.ndarray] = []
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        full = q.copy()
+        full[index] = x
+        return gravity(description, full)[index]
+
+    for x0 in [q[index], *(rng.uniform(-1, 1, (starts, len(index))) * span)]:
+        solution = root(residual, x0, tol=1e-12)
+        if not solution.success or np.abs(residual(solution.x)).max() > 1e-8:
+            continue
+        x = np.where(revolute, np.pi - np.mod(np.pi - solution.x, 2 * np.pi), solution.x)  # into (-pi, pi]
+        x = np.where(revolute & np.isclose(x, -np.pi, atol=1e-9), np.pi, x)
+        full = q.copy()
+        full[index] = x
+        if not any(np.allclose(full, other, atol=1e-6) for other in found):
+            found.append(full)
+    return sorted(found, key=lambda v: tuple(np.round(v, 9)))
+
+
+def pd_gravity_compensation(
+    description: Description, q_d, KP, KD, q0, dq0=None, duration: float = 5.0, samples: int = 501
+) -> Regulation:
+    """Simulate M ddq + c + g = KP (q_d - q) - KD dq + g(q): it converges to q_d for positive gains."""
+    n = description.n
+    q_d, q0 = np.asarray(q_d, dtype=float), np.asarray(q0, dtype=float)
+    dq0 = np.zeros(n) if dq0 is None else np.asarray(dq0, dtype=float)
+    KP, KD = (np.broadcast_to(np.asarray(k, dtype=float), (n,)) for k in (KP, KD))
+    if np.any(KP <= 0) or np.any(KD <= 0):
+        raise MotionError("gains", "KP and KD must be positive")
+    if not 0 < duration <= MAX_DURATION:
+        raise MotionError("duration", f"in (0, {MAX_DURATION:g}] s")
+    f, values = robots.compiled(description), description.values
+
+    def law(q, dq):
+        return KP * (q_d - q) - KD * dq + f.g(q, values)
+
+    def rhs(_t, x):
+        q, dq = x[:n], x[n:]
+        M = f.M(q, values)
+        return np.concatenate([dq, np.linalg.solve(M, law(q, dq) - f.c(q, dq, values) - f.g(q, values))])
+
+    t = np.linspace(0.0, duration, samples)
+    sol = solve_ivp(
+        rhs, (0.0, duration), np.concatenate([q0, dq0]), t_eval=t, rtol=1e-8, atol=1e-10, method="LSODA"
+    )
+    if not sol.success:
+        raise MotionError("gains", f"the simulation failed: {sol.message}")
+    q, dq = sol.y[:n].T, sol.y[n:].T
+    tau = np.array([law(qk, dqk) for qk, dqk in zip(q, dq, strict=True)])
+    return Regulation(sol.t, q, dq, tau, float(np.linalg.norm(q[-1] - q_d)))

@@ -1,0 +1,117 @@
+"""Inverse dynamics along a path q(s), s = t/T, and the minimum motion time under torque bounds (Ex. 5's type).
+
+With uniform time scaling, dq = q'(s)/T and ddq = q''(s)/T^2, and c is quadratic in
+dq, so tau_i(s) = A_i(s) lam + g_i(s) with lam = 1/T^2, A = M(q) q'' + c(q, q').
+Gravity makes T* more than a 1/T^2 scaling: each (s, i) allows lam in an interval
+(|A_i lam + g_i| <= tau_max,i), and the feasible lam are their intersection. T* is
+1/sqrt of its largest lam, found on a dense grid and refined at the active
+constraint by a bounded scalar minimization.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from app import robots
+from app.robots.description import Description
+from app.robots.exercises.motion import Motion, MotionError
+
+GRID = 2001
+
+
+@dataclass(frozen=True)
+class MinimumTime:
+    """T* and where it binds; lam_max = 1/T*^2; None when no duration satisfies the bounds."""
+
+    T_star: float | None
+    saturating: list[dict]  # [{"joint": i (1-based), "s": s, "t": s T*, "tau": tau_i there}]
+    slowest_T: float | None  # an upper bound on T when gravity alone needs a minimum speed (rare), else None
+    reason: str | None
+
+
+def _torque_parts(description: Description, path: Motion, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A(s) = M q'' + c(q, q') and g(s), each (len(s), n)."""
+    f = robots.compiled(description)
+    q, dq, ddq = path.at(s)
+    M = f.M(q, description.values)
+    A = np.einsum("nij,nj->ni", M, ddq) + f.c(q, dq, description.values)
+    return A, f.g(q, description.values)
+
+
+def inverse_dynamics(description: Description, path: Motion, T: float, samples: int = 401) -> dict:
+    """tau(t) along q(t/T) for t in [0, T]: M ddq + c + g at each sample."""
+    if not (np.isfinite(T) and 0 < T <= 1e4):
+        raise MotionError("T", "the duration must be a number in (0, 10000] s")
+    s = np.linspace(0.0, 1.0, samples)
+    A, g = _torque_parts(description, path, s)
+    return {"t": s * T, "tau": A / T**2 + g}
+
+
+def _upper_bound(A, g, tau_max) -> np.ndarray:
+    """Per sample and joint, the largest lam allowed (inf where none is imposed)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = np.where(A > 0, (tau_max - g) / A, np.where(A < 0, (-tau_max - g) / A, np.inf))
+    return bound
+
+
+def min_motion_time(description: Description, path: Motion, tau_max) -> MinimumTime:
+    """T* = min T with |tau_i(t)| <= tau_max_i for every joint and instant, and the saturating joints."""
+    tau_max = np.asarray(tau_max, dtype=float)
+    if tau_max.shape != (description.n,) or not np.all(np.isfinite(tau_max)) or np.any(tau_max <= 0):
+        raise MotionError("tau_max", f"{description.n} positive finite bounds, one per joint [N m or N]")
+    s = np.linspace(0.0, 1.0, GRID)
+    A, g = _torque_parts(description, path, s)
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(g))):
+        raise MotionError("q", "the path or its derivatives are not finite on [0, 1]")
+    over = np.abs(g) > tau_max
+    if np.any(over & (np.abs(A) < 1e-12)):
+        k, i = np.argwhere(over & (np.abs(A) < 1e-12))[0]
+        return MinimumTime(
+            None, [], None, f"gravity alone needs |tau{i + 1}| = {abs(g[k, i]):.4g} > bound at s = {s[k]:.3g}"
+        )
+    # lower bounds on lam exist only where gravity alone exceeds the bound
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lower = np.where(A > 0, (-tau_max - g) / A, np.where(A < 0, (tau_max - g) / A, -np.inf))
+    upper = _upper_bound(A, g, tau_max)
+    lam_lo, lam_hi = max(0.0, float(lower.max())), float(upper.min())
+    if lam_hi <= 0 or lam_lo > lam_hi:
+        return MinimumTime(None, [], None, "no duration satisfies the bounds: gravity alone exceeds them")
+    if not np.isfinite(lam_hi):
+        return MinimumTime(0.0, [], None, "the path needs no torque beyond gravity: any T > 0 works")
+    lam_hi, saturating = _refine(description, path, tau_max, upper, s, lam_hi)
+    T_star = 1.0 / np.sqrt(lam_hi)
+    for entry in saturating:
+        entry["t"] = entry["s"] * T_star
+    slowest = 1.0 / np.sqrt(lam_lo) if lam_lo > 0 else None
+    return MinimumTime(float(T_star), saturating, slowest, None)
+
+
+def _refine(description, path, tau_max, upper, s, lam_hi) -> tuple[float, list[dict]]:
+    """Sharpen the binding minima of the upper bounds between grid points; report the saturating joints."""
+    best, saturating = lam_hi, []
+    step = s[1] - s[0]
+    for i in range(upper.shape[1]):
+        column = upper[:, i]
+        padded = np.concatenate([[np.inf], column, [np.inf]])
+        minima = [
+            k for k in range(len(column)) if padded[k + 1] <= padded[k] and padded[k + 1] <= padded[k + 2]
+        ]
+        for k in [k for k in minima if column[k] <= lam_hi * (1 + 1e-3)][:10]:
+
+            def bound(x: float, i=i) -> float:
+                A, g = _torque_parts(description, path, np.array([x]))
+                return float(_upper_bound(A, g, tau_max)[0, i])
+
+            lo, hi = max(0.0, s[k] - step), min(1.0, s[k] + step)
+            result = minimize_scalar(bound, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
+            x, value = (result.x, result.fun) if result.fun < column[k] else (s[k], column[k])
+            saturating.append({"joint": i + 1, "s": float(x), "lam": float(value)})
+            best = min(best, float(value))
+    saturating = [e for e in saturating if e["lam"] <= best * (1 + 1e-6)]
+    T = 1 / np.sqrt(best)
+    for e in saturating:
+        A, g = _torque_parts(description, path, np.array([e["s"]]))
+        e["tau"] = float((A[0] / T**2 + g[0])[e["joint"] - 1])
+        del e["lam"]
+    return best, saturating

@@ -1,0 +1,72 @@
+"""The generalized momentum p = M(q) dq along a typed motion, and its integral h (Exercise 2's type)."""
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+from scipy.integrate import cumulative_simpson, quad_vec
+
+from app import robots
+from app.robots.description import Description
+from app.robots.exercises.motion import Motion, MotionError
+
+MAX_SAMPLES = 5001
+
+
+@dataclass(frozen=True)
+class MomentumAlong:
+    """p(t) at samples of [0, T], its running integral H(t), and h = H(T) by adaptive quadrature."""
+
+    t: np.ndarray
+    p: np.ndarray  # (N, n)
+    running: np.ndarray  # (N, n)
+    h: np.ndarray  # (n,)
+
+
+def _check_duration(T: float) -> float:
+    if not (isinstance(T, int | float) and np.isfinite(T) and 0 < T <= 1e3):
+        raise MotionError("T", "the duration must be a number in (0, 1000] s")
+    return float(T)
+
+
+def momentum(description: Description, motion: Motion, t: np.ndarray) -> np.ndarray:
+    """p(t) = M(q(t)) dq(t), shape (len(t), n)."""
+    f = robots.compiled(description)
+    q, dq, _ = motion.at(t)
+    return np.einsum("nij,nj->ni", f.M(q, description.values), dq)
+
+
+def momentum_integral(
+    description: Description, motion: Motion, T: float, samples: int = 401
+) -> MomentumAlong:
+    """h = integral of p(t) over [0, T] by adaptive quadrature; p(t) and its running integral on a grid."""
+    T = _check_duration(T)
+    if not 3 <= samples <= MAX_SAMPLES:
+        raise MotionError("samples", f"between 3 and {MAX_SAMPLES}")
+    t = np.linspace(0.0, T, samples)
+    p = momentum(description, motion, t)
+    if not np.all(np.isfinite(p)):
+        raise MotionError("q", "the motion is not finite on [0, T] (a division by zero?)")
+    running = cumulative_simpson(p, x=t, axis=0, initial=0.0)
+    h, _ = quad_vec(
+        lambda x: momentum(description, motion, np.array([x]))[0], 0.0, T, epsabs=1e-12, epsrel=1e-10
+    )
+    return MomentumAlong(t, p, running, np.asarray(h, dtype=float))
+
+
+def momentum_integral_closed_form(
+    description: Description, expressions: tuple[sp.Expr, ...], x: sp.Symbol, T: float
+) -> sp.Matrix | None:
+    """h in closed form by sympy for q(x) = expressions (numbers substituted), or None if it does not integrate.
+
+    Symbolic integration can take unbounded time: callers run this in a time-limited worker.
+    """
+    m = robots.model(description)
+    subs = dict(zip(m.q, expressions, strict=True))
+    velocities = [sp.diff(e, x) for e in expressions]
+    values = description.numeric_values()
+    p = (m.M.xreplace(subs).xreplace(values) * sp.Matrix(velocities)).applyfunc(sp.expand)
+    h = p.applyfunc(lambda e: sp.integrate(e, (x, 0, sp.nsimplify(T))))
+    if any(e.has(sp.Integral) for e in h):
+        return None
+    return h.applyfunc(sp.simplify)

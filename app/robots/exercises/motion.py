@@ -1,0 +1,96 @@
+"""A joint motion typed by the user: q(t) as expressions in the checker's grammar, compiled once.
+
+The text goes through the answer checker's whitelist parser only; derivatives are
+taken symbolically from the parsed expression (bounded by the parser's size
+limits) and compiled to numpy, so q, dq/dt and d2q/dt2 are exact at any instant.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from app.check.parser import AnswerSyntaxError, parse
+from app.robots.description import Description, DescriptionError
+
+
+class MotionError(ValueError):
+    """A motion that cannot be used; ``field`` names the JSON path, ``rule`` what is wrong."""
+
+    def __init__(self, field: str, rule: str):
+        self.field, self.rule = field, rule
+        super().__init__(f"{field}: {rule}")
+
+
+@dataclass(frozen=True)
+class Motion:
+    """q(x), q'(x), q''(x) of a variable x (time t, or the path parameter s), as numpy functions."""
+
+    variable: str
+    symbol: sp.Symbol
+    symbolic: tuple[sp.Expr, ...]  # in the variable, the robot's parameter symbols and the constants
+    values: dict  # symbol -> value of the robot's parameters and the constants
+    expressions: tuple[sp.Expr, ...]  # with every value substituted: functions of the variable only
+    q: Callable[[np.ndarray], np.ndarray]
+    dq: Callable[[np.ndarray], np.ndarray]
+    ddq: Callable[[np.ndarray], np.ndarray]
+
+    def at(self, x) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions and first and second derivatives, each of shape (len(x), n)."""
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        return self.q(x), self.dq(x), self.ddq(x)
+
+
+def _vector(fn: Callable, n: int) -> Callable[[np.ndarray], np.ndarray]:
+    def evaluate(x: np.ndarray) -> np.ndarray:
+        out = [np.broadcast_to(np.asarray(e, dtype=float), x.shape) for e in fn(x)]
+        return np.stack(out, axis=-1) if n else np.zeros((*x.shape, 0))
+
+    return evaluate
+
+
+def motion(
+    description: Description,
+    texts: list[str],
+    variable: str = "t",
+    constants: dict[str, float] | None = None,
+    field: str = "q",
+) -> Motion:
+    """Parse one expression per joint in `variable`, the robot's parameters and `constants`, and compile it."""
+    constants = dict(constants or {})
+    if len(texts) != description.n:
+        raise MotionError(field, f"one expression per joint: {description.n}, got {len(texts)}")
+    x = sp.Symbol(variable, real=True)
+    clash = set(constants) & (set(description.values) | {variable})
+    if clash:
+        raise MotionError(
+            f"{field}_constants", f"{sorted(clash)[0]!r} is already a name of the robot or the variable"
+        )
+    vocabulary = {variable: x, **description.symbols, **{k: sp.Symbol(k, real=True) for k in constants}}
+    values = {**description.numeric_values(), **{vocabulary[k]: float(v) for k, v in constants.items()}}
+    exprs, symbolic = [], []
+    for i, text in enumerate(texts):
+        try:
+            parsed = parse(text, names=vocabulary)
+        except AnswerSyntaxError as error:
+            raise MotionError(
+                f"{field}[{i}]", f"an expression in {variable} in the /api/check grammar: {error}"
+            ) from None
+        except DescriptionError as error:  # pragma: no cover - parse raises only syntax errors
+            raise MotionError(f"{field}[{i}]", str(error)) from None
+        symbolic.append(parsed)
+        exprs.append(sp.sympify(parsed).xreplace(values))
+    first = [sp.diff(e, x) for e in exprs]
+    second = [sp.diff(e, x) for e in first]
+    n = description.n
+    return Motion(
+        variable=variable,
+        symbol=x,
+        symbolic=tuple(symbolic),
+        values=values,
+        expressions=tuple(exprs),
+        q=_vector(sp.lambdify(x, exprs, "numpy"), n),
+        dq=_vector(sp.lambdify(x, first, "numpy"), n),
+        ddq=_vector(sp.lambdify(x, second, "numpy"), n),
+    )
