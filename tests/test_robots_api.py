@@ -160,6 +160,10 @@ def hostile_descriptions():
         "joint variable as a name": (changed(["parameters", "q1"], 1.0), ("parameters", "q1")),
         "huge number": (changed(["parameters", "l1"], 1e300), ("parameters", "l1")),
         "not positive definite": (singular_rp(), ("links",)),
+        "a power too large to derive": (
+            changed(["links", 0, "com"], ["(l1 + l2 + dc1 + dc2)^8", 0, 0]),
+            ("links", 0, "com", 0),
+        ),
     }
 
 
@@ -188,6 +192,21 @@ def test_non_finite_numbers_are_a_422(client):
     text = '{"robot": {"joints": [{"type": "R", "a": NaN}], "links": [{"mass": 1}]}}'
     answer = client.post("/api/robots/model", content=text, headers={"Content-Type": "application/json"})
     assert answer.status_code == 422
+
+
+def test_a_check_about_a_robot_judges_its_own_quantities(client):
+    right = client.post("/api/check", json={"robot": "2R", "quantity": "M22", "answer": "I2 + m2*dc2^2"})
+    assert right.status_code == 200 and right.json()["correct"] is True
+    wrong = client.post(
+        "/api/check", json={"robot": "2R", "quantity": "M12", "answer": "I2 + m2*(dc2^2 - l1*dc2*cos(q2))"}
+    )
+    assert (
+        wrong.status_code == 200 and wrong.json()["correct"] is False and "sign" in wrong.json()["feedback"]
+    )
+    unknown = client.post("/api/check", json={"robot": "2R", "quantity": "M33", "answer": "1"})
+    assert unknown.status_code == 422 and "M22" in unknown.json()["detail"][0]["msg"]
+    foreign = client.post("/api/check", json={"robot": "2R", "quantity": "M22", "answer": "I3"})
+    assert foreign.status_code == 422  # I3 is not a name of the 2R
 
 
 def test_an_unknown_preset_is_a_422(client):

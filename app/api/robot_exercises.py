@@ -4,7 +4,7 @@ import asyncio
 from typing import Annotated
 
 from fastapi import APIRouter
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, Strict
 
 from app import robots
 from app.api.derivations import Intractable, intractable, model_of
@@ -16,7 +16,8 @@ from app.steps import latex, text
 
 router = APIRouter(tags=["robots: exercise types"])
 
-Number = Annotated[float, Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
+Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
+Positive = Annotated[float, Strict(), Field(gt=0, le=1e4, allow_inf_nan=False)]
 Expression = Annotated[str, Field(min_length=1, max_length=200)]
 Constants = Annotated[
     dict[Annotated[str, Field(max_length=16)], Number],
@@ -54,6 +55,7 @@ def _solve(fn, *args):
 class MomentumIn(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
+        strict=True,
         json_schema_extra={
             "examples": [
                 {
@@ -122,6 +124,7 @@ async def closed_form_in_worker(d, path, T):
 class VelocityIn(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
+        strict=True,
         json_schema_extra={"examples": [{"robot": "3R", "q": [0.1, 0.2, 0.3], "na": 1, "c": [0.5]}]},
     )
     robot: RobotSpec
@@ -155,6 +158,7 @@ async def robot_optimal_velocity(body: VelocityIn) -> VelocityOut:
 class MinTimeIn(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
+        strict=True,
         json_schema_extra={
             "examples": [
                 {
@@ -169,7 +173,7 @@ class MinTimeIn(BaseModel):
     robot: RobotSpec
     q: list[Expression] = Field(max_length=6, description="the path q_i(s), s = t/T in [0, 1] [rad or m]")
     constants: Constants
-    tau_max: list[Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)]] = Field(
+    tau_max: list[Annotated[float, Strict(), Field(gt=0, le=1e6, allow_inf_nan=False)]] = Field(
         max_length=6, description="bounds |tau_i| <= tau_max_i [N m or N]"
     )
     T: float | None = Field(
@@ -216,7 +220,9 @@ async def robot_min_time(body: MinTimeIn) -> MinTimeOut:
 
 class EquilibriaIn(BaseModel):
     model_config = ConfigDict(
-        extra="forbid", json_schema_extra={"examples": [{"robot": "2R", "q": [0, 0], "free": [1, 2]}]}
+        extra="forbid",
+        strict=True,
+        json_schema_extra={"examples": [{"robot": "2R", "q": [0, 0], "free": [1, 2]}]},
     )
     robot: RobotSpec
     q: list[Number] = Field(max_length=6, description="configuration; the joints not in free stay here")
@@ -244,14 +250,15 @@ async def robot_equilibria(body: EquilibriaIn) -> EquilibriaOut:
 class RegulationIn(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
+        strict=True,
         json_schema_extra={
             "examples": [{"robot": "2R", "q_d": [0.5, 0.5], "KP": [50, 50], "KD": [10, 10], "q0": [0, 0]}]
         },
     )
     robot: RobotSpec
     q_d: list[Number] = Field(max_length=6, description="the desired configuration")
-    KP: list[Annotated[float, Field(gt=0, le=1e4, allow_inf_nan=False)]] = Field(max_length=6)
-    KD: list[Annotated[float, Field(gt=0, le=1e4, allow_inf_nan=False)]] = Field(max_length=6)
+    KP: list[Positive] = Field(max_length=6)
+    KD: list[Positive] = Field(max_length=6)
     q0: list[Number] = Field(max_length=6)
     dq0: list[Number] | None = Field(default=None, max_length=6)
     duration: float = Field(default=5.0, gt=0, le=20, allow_inf_nan=False, description="[s]")
@@ -271,8 +278,8 @@ class RegulationOut(BaseModel):
 )
 async def robot_pd_gravity(body: RegulationIn) -> RegulationOut:
     d = await _ready(body.robot)
-    for name in ("q_d", "KP", "KD", "q0"):
-        if len(getattr(body, name)) != d.n:
+    for name in ("q_d", "KP", "KD", "q0", "dq0"):
+        if getattr(body, name) is not None and len(getattr(body, name)) != d.n:
             raise RequestError(("body", name), f"must have {d.n} entries, one per joint", "length_error")
     r = await asyncio.to_thread(
         _solve,

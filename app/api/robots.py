@@ -21,14 +21,14 @@ Entry = Annotated[
     Field(description="a number, or an expression in the /api/check grammar over the parameter names and pi"),
 ]
 Vector3 = Annotated[list[Entry], Field(min_length=3, max_length=3)]
-Number = Annotated[float, Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
+Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
 PresetName = Literal[tuple(robots.PRESETS)]  # type: ignore[valid-type]
 
 
 class JointIn(BaseModel):
     """One standard DH row: A = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
     type: Literal["R", "P"] = Field(description="R: q adds to theta; P: q adds to d")
     alpha: Entry = 0.0
     a: Entry = 0.0
@@ -39,7 +39,7 @@ class JointIn(BaseModel):
 class InertiaIn(BaseModel):
     """Inertia tensor about the centre of mass, in the link's frame (missing components are 0) [kg m^2]."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
     xx: Entry = 0.0
     yy: Entry = 0.0
     zz: Entry = 0.0
@@ -51,7 +51,7 @@ class InertiaIn(BaseModel):
 class LinkIn(BaseModel):
     """The link moved by one joint; com and inertia in that joint's frame (the frame at the end of its row)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
     mass: Entry = Field(description="> 0 at the given values [kg]")
     com: Vector3 = Field(default=[0.0, 0.0, 0.0], description="centre of mass in the link's frame [m]")
     inertia: InertiaIn = Field(default_factory=InertiaIn)
@@ -62,6 +62,7 @@ class DescriptionIn(BaseModel):
 
     model_config = ConfigDict(
         extra="forbid",
+        strict=True,
         json_schema_extra={"examples": [robots.preset("2R")]},
     )
     name: str = Field(default="robot", max_length=200)
@@ -87,7 +88,7 @@ RobotSpec = Annotated[
 
 
 class RobotIn(BaseModel):
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{"robot": "3R"}]})
+    model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": [{"robot": "3R"}]})
     robot: RobotSpec
 
 
@@ -137,6 +138,7 @@ class ModelOut(BaseModel):
 class DynamicsIn(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
+        strict=True,
         json_schema_extra={
             "examples": [
                 {

@@ -23,6 +23,10 @@ MAX_JOINTS = 6
 MAX_EXPRESSION_LENGTH = 200  # characters in one entry of a description
 MAX_NAME_LENGTH = 16
 MAX_PARAMETERS = 64
+# An entry's size once expanded: the derivation's cost grows with it (a 2R with one com of degree 8 takes
+# over a minute), and a description has no need of more (m1*l1^2/12 has degree 3).
+MAX_DEGREE = 4
+MAX_TERMS = 16
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 JOINT_FIELDS = ("alpha", "a", "d", "theta")
 FIELDS = ("name", "description", "joints", "links", "gravity", "tool", "parameters")
@@ -211,6 +215,15 @@ class _Reader:
                 "dc1 - l1): sqrt, sin, cos, exp, pi or division by a name are allowed in angles only",
                 value,
             )
+        if kind not in ("alpha", "theta"):
+            degree, terms = _size(expr)
+            if degree > MAX_DEGREE or terms > MAX_TERMS:
+                raise DescriptionError(
+                    path,
+                    f"a polynomial of degree at most {MAX_DEGREE} with at most {MAX_TERMS} terms once expanded "
+                    f"(this one: degree {degree}, up to {terms} terms); write a new name for a compound quantity",
+                    value,
+                )
         for sym in expr.free_symbols:
             self.roles.setdefault(sym.name, []).append((kind, path))
         return expr
@@ -226,6 +239,26 @@ def _rational_polynomial(expr: sp.Expr) -> bool:
     if expr.has(sp.I) or expr.atoms(sp.Function, sp.NumberSymbol):
         return False
     return all(p.exp.is_Integer and p.exp >= 0 for p in expr.atoms(sp.Pow))
+
+
+def _size(expr: sp.Expr) -> tuple[int, int]:
+    """Upper bounds on the degree and the number of terms of expr once expanded, read off its tree.
+
+    Cheap on purpose: (l1 + l2 + dc1 + dc2)^8 is refused without being expanded.
+    """
+    if expr.is_Number:
+        return 0, 1
+    if expr.is_Symbol:
+        return 1, 1
+    sizes = [_size(a) for a in expr.args]
+    if expr.is_Add:
+        return max(d for d, _ in sizes), sum(t for _, t in sizes)
+    if expr.is_Mul:
+        return sum(d for d, _ in sizes), math.prod(t for _, t in sizes)
+    if expr.is_Pow:
+        (d, t), k = sizes[0], int(expr.exp)
+        return d * k, t**k
+    return MAX_DEGREE + 1, MAX_TERMS + 1
 
 
 def _real_at(expr: sp.Expr, values: dict[sp.Symbol, float]) -> bool:
