@@ -7,7 +7,15 @@ import sys
 import threading
 from pathlib import Path
 
-from app.settings import FORWARD_RATE, MAX_CONNECTIONS, Settings, settings_to_env
+from app.settings import (
+    FORWARD_RATE,
+    MAX_BODY_BYTES,
+    MAX_CONNECTIONS,
+    MAX_HTTP_CONNECTIONS,
+    MAX_PER_ADDRESS,
+    Settings,
+    settings_to_env,
+)
 
 SECRET_ENV = "RPLAB_CLASSROOM_SECRET"  # the presenter's secret shared by every replica of a course
 
@@ -70,9 +78,37 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         metavar="URL",
         help="the address students type, when it is not this server's (behind a reverse proxy)",
     )
+    serve.add_argument(
+        "--max-connections-per-address",
+        type=int,
+        default=MAX_PER_ADDRESS,
+        metavar="N",
+        help=f"lab and classroom connections from one client address (default {MAX_PER_ADDRESS}; 0 = no cap). "
+        "A classroom behind NAT shares one address: raise it to the class size there",
+    )
+    serve.add_argument(
+        "--max-body-bytes",
+        type=int,
+        default=MAX_BODY_BYTES,
+        metavar="BYTES",
+        help=f"largest request body accepted; larger ones get 413 unread (default {MAX_BODY_BYTES}, 1 MiB)",
+    )
+    serve.add_argument(
+        "--max-http-connections",
+        type=int,
+        default=MAX_HTTP_CONNECTIONS,
+        metavar="N",
+        help=f"open connections of every kind at a time; beyond it a new one gets 503 (default {MAX_HTTP_CONNECTIONS})",
+    )
     args = parser.parse_args(argv)
     if args.command == "serve":
         check_scale_out(parser, args)
+        if args.max_connections_per_address < 0:
+            parser.error("--max-connections-per-address must be 0 (no cap) or more")
+        if args.max_body_bytes < 1024:
+            parser.error("--max-body-bytes must be at least 1024")
+        if args.max_http_connections < 16:
+            parser.error("--max-http-connections must be at least 16")
         if args.max_connections < 1:
             parser.error("--max-connections must be at least 1")
         if args.classroom and args.no_lab:
@@ -112,10 +148,19 @@ def main(argv: list[str] | None = None) -> int:
     return 2
 
 
+def warm_pools() -> None:
+    """One idle worker in each bounded pool (in background threads)."""
+    from app.api.ex4 import compute_pool
+    from app.check.pool import warm_in_background
+
+    warm_in_background()
+    compute_pool().warm_in_background()
+
+
 def serve(args: argparse.Namespace) -> int:
     import uvicorn
 
-    from app import cache
+    from app import cache, server
     from app.classroom import access
     from app.main import create_app
     from app.warmup import warm_up
@@ -141,17 +186,21 @@ def serve(args: argparse.Namespace) -> int:
         redis_url=args.redis,
         max_connections=args.max_connections,
         message_rate=args.max_messages_per_second,
+        max_per_address=args.max_connections_per_address,
+        max_body_bytes=args.max_body_bytes,
+        max_http_connections=args.max_http_connections,
     )
     if args.classroom:
         print_classroom(base, secret)
     else:
         print(f"rplab: open {base}/ in a browser", flush=True)
-    # log_level="warning": no access log, so the presenter's URL is never written to a log.
-    options: dict = {"host": host, "port": args.port, "log_level": "warning"}
+    # No access log, so the presenter's URL is never written to a log; a header deadline, a
+    # connection cap and a rate-limited log against slow or flooding clients (app.server).
+    options: dict = {"host": host, "port": args.port, **server.options(settings.max_http_connections)}
     if args.certfile:
         options.update(ssl_certfile=str(args.certfile), ssl_keyfile=str(args.keyfile))
     if args.workers == 1:
-        warm_checker_soon()
+        warm_pools_soon()
         uvicorn.run(create_app(settings), **options)
         return 0
     print(f"rplab: {args.workers} worker processes on port {args.port}", flush=True)
@@ -180,11 +229,9 @@ def fork_workers() -> None:
     uvicorn._subprocess.spawn = multiprocessing.get_context("fork")
 
 
-def warm_checker_soon() -> None:
-    """Start an answer-checking worker soon after start-up, so the first check is not a cold start."""
-    from app.check.pool import warm_in_background
-
-    timer = threading.Timer(1.0, warm_in_background)
+def warm_pools_soon() -> None:
+    """One idle worker in each bounded pool, a second after start-up: no cold first check or simulation."""
+    timer = threading.Timer(1.0, warm_pools)
     timer.daemon = True
     timer.start()
 

@@ -10,6 +10,10 @@ class ParameterError(ValueError):
         self.value = value
         super().__init__(f"{field}: must be {rule} (got {value!r})")
 
+    def __reduce__(self):
+        # Crosses from a worker process to the server (app.workers) with its fields intact.
+        return (type(self), (self.field, self.rule, self.value))
+
 
 class NoSolutionError(ValueError):
     """The configuration has no answer (singular Jacobian, M not positive definite, ...)."""

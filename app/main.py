@@ -66,10 +66,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         )
 
     from app.api import install as install_api
+    from app.api.body_limit import BodyLimit
     from app.classroom.routes import router as classroom_router
     from app.lab.routes import router as lab_router
     from app.page import router as page_router
 
+    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
     install_api(app)
     app.include_router(lab_router)
     app.include_router(classroom_router)
@@ -103,9 +105,9 @@ class WorkerHeader:
 
 def worker_app() -> FastAPI:
     """The app of one `rplab serve --workers N` process, from the settings its parent exported."""
-    from app.__main__ import warm_checker_soon
+    from app.__main__ import warm_pools_soon
 
-    warm_checker_soon()  # this worker's own answer checker, warmed a second after the fork
+    warm_pools_soon()  # this worker's own checking and simulation pools, warmed a second after the fork
     return create_app(settings_from_env())
 
 

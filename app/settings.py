@@ -7,6 +7,9 @@ from dataclasses import dataclass, field
 
 MAX_CONNECTIONS = 200  # lab and classroom websockets at a time
 FORWARD_RATE = 60.0  # messages/s a connection may send on to a lab (a dragged slider sends ~60)
+MAX_PER_ADDRESS = 40  # lab and classroom websockets from one client address (a NAT shares one)
+MAX_BODY_BYTES = 1 << 20  # request body limit: 1 MiB (shared/API.md, "Overload and size")
+MAX_HTTP_CONNECTIONS = 2000  # open connections of every kind, HTTP and websocket (app.server)
 
 
 @dataclass(frozen=True)
@@ -25,6 +28,9 @@ class Settings:
     public_url: str = ""  # base URL students type (the machine address and port); "" = from the request
     max_connections: int = MAX_CONNECTIONS  # lab and classroom websockets at a time (presenter exempt)
     message_rate: float = FORWARD_RATE  # incoming messages/s forwarded per connection
+    max_per_address: int = MAX_PER_ADDRESS  # lab and classroom websockets per client address (0: no cap)
+    max_body_bytes: int = MAX_BODY_BYTES  # larger request bodies get 413
+    max_http_connections: int = MAX_HTTP_CONNECTIONS  # open connections at a time, beyond: 503 and closed
 
 
 SETTINGS_ENV = "RPLAB_SETTINGS"  # how `rplab serve --workers N` hands its settings to each worker

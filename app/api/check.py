@@ -2,7 +2,6 @@
 
 from typing import Any
 
-import anyio.from_thread
 from fastapi import APIRouter, HTTPException
 from pydantic import BaseModel, Field, model_validator
 
@@ -109,20 +108,22 @@ def check_quantities() -> dict:
     response_model_exclude_none=True,
     responses={
         422: {"description": "unknown quantity, or an answer that breaks the syntax (column, rule)"},
-        503: {"description": "every judging process is busy; retry after a second"},
+        503: {
+            "description": "every judging process is busy and the queue is full; retry after Retry-After seconds"
+        },
     },
 )
-def check_answer(body: CheckRequest) -> dict:
+async def check_answer(body: CheckRequest) -> dict:
     """Judge a typed answer against the solver's expression, with feedback that names the mistake."""
     try:
         if body.robot is not None:
             d = description_of(body.robot)
             try:
-                m = anyio.from_thread.run(model_of, d)
+                m = await model_of(d)
             except Intractable as error:
                 raise intractable(error) from error
-            return checker.check_robot(d, m, body.quantity, body.answer)
-        return checker.check(body.exercise, body.quantity, body.answer)
+            return await checker.check_robot_async(d, m, body.quantity, body.answer)
+        return await checker.check_async(body.exercise, body.quantity, body.answer)
     except checker.UnknownQuantity as exc:
         raise _unprocessable("quantity", "unknown_quantity", str(exc), allowed=exc.names) from None
     except checker.AnswerSyntaxError as exc:
@@ -131,4 +132,6 @@ def check_answer(body: CheckRequest) -> dict:
             "answer", exc.rule, f"column {exc.column}: {exc.message}", column=exc.column, **extra
         ) from None
     except checker.CheckerBusy as exc:
-        raise HTTPException(status_code=503, detail=str(exc), headers={"Retry-After": "1"}) from None
+        raise HTTPException(
+            status_code=503, detail=str(exc), headers={"Retry-After": str(exc.retry_after)}
+        ) from None

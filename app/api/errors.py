@@ -13,6 +13,7 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException
 
 from app.errors import NoSolutionError, ParameterError
+from app.workers import Busy, TimeLimit, WorkerFailed
 
 log = logging.getLogger("rplab.api")
 
@@ -55,17 +56,53 @@ def finite(name: str, values) -> list | float:
     return array.tolist()
 
 
-def json_safe(value: object) -> object:
-    """The value with non-finite floats written as text, so the error response can always be sent."""
+ECHO_CHARS = 200  # characters of an echoed string
+ECHO_ITEMS = 10  # items of an echoed list or object
+ECHO_DEPTH = 4  # levels of an echoed list or object
+ECHO_LOC = 32  # parts of an error's location
+ECHO_ERRORS = 20  # errors listed in one 422
+
+
+def _text(value: str, limit: int = ECHO_CHARS) -> str:
+    """A string as the answer may repeat it: truncated, lone surrogates written as escapes."""
+    cut = value[:limit] + (f"... ({len(value)} characters)" if len(value) > limit else "")
+    return cut.encode("utf-8", "backslashreplace").decode("utf-8")
+
+
+def json_safe(value: object, depth: int = 0) -> object:
+    """The value as an error may echo it: JSON-safe (NaN, surrogates, huge integers), short, never deep."""
     if isinstance(value, float) and not math.isfinite(value):
         return "NaN" if math.isnan(value) else ("Infinity" if value > 0 else "-Infinity")
-    if isinstance(value, dict):
-        return {str(k): json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [json_safe(v) for v in value]
-    if value is None or isinstance(value, str | int | float):
+    if value is None or isinstance(value, bool | float):
         return value
-    return str(value)
+    if isinstance(value, int):
+        return value if value.bit_length() <= 64 else f"an integer of {value.bit_length()} bits"
+    if isinstance(value, str):
+        return _text(value)
+    if isinstance(value, dict | list | tuple) and depth >= ECHO_DEPTH:
+        return f"... ({len(value)} items, nested deeper than {ECHO_DEPTH} levels)"
+    if isinstance(value, dict):
+        items = list(value.items())
+        out = {_text(str(k)): json_safe(v, depth + 1) for k, v in items[:ECHO_ITEMS]}
+        if len(items) > ECHO_ITEMS:
+            out["..."] = f"{len(items) - ECHO_ITEMS} more items"
+        return out
+    if isinstance(value, list | tuple):
+        out = [json_safe(v, depth + 1) for v in value[:ECHO_ITEMS]]
+        if len(value) > ECHO_ITEMS:
+            out.append(f"... {len(value) - ECHO_ITEMS} more items")
+        return out
+    return _text(str(value))
+
+
+def _error_item(error: dict) -> dict:
+    """One of pydantic's errors, safe to send: its location in full (bounded), the rest echoed."""
+    item = {key: json_safe(value, 1) for key, value in error.items() if key != "loc"}
+    if "loc" in error:
+        item["loc"] = [
+            part if isinstance(part, int) else _text(str(part)) for part in error["loc"][:ECHO_LOC]
+        ]
+    return item
 
 
 def _detail(loc: tuple, msg: str, kind: str, value: object = None) -> dict:
@@ -80,8 +117,14 @@ def _unprocessable(items: list[dict]) -> JSONResponse:
 
 
 async def validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
-    """FastAPI's 422 with its echo of the input made JSON-safe (NaN, Infinity, 1e400)."""
-    return _unprocessable([json_safe(dict(error)) for error in exc.errors()])
+    """FastAPI's 422 with its echo of the input made JSON-safe (NaN, 1e400, surrogates) and truncated."""
+    errors = exc.errors()
+    items = [_error_item(dict(error)) for error in errors[:ECHO_ERRORS]]
+    if len(errors) > ECHO_ERRORS:
+        items.append(
+            {"loc": ["body"], "msg": f"... and {len(errors) - ECHO_ERRORS} more errors", "type": "more"}
+        )
+    return _unprocessable(items)
 
 
 async def request_error(request: Request, exc: RequestError) -> JSONResponse:
@@ -117,12 +160,45 @@ async def arithmetic_error(request: Request, exc: ArithmeticError) -> JSONRespon
 async def unreadable_body(request: Request, exc: HTTPException):
     """A body that is not even text (bad UTF-8) is a mistyped body too: 422 like any bad JSON."""
     if exc.status_code == 400 and exc.detail == "There was an error parsing the body":
-        return _unprocessable([_detail(("body",), "The body is not JSON text in UTF-8.", "json_invalid")])
+        return _unprocessable(
+            [
+                _detail(
+                    ("body",),
+                    "The body is not JSON text in UTF-8 (or it is nested too deeply).",
+                    "json_invalid",
+                )
+            ]
+        )
     return await http_exception_handler(request, exc)
 
 
+async def busy(request: Request, exc: Busy) -> JSONResponse:
+    """A bounded worker pool is full: 503 at once, with when to retry (shared/API.md, "Overload")."""
+    return JSONResponse(
+        status_code=503, content={"detail": str(exc)}, headers={"Retry-After": str(exc.retry_after)}
+    )
+
+
+async def time_limit(request: Request, exc: TimeLimit) -> JSONResponse:
+    """A job on these inputs ran past its time limit: they are what makes it too costly, a 422."""
+    return _unprocessable([_detail(("body",), f"{exc}; use smaller or simpler inputs.", "time_limit")])
+
+
+async def worker_failed(request: Request, exc: WorkerFailed) -> JSONResponse:
+    """A worker process died under a job: logged (rate-limited), answered 503 so the client retries."""
+    log.warning("a worker process failed: %s", exc)
+    return JSONResponse(
+        status_code=503,
+        content={"detail": "A worker process failed while computing this; please try again."},
+        headers={"Retry-After": "1"},
+    )
+
+
 def install_handlers(app: FastAPI) -> None:
-    """Register the 422 handlers on the app."""
+    """Register the 422 and 503 handlers on the app."""
+    app.add_exception_handler(Busy, busy)
+    app.add_exception_handler(TimeLimit, time_limit)
+    app.add_exception_handler(WorkerFailed, worker_failed)
     app.add_exception_handler(RequestValidationError, validation_error)
     app.add_exception_handler(RequestError, request_error)
     app.add_exception_handler(ParameterError, parameter_error)

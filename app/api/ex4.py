@@ -7,6 +7,15 @@ from app.api.convert import gains_from, robot_from, task_from, wall_from
 from app.api.errors import blame, finite
 from app.api.fastjson import FastJSONResponse, checked
 from app.exercises import ex4
+from app.workers import WorkerPool, shared_pool
+
+SIMULATION_TIME_LIMIT = 10.0  # s; a maximum-size run with a wrong model takes about 0.05 s
+
+
+def compute_pool() -> WorkerPool:
+    """The workers for simulations that need numerical integration (a wrong controller model)."""
+    return shared_pool("simulation", size=2, queue=16, initializer="app.exercises.ex4:warm")
+
 
 router = APIRouter(tags=["exercise 4"])
 
@@ -29,9 +38,20 @@ def ex4_control_torque(body: schemas.ControlTorqueIn) -> schemas.ControlTorqueOu
     )
 
 
-@router.post("/api/ex4/simulate", response_model=schemas.SimulateOut, summary="Closed loop against the wall")
-def ex4_simulate(body: schemas.SimulateIn) -> FastJSONResponse:
-    """Ex. 4: the plant (5) under law (6) against the wall, RK4 with step dt; the controller may use `belief`."""
+@router.post(
+    "/api/ex4/simulate",
+    response_model=schemas.SimulateOut,
+    summary="Closed loop against the wall",
+    responses={
+        503: {"description": "every simulation worker is busy and the queue is full; see Retry-After"}
+    },
+)
+async def ex4_simulate(body: schemas.SimulateIn) -> FastJSONResponse:
+    """Ex. 4: the plant (5) under law (6) against the wall, sampled every dt; the controller may use `belief`.
+
+    With the exact model the motion is in closed form (milliseconds, answered here); with a wrong
+    `belief` it is integrated in a bounded worker pool, so a crowd of them never stalls the server.
+    """
     plant, gains, task, wall = (
         robot_from(body.robot),
         gains_from(body.gains),
@@ -41,8 +61,12 @@ def ex4_simulate(body: schemas.SimulateIn) -> FastJSONResponse:
     belief = robot_from(body.belief, "belief") if body.belief is not None else None
     with blame("q0"):
         ex4.check_regular(belief or plant, body.q0)
+    args = (plant, gains, task, wall, body.q0, body.dq0, body.duration, body.dt, belief)
     with blame():
-        sim = ex4.simulate(plant, gains, task, wall, body.q0, body.dq0, body.duration, body.dt, belief=belief)
+        if belief is None or belief == plant:
+            sim = ex4.simulate(*args)
+        else:
+            sim = await compute_pool().run(ex4.simulate, *args, time_limit=SIMULATION_TIME_LIMIT)
         eq = ex4.equilibrium(gains, task, wall)
     return FastJSONResponse(
         {

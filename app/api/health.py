@@ -6,6 +6,6 @@ router = APIRouter(tags=["health"])
 
 
 @router.get("/api/health")
-def health() -> dict[str, str]:
-    """Liveness: {"status": "ok"}."""
+async def health() -> dict[str, str]:
+    """Liveness: {"status": "ok"}, answered on the event loop without waiting for a thread."""
     return {"status": "ok"}

@@ -8,6 +8,10 @@
 - pool.py: worker processes that enforce the time budget.
 """
 
+import asyncio
+import concurrent.futures
+import threading
+from collections import OrderedDict
 from functools import cache
 
 import sympy as sp
@@ -15,7 +19,7 @@ import sympy as sp
 from app.check.dimensions import unit_of
 from app.check.feedback import Context
 from app.check.parser import FUNCTIONS, MAX_DEPTH, MAX_LENGTH, MAX_NODES, SHORTHAND, AnswerSyntaxError, parse
-from app.check.pool import BUDGET, CheckerBusy, pool, warm_in_background
+from app.check.pool import BUDGET, CheckerBusy, pool, read_and_judge, warm_in_background
 from app.steps import text
 
 __all__ = [
@@ -24,6 +28,7 @@ __all__ = [
     "UnknownQuantity",
     "catalogue",
     "check",
+    "check_async",
     "parse",
     "syntax",
     "warm_in_background",
@@ -74,29 +79,104 @@ def check(exercise: int, quantity: str, answer: str) -> dict:
 
     Raises UnknownQuantity, AnswerSyntaxError (both for a 422) or CheckerBusy (503).
     """
+    return submit(exercise, quantity, answer).result()
+
+
+async def check_async(exercise: int, quantity: str, answer: str) -> dict:
+    """`check` from the event loop: the request waits without holding a thread."""
+    return await asyncio.wrap_future(submit(exercise, quantity, answer))
+
+
+CACHE_SIZE = 4096  # verdicts kept: a class submitting the same answer 200 times costs one judgement
+_verdicts: OrderedDict[tuple, concurrent.futures.Future] = OrderedDict()
+_verdicts_lock = threading.Lock()
+
+
+def submit(exercise: int, quantity: str, answer: str) -> concurrent.futures.Future:
+    """A Future of the verdict: from the cache, joined to the same check in progress, or a new job.
+
+    Raises UnknownQuantity at once, and CheckerBusy at once when the pool's queue is full.
+    """
     names = names_of(exercise)
     if quantity not in names:
         raise UnknownQuantity(exercise, quantity, names)
-    expr = parse(answer)
-    expected = _quantities()[quantity].expr
-    final, partial, status = pool().run((expr, expected, context(quantity)), BUDGET)
-    verdict = final or partial
-    if verdict is None:
-        verdict = {
+    header = {"exercise": exercise, "quantity": quantity}
+    return _submit(
+        (exercise, quantity, answer), header, answer, _quantities()[quantity].expr, context(quantity)
+    )
+
+
+def _submit(
+    key: tuple, header: dict, answer: str, expected, context: Context, names: dict | None = None
+) -> concurrent.futures.Future:
+    """The verdict on `answer` (cached under `key`), read and judged in the checking pool."""
+    with _verdicts_lock:
+        known = _verdicts.get(key)
+        if known is not None:
+            _verdicts.move_to_end(key)
+            return known
+    job = pool().submit(read_and_judge, answer, expected, context, names, time_limit=BUDGET)
+    verdict: concurrent.futures.Future = concurrent.futures.Future()
+    with _verdicts_lock:
+        _verdicts[key] = verdict
+        while len(_verdicts) > CACHE_SIZE:
+            _verdicts.popitem(last=False)
+
+    def settle(done: concurrent.futures.Future) -> None:
+        try:
+            _settle(verdict, key, header, done.result())
+        except Exception as exc:  # never leave the waiting requests hanging
+            with _verdicts_lock:
+                _verdicts.pop(key, None)
+            if not verdict.done():
+                verdict.set_exception(exc)
+
+    job.add_done_callback(settle)
+    return verdict
+
+
+def _settle(verdict: concurrent.futures.Future, key: tuple, header: dict, outcome) -> None:
+    """Turn a worker's outcome into the verdict (or the syntax error) every waiting request gets."""
+    if outcome.status == "failed":  # a crashed worker says nothing about the answer: judge it again next time
+        with _verdicts_lock:
+            if _verdicts.get(key) is verdict:
+                del _verdicts[key]
+    if outcome.status == "raised" and isinstance(outcome.error, AnswerSyntaxError):
+        verdict.set_exception(outcome.error)
+        return
+    found = outcome.result if outcome.status == "done" else outcome.partial
+    if found is None:  # stopped, or failed, while still reading the answer
+        if outcome.status == "stopped":
+            error = AnswerSyntaxError(
+                1, "time_limit", f"reading this answer took longer than {BUDGET:g} s; write it more simply"
+            )
+        else:
+            reason = (
+                f"{type(outcome.error).__name__}: {outcome.error}"[:200]
+                if outcome.error
+                else "the worker failed"
+            )
+            error = AnswerSyntaxError(1, "unreadable", f"this answer could not be read ({reason})")
+        verdict.set_exception(error)
+        return
+    if "correct" not in found:
+        stopped = outcome.status == "stopped"
+        found = {
+            **found,
             "correct": False,
-            "decided_by": "timeout" if status == "stopped" else "error",
+            "decided_by": "timeout" if stopped else "error",
             "feedback": (
                 f"Not judged equivalent: your answer could not be evaluated within {BUDGET:g} s. "
                 "Simplify it and try again."
-                if status == "stopped"
+                if stopped
                 else "Not judged equivalent: your answer could not be evaluated on the domain."
             ),
             "checks": {},
             "mistakes": [],
         }
-    elif final is None:
-        verdict["checks"]["symbolic"] = {"result": "stopped", "after_s": BUDGET}
-    return {"exercise": exercise, "quantity": quantity, "answer_read_as": text(expr), **verdict}
+    elif outcome.status != "done":
+        found = {**found, "checks": {**found["checks"], "symbolic": {"result": "stopped", "after_s": BUDGET}}}
+    verdict.set_result({**header, **found})
 
 
 def syntax() -> dict:
@@ -167,30 +247,25 @@ def robot_vocabulary(description, model) -> dict[str, sp.Basic]:
 
 def check_robot(description, model, quantity: str, answer: str) -> dict:
     """Judge one answer about any robot's M_ij, c_i, g_i or tau_i (shared/API.md, "Robots")."""
+    return submit_robot(description, model, quantity, answer).result()
+
+
+async def check_robot_async(description, model, quantity: str, answer: str) -> dict:
+    """`check_robot` from the event loop."""
+    return await asyncio.wrap_future(submit_robot(description, model, quantity, answer))
+
+
+def submit_robot(description, model, quantity: str, answer: str) -> concurrent.futures.Future:
+    """A Future of the verdict on an answer about a robot; raises UnknownQuantity, CheckerBusy at once."""
     table = robot_quantities(model)
     if quantity not in table:
         raise UnknownQuantity(description.name, quantity, list(table))
     symbol, meaning, expected = table[quantity]
-    expr = parse(answer, names=robot_vocabulary(description, model))
     family = quantity.rstrip("0123456789")
     others = {k: (v[1], v[2]) for k, v in table.items() if k != quantity and k.rstrip("0123456789") == family}
     context = Context(
         name=quantity, meaning=meaning, unit=None, printed=None, explanation=None, others=others
     )
-    final, partial, status = pool().run((expr, expected, context), BUDGET)
-    verdict = final or partial
-    if verdict is None:
-        verdict = {
-            "correct": False,
-            "decided_by": "timeout" if status == "stopped" else "error",
-            "feedback": f"Not judged equivalent: your answer could not be evaluated within {BUDGET:g} s.",
-            "checks": {},
-            "mistakes": [],
-        }
-    return {
-        "exercise": None,
-        "robot": description.name,
-        "quantity": quantity,
-        "answer_read_as": text(expr),
-        **verdict,
-    }
+    header = {"exercise": None, "robot": description.name, "quantity": quantity}
+    key = ("robot", description.key, description.name, quantity, answer)
+    return _submit(key, header, answer, expected, context, robot_vocabulary(description, model))

@@ -19,6 +19,7 @@ from app.classroom import access
 from app.classroom.pages import presenter_page, room_full_page, students_page
 from app.lab.proxy import (
     Intake,
+    client_address,
     gate,
     message_rate,
     receive_paced,
@@ -100,14 +101,14 @@ async def follow_socket(ws: WebSocket) -> None:
     if classroom is None:
         await ws.close(code=1008)
         return
-    g = gate(ws.app)
-    if not g.enter():
-        await refuse_full(ws)
+    g, address = gate(ws.app), client_address(ws)
+    if not g.enter(address):
+        await refuse_full(ws, address)
         return
     try:
         await classroom.hub.serve(ws, receive_paced, Intake(message_rate(ws.app)))
     finally:
-        g.leave()
+        g.leave(address)
 
 
 @router.websocket("/classroom/explore")

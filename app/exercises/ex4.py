@@ -1,6 +1,7 @@
 """Exercise 4: feedback-linearizing force/impedance regulation against a compliant wall."""
 
 import math
+import warnings
 from dataclasses import asdict, dataclass
 from functools import cache
 
@@ -303,6 +304,91 @@ def simulate_rk4(
     )
 
 
+RTOL, ATOL = 1e-8, 1e-10  # the adaptive integrator's tolerances (RK4 at 1 ms agrees to ~1e-9 rad)
+
+
+def simulate_adaptive(
+    plant: Robot,
+    gains: Gains,
+    task: Task,
+    wall: Wall,
+    q0,
+    dq0,
+    duration: float = 4.0,
+    dt: float = 1e-3,
+    belief: Robot | None = None,
+) -> Simulation:
+    """Ex. 4: the plant (5) under law (6) against the wall, sampled every dt by an adaptive integrator.
+
+    The same closed loop as simulate_rk4, integrated by LSODA (scipy's odeint) with error control:
+    a few hundred right-hand-side calls for 4 s instead of 16 000, so a wrong controller model costs
+    milliseconds. Samples, the wall's force and the torque follow vectorized from the states.
+    """
+    from scipy.integrate import ODEintWarning, odeint
+
+    belief = belief or plant
+    steps = _step_count(duration, dt)
+    check_regular(belief, q0)
+    tau_law, ee_state, _, forward = _compiled()
+    gv = _gain_values(gains, task)
+    pv, bv = plant.values(), belief.values()
+    Ke, De, xE = wall.stiffness, wall.damping, task.xE
+
+    def closed_loop(_t, state):
+        q1, q2, dq1, dq2 = state
+        x, _, dx, _ = ee_state(q1, q2, dq1, dq2, *pv)
+        pen = x - xE
+        Fx = -max(0.0, Ke * pen + De * dx) if pen > 0.0 else 0.0
+        if abs(q2 + belief.l2) < SINGULAR_TOLERANCE:
+            raise NoSolutionError(
+                "The motion reached the singularity q2 = -l2, where the law (6) is undefined."
+            )
+        t1, t2 = tau_law(q1, q2, dq1, dq2, Fx, 0.0, *gv, *bv)
+        ddq1, ddq2 = forward(q1, q2, dq1, dq2, t1, t2, Fx, 0.0, *pv)
+        return dq1, dq2, ddq1, ddq2
+
+    t = np.arange(steps + 1) * dt
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ODEintWarning)
+        states, info = odeint(
+            closed_loop,
+            [q0[0], q0[1], dq0[0], dq0[1]],
+            t,
+            tfirst=True,
+            rtol=RTOL,
+            atol=ATOL,
+            full_output=True,
+        )
+    if info["message"] != "Integration successful." or not np.all(np.isfinite(states)):
+        reached = info["tcur"][-1] if len(info["tcur"]) else 0.0
+        raise NoSolutionError(
+            f"The closed loop could not be integrated past t = {reached:.3f} s ({info['message']})."
+        )
+    if np.abs(states).max() > 1e6:
+        raise NoSolutionError("The closed loop diverged (a joint state beyond 1e6).")
+    q1, q2, dq1, dq2 = states.T
+    law, J = _compiled_vectors()
+    jac = J(q1, q2, *pv).reshape(-1, 2, 2)
+    xy = _compiled_positions()(q1, q2, *pv)
+    x, y = xy[:, 0], xy[:, 1]
+    dx = jac[:, 0, 0] * dq1 + jac[:, 0, 1] * dq2
+    pen = x - xE
+    push = np.where(pen > 0.0, np.maximum(0.0, Ke * pen + De * dx), 0.0)
+    tau = law(q1, q2, dq1, dq2, -push, 0.0, *gv, *bv)
+    return Simulation(t=t, q=states[:, :2], dq=states[:, 2:], x=x, y=y, contact_force=push, tau=tau)
+
+
+def warm() -> None:
+    """Compile everything simulate() uses (a worker process calls this once, before its first job)."""
+    _compiled(), _compiled_vectors(), _compiled_positions(), _equilibrium_fn()
+
+
+@cache
+def _compiled_positions():
+    pee = model_derivation()["p_ee"]
+    return numeric.compile_vector((s.q1, s.q2, *s.ROBOT_SYMBOLS), pee)
+
+
 def control_law_structure() -> dict[str, Step]:
     """Eqs. (5)-(6) of the Ex. 4 solution in matrix symbols: the model in contact and the linearizing law."""
     M, J, Jdot = (sp.MatrixSymbol(name, 2, 2) for name in ("M", "J", r"\dot{J}"))
@@ -394,13 +480,13 @@ def simulate(
     dt: float = 1e-3,
     belief: Robot | None = None,
 ) -> Simulation:
-    """Ex. 4: the closed loop against the wall; closed form when the controller's model is exact, else RK4."""
+    """Ex. 4: the closed loop against the wall; closed form when the controller's model is exact, else adaptive."""
     try:
         with np.errstate(all="ignore"):
             if belief is None or belief == plant:
                 sim = simulate_exact(plant, gains, task, wall, q0, dq0, duration, dt)
             else:
-                sim = simulate_rk4(plant, gains, task, wall, q0, dq0, duration, dt, belief)
+                sim = simulate_adaptive(plant, gains, task, wall, q0, dq0, duration, dt, belief)
     except (NoSolutionError, ParameterError):
         raise
     except (ArithmeticError, ValueError) as e:  # overflow or a math domain error in extreme settings

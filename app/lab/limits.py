@@ -99,24 +99,48 @@ def message_key(data: bytes | str) -> tuple:
 
 
 class ConnectionGate:
-    """At most `limit` connections at a time across every lab and classroom socket of one process."""
+    """At most `limit` connections at a time across every lab and classroom socket of one process,
+    and at most `per_address` of them from one client address (0: no per-address cap).
 
-    def __init__(self, limit: int = MAX_CONNECTIONS):
+    The per-address cap keeps one machine from taking every place with idle sockets; a classroom
+    behind NAT shows one address for everyone, so there it must be raised (--max-connections-per-address).
+    """
+
+    def __init__(self, limit: int = MAX_CONNECTIONS, per_address: int = 0):
         self.limit = int(limit)
+        self.per_address = int(per_address)
         self._count = 0
+        self._by_address: dict[str, int] = {}
         self._lock = threading.Lock()
 
-    def enter(self) -> bool:
-        """Take a place; False when the room is full."""
+    def enter(self, address: str | None = None) -> bool:
+        """Take a place; False when the room (or this address's share of it) is full."""
         with self._lock:
             if self._count >= self.limit:
                 return False
+            if address is not None:
+                held = self._by_address.get(address, 0)
+                if self.per_address and held >= self.per_address:
+                    return False
+                self._by_address[address] = held + 1
             self._count += 1
             return True
 
-    def leave(self) -> None:
+    def leave(self, address: str | None = None) -> None:
         with self._lock:
             self._count = max(self._count - 1, 0)
+            if address is not None and address in self._by_address:
+                self._by_address[address] -= 1
+                if self._by_address[address] <= 0:
+                    del self._by_address[address]
+
+    def refusal(self, address: str | None = None) -> str:
+        """Why a connection was refused, as a sentence for its user."""
+        with self._lock:
+            mine = self._by_address.get(address, 0) if address is not None else 0
+        if self.per_address and mine >= self.per_address:
+            return ADDRESS_FULL.format(limit=self.per_address)
+        return ROOM_FULL.format(limit=self.limit)
 
     @property
     def count(self) -> int:
@@ -128,3 +152,9 @@ ROOM_FULL = (
     "The room is full: {limit} people are connected, the most this server accepts. "
     "Please try again in a moment."
 )
+ADDRESS_FULL = (
+    "Too many lab connections from your address ({limit}, the most this server accepts from one "
+    "address). Close a tab and try again; behind a shared address (a classroom's NAT), ask the "
+    "lecturer to raise rplab serve --max-connections-per-address."
+)
+HANDSHAKE_SECONDS = 10.0  # a lab connection must report its camera (Viser's hello) within this time

@@ -20,15 +20,16 @@ from starlette.websockets import WebSocketDisconnect, WebSocketState
 from app.lab import internal
 from app.lab.limits import (
     FORWARD_BURST_SECONDS,
+    HANDSHAKE_SECONDS,
     MAX_CONNECTIONS,
     MAX_HELD,
-    ROOM_FULL,
     ConnectionGate,
     Intake,
     TokenBucket,
     message_key,
 )
-from app.settings import FORWARD_RATE
+from app.lab.wire import client_message
+from app.settings import FORWARD_RATE, MAX_PER_ADDRESS
 
 VISER_INDEX = Path(viser.__file__).parent / "client" / "build" / "index.html"
 NOT_RUNNING = "The 3D lab is not running (the server was started with --no-lab)."
@@ -58,8 +59,16 @@ def gate(app) -> ConnectionGate:
     existing = getattr(app.state, "gate", None)
     if existing is None:
         settings = getattr(app.state, "settings", None)
-        existing = app.state.gate = ConnectionGate(getattr(settings, "max_connections", MAX_CONNECTIONS))
+        existing = app.state.gate = ConnectionGate(
+            getattr(settings, "max_connections", MAX_CONNECTIONS),
+            getattr(settings, "max_per_address", MAX_PER_ADDRESS),
+        )
     return existing
+
+
+def client_address(ws: WebSocket) -> str:
+    """The peer's address, the key of the per-address cap (behind NAT, a whole classroom's)."""
+    return ws.client.host if ws.client else "?"
 
 
 def message_rate(app) -> float:
@@ -67,9 +76,9 @@ def message_rate(app) -> float:
     return float(getattr(getattr(app.state, "settings", None), "message_rate", FORWARD_RATE))
 
 
-async def refuse_full(ws: WebSocket) -> None:
-    """The polite answer beyond the connection cap: HTTP 503 with a sentence, no websocket."""
-    text = ROOM_FULL.format(limit=gate(ws.app).limit)
+async def refuse_full(ws: WebSocket, address: str | None = None) -> None:
+    """The polite answer beyond the connection caps: HTTP 503 with a sentence, no websocket."""
+    text = gate(ws.app).refusal(address)
     await ws.send_denial_response(PlainTextResponse(text, status_code=503))
 
 
@@ -78,14 +87,15 @@ async def relay(ws: WebSocket, port: int, gated: bool = True) -> None:
 
     `gated` connections count against the connection cap (the presenter's does not).
     """
-    if gated and not gate(ws.app).enter():
-        await refuse_full(ws)
+    address = client_address(ws)
+    if gated and not gate(ws.app).enter(address):
+        await refuse_full(ws, address)
         return
     try:
         await _relay(ws, port)
     finally:
         if gated:
-            gate(ws.app).leave()
+            gate(ws.app).leave(address)
 
 
 async def _relay(ws: WebSocket, port: int) -> None:
@@ -105,7 +115,7 @@ async def _relay(ws: WebSocket, port: int) -> None:
     try:
         await ws.accept(subprotocol=upstream.subprotocol)
         tasks = [
-            asyncio.create_task(_to_upstream(ws, upstream, message_rate(ws.app))),
+            asyncio.create_task(_to_upstream(ws, upstream, message_rate(ws.app), _viser_on(ws.app, port))),
             asyncio.create_task(_to_client(ws, upstream)),
         ]
         try:
@@ -141,13 +151,28 @@ async def receive_paced(ws: WebSocket, intake: Intake) -> bytes | str | None:
     return data if data is not None else message.get("text", "")
 
 
-async def _to_upstream(ws: WebSocket, upstream, rate: float) -> None:
-    """Browser -> Viser, until the browser leaves; beyond the budget the latest message per control wins."""
+def _viser_on(app, port: int):
+    """The lab's Viser server listening on `port` (to check GUI updates against its controls)."""
+    lab = getattr(app.state, "lab", None)
+    for server in getattr(lab, "servers", {}).values():
+        if server.get_port() == port:
+            return server
+    return None
+
+
+async def _to_upstream(ws: WebSocket, upstream, rate: float, server=None) -> None:
+    """Browser -> Viser, until the browser leaves; beyond the budget the latest message per control wins.
+
+    Frames Viser could not take are dropped (never forwarded, never logged); a connection that has
+    not said hello (its first camera report) within HANDSHAKE_SECONDS is closed.
+    """
     read = Intake(rate)
     forward = TokenBucket(rate, rate * FORWARD_BURST_SECONDS)
     held: dict[tuple, bytes | str] = {}  # messages waiting for budget, oldest first, latest per key
     wake = asyncio.Event()
     gone = asyncio.Event()
+
+    greeted = asyncio.Event()
 
     async def receive() -> None:
         with contextlib.suppress(WebSocketDisconnect, RuntimeError):
@@ -155,6 +180,11 @@ async def _to_upstream(ws: WebSocket, upstream, rate: float) -> None:
                 data = await receive_paced(ws, read)
                 if data is None:
                     break
+                message = client_message(data, server)
+                if message is None:
+                    continue
+                if type(message).__name__ == "ViewerCameraMessage":
+                    greeted.set()
                 key = message_key(data)
                 held.pop(key, None)  # a newer value moves to the back of the queue
                 if len(held) < MAX_HELD:
@@ -178,13 +208,24 @@ async def _to_upstream(ws: WebSocket, upstream, rate: float) -> None:
             if gone.is_set():
                 return
 
+    async def require_hello() -> None:
+        try:
+            await asyncio.wait_for(greeted.wait(), HANDSHAKE_SECONDS)
+        except TimeoutError:
+            with contextlib.suppress(RuntimeError, WebSocketDisconnect, OSError):
+                await ws.close(code=1008, reason="no camera report: the lab's handshake did not complete")
+            gone.set()
+            wake.set()
+
     reader = asyncio.create_task(receive())
+    hello = asyncio.create_task(require_hello())
     try:
         with contextlib.suppress(websockets.ConnectionClosed):
             await forward_held()
     finally:
         reader.cancel()
-        await asyncio.gather(reader, return_exceptions=True)
+        hello.cancel()
+        await asyncio.gather(reader, hello, return_exceptions=True)
 
 
 async def _to_client(ws: WebSocket, upstream) -> None:

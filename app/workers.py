@@ -1,0 +1,362 @@
+"""Bounded pools of worker processes for CPU-heavy work: admission control (issue 13).
+
+A `WorkerPool` has `size` worker processes and room for `queue` more jobs waiting. `submit()` takes
+a job at once or raises `Busy` at once (the API answers 503 + Retry-After); it never waits for
+room, so a crowd gets quick answers instead of a 30 s stall, and the server's own thread pool and
+event loop (``/api/health``, the lab) never wait behind heavy work.
+
+A job is ``fn(*args)`` run in a worker process: ``fn`` is a module-level function, its arguments
+and result are picklable. A job still running after its ``time_limit`` is stopped: threads cannot
+be killed, processes can, so its worker is killed and replaced and the job ends with `TimeLimit`.
+Inside a worker a job may call `report(value)`; the last value reported comes back even when the
+job is stopped (the checker reports its numeric verdict before trying the symbolic one).
+
+Workers come from one forkserver that imports sympy and the solvers once (``PRELOAD``), so a
+replacement starts in milliseconds; each runs at a lower priority than the server, under a memory
+limit, and exits by itself when the server process is gone. Pools start no process until their
+first job (or `warm()`).
+
+Use, e.g. for deriving a new robot's model (a route maps `Busy` to 503 + Retry-After and
+`TimeLimit` to 422 through ``app.api.errors``)::
+
+    from app.workers import shared_pool
+
+    DERIVE = shared_pool("derive", size=1, queue=4, memory_limit=4 << 30)
+    model = await DERIVE.run(derive_robot, description, time_limit=60.0)
+"""
+
+import asyncio
+import atexit
+import concurrent.futures
+import math
+import multiprocessing
+import os
+import pickle
+import queue as queue_module
+import resource
+import signal
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from typing import Any
+
+PRELOAD = ["__main__", "app.check.judge", "app.exercises.ex4"]  # imported once in the forkserver
+START_TIMEOUT = 30.0  # seconds for a cold worker (first use: forkserver start, imports, initializer)
+MEMORY_LIMIT = 1 << 30  # bytes of address space per worker: a runaway expand() fails instead of swapping
+NICENESS = 5  # workers yield the CPU to the server's event loop
+
+
+class Busy(RuntimeError):
+    """Every worker is busy and the queue is full: try again after `retry_after` seconds."""
+
+    def __init__(self, message: str, retry_after: int = 1):
+        super().__init__(message)
+        self.retry_after = retry_after
+
+
+class TimeLimit(RuntimeError):
+    """The job was stopped after its time limit; `partial` is the last value it reported."""
+
+    def __init__(self, message: str, partial: Any = None):
+        super().__init__(message)
+        self.partial = partial
+
+
+class WorkerFailed(RuntimeError):
+    """The worker died or its job raised something that cannot cross a process boundary."""
+
+
+@dataclass
+class Outcome:
+    """How a job ended: status 'done' (result), 'raised' (error), 'stopped' (time limit) or 'failed'."""
+
+    status: str
+    result: Any = None
+    error: BaseException | None = None
+    partial: Any = None
+    seconds: float = 0.0
+
+    def value(self) -> Any:
+        """The job's result, or the exception it stands for."""
+        if self.status == "done":
+            return self.result
+        if self.status == "raised" and self.error is not None:
+            raise self.error
+        if self.status == "stopped":
+            raise TimeLimit(f"the computation was stopped after {self.seconds:g} s", self.partial)
+        raise WorkerFailed(str(self.error) if self.error else "the worker process failed")
+
+
+# --- inside a worker process ------------------------------------------------------------------
+
+_conn: Connection | None = None
+
+
+def report(value: Any) -> None:
+    """From a job inside a worker: send a partial result (kept if the job is stopped later)."""
+    if _conn is not None:
+        _conn.send(("partial", value))
+
+
+def _serve(conn: Connection, server_pid: int, memory_limit: int, initializer: str | None) -> None:
+    """Worker loop: run each job received, send its messages, until the pipe ends."""
+    global _conn
+    _conn = conn
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the server, which then ends us
+    try:
+        resource.setrlimit(resource.RLIMIT_AS, (memory_limit, memory_limit))
+    except (ValueError, OSError):  # a lower hard limit already applies
+        pass
+    try:
+        os.nice(NICENESS)
+    except OSError:
+        pass
+    threading.Thread(target=_watch_server, args=(server_pid,), daemon=True).start()
+    if initializer:
+        module, _, name = initializer.partition(":")
+        getattr(__import__(module, fromlist=[name]), name)()
+    conn.send(("ready", None))
+    while True:
+        try:
+            fn, args = conn.recv()
+        except (EOFError, OSError):
+            return
+        try:
+            message = ("done", fn(*args))
+        except Exception as exc:
+            message = ("raised", exc if _travels(exc) else WorkerFailed(f"{type(exc).__name__}: {exc}"[:300]))
+        try:
+            conn.send(message)
+        except (EOFError, OSError):
+            return
+        except Exception as exc:  # the result does not pickle
+            conn.send(("failed", f"{type(exc).__name__}: {exc}"[:300]))
+
+
+def _travels(exc: BaseException) -> bool:
+    """Whether the exception survives pickling both ways (a custom __init__ may not)."""
+    try:
+        pickle.loads(pickle.dumps(exc))
+        return True
+    except Exception:
+        return False
+
+
+def _watch_server(server_pid: int) -> None:
+    """Exit the worker if the server process disappeared (killed without running atexit)."""
+    while True:
+        time.sleep(0.5)
+        try:
+            os.kill(server_pid, 0)
+        except ProcessLookupError:
+            os._exit(0)
+        except PermissionError:
+            pass
+
+
+# --- in the server -----------------------------------------------------------------------------
+
+_context: multiprocessing.context.BaseContext | None = None
+_context_lock = threading.Lock()
+
+
+def _forkserver() -> multiprocessing.context.BaseContext:
+    global _context
+    with _context_lock:
+        if _context is None:
+            ctx = multiprocessing.get_context("forkserver")
+            ctx.set_forkserver_preload(PRELOAD)  # import once, fork many
+            _context = ctx
+        return _context
+
+
+class Worker:
+    """One worker process and our end of its pipe."""
+
+    def __init__(self, name: str, memory_limit: int, initializer: str | None):
+        ctx = _forkserver()
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(
+            target=_serve, args=(child, os.getpid(), memory_limit, initializer), daemon=True, name=name
+        )
+        self.process.start()
+        child.close()
+        try:
+            if not self.conn.poll(START_TIMEOUT):
+                raise EOFError
+            self.conn.recv()  # ("ready", None)
+        except (EOFError, OSError):
+            self.stop()
+            raise WorkerFailed("a worker process did not start") from None
+
+    def run(self, fn: Callable, args: tuple, time_limit: float) -> tuple[Outcome, bool]:
+        """(outcome, reusable): send one job and wait for its end, at most time_limit seconds."""
+        partial = None
+        start = time.monotonic()
+        deadline = start + time_limit
+        try:
+            self.conn.send((fn, args))
+            while True:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0 or not self.conn.poll(remaining):
+                    return Outcome("stopped", partial=partial, seconds=time_limit), False
+                kind, message = self.conn.recv()
+                if kind == "partial":
+                    partial = message
+                    continue
+                elapsed = time.monotonic() - start
+                if kind == "done":
+                    return Outcome("done", result=message, partial=partial, seconds=elapsed), True
+                if kind == "raised":
+                    # A MemoryError may leave sympy's caches odd: start afresh after one.
+                    fresh = not isinstance(message, MemoryError)
+                    return Outcome("raised", error=message, partial=partial, seconds=elapsed), fresh
+                return Outcome("failed", error=WorkerFailed(message), partial=partial, seconds=elapsed), False
+        except Exception as exc:  # the pipe broke (the worker died) or a message would not unpickle
+            failure = WorkerFailed(f"the worker process failed ({type(exc).__name__})")
+            return Outcome("failed", error=failure, partial=partial), False
+
+    def stop(self) -> None:
+        """Kill the process and reap it (no zombie, no leak)."""
+        if self.process.is_alive():
+            self.process.kill()
+        self.process.join(timeout=2)
+        self.conn.close()
+
+
+class WorkerPool:
+    """`size` worker processes and at most `queue` waiting jobs; beyond that, `Busy` at once."""
+
+    def __init__(
+        self,
+        name: str,
+        size: int = 2,
+        queue: int = 16,
+        memory_limit: int = MEMORY_LIMIT,
+        initializer: str | None = None,
+    ):
+        self.name, self.size, self.queue = name, size, queue
+        self.memory_limit, self.initializer = memory_limit, initializer
+        self._idle: queue_module.SimpleQueue[Worker] = queue_module.SimpleQueue()
+        self._workers: set[Worker] = set()
+        self._lock = threading.Lock()
+        self._admitted = 0  # jobs running or waiting
+        self._threads = concurrent.futures.ThreadPoolExecutor(size, thread_name_prefix=f"rplab-{name}")
+
+    @property
+    def load(self) -> int:
+        """Jobs running or waiting now."""
+        with self._lock:
+            return self._admitted
+
+    def submit(self, fn: Callable, *args: Any, time_limit: float) -> concurrent.futures.Future:
+        """Admit a job (a Future of its Outcome) or raise Busy at once."""
+        with self._lock:
+            if self._admitted >= self.size + self.queue:
+                raise Busy(
+                    f"The server is busy: all {self.size} {self.name} workers are working and "
+                    f"{self.queue} more jobs are waiting. Please try again in a moment.",
+                    retry_after=max(1, math.ceil(min(time_limit, 10.0) / 2)),
+                )
+            self._admitted += 1
+        try:
+            return self._threads.submit(self._execute, fn, args, time_limit)
+        except BaseException:
+            self._release()
+            raise
+
+    async def run(self, fn: Callable, *args: Any, time_limit: float) -> Any:
+        """From the event loop: the job's result (or its exception, Busy, TimeLimit, WorkerFailed)."""
+        outcome = await asyncio.wrap_future(self.submit(fn, *args, time_limit=time_limit))
+        return outcome.value()
+
+    def call(self, fn: Callable, *args: Any, time_limit: float) -> Any:
+        """From a thread: the same as `run`, blocking."""
+        return self.submit(fn, *args, time_limit=time_limit).result().value()
+
+    def _release(self) -> None:
+        with self._lock:
+            self._admitted -= 1
+
+    def _execute(self, fn: Callable, args: tuple, time_limit: float) -> Outcome:
+        try:
+            try:
+                worker = self._take()
+            except WorkerFailed as exc:
+                return Outcome("failed", error=exc)
+            outcome, reusable = worker.run(fn, args, time_limit)
+            if reusable:
+                self._idle.put(worker)
+            else:
+                self._retire(worker)  # a runaway is stopped, not awaited
+            return outcome
+        finally:
+            self._release()
+
+    def _take(self) -> Worker:
+        """An idle live worker, or a new one (at most `size` run jobs at a time: one per thread)."""
+        while True:
+            try:
+                worker = self._idle.get_nowait()
+            except queue_module.Empty:
+                break
+            if worker.process.is_alive():
+                return worker
+            self._retire(worker)  # died while idle (killed from outside): replace it
+        worker = Worker(f"rplab-{self.name}", self.memory_limit, self.initializer)
+        with self._lock:
+            self._workers.add(worker)
+        return worker
+
+    def _retire(self, worker: Worker) -> None:
+        with self._lock:
+            self._workers.discard(worker)
+        worker.stop()
+
+    def warm(self) -> None:
+        """Start one idle worker if there is none yet (blocking: call it from a background thread)."""
+        with self._lock:
+            if self._workers:
+                return
+        try:
+            worker = self._take()
+        except WorkerFailed:
+            return
+        self._idle.put(worker)
+
+    def warm_in_background(self) -> None:
+        """`warm()` in a thread, so that the first job does not pay the cold start."""
+        threading.Thread(target=self.warm, daemon=True, name=f"rplab-{self.name}-warm").start()
+
+    def pids(self) -> list[int]:
+        """The worker processes' ids (tests use them to check that none leaks)."""
+        with self._lock:
+            return [w.process.pid for w in self._workers if w.process.pid is not None]
+
+    def close(self) -> None:
+        """Stop every worker (at exit, or when a test wants a clean slate)."""
+        with self._lock:
+            workers = list(self._workers)
+            self._workers.clear()
+        for worker in workers:
+            worker.stop()
+        while True:
+            try:
+                self._idle.get_nowait()
+            except queue_module.Empty:
+                break
+
+
+_pools: dict[str, WorkerPool] = {}
+_pools_lock = threading.Lock()
+
+
+def shared_pool(name: str, **config: Any) -> WorkerPool:
+    """The process-wide pool called `name`, created on first use (with `config`) and closed at exit."""
+    with _pools_lock:
+        if name not in _pools:
+            _pools[name] = WorkerPool(name, **config)
+            atexit.register(_pools[name].close)
+        return _pools[name]
