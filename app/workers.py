@@ -8,6 +8,8 @@ event loop (``/api/health``, the lab) never wait behind heavy work.
 A job is ``fn(*args)`` run in a worker process: ``fn`` is a module-level function, its arguments
 and result are picklable. A job still running after its ``time_limit`` is stopped: threads cannot
 be killed, processes can, so its worker is killed and replaced and the job ends with `TimeLimit`.
+The limit counts the worker's CPU time (a cheap job on a crowded machine is not stopped for
+waiting for a core), capped at WALL_FACTOR times the limit in wall time.
 Inside a worker a job may call `report(value)`; the last value reported comes back even when the
 job is stopped (the checker reports its numeric verdict before trying the symbolic one).
 
@@ -46,6 +48,8 @@ PRELOAD = ["__main__", "app.check.judge", "app.exercises.ex4"]  # imported once 
 START_TIMEOUT = 30.0  # seconds for a cold worker (first use: forkserver start, imports, initializer)
 MEMORY_LIMIT = 1 << 30  # bytes of address space per worker: a runaway expand() fails instead of swapping
 NICENESS = 5  # workers yield the CPU to the server's event loop
+WALL_FACTOR = 3.0  # a job's time limit counts CPU time, but never more than this times it in wall time
+_CLOCK_TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 
 
 class Busy(RuntimeError):
@@ -191,17 +195,41 @@ class Worker:
             self.stop()
             raise WorkerFailed("a worker process did not start") from None
 
+    def cpu_seconds(self) -> float | None:
+        """CPU time the worker has used so far (Linux /proc), or None where that cannot be read."""
+        try:
+            with open(f"/proc/{self.process.pid}/stat") as stat:
+                fields = stat.read().rpartition(")")[2].split()
+            return (int(fields[11]) + int(fields[12])) / _CLOCK_TICKS
+        except (OSError, ValueError, IndexError):
+            return None
+
     def run(self, fn: Callable, args: tuple, time_limit: float) -> tuple[Outcome, bool]:
-        """(outcome, reusable): send one job and wait for its end, at most time_limit seconds."""
+        """(outcome, reusable): send one job and wait for its end, at most time_limit seconds of CPU.
+
+        The limit counts the worker's CPU time, so a busy machine does not stop a cheap job that
+        merely waited for a core; WALL_FACTOR x time_limit of wall time is the limit in any case.
+        """
         partial = None
         start = time.monotonic()
-        deadline = start + time_limit
+        start_cpu = self.cpu_seconds()
+        deadline, hard_deadline = start + time_limit, start + WALL_FACTOR * time_limit
         try:
             self.conn.send((fn, args))
             while True:
                 remaining = deadline - time.monotonic()
-                if remaining <= 0 or not self.conn.poll(remaining):
+                if remaining <= 0:
+                    used = self.cpu_seconds()
+                    spare = (
+                        time_limit - (used - start_cpu) if used is not None and start_cpu is not None else 0
+                    )
+                    remaining = min(spare, hard_deadline - time.monotonic())
+                    if remaining > 0.01:
+                        deadline = time.monotonic() + remaining  # it waited for a core: give it its CPU time
+                        continue
                     return Outcome("stopped", partial=partial, seconds=time_limit), False
+                if not self.conn.poll(remaining):
+                    continue
                 kind, message = self.conn.recv()
                 if kind == "partial":
                     partial = message

@@ -7,10 +7,21 @@ import platform
 import time
 from pathlib import Path
 
-from bench import api_load, classroom, evaluation, lab_cost, lab_scale, robots, simulation, startup, workers
+from bench import (
+    api_load,
+    classroom,
+    crowd,
+    evaluation,
+    lab_cost,
+    lab_scale,
+    robots,
+    simulation,
+    startup,
+    workers,
+)
 
-# In the order of the figures 1-6, then classroom mode, any robot (figure 7), 1 vs 2 workers (8).
-FIGURES = [evaluation, lab_cost, simulation, api_load, startup, lab_scale, classroom, robots, workers]
+# The figures 1-6, classroom mode, any robot (7), 1 vs 2 workers (8), the crowded room (9).
+FIGURES = [evaluation, lab_cost, simulation, api_load, startup, lab_scale, classroom, robots, workers, crowd]
 
 
 def machine() -> dict:

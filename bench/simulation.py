@@ -9,6 +9,7 @@ from app.exercises import ex4
 from app.robot import Robot
 from bench.timing import figure, median_seconds
 
+WRONG_MODEL_TARGET_MS = 20.0  # 4 s at 1 ms with a wrong controller model, fast enough for the lab
 TARGET_MS = 10.0
 TARGET_RATIO = 5.0
 
@@ -44,8 +45,9 @@ def run(quick: bool = False) -> list[dict]:
         lambda: ex4.simulate(robot, gains, task, wall, q0, dq0, 4.0, 1e-3), repeat=5 if quick else 15
     )
     belief = robot.replace(m2=robot.m2 * 1.2)
-    rk4 = median_seconds(
-        lambda: ex4.simulate(robot, gains, task, wall, q0, dq0, 4.0, 1e-3, belief=belief), repeat=3
+    wrong = median_seconds(
+        lambda: ex4.simulate(robot, gains, task, wall, q0, dq0, 4.0, 1e-3, belief=belief),
+        repeat=5 if quick else 15,
     )
     base = median_seconds(
         lambda: plain_rk4(robot, gains, task, wall, q0, dq0, 4.0, 1e-3), repeat=1 if quick else 3
@@ -65,13 +67,13 @@ def run(quick: bool = False) -> list[dict]:
             ratio=ratio,
         ),
         figure(
-            "3. ex4 simulate, wrong model (RK4)",
-            rk4 * 1e3,
+            "3. ex4 simulate, wrong model (adaptive LSODA)",
+            wrong * 1e3,
             "ms",
-            "(no target: model mismatch needs integration)",
-            None,
+            f"<= {WRONG_MODEL_TARGET_MS:g} ms (issue 13)",
+            wrong * 1e3 <= WRONG_MODEL_TARGET_MS,
             baseline="plain-Python RK4",
             baseline_value=base * 1e3,
-            ratio=base / rk4,
+            ratio=base / wrong,
         ),
     ]

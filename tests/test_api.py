@@ -550,3 +550,35 @@ def test_overflowing_results_are_a_422_not_a_500(client):
     tiny = {"M": [[5e-324, 0.0], [0.0, 1.0]], "na": 1, "c": [1e6]}
     response = client.post("/api/ex3/optimal-velocity/general", json=tiny)
     assert response.status_code == 422 and "not a finite number" in response.json()["detail"][0]["msg"]
+
+
+# Issue 13: the cross-field rules the schema states are the rules the server enforces.
+@pytest.mark.parametrize(
+    ("body", "accepted"),
+    [
+        ({"duration": 2.0, "dt": 1e-4}, True),  # 20 000 samples, the band dt >= 1e-4 s, duration <= 2 s
+        ({"duration": 3.0, "dt": 1.5e-4}, False),  # 20 000 samples too, but in no band
+        ({"duration": 20.0, "dt": 1e-3}, True),
+        ({"dt": 1.5e-4}, False),  # the default duration, 4 s, needs dt >= 2e-4 s
+    ],
+)
+def test_simulation_step_bands_are_the_schema_s(client, body, accepted):
+    response = client.post("/api/ex4/simulate", json=body)
+    assert (response.status_code == 200) is accepted, response.text[:300]
+    anyof = client.get("/openapi.json").json()["components"]["schemas"]["SimulateIn"]["anyOf"]
+    full = {"duration": 4.0, "dt": 1e-3, **body}
+    stated = any(
+        full["dt"] >= band["properties"]["dt"]["minimum"]
+        and full["duration"] <= band["properties"]["duration"]["maximum"]
+        and all(name in body for name in band.get("required", []))
+        for band in anyof
+    )
+    assert stated is accepted
+
+
+def test_a_robot_without_inertia_at_joint_1_is_refused_as_the_schema_says(client):
+    body = {"robot": {"I1": 0.0, "I2": 0.0, "dc1": 0.0}, "q": [0.1, 0.3], "dq": [0.0, 0.0], "ddq": [0.0, 0.0]}
+    response = client.post("/api/ex1/dynamics", json=body)
+    assert response.status_code == 422 and response.json()["detail"][0]["loc"][:2] == ["body", "robot"]
+    anyof = client.get("/openapi.json").json()["components"]["schemas"]["RobotIn"]["anyOf"]
+    assert {name for branch in anyof for name in branch["properties"]} == {"I1", "I2", "dc1"}

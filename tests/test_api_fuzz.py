@@ -17,11 +17,24 @@ schema = schemathesis.openapi.from_asgi("/openapi.json", app)
 SIMULATION = "/api/ex4/simulate"
 
 
+# The schema states every cross-field rule JSON Schema can say (n x n M with na <= n - 1 and len(c) = na,
+# duration / dt in bands, I1 + I2 + m1 dc1^2 > 0, each exercise's quantity names), so a schema-valid
+# request must be accepted (no ST202), except on routes whose remaining rules no JSON Schema can say:
+# M symmetric positive definite, the checker's grammar, and Ex. 4's floating-point overflow at extreme
+# but valid gains (tests/test_api.py checks each of those 422s).
+RULES_BEYOND_JSON_SCHEMA = {
+    "/api/ex3/optimal-velocity/general",
+    "/api/check",
+    "/api/ex4/control-torque",
+    SIMULATION,
+}
+
+
 def call_and_validate(case) -> None:
-    # Some rules span several fields and no JSON Schema can say them (na <= n - 1, duration / dt steps,
-    # a regular Jacobian, M positive definite, I1 + I2 + m1 dc1^2 > 0, a known quantity name): such
-    # schema-valid requests get a 422 by design (tests/test_api.py checks each), so that check is off.
-    case.call_and_validate(excluded_checks=[positive_data_acceptance])
+    if case.path in RULES_BEYOND_JSON_SCHEMA:
+        case.call_and_validate(excluded_checks=[positive_data_acceptance])
+    else:
+        case.call_and_validate()
 
 
 @schema.exclude(path=SIMULATION).parametrize()

@@ -22,23 +22,41 @@ class CheckRequest(BaseModel):
     )
     quantity: str = Field(max_length=40, description="a name listed by GET /api/check/quantities")
     answer: str = Field(
-        description=f"the expression in the checker's ASCII syntax (at most {checker.MAX_LENGTH} characters)"
+        description=f"the expression in the checker's ASCII syntax (at most {checker.MAX_LENGTH} characters)",
+        json_schema_extra={"maxLength": checker.MAX_LENGTH},
     )
 
-    model_config = {
-        "json_schema_extra": {
-            "examples": [
-                {"exercise": 1, "quantity": "M11", "answer": "I1 + I2 + m1*dc1^2 + m2*(l1^2 + q2^2)"},
-                {"robot": "2R", "quantity": "M22", "answer": "I2 + m2*dc2^2"},
-            ]
-        }
-    }
+    model_config = {"json_schema_extra": lambda schema, cls: _state_the_rules(schema)}
 
     @model_validator(mode="after")
     def exercise_or_robot(self) -> "CheckRequest":
         if (self.exercise is None) == (self.robot is None):
             raise ValueError("give either exercise (1..5) or robot, not both")
         return self
+
+
+def _state_the_rules(schema: dict) -> None:
+    """The examples, and the cross-field rules in JSON Schema: exercise or robot, each exercise's names."""
+    schema["examples"] = [
+        {"exercise": 1, "quantity": "M11", "answer": "I1 + I2 + m1*dc1^2 + m2*(l1^2 + q2^2)"},
+        {"robot": "2R", "quantity": "M22", "answer": "I2 + m2*dc2^2"},
+    ]
+    exam = [
+        {
+            "required": ["exercise"],
+            "properties": {
+                "exercise": {"const": n},
+                "quantity": {"enum": checker.names_of(n)},
+                "robot": {"type": "null"},
+            },
+        }
+        for n in range(1, 6)
+    ]
+    robot = {
+        "required": ["robot"],
+        "properties": {"exercise": {"type": "null"}, "robot": {"not": {"type": "null"}}},
+    }
+    schema["anyOf"] = [*exam, robot]
 
 
 class CheckResponse(BaseModel):

@@ -23,6 +23,9 @@ MAX_DURATION = 20.0
 MIN_DT = 1e-4
 MAX_DT = 0.05
 MAX_STEPS = min(20_000, ex4.MAX_SIMULATION_STEPS)
+# duration / dt <= MAX_STEPS as JSON Schema can state it: (smallest dt, longest duration) bands.
+STEP_BANDS = [(1e-3, 20.0), (5e-4, 10.0), (2e-4, 4.0), (1e-4, 2.0)]
+DEFAULT_DURATION, DEFAULT_DT = 4.0, 1e-3
 MIN_T = 1e-3  # shortest motion time of trajectory (1), s
 
 DEFAULT_GAINS = ex4.Gains()
@@ -73,10 +76,20 @@ def _robot_field(name: str) -> object:
     return number(f"{MEANINGS[name]}; {rule}", UNITS[name], getattr(DEFAULT_ROBOT, name), **bound)
 
 
-class RobotIn(Strict):
-    """The RP robot's parameters (Fig. 1); a missing field takes the default of GET /api/robot."""
+# I1 + I2 + m1 dc1^2 > 0 (M(q) regular at q2 = 0) with m1 > 0 and the others >= 0, as JSON Schema says it:
+# one of I1, I2, dc1 is positive (a missing one takes its positive default).
+POSITIVE_INERTIA = [{"properties": {name: {"exclusiveMinimum": 0}}} for name in ("I1", "I2", "dc1")]
 
-    model_config = ConfigDict(json_schema_extra={"examples": [DEFAULT_ROBOT.as_dict()]})
+
+class RobotIn(Strict):
+    """The RP robot's parameters (Fig. 1); a missing field takes the default of GET /api/robot.
+
+    I1 + I2 + m1 dc1^2 must be positive: one of I1, I2, dc1 is > 0.
+    """
+
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [DEFAULT_ROBOT.as_dict()], "anyOf": POSITIVE_INERTIA}
+    )
 
     l1: float = _robot_field("l1")
     l2: float = _robot_field("l2")
@@ -145,8 +158,12 @@ def _trajectory() -> object:
     return Field(default_factory=TrajectoryIn, description="trajectory (1); missing fields take defaults")
 
 
-def _example(**body) -> ConfigDict:
-    return ConfigDict(json_schema_extra={"examples": [body]})
+def _example(any_of: list[dict] | None = None, **body) -> ConfigDict:
+    """The model's example; `any_of`: cross-field rules as JSON Schema alternatives."""
+    extra: dict = {"examples": [body]}
+    if any_of:
+        extra["anyOf"] = any_of
+    return ConfigDict(json_schema_extra=extra)
 
 
 # ---------------------------------------------------------------- GET /api/robot
@@ -309,10 +326,25 @@ def _check_square(M: list[list[float]]) -> list[list[float]]:
     return M
 
 
+def _sizes() -> list[dict]:
+    """M n x n, 1 <= na <= n - 1 and c of length na, as JSON Schema alternatives (one per n and na)."""
+    return [
+        {
+            "properties": {
+                "M": {"minItems": n, "maxItems": n, "items": {"minItems": n, "maxItems": n}},
+                "na": {"const": na},
+                "c": {"minItems": na, "maxItems": na},
+            }
+        }
+        for n in range(2, ex3.MAX_JOINTS + 1)
+        for na in range(1, n)
+    ]
+
+
 class GeneralOptimalVelocityIn(Strict):
     """Any n-joint robot: M (n x n, symmetric positive definite), the first na momenta fixed to c."""
 
-    model_config = _example(M=[[2.0, 0.3, 0.1], [0.3, 1.5, 0.2], [0.1, 0.2, 1.0]], na=1, c=[1.0])
+    model_config = _example(_sizes(), M=[[2.0, 0.3, 0.1], [0.3, 1.5, 0.2], [0.1, 0.2, 1.0]], na=1, c=[1.0])
 
     M: list[Annotated[list[Finite], Field(min_length=2, max_length=ex3.MAX_JOINTS)]] = Field(
         description=f"inertia matrix, n x n with 2 <= n <= {ex3.MAX_JOINTS}, symmetric positive definite "
@@ -381,10 +413,24 @@ class ControlTorqueOut(BaseModel):
     end_effector: list[float] = Field(description="end-effector state (x, y, dx, dy) [m, m, m/s, m/s]")
 
 
+def _step_bands() -> list[dict]:
+    """STEP_BANDS in JSON Schema; a band that the default duration breaks needs duration given."""
+    bands = []
+    for lo, hi in STEP_BANDS:
+        band: dict = {"properties": {"dt": {"minimum": lo}, "duration": {"maximum": hi}}}
+        if DEFAULT_DURATION > hi:
+            band["required"] = ["duration"]
+        if DEFAULT_DT < lo:
+            band.setdefault("required", []).append("dt")
+        bands.append(band)
+    return bands
+
+
 class SimulateIn(Strict):
     """The closed loop of Ex. 4 from (q0, dq0) against the wall."""
 
     model_config = _example(
+        _step_bands(),
         robot=DEFAULT_ROBOT.as_dict(),
         gains=vars(DEFAULT_GAINS),
         Fd=DEFAULT_TASK.Fd,
@@ -410,11 +456,18 @@ class SimulateIn(Strict):
     wall: WallIn = Field(default_factory=WallIn, description="the wall; missing fields take defaults")
     q0: list[Finite] = vector("initial joint positions; q2 != -l2", "rad, m", default=DEFAULT_Q0)
     dq0: list[Finite] = vector("initial joint velocities", "rad/s, m/s", default=[0.0, 0.0])
-    duration: float = number(f"simulated time, at most {MAX_DURATION:g}", "s", 4.0, gt=0, le=MAX_DURATION)
-    dt: float = number(
-        f"RK4 step, {MIN_DT:g}..{MAX_DT:g}; duration / dt at most {MAX_STEPS} steps",
+    duration: float = number(
+        f"simulated time, at most {MAX_DURATION:g}; see dt for shorter steps",
         "s",
-        1e-3,
+        DEFAULT_DURATION,
+        gt=0,
+        le=MAX_DURATION,
+    )
+    dt: float = number(
+        f"sampling step, {MIN_DT:g}..{MAX_DT:g}; at most {MAX_STEPS} samples: "
+        + ", ".join(f"dt >= {lo:g} for duration <= {hi:g}" for lo, hi in STEP_BANDS),
+        "s",
+        DEFAULT_DT,
         ge=MIN_DT,
         le=MAX_DT,
     )
@@ -423,8 +476,11 @@ class SimulateIn(Strict):
     @classmethod
     def _bounded_steps(cls, dt: float, info: ValidationInfo) -> float:
         duration = info.data.get("duration")
-        if duration is not None and round(duration / dt) > MAX_STEPS:
-            raise ValueError(f"duration / dt = {round(duration / dt)} steps; at most {MAX_STEPS} are allowed")
+        if duration is not None and not any(dt >= lo and duration <= hi for lo, hi in STEP_BANDS):
+            bands = ", ".join(f"dt >= {lo:g} s for duration <= {hi:g} s" for lo, hi in STEP_BANDS)
+            raise ValueError(
+                f"duration / dt = {round(duration / dt)} steps; at most {MAX_STEPS} are allowed: {bands}"
+            )
         return dt
 
 

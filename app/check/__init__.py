@@ -137,7 +137,9 @@ def _submit(
 
 def _settle(verdict: concurrent.futures.Future, key: tuple, header: dict, outcome) -> None:
     """Turn a worker's outcome into the verdict (or the syntax error) every waiting request gets."""
-    if outcome.status == "failed":  # a crashed worker says nothing about the answer: judge it again next time
+    if outcome.status in ("failed", "stopped"):
+        # A crashed worker says nothing about the answer, and a stop may owe as much to a crowded
+        # machine as to the answer: the requests waiting now share this outcome, later ones retry.
         with _verdicts_lock:
             if _verdicts.get(key) is verdict:
                 del _verdicts[key]
