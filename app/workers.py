@@ -9,7 +9,8 @@ A job is ``fn(*args)`` run in a worker process: ``fn`` is a module-level functio
 and result are picklable. A job still running after its ``time_limit`` is stopped: threads cannot
 be killed, processes can, so its worker is killed and replaced and the job ends with `TimeLimit`.
 The limit counts the worker's CPU time (a cheap job on a crowded machine is not stopped for
-waiting for a core), capped at WALL_FACTOR times the limit in wall time.
+waiting for a core), capped at WALL_FACTOR times the limit in wall time; a job stopped at that cap
+before using its CPU time ends as `Busy` (the machine is overloaded), not as `TimeLimit`.
 Inside a worker a job may call `report(value)`; the last value reported comes back even when the
 job is stopped (the checker reports its numeric verdict before trying the symbolic one).
 
@@ -47,7 +48,7 @@ from typing import Any
 PRELOAD = ["__main__", "app.check.judge", "app.exercises.ex4"]  # imported once in the forkserver
 START_TIMEOUT = 30.0  # seconds for a cold worker (first use: forkserver start, imports, initializer)
 MEMORY_LIMIT = 1 << 30  # bytes of address space per worker: a runaway expand() fails instead of swapping
-NICENESS = 5  # workers yield the CPU to the server's event loop
+NICENESS = 2  # workers yield a little to the server's event loop (more starves them on a shared machine)
 WALL_FACTOR = 3.0  # a job's time limit counts CPU time, but never more than this times it in wall time
 _CLOCK_TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 
@@ -74,7 +75,8 @@ class WorkerFailed(RuntimeError):
 
 @dataclass
 class Outcome:
-    """How a job ended: status 'done' (result), 'raised' (error), 'stopped' (time limit) or 'failed'."""
+    """How a job ended: 'done' (result), 'raised' (error), 'stopped' (it used its time limit of CPU),
+    'overloaded' (stopped at the wall-time cap before using it: the machine is too busy) or 'failed'."""
 
     status: str
     result: Any = None
@@ -90,6 +92,10 @@ class Outcome:
             raise self.error
         if self.status == "stopped":
             raise TimeLimit(f"the computation was stopped after {self.seconds:g} s", self.partial)
+        if self.status == "overloaded":
+            raise Busy(
+                "The server is overloaded: the computation could not get its CPU time. Please try again."
+            )
         raise WorkerFailed(str(self.error) if self.error else "the worker process failed")
 
 
@@ -223,11 +229,13 @@ class Worker:
                     spare = (
                         time_limit - (used - start_cpu) if used is not None and start_cpu is not None else 0
                     )
+                    if spare <= 0.01:
+                        return Outcome("stopped", partial=partial, seconds=time_limit), False
                     remaining = min(spare, hard_deadline - time.monotonic())
-                    if remaining > 0.01:
-                        deadline = time.monotonic() + remaining  # it waited for a core: give it its CPU time
-                        continue
-                    return Outcome("stopped", partial=partial, seconds=time_limit), False
+                    if remaining <= 0.01:  # it could not get its CPU time: the machine is overloaded
+                        return Outcome("overloaded", partial=partial, seconds=time_limit), False
+                    deadline = time.monotonic() + remaining  # it waited for a core: give it its CPU time
+                    continue
                 if not self.conn.poll(remaining):
                     continue
                 kind, message = self.conn.recv()

@@ -137,12 +137,17 @@ def _submit(
 
 def _settle(verdict: concurrent.futures.Future, key: tuple, header: dict, outcome) -> None:
     """Turn a worker's outcome into the verdict (or the syntax error) every waiting request gets."""
-    if outcome.status in ("failed", "stopped"):
-        # A crashed worker says nothing about the answer, and a stop may owe as much to a crowded
-        # machine as to the answer: the requests waiting now share this outcome, later ones retry.
+    if outcome.status in ("failed", "overloaded"):
+        # A crashed worker or an overloaded machine says nothing about the answer: the requests
+        # waiting now share this outcome, later ones are judged afresh.
         with _verdicts_lock:
             if _verdicts.get(key) is verdict:
                 del _verdicts[key]
+    if outcome.status == "overloaded":
+        verdict.set_exception(
+            CheckerBusy("The server is overloaded: your answer could not be judged now. Please try again.")
+        )
+        return
     if outcome.status == "raised" and isinstance(outcome.error, AnswerSyntaxError):
         verdict.set_exception(outcome.error)
         return
