@@ -580,5 +580,6 @@ def test_a_robot_without_inertia_at_joint_1_is_refused_as_the_schema_says(client
     body = {"robot": {"I1": 0.0, "I2": 0.0, "dc1": 0.0}, "q": [0.1, 0.3], "dq": [0.0, 0.0], "ddq": [0.0, 0.0]}
     response = client.post("/api/ex1/dynamics", json=body)
     assert response.status_code == 422 and response.json()["detail"][0]["loc"][:2] == ["body", "robot"]
-    anyof = client.get("/openapi.json").json()["components"]["schemas"]["RobotIn"]["anyOf"]
+    schemas = client.get("/openapi.json").json()["components"]["schemas"]
+    anyof = next(v for k, v in schemas.items() if k.endswith("RobotIn") and "I1" in v["properties"])["anyOf"]
     assert {name for branch in anyof for name in branch["properties"]} == {"I1", "I2", "dc1"}

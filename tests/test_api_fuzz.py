@@ -20,13 +20,16 @@ SIMULATION = "/api/ex4/simulate"
 # The schema states every cross-field rule JSON Schema can say (n x n M with na <= n - 1 and len(c) = na,
 # duration / dt in bands, I1 + I2 + m1 dc1^2 > 0, each exercise's quantity names), so a schema-valid
 # request must be accepted (no ST202), except on routes whose remaining rules no JSON Schema can say:
-# M symmetric positive definite, the checker's grammar, and Ex. 4's floating-point overflow at extreme
-# but valid gains (tests/test_api.py checks each of those 422s).
+# M symmetric positive definite, the checker's grammar (also in a robot's DH fields), joint counts that
+# depend on the robot named, and Ex. 4's floating-point overflow at extreme but valid gains
+# (tests/test_api.py and tests/test_robots_api.py check each of those 422s).
 RULES_BEYOND_JSON_SCHEMA = {
     "/api/ex3/optimal-velocity/general",
     "/api/check",
     "/api/ex4/control-torque",
     SIMULATION,
+    "/api/robots/model",
+    "/api/robots/dynamics",
 }
 
 
