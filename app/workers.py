@@ -10,7 +10,8 @@ and result are picklable. A job still running after its ``time_limit`` is stoppe
 be killed, processes can, so its worker is killed and replaced and the job ends with `TimeLimit`.
 The limit counts the worker's CPU time (a cheap job on a crowded machine is not stopped for
 waiting for a core), capped at WALL_FACTOR times the limit in wall time; a job stopped at that cap
-before using its CPU time ends as `Busy` (the machine is overloaded), not as `TimeLimit`.
+before using its CPU time and before reporting anything ends as `Busy` (the machine is
+overloaded), not as `TimeLimit`.
 Inside a worker a job may call `report(value)`; the last value reported comes back even when the
 job is stopped (the checker reports its numeric verdict before trying the symbolic one).
 
@@ -83,6 +84,7 @@ class Outcome:
     error: BaseException | None = None
     partial: Any = None
     seconds: float = 0.0
+    exhausted: bool = False  # stopped after using its whole time limit of CPU (not for want of a core)
 
     def value(self) -> Any:
         """The job's result, or the exception it stands for."""
@@ -230,10 +232,11 @@ class Worker:
                         time_limit - (used - start_cpu) if used is not None and start_cpu is not None else 0
                     )
                     if spare <= 0.01:
-                        return Outcome("stopped", partial=partial, seconds=time_limit), False
+                        return Outcome("stopped", partial=partial, seconds=time_limit, exhausted=True), False
                     remaining = min(spare, hard_deadline - time.monotonic())
                     if remaining <= 0.01:  # it could not get its CPU time: the machine is overloaded
-                        return Outcome("overloaded", partial=partial, seconds=time_limit), False
+                        status = "stopped" if partial is not None else "overloaded"  # answer what it found
+                        return Outcome(status, partial=partial, seconds=time_limit), False
                     deadline = time.monotonic() + remaining  # it waited for a core: give it its CPU time
                     continue
                 if not self.conn.poll(remaining):

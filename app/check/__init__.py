@@ -137,9 +137,10 @@ def _submit(
 
 def _settle(verdict: concurrent.futures.Future, key: tuple, header: dict, outcome) -> None:
     """Turn a worker's outcome into the verdict (or the syntax error) every waiting request gets."""
-    if outcome.status in ("failed", "overloaded"):
-        # A crashed worker or an overloaded machine says nothing about the answer: the requests
-        # waiting now share this outcome, later ones are judged afresh.
+    if outcome.status in ("failed", "overloaded") or (outcome.status == "stopped" and not outcome.exhausted):
+        # A crashed worker or an overloaded machine (a stop before the whole CPU budget was used)
+        # says little about the answer: the requests waiting now share this outcome, later ones
+        # are judged afresh.
         with _verdicts_lock:
             if _verdicts.get(key) is verdict:
                 del _verdicts[key]
