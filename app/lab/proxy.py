@@ -78,7 +78,8 @@ def message_rate(app) -> float:
 
 async def refuse_full(ws: WebSocket, address: str | None = None) -> None:
     """The polite answer beyond the connection caps: HTTP 503 with a sentence, no websocket."""
-    text = gate(ws.app).refusal(address)
+    g = gate(ws.app)
+    text = getattr(g, "local", g).refusal(address)  # a course-wide gate (Redis) wraps this process's
     await ws.send_denial_response(PlainTextResponse(text, status_code=503))
 
 
