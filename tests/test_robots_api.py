@@ -211,3 +211,14 @@ def test_a_check_about_a_robot_judges_its_own_quantities(client):
 
 def test_an_unknown_preset_is_a_422(client):
     assert client.post("/api/robots/model", json={"robot": "9R"}).status_code == 422
+
+
+def test_an_angle_with_irrational_sine_is_derived_numerically_only(client):
+    arm = robots.preset("2R")
+    arm["joints"][0]["alpha"] = "pi/3"  # the arm leaves the plane; sin(pi/3) is irrational
+    refused = client.post("/api/robots/model", json={"robot": arm})
+    assert refused.status_code == 422 and "multiples of pi/2" in refused.json()["detail"][0]["msg"]
+    body = client.post(
+        "/api/robots/dynamics", json={"robot": arm, "q": [0.2, 0.3], "dq": [1, 0], "ddq": [0, 1]}
+    )
+    assert body.status_code == 200 and body.json()["method"] == "newton-euler"

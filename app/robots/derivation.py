@@ -166,16 +166,20 @@ def check_tractable(description: Description, planar: bool) -> None:
 
 
 def _ring_of(description: Description, q, dq, ddq) -> TrigRing:
+    """The polynomial ring of the robot; DH angles must have rational sines and cosines (0, pi/2, pi, ...)."""
     parameters = tuple(description.symbols[k] for k in description.values)
-    exact = TrigRing.of(q, dq, ddq, description.joint_types, parameters)
-    try:
-        for j in description.joints:
-            for angle in (j.alpha, j.theta):
-                exact.constant(sp.cos(angle)), exact.constant(sp.sin(angle))
-        return exact
-    except NotPolynomial:
-        # irrational cosines (alpha = pi/5): exact still, in the domain of all expressions
-        return TrigRing.of(q, dq, ddq, description.joint_types, parameters, exact=False)
+    ring = TrigRing.of(q, dq, ddq, description.joint_types, parameters)
+    for i, j in enumerate(description.joints):
+        for name, angle in (("alpha", j.alpha), ("theta", j.theta)):
+            try:
+                ring.constant(sp.cos(angle)), ring.constant(sp.sin(angle))
+            except NotPolynomial:
+                raise Intractable(
+                    f"joints[{i}].{name} = {angle}: a symbolic derivation is offered for DH angles whose sine "
+                    "and cosine are rational (multiples of pi/2, the course's tables); "
+                    "POST /api/robots/dynamics still computes M, c, g and tau numerically."
+                ) from None
+    return ring
 
 
 def derive(description: Description) -> RobotModel:

@@ -168,9 +168,11 @@ def minimal_parametrization(
     # mu K = A, solved on r independent columns of K; Y a = tau is then checked exactly.
     K_num = np.array(K.xreplace(values).evalf(), dtype=float)
     pivots = _independent_rows(K_num.T)
-    KP_inv = DomainMatrix.from_Matrix(K[:, pivots]).to_field().inv().to_Matrix()
+    # In one polynomial domain of the known names, then its field: exact and far faster than cancel().
     A_P = sp.Matrix([[forms[k].get(columns[j], 0) for j in pivots] for k in keys])
-    mu = (A_P * KP_inv).applyfunc(sp.cancel)
+    both = DomainMatrix.from_Matrix(sp.Matrix.vstack(K[:, pivots], A_P)).to_field()
+    KP, AP = both[:r, :], both[r:, :]
+    mu = (AP * KP.inv()).to_Matrix()
     Y_sum = [[[] for _ in range(r)] for _ in range(n)]
     for row, (joint, state) in enumerate(keys):
         monomial = sp.Mul(*(g**e for g, e in zip(gens, state, strict=True)))

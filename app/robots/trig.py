@@ -14,7 +14,7 @@ import functools
 from dataclasses import dataclass
 
 import sympy as sp
-from sympy.polys.domains import EX, QQ
+from sympy.polys.domains import QQ
 from sympy.polys.polyerrors import CoercionFailed, GeneratorsError
 from sympy.polys.rings import PolyElement, PolyRing
 
@@ -39,14 +39,14 @@ class TrigRing:
     parallel: bool = False  # every revolute axis parallel to every other (a planar robot)
 
     @classmethod
-    def of(cls, q, dq, ddq, types: str, parameters: tuple[sp.Symbol, ...], exact: bool = True) -> "TrigRing":
+    def of(cls, q, dq, ddq, types: str, parameters: tuple[sp.Symbol, ...]) -> "TrigRing":
         revolute = tuple(t == "R" for t in types)
         names = []
         for i, r in enumerate(revolute):
             names += [sp.Dummy(f"s{i + 1}", real=True), sp.Dummy(f"c{i + 1}", real=True)] if r else [q[i]]
         names += [*dq, *ddq]
         state_count = len(names)
-        R = PolyRing([*names, *parameters], QQ if exact else EX)
+        R = PolyRing([*names, *parameters], QQ)
         gens = iter(R.gens)
         s, c, qp = [], [], []
         for r in revolute:
