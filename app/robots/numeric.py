@@ -20,7 +20,8 @@ def _compile(args: tuple, entries: list[sp.Expr]) -> Callable:
 
     def evaluate(*values):
         out = [np.asarray(e, dtype=float) for e in fn(*values)]
-        shape = np.broadcast_shapes(*(e.shape for e in out)) if out else ()
+        # the arguments' shape too: entries constant in the state (a gantry's M) keep the state axis
+        shape = np.broadcast_shapes(*(np.shape(v) for v in values), *(e.shape for e in out))
         return np.stack([np.broadcast_to(e, shape) for e in out], axis=-1) if out else np.zeros((*shape, 0))
 
     return evaluate
