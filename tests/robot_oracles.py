@@ -1,0 +1,240 @@
+"""Two routes to a robot's dynamics that share nothing with app.robots but the DH table.
+
+- ``MechanicsOracle``: sympy.physics.mechanics (Kane's method) on ReferenceFrames and
+  Points built here from the DH rows, with rigid bodies of the same mass and inertia
+  about the centre of mass, and gravity as a force at each centre of mass;
+- ``JacobianOracle``: forward kinematics in numpy, Jacobians by central differences,
+  M = sum m Jv^T Jv + Jw^T R I R^T Jw, g = -sum m Jv^T g0, c from the Christoffel
+  symbols of that M by differences again, U = -sum m g0^T p_c.
+
+Both read the contract's JSON themselves (test data only: presets and drawn robots),
+so a misreading of a description by app.robots is caught too.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+import sympy.physics.mechanics as me
+
+INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
+
+
+def entry(value: object, symbols: dict[str, sp.Symbol]) -> sp.Expr:
+    """One entry of a (trusted, test-side) description as a sympy expression."""
+    if isinstance(value, int | float):
+        return sp.nsimplify(value, rational=True)
+    return sp.sympify(value, locals={"pi": sp.pi, **symbols})
+
+
+def parameter_symbols(data: dict) -> dict[str, sp.Symbol]:
+    return {name: sp.Symbol(name, real=True) for name in data["parameters"]}
+
+
+def _joint_rows(data: dict, symbols: dict) -> list[dict]:
+    return [
+        {
+            "type": row["type"],
+            **{f: entry(row.get(f, 0), symbols) for f in ("alpha", "a", "d", "theta")},
+        }
+        for row in data["joints"]
+    ]
+
+
+def _links(data: dict, symbols: dict) -> list[dict]:
+    return [
+        {
+            "mass": entry(link["mass"], symbols),
+            "com": [entry(e, symbols) for e in link.get("com", [0, 0, 0])],
+            "inertia": {k: entry(link.get("inertia", {}).get(k, 0), symbols) for k in INERTIA_KEYS},
+        }
+        for link in data["links"]
+    ]
+
+
+class MechanicsOracle:
+    """tau = M(q) ddq - forcing(q, dq) from sympy.physics.mechanics' KanesMethod."""
+
+    def __init__(self, data: dict):
+        symbols = parameter_symbols(data)
+        self.names = tuple(data["parameters"])
+        n = len(data["joints"])
+        q, u = me.dynamicsymbols(f"q1:{n + 1}"), me.dynamicsymbols(f"u1:{n + 1}")
+        N, O = me.ReferenceFrame("N"), me.Point("O")
+        O.set_vel(N, 0)
+        gravity = [entry(e, symbols) for e in data["gravity"]]
+        g_vector = gravity[0] * N.x + gravity[1] * N.y + gravity[2] * N.z
+        frame, origin, bodies, loads = N, O, [], []
+        for i, (row, link) in enumerate(zip(_joint_rows(data, symbols), _links(data, symbols), strict=True)):
+            theta = row["theta"] + (q[i] if row["type"] == "R" else 0)
+            d = row["d"] + (q[i] if row["type"] == "P" else 0)
+            # A_i = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)
+            turned = frame.orientnew(f"Z{i + 1}", "Axis", [theta, frame.z])
+            new = turned.orientnew(f"F{i + 1}", "Axis", [row["alpha"], turned.x])
+            origin = origin.locatenew(f"O{i + 1}", d * frame.z + row["a"] * turned.x)
+            cx, cy, cz = link["com"]
+            com = origin.locatenew(f"G{i + 1}", cx * new.x + cy * new.y + cz * new.z)
+            com.set_vel(N, com.pos_from(O).dt(N))
+            J = link["inertia"]
+            dyadic = me.inertia(new, J["xx"], J["yy"], J["zz"], J["xy"], J["yz"], J["xz"])
+            bodies.append(me.RigidBody(f"B{i + 1}", com, new, link["mass"], (dyadic, com)))
+            loads.append((com, link["mass"] * g_vector))
+            frame = new
+        kane = me.KanesMethod(
+            N, q_ind=q, u_ind=u, kd_eqs=[qi.diff() - ui for qi, ui in zip(q, u, strict=True)]
+        )
+        kane.kanes_equations(bodies, loads)
+        qs = sp.symbols(f"q1:{n + 1}", real=True)
+        dqs = sp.symbols(f"dq1:{n + 1}", real=True)
+        plain = {**dict(zip(u, dqs, strict=True)), **dict(zip(q, qs, strict=True))}
+        mass, forcing = kane.mass_matrix.xreplace(plain), kane.forcing.xreplace(plain)
+        assert mass.free_symbols | forcing.free_symbols <= {*qs, *dqs, *symbols.values()}
+        args = (qs, dqs, [symbols[k] for k in self.names])
+        self.n = n
+        self._M = sp.lambdify(args, mass, modules="numpy", cse=True)
+        self._forcing = sp.lambdify(args, forcing, modules="numpy", cse=True)
+
+    def _p(self, values: dict[str, float]) -> list[float]:
+        return [values[k] for k in self.names]
+
+    def M(self, q, values) -> np.ndarray:
+        return np.array(self._M(q, np.zeros(self.n), self._p(values)), dtype=float)
+
+    def g(self, q, values) -> np.ndarray:
+        return -np.array(self._forcing(q, np.zeros(self.n), self._p(values)), dtype=float).ravel()
+
+    def c(self, q, dq, values) -> np.ndarray:
+        return -np.array(self._forcing(q, dq, self._p(values)), dtype=float).ravel() - self.g(q, values)
+
+    def tau(self, q, dq, ddq, values) -> np.ndarray:
+        p = self._p(values)
+        M = np.array(self._M(q, dq, p), dtype=float)
+        return M @ np.asarray(ddq, dtype=float) - np.array(self._forcing(q, dq, p), dtype=float).ravel()
+
+
+def _rot_z(t: float) -> np.ndarray:
+    c, s = np.cos(t), np.sin(t)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def _rot_x(t: float) -> np.ndarray:
+    c, s = np.cos(t), np.sin(t)
+    return np.array([[1.0, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]])
+
+
+def _trans(x: float, y: float, z: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = x, y, z
+    return T
+
+
+def _vee(W: np.ndarray) -> np.ndarray:
+    return np.array([W[2, 1], W[0, 2], W[1, 0]])
+
+
+@dataclass
+class JacobianOracle:
+    """Numeric dynamics from forward kinematics and finite-difference Jacobians, at fixed values."""
+
+    rows: list[dict]
+    links: list[dict]
+    gravity: np.ndarray
+    tool: np.ndarray
+
+    @classmethod
+    def of(cls, data: dict, values: dict[str, float]) -> "JacobianOracle":
+        symbols = parameter_symbols(data)
+        subs = {symbols[k]: v for k, v in values.items()}
+
+        def num(e: sp.Expr) -> float:
+            return float(e.xreplace(subs))
+
+        rows = [{k: (v if k == "type" else num(v)) for k, v in r.items()} for r in _joint_rows(data, symbols)]
+        links = []
+        for link in _links(data, symbols):
+            J = {k: num(v) for k, v in link["inertia"].items()}
+            inertia = np.array(
+                [[J["xx"], J["xy"], J["xz"]], [J["xy"], J["yy"], J["yz"]], [J["xz"], J["yz"], J["zz"]]]
+            )
+            links.append(
+                {"mass": num(link["mass"]), "com": np.array([num(e) for e in link["com"]]), "I": inertia}
+            )
+        gravity = np.array([num(entry(e, symbols)) for e in data["gravity"]])
+        tool = np.array([num(entry(e, symbols)) for e in data.get("tool", [0, 0, 0])])
+        return cls(rows, links, gravity, tool)
+
+    @property
+    def n(self) -> int:
+        return len(self.rows)
+
+    def frames(self, q) -> list[np.ndarray]:
+        """T_0^i, i = 1..n, as products of the DH matrices."""
+        T, out = np.eye(4), []
+        for row, qi in zip(self.rows, q, strict=True):
+            theta = row["theta"] + (qi if row["type"] == "R" else 0.0)
+            d = row["d"] + (qi if row["type"] == "P" else 0.0)
+            T = T @ _rot_z(theta) @ _trans(0, 0, d) @ _trans(row["a"], 0, 0) @ _rot_x(row["alpha"])
+            out.append(T)
+        return out
+
+    def coms(self, q) -> list[np.ndarray]:
+        return [
+            T[:3, :3] @ link["com"] + T[:3, 3] for T, link in zip(self.frames(q), self.links, strict=True)
+        ]
+
+    def tool_position(self, q) -> np.ndarray:
+        T = self.frames(q)[-1]
+        return T[:3, :3] @ self.tool + T[:3, 3]
+
+    def jacobians(self, q, h: float = 1e-6) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(Jv, Jw) of each link's centre of mass, by central differences of the kinematics."""
+        q = np.asarray(q, dtype=float)
+        out = [(np.zeros((3, self.n)), np.zeros((3, self.n))) for _ in range(self.n)]
+        R = [T[:3, :3] for T in self.frames(q)]
+        for k in range(self.n):
+            e = np.zeros(self.n)
+            e[k] = h
+            plus, minus = self.frames(q + e), self.frames(q - e)
+            for i in range(self.n):
+                out[i][0][:, k] = (plus[i][:3, :3] @ self.links[i]["com"] + plus[i][:3, 3]
+                                   - minus[i][:3, :3] @ self.links[i]["com"] - minus[i][:3, 3]) / (2 * h)  # fmt: skip
+                dR = (plus[i][:3, :3] - minus[i][:3, :3]) / (2 * h)
+                out[i][1][:, k] = _vee(dR @ R[i].T)  # omega^ = dR/dt R^T
+        return out
+
+    def M(self, q) -> np.ndarray:
+        R = [T[:3, :3] for T in self.frames(q)]
+        total = np.zeros((self.n, self.n))
+        for (Jv, Jw), link, Ri in zip(self.jacobians(q), self.links, R, strict=True):
+            total += link["mass"] * Jv.T @ Jv + Jw.T @ Ri @ link["I"] @ Ri.T @ Jw
+        return total
+
+    def U(self, q) -> float:
+        return -sum(link["mass"] * self.gravity @ p for link, p in zip(self.links, self.coms(q), strict=True))
+
+    def g(self, q) -> np.ndarray:
+        return -sum(
+            link["mass"] * Jv.T @ self.gravity
+            for (Jv, _), link in zip(self.jacobians(q), self.links, strict=True)
+        )
+
+    def dM(self, q, h: float = 1e-3) -> np.ndarray:
+        """dM/dq_k (axis 0 is k), by Richardson-extrapolated central differences."""
+        q = np.asarray(q, dtype=float)
+        out = []
+        for k in range(self.n):
+            e = np.zeros(self.n)
+            e[k] = 1.0
+            d1 = (self.M(q + h * e) - self.M(q - h * e)) / (2 * h)
+            d2 = (self.M(q + 2 * h * e) - self.M(q - 2 * h * e)) / (4 * h)
+            out.append((4 * d1 - d2) / 3)
+        return np.array(out)
+
+    def c(self, q, dq) -> np.ndarray:
+        """c_i = sum_jk (dM_ij/dq_k - 1/2 dM_jk/dq_i) dq_j dq_k."""
+        dq = np.asarray(dq, dtype=float)
+        D = self.dM(q)  # D[k, i, j] = dM_ij / dq_k
+        return np.einsum("kij,j,k->i", D, dq, dq) - 0.5 * np.einsum("ijk,j,k->i", D, dq, dq)
+
+    def tau(self, q, dq, ddq) -> np.ndarray:
+        return self.M(q) @ np.asarray(ddq, dtype=float) + self.c(q, dq) + self.g(q)
