@@ -12,8 +12,8 @@ import numpy as np
 from hypothesis import strategies as st
 
 ALPHAS = (0, "pi/2", "-pi/2")
-# Angles whose sine and cosine are rational: the engine's exact ring has no sin^2 + cos^2 = 1 for
-# other constants (a theta of 0.4 rad or a named angle; see test_robots_oracle's xfail).
+# Angles whose sine and cosine are rational: the engine derives symbolically only those (others,
+# like 0.4 rad or a named angle, are refused as Intractable; see test_robots_oracle).
 THETAS = (0, "pi/2", "-pi/2", "pi")
 GRAVITIES = (
     [0, 0, "-g0"],

@@ -250,13 +250,9 @@ def _pr_robot(theta1: object, extra: dict) -> dict:
 
 # Valid descriptions the engine gets wrong today (found by this file's routes). Strict: when one is
 # fixed its xfail fails, and the marker (and the strategies' restriction it names) should go.
+# (Constant DH angles with irrational sine, like 0.4 rad or a named angle, were wrong too; the
+# engine now refuses them as Intractable: see test_irrational_dh_angles_are_refused.)
 ENGINE_BUGS = {
-    # No sin^2 + cos^2 = 1 for a constant angle that is not a multiple of pi/2: the exact ring
-    # falls back to the EX domain, zeros are not recognized, and the parametrization breaks.
-    "numeric DH angle (theta = 0.4)": _pr_robot(0.4, {}),
-    "named DH angle (theta = th1)": _pr_robot("th1", {"th1": 0.4}),
-    # A numeric centre-of-mass offset beside a named length (d3): the regressor is rational in d3
-    # ("the regressor has rational coefficients; not supported"), a RuntimeError on a valid robot.
     "numeric com beside a named length": {
         "joints": [
             {"type": "R", "alpha": "pi/2", "a": 0, "d": 0, "theta": 0},
@@ -282,3 +278,10 @@ def test_known_engine_bug(case: str):
     rng = np.random.default_rng(3)
     for route in ("mechanics", "regressor", "rank"):
         CHECKS[route](data, d, rng)
+
+
+@pytest.mark.parametrize("theta,extra", [(0.4, {}), ("th1", {"th1": 0.4})])
+def test_irrational_dh_angles_are_refused(theta, extra):
+    """A DH angle with irrational sine is refused for symbolic derivation, not derived wrong."""
+    with pytest.raises(robots.Intractable):
+        robots.model(robots.robot(_pr_robot(theta, extra)))
