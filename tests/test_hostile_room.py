@@ -185,11 +185,13 @@ def test_identical_checks_are_judged_once(server) -> None:
     # could not all get the same answer (the pool holds 2 running + 16 waiting, the rest get 503
     # at once); with it, they share one judgement.
     runaway = runaway_answer()
-    # On a machine too busy to give it its second of CPU, the one outcome is a 503 for all of them.
+    # (On a machine too busy to give it its second of CPU, one shared outcome may be a 503
+    # "overloaded", not cached, and the next requests share a fresh judgement.)
     with ThreadPoolExecutor(40) as pool:
         responses = list(pool.map(lambda _: check(server, runaway), range(40)))
-    assert len({(r.status_code, r.text) for r in responses}) == 1, {r.status_code for r in responses}
-    assert responses[0].status_code in (200, 503)
+    assert not [r for r in responses if r.status_code == 503 and "busy" in r.text]  # never queue-full
+    assert {r.status_code for r in responses} <= {200, 503}
+    assert len({r.text for r in responses if r.status_code == 200}) <= 1
     no_traceback(server)
 
 
