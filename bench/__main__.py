@@ -13,6 +13,7 @@ from bench import (
     crowd,
     evaluation,
     lab_cost,
+    lab_latency,
     lab_scale,
     robots,
     simulation,
@@ -20,8 +21,21 @@ from bench import (
     workers,
 )
 
-# The figures 1-6, classroom mode, any robot (7), 1 vs 2 workers (8), the crowded room (9).
-FIGURES = [evaluation, lab_cost, simulation, api_load, startup, lab_scale, classroom, robots, workers, crowd]
+# The figures 1-6, classroom mode, any robot (7), 1 vs 2 workers (8), the crowded room (9),
+# typed value -> readout in Chromium (10).
+FIGURES = [
+    evaluation,
+    lab_cost,
+    simulation,
+    api_load,
+    startup,
+    lab_scale,
+    classroom,
+    robots,
+    workers,
+    crowd,
+    lab_latency,
+]
 
 
 def machine() -> dict:

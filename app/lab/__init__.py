@@ -25,6 +25,15 @@ log = logging.getLogger("rplab.lab")
 # The labs served: path name -> exercises it offers. "all" is /lab/, "ex4" is /lab/ex4/.
 LABS: dict[str, tuple[int, ...]] = {"all": tuple(PANELS), **{f"ex{n}": (n,) for n in PANELS}}
 TICK_HZ = 30.0
+# Collapsible, medium panel: the 3D view keeps most of the frame. The brand colour is the page's
+# accent, dark enough for white button text (8:1; Viser's default blue is 3.5:1).
+THEME = dict(
+    control_layout="collapsible",
+    control_width="medium",
+    show_logo=False,
+    show_share_button=False,
+    brand_color=(11, 79, 138),
+)
 
 
 class Lab:
@@ -49,7 +58,7 @@ class Lab:
         """Start one more lab server; each new tab on it starts from seed() when given (classroom mode)."""
         port = self.settings.lab_port + len(self.servers) if self.settings.lab_port else 0
         server = quiet_viser_server(port)
-        server.gui.configure_theme(control_layout="fixed", control_width="large", show_logo=False)
+        server.gui.configure_theme(**THEME)
         if seed is not None:
             self._seeds[name] = seed
         self._wire(server, name, exercises)

@@ -78,6 +78,13 @@ class RobotScene:
     def __init__(self, scene: viser.SceneApi, plane: Plane, robot: Robot):
         self.scene = scene
         self.robot = robot
+        # Shadows double the cost of every frame; in software WebGL (a classroom PC without a GPU)
+        # that is what made typing lag behind the animation.
+        scene.configure_default_lights(enabled=True, cast_shadow=False)
+        scene.configure_environment_map(None)  # image-based light: costly per pixel in software
+        scene.add_light_hemisphere(
+            "/sky", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=1.6
+        )
         self.root = scene.add_frame("/plane", show_axes=False, wxyz=PLANE_WXYZ[plane])
         scene.add_grid("/plane/grid", width=2.0, height=2.0, cell_size=0.1, section_size=0.5)
         scene.add_frame("/plane/world", axes_length=0.15, axes_radius=0.006)

@@ -7,17 +7,14 @@ the process's connection cap and passes its incoming-message budget (``app.lab.l
 
 import asyncio
 import contextlib
-import gzip
-from functools import cache
-from pathlib import Path
 
-import viser
 import websockets
 from fastapi import HTTPException, Request, WebSocket
 from fastapi.responses import PlainTextResponse, Response
 from starlette.websockets import WebSocketDisconnect, WebSocketState
 
 from app.lab import internal
+from app.lab.client import client_response
 from app.lab.limits import (
     FORWARD_BURST_SECONDS,
     HANDSHAKE_SECONDS,
@@ -31,27 +28,14 @@ from app.lab.limits import (
 from app.lab.wire import client_message
 from app.settings import FORWARD_RATE, MAX_PER_ADDRESS
 
-VISER_INDEX = Path(viser.__file__).parent / "client" / "build" / "index.html"
 NOT_RUNNING = "The 3D lab is not running (the server was started with --no-lab)."
 
 
-@cache
-def _client_page() -> tuple[bytes, bytes]:
-    """Viser's self-contained client page, plain and gzipped (read once)."""
-    page = VISER_INDEX.read_bytes()
-    return page, gzip.compress(page, compresslevel=6)
-
-
 def viser_page(request: Request) -> Response:
-    """Viser's client page (it opens the websocket of its own path)."""
+    """Viser's client page (it opens the websocket of its own path), as app.lab.client wraps it."""
     if getattr(request.app.state, "lab", None) is None:
         raise HTTPException(status_code=503, detail=NOT_RUNNING)
-    plain, zipped = _client_page()
-    headers = {"Cache-Control": "no-cache"}
-    if "gzip" in request.headers.get("accept-encoding", ""):
-        headers["Content-Encoding"] = "gzip"
-        return Response(zipped, media_type="text/html; charset=utf-8", headers=headers)
-    return Response(plain, media_type="text/html; charset=utf-8", headers=headers)
+    return client_response(request)
 
 
 def gate(app) -> ConnectionGate:

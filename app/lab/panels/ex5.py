@@ -87,7 +87,7 @@ class Ex5Panel(Panel):
         T, T_star = r.traj.T, r.min_time.T_star
         if r.feasible:
             self.feasibility.content = (
-                "<div id='feasibility' style='background:#ebfbee;color:#2b8a3e;border:1px solid #8ce99a;"
+                "<div id='feasibility' style='background:#ebfbee;color:#1d6b32;border:1px solid #8ce99a;"
                 "padding:6px 8px;border-radius:4px;font-size:0.9em'>"
                 f"T* = {fmt(T_star, 's')} · T = {fmt(T, 's')} ≥ T*: feasible, "
                 f"peak |τ1| = {fmt(r.peak, 'N m')} ≤ τmax,1 = {fmt(r.tau_max, 'N m')}</div>"

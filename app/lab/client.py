@@ -1,0 +1,94 @@
+"""Viser's client page as rplab serves it: titled per lab, wrapped by static/lab/, cacheable.
+
+Viser's own widgets leave sliders and number boxes unlabelled, icon buttons nameless and folder
+headers unreachable by keyboard; ``static/lab/lab.js`` fixes that from our side (wrapping, since
+Viser's client cannot be themed that far) and ``static/lab/lab.css`` sets contrast and type sizes.
+The page is identified by a hash of its bytes (ETag): the exam page asks for ``?v=<hash>``, which
+may be kept for good; any other request revalidates (a 304 costs no download).
+"""
+
+import gzip
+import hashlib
+import re
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import viser
+from fastapi import Request
+from fastapi.responses import Response
+
+from app import ROOT
+
+VISER_INDEX = Path(viser.__file__).parent / "client" / "build" / "index.html"
+WRAPPER = ("lab/lab.css", "lab/lab.js")
+LAB_TITLES = {
+    "all": "3D lab · all five exercises",
+    "ex1": "3D lab · Exercise 1 · dynamic model",
+    "ex2": "3D lab · Exercise 2 · momentum integral",
+    "ex3": "3D lab · Exercise 3 · optimal velocity",
+    "ex4": "3D lab · Exercise 4 · force control",
+    "ex5": "3D lab · Exercise 5 · minimum time",
+}
+IMMUTABLE = "public, max-age=31536000, immutable"
+
+
+@dataclass(frozen=True)
+class ClientPage:
+    plain: bytes
+    zipped: bytes
+    etag: str
+
+
+def asset_version(name: str) -> str:
+    """A short hash of static/<name>, appended to its URL so a changed file is fetched anew."""
+    return hashlib.sha256((ROOT / "static" / name).read_bytes()).hexdigest()[:12]
+
+
+def lab_title(path: str) -> str:
+    """The browser title of the lab at `path` (/lab/ex5/ -> 'Exercise 5 ...')."""
+    match = re.fullmatch(r"/lab/(ex[1-5])/?", path)
+    if match:
+        return LAB_TITLES[match.group(1)] + " · rplab"
+    if path.startswith("/classroom"):
+        return "3D lab · classroom · rplab"
+    return LAB_TITLES["all"] + " · rplab"
+
+
+@cache
+def client_page(title: str) -> ClientPage:
+    """Viser's page with our title, stylesheet and script in its head (built once per title)."""
+    html = VISER_INDEX.read_text(encoding="utf-8")
+    css, js = WRAPPER
+    head = (
+        f'<link rel="stylesheet" href="/static/{css}?v={asset_version(css)}">'
+        f'<script defer src="/static/{js}?v={asset_version(js)}"></script>'
+    )
+    html = html.replace("<title>Viser</title>", f"<title>{title}</title>", 1)
+    html = html.replace("</head>", head + "</head>", 1)
+    plain = html.encode("utf-8")
+    etag = hashlib.sha256(plain).hexdigest()[:16]
+    return ClientPage(plain, gzip.compress(plain, compresslevel=6), etag)
+
+
+def lab_version(path: str = "/lab/") -> str:
+    """The version the exam page puts in a lab's URL (?v=...), so that URL can be cached for good."""
+    return client_page(lab_title(path)).etag
+
+
+def client_response(request: Request) -> Response:
+    """The lab page for this request: 304 when the browser has it, long-cached when versioned."""
+    page = client_page(lab_title(request.url.path))
+    etag = f'"{page.etag}"'
+    versioned = request.query_params.get("v") == page.etag
+    headers = {
+        "ETag": etag,
+        "Cache-Control": IMMUTABLE if versioned else "no-cache",
+        "Vary": "Accept-Encoding",
+    }
+    if etag in request.headers.get("if-none-match", ""):
+        return Response(status_code=304, headers=headers)
+    if "gzip" in request.headers.get("accept-encoding", ""):
+        headers["Content-Encoding"] = "gzip"
+        return Response(page.zipped, media_type="text/html; charset=utf-8", headers=headers)
+    return Response(page.plain, media_type="text/html; charset=utf-8", headers=headers)

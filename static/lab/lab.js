@@ -1,0 +1,322 @@
+// rplab's wrapper around Viser's client (the lab page): names and labels for Viser's widgets,
+// keyboard access to folders, values sent when committed (Enter or leaving the box) rather than per
+// keystroke, reduced motion respected, a lab's settings remembered per exercise, a "present" view.
+// Viser's client is a compiled bundle; everything here works on the DOM it renders.
+
+// -- frame pacing: in software WebGL one frame of the 3D view can take 50-150 ms of the main thread;
+// rendering back to back then starves input and the panel (typing lagged 0.5-0.7 s behind while the
+// robot moved). After a frame that took d ms the next waits d ms more, so drawing takes at most about
+// half of the main thread. (Holding frames back while an answer is awaited does not help: Viser
+// applies incoming messages inside its frame loop.) With a GPU, d is a few ms and nothing changes.
+const GAP = 0.5; // idle time after a frame, as a share of what the frame took
+const nativeFrame = window.requestAnimationFrame.bind(window);
+let frameQueue = new Map();
+let frameId = 0;
+let frameState = "idle"; // idle -> waiting (timer) -> requested (native) -> painting -> idle
+let frameTimer = null;
+let frameStart = 0;
+let notBefore = 0;
+
+function armFrame() {
+  const wait = notBefore - performance.now();
+  if (wait > 4) {
+    frameState = "waiting";
+    frameTimer = setTimeout(() => {
+      frameState = "requested";
+      nativeFrame(runFrame);
+    }, wait);
+  } else {
+    frameState = "requested";
+    nativeFrame(runFrame);
+  }
+}
+
+function scheduleFrame() {
+  if (frameState === "idle") armFrame();
+}
+
+// A frame's cost includes its paint (in software, reading the canvas back), which runs after the
+// callbacks: a message posted at their end arrives once the frame is done.
+const frameDone = new MessageChannel();
+frameDone.port1.onmessage = () => {
+  const now = performance.now();
+  notBefore = now + GAP * (now - frameStart);
+  frameState = "idle";
+  if (frameQueue.size) scheduleFrame();
+};
+
+function runFrame(timestamp) {
+  frameState = "painting";
+  const batch = frameQueue;
+  frameQueue = new Map();
+  frameStart = performance.now();
+  for (const callback of batch.values()) {
+    try {
+      callback(timestamp);
+    } catch (error) {
+      reportError(error);
+    }
+  }
+  frameDone.port2.postMessage(0);
+}
+
+window.requestAnimationFrame = (callback) => {
+  frameQueue.set(++frameId, callback);
+  scheduleFrame();
+  return frameId;
+};
+// Every id handed out is ours (never forward it: it could name one of our own native frames).
+window.cancelAnimationFrame = (id) => frameQueue.delete(id);
+
+const PATH = location.pathname;
+const FOLLOWER = PATH.startsWith("/classroom/follow");
+const MEMORY_KEY = `rplab.lab:${PATH}`;
+const ICON_NAMES = {
+  share: "Share this scene",
+  adjustments: "Viewer settings",
+  "chevron-up": "Collapse",
+  "chevron-down": "Expand",
+  x: "Close",
+};
+
+function textOf(element) {
+  return (element?.textContent || "").replace(/\s+/g, " ").trim();
+}
+
+// -- labels: Viser labels a slider row with <label for=the slider's div>, not the thumb or the box
+function labelControls(root) {
+  for (const label of root.querySelectorAll("label[for]")) {
+    const target = document.getElementById(label.htmlFor);
+    if (!target || target.matches("input, select, textarea, button")) continue;
+    const name = textOf(label);
+    let row = target.parentElement;
+    while (row && row !== document.body && !row.contains(label)) row = row.parentElement;
+    if (!row) continue;
+    for (const control of row.querySelectorAll('[role="slider"], input:not([type="hidden"]), button')) {
+      if (control.getAttribute("aria-label") !== name && !control.closest("[data-rplab-own]")) {
+        control.setAttribute("aria-label", name);
+      }
+    }
+  }
+}
+
+function nameButtons(root) {
+  for (const button of root.querySelectorAll("button:not([aria-label])")) {
+    if (textOf(button)) continue;
+    const icon = button.querySelector("svg[class*='tabler-icon-']");
+    const kind = icon && [...icon.classList].find((c) => c.startsWith("tabler-icon-"))?.slice(12);
+    const name =
+      button.classList.contains("mantine-CloseButton-root") ? "Close" : ICON_NAMES[kind] || kind || "Button";
+    button.setAttribute("aria-label", name);
+  }
+}
+
+// Folder headers are clickable divs: make them buttons a keyboard can reach and a reader can name.
+function folderHeaders(root) {
+  for (const icon of root.querySelectorAll("svg.tabler-icon-chevron-up, svg.tabler-icon-chevron-down")) {
+    const header = icon.parentElement;
+    if (!header || header.tagName !== "DIV" || header.style.cursor !== "pointer") continue;
+    header.setAttribute("role", "button");
+    header.setAttribute("tabindex", "0");
+    header.setAttribute("aria-expanded", String(icon.classList.contains("tabler-icon-chevron-up")));
+    if (!header.dataset.rplabKeys) {
+      header.dataset.rplabKeys = "1";
+      header.addEventListener("keydown", (event) => {
+        if (event.key === "Enter" || event.key === " ") {
+          event.preventDefault();
+          header.click();
+        }
+      });
+    }
+  }
+}
+
+// -- values are sent when committed: a number box keeps its keystrokes until Enter or blur
+const COMMIT = "rplabCommit";
+
+function isNumberBox(target) {
+  return target instanceof HTMLInputElement && target.classList.contains("mantine-NumberInput-input");
+}
+
+addEventListener(
+  "input",
+  (event) => {
+    if (isNumberBox(event.target) && !event[COMMIT]) {
+      event.stopImmediatePropagation(); // Viser would send every keystroke ("1" before "1.2")
+      event.target.dataset.rplabPending = "1";
+    }
+  },
+  true,
+);
+
+const setValue = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value").set;
+
+// Replays the edit as one "select all, type the new text" (react-number-format, inside Mantine's
+// NumberInput, reads the caret recorded at keydown to tell what changed).
+function commit(input) {
+  if (!input.dataset.rplabPending) return;
+  delete input.dataset.rplabPending;
+  const typed = input.value;
+  const shown = input.getAttribute("value") ?? "";
+  setValue.call(input, shown);
+  input.setSelectionRange(0, shown.length);
+  input.dispatchEvent(new KeyboardEvent("keydown", { bubbles: true, key: "Unidentified" }));
+  setValue.call(input, typed);
+  input.setSelectionRange(typed.length, typed.length);
+  const event = new Event("input", { bubbles: true });
+  event[COMMIT] = true;
+  input.dispatchEvent(event);
+}
+
+
+addEventListener(
+  "keydown",
+  (event) => {
+    if (isNumberBox(event.target) && event.key === "Enter") commit(event.target);
+  },
+  true,
+);
+addEventListener("focusout", (event) => isNumberBox(event.target) && commit(event.target), true);
+
+// -- a landmark and a heading for the page
+function landmarks() {
+  const root = document.getElementById("root");
+  if (root && !root.hasAttribute("role")) {
+    root.setAttribute("role", "main");
+    root.setAttribute("aria-label", document.title.replace(/ · rplab$/, ""));
+    // Outside React's root, which owns its children: a banner with the page's one heading.
+    const header = document.createElement("header");
+    header.className = "rplab-sr";
+    header.dataset.rplabOwn = "1";
+    const h1 = document.createElement("h1");
+    h1.textContent = document.title.replace(/ · rplab$/, "");
+    header.append(h1);
+    root.before(header);
+  }
+}
+
+// -- reduced motion: the lab starts paused (the server starts every animation playing)
+let pausedForMotion = false;
+function respectReducedMotion(root) {
+  if (pausedForMotion || !matchMedia("(prefers-reduced-motion: reduce)").matches || FOLLOWER) return;
+  const pause = [...root.querySelectorAll("button")].find((b) => textOf(b) === "Pause");
+  if (pause) {
+    pausedForMotion = true;
+    pause.click();
+  }
+}
+
+// -- memory: every slider's value, per lab page, restored when the lab loads again
+function sliderValues() {
+  const values = {};
+  for (const thumb of document.querySelectorAll('[role="slider"][aria-label]')) {
+    const name = thumb.getAttribute("aria-label");
+    if (name && name !== "t (s)") values[name] = thumb.getAttribute("aria-valuenow");
+  }
+  return values;
+}
+
+function numberBoxFor(name) {
+  return [...document.querySelectorAll("input.mantine-NumberInput-input")].find(
+    (i) => i.getAttribute("aria-label") === name,
+  );
+}
+
+let restored = FOLLOWER;
+let saveTimer = null;
+
+function remember() {
+  if (!restored) return; // do not overwrite the memory with defaults before restoring it
+  clearTimeout(saveTimer);
+  saveTimer = setTimeout(() => {
+    try {
+      const values = sliderValues();
+      if (Object.keys(values).length) localStorage.setItem(MEMORY_KEY, JSON.stringify(values));
+    } catch {
+      // storage refused (private mode): the lab simply starts from its defaults
+    }
+  }, 250);
+}
+
+function restore() {
+  restored = true;
+  let saved = {};
+  try {
+    saved = JSON.parse(localStorage.getItem(MEMORY_KEY) || "{}");
+  } catch {
+    return;
+  }
+  const now = sliderValues();
+  for (const [name, value] of Object.entries(saved)) {
+    if (!(name in now) || now[name] === value) continue;
+    const box = numberBoxFor(name);
+    if (!box) continue;
+    setValue.call(box, value);
+    box.dataset.rplabPending = "1";
+    commit(box);
+  }
+}
+
+// -- the present view: large type, the panel narrower, for a projector (?present or the P key)
+function present(on) {
+  document.documentElement.classList.toggle("rplab-present", on);
+  const url = new URL(location.href);
+  if (on) url.searchParams.set("present", "1");
+  else url.searchParams.delete("present");
+  history.replaceState(null, "", url);
+}
+
+function presentButton() {
+  if (document.querySelector(".rplab-present-toggle")) return;
+  const button = document.createElement("button");
+  button.type = "button";
+  button.className = "rplab-present-toggle";
+  button.dataset.rplabOwn = "1";
+  const sync = () => {
+    const on = document.documentElement.classList.contains("rplab-present");
+    button.textContent = on ? "Normal view" : "Present";
+    button.setAttribute("aria-pressed", String(on));
+  };
+  button.addEventListener("click", () => {
+    present(!document.documentElement.classList.contains("rplab-present"));
+    sync();
+  });
+  sync();
+  document.body.append(button);
+}
+
+// -- one pass over the DOM whenever Viser renders; restore once the panel stops changing
+let settleTimer = null;
+function pass() {
+  labelControls(document);
+  nameButtons(document);
+  folderHeaders(document);
+  landmarks();
+  respectReducedMotion(document);
+  if (!restored && document.querySelector('[role="slider"][aria-label]')) {
+    clearTimeout(settleTimer);
+    settleTimer = setTimeout(restore, 600);
+  }
+}
+
+let scheduled = false;
+new MutationObserver((records) => {
+  if (records.some((r) => r.type === "attributes" && r.attributeName === "aria-valuenow")) remember();
+  if (scheduled) return;
+  scheduled = true;
+  nativeFrame(() => {
+    scheduled = false;
+    pass();
+  });
+}).observe(document.documentElement, {
+  subtree: true,
+  childList: true,
+  attributes: true,
+  attributeFilter: ["aria-valuenow"],
+});
+
+present(new URLSearchParams(location.search).has("present"));
+addEventListener("DOMContentLoaded", () => {
+  presentButton();
+  pass();
+});
