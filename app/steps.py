@@ -87,7 +87,13 @@ def text(expr: sp.Basic) -> str:
 
 def mathml(latex_source: str, display: str = "block") -> str:
     """MathML Core markup that browsers render natively (no JavaScript)."""
-    return latex_to_mathml(latex_source, display=display)
+    return tight_indices(latex_to_mathml(latex_source, display=display))
+
+
+def tight_indices(markup: str) -> str:
+    """Subscripts such as tau_{max,1} set tight: 'max' as a name, no operator space at the comma."""
+    markup = markup.replace("<mo>max</mo>", "<mi>max</mi>").replace("<mo>min</mo>", "<mi>min</mi>")
+    return markup.replace("<mo>&#x0002C;</mo><mn>", '<mo lspace="0" rspace="0">&#x0002C;</mo><mn>')
 
 
 @dataclass(frozen=True)

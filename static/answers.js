@@ -37,17 +37,40 @@ async function check(form) {
     }
     output.classList.add(body.correct ? "correct" : "wrong");
     output.textContent = (body.correct ? "✓ " : "✗ ") + (body.feedback ?? "");
+    if (body.answer_read_as) {
+      const read = document.createElement("span");
+      read.className = "read-as";
+      read.append("Read as: ");
+      const code = document.createElement("code");
+      code.textContent = body.answer_read_as;
+      read.append(code);
+      output.append(read);
+    }
   } catch {
     output.classList.add("error");
     output.textContent = "Could not reach the checker.";
   }
 }
 
+// The box grows with its answer (answers run to 60-90 characters).
+function fit(box) {
+  box.style.height = "auto";
+  box.style.height = `${box.scrollHeight + 2}px`;
+}
+
 export function initAnswers() {
   for (const form of document.querySelectorAll("form.answer")) {
+    const box = form.elements.answer;
     form.addEventListener("submit", (event) => {
       event.preventDefault();
       check(form);
+    });
+    box.addEventListener("input", () => fit(box));
+    box.addEventListener("keydown", (event) => {
+      if (event.key === "Enter" && !event.shiftKey && !event.isComposing) {
+        event.preventDefault();
+        form.requestSubmit();
+      }
     });
   }
 }

@@ -65,7 +65,39 @@ function openSolutionForHash() {
   }
 }
 
+// A formula wider than its box scrolls sideways: only then is it a tab stop (keyboard scrolling),
+// named by its step's title. Re-checked when the width changes or a solution opens.
+function focusableOverflow() {
+  for (const box of document.querySelectorAll(".formula, .minimality, .printed-diff dd")) {
+    const scrolls = box.scrollWidth > box.clientWidth + 1 && box.getClientRects().length > 0;
+    if (scrolls && !box.hasAttribute("tabindex")) {
+      box.setAttribute("tabindex", "0");
+      if (box.tagName !== "DD") {
+        // A <dd> keeps its own role; a formula box is a named group.
+        box.setAttribute("role", "group");
+        box.setAttribute("aria-label", box.dataset.title || "table");
+      }
+    } else if (!scrolls && box.hasAttribute("tabindex")) {
+      box.removeAttribute("tabindex");
+      box.removeAttribute("role");
+      box.removeAttribute("aria-label");
+    }
+  }
+}
+
+function initOverflow() {
+  let timer = null;
+  const later = () => {
+    clearTimeout(timer);
+    timer = setTimeout(focusableOverflow, 100);
+  };
+  addEventListener("resize", later);
+  for (const details of document.querySelectorAll("details")) details.addEventListener("toggle", later);
+  focusableOverflow();
+}
+
 localizeExamples();
+initOverflow();
 initCopyButtons();
 initPrinting();
 initAnswers();

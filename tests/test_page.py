@@ -11,6 +11,7 @@ import sympy as sp
 from fastapi.testclient import TestClient
 
 from app import ROOT, numeric
+from app.lab.client import lab_version
 from app import symbols as s
 from app.exercises import ex3, ex4
 from app.figures import SCALE, figure1, figure2
@@ -104,7 +105,7 @@ def test_every_exercise_has_statement_figure_solution_answers_code_and_lab(html)
         for q in quantities().values():
             if q.exercise == n:
                 assert f'data-quantity="{q.name}"' in part and f'id="ans-{q.name}"' in part
-        assert f'data-src="/lab/ex{n}/"' in part and 'loading="lazy"' in part
+        assert f'data-src="/lab/ex{n}/?v={lab_version(f"/lab/ex{n}/")}"' in part and 'loading="lazy"' in part
         assert f"{examples()[n].path}" in part and "curl -s -X POST" in part and "urllib.request" in part
 
 
@@ -151,12 +152,43 @@ def test_an_unresolved_placeholder_is_an_error(source):
         make_renderer(resolve)(source)
 
 
+def without_alttext(markup: str) -> str:
+    return re.sub(r' alttext="[^"]*"', "", markup)
+
+
 def test_results_come_from_the_solvers_not_from_typed_tex(html):
-    # The displayed M(q) is the derivation's own MathML, byte for byte.
+    # The displayed M(q) is the derivation's own MathML, byte for byte (the page adds an alttext).
     from app.model import derivation
 
-    assert derivation().steps["M"].mathml in html
-    assert ex4.derivation()["x_eq"].mathml in html
+    plain = without_alttext(html)
+    assert derivation().steps["M"].mathml in plain
+    assert ex4.derivation()["x_eq"].mathml in plain
+
+
+def test_every_formula_has_a_plain_text_alttext(html):
+    formulas = re.findall(r"<math [^>]*>", html)
+    assert len(formulas) > 100
+    missing = [f for f in formulas if not re.search(r'alttext="[^"]+"', f)]
+    assert not missing, missing[:3]
+    # A derived step's alttext is the checker's own syntax of its expression.
+    from app.model import derivation
+
+    assert f'alttext="M(q) = {derivation().steps["M"].text}"' in html
+
+
+def test_long_sums_are_broken_into_rows_and_keep_every_term(html):
+    """Ex. 4's law in rows, and every term of each component is on one of its rows."""
+    from app.page.breaking import _rows
+
+    block = re.search(r'id="step-ex4-tau_law".*?</math>', html, re.S).group(0)
+    assert 'mtable class="broken"' in block and block.count("<mtr>") >= 6
+    assert "scroll sideways" not in html
+    for component in ex4.derivation()["tau_law"].expr:
+        rows = " ".join(_rows(component))
+        terms = component.as_ordered_terms()
+        assert len(rows.split(" + ")) + len(rows.split(" - ")) - 1 >= len(terms)
+        for term in terms:
+            assert latex(-term if latex(term).startswith("-") else term) in rows
 
 
 def test_every_printed_difference_is_shown_at_its_formula(html):
@@ -165,8 +197,9 @@ def test_every_printed_difference_is_shown_at_its_formula(html):
         note = re.search(rf'<aside class="printed-diff" id="diff-{d.quantity}".*?</aside>', part, re.S)
         assert note, f"difference {d.quantity} not shown in exercise {d.exercise}"
         symbol = quantities()[d.quantity].symbol
-        assert mathml(f"{symbol} = {latex(d.printed)}", "inline") in note.group(0)
-        assert mathml(f"{symbol} = {latex(d.derived)}", "inline") in note.group(0)
+        shown = without_alttext(note.group(0))
+        assert mathml(f"{symbol} = {latex(d.printed)}", "inline") in shown
+        assert mathml(f"{symbol} = {latex(d.derived)}", "inline") in shown
         before = part[: note.start()]
         # Right after a formula (or after another note that follows one).
         assert re.search(r"</math></div>\s*(<aside class=\"printed-diff\".*?</aside>\s*)*$", before, re.S)
@@ -206,8 +239,8 @@ def test_code_examples_are_valid_calls(client):
         body = json.loads(re.search(r"-d '(.*)'", ex.curl()).group(1))
         assert body == ex.body
         compile(ex.python(), f"example{n}.py", "exec")
-        if ex.path not in registered:
-            pytest.skip(f"{ex.path} is not served yet (API issue)")
+        # A route an example calls must exist: a missing one fails (it was a skip, counted as passing).
+        assert ex.path in registered, f"the page's example calls {ex.path}, which the API does not serve"
         response = client.post(ex.path, json=ex.body)
         assert response.status_code == 200, (ex.path, response.text)
 

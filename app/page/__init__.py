@@ -5,8 +5,9 @@ from collections.abc import AsyncIterator
 from functools import cache
 
 from fastapi import APIRouter, FastAPI
-from fastapi.responses import HTMLResponse
+from fastapi.responses import FileResponse, HTMLResponse
 
+from app import ROOT
 from app.page.layout import page
 
 
@@ -30,3 +31,9 @@ router = APIRouter(lifespan=_render_at_start_up)
 def index() -> HTMLResponse:
     """The five exercises with statements, figures, solutions, answer fields and labs."""
     return HTMLResponse(page_html())
+
+
+@router.get("/favicon.ico", include_in_schema=False)
+def favicon() -> FileResponse:
+    """The icon browsers ask for by themselves (an SVG: every current browser takes it)."""
+    return FileResponse(ROOT / "static" / "favicon.svg", media_type="image/svg+xml")

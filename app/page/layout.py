@@ -5,11 +5,12 @@ from pathlib import Path
 
 from app import ROOT, __version__
 from app.figures import exercise_figure
+from app.lab.client import lab_version
 from app.page.examples import ORIGIN, examples
 from app.page.mathdown import make_renderer
 from app.page.placeholders import resolve
+from app.page.spoken import mathml, spoken
 from app.quantities import quantities
-from app.steps import mathml
 
 CONTENT = ROOT / "content"
 EXERCISES = (1, 2, 3, 4, 5)
@@ -41,22 +42,25 @@ def _check_section(n: int) -> str:
     for q in (q for q in quantities().values() if q.exercise == n):
         ident = f"ans-{q.name}"
         uses = ", ".join(q.symbols) or "numbers only"
+        # The symbol is read out as text (the MathML beside it is for the eye).
         forms.append(
             f'<form class="answer" data-exercise="{n}" data-quantity="{q.name}" novalidate>'
-            f'<label for="{ident}">{mathml(q.symbol, "inline")} <span class="meaning">'
+            f'<label for="{ident}"><span class="sr">{html.escape(spoken(q.symbol))}: </span>'
+            f'<span aria-hidden="true">{mathml(q.symbol, "inline")}</span> <span class="meaning">'
             f"{html.escape(q.meaning)}</span></label>"
-            f'<div class="answer-row"><input id="{ident}" name="answer" type="text" autocomplete="off" '
+            f'<div class="answer-row"><textarea id="{ident}" name="answer" rows="1" autocomplete="off" '
             f'autocapitalize="off" spellcheck="false" aria-describedby="{ident}-uses {ident}-fb">'
-            f'<button type="submit">Check</button></div>'
+            f'</textarea><button type="submit">Check</button></div>'
             f'<p class="uses" id="{ident}-uses">may use: <code>{html.escape(uses)}</code></p>'
             f'<output id="{ident}-fb" class="feedback" aria-live="polite"></output></form>'
         )
     return (
         f'<section class="check" aria-labelledby="ex{n}-check-h">'
-        f'<h3 id="ex{n}-check-h">Check your answer</h3>'
+        f'<h3 id="ex{n}-check-h">Check your answer<span class="sr"> (Exercise {n})</span></h3>'
         '<p class="hint">Type an expression in plain text, for example <code>m2*q2**2 + I1</code>, '
-        "<code>sin(q1)</code>, <code>sqrt(b)</code>, <code>pi</code>; the checker compares it with the "
-        "derivation and tells you what differs.</p>"
+        "<code>sin(q1)</code>, <code>sqrt(b)</code>, <code>pi</code>; Enter checks it (Shift+Enter "
+        "starts a new line). The checker compares it with the derivation, shows how it read your "
+        "answer and tells you what differs.</p>"
         f'<div class="answers">{"".join(forms)}</div>'
         "<noscript><p>Checking answers needs JavaScript; the same checker answers "
         "<code>POST /api/check</code>.</p></noscript></section>"
@@ -76,7 +80,7 @@ def _code_section(n: int) -> str:
     ex = examples()[n]
     return (
         f'<section class="code" aria-labelledby="ex{n}-code-h">'
-        f'<h3 id="ex{n}-code-h">Use it from code</h3>'
+        f'<h3 id="ex{n}-code-h">Use it from code<span class="sr"> (Exercise {n})</span></h3>'
         f"<p><code>POST {ex.path}</code> returns {html.escape(ex.summary)} (SI units; every route "
         'is listed at <a href="/docs">/docs</a>).</p>'
         f"{_snippet(f'ex{n}-curl', 'curl', ex.curl())}{_snippet(f'ex{n}-python', 'Python', ex.python())}"
@@ -87,9 +91,11 @@ def _code_section(n: int) -> str:
 def _lab(n: int) -> str:
     """The lab of exercise n, loaded by the page's script only while the exercise is read."""
     url = f"/lab/ex{n}/"
+    # Versioned: the browser keeps the lab page for good and never fetches it twice.
+    versioned = f"{url}?v={lab_version(url)}"
     return (
         f'<aside class="lab" aria-label="3D lab of Exercise {n}">'
-        f'<div class="lab-frame"><iframe title="3D lab of Exercise {n}" data-src="{url}" loading="lazy" '
+        f'<div class="lab-frame"><iframe title="3D lab of Exercise {n}" data-src="{versioned}" loading="lazy" '
         'allow="fullscreen"></iframe>'
         '<p class="lab-idle">The lab starts while you read this exercise.</p></div>'
         f'<p class="lab-link"><a href="{url}" target="_blank" rel="noopener">Open the lab of Exercise {n} '
@@ -125,7 +131,7 @@ def page() -> str:
         '<!doctype html><html lang="en"><head><meta charset="utf-8">'
         '<meta name="viewport" content="width=device-width, initial-scale=1">'
         "<title>Robotics 2, September 19, 2024: the RP robot</title>"
-        '<link rel="icon" href="data:,">'
+        '<link rel="icon" href="/static/favicon.svg" type="image/svg+xml">'
         '<link rel="stylesheet" href="/static/page.css">'
         f'<script type="module" src="/static/page.js" data-origin="{ORIGIN}"></script>'
         "</head><body>"

@@ -14,7 +14,7 @@ from markdown_it import MarkdownIt
 from markdown_it.rules_block import StateBlock
 from markdown_it.rules_inline import StateInline
 
-from app.steps import mathml
+from app.page.spoken import mathml
 
 PLACEHOLDER = re.compile(r"\{\{([a-z]+):([A-Za-z0-9_.]+)\}\}")
 # A block on a line of its own: one placeholder or one $$...$$, then an optional equation number "(N)".

@@ -17,11 +17,13 @@ import sympy as sp
 from app import model
 from app import symbols as s
 from app.exercises import ex1, ex2, ex3, ex4, ex5
+from app.page.breaking import broken
 from app.page.mathdown import PlaceholderError
+from app.page.spoken import mathml, spoken
 from app.printed import REMARKS, differences
 from app.quantities import quantities
 from app.robot import DEFAULT_ROBOT
-from app.steps import Step, latex, mathml
+from app.steps import Step, latex
 
 
 @cache
@@ -58,11 +60,14 @@ def math(key: str, display: bool) -> str:
         step = steps()[key]
     except KeyError:
         raise PlaceholderError(f"no derivation step {key!r}; known: {', '.join(steps())}") from None
+    text = f"{spoken(step.symbol)} = {step.text}"
     if not display:
-        return mathml(step.latex, display="inline")
+        return mathml(step.latex, display="inline", text=text)
+    # No tab stop and no label here: page.js makes a formula focusable only if it must scroll.
+    markup = broken(step) or mathml(step.latex, text=text)
     return (
-        f'<div class="formula" id="step-{_slug(key)}" data-step="{html.escape(key)}" tabindex="0" '
-        f'aria-label="{html.escape(step.title)}">{step.mathml}</div>'
+        f'<div class="formula" id="step-{_slug(key)}" data-step="{html.escape(key)}" '
+        f'data-title="{html.escape(step.title)}">{markup}</div>'
     )
 
 
