@@ -14,6 +14,8 @@ import pytest
 from app import ROOT
 
 ARTIFACTS = ROOT / "test-artifacts"
+# axe-core from the npm registry (`.ci/run` installs it: npm install axe-core); never served by the app.
+AXE = ROOT / "node_modules" / "axe-core" / "axe.min.js"
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = [
     "--headless",
@@ -141,3 +143,14 @@ def artifacts() -> Path:
     """Folder for screenshots and logs that CI keeps."""
     ARTIFACTS.mkdir(exist_ok=True)
     return ARTIFACTS
+
+
+@pytest.fixture(scope="session")
+def axe_source() -> str:
+    """axe-core's script, injected into pages by the accessibility tests; skips locally if absent."""
+    if not AXE.exists():
+        reason = "axe-core is missing: run `npm install --no-save axe-core` in the project folder"
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"accessibility tests must run in CI: {reason}")
+        pytest.skip(reason)
+    return AXE.read_text(encoding="utf-8")

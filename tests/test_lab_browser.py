@@ -50,7 +50,41 @@ def test_lab_ex5_in_chromium(browser, live_server, artifacts):
         assert abs(shown - T_star) <= 1e-3 * T_star
         assert "T = 0.2 s" in text
         page.screenshot(path=str(artifacts / "lab_ex5.png"))
+
+        # A typed value is sent when committed: "1" on the way to "1.2" is never computed.
+        box = page.locator('input[aria-label="T (s)"]')
+        box.click()
+        box.press("Control+A")
+        box.type("1.2")
+        page.wait_for_timeout(700)
+        assert "T = 0.2 s" in readout.inner_text()
+        box.press("Enter")
+        page.wait_for_function(
+            "() => document.querySelector('#feasibility').innerText.includes('T = 1.2 s')", timeout=20000
+        )
+        # The follower-safe message: a fact, no button to press.
+        assert "Press" not in readout.inner_text()
     finally:
         page.close()
     hosts = {urlsplit(u).hostname for u in requests if not u.startswith(("data:", "blob:"))}
     assert hosts == {"127.0.0.1"}, hosts
+
+
+def test_lab_starts_paused_for_reduced_motion_and_names_its_controls(browser, live_server):
+    page = browser.new_page(viewport={"width": 1280, "height": 720}, reduced_motion="reduce")
+    try:
+        page.goto(live_server.url + "/lab/ex2/")
+        page.get_by_role("button", name="Play").first.wait_for(timeout=30000)
+        assert page.title() == "3D lab · Exercise 2 · momentum integral · rplab"
+        # Every slider thumb and number box is named by its row's label.
+        names = page.eval_on_selector_all(
+            '[role="slider"], input.mantine-NumberInput-input',
+            "es => es.map(e => e.getAttribute('aria-label'))",
+        )
+        assert names and all(names), names
+        assert "b (rad)" in names
+        # Play/pause sits at the top of the panel: in view at 1280 x 720 without scrolling.
+        box = page.get_by_role("button", name="Play").first.bounding_box()
+        assert box is not None and box["y"] + box["height"] <= 720
+    finally:
+        page.close()

@@ -11,10 +11,10 @@ import sympy as sp
 from fastapi.testclient import TestClient
 
 from app import ROOT, numeric
-from app.lab.client import lab_version
 from app import symbols as s
 from app.exercises import ex3, ex4
 from app.figures import SCALE, figure1, figure2
+from app.lab.client import lab_version
 from app.main import create_app
 from app.page import page_html
 from app.page.examples import examples

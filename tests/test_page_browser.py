@@ -25,10 +25,16 @@ def assert_only_local(urls: list[str]) -> None:
 
 
 def live_labs(page) -> list[str]:
+    """The paths of the labs loaded in the page (their ?v= version left out)."""
     return page.eval_on_selector_all(
         "aside.lab iframe",
-        "frames => frames.map(f => f.getAttribute('src')).filter(s => s && s !== 'about:blank')",
+        "frames => frames.map(f => f.getAttribute('src')).filter(s => s && s !== 'about:blank')"
+        ".map(s => s.split('?')[0])",
     )
+
+
+def lab_is_live(n: int) -> str:
+    return f"() => (document.querySelector('#ex{n} aside.lab iframe').getAttribute('src') || '').startsWith('/lab/ex{n}/')"
 
 
 def test_page_reads_well_at_projector_and_phone_size(browser, live_server, artifacts):
@@ -84,16 +90,14 @@ def test_lab_follows_the_reader_and_answers_are_checked(browser, live_server, ar
     page.on("websocket", lambda ws: sockets.append(ws.url))
     try:
         page.goto(live_server.url + "/")
-        page.wait_for_function("() => document.querySelector('#ex1 aside.lab iframe').hasAttribute('src')")
+        page.wait_for_function(lab_is_live(1))
         assert live_labs(page) == ["/lab/ex1/"]
         nav_current = page.get_attribute('nav a[href="#ex1"]', "aria-current")
         assert nav_current == "true"
 
         # Reading Exercise 4: its lab goes live, Exercise 1's is unloaded.
         page.click('nav a[href="#ex4"]')
-        page.wait_for_function(
-            "() => document.querySelector('#ex4 aside.lab iframe').getAttribute('src') === '/lab/ex4/'"
-        )
+        page.wait_for_function(lab_is_live(4))
         page.wait_for_function(
             "() => document.querySelector('#ex1 aside.lab iframe').getAttribute('src') === 'about:blank'"
         )
@@ -104,7 +108,7 @@ def test_lab_follows_the_reader_and_answers_are_checked(browser, live_server, ar
         field.scroll_into_view_if_needed()
         with page.expect_response(lambda r: r.url.endswith("/api/check")) as answer:
             field.fill("xE + Fd/Kd")
-            field.press("Enter")
+            field.press("Enter")  # a textarea: Enter checks, Shift+Enter would start a new line
         feedback = page.locator("#ans-x_eq-fb")
         if answer.value.status == 200:
             expected = answer.value.json()["feedback"]
@@ -112,6 +116,8 @@ def test_lab_follows_the_reader_and_answers_are_checked(browser, live_server, ar
             page.wait_for_function("() => document.querySelector('#ans-x_eq-fb').textContent.length > 2")
             assert expected in feedback.inner_text()
             assert answer.value.json()["correct"] is True
+            # How the server read the answer is shown with the feedback.
+            assert f"Read as: {answer.value.json()['answer_read_as']}" in feedback.inner_text()
         else:
             pytest.fail(f"/api/check answered {answer.value.status}: {answer.value.text()}")
 
@@ -129,3 +135,59 @@ def test_lab_follows_the_reader_and_answers_are_checked(browser, live_server, ar
     finally:
         page.close()
     assert_only_local(urls)
+
+
+B_IS_1_5 = (
+    "() => document.querySelector('#ex2 iframe').contentDocument"
+    "?.querySelector('[role=slider][aria-label=\"b (rad)\"]')?.getAttribute('aria-valuenow') === '1.5'"
+)
+
+
+def test_embedded_lab_keeps_its_state_and_each_lab_downloads_once(browser, live_server):
+    """Ex. 2's b = 1.5 survives scrolling 1 -> 5 -> 1, and no lab page is downloaded twice."""
+    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    cdp = page.context.new_cdp_session(page)
+    cdp.send("Network.enable")
+    from_cache: set[str] = set()
+    responses: list[tuple[str, str, int, bool]] = []
+    cdp.on("Network.requestServedFromCache", lambda e: from_cache.add(e["requestId"]))
+    cdp.on(
+        "Network.responseReceived",
+        lambda e: responses.append(
+            (
+                e["requestId"],
+                e["response"]["url"],
+                e["response"]["status"],
+                e["response"].get("fromDiskCache"),
+            )
+        ),
+    )
+    b_box = page.frame_locator("#ex2 aside.lab iframe").locator('input[aria-label="b (rad)"]')
+    b_thumb = page.frame_locator("#ex2 aside.lab iframe").locator('[role="slider"][aria-label="b (rad)"]')
+    try:
+        page.goto(live_server.url + "/")
+        visits_to_2 = 0
+        for n in (1, 2, 3, 4, 5, 4, 3, 2, 1):
+            page.evaluate(f"document.getElementById('ex{n}').scrollIntoView()")
+            page.wait_for_function(lab_is_live(n), timeout=20000)
+            if n != 2:
+                continue
+            visits_to_2 += 1
+            b_thumb.wait_for(timeout=30000)
+            if visits_to_2 == 1:
+                assert b_thumb.get_attribute("aria-valuenow") == "0.6"  # the default
+                b_box.fill("1.5")
+                b_box.press("Enter")
+            # First visit: the value typed; second: the lab reloaded and restored it from memory.
+            page.wait_for_function(B_IS_1_5, timeout=30000)
+            page.wait_for_timeout(600)  # the lab writes its memory a moment after a change
+        assert visits_to_2 == 2
+    finally:
+        page.close()
+    downloads: dict[str, int] = {}
+    for request_id, url, status, disk in responses:
+        path = urlsplit(url).path
+        if path.startswith("/lab/ex") and status == 200 and not disk and request_id not in from_cache:
+            downloads[path] = downloads.get(path, 0) + 1
+    assert set(downloads) >= {"/lab/ex1/", "/lab/ex2/", "/lab/ex5/"}, downloads
+    assert all(count == 1 for count in downloads.values()), downloads

@@ -95,12 +95,13 @@ class Session:
             with self.suspended():
                 self._folder = gui.add_folder(cls.title)
                 with self._folder:
-                    self.panel = cls(self)
-                    self.panel.build()
+                    # The player first: play/pause is in view without scrolling the panel.
                     self.player = None
                     if cls.animated:
                         with gui.add_folder("Animation"):
                             self.player = Player(gui, self.lock, self._seek)
+                    self.panel = cls(self)
+                    self.panel.build()
                     reset = gui.add_button("Reset to defaults", icon=viser.Icon.REFRESH)
                     reset.on_click(lambda _e: self.reset())
             self.scene.set_plane(cls.plane)

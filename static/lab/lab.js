@@ -285,7 +285,7 @@ function presentButton() {
   document.body.append(button);
 }
 
-// -- one pass over the DOM whenever Viser renders; restore once the panel stops changing
+// -- one pass over the DOM whenever Viser renders
 let settleTimer = null;
 function pass() {
   labelControls(document);
@@ -293,9 +293,10 @@ function pass() {
   folderHeaders(document);
   landmarks();
   respectReducedMotion(document);
-  if (!restored && document.querySelector('[role="slider"][aria-label]')) {
-    clearTimeout(settleTimer);
-    settleTimer = setTimeout(restore, 600);
+  // Once, a moment after the first labelled slider: Viser builds a panel in one burst (a timer
+  // reset at every change would never fire while charts keep redrawing).
+  if (!restored && !settleTimer && document.querySelector('[role="slider"][aria-label]')) {
+    settleTimer = setTimeout(restore, 700);
   }
 }
 

@@ -97,8 +97,8 @@ class Ex5Panel(Panel):
                 "<div id='feasibility' style='background:#c92a2a;color:#fff;padding:8px;border-radius:4px;"
                 "font-weight:700;font-size:0.95em'>"
                 f"⚠ INFEASIBLE: T = {fmt(T, 's')} &lt; T* = {fmt(T_star, 's')}. "
-                f"The motion needs peak |τ1| = {fmt(r.peak, 'N m')} &gt; τmax,1 = {fmt(r.tau_max, 'N m')}. "
-                "Press “use T = T*”.</div>"
+                f"The motion needs peak |τ1| = {fmt(r.peak, 'N m')} &gt; τmax,1 = {fmt(r.tau_max, 'N m')}; "
+                "every T ≥ T* is feasible.</div>"
             )
         tau2_0, tau2_T = r.min_time.tau2_at_saturation
         self.readout.content = (

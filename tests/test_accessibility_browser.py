@@ -1,0 +1,94 @@
+"""axe-core in a real Chromium: no critical or serious violation on the exam page and every lab.
+
+The exam page is checked with its solutions closed and open, at projector and phone widths (its
+labs' frames are left out there: each lab page is checked on its own). Also: no sideways scroll
+at 320 px, and the page reaches its answer boxes by keyboard without a stop at every formula.
+"""
+
+import pytest
+
+pytestmark = [pytest.mark.browser, pytest.mark.live]
+
+GRAVE = ("critical", "serious")
+LABS = ("/lab/", "/lab/ex1/", "/lab/ex2/", "/lab/ex3/", "/lab/ex4/", "/lab/ex5/")
+
+RUN_AXE = """async (exclude) => {
+  const result = await axe.run({exclude}, {resultTypes: ["violations"]});
+  return result.violations.map(v => ({id: v.id, impact: v.impact,
+    nodes: v.nodes.slice(0, 3).map(n => n.html.slice(0, 160))}));
+}"""
+
+
+def grave_violations(page, axe_source: str, exclude=()) -> list[dict]:
+    page.add_script_tag(content=axe_source)
+    found = page.evaluate(RUN_AXE, [[sel] for sel in exclude])
+    return [v for v in found if v["impact"] in GRAVE]
+
+
+def robots_pages(live_server) -> list[str]:
+    """The robot workbench pages (/robots/...), when this version has them."""
+    import re
+
+    import httpx
+
+    response = httpx.get(live_server.url + "/robots/", timeout=10)
+    if response.status_code != 200:
+        return []
+    links = set(re.findall(r'href="(/robots/[^"#?]+)"', response.text))
+    return ["/robots/", *sorted(links - {"/robots/"})]
+
+
+def test_exam_page_has_no_grave_violation_and_fits_a_phone(browser, live_server, axe_source):
+    # axe over the whole page takes a while: solutions closed at projector size, open on a phone
+    # (where formulas are widest), and the 320 px width for sideways scrolling only.
+    for width, height, opened in ((1280, 720, False), (390, 844, True), (320, 640, True)):
+        page = browser.new_page(viewport={"width": width, "height": height})
+        try:
+            page.goto(live_server.url + "/")
+            if opened:
+                page.evaluate("document.querySelectorAll('details.solution').forEach(d => d.open = true)")
+                page.wait_for_timeout(300)  # page.js re-marks the formulas that scroll
+            assert page.evaluate("document.documentElement.scrollWidth") <= width, "sideways scroll"
+            if width != 320:
+                found = grave_violations(page, axe_source, exclude=["iframe"])
+                assert found == [], (width, opened, found)
+        finally:
+            page.close()
+
+
+def test_keyboard_reaches_every_answer_box_without_a_stop_per_formula(browser, live_server):
+    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    try:
+        page.goto(live_server.url + "/")
+        page.evaluate("document.querySelectorAll('details.solution').forEach(d => d.open = true)")
+        page.wait_for_timeout(300)
+        boxes = page.eval_on_selector_all("form.answer textarea", "bs => bs.map(b => b.id)")
+        formulas = page.eval_on_selector_all(".formula", "fs => fs.length")
+        stops = page.eval_on_selector_all(
+            "a[href], button, textarea, input, summary, [tabindex='0']",
+            "es => es.filter(e => !e.closest('iframe') && e.getClientRects().length).map(e => e.id || e.tagName)",
+        )
+        assert set(boxes) <= set(stops)
+        # Every formula fits at this width: at most a few scroll (and only those are tab stops).
+        assert page.eval_on_selector_all(".formula[tabindex]", "fs => fs.length") <= 3 < formulas
+        # The focus ring stands out from white by at least 3:1 (a dark ring).
+        page.focus("#ans-M11")
+        ring = page.eval_on_selector("#ans-M11", "e => getComputedStyle(e).outlineColor")
+        assert ring in ("rgb(27, 27, 31)",), ring
+    finally:
+        page.close()
+
+
+def test_every_lab_page_has_no_grave_violation(browser, live_server, axe_source):
+    for path in LABS + tuple(robots_pages(live_server)):
+        page = browser.new_page(viewport={"width": 1280, "height": 720})
+        try:
+            page.goto(live_server.url + path)
+            if path.startswith("/lab/"):
+                page.locator('[role="slider"][aria-label]').first.wait_for(timeout=30000)
+                page.wait_for_timeout(800)  # the wrapper labels what Viser rendered last
+                assert page.title().startswith("3D lab") and page.title() != "Viser"
+            found = grave_violations(page, axe_source)
+            assert found == [], (path, found)
+        finally:
+            page.close()
