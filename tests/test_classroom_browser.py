@@ -7,6 +7,7 @@ import re
 from urllib.parse import urlsplit
 
 from tests.conftest import LiveServer
+from tests.test_accessibility_browser import grave_violations
 from tests.test_lab_browser import close_software_webgl_toast
 
 # A Viser client with software WebGL took 47 s to show its first panel here while other engineers'
@@ -14,7 +15,7 @@ from tests.test_lab_browser import close_software_webgl_toast
 WAIT_MS = 120_000
 
 
-def test_presenter_drives_and_a_student_follows_explores_and_follows(browser, artifacts):
+def test_presenter_drives_and_a_student_follows_explores_and_follows(browser, artifacts, axe_source):
     server = LiveServer("--classroom", "--host", "127.0.0.1")
     requests: list[str] = []
     context = browser.new_context(viewport={"width": 1300, "height": 850})
@@ -31,6 +32,13 @@ def test_presenter_drives_and_a_student_follows_explores_and_follows(browser, ar
         assert lecturer.locator("#students-url").inner_text() == server.url + "/classroom/"
         lab = lecturer.frame_locator("#view")
         lab.get_by_text("exercise", exact=True).wait_for(timeout=WAIT_MS)
+        # The QR header folds away to one line, and the lab takes the room.
+        tall = lecturer.eval_on_selector("header", "h => h.getBoundingClientRect().height")
+        lecturer.locator("#join-box > summary").click()
+        short = lecturer.eval_on_selector("header", "h => h.getBoundingClientRect().height")
+        assert short < 60 < tall, (short, tall)
+        assert grave_violations(lecturer, axe_source, exclude=["iframe"]) == []
+        lecturer.locator("#join-box > summary").click()
 
         student = context.new_page()
         student.goto(server.url + "/classroom/")
@@ -39,6 +47,8 @@ def test_presenter_drives_and_a_student_follows_explores_and_follows(browser, ar
         status.wait_for(timeout=WAIT_MS)
         assert "Following the presenter" in status.inner_text(timeout=WAIT_MS)
         assert view.locator('[role="slider"]').count() == 0  # a follower has no control to touch
+        # Every control of the students' page reads at >= 4.5:1 (axe's color-contrast is serious).
+        assert grave_violations(student, axe_source, exclude=["iframe"]) == []
 
         # The lecturer opens Exercise 5 in the dropdown; the student's view follows.
         lab.get_by_role("combobox", name="exercise").click()

@@ -27,12 +27,14 @@ def presenter_page(students_url: str, qr_svg: str) -> str:
     """The students' URL and its QR code above the presenter's own lab (frame src is relative)."""
     url = html.escape(students_url)
     return (
-        HEAD.format(title="rplab · presenter") + "<body class='presenter'><header><div class='join'>"
+        HEAD.format(title="rplab · presenter") + "<body class='presenter'><header>"
+        # Collapsible: once the room has joined, the lab gets the whole screen.
+        "<details id='join-box' open><summary>Students' address and QR code</summary><div class='join'>"
         f"<div class='qr' role='img' aria-label='QR code of the students address'>{qr_svg}</div>"
         f"<div><b>Students, open</b><br><a id='students-url' href='{url}' target='_blank'>{url}</a>"
-        "<br><span id='room'>…</span></div></div>"
+        "<br><span id='room'>…</span></div>"
         "<p>You drive: every slider, the exercise and play/pause/time/speed are mirrored to the room. "
-        "Keep this page's address to yourself.</p></header>"
+        "Keep this page's address to yourself.</p></div></details></header>"
         "<iframe id='view' title='The presenter lab' src='lab/'></iframe>"
         "<script type='module' src='/static/classroom/presenter.js'></script></body></html>"
     )

@@ -12,3 +12,10 @@ async function refresh() {
 }
 refresh();
 setInterval(refresh, 5000);
+
+// The address box stays as the presenter left it (collapsed once the room has joined).
+const box = document.getElementById("join-box");
+if (box) {
+  if (localStorage.getItem("rplab.classroom.join") === "closed") box.open = false;
+  box.addEventListener("toggle", () => localStorage.setItem("rplab.classroom.join", box.open ? "open" : "closed"));
+}
