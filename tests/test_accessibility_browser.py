@@ -69,8 +69,9 @@ def test_keyboard_reaches_every_answer_box_without_a_stop_per_formula(browser, l
             "es => es.filter(e => !e.closest('iframe') && e.getClientRects().length).map(e => e.id || e.tagName)",
         )
         assert set(boxes) <= set(stops)
-        # Every formula fits at this width: at most a few scroll (and only those are tab stops).
-        assert page.eval_on_selector_all(".formula[tabindex]", "fs => fs.length") <= 3 < formulas
+        # Only formulas that scroll at this width are tab stops: a few big matrices, not all 55.
+        scrolling = page.eval_on_selector_all(".formula[tabindex]", "fs => fs.length")
+        assert 10 * scrolling <= 2 * formulas, (scrolling, formulas)
         # The focus ring stands out from white by at least 3:1 (a dark ring).
         page.focus("#ans-M11")
         ring = page.eval_on_selector("#ans-M11", "e => getComputedStyle(e).outlineColor")

@@ -183,10 +183,12 @@ def test_long_sums_are_broken_into_rows_and_keep_every_term(html):
     block = re.search(r'id="step-ex4-tau_law".*?</math>', html, re.S).group(0)
     assert 'mtable class="broken"' in block and block.count("<mtr>") >= 6
     assert "scroll sideways" not in html
+    from app.page.breaking import _terms
+
     for component in ex4.derivation()["tau_law"].expr:
+        terms = _terms(component)
+        assert sp.simplify(sp.Add(*terms) - component) == 0  # distributing a long term changes nothing
         rows = " ".join(_rows(component))
-        terms = component.as_ordered_terms()
-        assert len(rows.split(" + ")) + len(rows.split(" - ")) - 1 >= len(terms)
         for term in terms:
             assert latex(-term if latex(term).startswith("-") else term) in rows
 
@@ -279,3 +281,13 @@ def test_appended_ex4_law_structure_gives_the_control_torque():
     expected, _ = ex4.control_torque(robot, gains, task, q, dq, F)
     assert tau == pytest.approx(expected, rel=1e-9, abs=1e-9)
     assert s.q1 not in law.free_symbols
+
+
+def test_notes_on_the_printed_solution_are_typeset_not_ascii(html):
+    """Every difference and remark reads as MathML on the page, with no ASCII math left in it."""
+    keys = [d.quantity for d in differences()] + [r.key for r in REMARKS]
+    for key in keys:
+        block = re.search(rf'id="(?:diff|remark)-{key}".*?</aside>', html, re.S).group(0)
+        prose = re.sub(r"<math\b.*?</math>", "", block, flags=re.S)
+        assert "<math" in block, key
+        assert not re.search(r"\^|\bdq\d|\bddq\d|\bMa\b", prose), (key, prose)

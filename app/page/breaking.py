@@ -29,9 +29,25 @@ def _component_names(symbol: str, count: int) -> list[str]:
     return [f"\\left({symbol}\\right)_{{{i}}}" for i in range(1, count + 1)]
 
 
+def _terms(expr: sp.Basic, depth: int = 3) -> list[sp.Basic]:
+    """expr's terms; a term too long for a row is distributed over its longest sum (a few levels)."""
+    out = []
+    for term in expr.as_ordered_terms() if isinstance(expr, sp.Add) else [expr]:
+        factors = sp.Mul.make_args(term)
+        sums = [f for f in factors if isinstance(f, sp.Add)]
+        if depth and sums and len(spoken(latex(term))) > ROW_CHARS:
+            widest = max(sums, key=lambda f: len(spoken(latex(f))))
+            rest = [f for f in factors if f is not widest]
+            for part in widest.as_ordered_terms():
+                out.extend(_terms(sp.Mul(*rest, part, evaluate=False), depth - 1))
+        else:
+            out.append(term)
+    return out
+
+
 def _rows(expr: sp.Basic) -> list[str]:
     """The TeX of expr's terms packed into rows of about ROW_CHARS visible characters."""
-    terms = expr.as_ordered_terms() if isinstance(expr, sp.Add) else [expr]
+    terms = _terms(expr)
     rows: list[list[str]] = [[]]
     width = 0
     for index, term in enumerate(terms):

@@ -10,11 +10,12 @@ rank discussion of Exercise 1b, ``{{independent:ex2}}`` what h does not depend o
 """
 
 import html
+import re
 from functools import cache
 
 import sympy as sp
 
-from app import model
+from app import ROOT, model
 from app import symbols as s
 from app.exercises import ex1, ex2, ex3, ex4, ex5
 from app.page.breaking import broken
@@ -71,6 +72,20 @@ def math(key: str, display: bool) -> str:
     )
 
 
+NOTES = ROOT / "content" / "notes"
+
+
+def note(key: str, plain: str) -> str:
+    """The typeset form (content/notes/KEY.md, math as MathML) of a note whose plain text is app.printed's."""
+    path = NOTES / f"{key}.md"
+    if not path.exists():
+        return html.escape(plain)
+    from app.page.mathdown import make_renderer
+
+    rendered = make_renderer(resolve)(path.read_text(encoding="utf-8")).strip()
+    return re.sub(r"^<p>(.*)</p>$", r"\1", rendered, flags=re.S)
+
+
 def diff(name: str) -> str:
     """The printed solution's form, the derived one and why they differ, at the formula."""
     found = [d for d in differences() if d.quantity == name]
@@ -84,7 +99,7 @@ def diff(name: str) -> str:
         f"(Exercise {d.exercise}, {mathml(symbol, 'inline')})</p>"
         f'<dl><dt>Printed</dt><dd class="printed">{mathml(f"{symbol} = {latex(d.printed)}", "inline")}</dd>'
         f'<dt>Derived</dt><dd class="derived">{mathml(f"{symbol} = {latex(d.derived)}", "inline")}</dd>'
-        f"<dt>Why</dt><dd>{html.escape(d.explanation)}</dd></dl></aside>"
+        f"<dt>Why</dt><dd>{note(name, d.explanation)}</dd></dl></aside>"
     )
 
 
@@ -97,7 +112,7 @@ def remark(key: str) -> str:
     return (
         f'<aside class="printed-diff remark" id="remark-{key}" role="note">'
         f'<p class="note-head"><strong>A remark on the printed solution</strong> (Exercise {r.exercise})</p>'
-        f"<p>{html.escape(r.text)}</p></aside>"
+        f"<p>{note(key, r.text)}</p></aside>"
     )
 
 
