@@ -1,4 +1,4 @@
-"""Figure 9: typed value -> readout in headless Chromium, while the lab animates and while it is paused.
+"""Figure 10: typed value -> readout in headless Chromium, while the lab animates and while it is paused.
 
 A real `rplab serve` process and Debian's Chromium (software WebGL, as a classroom PC without a GPU).
 The user types a value into a lab's number box and presses Enter; the time runs from the key press
@@ -98,7 +98,7 @@ def measure(server_url: str, quick: bool = False) -> list[dict]:
                     med, worst = statistics.median(samples), max(samples)
                     rows.append(
                         figure(
-                            f"9. typed {label} -> readout, /lab/{lab}/ {state}",
+                            f"10. typed {label} -> readout, /lab/{lab}/ {state}",
                             med,
                             "ms",
                             f"median <= {TARGET_MEDIAN_MS:g} ms, max <= {TARGET_MAX_MS:g} ms",
@@ -113,7 +113,7 @@ def measure(server_url: str, quick: bool = False) -> list[dict]:
 
 def run(quick: bool = False) -> list[dict]:
     if not Path(CHROMIUM).exists():
-        return [figure("9. typed value -> readout (no Chromium here)", 0.0, "ms", "-", None)]
+        return [figure("10. typed value -> readout (no Chromium here)", 0.0, "ms", "-", None)]
     server = LiveServer()
     try:
         return measure(server.url, quick)
