@@ -16,6 +16,7 @@ from app.api import (
     robot,
     robot_exercises,
     robots,
+    variants,
 )
 
 
@@ -30,4 +31,5 @@ def install(app: FastAPI) -> None:
     app.include_router(robot_exercises.router)
     app.add_exception_handler(derivations.Busy, derivations.busy)
     app.include_router(check.router)
+    app.include_router(variants.router)
     docs.install_docs(app)

@@ -1,0 +1,110 @@
+"""Exam variants (issue 17): GET a variant, POST its answers for grading, GET the exports.
+
+The template is in the path: /api/variants/{template}/{seed}[/grade], so one URL names one variant.
+"""
+
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, HTTPException, Path, Query
+from pydantic import BaseModel, Field
+
+from app.check import MAX_LENGTH, CheckerBusy, UnknownQuantity
+from app.steps import text
+from app.variants import TEMPLATES, variant
+from app.variants.grading import grade, gradescope
+from app.variants.variant import MAX_SEED
+
+router = APIRouter(tags=["variants"])
+
+TemplateName = Annotated[str, Path(max_length=8, description=f"one of {', '.join(TEMPLATES)}")]
+Seed = Annotated[int, Path(ge=0, le=MAX_SEED, description=f"an integer in 0..{MAX_SEED}")]
+MAX_ANSWERS = 40
+
+
+def _unprocessable(loc: list, rule: str, msg: str, **ctx: Any) -> HTTPException:
+    return HTTPException(
+        status_code=422,
+        detail=[{"loc": loc, "msg": msg, "type": f"variants.{rule}", "ctx": {"rule": rule, **ctx}}],
+    )
+
+
+def _template(name: str) -> str:
+    if name not in TEMPLATES:
+        raise _unprocessable(
+            ["path", "template"],
+            "unknown_template",
+            f"unknown template; templates: {', '.join(TEMPLATES)}",
+            allowed=list(TEMPLATES),
+        )
+    return name
+
+
+class GradeRequest(BaseModel):
+    """A student's answers to one variant, by quantity name, in the checker's syntax."""
+
+    answers: dict[Annotated[str, Field(max_length=40)], Annotated[str, Field(max_length=4 * MAX_LENGTH)]] = (
+        Field(max_length=MAX_ANSWERS, description="quantity name -> answer text")
+    )
+    format: Literal["rplab", "gradescope"] = Field(
+        default="rplab", description="'gradescope': Gradescope's results.json shape (score, tests[])"
+    )
+
+    model_config = {"json_schema_extra": {"examples": [{"answers": {"M22": "17/2"}, "format": "rplab"}]}}
+
+
+@router.get("/api/variants/templates")
+def templates() -> list[dict]:
+    """The templates: name, title, robot families."""
+    return [{"name": t.name, "title": t.title, "families": list(t.families)} for t in TEMPLATES.values()]
+
+
+def variant_json(template: str, seed: int, solution: bool) -> dict:
+    """A variant as JSON: statement, robot, numbers, questions (with their answers if asked)."""
+    v = variant(template, seed)
+    return {
+        "template": v.template,
+        "seed": v.seed,
+        "title": TEMPLATES[template].title,
+        "robot": v.robot,
+        "statement": v.statement,
+        "note": v.note,
+        "values": {k: text(val) for k, val in v.values.items()},
+        "questions": [
+            {
+                "name": q.name,
+                "symbol": q.symbol,
+                "meaning": q.meaning,
+                "unit": q.unit,
+                "variables": [s.name for s in q.variables],
+                **({"answer": text(q.expr), "value": q.value} if solution else {}),
+            }
+            for q in v.questions
+        ],
+    }
+
+
+@router.get("/api/variants/{template}/{seed}")
+def get_variant(template: TemplateName, seed: Seed, solution: bool = Query(False)) -> dict:
+    """The variant (template, seed); with solution=true, the derived answers too."""
+    return variant_json(_template(template), seed, solution)
+
+
+@router.post(
+    "/api/variants/{template}/{seed}/grade",
+    responses={
+        422: {"description": "unknown template or quantity, bad seed"},
+        503: {"description": "checker busy"},
+    },
+)
+def grade_variant(template: TemplateName, seed: Seed, body: GradeRequest) -> dict:
+    """Grade a submission: per question verdict, score (0/1), the checker's feedback; the total."""
+    v = variant(_template(template), seed)
+    try:
+        graded = grade(v, body.answers)
+    except UnknownQuantity as exc:
+        raise _unprocessable(
+            ["body", "answers", exc.quantity], "unknown_quantity", str(exc), allowed=exc.names
+        ) from None
+    except CheckerBusy as exc:
+        raise HTTPException(status_code=503, detail=str(exc), headers={"Retry-After": "1"}) from None
+    return gradescope(graded) if body.format == "gradescope" else graded
