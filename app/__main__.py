@@ -1,4 +1,5 @@
-"""The `rplab` command line: `rplab serve [--host 127.0.0.1] [--port 8000] [--classroom] [--workers N]`."""
+"""The `rplab` command line: `rplab serve [--host 127.0.0.1] [--port 8000] [--classroom] [--workers N]`,
+`rplab export moodle --template ex1 --seeds 1-200 -o quiz.xml`, `rplab export prairielearn -o questions/`."""
 
 import argparse
 import os
@@ -100,6 +101,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         metavar="N",
         help=f"open connections of every kind at a time; beyond it a new one gets 503 (default {MAX_HTTP_CONNECTIONS})",
     )
+    add_export(sub)
     args = parser.parse_args(argv)
     if args.command == "serve":
         check_scale_out(parser, args)
@@ -141,10 +143,25 @@ def check_scale_out(parser: argparse.ArgumentParser, args: argparse.Namespace) -
             parser.error(f"no such file: {path}")
 
 
+def add_export(sub) -> None:
+    """`rplab export moodle|prairielearn`: exam variants as files an LMS imports (issue 17)."""
+    export = sub.add_parser("export", help="export exam variants: Moodle XML (STACK) or PrairieLearn folders")
+    export.add_argument("format", choices=["moodle", "prairielearn"])
+    export.add_argument("--template", action="append", default=[], help="ex1..ex5 (repeatable; default: all)")
+    export.add_argument("--seeds", default="1-200", help="seeds, e.g. 1-200 or 1,5,9-12 (default 1-200)")
+    export.add_argument(
+        "-o", "--output", required=True, help="the XML file (moodle) or a folder (prairielearn)"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if args.command == "serve":
         return serve(args)
+    if args.command == "export":
+        from app.variants.export import run
+
+        return run(args)
     return 2
 
 

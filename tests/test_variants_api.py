@@ -87,3 +87,18 @@ def test_bad_requests_get_a_422_naming_the_field(client, url, body, field):
     r = client.post(url, json=body)
     assert r.status_code == 422, r.text
     assert field in str(r.json()["detail"][0]["loc"]), r.json()
+
+
+def test_exports_over_the_api(client):
+    xml = client.get("/api/export/moodle", params={"template": "ex1", "seeds": "1-3"})
+    assert xml.status_code == 200 and xml.content.count(b'<question type="stack">') == 3
+    z1 = client.get("/api/export/prairielearn", params={"template": "ex3", "seeds": "1-3"})
+    z2 = client.get("/api/export/prairielearn", params={"template": "ex3", "seeds": "1-3"})
+    assert z1.status_code == 200 and z1.content == z2.content and z1.content[:2] == b"PK"
+    for params in (
+        {"template": "ex9"},
+        {"template": "ex1", "seeds": "0-500"},
+        {"template": "ex1", "seeds": "x"},
+    ):
+        r = client.get("/api/export/moodle", params=params)
+        assert r.status_code == 422, r.text

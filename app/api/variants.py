@@ -6,6 +6,7 @@ The template is in the path: /api/variants/{template}/{seed}[/grade], so one URL
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, HTTPException, Path, Query
+from fastapi.responses import Response
 from pydantic import BaseModel, Field
 
 from app.check import MAX_LENGTH, CheckerBusy, UnknownQuantity
@@ -108,3 +109,62 @@ def grade_variant(template: TemplateName, seed: Seed, body: GradeRequest) -> dic
     except CheckerBusy as exc:
         raise HTTPException(status_code=503, detail=str(exc), headers={"Retry-After": "1"}) from None
     return gradescope(graded) if body.format == "gradescope" else graded
+
+
+MAX_API_SEEDS = 200  # an export over HTTP stays a few seconds of work; the CLI takes up to 2000
+
+
+def _seeds(spec: str) -> list[int]:
+    from app.variants.variant import parse_seeds
+
+    try:
+        seeds = parse_seeds(spec)
+    except ValueError as exc:
+        raise _unprocessable(["query", "seeds"], "seeds", str(exc)) from None
+    if len(seeds) > MAX_API_SEEDS:
+        raise _unprocessable(["query", "seeds"], "too_many", f"at most {MAX_API_SEEDS} seeds over the API")
+    return seeds
+
+
+@router.get(
+    "/api/export/moodle", response_class=Response, responses={200: {"content": {"application/xml": {}}}}
+)
+def export_moodle(
+    template: str = Query(max_length=8, description="ex1..ex5"),
+    seeds: str = Query("1-20", max_length=200, description="e.g. 1-200 or 1,5,9-12"),
+) -> Response:
+    """Moodle XML with one STACK question per seed (the same bytes as `rplab export moodle`)."""
+    from app.variants.moodle import quiz
+
+    seed_list = _seeds(seeds)
+    return Response(quiz([_template_query(template)], seed_list), media_type="application/xml")
+
+
+@router.get(
+    "/api/export/prairielearn", response_class=Response, responses={200: {"content": {"application/zip": {}}}}
+)
+def export_prairielearn(
+    template: str = Query(max_length=8, description="ex1..ex5"),
+    seeds: str = Query("1-20", max_length=200, description="e.g. 1-200 or 1,5,9-12"),
+) -> Response:
+    """PrairieLearn question folders as a zip (fixed timestamps: same input, same bytes)."""
+    import io
+    import zipfile
+
+    from app.variants.prairielearn import folders
+
+    seed_list = _seeds(seeds)
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
+        for folder, files in folders(_template_query(template), seed_list).items():
+            for name, content in sorted(files.items()):
+                z.writestr(zipfile.ZipInfo(f"{folder}/{name}", date_time=(2024, 9, 19, 0, 0, 0)), content)
+    return Response(buffer.getvalue(), media_type="application/zip")
+
+
+def _template_query(name: str) -> str:
+    if name not in TEMPLATES:
+        raise _unprocessable(
+            ["query", "template"], "unknown_template", f"unknown template; templates: {', '.join(TEMPLATES)}"
+        )
+    return name

@@ -5,8 +5,10 @@ and the template's answers follow from M, c, g as in the seed exam's exercises. 
 a template then only substitutes numbers into these expressions (no symbolic work per seed).
 """
 
+import hashlib
 from dataclasses import dataclass
 from functools import cache as memo
+from pathlib import Path
 
 import sympy as sp
 
@@ -39,6 +41,11 @@ def _unit(joint_type: str, kind: str) -> str:
     return {"torque": force, "velocity": "rad/s" if joint_type == "R" else "m/s"}[kind]
 
 
+def _inertia_unit(types: str) -> str:
+    """SI unit of M_ij: kg·m² between revolute joints, kg·m between R and P, kg between prismatic ones."""
+    return {2: "kg·m²", 1: "kg·m", 0: "kg"}[types.count("R")]
+
+
 @memo
 def description(preset: str) -> robots.Description:
     """The validated description of a preset, once per process."""
@@ -63,7 +70,7 @@ def dynamic_model(preset: str) -> tuple[Answer, ...]:
                     f"M{i + 1}{j + 1}",
                     f"M_{{{i + 1}{j + 1}}}",
                     f"inertia matrix, entry ({i + 1},{j + 1})",
-                    "kg·m² or kg·m or kg",
+                    _inertia_unit(m.joint_types[i] + m.joint_types[j]),
                     m.M[i, j],
                     m.q,
                 )
@@ -208,6 +215,8 @@ def minimum_time(preset: str) -> tuple[Answer, ...]:
     )
 
 
+SOURCE = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:12]
+
 DERIVATIONS = {
     "ex1": dynamic_model,
     "ex2": momentum_integral,
@@ -220,5 +229,5 @@ DERIVATIONS = {
 @memo
 def answers(template: str, preset: str) -> tuple[Answer, ...]:
     """The template's answers on the family, derived once (then from memory or the disk cache)."""
-    key = description(preset).key
+    key = f"{description(preset).key}-{SOURCE}"  # this module's derivations are part of the key
     return cache.cached(f"variants-{template}-{key}", lambda: DERIVATIONS[template](preset))

@@ -217,7 +217,7 @@ def variant(template: str, seed: int) -> Variant:
     questions = []
     for ans in fam.answers(template, preset):
         expr = ans.expr.xreplace(numbers)
-        value = float(sp.N(expr, 17)) if not expr.free_symbols else None
+        value = float(sp.N(expr, 17)) if not ans.variables else None  # a number is asked
         questions.append(Question(ans.name, ans.symbol, ans.meaning, ans.unit, expr, ans.variables, value))
     t = TEMPLATES[template]
     statement = f"{_prose(preset, numbers)} {t.task}"
@@ -276,3 +276,22 @@ def is_feasible(template: str, seed: int, points: int = 8) -> bool:
             if not np.isfinite(complex(f(params, task, values))):
                 return False
     return True
+
+
+MAX_EXPORT_SEEDS = 2000
+
+
+def parse_seeds(spec: str) -> list[int]:
+    """Seeds from '1-200' or '1,5,9-12' (in order, no repeats); ValueError naming the rule otherwise."""
+    seeds: list[int] = []
+    for part in spec.split(","):
+        low, _, high = part.strip().partition("-")
+        if not low.isdigit() or (high and not high.isdigit()):
+            raise ValueError(f"seeds: {part.strip()[:20]!r} is not N or N-M (non-negative integers)")
+        first, last = int(low), int(high or low)
+        if last < first or last > MAX_SEED:
+            raise ValueError(f"seeds: {part.strip()[:20]!r} must be increasing, at most {MAX_SEED}")
+        if len(seeds) + last - first + 1 > MAX_EXPORT_SEEDS:
+            raise ValueError(f"seeds: at most {MAX_EXPORT_SEEDS} per export")
+        seeds.extend(s for s in range(first, last + 1) if s not in seeds)
+    return seeds

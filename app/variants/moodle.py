@@ -1,0 +1,180 @@
+"""Moodle XML with one STACK question per variant: Maxima question variables, inputs and PRTs.
+
+The element structure is that of STACK's own sample questions (samplequestions/ in qtype_stack).
+The question variables assign the variant's numbers and print each teacher's answer from the
+family's derived expression, so Maxima computes the answers it grades with. Symbolic answers are
+judged by AlgEquiv; numbers (T*, a holding torque) by NumRelative to NUMERIC_RTOL, as rplab does.
+"""
+
+from collections.abc import Iterable
+from xml.sax.saxutils import escape
+
+from app.variants import families as fam
+from app.variants.grading import NUMERIC_RTOL
+from app.variants.maxima import maxima
+from app.variants.variant import TEMPLATES, Variant, variant
+
+STACK_VERSION = "2025030700"
+
+
+def _text(tag: str, content: str, fmt: str | None = None) -> str:
+    attr = f' format="{fmt}"' if fmt else ""
+    return f"    <{tag}{attr}>\n      <text>{escape(content)}</text>\n    </{tag}>\n"
+
+
+def _el(tag: str, value: object, indent: int = 4) -> str:
+    return f"{' ' * indent}<{tag}>{escape(str(value))}</{tag}>\n"
+
+
+def question_variables(v: Variant) -> str:
+    """Maxima assignments: the variant's numbers, then ta1.. from the family's derived expressions."""
+    lines = [f"{name}: {maxima(value)};" for name, value in v.values.items()]
+    for i, ans in enumerate(fam.answers(v.template, v.robot), start=1):
+        lines.append(f"ta{i}: {maxima(ans.expr)};")
+    return "\n".join(lines)
+
+
+def allowed_words(v: Variant) -> str:
+    """Every multi-letter name a student may type, so that STACK reads dq1 as one name, not d*q1."""
+    names = sorted({s.name for q in v.questions for s in q.variables} | set(v.values))
+    return ", ".join(n for n in names if len(n) > 1)
+
+
+def _input(i: int, v: Variant) -> str:
+    return (
+        "    <input>\n"
+        + _el("name", f"ans{i}", 6)
+        + _el("type", "algebraic", 6)
+        + _el("tans", f"ta{i}", 6)
+        + _el("boxsize", 40, 6)
+        + _el("strictsyntax", 1, 6)
+        + _el("insertstars", 0, 6)
+        + _el("syntaxhint", "", 6)
+        + _el("syntaxattribute", 0, 6)
+        + _el("forbidwords", "", 6)
+        + _el("allowwords", allowed_words(v), 6)
+        + _el("forbidfloat", 0, 6)
+        + _el("requirelowestterms", 0, 6)
+        + _el("checkanswertype", 0, 6)
+        + _el("mustverify", 1, 6)
+        + _el("showvalidation", 1, 6)
+        + _el("options", "", 6)
+        + "    </input>\n"
+    )
+
+
+def _branch(side: str, score: int, note: str) -> str:
+    return (
+        _el(f"{side}scoremode", "=", 8)
+        + _el(f"{side}score", score, 8)
+        + _el(f"{side}penalty", "", 8)
+        + _el(f"{side}nextnode", -1, 8)
+        + _el(f"{side}answernote", note, 8)
+        + f'        <{side}feedback format="html">\n          <text></text>\n        </{side}feedback>\n'
+    )
+
+
+def _prt(i: int, numeric: bool) -> str:
+    test, options = ("NumRelative", str(NUMERIC_RTOL)) if numeric else ("AlgEquiv", "")
+    return (
+        "    <prt>\n"
+        + _el("name", f"prt{i}", 6)
+        + _el("value", "1.0000000", 6)
+        + _el("autosimplify", 1, 6)
+        + _el("feedbackstyle", 1, 6)
+        + "      <feedbackvariables>\n        <text></text>\n      </feedbackvariables>\n"
+        + "      <node>\n"
+        + _el("name", 0, 8)
+        + _el("description", "", 8)
+        + _el("answertest", test, 8)
+        + _el("sans", f"ans{i}", 8)
+        + _el("tans", f"ta{i}", 8)
+        + _el("testoptions", options, 8)
+        + _el("quiet", 0, 8)
+        + _branch("true", 1, f"prt{i}-1-T")
+        + _branch("false", 0, f"prt{i}-1-F")
+        + "      </node>\n"
+        + "    </prt>\n"
+    )
+
+
+def _qtest(i: int) -> str:
+    return (
+        "    <qtest>\n"
+        + _el("testcase", i, 6)
+        + _el("description", "the teacher's answer scores 1", 6)
+        + f"      <testinput>\n{_el('name', f'ans{i}', 8)}{_el('value', f'ta{i}', 8)}      </testinput>\n"
+        + f"      <expected>\n{_el('name', f'prt{i}', 8)}{_el('expectedscore', '1.0000000', 8)}"
+        + f"{_el('expectedpenalty', '0.0000000', 8)}{_el('expectedanswernote', f'prt{i}-1-T', 8)}      </expected>\n"
+        + "    </qtest>\n"
+    )
+
+
+def question_text(v: Variant) -> str:
+    rows = [f"<p>{escape(v.statement)}</p>"]
+    for i, q in enumerate(v.questions, start=1):
+        rows.append(
+            f"<p>\\({q.symbol}\\) ({escape(q.meaning)}, {escape(q.unit)}) = [[input:ans{i}]] [[validation:ans{i}]]</p>"
+        )
+    return "\n".join(rows)
+
+
+def solution_text(v: Variant) -> str:
+    """The worked answers as CAS text: STACK prints each teacher's answer from Maxima."""
+    rows = [f"<p>\\({q.symbol} = {{@ta{i}@}}\\) {escape(q.unit)}</p>" for i, q in enumerate(v.questions, 1)]
+    return "<p>Solution (derived by rplab from the Lagrangian):</p>\n" + "\n".join(rows)
+
+
+def stack_question(v: Variant) -> str:
+    """One STACK question of one variant, as Moodle XML."""
+    n = len(v.questions)
+    return (
+        '  <question type="stack">\n'
+        + _text("name", f"{TEMPLATES[v.template].title} — seed {v.seed}")
+        + _text("questiontext", question_text(v), "html")
+        + _text("generalfeedback", solution_text(v), "html")
+        + _el("defaultgrade", n)
+        + _el("penalty", "0.1")
+        + _el("hidden", 0)
+        + _el("idnumber", f"rplab-{v.template}-{v.seed}")
+        + _text("stackversion", STACK_VERSION)
+        + _text("questionvariables", question_variables(v))
+        + _text("specificfeedback", "\n".join(f"<p>[[feedback:prt{i}]]</p>" for i in range(1, n + 1)), "html")
+        + _text("questionnote", v.note, "moodle_auto_format")
+        + _text("questiondescription", "", "moodle_auto_format")
+        + _el("questionsimplify", 1)
+        + _el("assumepositive", 0)
+        + _el("assumereal", 1)
+        + _text("prtcorrect", "Correct answer, well done.", "html")
+        + _text("prtpartiallycorrect", "Your answer is partially correct.", "html")
+        + _text("prtincorrect", "Incorrect answer.", "html")
+        + _el("decimals", ".")
+        + _el("scientificnotation", "*10")
+        + _el("multiplicationsign", "dot")
+        + _el("sqrtsign", 1)
+        + _el("complexno", "i")
+        + _el("inversetrig", "cos-1")
+        + _el("logicsymbol", "lang")
+        + _el("matrixparens", "[")
+        + _el("variantsselectionseed", "")
+        + "".join(_input(i, v) for i in range(1, n + 1))
+        + "".join(_prt(i, q.value is not None) for i, q in enumerate(v.questions, 1))
+        + _el("deployedseed", v.seed)
+        + "".join(_qtest(i) for i in range(1, n + 1))
+        + "  </question>\n"
+    )
+
+
+def category(template: str) -> str:
+    """A question category of its own per template, so a quiz can draw a random question from it."""
+    path = f"$course$/top/rplab/{template}"
+    return f'  <question type="category">\n    <category>\n      <text>{escape(path)}</text>\n    </category>\n  </question>\n'
+
+
+def quiz(templates: Iterable[str], seeds: Iterable[int]) -> bytes:
+    """Moodle XML: per template a category and one STACK question per seed; same input, same bytes."""
+    seeds = list(seeds)
+    body = "".join(
+        category(t) + "".join(stack_question(variant(t, seed)) for seed in seeds) for t in templates
+    )
+    return ('<?xml version="1.0" encoding="UTF-8"?>\n<quiz>\n' + body + "</quiz>\n").encode()
