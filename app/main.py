@@ -73,12 +73,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     from app.classroom.routes import router as classroom_router
     from app.lab.routes import router as lab_router
     from app.page import router as page_router
+    from app.variants.page import router as variants_page_router
 
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
     install_api(app)
     app.include_router(lab_router)
     app.include_router(classroom_router)
     app.include_router(page_router)
+    app.include_router(variants_page_router)
     app.mount("/static", StaticFiles(directory=ROOT / "static"), name="static")
     return app
 

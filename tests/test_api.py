@@ -133,7 +133,11 @@ def test_openapi_has_an_example_for_every_request_body(client):
             if "requestBody" in op:
                 ref = op["requestBody"]["content"]["application/json"]["schema"]["$ref"].split("/")[-1]
                 example = components[ref]["examples"][0]
-                assert client.post(path, json=example).status_code == 200, (path, example)
+                url = path
+                for parameter in op.get("parameters", []):  # a path parameter's own example fills it in
+                    if parameter["in"] == "path":
+                        url = url.replace(f"{{{parameter['name']}}}", str(parameter["schema"]["examples"][0]))
+                assert client.post(url, json=example).status_code == 200, (path, example)
                 bodies.add(path)
     assert bodies >= {
         p

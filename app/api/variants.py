@@ -17,8 +17,10 @@ from app.variants.variant import MAX_SEED
 
 router = APIRouter(tags=["variants"])
 
-TemplateName = Annotated[str, Path(max_length=8, description=f"one of {', '.join(TEMPLATES)}")]
-Seed = Annotated[int, Path(ge=0, le=MAX_SEED, description=f"an integer in 0..{MAX_SEED}")]
+TemplateName = Annotated[
+    str, Path(max_length=8, description=f"one of {', '.join(TEMPLATES)}", examples=["ex1"])
+]
+Seed = Annotated[int, Path(ge=0, le=MAX_SEED, description=f"an integer in 0..{MAX_SEED}", examples=[1])]
 MAX_ANSWERS = 40
 
 

@@ -1,0 +1,113 @@
+"""The variant pages: /variants/{template}/{seed} like the exam page, and /practice/ (issue 17).
+
+An adapter: the statement, questions and solution come from app.variants; answers are checked
+by POST /api/variants/{template}/{seed}/grade. Progress in practice mode stays in the browser.
+"""
+
+import html
+
+import sympy as sp
+from fastapi import APIRouter, HTTPException, Path
+from fastapi.responses import HTMLResponse
+
+from app import __version__
+from app.steps import mathml
+from app.variants.variant import MAX_SEED, TEMPLATES, Variant, variant
+
+router = APIRouter(include_in_schema=False)
+
+
+def _head(title: str) -> str:
+    return (
+        '<!doctype html><html lang="en"><head><meta charset="utf-8">'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f"<title>{html.escape(title)}</title>"
+        '<link rel="icon" href="data:,"><link rel="stylesheet" href="/static/page.css">'
+        '<script type="module" src="/static/variants.js"></script></head><body>'
+        '<a class="skip" href="#main">Skip to the exercise</a>'
+    )
+
+
+def _foot() -> str:
+    return (
+        f'<footer><p>rplab {__version__} · <a href="/practice/">Practice</a> · <a href="/">The exam</a> · '
+        '<a href="/docs">JSON API</a> · every answer derived with sympy from the Lagrangian.</p></footer></body></html>'
+    )
+
+
+def _question(v: Variant, i: int) -> str:
+    q = v.questions[i]
+    ident = f"ans-{q.name}"
+    uses = ", ".join(s.name for s in q.variables) or f"a number, in {q.unit}"
+    return (
+        f'<form class="answer" data-quantity="{q.name}" novalidate>'
+        f'<label for="{ident}">{mathml(q.symbol, "inline")} <span class="meaning">'
+        f"{html.escape(q.meaning)} ({html.escape(q.unit)})</span></label>"
+        f'<div class="answer-row"><input id="{ident}" name="answer" type="text" autocomplete="off" '
+        f'autocapitalize="off" spellcheck="false" aria-describedby="{ident}-uses {ident}-fb">'
+        '<button type="submit">Check</button></div>'
+        f'<p class="uses" id="{ident}-uses">may use: <code>{html.escape(uses)}</code></p>'
+        f'<output id="{ident}-fb" class="feedback" aria-live="polite"></output></form>'
+    )
+
+
+def _solution(v: Variant) -> str:
+    rows = []
+    for q in v.questions:
+        value = f" ≈ {q.value:.6g} {html.escape(q.unit)}" if q.value is not None else ""
+        rows.append(f"<p>{mathml(f'{q.symbol} = {sp.latex(q.expr)}', 'inline')}{value}</p>")
+    return "".join(rows)
+
+
+def variant_page(v: Variant, practice: bool) -> str:
+    """A variant as the exam page shows an exercise: statement, answer fields, the solution hidden."""
+    t = TEMPLATES[v.template]
+    forms = "".join(_question(v, i) for i in range(len(v.questions)))
+    hidden = " hidden" if practice else ""
+    return (
+        _head(f"{t.title} — variant {v.seed}") + '<header class="site"><div class="site-inner">'
+        f"<h1>{html.escape(t.title)} <span>variant {v.seed} · robot {html.escape(v.robot)}</span></h1>"
+        "</div></header>"
+        f'<main id="main"><section class="exercise" aria-labelledby="v-h" data-template="{v.template}" '
+        f'data-seed="{v.seed}" data-practice="{int(practice)}">'
+        f'<h2 id="v-h">{html.escape(t.title)}</h2>'
+        f'<div class="statement"><p>{html.escape(v.statement)}</p></div>'
+        '<section class="check" aria-labelledby="v-check-h"><h3 id="v-check-h">Your answers</h3>'
+        '<p class="hint">Plain text, for example <code>2*q2^2 + 0.5*cos(q1)</code>, <code>sqrt(2)</code>, '
+        "<code>pi</code>; decimals are read exactly. Numbers are right within 0.1 %.</p>"
+        f'<div class="answers">{forms}</div>'
+        "<noscript><p>Checking needs JavaScript; the same grader answers "
+        f"<code>POST /api/variants/{v.template}/{v.seed}/grade</code>.</p></noscript></section>"
+        f'<details class="solution" id="v-solution"{hidden}><summary>Show the solution</summary>'
+        f'<div class="solution-body">{_solution(v)}</div></details>'
+        f'<p><a href="/practice/">Practice: another exercise</a></p></section></main>' + _foot()
+    )
+
+
+@router.get("/variants/{template}/{seed}", response_class=HTMLResponse)
+def variant_html(
+    template: str = Path(max_length=8), seed: int = Path(ge=0, le=MAX_SEED), practice: bool = False
+):
+    """The page of one variant."""
+    if template not in TEMPLATES:
+        raise HTTPException(status_code=404, detail=f"unknown template; templates: {', '.join(TEMPLATES)}")
+    return HTMLResponse(variant_page(variant(template, seed), practice))
+
+
+@router.get("/practice/", response_class=HTMLResponse)
+def practice_html():
+    """Draw a fresh variant of a chosen exercise type; progress is kept in this browser only."""
+    options = "".join(f'<option value="{t.name}">{html.escape(t.title)}</option>' for t in TEMPLATES.values())
+    return HTMLResponse(
+        _head("Practice: a fresh exercise")
+        + '<header class="site"><div class="site-inner"><h1>Practice <span>a fresh variant of an exam exercise'
+        "</span></h1></div></header>"
+        '<main id="main"><section class="exercise" aria-labelledby="p-h"><h2 id="p-h">Draw an exercise</h2>'
+        '<form id="practice" class="answer"><label for="template">Exercise type</label>'
+        f'<div class="answer-row"><select id="template" name="template">{options}</select>'
+        '<button type="submit">New exercise</button></div></form>'
+        '<h2 id="progress-h">Your progress (kept in this browser only)</h2>'
+        '<ul id="progress" aria-labelledby="progress-h"><li>No exercise solved yet.</li></ul>'
+        '<button type="button" id="reset-progress">Reset progress</button>'
+        "</section></main>" + _foot()
+    )
