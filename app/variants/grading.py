@@ -7,14 +7,14 @@ NUMERIC_RTOL of the exact value, and otherwise gets the checker's feedback (sign
 
 import numpy as np
 
-from app.check import AnswerSyntaxError, UnknownQuantity, parse
+from app.check import AnswerSyntaxError, UnknownQuantity, _submit, parse
 from app.check.feedback import Context
-from app.check.pool import BUDGET, pool
 from app.check.sampling import evaluate
 from app.steps import text
 from app.variants.variant import Question, Variant
 
 NUMERIC_RTOL = 1e-3  # a number typed to four significant digits is right
+MAX_NUMBER_LENGTH = 200
 
 
 def _context(v: Variant, q: Question) -> Context:
@@ -31,18 +31,16 @@ def _close(expr, q: Question) -> bool:
 
 
 def judge(v: Variant, q: Question, answer: str) -> dict:
-    """One answer against question q of variant v: the checker's verdict, plus the numeric tolerance."""
-    expr = parse(answer, names={sym.name: sym for sym in q.variables})
-    final, partial, status = pool().run((expr, q.expr, _context(v, q)), BUDGET)
-    verdict = final or partial
-    if verdict is None:
-        verdict = {
-            "correct": False,
-            "decided_by": "timeout" if status == "stopped" else "error",
-            "feedback": f"Not judged equivalent: your answer could not be evaluated within {BUDGET:g} s.",
-            "mistakes": [],
-        }
-    if not verdict["correct"] and _close(expr, q):
+    """One answer against question q of variant v: the checker's verdict, plus the numeric tolerance.
+
+    Raises AnswerSyntaxError (the checker read the answer in its worker) or CheckerBusy.
+    """
+    names = {sym.name: sym for sym in q.variables}
+    key = ("variant", v.template, v.seed, q.name, answer)
+    verdict = _submit(key, {}, answer, q.expr, _context(v, q), names).result()
+    # A number is read again here only when short (a typed number is): parsing is bounded anyway.
+    expr = parse(answer, names=names) if q.value is not None and len(answer) <= MAX_NUMBER_LENGTH else None
+    if not verdict["correct"] and expr is not None and _close(expr, q):
         verdict = {
             "correct": True,
             "decided_by": "numeric",
@@ -54,7 +52,7 @@ def judge(v: Variant, q: Question, answer: str) -> dict:
         "feedback": verdict["feedback"],
         "decided_by": verdict["decided_by"],
         "mistakes": list(verdict.get("mistakes", [])),
-        "answer_read_as": text(expr),
+        "answer_read_as": verdict.get("answer_read_as", ""),
     }
 
 
