@@ -17,6 +17,8 @@ from collections.abc import Callable
 import viser
 
 from app.lab import internal
+from app.lab.robot_address import connection_path
+from app.lab.robot_panel import RobotLab
 from app.lab.session import PANELS, Session
 from app.settings import Settings
 
@@ -24,6 +26,9 @@ log = logging.getLogger("rplab.lab")
 
 # The labs served: path name -> exercises it offers. "all" is /lab/, "ex4" is /lab/ex4/.
 LABS: dict[str, tuple[int, ...]] = {"all": tuple(PANELS), **{f"ex{n}": (n,) for n in PANELS}}
+ROBOT_LAB = (
+    "robot"  # any described robot: /lab/robot/<preset>/, /lab/robot/d/<token>/ (app.lab.robot_address)
+)
 TICK_HZ = 30.0
 # Collapsible, medium panel: the 3D view keeps most of the frame. The brand colour is the page's
 # accent, dark enough for white button text (8:1; Viser's default blue is 3.5:1).
@@ -49,29 +54,37 @@ class Lab:
         self._stop = threading.Event()
         for name, exercises in LABS.items():
             self.add_server(name, exercises)
+        self.add_server(ROBOT_LAB, (), session=_robot_lab)
         self._ticker = threading.Thread(target=self._run_ticker, name="rplab-lab-ticker", daemon=True)
         self._ticker.start()
 
     def add_server(
-        self, name: str, exercises: tuple[int, ...], seed: Callable[[], dict | None] | None = None
+        self,
+        name: str,
+        exercises: tuple[int, ...],
+        seed: Callable[[], dict | None] | None = None,
+        session: Callable[[viser.ViserServer, viser.ClientHandle], Session | RobotLab] | None = None,
     ) -> viser.ViserServer:
-        """Start one more lab server; each new tab on it starts from seed() when given (classroom mode)."""
+        """Start one more lab server; each new tab on it starts from seed() when given (classroom mode).
+
+        `session` makes a new tab's session (default: the exam's exercises `exercises`).
+        """
         port = self.settings.lab_port + len(self.servers) if self.settings.lab_port else 0
         server = quiet_viser_server(port)
         server.gui.configure_theme(**THEME)
         if seed is not None:
             self._seeds[name] = seed
-        self._wire(server, name, exercises)
+        self._wire(server, name, session or (lambda _server, client: Session(client, exercises)))
         self.servers[name] = server
         return server
 
-    def _wire(self, server: viser.ViserServer, name: str, exercises: tuple[int, ...]) -> None:
+    def _wire(self, server: viser.ViserServer, name: str, make_session: Callable) -> None:
         @server.on_client_connect
         def _connected(client: viser.ClientHandle) -> None:
             if not internal.admitted(server, client.client_id):
                 return  # a direct connection to the internal port: no session, ever
             key = (name, client.client_id)
-            session = Session(client, exercises)
+            session = make_session(server, client)
             seed = self._seeds.get(name)
             session.build(seed() if seed is not None else None)
             # Registered once built and seeded, so no one reads a half-made tab. Connect and disconnect
@@ -139,6 +152,11 @@ class Lab:
         for server in self.servers.values():
             with contextlib.redirect_stdout(io.StringIO()):
                 server.stop()
+
+
+def _robot_lab(server: viser.ViserServer, client: viser.ClientHandle) -> RobotLab:
+    """A tab of the robot lab: its robot is named by the path its relay connected with."""
+    return RobotLab(client, connection_path(server, client.client_id))
 
 
 def quiet_viser_server(port: int = 0) -> viser.ViserServer:

@@ -67,27 +67,28 @@ async def refuse_full(ws: WebSocket, address: str | None = None) -> None:
     await ws.send_denial_response(PlainTextResponse(text, status_code=503))
 
 
-async def relay(ws: WebSocket, port: int, gated: bool = True) -> None:
+async def relay(ws: WebSocket, port: int, gated: bool = True, path: str = "") -> None:
     """Relay a websocket to the Viser server on `port`, frames unchanged, incoming messages capped.
 
-    `gated` connections count against the connection cap (the presenter's does not).
+    `gated` connections count against the connection cap (the presenter's does not); `path` is the
+    websocket path asked of Viser (the robot lab reads its robot from it).
     """
     address = client_address(ws)
     if gated and not gate(ws.app).enter(address):
         await refuse_full(ws, address)
         return
     try:
-        await _relay(ws, port)
+        await _relay(ws, port, path)
     finally:
         if gated:
             gate(ws.app).leave(address)
 
 
-async def _relay(ws: WebSocket, port: int) -> None:
+async def _relay(ws: WebSocket, port: int, path: str = "") -> None:
     protocols = list(ws.scope.get("subprotocols", []))
     try:
         upstream = await websockets.connect(
-            f"ws://127.0.0.1:{port}",
+            f"ws://127.0.0.1:{port}{path}",
             subprotocols=protocols or None,
             max_size=None,
             compression=None,

@@ -9,8 +9,10 @@ from fastapi import APIRouter, HTTPException, Request, WebSocket
 from fastapi.responses import Response
 
 from app.lab.proxy import NOT_RUNNING, relay, viser_page
+from app.lab.robot_routes import router as robot_router
 
 router = APIRouter()
+router.include_router(robot_router)  # before /lab/{name}/, which would take /lab/robot/
 
 LAB_NAMES = ("all", "ex1", "ex2", "ex3", "ex4", "ex5")
 

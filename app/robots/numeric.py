@@ -2,7 +2,9 @@
 
 Every function takes arrays of states of shape (N, n) (or one state of shape (n,))
 and parameter values in the description's order, and returns arrays with the
-state axis first: M (N, n, n), c g tau (N, n), Y (N, n, r), tool (N, 3).
+state axis first: M (N, n, n), c g tau (N, n), Y (N, n, r), tool (N, 3), and
+the kinematics the 3D lab draws: frames (N, n+1, 4, 4), origins (N, n+1, 3),
+rotations (N, n+1, 3, 3), centres of mass (N, n, 3).
 """
 
 from collections.abc import Callable
@@ -41,6 +43,8 @@ class CompiledRobot:
     _Y: Callable
     _a: Callable
     _tool: Callable
+    _frames: Callable  # the top three rows of every T_0^i, flattened
+    _coms: Callable
 
     def _args(self, q, dq=None, ddq=None) -> list:
         q = np.asarray(q, dtype=float)
@@ -72,9 +76,33 @@ class CompiledRobot:
     def coefficients(self, values: dict[str, float]) -> np.ndarray:
         return self._a(*self._values(values))
 
+    def regressor_torque(self, q, dq, ddq, values: dict[str, float]) -> np.ndarray:
+        """Y(q, dq, ddq) a: the linear parametrization's torque, equal to tau (Exercise 1b)."""
+        return np.einsum("...ij,j->...i", self.Y(q, dq, ddq, values), self.coefficients(values))
+
     def tool(self, q, values: dict[str, float]) -> np.ndarray:
         """The tool point in frame 0 (x, y, z)."""
         return self._tool(*self._args(q), *self._values(values))
+
+    def frames(self, q, values: dict[str, float]) -> np.ndarray:
+        """The homogeneous transforms T_0^i, i = 0..n, from the DH table: shape (..., n+1, 4, 4)."""
+        top = self._frames(*self._args(q), *self._values(values))
+        top = top.reshape(*top.shape[:-1], self.n + 1, 3, 4)
+        bottom = np.broadcast_to(np.array([0.0, 0.0, 0.0, 1.0]), (*top.shape[:-2], 1, 4))
+        return np.concatenate([top, bottom], axis=-2)
+
+    def origins(self, q, values: dict[str, float]) -> np.ndarray:
+        """The origins of frames 0..n in frame 0: shape (..., n+1, 3)."""
+        return self.frames(q, values)[..., :3, 3]
+
+    def rotations(self, q, values: dict[str, float]) -> np.ndarray:
+        """The orientations R_0^i of frames 0..n: shape (..., n+1, 3, 3)."""
+        return self.frames(q, values)[..., :3, :3]
+
+    def coms(self, q, values: dict[str, float]) -> np.ndarray:
+        """Every link's centre of mass in frame 0: shape (..., n, 3)."""
+        out = self._coms(*self._args(q), *self._values(values))
+        return out.reshape(*out.shape[:-1], self.n, 3)
 
 
 def compile_model(model: RobotModel, tool_3d: sp.Matrix) -> CompiledRobot:
@@ -92,4 +120,6 @@ def compile_model(model: RobotModel, tool_3d: sp.Matrix) -> CompiledRobot:
         _Y=_compile(args, list(model.Y)),
         _a=_compile(tuple(model.parameters), list(model.coefficients)),
         _tool=_compile(args, list(tool_3d)),
+        _frames=_compile(args, [e for T in model.frames for e in T[:3, :]]),
+        _coms=_compile(args, [e for p in model.coms for e in p]),
     )

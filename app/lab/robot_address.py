@@ -1,0 +1,48 @@
+"""Where a robot's lab lives: /lab/robot/<preset>/ or /lab/robot/d/<token>/ (a shared description).
+
+Viser's client opens the websocket of its page's path without the query, so the robot must be in the
+path: ``/lab/robot/?d=<token>`` (the shareable form, app.robots.share) redirects to
+``/lab/robot/d/<token>/``. The relay connects to the robot lab's Viser server with that same path,
+which is how a new tab's session learns its robot.
+"""
+
+import viser
+
+from app import robots
+from app.robots import share
+
+PREFIX = "/lab/robot"
+
+
+def page_path(spec: str | dict) -> str:
+    """The lab page of a preset name or of a description (its JSON, shared by token)."""
+    if isinstance(spec, str):
+        return f"{PREFIX}/{spec}/"
+    return f"{PREFIX}/d/{share.encode(spec)}/"
+
+
+def description_at(path: str) -> robots.Description:
+    """The robot a lab path names (page or websocket path); raises DescriptionError naming the problem."""
+    rest = path[len(PREFIX) :].strip("/") if path.startswith(PREFIX) else None
+    if not rest:
+        raise robots.DescriptionError(
+            "robot", f"a preset ({PREFIX}/3R/) or a shared description ({PREFIX}/?d=...)"
+        )
+    parts = rest.split("/")
+    if len(parts) == 2 and parts[0] == "d":
+        return share.decode(parts[1])
+    if len(parts) == 1:
+        return robots.robot(parts[0])
+    raise robots.DescriptionError("robot", f"no robot lab at {path[:80]!r}")
+
+
+def connection_path(server: viser.ViserServer, client_id: int) -> str | None:
+    """The websocket path a client of `server` connected with (None once it has left).
+
+    Viser keeps the handshake only in its websocket layer (the same place app.lab.internal reads
+    the relay's header); there is no public accessor in Viser 1.1.
+    """
+    connections = getattr(server._websock_server, "_live_connections", {})
+    connection = connections.get(client_id)
+    request = getattr(connection, "request", None)
+    return None if request is None else request.path.partition("?")[0]
