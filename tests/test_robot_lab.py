@@ -6,6 +6,7 @@ are checked against the numeric Newton-Euler frames, an independent route from t
 
 import math
 import re
+import time
 
 import httpx
 import numpy as np
@@ -174,3 +175,31 @@ def test_joint_ranges_cover_the_robot():
     assert ranges.q[0][:2] == (-3.14, 3.14) and ranges.q[1][1] == pytest.approx(0.8)
     assert all(lo < default < hi for lo, hi, _, default in ranges.q + ranges.dq + ranges.ddq)
     assert math.isclose(reach_of(robots.compiled(robots.robot("3R")), robots.robot("3R")), 1.2)
+
+
+def test_exercise_type_panels_show_what_the_solvers_compute(live_server):
+    from app.robots.exercises.min_time import min_motion_time
+    from app.robots.exercises.momentum import momentum_integral
+    from app.robots.exercises.motion import motion
+
+    d = robots.robot("3R")
+    with ViserClient(live_server.url + "/lab/robot/3R/", timeout=60) as c:
+        c.wait_for_gui("compute T*")
+        c.set_value("q2(s)", "0.4 + 1.2*(3*s^2 - 2*s^3)")
+        c.set_value("τmax,1 (N m)", 80.0)
+        time.sleep(0.5)  # the inputs land before the click (one connection, but separate callbacks)
+        c.click("compute T*")
+        path = motion(d, [c.value(f"q{i}(s)") for i in (1, 2, 3)], "s")
+        T_star = min_motion_time(d, path, [80.0, 100.0, 100.0]).T_star
+        assert T_star is not None
+        c.wait_until(lambda: f"T* = {T_star:.4g} s" in c.text_containing("T* ="))
+        c.set_value("q3(t)", "0.5 - t")
+        time.sleep(0.5)
+        c.click("compute h")
+        q = motion(d, [c.value(f"q{i}(t)") for i in (1, 2, 3)], "t")
+        h = momentum_integral(d, q, c.value("T (s)")).h
+        c.wait_until(lambda: f"{h[2]:.4g} kg m²" in c.text_containing("h = "))
+        c.set_value("q1(t)", "sin(")  # a typing slip: a message, not a crash
+        time.sleep(0.5)
+        c.click("compute h")
+        c.wait_until(lambda: "⚠ q(t)[0]: an expression in t" in c.text_containing("q(t)[0]"))

@@ -23,6 +23,7 @@ from app import robots
 from app.lab.controls import Player, Slider, all_finite, fmt, fmt_vector
 from app.lab.panels import Chart, Motion, escape
 from app.lab.robot_address import description_at
+from app.lab.robot_exercises import ExerciseTypes
 from app.lab.robot_scene import RobotDrawing
 from app.robots import units
 from app.robots.motion import periodic_motion
@@ -36,12 +37,13 @@ SERIES_COLORS = ("#1f6fd1", "#e07b00", "#2a9d55", "#a23fb0", "#c83737", "#4b4bc8
 
 
 def reach_of(f: robots.CompiledRobot, d: robots.Description) -> float:
-    """The robot's size: the sum of the distances between successive frames and to the tool, at q = 0."""
+    """The robot's size: the distances between successive frames and to the tool at q = 0, plus strokes."""
     zero = np.zeros(d.n)
     T = f.frames(zero, d.values)
     steps = [np.linalg.norm(T[i + 1][:3, 3] - T[i][:3, 3]) for i in range(d.n)]
     tool = np.linalg.norm(f.tool(zero, d.values) - T[d.n][:3, 3])
-    reach = float(sum(steps) + tool)
+    stroke = 0.3 * d.joint_types.count("P")  # a prismatic joint's nominal travel, m (its slider's range)
+    reach = float(sum(steps) + tool + stroke)
     return reach if math.isfinite(reach) and reach > 1e-3 else 0.5
 
 
@@ -215,6 +217,7 @@ class RobotLab:
                 unit = d.units.get(name, "")
                 label = f"{name} ({units.pretty(unit)})" if unit else name
                 self.params[name] = slider(label, *parameter_range(value, unit), value)
+        self.exercises = ExerciseTypes(self, gui)
         with gui.add_folder("View", expand_by_default=False):
             self.frames_box = gui.add_checkbox("joint frames", initial_value=True)
             self.frames_box.on_update(lambda _e: self._show_frames())

@@ -200,7 +200,9 @@ class RobotDrawing:
         g = self._gravity(values)
         size = float(np.linalg.norm(g))
         direction = g / size if size > EPS else np.array([0.0, 0.0, -1.0])
-        side = self.turn.T @ np.array([-0.9, 0.0, 0.5]) * self.reach  # left of the robot, up high
+        # Beside the reachable space (placed by frame_camera), else left of the base, up high.
+        beside = getattr(self, "arrow_at", np.array([-0.9, 0.0, 0.5]) * self.reach)
+        side = self.turn.T @ beside - 0.35 * self.reach * direction / 2
         tip = side + 0.35 * self.reach * direction
         self.scene.add_arrows(
             "/robot/gravity",
@@ -264,6 +266,8 @@ class RobotDrawing:
             pts = np.zeros((1, 3))
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         center = (lo + hi) / 2
+        self.arrow_at = np.array([lo[0] - 0.15 * self.reach, center[1], center[2] + 0.25 * (hi[2] - lo[2])])
+        self._gravity_arrow(self.values)
         radius = max(float(np.max(hi - lo)) / 2, 0.1 * self.reach, 0.05)
         if normal is not None:  # a planar robot: look at its plane, a little from above
             n_world = self.turn @ np.eye(3)[normal]
