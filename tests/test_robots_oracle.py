@@ -270,9 +270,9 @@ ENGINE_BUGS = {
 }
 
 
-@pytest.mark.xfail(strict=True, reason="engine bug, reported: see ENGINE_BUGS")
 @pytest.mark.parametrize("case", list(ENGINE_BUGS))
-def test_known_engine_bug(case: str):
+def test_once_an_engine_bug(case: str):
+    """Robots that once broke the engine (a numeric com beside a named length gave 1/d3 in Y)."""
     data = ENGINE_BUGS[case]
     d = robots.robot(data)
     rng = np.random.default_rng(3)

@@ -4,7 +4,6 @@ from fastapi import FastAPI
 
 from app.api import (
     check,
-    derivations,
     docs,
     errors,
     ex1,
@@ -29,7 +28,6 @@ def install(app: FastAPI) -> None:
         app.include_router(exercise.router)
     app.include_router(robots.router)
     app.include_router(robot_exercises.router)
-    app.add_exception_handler(derivations.Busy, derivations.busy)
     app.include_router(check.router)
     app.include_router(variants.router)
     docs.install_docs(app)

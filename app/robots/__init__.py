@@ -72,6 +72,11 @@ def model(description: Description) -> RobotModel:
     )
 
 
+def remember(description: Description, derived: RobotModel) -> None:
+    """Keep a model derived elsewhere (a worker process) in this process's memory."""
+    _models.get(description.key, lambda: derived)
+
+
 def in_memory(description: Description) -> bool:
     """Whether the description's model is derived in this process already."""
     return description.key in _models.items

@@ -173,20 +173,26 @@ def minimal_parametrization(
     both = DomainMatrix.from_Matrix(sp.Matrix.vstack(K[:, pivots], A_P)).to_field()
     KP, AP = both[:r, :], both[r:, :]
     mu = (AP * KP.inv()).to_Matrix()
+    # A column whose combinations have known denominators (1/d3) is scaled by their lcm, and its coefficient
+    # divided by it, so that Y stays a polynomial and a_j keeps its meaning up to a known factor.
+    scale = [
+        sp.lcm_list([sp.fraction(sp.together(mu[row, j]))[1] for row in range(len(keys))]) for j in range(r)
+    ]
     Y_sum = [[[] for _ in range(r)] for _ in range(n)]
     for row, (joint, state) in enumerate(keys):
         monomial = sp.Mul(*(g**e for g, e in zip(gens, state, strict=True)))
         for j in range(r):
             if mu[row, j] != 0:
-                Y_sum[joint][j].append(mu[row, j] * monomial)
-    try:
-        Y_ring = [[ring.reduce(ring.R.from_expr(sp.Add(*terms))) for terms in row] for row in Y_sum]
-    except (ValueError, TypeError):  # known factors with denominators: not in the ring
-        raise RuntimeError("the regressor has rational coefficients; not supported") from None
+                Y_sum[joint][j].append(sp.cancel(mu[row, j] * scale[j]) * monomial)
+    Y_ring = [[ring.reduce(ring.R.from_expr(sp.expand(sp.Add(*terms)))) for terms in row] for row in Y_sum]
     a_ring = [ring.R.from_expr(e) for e in coefficients]
+    common = sp.lcm_list(scale)
+    weights = [ring.R.from_expr(sp.cancel(common / scale[j])) for j in range(r)]
     for i in range(n):
-        if ring.reduce(sum((Y_ring[i][j] * a_ring[j] for j in range(r)), ring.R.zero)) != tau[i]:
+        total = sum((Y_ring[i][j] * a_ring[j] * weights[j] for j in range(r)), ring.R.zero)
+        if ring.reduce(total) != ring.reduce(tau[i] * ring.R.from_expr(common)):
             raise RuntimeError("the regressor does not reproduce tau; the parametrization is wrong")
+    coefficients = sp.Matrix([sp.expand(a / k) for a, k in zip(coefficients, scale, strict=True)])
     Y = sp.Matrix([[sp.factor_terms(ring.to_expr(e)) for e in row] for row in Y_ring])
     cases = special_cases(forms, keys, columns, dynamic, values, r, gravity_names, com_names)
     return Parametrization(coefficients, Y, r, cases)
