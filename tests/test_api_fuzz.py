@@ -30,6 +30,10 @@ RULES_BEYOND_JSON_SCHEMA = {
     SIMULATION,
     "/api/robots/model",
     "/api/robots/dynamics",
+    # a variant's quantity names depend on its seed; seed lists must increase and stay within 200
+    "/api/variants/{template}/{seed}/grade",
+    "/api/export/moodle",
+    "/api/export/prairielearn",
 }
 
 

@@ -17,9 +17,8 @@ from app.variants.variant import MAX_SEED
 
 router = APIRouter(tags=["variants"])
 
-TemplateName = Annotated[
-    str, Path(max_length=8, description=f"one of {', '.join(TEMPLATES)}", examples=["ex1"])
-]
+TemplateId = Literal[tuple(TEMPLATES)]  # an enum in the schema: clients and fuzzers see the five names
+TemplateName = Annotated[TemplateId, Path(description="the exercise type", examples=["ex1"])]
 Seed = Annotated[int, Path(ge=0, le=MAX_SEED, description=f"an integer in 0..{MAX_SEED}", examples=[1])]
 MAX_ANSWERS = 40
 
@@ -113,6 +112,7 @@ def grade_variant(template: TemplateName, seed: Seed, body: GradeRequest) -> dic
     return gradescope(graded) if body.format == "gradescope" else graded
 
 
+SEEDS_PATTERN = r"^[0-9]{1,10}(-[0-9]{1,10})?(,[0-9]{1,10}(-[0-9]{1,10})?)*$"
 MAX_API_SEEDS = 200  # an export over HTTP stays a few seconds of work; the CLI takes up to 2000
 
 
@@ -132,8 +132,10 @@ def _seeds(spec: str) -> list[int]:
     "/api/export/moodle", response_class=Response, responses={200: {"content": {"application/xml": {}}}}
 )
 def export_moodle(
-    template: str = Query(max_length=8, description="ex1..ex5"),
-    seeds: str = Query("1-20", max_length=200, description="e.g. 1-200 or 1,5,9-12"),
+    template: Annotated[TemplateId, Query(description="the exercise type")],
+    seeds: Annotated[
+        str, Query(max_length=200, pattern=SEEDS_PATTERN, description="e.g. 1-200 or 1,5,9-12")
+    ] = "1-20",
 ) -> Response:
     """Moodle XML with one STACK question per seed (the same bytes as `rplab export moodle`)."""
     from app.variants.moodle import quiz
@@ -146,8 +148,10 @@ def export_moodle(
     "/api/export/prairielearn", response_class=Response, responses={200: {"content": {"application/zip": {}}}}
 )
 def export_prairielearn(
-    template: str = Query(max_length=8, description="ex1..ex5"),
-    seeds: str = Query("1-20", max_length=200, description="e.g. 1-200 or 1,5,9-12"),
+    template: Annotated[TemplateId, Query(description="the exercise type")],
+    seeds: Annotated[
+        str, Query(max_length=200, pattern=SEEDS_PATTERN, description="e.g. 1-200 or 1,5,9-12")
+    ] = "1-20",
 ) -> Response:
     """PrairieLearn question folders as a zip (fixed timestamps: same input, same bytes)."""
     import io
