@@ -14,10 +14,11 @@ from fastapi import APIRouter, Request, WebSocket
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 
 from app import robots
-from app.api.derivations import Busy, model_of
+from app.api.derivations import model_of
 from app.lab.proxy import NOT_RUNNING, relay, viser_page
 from app.lab.robot_address import PREFIX, description_at
 from app.robots import share
+from app.workers import Busy
 
 router = APIRouter()
 
