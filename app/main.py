@@ -73,6 +73,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     from app.classroom.routes import router as classroom_router
     from app.lab.routes import router as lab_router
     from app.page import router as page_router
+    from app.page.robot_routes import router as robot_pages_router
     from app.variants.page import router as variants_page_router
 
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
@@ -81,6 +82,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(classroom_router)
     app.include_router(page_router)
     app.include_router(variants_page_router)
+    app.include_router(robot_pages_router)
     app.mount("/static", StaticFiles(directory=ROOT / "static"), name="static")
     return app
 

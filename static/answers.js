@@ -1,4 +1,5 @@
-// "Check your answer": POST {exercise, quantity, answer} to /api/check and show its feedback inline.
+// "Check your answer": POST {exercise, quantity, answer} (or {robot, ...}) to /api/check and show its
+// feedback inline.
 
 function describeError(status, body) {
   if (status === 404) return "The answer checker is not available on this server yet.";
@@ -8,6 +9,15 @@ function describeError(status, body) {
   }
   if (typeof detail === "string") return detail;
   return `The checker answered HTTP ${status}.`;
+}
+
+// What the answer is about: an exercise of the exam, a preset robot, or a robot described on the page.
+function subject(form) {
+  if (form.dataset.robot) return { robot: form.dataset.robot };
+  if (form.dataset.robotJson) {
+    return { robot: JSON.parse(document.getElementById(form.dataset.robotJson).textContent) };
+  }
+  return { exercise: Number(form.dataset.exercise) };
 }
 
 async function check(form) {
@@ -23,11 +33,7 @@ async function check(form) {
     const response = await fetch("/api/check", {
       method: "POST",
       headers: { "Content-Type": "application/json" },
-      body: JSON.stringify({
-        exercise: Number(form.dataset.exercise),
-        quantity: form.dataset.quantity,
-        answer,
-      }),
+      body: JSON.stringify({ ...subject(form), quantity: form.dataset.quantity, answer }),
     });
     const body = await response.json().catch(() => null);
     if (!response.ok) {

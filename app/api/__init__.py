@@ -15,6 +15,7 @@ from app.api import (
     robot,
     robot_exercises,
     robots,
+    share,
     variants,
 )
 
@@ -28,6 +29,7 @@ def install(app: FastAPI) -> None:
         app.include_router(exercise.router)
     app.include_router(robots.router)
     app.include_router(robot_exercises.router)
+    app.include_router(share.router)
     app.include_router(check.router)
     app.include_router(variants.router)
     docs.install_docs(app)

@@ -5,7 +5,9 @@
 - trig.py: canonical polynomials in the joints' sines and cosines;
 - derivation.py: the named steps of the Lagrangian model of any description;
 - parametrization.py: the minimal dynamic coefficients a and the regressor Y;
-- numeric.py: the model compiled once to vectorized numpy functions.
+- numeric.py: the model compiled once to vectorized numpy functions;
+- skeleton.py: frame origins, joint axes, centres of mass and tool at one q (for figures);
+- share.py: a description as a URL token, for links that survive restarts.
 """
 
 import threading
@@ -16,6 +18,7 @@ from app.robots.derivation import Intractable, RobotModel, derive
 from app.robots.description import Description, DescriptionError, describe
 from app.robots.numeric import CompiledRobot, compile_model
 from app.robots.presets import EXAM, PRESETS, catalogue, preset
+from app.robots.skeleton import Skeleton, skeleton
 
 __all__ = [
     "EXAM",
@@ -25,12 +28,14 @@ __all__ = [
     "DescriptionError",
     "Intractable",
     "RobotModel",
+    "Skeleton",
     "catalogue",
     "compiled",
     "describe",
     "model",
     "preset",
     "robot",
+    "skeleton",
 ]
 
 

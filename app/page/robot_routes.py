@@ -1,0 +1,107 @@
+"""Routes of the robot workbench's pages: /robots/, /robots/<preset>, /robots/custom?d=<token>.
+
+Pages are rendered off the event loop and kept (an LRU per preset or link); a bad link is a 422
+page that names the field and the rule, a derivation queue that is full a 503 with Retry-After.
+"""
+
+import asyncio
+from functools import cache, lru_cache
+
+from fastapi import APIRouter, Query, Request
+from fastapi.responses import HTMLResponse, JSONResponse
+
+from app import robots
+from app.api.derivations import model_of
+from app.api.errors import RequestError
+from app.page.robot_pages import error_page, gallery_page, robot_page
+from app.robots import share
+from app.robots.derivation import Intractable
+from app.workers import Busy
+
+router = APIRouter(include_in_schema=False)
+
+
+def lab_available(request: Request) -> bool:
+    """Whether this server has the robot lab (/lab/robot/...); the page shows a placeholder otherwise."""
+    return any(getattr(route, "path", "").startswith("/lab/robot") for route in request.app.routes)
+
+
+@cache
+def _gallery() -> str:
+    return gallery_page()
+
+
+@lru_cache(maxsize=32)
+def _page(preset: str | None, token: str | None, lab: bool) -> str:
+    d = robots.robot(preset) if preset is not None else share.decode(token)
+    return robot_page(d, robots.model(d), preset=preset, token=token, lab=lab)
+
+
+def _error(status: int, title: str, message: str, headers: dict | None = None) -> HTMLResponse:
+    return HTMLResponse(error_page(status, title, message), status_code=status, headers=headers)
+
+
+async def _robot_response(d: robots.Description, request: Request, preset=None, token=None) -> HTMLResponse:
+    try:
+        await model_of(d)
+    except Intractable as error:
+        return _error(422, "This robot is too large to derive", str(error))
+    except Busy as error:
+        return _error(503, "Busy deriving other robots", str(error), {"Retry-After": str(error.retry_after)})
+    except RequestError as error:  # e.g. a derivation stopped at its time limit
+        return _error(422, "This robot could not be derived", error.msg)
+    return HTMLResponse(await asyncio.to_thread(_page, preset, token, lab_available(request)))
+
+
+@router.get("/robots/", response_class=HTMLResponse)
+async def gallery() -> HTMLResponse:
+    """Every preset with its figure, and the editor of a new robot."""
+    return HTMLResponse(await asyncio.to_thread(_gallery))
+
+
+def _shared(d: str) -> robots.Description | HTMLResponse:
+    try:
+        return share.decode(d)
+    except robots.DescriptionError as error:
+        return _error(422, "This robot link does not hold a robot", f"{error.field}: {error.rule}")
+
+
+@router.get("/robots/custom", response_class=HTMLResponse)
+async def shared_robot(request: Request, d: str = Query(default="", max_length=share.MAX_TOKEN_CHARS + 1)):
+    """The page of a robot described by its user, from its shareable link."""
+    found = _shared(d)
+    if isinstance(found, HTMLResponse):
+        return found
+    return await _robot_response(found, request, token=share.encode(found))
+
+
+@router.get("/robots/custom/description.json")
+def shared_robot_json(d: str = Query(default="", max_length=share.MAX_TOKEN_CHARS + 1)):
+    """A shared robot's description, as a JSON file to download (usable as `robot` in the API)."""
+    found = _shared(d)
+    if isinstance(found, HTMLResponse):
+        return found
+    return _download(found, "robot.json")
+
+
+@router.get("/robots/{name}", response_class=HTMLResponse)
+async def preset_robot(name: str, request: Request):
+    """A preset's page, e.g. /robots/3R."""
+    if name not in robots.PRESETS:
+        return _error(
+            404, "No such robot", f"There is no preset {name[:40]!r}; presets: {', '.join(robots.PRESETS)}."
+        )
+    return await _robot_response(robots.robot(name), request, preset=name)
+
+
+@router.get("/robots/{name}/description.json")
+def preset_robot_json(name: str):
+    """A preset's description as a JSON file."""
+    if name not in robots.PRESETS:
+        return JSONResponse({"detail": f"no preset {name[:40]!r}"}, status_code=404)
+    return _download(robots.robot(name), f"{name}.json")
+
+
+def _download(d: robots.Description, filename: str) -> JSONResponse:
+    body = {k: v for k, v in d.source.items() if k != "fixed"}
+    return JSONResponse(body, headers={"Content-Disposition": f'attachment; filename="{filename}"'})

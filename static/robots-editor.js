@@ -1,0 +1,344 @@
+// "Describe a new robot": a DH table editor. The server validates (POST /api/robots/model); each
+// error's loc names a cell, and its message is shown next to that cell. A valid robot gets its
+// shareable link (POST /api/robots/share) and the browser goes to its page.
+
+const presets = JSON.parse(document.getElementById("robot-presets").textContent);
+const form = document.getElementById("describe");
+const editor = document.getElementById("editor");
+const status = document.getElementById("describe-status");
+
+const DH = [
+  ["alpha", "α", "rad"],
+  ["a", "a", "m"],
+  ["d", "d", "m"],
+  ["theta", "θ", "rad"],
+];
+const INERTIA = ["xx", "yy", "zz", "xy", "xz", "yz"];
+const XYZ = ["x", "y", "z"];
+const NEW_JOINT = { type: "R", alpha: 0, a: 0.3, d: 0, theta: 0 };
+const NEW_LINK = { mass: 1, com: [-0.15, 0, 0], inertia: { zz: 0.01 } };
+
+let serial = 0;
+
+function el(tag, attrs = {}, ...children) {
+  const node = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) {
+    if (k === "text") node.textContent = v;
+    else node.setAttribute(k, v);
+  }
+  node.append(...children);
+  return node;
+}
+
+// One labelled cell: an input (or select) with its error slot, found by data-path.
+function cell(path, label, value, { unit = "", options = null, extra = {} } = {}) {
+  const id = `cell-${++serial}`;
+  const control = options
+    ? el("select", { id, "data-path": path }, ...options.map((o) => el("option", { value: o, text: o })))
+    : el("input", {
+        id,
+        "data-path": path,
+        type: "text",
+        autocomplete: "off",
+        autocapitalize: "off",
+        spellcheck: "false",
+        ...extra,
+      });
+  control.value = value ?? "";
+  control.setAttribute("aria-describedby", `${id}-err`);
+  const text = unit ? `${label} [${unit}]` : label;
+  return el(
+    "div",
+    { class: "cell" },
+    el("label", { for: id, text }),
+    control,
+    el("span", { class: "cell-error", id: `${id}-err` }),
+  );
+}
+
+function group(title, path, ...cells) {
+  return el(
+    "fieldset",
+    { class: "group", "data-path": path },
+    el("legend", { text: title }),
+    el("div", { class: "cells" }, ...cells),
+    el("p", { class: "cell-error group-error", role: "status" }),
+  );
+}
+
+function jointRow(i, joint, link, count) {
+  const p = `joints[${i}]`;
+  const l = `links[${i}]`;
+  const remove = el("button", {
+    type: "button",
+    class: "remove",
+    "data-remove": String(i),
+    text: `Remove joint ${i + 1}`,
+  });
+  if (count <= 1) remove.disabled = true;
+  const row = el(
+    "fieldset",
+    { class: "joint-row", "data-path": l },
+    el("legend", { text: `Joint ${i + 1} and link ${i + 1}` }),
+    el(
+      "div",
+      { class: "cells dh-cells", "data-path": p },
+      cell(`${p}.type`, "type", joint.type, { options: ["R", "P"] }),
+      ...DH.map(([key, label, unit]) => cell(`${p}.${key}`, `${label}${i + 1}`, joint[key], { unit })),
+      cell(`${l}.mass`, `mass m`, link.mass, { unit: "kg" }),
+    ),
+    el(
+      "div",
+      { class: "cells com-cells", "data-path": `${l}.com` },
+      ...XYZ.map((axis, k) => cell(`${l}.com[${k}]`, `COM ${axis}`, (link.com ?? [0, 0, 0])[k], { unit: "m" })),
+    ),
+    el(
+      "div",
+      { class: "cells inertia-cells", "data-path": `${l}.inertia` },
+      ...INERTIA.map((key) =>
+        cell(`${l}.inertia.${key}`, `I ${key}`, (link.inertia ?? {})[key] ?? 0, { unit: "kg m²" }),
+      ),
+    ),
+    el("p", { class: "cell-error group-error", role: "status" }),
+    remove,
+  );
+  return row;
+}
+
+function parameterRow(name, value) {
+  const row = el("div", { class: "param-row" });
+  const nameCell = cell("", "name", name, { extra: { "data-role": "param-name" } });
+  const valueCell = cell(`parameters.${name}`, "value", value, { extra: { "data-role": "param-value" } });
+  const remove = el("button", { type: "button", class: "remove-param", text: "Remove" });
+  remove.setAttribute("aria-label", `Remove parameter ${name || "(unnamed)"}`);
+  // The value cell's path follows its name, so errors about parameters.NAME land here.
+  nameCell.querySelector("input").addEventListener("input", (e) => {
+    valueCell.querySelector("input").dataset.path = `parameters.${e.target.value.trim()}`;
+  });
+  remove.addEventListener("click", () => {
+    row.remove();
+    form.querySelector("#add-param")?.focus();
+  });
+  row.append(nameCell, valueCell, remove);
+  return row;
+}
+
+function render(d) {
+  editor.replaceChildren();
+  editor.append(
+    el("div", { class: "cells name-cell" }, cell("name", "Name of the robot", d.name ?? "robot")),
+  );
+  const joints = el("div", { class: "joints", "data-path": "joints" });
+  d.joints.forEach((j, i) => joints.append(jointRow(i, j, d.links[i] ?? NEW_LINK, d.joints.length)));
+  const add = el("button", { type: "button", id: "add-joint", text: "Add a joint" });
+  if (d.joints.length >= 6) add.disabled = true;
+  editor.append(
+    el("h3", { text: "DH table and links" }),
+    joints,
+    el("p", { class: "cell-error group-error", "data-for": "joints", role: "status" }),
+    add,
+    el("h3", { text: "Gravity and tool" }),
+    el(
+      "div",
+      { class: "pair" },
+      group(
+        "Gravity in frame 0 [m/s²]",
+        "gravity",
+        ...XYZ.map((axis, k) => cell(`gravity[${k}]`, `g ${axis}`, (d.gravity ?? [0, 0, 0])[k])),
+      ),
+      group(
+        `Tool point in frame ${d.joints.length} [m]`,
+        "tool",
+        ...XYZ.map((axis, k) => cell(`tool[${k}]`, `tool ${axis}`, (d.tool ?? [0, 0, 0])[k])),
+      ),
+    ),
+    el("h3", { text: "Parameter values (SI units)" }),
+  );
+  const params = el("div", { class: "params", "data-path": "parameters" });
+  for (const [name, value] of Object.entries(d.parameters ?? {})) params.append(parameterRow(name, value));
+  editor.append(
+    params,
+    el("p", { class: "cell-error group-error", "data-for": "parameters", role: "status" }),
+    el("button", { type: "button", id: "add-param", text: "Add a parameter" }),
+  );
+}
+
+// A cell's text as the contract's entry: a number when it reads as one, else an expression.
+function entry(text) {
+  const t = String(text).trim();
+  if (t === "") return 0;
+  return /^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$/.test(t) ? Number(t) : t;
+}
+
+function value(path) {
+  return form.querySelector(`[data-path="${CSS.escape(path)}"]`)?.value ?? "";
+}
+
+function collect() {
+  const rows = [...editor.querySelectorAll(".joint-row")];
+  const joints = rows.map((_, i) => {
+    const p = `joints[${i}]`;
+    return {
+      type: value(`${p}.type`),
+      ...Object.fromEntries(DH.map(([k]) => [k, entry(value(`${p}.${k}`))])),
+    };
+  });
+  const links = rows.map((_, i) => {
+    const l = `links[${i}]`;
+    const inertia = {};
+    for (const k of INERTIA) {
+      const v = entry(value(`${l}.inertia.${k}`));
+      if (v !== 0) inertia[k] = v;
+    }
+    const mass = value(`${l}.mass`).trim();
+    return {
+      mass: mass === "" ? "" : entry(mass),
+      com: XYZ.map((_, k) => entry(value(`${l}.com[${k}]`))),
+      inertia,
+    };
+  });
+  const parameters = {};
+  for (const row of editor.querySelectorAll(".param-row")) {
+    const name = row.querySelector('[data-role="param-name"]').value.trim();
+    const raw = row.querySelector('[data-role="param-value"]').value.trim();
+    if (name) parameters[name] = raw === "" ? "" : entry(raw);
+  }
+  return {
+    name: value("name").trim() || "robot",
+    joints,
+    links,
+    gravity: XYZ.map((_, k) => entry(value(`gravity[${k}]`))),
+    tool: XYZ.map((_, k) => entry(value(`tool[${k}]`))),
+    parameters,
+  };
+}
+
+function clearErrors() {
+  for (const slot of editor.querySelectorAll(".cell-error")) slot.textContent = "";
+  for (const bad of editor.querySelectorAll("[aria-invalid]")) bad.removeAttribute("aria-invalid");
+}
+
+// ["body", "robot", ("description",) "links", 1, "mass"] -> "links[1].mass"
+function pathOf(loc) {
+  let parts = (loc || []).slice(2);
+  if (parts[0] === "description") parts = parts.slice(1);
+  return parts.reduce((out, p) => (typeof p === "number" ? `${out}[${p}]` : out ? `${out}.${p}` : p), "");
+}
+
+// The error slot for a path: the cell's own, else the nearest group's, else the form's status.
+function slotFor(path) {
+  let p = path;
+  while (p) {
+    const target = editor.querySelector(`[data-path="${CSS.escape(p)}"]`);
+    if (target?.matches("input, select")) {
+      target.setAttribute("aria-invalid", "true");
+      return { slot: document.getElementById(target.getAttribute("aria-describedby")), focus: target };
+    }
+    if (target) {
+      const slot =
+        target.querySelector(":scope > .group-error") ??
+        editor.querySelector(`.group-error[data-for="${CSS.escape(p)}"]`);
+      if (slot) return { slot, focus: target.querySelector("input, select") };
+    }
+    const cut = Math.max(p.lastIndexOf("."), p.lastIndexOf("["));
+    p = cut > 0 ? p.slice(0, cut) : "";
+  }
+  return { slot: null, focus: null };
+}
+
+function showErrors(detail) {
+  const items = Array.isArray(detail) ? detail : [{ loc: [], msg: String(detail) }];
+  let first = null;
+  const general = [];
+  for (const item of items) {
+    const path = pathOf(item.loc);
+    const { slot, focus } = slotFor(path);
+    const message = String(item.msg ?? "").replace(/^Value error, /, "");
+    if (slot) {
+      slot.textContent = slot.textContent ? `${slot.textContent} ${message}` : message;
+      first ??= focus;
+    } else {
+      general.push(path ? `${path}: ${message}` : message);
+    }
+  }
+  status.className = "feedback error";
+  const count = items.length - general.length;
+  status.textContent = [
+    count ? `The server found ${count} problem${count > 1 ? "s" : ""}; see the marked cell${count > 1 ? "s" : ""}.` : "",
+    ...general,
+  ]
+    .filter(Boolean)
+    .join(" ");
+  first?.focus();
+}
+
+async function post(url, body) {
+  const response = await fetch(url, {
+    method: "POST",
+    headers: { "Content-Type": "application/json" },
+    body: JSON.stringify(body),
+  });
+  return { response, body: await response.json().catch(() => null) };
+}
+
+async function submit() {
+  clearErrors();
+  const robot = collect();
+  status.className = "feedback";
+  status.textContent = "Deriving the model…";
+  try {
+    const model = await post("/api/robots/model", { robot });
+    if (model.response.status === 422) return showErrors(model.body?.detail);
+    if (!model.response.ok) {
+      status.className = "feedback error";
+      status.textContent = model.body?.detail ?? `The server answered HTTP ${model.response.status}.`;
+      return;
+    }
+    const link = await post("/api/robots/share", { robot });
+    if (!link.response.ok) return showErrors(link.body?.detail);
+    status.textContent = "Derived: opening its page…";
+    location.assign(link.body.page);
+  } catch {
+    status.className = "feedback error";
+    status.textContent = "Could not reach the server.";
+  }
+}
+
+form.addEventListener("submit", (event) => {
+  event.preventDefault();
+  submit();
+});
+
+editor.addEventListener("click", (event) => {
+  const button = event.target.closest("button");
+  if (!button) return;
+  const d = collect();
+  if (button.id === "add-joint" && d.joints.length < 6) {
+    d.joints.push({ ...NEW_JOINT });
+    d.links.push(structuredClone(NEW_LINK));
+    render(d);
+    editor.querySelectorAll(".joint-row").item(d.joints.length - 1).querySelector("select").focus();
+  } else if (button.dataset.remove !== undefined && d.joints.length > 1) {
+    const i = Number(button.dataset.remove);
+    d.joints.splice(i, 1);
+    d.links.splice(i, 1);
+    render(d);
+    document.getElementById("add-joint").focus();
+    status.className = "feedback";
+    status.textContent = `Joint ${i + 1} removed.`;
+  } else if (button.id === "add-param") {
+    const row = parameterRow("", "");
+    editor.querySelector(".params").append(row);
+    row.querySelector("input").focus();
+  }
+});
+
+document.getElementById("load-preset").addEventListener("click", () => {
+  const name = document.getElementById("start-from").value;
+  render(structuredClone(presets[name]));
+  clearErrors();
+  status.className = "feedback";
+  status.textContent = `Loaded the ${name} preset.`;
+});
+
+render(structuredClone(presets[document.getElementById("start-from").value]));
