@@ -8,6 +8,7 @@ import pytest
 
 from tests import conftest
 from tests.conftest import LiveServer
+from tests.test_page_browser import assert_only_local, track_requests
 
 pytestmark = [pytest.mark.browser, pytest.mark.live]
 
@@ -41,6 +42,7 @@ def test_gallery_lists_every_preset_with_a_figure(browser, server, artifacts):
 
 def test_3r_page_derivation_as_mathml_and_an_answer_box_for_m11(browser, server, artifacts):
     page = browser.new_page(viewport={"width": 1280, "height": 720})
+    urls = track_requests(page)
     try:
         page.goto(server.url + "/robots/3R")
         summary = page.locator("#derivation > summary")
@@ -67,6 +69,7 @@ def test_3r_page_derivation_as_mathml_and_an_answer_box_for_m11(browser, server,
         page.locator("#check-h").scroll_into_view_if_needed()
         page.screenshot(path=str(artifacts / "robots_3R_1280x720.png"))
         no_horizontal_scroll(page, 320)
+        assert_only_local(urls)
         lab = page.locator("aside.lab iframe")
         if lab.count() == 0:
             assert page.locator("#lab-placeholder").is_visible()

@@ -79,11 +79,15 @@ def robot_figure(d: robots.Description, m: RobotModel | None, ident: str, q=None
                 c.line(a - 0.04 * size * axis, a + 0.08 * size * axis, "guide")
         c.line(a, b, "slider" if kind == "P" else "link")
     c.line(at(sk.origins[-1]), at(sk.tool), "link")
+    placed: list[np.ndarray] = []
     for i, kind in enumerate(d.joint_types):
         p = at(sk.origins[i])
         if kind == "R":
             c.circle(p, 10, "joint")
-        c.label(p, sym("q", str(i + 1)), -16, -16, "end")
+        # Joints at one point (a = d = 0 between them) get their labels stacked, not overprinted.
+        stacked = sum(np.linalg.norm(p - other) < 0.02 * size for other in placed)
+        placed.append(p)
+        c.label(p, sym("q", str(i + 1)), -16, -16 - 24 * stacked, "end")
     for com in sk.coms:
         c.com(at(com))
     c.circle(at(sk.tool), 6, "tip")

@@ -118,7 +118,7 @@ def links_table(d: robots.Description) -> str:
 
 def parameters_table(d: robots.Description) -> str:
     rows = "".join(
-        f"<tr><th scope='row'>{alt_math(latex_name(k), k)}</th><td>{v:g}</td><td>{esc(d.units.get(k) or '—')}</td></tr>"
+        f"<tr><th scope='row'><span class='sr-only'>{esc(k)}</span>{alt_math(latex_name(k), k)}</th><td>{v:g}</td><td>{esc(d.units.get(k) or '—')}</td></tr>"
         for k, v in d.values.items()
     )
     return (
@@ -160,7 +160,8 @@ def parametrization_section(d: robots.Description, m: RobotModel) -> str:
     par = m.parametrization
     names = ", ".join(d.dynamic_names) or "none"
     coefficients = "".join(
-        f"<li>{alt_math(f'a_{{{k + 1}}} = {latex(e)}', f'a{k + 1} = {e}')}</li>"
+        f'<li><div class="coef" data-title="a{k + 1}">'
+        f"{alt_math(f'a_{{{k + 1}}} = {latex(e)}', f'a{k + 1} = {e}')}</div></li>"
         for k, e in enumerate(par.coefficients)
     )
     if par.special_cases:
@@ -299,7 +300,7 @@ def robot_page(
         else f'<p><a href="{json_url}" download="{esc(preset)}.json">Download the description as JSON</a></p>'
     )
     return (
-        head(f"{d.name}: {d.joint_types} robot · rplab")
+        head(f"{d.name}: {d.joint_types} robot · rplab", scripts=("/static/page.js", "/static/robot-page.js"))
         + '<a class="skip" href="#main">Skip to the robot</a>'
         + f'<header class="site"><div class="site-inner">{crumbs()}'
         + f"<h1>{esc(d.name)} <span>{esc(d.joint_types)} · {d.n} joints · {esc(about)}</span></h1>"
