@@ -70,11 +70,7 @@ def test_3r_page_derivation_as_mathml_and_an_answer_box_for_m11(browser, server,
         page.screenshot(path=str(artifacts / "robots_3R_1280x720.png"))
         no_horizontal_scroll(page, 320)
         assert_only_local(urls)
-        lab = page.locator("aside.lab iframe")
-        if lab.count() == 0:
-            assert page.locator("#lab-placeholder").is_visible()
-            pytest.skip("the robot lab (/lab/robot/...) is not on this branch yet: placeholder shown instead")
-        assert lab.get_attribute("src") == "/lab/robot/3R/"
+        assert page.locator("aside.lab iframe").get_attribute("src") == "/lab/robot/3R/"
     finally:
         page.close()
 

@@ -21,11 +21,6 @@ from app.workers import Busy
 router = APIRouter(include_in_schema=False)
 
 
-def lab_available(request: Request) -> bool:
-    """Whether this server has the robot lab (/lab/robot/...); the page shows a placeholder otherwise."""
-    return any(getattr(route, "path", "").startswith("/lab/robot") for route in request.app.routes)
-
-
 @cache
 def _gallery() -> str:
     return gallery_page()
@@ -50,7 +45,7 @@ async def _robot_response(d: robots.Description, request: Request, preset=None, 
         return _error(503, "Busy deriving other robots", str(error), {"Retry-After": str(error.retry_after)})
     except RequestError as error:  # e.g. a derivation stopped at its time limit
         return _error(422, "This robot could not be derived", error.msg)
-    return HTMLResponse(await asyncio.to_thread(_page, preset, token, lab_available(request)))
+    return HTMLResponse(await asyncio.to_thread(_page, preset, token, True))
 
 
 @router.get("/robots/", response_class=HTMLResponse)
