@@ -9,6 +9,7 @@ from pathlib import Path
 
 from bench import (
     api_load,
+    checker,
     classroom,
     crowd,
     evaluation,
@@ -22,7 +23,7 @@ from bench import (
 )
 
 # The figures 1-6, classroom mode, any robot (7), 1 vs 2 workers (8), the crowded room (9),
-# typed value -> readout in Chromium (10).
+# typed value -> readout in Chromium (10), the answer checker.
 FIGURES = [
     evaluation,
     lab_cost,
@@ -35,6 +36,7 @@ FIGURES = [
     workers,
     crowd,
     lab_latency,
+    checker,
 ]
 
 

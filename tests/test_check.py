@@ -48,6 +48,10 @@ def verdict(name: str, answer: str) -> dict:
         ("exp(t) + tan(q1)", sp.exp(s.t) + sp.tan(s.q1)),
         ("tau_max1 * ( Fd / Kd )", s.tau_max1 * s.Fd / s.Kd),
         ("+xE\n-\tyE", s.xE - s.yE),
+        ("2q2", 2 * s.q2),  # implicit multiplication where it reads one way
+        ("m2 q2", s.m2 * s.q2),
+        ("q1(q2)", s.q1 * s.q2),
+        ("(q1)(q2)", s.q1 * s.q2),
     ],
 )
 def test_parser_builds_the_expression(text_: str, expected: sp.Basic) -> None:
@@ -60,10 +64,9 @@ def test_parser_builds_the_expression(text_: str, expected: sp.Basic) -> None:
     [
         ("", "empty", 1),
         ("   ", "empty", 1),
-        ("2q2", "implicit_multiplication", 2),
-        ("m2 q2", "implicit_multiplication", 4),
-        ("q1(q2)", "implicit_multiplication", 3),
-        ("(q1)(q2)", "implicit_multiplication", 5),
+        ("q2 2", "implicit_multiplication", 4),
+        ("1/2q2", "ambiguous", 4),
+        ("q1^2q2", "ambiguous", 5),
         ("m2*x", "unknown_name", 4),
         ("sin q1", "function_call", 5),
         ("(q1 + q2", "parentheses", 1),
@@ -274,7 +277,7 @@ def test_the_printed_mistaken_forms_are_recognized(difference) -> None:
     v = verdict(difference.quantity, text(printed))
     assert not v["correct"]
     assert v["mistakes"][0] == "printed_solution"
-    assert difference.explanation in v["feedback"]
+    assert difference.explanation in v["feedback_ascii"]
 
 
 def test_the_printed_forms_that_agree_with_the_derivation_are_correct() -> None:
@@ -289,7 +292,7 @@ def test_other_quantity_and_zero_are_named() -> None:
     zero = verdict("M11", "0")
     assert zero["mistakes"][0] == "zero"
     not_zero = verdict("Y21", "q2*ddq1")
-    assert not_zero["mistakes"][0] == "not_zero" and "ddq1 and q2" in not_zero["feedback"]
+    assert not_zero["mistakes"][0] == "not_zero" and "ddq1 and q2" in not_zero["feedback_ascii"]
 
 
 def test_a_rounded_number_is_not_correct() -> None:

@@ -64,7 +64,10 @@ def test_quantities_lists_every_required_name_per_exercise(listing) -> None:
             assert set(q["symbols"]) <= set(listing["syntax"]["symbols"])
             assert q["symbols"] == quantities()[q["name"]].symbols
     assert listing["syntax"]["shorthand"] == {"s1": "sin(q1)", "c1": "cos(q1)"}
-    assert set(listing["syntax"]["functions"]) == {"sin", "cos", "tan", "sqrt", "exp"}
+    assert set(listing["syntax"]["functions"]) == {
+        *("sin", "cos", "tan", "sec", "csc", "cot", "atan", "atan2", "sinh", "cosh", "tanh"),
+        *("sqrt", "exp", "ln", "abs"),
+    }
 
 
 def test_every_example_answer_is_judged_correct(client, listing) -> None:
@@ -99,12 +102,12 @@ def test_a_quantity_of_another_exercise_is_a_422(client) -> None:
 
 
 def test_a_syntax_error_is_a_422_with_column_and_rule(client) -> None:
-    status, body = post(client, 1, "M11", "I1 + 2m2")
+    status, body = post(client, 1, "M11", "I1 + m2/2q2")
     assert status == 422
     error = body["detail"][0]
     assert error["loc"] == ["body", "answer"]
-    assert error["ctx"] == {"rule": "implicit_multiplication", "column": 7}
-    assert "column 7" in error["msg"] and "2*m2" in error["msg"]
+    assert error["ctx"] == {"rule": "ambiguous", "column": 10}
+    assert "column 10" in error["msg"] and "a/(b*c)" in error["msg"]
     status, body = post(client, 1, "M11", "I1 + theta")
     assert status == 422
     assert "q1" in body["detail"][0]["ctx"]["allowed"]

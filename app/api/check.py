@@ -66,7 +66,12 @@ class CheckResponse(BaseModel):
     robot: str | None = Field(default=None, description="the robot's name, for a check about a robot")
     quantity: str
     correct: bool
-    feedback: str = Field(description="a sentence for the student")
+    feedback: str = Field(
+        description="a sentence for the student, symbols as the page shows them (q̇1, T*, π)"
+    )
+    feedback_ascii: str | None = Field(
+        default=None, description="the same sentence in ASCII (dq1, T_star, pi), for scripts"
+    )
     decided_by: str = Field(
         description="which test decided: 'symbolic' (the difference simplified to 0, or to a nonzero number), "
         "'numeric' (random points of the domain), 'timeout' or 'error' (not judged: counted as not equivalent)"
@@ -74,7 +79,8 @@ class CheckResponse(BaseModel):
     answer_read_as: str = Field(description="the answer as the parser read it, in the same syntax")
     mistakes: list[str] = Field(
         description="kinds of mistake: sign, factor, missing_term, extra_term, term_coefficient, units, "
-        "printed_solution, other_quantity, rounding, zero, not_zero, undefined, wrong"
+        "printed_solution, other_quantity, rounding, zero, not_zero, undefined, domain (equal only on part "
+        "of the domain), not_confirmed (no difference found, none proved either: not counted as correct), wrong"
     )
     checks: dict[str, Any] = Field(description="what each test found (numeric points, symbolic stage)")
     units: dict[str, str | None] | None = None
@@ -118,6 +124,12 @@ def check_quantities() -> dict:
     """Per exercise, the checkable quantities, and the accepted answer syntax."""
     checker.warm_in_background()  # the page asks for this first: start a judging process now
     return {"syntax": checker.syntax(), "exercises": checker.catalogue()}
+
+
+@router.get("/api/check/grammar")
+def check_grammar() -> dict[str, Any]:
+    """What the answer parser accepts and refuses: grammar, names, functions, decisions, examples."""
+    return checker.grammar()
 
 
 @router.post(

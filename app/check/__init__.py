@@ -18,7 +18,17 @@ import sympy as sp
 
 from app.check.dimensions import unit_of
 from app.check.feedback import Context
-from app.check.parser import FUNCTIONS, MAX_DEPTH, MAX_LENGTH, MAX_NODES, SHORTHAND, AnswerSyntaxError, parse
+from app.check.parser import (
+    FUNCTIONS,
+    MAX_DEPTH,
+    MAX_LENGTH,
+    MAX_NODES,
+    SHORTHAND,
+    TWO_ARGUMENT_FUNCTIONS,
+    AnswerSyntaxError,
+    grammar,
+    parse,
+)
 from app.check.pool import BUDGET, CheckerBusy, pool, read_and_judge, warm_in_background
 from app.steps import text
 
@@ -29,6 +39,7 @@ __all__ = [
     "catalogue",
     "check",
     "check_async",
+    "grammar",
     "parse",
     "syntax",
     "warm_in_background",
@@ -194,13 +205,15 @@ def syntax() -> dict:
     return {
         "symbols": list(NAMES),
         "shorthand": {name: text(expr) for name, expr in SHORTHAND.items()},
-        "functions": list(FUNCTIONS),
+        "functions": [*FUNCTIONS, *TWO_ARGUMENT_FUNCTIONS],
         "operators": ["+", "-", "*", "/", "^", "**", "(", ")"],
-        "numbers": "decimal numbers such as 2, 0.5, .25 (read exactly: 0.5 is 1/2)",
+        "numbers": "decimal numbers such as 2, 0.5, .25, 1e-4 (read exactly: 0.5 is 1/2)",
         "notes": [
-            "multiplication must be written: 2*q2, not 2q2 or 2 q2",
+            "a product may be written without * where it reads one way: 2q2, 2(q1+1), m2 q2; "
+            "not after a division (1/2q1) or a ^ exponent (q1^2q2)",
             "^ and ** are the same power, right-associative: a^b^c = a^(b^c); -q1^2 = -(q1^2)",
-            "s1 and c1 stand for sin(q1) and cos(q1)",
+            "s1 and c1 stand for sin(q1) and cos(q1); pi and e are the constants",
+            "the whole grammar, with every decision and examples: GET /api/check/grammar",
         ],
         "limits": {"length": MAX_LENGTH, "depth": MAX_DEPTH, "nodes": MAX_NODES},
     }

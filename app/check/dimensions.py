@@ -95,15 +95,17 @@ def dimension(expr: sp.Basic) -> Dimension:
 
 
 def unit(dim: Dimension) -> str:
-    """SI units of a dimension, e.g. 'kg m^2/s^2' (or '1' for a pure number)."""
+    """SI units of a dimension, read one way only: 'kg m^2/s^2', 's^2/(kg^(1/2) m)', '1' for a number."""
     up, down = [], []
     for name, power in zip(("kg", "m", "s"), dim, strict=True):
         target = up if power > 0 else down
         if power:
             p = abs(power)
-            target.append(name if p == 1 else f"{name}^{p}")
+            target.append(name if p == 1 else f"{name}^{p}" if p.denominator == 1 else f"{name}^({p})")
     text = " ".join(up) or "1"
-    return text + ("/" + " ".join(down) if down else "")
+    if not down:
+        return text
+    return text + "/" + (down[0] if len(down) == 1 else "(" + " ".join(down) + ")")
 
 
 def unit_of(expr: sp.Basic) -> str | None:

@@ -6,6 +6,7 @@ quantity, wrong units, a wrong sign, a constant or variable factor, missing or e
 terms (and the variables they depend on), a wrong coefficient on one term, rounding.
 """
 
+import re
 from dataclasses import dataclass, field
 from fractions import Fraction
 from itertools import combinations
@@ -41,6 +42,51 @@ class Diagnosis:
     extra: dict
 
 
+# How the page shows names that ASCII spells out (q̇1 for dq1, T* for T_star).
+DISPLAY_WORDS = {
+    "pi": "π",
+    "sqrt": "√",
+    "tau1": "τ1",
+    "tau2": "τ2",
+    "tau_max1": "τmax1",
+    "detJ": "det J",
+    "x_eq": "x̄",
+    "y_eq": "ȳ",
+}
+SUPERSCRIPT_DIGITS = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+
+
+def display_name(word: str) -> str:
+    """One name as the page shows it: dq1 -> q̇1, ddq2 -> q̈2, T_star -> T*, pi -> π."""
+    if word in DISPLAY_WORDS:
+        return DISPLAY_WORDS[word]
+    if word.endswith("_star"):
+        return display_name(word[: -len("_star")]) + "*"
+    derivative = re.fullmatch(r"(d{1,2})q(\d+)", word)
+    if derivative:
+        mark = "\u0307" if len(derivative.group(1)) == 1 else "\u0308"
+        return f"q{mark}{derivative.group(2)}"
+    return word
+
+
+def display(text: str) -> str:
+    """A feedback sentence with symbols as the page shows them (q̇1, T*, π, x², a·b).
+
+    Text between backticks is what to type: it stays ASCII (the backticks are dropped).
+    """
+    parts = text.split("`")
+    for i in range(0, len(parts), 2):
+        part = parts[i].replace("**", "^").replace("*", "·")
+        part = re.sub(r"[A-Za-z_][A-Za-z0-9_]*", lambda m: display_name(m.group()), part)
+        parts[i] = re.sub(r"\^(-?[0-9]+)", lambda m: m.group(1).translate(SUPERSCRIPT_DIGITS), part)
+    return "".join(parts)
+
+
+def ascii_text(text: str) -> str:
+    """A feedback sentence in plain ASCII, for scripts (the backticks dropped)."""
+    return text.replace("`", "")
+
+
 def correct_text(context: Context, symbolic: bool) -> str:
     """The sentence for a right answer, saying how it was established."""
     how = (
@@ -52,11 +98,21 @@ def correct_text(context: Context, symbolic: bool) -> str:
     return f"Correct: your answer equals the derived {context.name} ({context.meaning}); {how}."
 
 
+def unconfirmed_text() -> str:
+    """The sentence for an answer the numbers cannot tell apart, yet cannot prove equal either."""
+    return (
+        "Not confirmed: your answer agrees with the right one at every random point to every digit "
+        "computed, but it holds a number or term so much smaller or larger than the rest that a "
+        "difference could hide below that precision, and the symbolic simplification did not prove "
+        "them equal. Simplify your answer (drop negligible terms, use exact numbers) and try again."
+    )
+
+
 def rounding_text() -> str:
     """The sentence for an answer that is right up to a rounded number."""
     return (
         "Almost: your answer agrees to many digits but is not exact, as if a number were rounded. "
-        "Type exact numbers (1/3, pi, sqrt(2)) instead of decimals."
+        "Type exact numbers (`1/3`, `pi`, `sqrt(2)`) instead of decimals."
     )
 
 
@@ -68,6 +124,10 @@ def diagnose(answer: sp.Basic, expected: sp.Basic, cmp: Comparison, context: Con
     extra: dict = {}
     mask = cmp.usable & np.isfinite(cmp.answer)
     a, e = cmp.answer[mask], cmp.expected[mask]
+
+    if expected != 0 and a.size and a.size == int(cmp.usable.sum()) and close(a, e, rtol=1e-6).all():
+        # Right to six digits everywhere, exactly nowhere: a rounded number (its units follow from that).
+        return Diagnosis(["rounding"], _rounded_constants_text(answer, expected) or rounding_text(), extra)
 
     # The units come first: a wrong unit explains every other symptom (skipped where units are unknown).
     if units_known(answer) and units_known(expected):
@@ -101,7 +161,11 @@ def diagnose(answer: sp.Basic, expected: sp.Basic, cmp: Comparison, context: Con
     if expected == 0:
         depends = _depends_on(answer, cmp)
         kinds.insert(0, "not_zero")
-        tail = f" (it depends on {_names(depends)})" if depends else f" (it is the constant {_real(a[0])})"
+        tail = (
+            f" (it depends on {_names(depends)})"
+            if depends
+            else f" (it is a nonzero constant, about {_real(a[0])})"
+        )
         notes.insert(0, f"{name} is identically 0; your answer is not{tail}.")
         return Diagnosis(kinds, " ".join(notes), extra)
 
@@ -111,6 +175,16 @@ def diagnose(answer: sp.Basic, expected: sp.Basic, cmp: Comparison, context: Con
             "Your answer cannot be evaluated where the right one is defined (undefined, or too large for floating point)."
         )
         return Diagnosis(kinds, " ".join(notes), extra)
+
+    partial = _partial_domain(answer, expected, cmp, context)
+    if partial:
+        kinds.insert(0, "domain")
+        notes.insert(0, partial)
+        return Diagnosis(kinds, " ".join(notes), extra)
+
+    rounded = _rounded_constants_text(answer, expected)
+    if rounded:
+        return Diagnosis(["rounding"], rounded, extra)
 
     if close(a, -e).all():
         kinds.insert(0, "sign")
@@ -259,7 +333,7 @@ def _constant_ratio(x: np.ndarray, y: np.ndarray, raw: bool = False):
         return None
     if raw:
         return r0
-    return _recognize(r0) or f"{r0.real:.6g}"
+    return _recognize(r0) or f"{r0.real:.10g}"
 
 
 def _recognize(r: complex) -> str | None:
@@ -311,8 +385,8 @@ def _depends_on(expr: sp.Basic, cmp: Comparison) -> list[str]:
 
 
 def _real(value: complex) -> str:
-    """A value for a sentence: '2.5' or '(1+2j)'."""
-    return f"{value.real:.6g}" if abs(value.imag) < 1e-12 else f"{value:.6g}"
+    """A value for a sentence: '2.5', '1e-30' or '(1+2j)'."""
+    return f"{value.real:.6g}" if abs(value.imag) < 1e-12 * max(1.0, abs(value.real)) else f"{value:.4g}"
 
 
 def _names_of(terms: list[sp.Basic]) -> list[str]:
@@ -325,3 +399,150 @@ def _names(names: list[str]) -> str:
     if not names:
         return "no symbol (a constant)"
     return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+
+
+# --- equal only on part of the domain (branch cuts, |x|, roots of negative numbers) -------------
+
+
+def _partial_domain(answer: sp.Basic, expected: sp.Basic, cmp: Comparison, context: Context) -> str:
+    """Where the answer equals the right one and where not, if it does on part of the domain; else ''."""
+    agree = cmp.usable & cmp.agree
+    differ = cmp.usable & ~cmp.agree
+    if agree.sum() < 2 or not differ.any():
+        return ""
+    where = _region(answer, expected, cmp, differ)
+    a, e = cmp.answer[differ], cmp.expected[differ]
+    if not np.isfinite(a).any():
+        what = "it is undefined"
+    elif np.isfinite(a).all() and close(a, -e).all():
+        what = "it has the opposite sign"
+    elif (
+        np.isfinite(a).all()
+        and (np.abs(a.imag) > 1e-12 * np.maximum(1, np.abs(a))).any()
+        and (np.abs(e.imag) <= 1e-12 * np.maximum(1, np.abs(e))).all()
+    ):
+        what = "it is a complex number"
+    else:
+        what = "it differs"
+    index = int(np.flatnonzero(differ)[0])
+    at = ", ".join(
+        f"{sym.name} = {float(vals[index]):.4g}"
+        for sym, vals in sorted(cmp.values.items(), key=lambda kv: kv[0].name)
+    )
+    sentence = (
+        f"Equal only on part of the domain: your answer equals {context.name} at {int(agree.sum())} of "
+        f"{int(cmp.usable.sum())} random points, but where {where or 'the other points lie'} {what} "
+        f"(e.g. at {at}: yours is {_real(cmp.answer[index]) if np.isfinite(cmp.answer[index]) else 'undefined'}, "
+        f"{context.name} is {_real(cmp.expected[index])})."
+    )
+    if answer.has(sp.Abs) or expected.has(sp.Abs):
+        sentence += " Note that sqrt(x^2) is |x|, which is -x where x < 0."
+    if any(p.exp.is_Rational and not p.exp.is_Integer for p in answer.atoms(sp.Pow)):
+        sentence += (
+            " Roots of quantities that can be negative take the principal value: sqrt(u/v) is not "
+            "sqrt(u)/sqrt(v) when v < 0, and 1/sqrt(u) is not sqrt(1/u) when u < 0."
+        )
+    return sentence
+
+
+def _region(answer: sp.Basic, expected: sp.Basic, cmp: Comparison, differ: np.ndarray) -> str:
+    """A condition on signs ('xE > 0 and yE < 0', 'l2 + q2 < 0') true exactly where they differ, or ''."""
+    n = cmp.answer.size
+    usable = cmp.usable
+    conditions: list[tuple[str, np.ndarray]] = []
+    for candidate in _sign_candidates(answer, expected):
+        values = evaluate(candidate, cmp.values, n)
+        if not np.isfinite(values[usable]).all() or (np.abs(values[usable].imag) > 0).any():
+            continue
+        text = sp.sstr(candidate)
+        conditions.append((f"{text} < 0", values.real < 0))
+        conditions.append((f"{text} > 0", values.real > 0))
+    target = differ[usable]
+    for text, mask in conditions:
+        if (mask[usable] == target).all():
+            return text
+    for (text1, mask1), (text2, mask2) in combinations(conditions, 2):
+        if ((mask1 & mask2)[usable] == target).all():
+            return f"{text1} and {text2}"
+    return ""
+
+
+def _sign_candidates(answer: sp.Basic, expected: sp.Basic) -> list[sp.Basic]:
+    """Quantities whose sign can decide a branch: real symbols, radicands, |.| and log arguments."""
+    found: list[sp.Basic] = []
+    for expr in (answer, expected):
+        for sym in sorted(expr.free_symbols, key=lambda v: v.name):
+            if not sym.is_nonnegative and sym not in found:
+                found.append(sym)
+        for node in sp.preorder_traversal(expr):
+            inner = None
+            if node.is_Pow and node.exp.is_Rational and not node.exp.is_Integer:
+                inner = node.base
+            elif node.func in (sp.Abs, sp.log) and node.args:
+                inner = node.args[0]
+            if inner is not None and inner.free_symbols and inner not in found:
+                found.append(inner)
+    return found[:12]
+
+
+# --- a rounded constant (3.14 for pi) ------------------------------------------------------------
+
+_EXACT_CONSTANTS = [sp.pi, sp.E, sp.sqrt(2), sp.sqrt(3)]
+
+
+def _rounded_constants(answer: sp.Basic, expected: sp.Basic) -> list[tuple[str, str]]:
+    """The decimals of the answer that stand for pi, e, sqrt(2), ... if putting them back makes it right."""
+    exacts = [c for c in _EXACT_CONSTANTS if expected.has(c) or c is sp.pi]
+    replacement: dict[sp.Basic, sp.Basic] = {}
+    for number in _typed_decimals(answer):
+        for constant in exacts:
+            best = _as_multiple(float(number), constant)
+            if best is not None:
+                replacement[number] = best
+                break
+    if not replacement:
+        return []
+    if not compare(answer.xreplace(replacement), expected).equal:
+        return []
+    return [
+        (f"{float(n):.10g}", sp.sstr(exact).replace("**", "^"))
+        for n, exact in sorted(replacement.items(), key=lambda kv: float(kv[0]))
+    ]
+
+
+def _rounded_constants_text(answer: sp.Basic, expected: sp.Basic) -> str:
+    """'A constant was rounded: ... 3.14 for pi ...' if that explains the answer, else ''."""
+    rounded = _rounded_constants(answer, expected)
+    if not rounded:
+        return ""
+    shown = ", ".join(f"{number} for {exact}" for number, exact in rounded)
+    return (
+        f"A constant was rounded: your answer has {shown}. Type the exact constant "
+        "(`pi`, `e`, `sqrt(2)`); with it, your answer would be right."
+    )
+
+
+def _typed_decimals(expr: sp.Basic) -> set[sp.Rational]:
+    """The numbers of an expression that look typed as decimals (3.14, 1.571), outside exponents."""
+    exponents = {p.exp for p in expr.atoms(sp.Pow)}
+    found = set()
+    for number in expr.atoms(sp.Rational):
+        q = int(number.q)
+        while q % 2 == 0 or q % 5 == 0:
+            q //= 2 if q % 2 == 0 else 5
+        if q == 1 and number.q > 5 and number not in exponents and abs(number) >= 0.05:
+            found.add(number)
+    return found
+
+
+def _as_multiple(x: float, constant: sp.Basic) -> sp.Basic | None:
+    """The simplest p/q * constant^k (|p|, q <= 12, k = +-1, +-2) within 1% of x, or None."""
+    best = None
+    for k in (1, 2, -1, -2):
+        ratio = x / float(constant) ** k
+        fraction = Fraction(ratio).limit_denominator(12)
+        error = abs(float(fraction) - ratio) / abs(float(fraction)) if fraction else 1.0
+        score = (fraction.denominator, abs(k), error)
+        if error <= 0.01 and abs(fraction.numerator) <= 12 and (best is None or score < best[0]):
+            best = (score, sp.Rational(fraction.numerator, fraction.denominator) * constant**k)
+    return best[1] if best else None

@@ -1,12 +1,15 @@
 """Is the student's expression the solver's one? Two independent tests, and which one decided.
 
-- numeric: both expressions at many random points of the valid domain (sampling.py); one
-  point where they differ, confirmed in 30-digit arithmetic, proves them different.
+- numeric: both expressions at 48 random points of the valid domain (sampling.py), every
+  point evaluated in mpmath at several hundred bits from exact binary coordinates, with
+  sympy's principal branches. One reliable point where they differ proves them different.
 - symbolic: the difference is simplified in stages of growing cost (expand, trig
   expansion, cancel, trigsimp, simplify); reaching 0 proves them equal.
 
-Agreement at every random point with the symbolic stages inconclusive is the classic
-randomized identity test: the answer is judged equal and `decided_by` says "numeric".
+Agreement at every random point, to the precision's last bits, with nothing that could
+hide a smaller difference (sampling.py says when), is the classic randomized identity
+test: the answer is judged equal and `decided_by` says "numeric". Where something could
+hide a difference, only the symbolic proof may say "correct" (never a false accept).
 This module runs inside a worker process (pool.py), which is killed when it overruns.
 """
 
@@ -16,7 +19,7 @@ import numpy as np
 import sympy as sp
 
 from app.check import feedback
-from app.check.sampling import MIN_POINTS, POINTS, Comparison, compare
+from app.check.sampling import MIN_POINTS, POINTS, Comparison, compare, precise, precise_equal, precision_for
 
 SYMBOLIC_STAGES: list[tuple[str, Callable[[sp.Basic], sp.Basic]]] = [
     ("expand", sp.expand),
@@ -27,44 +30,34 @@ SYMBOLIC_STAGES: list[tuple[str, Callable[[sp.Basic], sp.Basic]]] = [
 ]
 
 
-PRECISE_DIGITS = 30
-PRECISE_RTOL = 1e-20  # an identity leaves ~1e-30 in 30-digit arithmetic; a rounded 1e-12 stays visible
+def precise_comparison(answer: sp.Basic, expected: sp.Basic, cmp: Comparison) -> Comparison:
+    """The comparison again, every point in mpmath at the precision both expressions need.
 
-
-def _precise(expr: sp.Basic, point: dict[sp.Symbol, sp.Float]) -> complex:
-    """expr at one point in 30-digit arithmetic (sympy's evalf adapts its precision to cancellations)."""
-    try:
-        return complex(expr.evalf(PRECISE_DIGITS, subs=point))
-    except (OverflowError, TypeError, ValueError):  # zoo, nan, beyond the float range
-        return complex(np.nan)
-
-
-def _point(cmp: Comparison, index: int) -> dict[sp.Symbol, sp.Float]:
-    return {sym: sp.Float(float(vals[index]), PRECISE_DIGITS) for sym, vals in cmp.values.items()}
-
-
-def _differ(a: complex, e: complex) -> bool:
-    return not np.isfinite(a) or abs(a - e) > PRECISE_RTOL * max(1.0, abs(a), abs(e))
-
-
-def confirmed_difference(answer: sp.Basic, expected: sp.Basic, cmp: Comparison) -> bool:
-    """Whether a point where floats disagree still disagrees in 30-digit arithmetic (the worst three)."""
-    bad = np.flatnonzero(cmp.usable & ~cmp.agree)
-    errors = np.nan_to_num(np.abs(cmp.answer[bad] - cmp.expected[bad]), nan=np.inf)
-    for index in bad[np.argsort(-errors)][:3]:
-        point = _point(cmp, int(index))
-        if _differ(_precise(answer, point), _precise(expected, point)):
-            return True
-    return False
-
-
-def precise_difference(answer: sp.Basic, expected: sp.Basic, cmp: Comparison, points: int = 3) -> bool:
-    """Whether answers that agree in floating point differ in 30-digit arithmetic (a rounded number)."""
-    for index in np.flatnonzero(cmp.usable)[:points]:
-        point = _point(cmp, int(index))
-        if _differ(_precise(answer, point), _precise(expected, point)):
-            return True
-    return False
+    Its values replace the floating-point ones (so the feedback sees sympy's principal
+    values); `reliable` and `hides` say which points may reject, and whether any forbids
+    accepting on numbers alone.
+    """
+    precision = precision_for(answer, expected)
+    n = cmp.answer.size
+    a_values = np.full(n, np.nan, dtype=complex)
+    e_values = np.full(n, np.nan, dtype=complex)
+    usable = np.zeros(n, dtype=bool)
+    agree = np.zeros(n, dtype=bool)
+    reliable = np.zeros(n, dtype=bool)
+    hides = False
+    for i in range(n):
+        point = {sym: float(vals[i]) for sym, vals in cmp.values.items()}
+        a, e = precise(answer, point, precision), precise(expected, point, precision)
+        if e.value is None or not e.reliable:
+            continue
+        usable[i] = True
+        e_values[i] = e.value
+        reliable[i] = a.reliable
+        hides = hides or a.hides or e.hides
+        if a.value is not None:
+            a_values[i] = a.value
+            agree[i] = precise_equal(a, e, precision)
+    return Comparison(cmp.values, a_values, e_values, usable, agree, reliable, hides)
 
 
 def symbolic_difference(answer: sp.Basic, expected: sp.Basic) -> tuple[str, str]:
@@ -87,8 +80,27 @@ def judge(
     context: feedback.Context,
     report: Callable[[dict], None] = lambda verdict: None,
 ) -> dict:
-    """The verdict on one answer; `report` receives the numeric verdict before the symbolic work."""
-    cmp = compare(answer, expected)
+    """The verdict on one answer; `report` receives the numeric verdict before the symbolic work.
+
+    `feedback` shows symbols as the page does (q̇1, T*, π); `feedback_ascii` keeps the ASCII.
+    """
+    return _shown(_verdict(answer, expected, context, lambda verdict: report(_shown(dict(verdict)))))
+
+
+def _shown(verdict: dict) -> dict:
+    """The verdict with its feedback as the page shows it, and the ASCII form beside it."""
+    return {
+        **verdict,
+        "feedback": feedback.display(verdict["feedback"]),
+        "feedback_ascii": feedback.ascii_text(verdict["feedback"]),
+    }
+
+
+def _verdict(
+    answer: sp.Basic, expected: sp.Basic, context: feedback.Context, report: Callable[[dict], None]
+) -> dict:
+    """judge()'s work, with the feedback in ASCII."""
+    cmp = precise_comparison(answer, expected, compare(answer, expected))
     usable = int(cmp.usable.sum())
     numeric = {"points": POINTS, "usable_points": usable, "agreed": bool(cmp.equal)}
     if usable < MIN_POINTS:
@@ -99,7 +111,7 @@ def judge(
             "checks": {"numeric": numeric},
             "mistakes": [],
         }
-    if not cmp.equal and confirmed_difference(answer, expected, cmp):
+    if (cmp.usable & ~cmp.agree & cmp.reliable).any():
         diagnosis = feedback.diagnose(answer, expected, cmp, context)
         numeric["counterexample"] = _counterexample(answer, expected, cmp)
         return {
@@ -110,32 +122,36 @@ def judge(
             "mistakes": diagnosis.kinds,
             **diagnosis.extra,
         }
-    numeric["agreed"] = True
-    if precise_difference(answer, expected, cmp):
-        # Equal to 9 digits at every point, apart in the 30-digit ones: a rounded number.
-        numeric["agreed"] = False
-        return {
+    confirmed = cmp.equal and not cmp.hides
+    numeric["confirmed"] = confirmed
+    if confirmed:
+        verdict = {
+            "correct": True,
+            "decided_by": "numeric",
+            "feedback": feedback.correct_text(context, symbolic=False),
+            "checks": {"numeric": numeric, "symbolic": {"result": "stopped"}},
+            "mistakes": [],
+        }
+    else:  # equal as far as the numbers can see, which is not far enough to say "correct"
+        verdict = {
             "correct": False,
             "decided_by": "numeric",
-            "feedback": feedback.rounding_text(),
-            "checks": {"numeric": numeric, "symbolic": {"result": "skipped"}},
-            "mistakes": ["rounding"],
+            "feedback": feedback.unconfirmed_text(),
+            "checks": {"numeric": numeric, "symbolic": {"result": "stopped"}},
+            "mistakes": ["not_confirmed"],
         }
-    verdict = {
-        "correct": True,
-        "decided_by": "numeric",
-        "feedback": feedback.correct_text(context, symbolic=False),
-        "checks": {"numeric": numeric, "symbolic": {"result": "stopped"}},
-        "mistakes": [],
-    }
     report(verdict)
     result, stage = symbolic_difference(answer, expected)
     verdict["checks"]["symbolic"] = {"result": result, "stage": stage}
     if result == "zero":
-        verdict["decided_by"] = "symbolic"
-        verdict["feedback"] = feedback.correct_text(context, symbolic=True)
+        verdict.update(
+            correct=True,
+            decided_by="symbolic",
+            feedback=feedback.correct_text(context, symbolic=True),
+            mistakes=[],
+        )
     elif result == "nonzero":
-        # Equal to 9 digits everywhere, yet a nonzero constant apart: a rounded number.
+        # Equal to every digit the points show, yet a nonzero constant apart: a rounded number.
         verdict.update(
             correct=False,
             decided_by="symbolic",
@@ -147,18 +163,23 @@ def judge(
 
 def _counterexample(answer: sp.Basic, expected: sp.Basic, cmp: Comparison) -> dict:
     """One point (rounded, so a student can retype it) where the answer and the expected value differ."""
-    index = int(np.flatnonzero(cmp.usable & ~cmp.agree)[0])
-    at = {sym: round(float(vals[index]), 4) for sym, vals in cmp.values.items()}
-    point = {sym: sp.Float(value, PRECISE_DIGITS) for sym, value in at.items()}
+    index = int(np.flatnonzero(cmp.usable & ~cmp.agree & cmp.reliable)[0])
+    exact = {sym: float(vals[index]) for sym, vals in cmp.values.items()}
+    rounded = {sym: round(value, 4) for sym, value in exact.items()}
+    precision = precision_for(answer, expected)
+    a, e = precise(answer, rounded, precision), precise(expected, rounded, precision)
+    if a.value is not None and e.value is not None and precise_equal(a, e, precision):
+        rounded = exact  # rounding moved the point to where they agree: give it in full
+        a, e = precise(answer, exact, precision), precise(expected, exact, precision)
     return {
-        "at": {sym.name: value for sym, value in at.items()},
-        "answer": _real_or_none(_precise(answer, point)),
-        "expected": _real_or_none(_precise(expected, point)),
+        "at": {sym.name: value for sym, value in rounded.items()},
+        "answer": _real_or_none(a.value),
+        "expected": _real_or_none(e.value),
     }
 
 
-def _real_or_none(value: complex) -> float | None:
-    """A JSON-safe real number, or None if the value is complex or not finite."""
-    if not np.isfinite(value) or abs(value.imag) > 1e-12 * max(1.0, abs(value.real)):
+def _real_or_none(value: complex | None) -> float | None:
+    """A JSON-safe real number, or None if the value is undefined, complex or not finite."""
+    if value is None or not np.isfinite(value) or abs(value.imag) > 1e-12 * max(1.0, abs(value.real)):
         return None
     return round(float(value.real), 9)

@@ -60,7 +60,9 @@ def _check_section(n: int) -> str:
         '<p class="hint">Type an expression in plain text, for example <code>m2*q2**2 + I1</code>, '
         "<code>sin(q1)</code>, <code>sqrt(b)</code>, <code>pi</code>; Enter checks it (Shift+Enter "
         "starts a new line). The checker compares it with the derivation, shows how it read your "
-        "answer and tells you what differs.</p>"
+        "answer and tells you what differs. "
+        '<a href="/api/check/grammar">What the checker accepts</a> (numbers, names, functions, '
+        "products without <code>*</code>, Unicode).</p>"
         f'<div class="answers">{"".join(forms)}</div>'
         "<noscript><p>Checking answers needs JavaScript; the same checker answers "
         "<code>POST /api/check</code>.</p></noscript></section>"
