@@ -22,9 +22,9 @@ function subject(form) {
 
 async function check(form) {
   const output = form.querySelector("output");
-  const answer = form.elements.answer.value.trim();
+  const answer = form.elements.answer.value; // untrimmed: error columns count from the box's first character
   output.className = "feedback";
-  if (!answer) {
+  if (!answer.trim()) {
     output.textContent = "Type an expression first.";
     return;
   }

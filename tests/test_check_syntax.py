@@ -97,6 +97,8 @@ def test_accepted_forms_read_as_decided(typed: str, expected: sp.Basic) -> None:
         ("0^0", "zero_power", 2, "type 0"),
         ("1e100", "max_exponent", 1, "1e99"),
         ("q2\u00b2 \u00b3", "superscript", 5, "two superscripts"),
+        (".\u00b2", "character", 1, "inside a number"),  # '²'.isdigit() is True in Python
+        ("\u0663", "character", 1, "ASCII"),  # an Arabic-Indic digit is not a number here
     ],
 )
 def test_refused_forms_say_where_and_what_to_type(typed: str, rule: str, column: int, says: str) -> None:

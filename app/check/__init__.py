@@ -193,7 +193,7 @@ def _settle(verdict: concurrent.futures.Future, key: tuple, header: dict, outcom
             "checks": {},
             "mistakes": [],
         }
-    elif outcome.status != "done":
+    elif outcome.status != "done" and found.get("decided_by") != "symbolic":
         found = {**found, "checks": {**found["checks"], "symbolic": {"result": "stopped", "after_s": BUDGET}}}
     verdict.set_result({**header, **found})
 

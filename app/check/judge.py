@@ -100,6 +100,19 @@ def _verdict(
     answer: sp.Basic, expected: sp.Basic, context: feedback.Context, report: Callable[[dict], None]
 ) -> dict:
     """judge()'s work, with the feedback in ASCII."""
+    if answer - expected == 0:
+        # The same expression once sympy has built both: proved at once, so a loaded machine's
+        # budget cannot cost a right answer its verdict; the numbers still run for `checks`.
+        report(
+            {
+                "correct": True,
+                "decided_by": "symbolic",
+                "feedback": feedback.correct_text(context, symbolic=True),
+                "checks": {"symbolic": {"result": "zero", "stage": "construction"}},
+                "mistakes": [],
+            }
+        )
+        report = lambda verdict: None  # noqa: E731 - nothing later may replace that verdict
     cmp = precise_comparison(answer, expected, compare(answer, expected))
     usable = int(cmp.usable.sum())
     numeric = {"points": POINTS, "usable_points": usable, "agreed": bool(cmp.equal)}

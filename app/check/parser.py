@@ -205,7 +205,7 @@ def tokenize(text: str) -> list[Token]:
                 raise AnswerSyntaxError(col, "superscript", "a superscript exponent is digits, with ⁻ first")
             tokens.append(Token("sup", digits, col))
             i = j
-        elif ch.isascii() and (ch.isdigit() or (ch == "." and i + 1 < n and text[i + 1].isdigit())):
+        elif ch.isascii() and (ch.isdigit() or (ch == "." and i + 1 < n and text[i + 1] in "0123456789")):
             match = re.match(_NUMBER, text[i:])
             literal = match.group(0)
             mantissa = match.group(1)
@@ -253,7 +253,9 @@ def _bad_character(ch: str, col: int) -> AnswerSyntaxError:
     elif ch.isalpha():
         message = f"character {shown} is not allowed: names are ASCII letters and digits, such as q1 or dq2"
     else:
-        message = f"character {shown} is not allowed; use + - * / ^ ** ( ), numbers and the allowed names"
+        message = (
+            f"character {shown} is not allowed; use + - * / ^ ** ( ), ASCII numbers and the allowed names"
+        )
     return AnswerSyntaxError(col, "character", message)
 
 

@@ -42,6 +42,7 @@ SEED = 20240919  # the exam's date: reproducible points, the same for every requ
 HIDE_BITS = 64  # a term or value this far below (or above) its neighbours could hide a difference
 BASE_PRECISION = 384  # bits, plus twice the size of the largest exact number of both expressions
 UNRELIABLE_BITS = 100  # cancellation beyond this many bits: the point decides nothing
+MAX_ARGUMENT_BITS = 4096  # |argument| beyond 2^4096: mpmath would need that many bits to reduce it
 
 
 def sample_points(symbols: set[sp.Symbol], n: int, seed: int) -> dict[sp.Symbol, np.ndarray]:
@@ -74,6 +75,10 @@ def _on_grid(x: np.ndarray) -> np.ndarray:
 
 class UnsupportedNode(ValueError):
     """The tree holds a node the evaluators do not know (never one the parser builds)."""
+
+
+class Unjudgeable(ArithmeticError):
+    """A value at a point beyond what any precision can evaluate in bounded time."""
 
 
 # sympy turns sqrt(q2^2) into Abs(q2) for a real q2, so Abs is among the nodes to know.
@@ -183,9 +188,12 @@ class _Precise:
 
     def mark_size(self, z) -> None:
         """A function's argument or an exponent beyond 2^±64 could hide a difference (cos(2^-70) = 1 - 2^-141)."""
-        magnitude = abs(z)
-        if magnitude != 0 and not (2.0**-HIDE_BITS <= magnitude <= 2.0**HIDE_BITS):
-            self.hides = True
+        if z != 0:
+            size = self.ctx.mag(z)  # about log2 |z|, cheap
+            if abs(size) > HIDE_BITS:
+                self.hides = True
+            if size > MAX_ARGUMENT_BITS:
+                raise Unjudgeable("an argument too large to reduce (exp(exp(1e99)))")
 
     def run(self, expr: sp.Basic):
         return self.value(expr)
@@ -205,14 +213,14 @@ class _Precise:
         if expr.is_Add:
             terms = [self.value(arg) for arg in expr.args]
             total = ctx.fsum(terms)
-            largest = max(abs(t) for t in terms)
-            smallest = min(abs(t) for t in terms if t != 0) if any(t != 0 for t in terms) else 0
-            if largest != 0:
-                if smallest != 0 and smallest < largest * 2.0**-HIDE_BITS:
-                    self.hides = True
-                if abs(total) < largest * 2.0**-HIDE_BITS:
-                    self.hides = True
-                lost = math.inf if total == 0 else ctx.mag(largest) - ctx.mag(total)
+            sizes = [ctx.mag(t) for t in terms if t != 0]
+            if sizes:
+                largest = max(sizes)
+                if min(sizes) < largest - HIDE_BITS:
+                    self.hides = True  # a term 2^-64 times its neighbours: 1 + 1e-30 looks like 1
+                lost = math.inf if total == 0 else largest - ctx.mag(total)
+                if lost > HIDE_BITS:
+                    self.hides = True  # heavy cancellation: sin^2 + cos^2 - 1 looks like 0
                 self.lost += max(lost, 0)
             return total
         if expr.is_Mul:
@@ -290,6 +298,8 @@ def precise(expr: sp.Basic, point: dict[sp.Symbol, float], precision: int) -> Pr
         z = walk.run(expr)
         if not (ctx.isfinite(z.real) and ctx.isfinite(z.imag)):
             raise ValueError("not finite")
+    except Unjudgeable:
+        return PreciseValue(None, None, True, False)  # neither accept nor reject on this point
     except (ZeroDivisionError, ValueError, OverflowError):
         return PreciseValue(None, None, walk.hides, not walk.cut)
     reliable = walk.lost <= UNRELIABLE_BITS and not walk.cut
@@ -302,8 +312,11 @@ def precise(expr: sp.Basic, point: dict[sp.Symbol, float], precision: int) -> Pr
 
 def precise_equal(a: PreciseValue, e: PreciseValue, precision: int) -> bool:
     """Whether two defined values agree to the tolerance of the precision (relatively)."""
-    scale = max(abs(a.exact), abs(e.exact))
-    return bool(abs(a.exact - e.exact) <= scale * mpmath.mpf(2) ** -tolerance_bits(precision))
+    difference = a.exact - e.exact
+    if difference == 0:
+        return True
+    ctx = _context(precision)
+    return bool(ctx.mag(difference) <= max(ctx.mag(a.exact), ctx.mag(e.exact)) - tolerance_bits(precision))
 
 
 @dataclass
