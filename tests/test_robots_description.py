@@ -343,3 +343,11 @@ def test_an_inertia_matrix_not_positive_definite_at_the_given_values():
 def test_a_balanced_link_with_inertia_is_still_a_robot():
     """dc2 = 0 alone keeps M22 = I2 > 0: the positive-definiteness rule must not refuse it."""
     assert robots.describe(changed(lambda d: d["parameters"].update(dc2=0))).values["dc2"] == 0
+
+
+def test_a_function_name_of_the_checker_is_reserved_as_a_parameter_name():
+    data = robots.preset("2R")
+    data["parameters"]["atan2"] = 1.0
+    with pytest.raises(robots.DescriptionError) as error:
+        robots.robot(data)
+    assert error.value.field == "parameters.atan2"

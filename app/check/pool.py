@@ -20,11 +20,10 @@ def read_and_judge(answer: str, expected, context, names: dict | None = None) ->
     Reports what it has as it goes: the answer as read, then the numeric verdict.
     """
     from app.check.judge import judge
-    from app.check.parser import parse
-    from app.steps import text
+    from app.check.parser import parse, plain
 
     expr = parse(answer) if names is None else parse(answer, names=names)
-    read_as = {"answer_read_as": text(expr)}
+    read_as = {"answer_read_as": plain(expr)}  # in the grammar it was read with: log, Abs, E parse back
     report(read_as)
     verdict = judge(expr, expected, context, report=lambda v: report({**read_as, **v}))
     return {**read_as, **verdict}

@@ -17,7 +17,7 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
-from app.check.parser import FUNCTIONS, AnswerSyntaxError, parse
+from app.check.parser import RESERVED, AnswerSyntaxError, parse
 
 MAX_JOINTS = 6
 MAX_EXPRESSION_LENGTH = 200  # characters in one entry of a description
@@ -49,7 +49,7 @@ _WEAK_FIELDS = ("inertia",)
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 _JOINT_VARIABLE = re.compile(r"(dd|d)?q[0-9]+\Z")
-_RESERVED = {"pi", "e", "E", "oo", "s1", "c1", *FUNCTIONS}
+_RESERVED = {"E", "oo", "s1", "c1", *RESERVED}
 
 
 class DescriptionError(ValueError):
