@@ -30,6 +30,14 @@ RULES_BEYOND_JSON_SCHEMA = {
     SIMULATION,
     "/api/robots/model",
     "/api/robots/dynamics",
+    "/api/robots/share",
+    # the exercise types on any robot: one entry per joint of the robot named, expressions in the
+    # checker's grammar, na <= n - 1, and floating-point limits (T = 5e-324) no schema can state
+    "/api/robots/momentum-integral",
+    "/api/robots/optimal-velocity",
+    "/api/robots/min-time",
+    "/api/robots/equilibria",
+    "/api/robots/pd-gravity",
     # a variant's quantity names depend on its seed; seed lists must increase and stay within 200
     "/api/variants/{template}/{seed}/grade",
     "/api/export/moodle",

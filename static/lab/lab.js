@@ -169,14 +169,21 @@ function commit(input) {
 }
 
 
+// Values the user committed before the memory was restored: theirs wins over the memory.
+const touched = new Set();
+function userCommit(input) {
+  if (input.dataset.rplabPending) touched.add(input.getAttribute("aria-label"));
+  commit(input);
+}
+
 addEventListener(
   "keydown",
   (event) => {
-    if (isNumberBox(event.target) && event.key === "Enter") commit(event.target);
+    if (isNumberBox(event.target) && event.key === "Enter") userCommit(event.target);
   },
   true,
 );
-addEventListener("focusout", (event) => isNumberBox(event.target) && commit(event.target), true);
+addEventListener("focusout", (event) => isNumberBox(event.target) && userCommit(event.target), true);
 
 // -- a landmark and a heading for the page
 function landmarks() {
@@ -224,19 +231,34 @@ function numberBoxFor(name) {
 
 let restored = FOLLOWER;
 let saveTimer = null;
+let saveAfterRestore = false;
+
+function save() {
+  try {
+    const values = sliderValues();
+    if (Object.keys(values).length) localStorage.setItem(MEMORY_KEY, JSON.stringify(values));
+  } catch {
+    // storage refused (private mode): the lab simply starts from its defaults
+  }
+}
 
 function remember() {
-  if (!restored) return; // do not overwrite the memory with defaults before restoring it
+  if (!restored) {
+    // do not overwrite the memory with defaults before restoring it; save once it is restored
+    saveAfterRestore = true;
+    return;
+  }
   clearTimeout(saveTimer);
-  saveTimer = setTimeout(() => {
-    try {
-      const values = sliderValues();
-      if (Object.keys(values).length) localStorage.setItem(MEMORY_KEY, JSON.stringify(values));
-    } catch {
-      // storage refused (private mode): the lab simply starts from its defaults
-    }
-  }, 250);
+  saveTimer = setTimeout(save, 250);
 }
+
+// The page leaves (scrolled away, the embed unloads it): what is pending is written now.
+addEventListener("pagehide", () => {
+  if (restored && saveTimer !== null) {
+    clearTimeout(saveTimer);
+    save();
+  }
+});
 
 function restore() {
   restored = true;
@@ -248,13 +270,14 @@ function restore() {
   }
   const now = sliderValues();
   for (const [name, value] of Object.entries(saved)) {
-    if (!(name in now) || now[name] === value) continue;
+    if (!(name in now) || now[name] === value || touched.has(name)) continue;
     const box = numberBoxFor(name);
     if (!box) continue;
     setValue.call(box, value);
     box.dataset.rplabPending = "1";
     commit(box);
   }
+  if (saveAfterRestore) save(); // a value typed in the first moments is remembered too
 }
 
 // -- the present view: large type, the panel narrower, for a projector (?present or the P key)
