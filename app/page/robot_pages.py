@@ -7,8 +7,6 @@ every formula from the derived model's steps, the quantities from the checker's 
 import html
 import json
 
-import sympy as sp
-
 from app import __version__, robots
 from app.check import robot_quantities
 from app.page.examples import ORIGIN, Example
@@ -80,9 +78,7 @@ def dh_table(d: robots.Description) -> str:
     for i, j in enumerate(d.joints):
         theta = j.theta + q[i] if j.type == "R" else j.theta
         dist = j.d + q[i] if j.type == "P" else j.d
-        cells = "".join(
-            f"<td>{alt_math(latex(e), str(e))}</td>" for e in (sp.sympify(j.alpha), j.a, dist, theta)
-        )
+        cells = "".join(f"<td>{alt_math(latex(e), str(e))}</td>" for e in (j.alpha, j.a, dist, theta))
         rows.append(f"<tr><th scope='row'>{i + 1}</th><td>{j.type} ({joint_kind(j.type)})</td>{cells}</tr>")
     return (
         '<div class="table-box"><table class="dh"><caption>Denavit–Hartenberg table: '

@@ -263,7 +263,8 @@ def _size(expr: sp.Expr) -> tuple[int, int]:
 
 def _real_at(expr: sp.Expr, values: dict[sp.Symbol, float]) -> bool:
     try:
-        value = complex(sp.sympify(expr.xreplace(values)).evalf())
+        at = expr.xreplace(values)  # a lone name becomes the float itself
+        value = complex(at.evalf() if isinstance(at, sp.Basic) else at)
     except (TypeError, ValueError):
         return False
     return math.isfinite(value.real) and abs(value.imag) <= 1e-12 * max(1.0, abs(value.real))

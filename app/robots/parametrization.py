@@ -115,9 +115,7 @@ def special_cases(forms, keys, columns, dynamic, known_values, r, gravity_names,
     out = []
     for name in gravity_names:
         values = {s: (0.0 if s.name == name else v) for s, v in known_values.items()}
-        A = np.array(
-            [[float(sp.sympify(forms[k].get(p, 0)).xreplace(values)) for p in columns] for k in keys]
-        )
+        A = np.array([[float(forms[k].get(p, sp.S.Zero).xreplace(values)) for p in columns] for k in keys])
         rank = _rank(A)
         if rank < r:
             out.append(
@@ -127,10 +125,7 @@ def special_cases(forms, keys, columns, dynamic, known_values, r, gravity_names,
         index = [d.name for d in dynamic].index(name)
         kept = [j for j, p in enumerate(columns) if p[index] == 0]
         A = np.array(
-            [
-                [float(sp.sympify(forms[k].get(columns[j], 0)).xreplace(known_values)) for j in kept]
-                for k in keys
-            ]
+            [[float(forms[k].get(columns[j], sp.S.Zero).xreplace(known_values)) for j in kept] for k in keys]
         )
         rank = _rank(A)
         if rank < r:
@@ -153,10 +148,10 @@ def minimal_parametrization(
     columns = sorted({p for f in forms.values() for p in f}, key=lambda p: tuple(reversed(p)))
     if not keys:
         return Parametrization(sp.zeros(0, 1), sp.zeros(n, 0), 0)
-    known = {s for f in forms.values() for v in f.values() for s in sp.sympify(v).free_symbols}
+    known = {s for f in forms.values() for v in f.values() for s in v.free_symbols}
     values = _values_for(known)
     A = np.array(
-        [[float(sp.sympify(forms[k].get(p, 0)).xreplace(values)) for p in columns] for k in keys], dtype=float
+        [[float(forms[k].get(p, sp.S.Zero).xreplace(values)) for p in columns] for k in keys], dtype=float
     )
     chosen = _independent_rows(A)
     r = len(chosen)

@@ -66,7 +66,7 @@ class TrigRing:
     def element(self, expr: sp.Expr) -> PolyElement:
         """A description's entry (a polynomial in the parameters) as a ring element."""
         try:
-            return self.R.from_expr(sp.sympify(expr))
+            return self.R.from_expr(expr)
         except (CoercionFailed, GeneratorsError, ValueError) as error:
             raise NotPolynomial(str(expr)) from error
 

@@ -80,7 +80,7 @@ def motion(
         except DescriptionError as error:  # pragma: no cover - parse raises only syntax errors
             raise MotionError(f"{field}[{i}]", str(error)) from None
         symbolic.append(parsed)
-        exprs.append(sp.sympify(parsed).xreplace(values))
+        exprs.append(parsed.xreplace(values))
     first = [sp.diff(e, x) for e in exprs]
     second = [sp.diff(e, x) for e in first]
     n = description.n
