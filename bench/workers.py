@@ -1,6 +1,7 @@
 """Figure 8: one worker against two (`rplab serve --workers 2`), in one run, as ratios.
 
-* API throughput: POST /api/ex2/momentum-integral from the bench.loadgen process, 8 connections;
+* API throughput: POST /api/ex2/momentum-integral, 8 connections, from Debian's compiled `wrk`
+  (a few percent of a core; bench.loadgen, a Python process, where wrk is not installed);
 * lab tabs: the most tabs (of a ladder) that all still get >= 29 frames/s playing Ex. 5;
 * classroom followers through Redis: N followers of a presenter playing Ex. 5, frames/s and CPU.
 
@@ -19,6 +20,7 @@ import time
 from pathlib import Path
 
 from app import ROOT
+from bench import wrk
 from bench.lab_scale import CLK, TARGET_FPS
 from bench.timing import figure
 
@@ -57,12 +59,16 @@ class Server:
         )
         self.url, self.pid = self.live.url, self.live.process.pid
 
-    def measure(self, load: subprocess.Popen, warmup: float, seconds: float) -> tuple[dict, float]:
-        """The load process' JSON line and the server's CPU (% of one core) over [warmup, +seconds]."""
+    def measure(
+        self, load: subprocess.Popen, warmup: float, seconds: float, collect=None
+    ) -> tuple[dict, float]:
+        """The load process' figures and the server's CPU (% of one core) over [warmup, +seconds]."""
         time.sleep(warmup)
         c0, t0 = family_cpu_seconds(self.pid), time.monotonic()
         time.sleep(seconds)
         c1, t1 = family_cpu_seconds(self.pid), time.monotonic()
+        if collect is not None:
+            return collect(load), 100 * (c1 - c0) / (t1 - t0)
         out, _ = load.communicate(timeout=warmup + seconds + 180)
         return json.loads(out.strip().splitlines()[-1]), 100 * (c1 - c0) / (t1 - t0)
 
@@ -71,21 +77,21 @@ class Server:
 
 
 def api_throughput(workers: int, seconds: float) -> dict:
+    """Requests/s of API_ROUTE over 8 connections, from wrk where installed, else bench.loadgen."""
     server = Server(workers, "--no-lab")
     try:
         method, path, body = API_ROUTE
         spec = {"method": method, "path": path, "body": body, "requests": 10**9, "connections": 8}
         spec["seconds"] = seconds + 1.0
         port = server.url.rsplit(":", 1)[1]
-        load = subprocess.Popen(
-            pinned(
-                [sys.executable, "-m", "bench.loadgen", port, json.dumps(spec)], "RPLAB_BENCH_LOADGEN_CPUS"
-            ),
-            cwd=ROOT,
-            stdout=subprocess.PIPE,
-            text=True,
-        )
-        result, cpu = server.measure(load, 0.5, seconds)
+        prefix = pinned([], "RPLAB_BENCH_LOADGEN_CPUS")
+        if wrk.available():
+            load, collect = wrk.start(port, spec, prefix), wrk.finish
+        else:
+            command = [sys.executable, "-m", "bench.loadgen", port, json.dumps(spec)]
+            load = subprocess.Popen([*prefix, *command], cwd=ROOT, stdout=subprocess.PIPE, text=True)
+            collect = None
+        result, cpu = server.measure(load, 0.5, seconds, collect)
     finally:
         server.stop()
     result["server_cpu_percent"] = cpu
@@ -184,6 +190,7 @@ def run(quick: bool = False) -> list[dict]:
             p99_ms_2=api[2]["p99_ms"],
             req_per_cpu_s_1=api[1]["requests_per_cpu_second"],
             req_per_cpu_s_2=api[2]["requests_per_cpu_second"],
+            loadgen_cpu_pct_2=api[2].get("loadgen_cpu_percent", float("nan")),
         ),
         figure(
             f"8. lab tabs all at >= {TARGET_FPS:g} fps, 2 workers vs 1",
