@@ -11,13 +11,16 @@ answers 503 only to requests whose headers are complete. So the protocol here ad
   keep-alive one); if there is none, the new one gets a 503 and is closed. File descriptors never
   run out: the cap stays below the descriptor limit, which start-up raises to its hard maximum.
 
+The protocol is uvicorn's httptools one (a C parser) and the loop uvloop: a crowd of 200 clients
+is served about a quarter faster than with the pure-Python h11 parser (bench figure 9).
+
 Repeated log lines are rate-limited (``app.logs``), so an attack cannot fill the disk either.
 """
 
 import resource
 from collections import OrderedDict
 
-from uvicorn.protocols.http.h11_impl import H11Protocol
+from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
 
 from app.logs import log_config
 
@@ -27,8 +30,8 @@ FDS_PER_CONNECTION = 3  # a lab websocket holds three: the browser's, the relay'
 FULL = b"The server has too many open connections right now; please try again in a moment.\n"
 
 
-class GuardedProtocol(H11Protocol):
-    """uvicorn's h11 protocol with a header deadline and a cap on open connections."""
+class GuardedProtocol(HttpToolsProtocol):
+    """uvicorn's httptools protocol with a header deadline and a cap on open connections."""
 
     max_connections = 2000
     header_timeout = HEADER_TIMEOUT
