@@ -168,7 +168,15 @@ class Room:
         from tests.conftest import LiveServer
         from tests.viser_client import ViserClient
 
-        self.server = LiveServer("--classroom", "--host", "127.0.0.1", "--max-connections", "1000")
+        self.server = LiveServer(
+            "--classroom",
+            "--host",
+            "127.0.0.1",
+            "--max-connections",
+            "1000",
+            "--max-connections-per-address",
+            "0",
+        )
         match = re.search(r"presenter \(keep it to yourself\): (\S+)", self.server.log())
         self.presenter = ViserClient(match.group(1) + "lab/").connect()
         self.presenter.wait_for_gui("exercise")

@@ -13,6 +13,7 @@ import time
 import httpx
 
 from app import ROOT
+from bench import wsload
 from bench.startup import _free_port
 from bench.timing import figure
 
@@ -35,7 +36,18 @@ def rss_mb(pid: int) -> float:
 def start_server(*extra: str) -> tuple[subprocess.Popen, int]:
     port = _free_port()
     proc = subprocess.Popen(
-        [sys.executable, "-m", "app", "serve", "--port", str(port), *extra],
+        # every tab comes from 127.0.0.1: the per-address cap (40) would refuse the crowd
+        [
+            sys.executable,
+            "-m",
+            "app",
+            "serve",
+            "--port",
+            str(port),
+            "--max-connections-per-address",
+            "0",
+            *extra,
+        ],
         cwd=ROOT,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -53,7 +65,7 @@ def start_server(*extra: str) -> tuple[subprocess.Popen, int]:
 def measure(url: str, pid: int, clients: int, seconds: float, warmup: float) -> dict:
     """Run the load process and sample the server's CPU over the same window."""
     load = subprocess.Popen(
-        [sys.executable, "-m", "bench.wsload", url, str(clients), str(seconds), str(warmup)],
+        wsload.command(url, clients, seconds, warmup),
         cwd=ROOT,
         stdout=subprocess.PIPE,
         text=True,

@@ -7,9 +7,11 @@
 
 Each server's CPU is read from /proc for the supervisor and all its workers, so the per-core costs
 (requests per CPU-second, CPU per tab, per follower) come out beside the ratios; the README projects
-bigger machines from them. The load generators are Python processes on the same machine: on this
-2-core machine they take CPU from the server. Set RPLAB_BENCH_LOADGEN_CPUS (e.g. "2") and
-RPLAB_BENCH_SERVER_CPUS (e.g. "0,1") on a machine with spare cores to pin each with taskset.
+bigger machines from them. The load generators run on the same 2 cores, so they are compiled:
+wrk for HTTP, bench/wsload_go for the websockets (Python's bench.wsload took a quarter of a core
+for 30 tabs, the Go one a tenth of that); the Python ones stand in where wrk or Go is missing.
+Set RPLAB_BENCH_LOADGEN_CPUS (e.g. "2") and RPLAB_BENCH_SERVER_CPUS (e.g. "0,1") on a machine with
+spare cores to pin each with taskset.
 """
 
 import json
@@ -20,7 +22,7 @@ import time
 from pathlib import Path
 
 from app import ROOT
-from bench import wrk
+from bench import wrk, wsload
 from bench.lab_scale import CLK, TARGET_FPS
 from bench.timing import figure
 
@@ -55,7 +57,14 @@ class Server:
 
         prefix = pinned([], "RPLAB_BENCH_SERVER_CPUS")  # the pin applies to every worker
         self.live = LiveServer(
-            "--workers", str(workers), "--max-connections", "2000", *extra, prefix=tuple(prefix)
+            "--workers",
+            str(workers),
+            "--max-connections",
+            "2000",
+            "--max-connections-per-address",  # the whole crowd comes from 127.0.0.1
+            "0",
+            *extra,
+            prefix=tuple(prefix),
         )
         self.url, self.pid = self.live.url, self.live.process.pid
 
@@ -103,8 +112,7 @@ def tabs_at(server: Server, n: int, seconds: float) -> tuple[dict, float]:
     warmup = 3.0 + n / 40
     load = subprocess.Popen(
         pinned(
-            [sys.executable, "-m", "bench.wsload", server.url.replace("http", "ws") + "/lab/ex5", str(n)]
-            + [str(seconds), str(warmup)],
+            wsload.command(server.url.replace("http", "ws") + "/lab/ex5", n, seconds, warmup),
             "RPLAB_BENCH_LOADGEN_CPUS",
         ),
         cwd=ROOT,
@@ -143,10 +151,7 @@ def followers(workers: int, redis_url: str, n: int, seconds: float) -> dict:
             warmup = 3.0 + n / 40
             follow = server.url.replace("http", "ws") + "/classroom/follow"
             load = subprocess.Popen(
-                pinned(
-                    [sys.executable, "-m", "bench.classroom", follow, str(n), str(warmup), str(seconds)],
-                    "RPLAB_BENCH_LOADGEN_CPUS",
-                ),
+                pinned(wsload.command(follow, n, seconds, warmup), "RPLAB_BENCH_LOADGEN_CPUS"),
                 cwd=ROOT,
                 stdout=subprocess.PIPE,
                 text=True,
@@ -154,6 +159,7 @@ def followers(workers: int, redis_url: str, n: int, seconds: float) -> dict:
             result, cpu = server.measure(load, warmup, seconds)
     finally:
         server.stop()
+    result["followers"], result["error_count"] = result["connected"], result["errors"]
     result["server_cpu_percent"] = cpu
     result["cpu_percent_per_follower"] = cpu / max(result["followers"], 1)
     return result
