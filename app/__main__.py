@@ -150,6 +150,14 @@ def add_export(sub) -> None:
     export.add_argument("--template", action="append", default=[], help="ex1..ex5 (repeatable; default: all)")
     export.add_argument("--seeds", default="1-200", help="seeds, e.g. 1-200 or 1,5,9-12 (default 1-200)")
     export.add_argument(
+        "--qtype",
+        action="append",
+        choices=["stack", "formulas"],
+        default=[],
+        help="moodle: STACK questions, Formulas questions for the numbers (T*, the holding torques; "
+        "needs the qtype_formulas plugin); repeatable, default both",
+    )
+    export.add_argument(
         "-o", "--output", required=True, help="the XML file (moodle) or a folder (prairielearn)"
     )
 

@@ -14,6 +14,7 @@ import sympy as sp
 from app.steps import text
 from app.variants import TEMPLATES, variant
 from app.variants import families as fam
+from app.variants.formulas import formulas, global_variables
 from app.variants.maxima import maxima
 from app.variants.moodle import question_variables, quiz
 from app.variants.prairielearn import folders
@@ -40,6 +41,22 @@ STACK_NODE = [
     "truescore", "truepenalty", "truenextnode", "trueanswernote", "truefeedback", "falsescoremode",
     "falsescore", "falsepenalty", "falsenextnode", "falseanswernote", "falsefeedback",
 ]  # fmt: skip
+
+# Facts transcribed from the Formulas plugin (FormulasQuestion/moodle-qtype_formulas): the children
+# of <question type="formulas"> in tests/fixtures/qtype_sample_formulas_5.3.0.xml, in order; those of
+# each part (<answers>): partindex, questiontype.php's PART_BASIC_FIELDS (each read on import at
+# field/text), then the texts its export_to_xml writes (subqtext, feedback, the part's three feedbacks).
+FORMULAS_QUESTION = [
+    "name", "questiontext", "generalfeedback", "defaultgrade", "penalty", "hidden", "correctfeedback",
+    "partiallycorrectfeedback", "incorrectfeedback", "varsrandom", "varsglobal", "answers",
+]  # fmt: skip
+FORMULAS_BASIC = [
+    "placeholder", "answermark", "answertype", "numbox", "vars1", "answer", "answernotunique", "vars2",
+    "correctness", "unitpenalty", "postunit", "ruleid", "otherrule",
+]  # fmt: skip
+FORMULAS_PART = ["partindex", *FORMULAS_BASIC, "subqtext", "feedback", "correctfeedback",
+                 "partiallycorrectfeedback", "incorrectfeedback"]  # fmt: skip
+FORMULAS_ANSWER_TYPES = {"0", "10", "100", "1000"}  # number, numeric, numerical formula, algebraic
 
 
 def _in_order(children: list[str], wanted: list[str]) -> bool:
@@ -78,13 +95,60 @@ def test_moodle_xml_has_the_structure_of_stack_samples():
     assert "AlgEquiv" in symbolic
 
 
+def test_formulas_questions_have_the_structure_of_the_plugins_own():
+    root = ET.fromstring(quiz(["ex1", "ex4", "ex5"], SEEDS))
+    categories = [c.findtext("category/text") for c in root.findall("question[@type='category']")]
+    assert categories == [
+        f"$course$/top/rplab/{c}" for c in ("ex1", "ex4", "ex4-numbers", "ex5", "ex5-numbers")
+    ]
+    questions = root.findall("question[@type='formulas']")
+    assert len(questions) == 2 * len(SEEDS)  # ex1 asks no number: no Formulas question
+    for q, (template, seed) in zip(questions, [(t, s) for t in ("ex4", "ex5") for s in SEEDS], strict=True):
+        v = variant(template, seed)
+        children = [c.tag for c in q]
+        assert set(FORMULAS_QUESTION) <= set(children) and _in_order(children, FORMULAS_QUESTION[:-1])
+        assert children[-1] == "answers" and children.index("answers") > children.index("varsglobal")
+        parts = q.findall("answers")
+        asked = [p.findtext("answer/text") for p in parts]
+        # the numbers, and only those: ex5's T* and tau2, ex4's holding torques (not g(q))
+        assert asked == [x.name for x in v.questions if x.value is not None] and asked
+        assert float(q.findtext("defaultgrade")) == sum(float(p.findtext("answermark/text")) for p in parts)
+        assert q.findtext("varsrandom/text") in ("", None)  # the variant is fixed by rplab's seed
+        assigned = dict(re.findall(r"^(\w+) = (.+);$", q.findtext("varsglobal/text"), re.M))
+        for i, p in enumerate(parts):
+            assert [c.tag for c in p] == FORMULAS_PART
+            assert all(p.find(f"{tag}/text") is not None for tag in FORMULAS_PART[:14])
+            assert p.findtext("partindex/text") == str(i)
+            assert p.findtext("answertype/text") in FORMULAS_ANSWER_TYPES
+            assert p.findtext("numbox/text") == "1" and p.findtext("subqtext/text").count("{_0}") == 1
+            assert p.find("subqtext").get("format") == "html"
+            assert re.fullmatch(r"_relerr < 0\.001|_err < 1e-12", p.findtext("correctness/text"))
+            assert asked[i] in assigned and "{" + asked[i] + "}" in q.findtext("generalfeedback/text")
+        assert "^" not in "".join(assigned.values())  # ^ is xor in Formulas: powers are **
+        assert set(v.values) <= set(assigned)
+    names = [q.findtext("idnumber") for q in questions]
+    assert len(set(names)) == len(names)
+
+
+def test_formulas_printer_spells_powers_and_constants_for_formulas():
+    x, y = sp.symbols("x y")
+    assert formulas(x**2 * sp.pi) == "pi*x**2"
+    assert formulas(x ** sp.Rational(3, 2)) == "x**(3/2)"
+    assert formulas(-(x**2)) == "-x**2"
+    assert formulas(sp.sqrt(x) * sp.exp(1)) == "exp(1)*sqrt(x)"
+    with pytest.raises(ValueError):
+        formulas(sp.atan2(x, y))
+
+
 def test_exports_are_deterministic():
+    assert quiz(["ex5"], SEEDS) == quiz(["ex5"], SEEDS) and b"formulas" in quiz(["ex5"], SEEDS)
     assert quiz(["ex2"], SEEDS) == quiz(["ex2"], SEEDS)
     assert folders("ex4", SEEDS) == folders("ex4", SEEDS)
 
 
 def test_maxima_evaluates_every_teachers_answer_to_rplabs_value():
-    """One Maxima process for all templates' exported question variables, at random points."""
+    """One Maxima process for all templates' exported question variables, at random points,
+    and for the Formulas questions' global variables (the numbers)."""
     if MAXIMA is None:
         if os.environ.get("CI") == "true":
             pytest.fail("Maxima must run in CI: .ci/run installs Debian's maxima")
@@ -107,6 +171,19 @@ def test_maxima_evaluates_every_teachers_answer_to_rplabs_value():
                 script.append(f'print("R", {len(expected)}, float(ta{i}))$')
                 expected.append(complex(sp.N(q.expr.xreplace(point), 30)).real)
             script.append("kill(allbut(display2d, ratprint))$")
+            if any(q.value is not None for q in v.questions):
+                # the Formulas question's global variables: the same numbers in Formulas' spelling
+                # (name = expr; with ** and pi), read by Maxima (which has ** too) with pi = %pi
+                script.append("pi: %pi$")
+                for line in global_variables(v).splitlines():
+                    if not line.startswith("#"):
+                        name, _, expr = line.rstrip(";").partition(" = ")
+                        script.append(f"{name}: {expr}$")
+                for q in v.questions:
+                    if q.value is not None:
+                        script.append(f'print("R", {len(expected)}, float({q.name}))$')
+                        expected.append(q.value)
+                script.append("kill(allbut(display2d, ratprint))$")
     run = subprocess.run(
         [MAXIMA, "--very-quiet", "-"],
         input="\n".join(script) + "\n",
@@ -169,6 +246,10 @@ def test_cli_writes_the_same_bytes_as_the_library(tmp_path, capsys):
     out = tmp_path / "quiz.xml"
     assert main(["export", "moodle", "--template", "ex1", "--seeds", "1-3", "-o", str(out)]) == 0
     assert out.read_bytes() == quiz(["ex1"], [1, 2, 3])
+    assert main(["export", "moodle", "--template", "ex5", "--seeds", "1-2", "-o", str(out)]) == 0
+    assert out.read_bytes() == quiz(["ex5"], [1, 2]) and out.read_bytes().count(b'type="formulas"') == 2
+    args = ["export", "moodle", "--template", "ex5", "--seeds", "1-2", "--qtype", "stack", "-o", str(out)]
+    assert main(args) == 0 and b'type="formulas"' not in out.read_bytes()
     assert (
         main(["export", "prairielearn", "--template", "ex2", "--seeds", "1-4", "-o", str(tmp_path / "q")])
         == 0

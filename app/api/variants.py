@@ -136,12 +136,20 @@ def export_moodle(
     seeds: Annotated[
         str, Query(max_length=200, pattern=SEEDS_PATTERN, description="e.g. 1-200 or 1,5,9-12")
     ] = "1-20",
+    qtype: Annotated[
+        list[Literal["stack", "formulas"]],
+        Query(
+            description="STACK questions; Formulas questions (qtype_formulas) for the variants' numbers "
+            "(T*, the holding torques); repeatable, default both"
+        ),
+    ] = ["stack", "formulas"],  # noqa: B006 (FastAPI copies query defaults)
 ) -> Response:
-    """Moodle XML with one STACK question per seed (the same bytes as `rplab export moodle`)."""
+    """Moodle XML: one STACK question per seed, one Formulas question per seed that asks numbers
+    (the same bytes as `rplab export moodle`)."""
     from app.variants.moodle import quiz
 
     seed_list = _seeds(seeds)
-    return Response(quiz([_template_query(template)], seed_list), media_type="application/xml")
+    return Response(quiz([_template_query(template)], seed_list, qtype), media_type="application/xml")
 
 
 @router.get(

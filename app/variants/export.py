@@ -25,8 +25,9 @@ def run(args: argparse.Namespace) -> int:
         return 2
     out = Path(args.output)
     if args.format == "moodle":
-        out.write_bytes(moodle.quiz(templates, seeds))
-        print(f"rplab export: {len(seeds)} variants of {', '.join(templates)} -> {out}")
+        qtypes = args.qtype or list(moodle.QTYPES)
+        out.write_bytes(moodle.quiz(templates, seeds, qtypes))
+        print(f"rplab export: {len(seeds)} variants of {', '.join(templates)} ({', '.join(qtypes)}) -> {out}")
         return 0
     folders = prairielearn.write(out, templates, seeds)
     print(

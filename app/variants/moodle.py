@@ -1,4 +1,5 @@
-"""Moodle XML with one STACK question per variant: Maxima question variables, inputs and PRTs.
+"""Moodle XML with one STACK question per variant (Maxima question variables, inputs and PRTs),
+and one Formulas question per variant that asks numbers (formulas.py).
 
 The element structure is that of STACK's own sample questions (samplequestions/ in qtype_stack).
 The question variables assign the variant's numbers and print each teacher's answer from the
@@ -10,6 +11,7 @@ from collections.abc import Iterable
 from xml.sax.saxutils import escape
 
 from app.variants import families as fam
+from app.variants.formulas import formulas_question, numbers
 from app.variants.grading import NUMERIC_RTOL
 from app.variants.maxima import maxima
 from app.variants.variant import TEMPLATES, Variant, variant
@@ -165,16 +167,33 @@ def stack_question(v: Variant) -> str:
     )
 
 
-def category(template: str) -> str:
-    """A question category of its own per template, so a quiz can draw a random question from it."""
-    path = f"$course$/top/rplab/{template}"
+def category(name: str) -> str:
+    """A question category of its own per template (and qtype), so a quiz can draw a random question from it."""
+    path = f"$course$/top/rplab/{name}"
     return f'  <question type="category">\n    <category>\n      <text>{escape(path)}</text>\n    </category>\n  </question>\n'
 
 
-def quiz(templates: Iterable[str], seeds: Iterable[int]) -> bytes:
-    """Moodle XML: per template a category and one STACK question per seed; same input, same bytes."""
-    seeds = list(seeds)
-    body = "".join(
-        category(t) + "".join(stack_question(variant(t, seed)) for seed in seeds) for t in templates
-    )
+QTYPES = ("stack", "formulas")
+
+
+def questions(template: str, seeds: list[int], qtypes: Iterable[str] = QTYPES) -> str:
+    """A template's categories: its STACK questions; its Formulas questions where the variants ask numbers."""
+    variants = [variant(template, seed) for seed in seeds]
+    out = ""
+    if "stack" in qtypes:
+        out += category(template) + "".join(stack_question(v) for v in variants)
+    numeric = [v for v in variants if numbers(v)]
+    if "formulas" in qtypes and numeric:
+        out += category(f"{template}-numbers") + "".join(formulas_question(v) for v in numeric)
+    return out
+
+
+def quiz(templates: Iterable[str], seeds: Iterable[int], qtypes: Iterable[str] = QTYPES) -> bytes:
+    """Moodle XML: per template a category of STACK questions, one per seed, and a category of
+    Formulas questions for the variants' numbers (ex4, ex5); same input, same bytes."""
+    seeds, qtypes = list(seeds), tuple(qtypes)
+    unknown = set(qtypes) - set(QTYPES)
+    if unknown:
+        raise ValueError(f"unknown question type {sorted(unknown)[0]!r}; types: {', '.join(QTYPES)}")
+    body = "".join(questions(t, seeds, qtypes) for t in templates)
     return ('<?xml version="1.0" encoding="UTF-8"?>\n<quiz>\n' + body + "</quiz>\n").encode()

@@ -26,6 +26,7 @@ class Template:
     title: str
     families: tuple[str, ...]
     task: str  # the statement's request, after the robot's data
+    numbers_task: str = ""  # the request of the numbers-only (Formulas) question, where it differs
 
 
 TEMPLATES: dict[str, Template] = {
@@ -59,6 +60,8 @@ TEMPLATES: dict[str, Template] = {
             ("2R", "3R", robots.EXAM, "PR"),
             "Give the gravity vector g(q), and the joint torques (forces) τ̄ that keep the robot at "
             "rest at the configuration q̄ given above.",
+            "Give the joint torques (forces) τ̄ that keep the robot at rest at the configuration q̄ "
+            "given above, as numbers.",
         ),
         Template(
             "ex5",
@@ -95,8 +98,13 @@ class Variant:
     seed: int
     robot: str
     values: dict[str, sp.Rational]  # robot parameters and task constants, by name
-    statement: str
+    data: str  # the robot and its numbers, as the statement gives them
     questions: tuple[Question, ...]
+
+    @property
+    def statement(self) -> str:
+        """The exercise: the robot's data, then the template's request."""
+        return f"{self.data} {TEMPLATES[self.template].task}"
 
     @property
     def note(self) -> str:
@@ -219,10 +227,8 @@ def variant(template: str, seed: int) -> Variant:
         expr = ans.expr.xreplace(numbers)
         value = float(sp.N(expr, 17)) if not ans.variables else None  # a number is asked
         questions.append(Question(ans.name, ans.symbol, ans.meaning, ans.unit, expr, ans.variables, value))
-    t = TEMPLATES[template]
-    statement = f"{_prose(preset, numbers)} {t.task}"
     values = {sym.name: v for sym, v in numbers.items()}
-    return Variant(template, seed, preset, values, statement, tuple(questions))
+    return Variant(template, seed, preset, values, _prose(preset, numbers), tuple(questions))
 
 
 @cache
