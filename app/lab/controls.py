@@ -74,7 +74,13 @@ class Player:
 
     SCRUB_EVERY = 6  # ticks between scrubber updates while playing (5 Hz at 30 Hz)
 
-    def __init__(self, gui: viser.GuiApi, lock: threading.RLock, on_seek: Callable[[float], None]):
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        lock: threading.RLock,
+        on_seek: Callable[[float], None],
+        time_label: str = "t (s)",
+    ):
         self.lock = lock
         self.on_seek = on_seek
         self.t = 0.0
@@ -82,7 +88,7 @@ class Player:
         self.playing = True
         self._ticks = 0
         self.button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
-        self.scrubber = gui.add_slider("t (s)", min=0.0, max=1.0, step=0.01, initial_value=0.0)
+        self.scrubber = gui.add_slider(time_label, min=0.0, max=1.0, step=0.01, initial_value=0.0)
         self.speed = gui.add_dropdown("speed", tuple(SPEEDS), initial_value="1×")
         self.loop = gui.add_checkbox("loop", initial_value=True)
         self.button.on_click(lambda _event: self.toggle())

@@ -1,25 +1,36 @@
 """The exam's exercise types on the lab's robot: a folder each, computed on request by app.robots.exercises.
 
 Each folder reads its inputs (expressions in the checker's grammar, numbers) and the lab's current
-parameter values, calls one solver and shows its answer with units; a wrong input is a plain message
-naming the field. Nothing here computes physics.
+parameter values, calls one solver and shows its answer with units and its sampled series as charts;
+a wrong or infeasible input is a plain message naming the field, and the folder's charts are hidden
+rather than left showing an older answer. Nothing here computes physics.
 """
 
 import html
+import threading
+from collections.abc import Callable
 
 import numpy as np
 import viser
 
 from app import robots
-from app.lab.controls import fmt, fmt_vector
+from app.lab.controls import all_finite, fmt, fmt_vector
+from app.lab.panels import Chart
+from app.lab.robot_regulation import SERIES_COLORS, Regulator
 from app.robots import units
 from app.robots.exercises.equilibria import equilibria
-from app.robots.exercises.min_time import min_motion_time
+from app.robots.exercises.min_time import inverse_dynamics, min_motion_time
 from app.robots.exercises.momentum import momentum_integral
 from app.robots.exercises.motion import MotionError, motion
 from app.robots.exercises.optimal_velocity import optimal_velocity
 
 EXPECTED = (MotionError, robots.DescriptionError, np.linalg.LinAlgError, ValueError)
+SAMPLES = 201  # points of each chart (the API routes' default)
+BOUND_COLOR = "#c92a2a"
+# T = T* is feasible: a relative slack absorbs the float noise of comparing T with T*.
+FEASIBILITY_SLACK = 1e-9
+
+Drawn = tuple[str, Callable[[], None] | None]  # a folder's html, and what to draw under the tab's lock
 
 
 def _note(text: str, warn: bool = False) -> str:
@@ -27,14 +38,35 @@ def _note(text: str, warn: bool = False) -> str:
     return f"<div role='status' style='font-size:0.85em;{style}'>{text}</div>"
 
 
+def _alarm(text: str) -> str:
+    """A warning that must not be missed (a duration below T*)."""
+    return (
+        "<div role='alert' style='background:#c92a2a;color:#fff;padding:6px 8px;border-radius:4px;"
+        f"font-weight:700;font-size:0.9em'>{text}</div>"
+    )
+
+
+def momentum_units(kinds: str) -> tuple[list[str], list[str]]:
+    """Units of p_i = (M q̇)_i and of its time integral, by joint type."""
+    return (
+        ["kg m²/s" if k == "R" else "kg m/s" for k in kinds],
+        ["kg m²" if k == "R" else "kg m" for k in kinds],
+    )
+
+
 class ExerciseTypes:
-    """Momentum integral, KE-optimal velocity, minimum time and gravity equilibria for one tab's robot."""
+    """Momentum integral, KE-optimal velocity, minimum time, gravity equilibria and PD regulation."""
 
     def __init__(self, lab, gui: viser.GuiApi):
         self.lab, d = lab, lab.d
         self.kinds = d.joint_types
         n = d.n
         center = [s.default for s in lab.q]
+        force = [units.force_unit(k) for k in self.kinds]
+        p_units, h_units = momentum_units(self.kinds)
+        self._serial_lock = threading.Lock()
+        self._latest: dict[int, int] = {}
+        self._serial = 0
         with gui.add_folder("Exercise types on this robot", expand_by_default=False):
             with gui.add_folder("Momentum integral h (Ex. 2)", expand_by_default=False):
                 self.q_t = [
@@ -44,8 +76,21 @@ class ExerciseTypes:
                     for i, k in enumerate(self.kinds)
                 ]
                 self.T_h = gui.add_number("T (s)", initial_value=2.0, min=0.01, max=1000.0, step=0.01)
-                gui.add_button("compute h").on_click(lambda _e: self._run(self._momentum, self.h_out))
+                gui.add_button("compute h").on_click(
+                    lambda _e: self._run(self._momentum, self.h_out, self.momentum_charts)
+                )
                 self.h_out = gui.add_html("")
+                self.p_chart = Chart(
+                    gui,
+                    "p(t) = M(q) q̇",
+                    [(f"p{i + 1} ({p_units[i]})", _color(i)) for i in range(n)],
+                )
+                self.H_chart = Chart(
+                    gui,
+                    "∫₀ᵗ p dt, the running integral (h at t = T)",
+                    [(f"H{i + 1} ({h_units[i]})", _color(i)) for i in range(n)],
+                )
+                self.momentum_charts = [self.p_chart, self.H_chart]
             with gui.add_folder("Optimal velocity q̇* (Ex. 3)", expand_by_default=False):
                 self.na = gui.add_number("na (fixed momenta)", initial_value=1, min=1, max=n, step=1)
                 self.c = [
@@ -53,7 +98,7 @@ class ExerciseTypes:
                     for i in range(n)
                 ]
                 gui.add_button("compute q̇* at the sliders' q").on_click(
-                    lambda _e: self._run(self._optimal, self.v_out)
+                    lambda _e: self._run(self._optimal, self.v_out, [])
                 )
                 self.v_out = gui.add_html("")
             with gui.add_folder("Minimum time T* (Ex. 5)", expand_by_default=False):
@@ -65,74 +110,179 @@ class ExerciseTypes:
                     for i, k in enumerate(self.kinds)
                 ]
                 self.tau_max = [
-                    gui.add_number(
-                        f"τmax,{i + 1} ({units.force_unit(k)})", initial_value=100.0, min=1e-3, step=0.1
-                    )
-                    for i, k in enumerate(self.kinds)
+                    gui.add_number(f"τmax,{i + 1} ({force[i]})", initial_value=100.0, min=1e-3, step=0.1)
+                    for i in range(n)
                 ]
-                gui.add_button("compute T*").on_click(lambda _e: self._run(self._min_time, self.t_out))
+                self.T_m = gui.add_number(
+                    "duration T (s), t = s T", initial_value=1.0, min=0.01, max=1e4, step=0.01
+                )
+                gui.add_button("compute T*").on_click(lambda _e: self._min_time_now())
+                gui.add_button("use T = T*").on_click(lambda _e: self._use_t_star())
                 self.t_out = gui.add_html("")
+                self.tau_charts = [
+                    Chart(
+                        gui,
+                        f"τ{i + 1}(t) at T and ±τmax,{i + 1}",
+                        [
+                            (f"τ{i + 1} ({force[i]})", _color(i)),
+                            (f"+τmax,{i + 1} ({force[i]})", BOUND_COLOR),
+                            (f"−τmax,{i + 1} ({force[i]})", BOUND_COLOR),
+                        ],
+                        dashed=(1, 2),
+                    )
+                    for i in range(n)
+                ]
+                self.T_m.on_update(lambda _e: self._min_time_now())
             with gui.add_folder("Gravity equilibria g(q) = 0", expand_by_default=False):
                 gui.add_button("find them (all joints free)").on_click(
-                    lambda _e: self._run(self._equilibria, self.g_out)
+                    lambda _e: self._run(self._equilibria, self.g_out, [])
                 )
                 self.g_out = gui.add_html("")
+            self.regulator = Regulator(lab, gui, self._robot)
+        for chart in [*self.momentum_charts, *self.tau_charts]:
+            chart.handle.visible = False  # until there is an answer to show
 
     def _robot(self) -> robots.Description:
         """The lab's robot at its current parameter values (validated again: they may break a rule)."""
         values = {name: s.read() for name, s in self.lab.params.items()}
         return robots.robot({**self.lab.d.source, "parameters": values})
 
-    def _run(self, solve, out) -> None:
+    def _run(self, solve: Callable[[], Drawn], out, charts: list[Chart]) -> None:
+        """Solve outside the tab's lock and show the answer; only the latest request of a folder is shown."""
+        with self._serial_lock:
+            self._serial += 1
+            ticket = self._latest[id(out)] = self._serial
         out.content = _note("computing…")
+        draw = None
         try:
-            text = solve()
+            text, draw = solve()
         except EXPECTED as error:
             text = _note("⚠ " + html.escape(str(error)), warn=True)
         except Exception as error:  # a solver bug must not crash the tab
             text = _note(f"⚠ could not be computed ({html.escape(type(error).__name__)})", warn=True)
         with self.lab.lock:
-            if not self.lab.closed:
-                out.content = text
+            if self.lab.closed or self._latest.get(id(out)) != ticket:
+                return
+            out.content = text
+            if draw is None:
+                for chart in charts:
+                    chart.handle.visible = False
+            else:
+                draw()
 
-    def _momentum(self) -> str:
+    def tick(self, dt: float) -> None:
+        """Advance the played regulation (under the tab's lock)."""
+        self.regulator.tick(dt)
+
+    # -- momentum integral (Ex. 2's type)
+    def _momentum(self) -> Drawn:
         d = self._robot()
         q = motion(d, [str(w.value) for w in self.q_t], "t", field="q(t)")
-        r = momentum_integral(d, q, float(self.T_h.value))
-        h_units = ["kg m²" if k == "R" else "kg m" for k in self.kinds]
-        return _note(
-            f"h = ∫ M(q) q̇ dt = {fmt_vector(r.h, h_units)} (adaptive quadrature over [0, {fmt(r.t[-1], 's')}])"
+        r = momentum_integral(d, q, float(self.T_h.value), samples=SAMPLES)
+        if not all_finite(r.t, r.p, r.running, r.h):
+            raise MotionError("q(t)", "the momentum is not finite along this motion")
+        _, h_units = momentum_units(self.kinds)
+        text = _note(
+            f"h = ∫ M(q) q̇ dt = {fmt_vector(r.h, h_units)} (adaptive quadrature over [0, {fmt(r.t[-1], 's')}]); "
+            "the charts show p(t) and its running integral, which ends at h"
         )
 
-    def _optimal(self) -> str:
+        def draw() -> None:
+            self.p_chart.set_data(r.t, list(r.p.T), 0.0)
+            self.H_chart.set_data(r.t, list(r.running.T), 0.0)
+            for chart in self.momentum_charts:
+                chart.handle.visible = True
+
+        return text, draw
+
+    # -- optimal velocity (Ex. 3's type)
+    def _optimal(self) -> Drawn:
         d = self._robot()
         q = np.array([s.read() for s in self.lab.q])
         na = int(np.clip(round(float(self.na.value)), 1, d.n))
         c = [float(w.value) for w in self.c[:na]]
-        p_units = ["kg m²/s" if k == "R" else "kg m/s" for k in self.kinds]
+        p_units, _ = momentum_units(self.kinds)
         r = optimal_velocity(d, q, na, c)
-        return _note(
-            f"q̇* = {fmt_vector(r.dq_star, [units.joint_unit(k, 1) for k in self.kinds])}<br>"
-            f"p = M q̇* = {fmt_vector(r.momentum, p_units)}<br>T = {fmt(r.kinetic_energy, 'J')} (the least with p1..p{na} fixed)"
+        return (
+            _note(
+                f"q̇* = {fmt_vector(r.dq_star, [units.joint_unit(k, 1) for k in self.kinds])}<br>"
+                f"p = M q̇* = {fmt_vector(r.momentum, p_units)}<br>"
+                f"T = {fmt(r.kinetic_energy, 'J')} (the least with p1..p{na} fixed)"
+            ),
+            None,
         )
 
-    def _min_time(self) -> str:
+    # -- minimum time (Ex. 5's type)
+    def _min_time_now(self) -> None:
+        self._run(self._min_time, self.t_out, self.tau_charts)
+
+    def _use_t_star(self) -> None:
+        """Set the duration to T* (the T input's update then recomputes the charts)."""
+        try:
+            d = self._robot()
+            path = motion(d, [str(w.value) for w in self.q_s], "s", field="q(s)")
+            T_star = min_motion_time(d, path, [float(w.value) for w in self.tau_max]).T_star
+        except EXPECTED:
+            T_star = None
+        if T_star is None or not np.isfinite(T_star) or not 0 < T_star <= 1e4:
+            self._min_time_now()  # says why there is no T* to use
+            return
+        self.T_m.value = float(T_star)
+
+    def _min_time(self) -> Drawn:
         d = self._robot()
         path = motion(d, [str(w.value) for w in self.q_s], "s", field="q(s)")
-        r = min_motion_time(d, path, [float(w.value) for w in self.tau_max])
+        tau_max = np.array([float(w.value) for w in self.tau_max])
+        r = min_motion_time(d, path, tau_max)
+        T = float(self.T_m.value)
+        series = inverse_dynamics(d, path, T, samples=SAMPLES)
+        t, tau = series["t"], series["tau"]
+        if not all_finite(t, tau):
+            raise MotionError("q(s)", "the torques are not finite along this path")
+        force = [units.force_unit(k) for k in self.kinds]
+        over = [i + 1 for i in range(d.n) if np.abs(tau[:, i]).max() > tau_max[i]]
+        exceeded = ", ".join(f"τ{i}" for i in over)
         if r.T_star is None:
-            return _note("⚠ " + html.escape(r.reason or "no duration satisfies the bounds"), warn=True)
-        joints = ", ".join(
-            f"τ{e['joint']} = {fmt(e['tau'], units.force_unit(self.kinds[e['joint'] - 1]))} at t = {fmt(e['t'], 's')}"
-            for e in r.saturating
-        )
-        return _note(f"T* = {fmt(r.T_star, 's')}; saturating: {joints or '—'}")
+            head = _alarm(
+                "⚠ INFEASIBLE for every T: "
+                + html.escape(r.reason or "no duration satisfies the bounds")
+                + f". The charts show τ(t) at T = {fmt(T, 's')}"
+                + (f"; {exceeded} leave the bounds." if over else ".")
+            )
+        else:
+            joints = ", ".join(
+                f"τ{e['joint']} = {fmt(e['tau'], force[e['joint'] - 1])} at t = {fmt(e['t'], 's')}"
+                for e in r.saturating
+            )
+            summary = f"T* = {fmt(r.T_star, 's')}; saturating: {joints or '—'}"
+            if r.reason:
+                summary += f" ({html.escape(r.reason)})"
+            if T < r.T_star * (1 - FEASIBILITY_SLACK):
+                head = _note(summary) + _alarm(
+                    f"⚠ T = {fmt(T, 's')} &lt; T* = {fmt(r.T_star, 's')}: too fast, "
+                    f"{exceeded or 'a torque'} exceeds its bound; every T ≥ T* is feasible."
+                )
+            else:
+                head = _note(f"{summary}<br>T = {fmt(T, 's')} ≥ T*: feasible, every |τi(t)| ≤ τmax,i")
 
-    def _equilibria(self) -> str:
+        def draw() -> None:
+            ones = np.ones(len(t))
+            for i, chart in enumerate(self.tau_charts):
+                chart.set_data(t, [tau[:, i], tau_max[i] * ones, -tau_max[i] * ones], 0.0)
+                chart.handle.visible = True
+
+        return head, draw
+
+    # -- gravity equilibria
+    def _equilibria(self) -> Drawn:
         d = self._robot()
         q = np.array([s.read() for s in self.lab.q])
         found = equilibria(d, q, list(range(1, d.n + 1)))
         if not found:
-            return _note("no configuration found where g(q) = 0 (none, or gravity is zero everywhere)")
+            return _note("no configuration found where g(q) = 0 (none, or gravity is zero everywhere)"), None
         rows = "<br>".join(fmt_vector(x, [units.joint_unit(k) for k in self.kinds]) for x in found[:12])
-        return _note(f"g(q) = 0 at q = <br>{rows}")
+        return _note(f"g(q) = 0 at q = <br>{rows}"), None
+
+
+def _color(i: int) -> str:
+    return SERIES_COLORS[i % len(SERIES_COLORS)]

@@ -24,6 +24,7 @@ from app.lab.controls import Player, Slider, all_finite, fmt, fmt_vector
 from app.lab.panels import Chart, Motion, escape
 from app.lab.robot_address import description_at
 from app.lab.robot_exercises import ExerciseTypes
+from app.lab.robot_regulation import SERIES_COLORS
 from app.lab.robot_scene import RobotDrawing
 from app.robots import units
 from app.robots.motion import periodic_motion
@@ -33,7 +34,6 @@ log = logging.getLogger("rplab.lab")
 SAMPLES = 241  # points along one period of the played motion
 READOUT_EVERY = 6  # ticks between readout updates while playing (5 Hz at 30 Hz)
 PI = 3.14  # revolute sliders span ±3.14 rad (labels stay short; ±π itself is a hair beyond)
-SERIES_COLORS = ("#1f6fd1", "#e07b00", "#2a9d55", "#a23fb0", "#c83737", "#4b4bc8")
 
 
 def reach_of(f: robots.CompiledRobot, d: robots.Description) -> float:
@@ -128,7 +128,9 @@ class RobotLab:
         self.state: State | None = None
         self.player: Player | None = None
         self.drawing: RobotDrawing | None = None
+        self.exercises: ExerciseTypes | None = None
         self._ticks = 0
+        self._was_playing = (False, False)  # (the lab's motion, the regulation) at the last tick
 
     # -- building
     def build(self, seed: dict | None = None) -> None:
@@ -383,7 +385,8 @@ class RobotLab:
         if s is None:
             return
         if self._at_sliders():
-            self.drawing.set_pose(s.q)
+            if not self._regulation_playing():  # the played regulation holds the robot
+                self.drawing.set_pose(s.q)
             self._readouts(s.q, s.dq, s.ddq, s.M, s.c, s.g, s.tau, s.Ya, s.Y, s.a, None)
             self.chart.mark(0.0, force=force)
             return
@@ -439,15 +442,33 @@ class RobotLab:
         )
 
     # -- animation
+    def _regulation_playing(self) -> bool:
+        return self.exercises is not None and self.exercises.regulator.playing
+
+    def _one_player_at_a_time(self) -> None:
+        """The player started since the last tick pauses the other one: both pose the same robot."""
+        regulator = self.exercises.regulator if self.exercises is not None else None
+        now = (self.player.playing, regulator is not None and regulator.playing)
+        if now == (True, True):
+            if self._was_playing[1]:  # the regulation was playing: the lab's motion was just started
+                regulator.player.toggle()
+            else:
+                self.player.toggle()
+            now = (self.player.playing, regulator.playing)
+        self._was_playing = now
+
     def tick(self, dt: float) -> None:
-        """Advance this tab's motion by dt seconds; skipped if the tab is busy (never blocks)."""
+        """Advance this tab's motion (or its played regulation) by dt seconds; skipped if the tab is busy."""
         if not self.lock.acquire(blocking=False):
             return
         try:
             if self.closed or self.player is None or self.state is None:
                 return
+            self._one_player_at_a_time()
             if self.player.advance(dt):
                 self.show(self.player.t)
+            if self.exercises is not None:
+                self.exercises.tick(dt)
         finally:
             self.lock.release()
 

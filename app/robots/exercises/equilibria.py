@@ -21,6 +21,7 @@ class Regulation:
     q: np.ndarray  # (N, n)
     dq: np.ndarray
     tau: np.ndarray
+    error: np.ndarray  # (N,): |q_d - q(t)|, the distance left to the goal at each sample
     final_error: float  # |q(T) - q_d|
 
 
@@ -93,4 +94,5 @@ def pd_gravity_compensation(
         raise MotionError("gains", f"the simulation failed: {sol.message}")
     q, dq = sol.y[:n].T, sol.y[n:].T
     tau = np.array([law(qk, dqk) for qk, dqk in zip(q, dq, strict=True)])
-    return Regulation(sol.t, q, dq, tau, float(np.linalg.norm(q[-1] - q_d)))
+    error = np.linalg.norm(q_d - q, axis=1)
+    return Regulation(sol.t, q, dq, tau, error, float(error[-1]))

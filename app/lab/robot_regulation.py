@@ -1,0 +1,223 @@
+"""PD + gravity compensation to a chosen q_d on the lab's robot: simulated, charted and played on the robot.
+
+The folder reads q_d, the gains and the duration, and calls the solver of POST /api/robots/pd-gravity
+(app.robots.exercises.equilibria.pd_gravity_compensation) from rest at the joint sliders' q. Its answer
+is charted (q(t) against q_d, and the distance left ‖q_d − q(t)‖) and played on the robot by its own
+player, one player at a time with the lab's motion (app.lab.robot_panel). Nothing here computes physics.
+"""
+
+import html
+from collections.abc import Callable
+
+import numpy as np
+import viser
+
+from app import robots
+from app.lab.controls import Player, all_finite, fmt, fmt_vector
+from app.lab.panels import Chart, Motion
+from app.robots import units
+from app.robots.exercises.equilibria import MAX_DURATION, Regulation, pd_gravity_compensation
+from app.robots.exercises.motion import MotionError
+
+SAMPLES = 201  # the pd-gravity route's default, so the lab and the route answer alike
+SERIES_COLORS = ("#1f6fd1", "#e07b00", "#2a9d55", "#a23fb0", "#c83737", "#4b4bc8")
+READOUT_EVERY = 6  # ticks between readout updates while playing (5 Hz at 30 Hz)
+GAIN_MAX = 1e4
+EXPECTED = (MotionError, robots.DescriptionError, np.linalg.LinAlgError, ValueError)
+
+
+def gain_units(kind: str) -> tuple[str, str]:
+    """Units of KP and KD for a revolute (N m/rad, N m s/rad) or prismatic (N/m, N s/m) joint."""
+    return ("N m/rad", "N m s/rad") if kind == "R" else ("N/m", "N s/m")
+
+
+def goal_default(low: float, high: float, start: float, kind: str) -> float:
+    """A q_d a visible way from the slider's default, inside its range."""
+    goal = start + 0.6 if kind == "R" else start + 0.5 * (high - start)
+    return round(min(max(goal, low), high), 3)
+
+
+class Regulator:
+    """The folder of one tab: inputs, the simulate button, readouts, charts and the playback."""
+
+    def __init__(self, lab, gui: viser.GuiApi, robot: Callable[[], robots.Description]):
+        self.lab, self.robot = lab, robot
+        self.kinds = kinds = lab.kinds
+        n = len(kinds)
+        self.result: Regulation | None = None
+        self.motion: Motion | None = None
+        self._ticks = 0
+        joint = [units.joint_unit(k) for k in kinds]
+        with gui.add_folder("PD + gravity compensation to q_d", expand_by_default=False):
+            gui.add_html(
+                "<div style='font-size:0.85em'>τ = K<sub>P</sub> (q<sub>d</sub> − q) − K<sub>D</sub> q̇ + g(q), "
+                "from rest at the joint sliders' q; the closed loop M q̈ + c + g = τ is simulated by the "
+                "solver of <code>POST /api/robots/pd-gravity</code>.</div>"
+            )
+            self.q_d = []
+            for i, k in enumerate(kinds):
+                lo, hi, step, start = lab.ranges.q[i]
+                self.q_d.append(
+                    gui.add_number(
+                        f"q_d,{i + 1} ({joint[i]})",
+                        initial_value=goal_default(lo, hi, start, k),
+                        min=lo,
+                        max=hi,
+                        step=step,
+                    )
+                )
+            self.KP = [
+                gui.add_number(
+                    f"KP,{i + 1} ({gain_units(k)[0]})", initial_value=100.0, min=1e-3, max=GAIN_MAX, step=0.1
+                )
+                for i, k in enumerate(kinds)
+            ]
+            self.KD = [
+                gui.add_number(
+                    f"KD,{i + 1} ({gain_units(k)[1]})", initial_value=20.0, min=1e-3, max=GAIN_MAX, step=0.1
+                )
+                for i, k in enumerate(kinds)
+            ]
+            self.duration = gui.add_number(
+                "duration of the regulation (s)", initial_value=5.0, min=0.1, max=20.0, step=0.1
+            )
+            gui.add_button("simulate").on_click(lambda _e: self.simulate())
+            self.out = gui.add_html("")
+            self.now = gui.add_html("")
+            self.player = Player(gui, lab.lock, self._seek, time_label="t, regulation (s)")
+            self.player.toggle()  # paused: nothing to play before the first simulation
+            self.q_chart = Chart(
+                gui,
+                "q(t) converging to q_d",
+                [(f"q{i + 1} ({joint[i]})", _color(i)) for i in range(n)]
+                + [(f"q_d,{i + 1} ({joint[i]})", _color(i)) for i in range(n)],
+                dashed=tuple(range(n, 2 * n)),
+            )
+            units_of_error = " and ".join(sorted(set(joint)))
+            self.e_chart = Chart(
+                gui, "‖q_d − q(t)‖, the distance left", [(f"‖q_d − q‖ ({units_of_error})", "#333333")]
+            )
+        self._show_results(False)
+
+    # -- inputs
+    def _numbers(self, handles, field: str, low: float, high: float) -> np.ndarray:
+        """The values of number inputs, refused (naming the field) if a client sent one out of range."""
+        values = np.array([float(h.value) for h in handles])
+        if not (np.all(np.isfinite(values)) and np.all(values >= low) and np.all(values <= high)):
+            raise MotionError(field, f"numbers in [{low:g}, {high:g}]")
+        return values
+
+    def _solve(self) -> tuple[Regulation, np.ndarray]:
+        d = self.robot()
+        q_d = np.array(
+            [
+                self._numbers([h], f"q_d[{i}]", lo, hi)[0]
+                for i, (h, (lo, hi, _, _)) in enumerate(zip(self.q_d, self.lab.ranges.q, strict=True))
+            ]
+        )
+        KP = self._numbers(self.KP, "KP", 1e-3, GAIN_MAX)
+        KD = self._numbers(self.KD, "KD", 1e-3, GAIN_MAX)
+        duration = float(self._numbers([self.duration], "duration", 0.1, min(20.0, MAX_DURATION))[0])
+        q0 = np.array([s.read() for s in self.lab.q])
+        r = pd_gravity_compensation(d, q_d, KP, KD, q0, None, duration, SAMPLES)
+        if not all_finite(r.t, r.q, r.dq, r.tau, r.error):
+            raise MotionError("gains", "the simulation left the finite numbers (gains too large?)")
+        return r, q_d
+
+    # -- simulating
+    def simulate(self) -> None:
+        """Run the solver outside the tab's lock, then chart the answer and play it from t = 0."""
+        self.out.content = _note("simulating…")
+        try:
+            (r, q_d), text = self._solve(), None
+        except EXPECTED as error:
+            r, q_d, text = None, None, _note("⚠ " + html.escape(str(error)), warn=True)
+        except Exception as error:  # a solver bug must not crash the tab
+            r, q_d, text = (
+                None,
+                None,
+                _note(f"⚠ could not be simulated ({html.escape(type(error).__name__)})", warn=True),
+            )
+        with self.lab.lock:
+            if self.lab.closed:
+                return
+            if r is None:
+                self.result = self.motion = None
+                if self.player.playing:
+                    self.player.toggle()
+                self._show_results(False)
+                self.out.content = text
+                return
+            self.result, self.motion = r, Motion(r.t, r.q)
+            self.out.content = self._summary(r)
+            ones = np.ones(len(r.t))
+            self.q_chart.set_data(r.t, [*r.q.T, *(g * ones for g in q_d)], 0.0)
+            self.e_chart.set_data(r.t, [r.error], 0.0)
+            self._show_results(True)
+            self.player.set_duration(r.t[-1])
+            self.player.t = 0.0
+            self.player.scrubber.value = 0.0
+            if not self.player.playing:
+                self.player.toggle()
+            self.show(0.0, force=True)
+
+    def _summary(self, r: Regulation) -> str:
+        joint = [units.joint_unit(k) for k in self.kinds]
+        force = [units.force_unit(k) for k in self.kinds]
+        return _note(
+            f"q(T) = <span id='regulation-qT'>{fmt_vector(r.q[-1], joint)}</span> at T = {fmt(r.t[-1], 's')}<br>"
+            f"‖q_d − q(T)‖ = <span id='regulation-error'>{fmt(r.final_error)}</span> "
+            f"(from {fmt(r.error[0])} at t = 0)<br>"
+            f"τ(T) = {fmt_vector(r.tau[-1], force)}, g(q_d) held by the compensation"
+        )
+
+    def _show_results(self, visible: bool) -> None:
+        for handle in (
+            self.q_chart.handle,
+            self.e_chart.handle,
+            self.now,
+            self.player.button,
+            self.player.scrubber,
+            self.player.speed,
+            self.player.loop,
+        ):
+            if handle.visible != visible:
+                handle.visible = visible
+
+    # -- playing (under the tab's lock)
+    @property
+    def playing(self) -> bool:
+        return self.motion is not None and self.player.playing
+
+    def show(self, t: float, force: bool = False) -> None:
+        """Pose the robot at time t of the regulation and mark t on the charts."""
+        if self.motion is None or self.result is None or self.lab.drawing is None:
+            return
+        k = self.motion.index(t)
+        self.lab.drawing.set_pose(self.motion.q[k])
+        self._ticks += 1
+        if force or self._ticks % READOUT_EVERY == 0:
+            joint = [units.joint_unit(k) for k in self.kinds]
+            self.now.content = _note(
+                f"t = {fmt(self.motion.t[k], 's')}: q = {fmt_vector(self.motion.q[k], joint)}, "
+                f"‖q_d − q‖ = {fmt(self.result.error[k])}"
+            )
+        self.q_chart.mark(t, force=force)
+        self.e_chart.mark(t, force=force)
+
+    def _seek(self, t: float) -> None:
+        if not self.lab.closed:
+            self.show(t, force=True)
+
+    def tick(self, dt: float) -> None:
+        if self.motion is not None and self.player.advance(dt):
+            self.show(self.player.t)
+
+
+def _note(text: str, warn: bool = False) -> str:
+    style = "background:#fff3cd;color:#664d03;border:1px solid #e0c36a;padding:4px 6px;" if warn else ""
+    return f"<div role='status' style='font-size:0.85em;{style}'>{text}</div>"
+
+
+def _color(i: int) -> str:
+    return SERIES_COLORS[i % len(SERIES_COLORS)]
