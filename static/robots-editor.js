@@ -288,15 +288,19 @@ async function submit() {
   status.textContent = "Deriving the model…";
   try {
     const model = await post("/api/robots/model", { robot });
-    if (model.response.status === 422) return showErrors(model.body?.detail);
-    if (!model.response.ok) {
+    // Valid but too large to derive symbolically: its page and lab compute numerically (Newton–Euler).
+    const numeric = model.response.status === 422 && model.body?.detail?.[0]?.type === "intractable";
+    if (model.response.status === 422 && !numeric) return showErrors(model.body?.detail);
+    if (!model.response.ok && !numeric) {
       status.className = "feedback error";
       status.textContent = model.body?.detail ?? `The server answered HTTP ${model.response.status}.`;
       return;
     }
     const link = await post("/api/robots/share", { robot });
     if (!link.response.ok) return showErrors(link.body?.detail);
-    status.textContent = "Derived: opening its page…";
+    status.textContent = numeric
+      ? "Too large to derive symbolically: opening its page, computed numerically…"
+      : "Derived: opening its page…";
     location.assign(link.body.page);
   } catch {
     status.className = "feedback error";

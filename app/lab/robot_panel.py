@@ -1,7 +1,8 @@
 """The lab of any described robot in one browser tab: joint and parameter sliders, live M, c, g, tau, Y a.
 
 The sliders set a state (q, q̇, q̈) and the robot's parameter values; the readouts show the compiled
-model there (app.robots.numeric). Play moves each joint around the sliders' q
+model there (app.robots.numeric), or, for a robot too large to derive symbolically, the numeric
+Newton-Euler algorithm's M, c, g, tau (app.robots.newton_euler, as POST /api/robots/dynamics) and no Y a. Play moves each joint around the sliders' q
 (app.robots.motion.periodic_motion) and the readouts and the τ(t) chart follow the motion. Every number
 comes from app.robots; this module only reads controls, calls and draws.
 
@@ -28,6 +29,7 @@ from app.lab.robot_regulation import SERIES_COLORS
 from app.lab.robot_scene import RobotDrawing
 from app.robots import units
 from app.robots.motion import periodic_motion
+from app.robots.newton_euler import NewtonEulerRobot
 
 log = logging.getLogger("rplab.lab")
 
@@ -101,9 +103,9 @@ class State:
     c: np.ndarray
     g: np.ndarray
     tau: np.ndarray
-    Y: np.ndarray
-    a: np.ndarray
-    Ya: np.ndarray
+    Y: np.ndarray | None  # None: no symbolic model, so no regressor
+    a: np.ndarray | None
+    Ya: np.ndarray | None
     motion: Motion
     motion_dq: np.ndarray
     motion_ddq: np.ndarray
@@ -111,7 +113,7 @@ class State:
     motion_c: np.ndarray
     motion_g: np.ndarray
     motion_tau: np.ndarray
-    motion_Ya: np.ndarray
+    motion_Ya: np.ndarray | None
     tool_path: np.ndarray
 
 
@@ -141,21 +143,24 @@ class RobotLab:
             gui = self.client.gui
             try:
                 d = description_at(self.path or "")
-                m, f = robots.model(d), robots.compiled(d)
             except robots.DescriptionError as error:
                 gui.add_html(_warning(f"No robot here: {error.field}: {error.rule}"))
                 return
-            except robots.Intractable as error:
-                gui.add_html(_warning(str(error)))
-                return
+            try:
+                m, f = robots.model(d), robots.compiled(d)
+                self.plane_normal = m.plane_normal
+            except robots.Intractable:  # too large to derive: numbers by Newton-Euler
+                m, f = None, NewtonEulerRobot(d)
+                self.plane_normal = f.plane_normal(d.values)
             self.d, self.m, self.f = d, m, f
             self.kinds = d.joint_types
             self.reach = reach_of(f, d)
             self.ranges = JointRanges.of(self.kinds, self.reach)
             self.units_M = units.inertia_units(d)
             self.units_force = [units.force_unit(k) for k in self.kinds]
-            self.units_a = units.coefficient_units(d, m.coefficients)
-            self.units_Y = units.regressor_units(d, m.coefficients)
+            if m is not None:
+                self.units_a = units.coefficient_units(d, m.coefficients)
+                self.units_Y = units.regressor_units(d, m.coefficients)
             self.drawing = RobotDrawing(self.client.scene, d, f, self.reach, [r[:2] for r in self.ranges.q])
             with self.suspended():
                 self._build_panel(gui)
@@ -166,8 +171,11 @@ class RobotLab:
         d, n = self.d, self.d.n
         gui.add_markdown(
             f"**{escape(d.name)}** · {self.kinds} · {n} joint{'s' if n > 1 else ''}"
-            + (" · planar" if self.m.planar else " · spatial")
+            + (" · planar" if self.plane_normal is not None else " · spatial")
+            + (" · numeric (Newton–Euler)" if self.m is None else "")
         )
+        if self.m is None:
+            gui.add_html(_numeric_note())
         self.status = gui.add_html("", visible=False)
         self.sliders: list[Slider] = []
 
@@ -219,7 +227,8 @@ class RobotLab:
                 unit = d.units.get(name, "")
                 label = f"{name} ({units.pretty(unit)})" if unit else name
                 self.params[name] = slider(label, *parameter_range(value, unit), value)
-        self.exercises = ExerciseTypes(self, gui)
+        if self.m is not None:  # the solvers use the compiled model
+            self.exercises = ExerciseTypes(self, gui)
         with gui.add_folder("View", expand_by_default=False):
             self.frames_box = gui.add_checkbox("joint frames", initial_value=True)
             self.frames_box.on_update(lambda _e: self._show_frames())
@@ -250,7 +259,7 @@ class RobotLab:
             lo = np.array([r[0] for r in self.ranges.q])
             hi = np.array([r[1] for r in self.ranges.q])
             samples = np.vstack([np.zeros(self.d.n), rng.uniform(lo, hi, (96, self.d.n))])
-            self.drawing.frame_camera(self.client, samples, self.m.plane_normal)
+            self.drawing.frame_camera(self.client, samples, self.plane_normal)
 
     def reset(self) -> None:
         """Every control back to its default, the motion paused at t = 0, the camera reframed."""
@@ -327,6 +336,7 @@ class RobotLab:
         period = self.period.read()
         t = np.linspace(0.0, period, SAMPLES)
         qs, dqs, ddqs = periodic_motion(q, amplitude, period, t)
+        symbolic = self.m is not None
         return State(
             values=values,
             q=q,
@@ -336,9 +346,9 @@ class RobotLab:
             c=f.c(q, dq, values),
             g=f.g(q, values),
             tau=f.tau(q, dq, ddq, values),
-            Y=f.Y(q, dq, ddq, values),
-            a=f.coefficients(values),
-            Ya=f.regressor_torque(q, dq, ddq, values),
+            Y=f.Y(q, dq, ddq, values) if symbolic else None,
+            a=f.coefficients(values) if symbolic else None,
+            Ya=f.regressor_torque(q, dq, ddq, values) if symbolic else None,
             motion=Motion(t, qs),
             motion_dq=dqs,
             motion_ddq=ddqs,
@@ -346,7 +356,7 @@ class RobotLab:
             motion_c=f.c(qs, dqs, values),
             motion_g=f.g(qs, values),
             motion_tau=f.tau(qs, dqs, ddqs, values),
-            motion_Ya=f.regressor_torque(qs, dqs, ddqs, values),
+            motion_Ya=f.regressor_torque(qs, dqs, ddqs, values) if symbolic else None,
             tool_path=f.tool(qs, values),
         )
 
@@ -361,7 +371,7 @@ class RobotLab:
         self.player.set_duration(s.motion.duration)
         t = self.player.t
         self.chart.set_data(s.motion.t, list(s.motion_tau.T), t)
-        if not all_finite(s.M, s.c, s.g, s.tau, s.Y, s.a):
+        if not all_finite(s.M, s.c, s.g, s.tau, *(x for x in (s.Y, s.a) if x is not None)):
             self._show_status("The model gave a non-finite number at this setting; readouts show —.")
         else:
             self._show_status(None)
@@ -402,7 +412,7 @@ class RobotLab:
                 s.motion_c[k],
                 s.motion_g[k],
                 s.motion_tau[k],
-                s.motion_Ya[k],
+                None if s.motion_Ya is None else s.motion_Ya[k],
                 None,
                 s.a,
                 float(s.motion.t[k]),
@@ -429,6 +439,9 @@ class RobotLab:
             f"<b>g(q)</b> = <span id='robot-g'>{fmt_vector(g, force)}</span><br>"
             f"<b>τ</b> = M q̈ + c + g = <span id='robot-tau'>{fmt_vector(tau, force)}</span></div>"
         )
+        if a is None:
+            self.param_readout.content = _numeric_note()
+            return
         regressor = (
             f"<b>Y(q, q̇, q̈)</b>{_matrix(Y, self.units_Y, 'robot-Y')}"
             if Y is not None
@@ -490,6 +503,17 @@ def _matrix(rows, unit_rows, element_id: str) -> str:
     return (
         f"<div style='overflow-x:auto'><table id='{element_id}' "
         f"style='font-family:monospace;font-size:0.85em'>{cells}</table></div>"
+    )
+
+
+def _numeric_note() -> str:
+    """What a robot too large to derive gets, and what it does not."""
+    return (
+        "<div role='note' style='font-size:0.85em'>This robot is too large to derive symbolically "
+        "(more than 4 planar or 3 spatial joints, or DH angles that are not multiples of π/2): "
+        "M(q), c, g and τ are computed numerically by the Newton–Euler algorithm, as "
+        "<code>POST /api/robots/dynamics</code> does. Y a, the symbolic linear parametrization, and "
+        "the exercise types need a derivable robot.</div>"
     )
 
 

@@ -3,7 +3,8 @@
 The shareable form ``?d=`` (app.robots.share) redirects to ``/lab/robot/d/<token>/``, because Viser's
 client opens the websocket of its page's path and drops the query (app.lab.robot_address). Before
 the page is served or the websocket relayed, the robot is validated and its model derived (in the
-API's bounded derivation queue), so a bad link gets a clear 422 and never reaches the lab.
+API's bounded derivation queue), so a bad link gets a clear 422 and never reaches the lab; a robot too
+large to derive gets its numeric lab (app.lab.robot_panel).
 """
 
 import asyncio
@@ -42,7 +43,7 @@ class LabRefused(Exception):
 
 
 async def ready_robot(path: str) -> robots.Description:
-    """The robot at a lab path, validated, derived and compiled; raises LabRefused otherwise."""
+    """The robot at a lab path, validated, derived and compiled (unless too large to derive); LabRefused otherwise."""
     try:
         d = description_at(path)
     except robots.DescriptionError as error:
@@ -50,8 +51,8 @@ async def ready_robot(path: str) -> robots.Description:
         raise LabRefused(status, error.field, error.rule) from None
     try:
         await model_of(d)
-    except robots.Intractable as error:
-        raise LabRefused(422, "robot.joints", str(error)) from None
+    except robots.Intractable:
+        return d  # too large to derive: its lab computes M, c, g, tau by Newton-Euler
     except Busy as error:
         raise LabRefused(503, "robot", str(error), {"Retry-After": str(error.retry_after)}) from None
     await asyncio.to_thread(robots.compiled, d)

@@ -229,10 +229,18 @@ def _snippet(ident: str, language: str, code: str) -> str:
     )
 
 
-def code_section(d: robots.Description, spec: object) -> str:
+def code_section(d: robots.Description, spec: object, symbolic: bool = True) -> str:
     model = Example(0, "", "/api/robots/model", {"robot": spec})
     zeros = [0.0] * d.n
     dynamics = Example(0, "", "/api/robots/dynamics", {"robot": spec, "q": zeros, "dq": zeros, "ddq": zeros})
+    if not symbolic:
+        return (
+            '<section class="code" aria-labelledby="code-h"><h2 id="code-h">Use it from code</h2>'
+            "<p><code>POST /api/robots/dynamics</code> returns M, c, g and τ at one state, by Newton–Euler "
+            '(SI units; every route is listed at <a href="/docs">/docs</a>).</p>'
+            f"{_snippet('code-curl', 'curl', dynamics.curl())}"
+            f"{_snippet('code-python', 'Python', dynamics.python())}</section>"
+        )
     return (
         '<section class="code" aria-labelledby="code-h"><h2 id="code-h">Use it from code</h2>'
         "<p><code>POST /api/robots/model</code> returns M, c, g, Y, a and every step above (LaTeX and "
@@ -272,9 +280,13 @@ def lab_aside(url: str | None) -> str:
 
 
 def robot_page(
-    d: robots.Description, m: RobotModel, *, preset: str | None, token: str | None, lab: bool
+    d: robots.Description, m: RobotModel | None, *, preset: str | None, token: str | None, lab: bool
 ) -> str:
-    """A robot's page: table, figure, derivation, parametrization, answers, code, share and its lab."""
+    """A robot's page: table, figure, derivation, parametrization, answers, code, share and its lab.
+
+    Without a model (m None: too large to derive symbolically) the page says so, and keeps the figure,
+    the tables, the numeric route's call, the share link and the lab, which computes numerically.
+    """
     if preset is not None:
         robot_attr, spec, data = f'data-robot="{esc(preset)}"', preset, ""
         lab_url = f"{LAB_URL}{preset}/"
@@ -295,6 +307,10 @@ def robot_page(
         if token
         else f'<p><a href="{json_url}" download="{esc(preset)}.json">Download the description as JSON</a></p>'
     )
+    if m is not None:
+        model = derivation_section(m) + parametrization_section(d, m) + check_section(d, m, robot_attr)
+    else:
+        model = numeric_section()
     return (
         head(f"{d.name}: {d.joint_types} robot · rplab", scripts=("/static/page.js", "/static/robot-page.js"))
         + '<a class="skip" href="#main">Skip to the robot</a>'
@@ -310,15 +326,26 @@ def robot_page(
         + f"<p>Gravity in frame 0: {_vector(d.gravity)} m/s²; tool point in frame {d.n}: {_vector(d.tool)} m.</p>"
         + parameters_table(d)
         + f"{download}</section>"
-        + derivation_section(m)
-        + parametrization_section(d, m)
-        + check_section(d, m, robot_attr)
-        + code_section(d, spec)
+        + model
+        + code_section(d, spec, symbolic=m is not None)
         + (share_section(token) if token else "")
         + "</div>"
         + lab_aside(lab_url if lab else None)
         + f"</div></main>{data}"
         + footer()
+    )
+
+
+def numeric_section() -> str:
+    """What a robot too large to derive gets instead of its derivation."""
+    return (
+        '<section class="model" aria-labelledby="model-h"><h2 id="model-h">Dynamic model</h2>'
+        '<p class="numeric-note" role="note">This robot is too large to derive symbolically (more than '
+        "4 planar or 3 spatial joints, or DH angles that are not multiples of π/2), so this page has no "
+        "derivation, no answer boxes and no Y a: the symbolic linear parametrization needs a derivable "
+        "robot. M(q), c(q, q̇), g(q) and τ are computed numerically by the recursive Newton–Euler "
+        "algorithm, in the lab beside this text (move its joint sliders) and by "
+        "<code>POST /api/robots/dynamics</code>.</p></section>"
     )
 
 

@@ -27,9 +27,10 @@ def _gallery() -> str:
 
 
 @lru_cache(maxsize=32)
-def _page(preset: str | None, token: str | None, lab: bool) -> str:
+def _page(preset: str | None, token: str | None, lab: bool, symbolic: bool = True) -> str:
     d = robots.robot(preset) if preset is not None else share.decode(token)
-    return robot_page(d, robots.model(d), preset=preset, token=token, lab=lab)
+    m = robots.model(d) if symbolic else None  # None: too large to derive, a numeric page and lab
+    return robot_page(d, m, preset=preset, token=token, lab=lab)
 
 
 def _error(status: int, title: str, message: str, headers: dict | None = None) -> HTMLResponse:
@@ -39,8 +40,8 @@ def _error(status: int, title: str, message: str, headers: dict | None = None) -
 async def _robot_response(d: robots.Description, request: Request, preset=None, token=None) -> HTMLResponse:
     try:
         await model_of(d)
-    except Intractable as error:
-        return _error(422, "This robot is too large to derive", str(error))
+    except Intractable:
+        return HTMLResponse(await asyncio.to_thread(_page, preset, token, True, False))
     except Busy as error:
         return _error(503, "Busy deriving other robots", str(error), {"Retry-After": str(error.retry_after)})
     except RequestError as error:  # e.g. a derivation stopped at its time limit
