@@ -29,6 +29,22 @@ function describeError(status, body) {
   return `The grader answered HTTP ${status}.`;
 }
 
+const RETRIES = 3; // a busy grader (503) is asked again after its Retry-After, a few times
+
+async function grade(template, seed, quantity, answer, output) {
+  for (let attempt = 0; ; attempt++) {
+    const response = await fetch(`/api/variants/${template}/${seed}/grade`, {
+      method: "POST",
+      headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({ answers: { [quantity]: answer } }),
+    });
+    if (response.status !== 503 || attempt >= RETRIES) return response;
+    const wait = Math.min(Number(response.headers.get("Retry-After")) || 1, 10);
+    output.textContent = `The grader is busy: trying again in ${wait} s…`;
+    await new Promise((resolve) => setTimeout(resolve, wait * 1000));
+  }
+}
+
 async function check(section, form) {
   const output = form.querySelector("output");
   const answer = form.elements.answer.value.trim();
@@ -41,11 +57,7 @@ async function check(section, form) {
   const { template, seed } = section.dataset;
   const quantity = form.dataset.quantity;
   try {
-    const response = await fetch(`/api/variants/${template}/${seed}/grade`, {
-      method: "POST",
-      headers: { "Content-Type": "application/json" },
-      body: JSON.stringify({ answers: { [quantity]: answer } }),
-    });
+    const response = await grade(template, seed, quantity, answer, output);
     const body = await response.json().catch(() => null);
     if (!response.ok) {
       output.classList.add("error");

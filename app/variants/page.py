@@ -5,14 +5,20 @@ by POST /api/variants/{template}/{seed}/grade. Progress in practice mode stays i
 """
 
 import html
+from functools import lru_cache
 
+import numpy as np
 import sympy as sp
-from fastapi import APIRouter, HTTPException, Path
+from fastapi import APIRouter, HTTPException, Path, Request
 from fastapi.responses import HTMLResponse
 
-from app import __version__
+from app import __version__, robots
+from app.lab.robot_address import page_path
+from app.page.robot_figure import drawing_pose, robot_figure
+from app.page.robot_pages import lab_aside
 from app.steps import mathml
-from app.variants.variant import MAX_SEED, TEMPLATES, Variant, variant
+from app.variants import families as fam
+from app.variants.variant import MAX_SEED, TEMPLATES, Variant, robot_description, variant
 
 router = APIRouter(include_in_schema=False)
 
@@ -23,6 +29,7 @@ def _head(title: str) -> str:
         '<meta name="viewport" content="width=device-width, initial-scale=1">'
         f"<title>{html.escape(title)}</title>"
         '<link rel="icon" href="data:,"><link rel="stylesheet" href="/static/page.css">'
+        '<link rel="stylesheet" href="/static/robots.css">'
         '<script type="module" src="/static/variants.js"></script></head><body>'
         '<a class="skip" href="#main">Skip to the exercise</a>'
     )
@@ -59,8 +66,43 @@ def _solution(v: Variant) -> str:
     return "".join(rows)
 
 
-def variant_page(v: Variant, practice: bool) -> str:
-    """A variant as the exam page shows an exercise: statement, answer fields, the solution hidden."""
+def figure_pose(v: Variant, d: robots.Description) -> tuple[np.ndarray, str]:
+    """The configuration the statement fixes, where it fixes one (q̄; the resting joints at k), and its words."""
+    q = drawing_pose(d)
+    if v.template == "ex4":
+        bars = [v.values[s.name] for s in fam.holding_configuration(fam.model(v.robot))]
+        return np.array([float(b) for b in bars]), "at the configuration q̄ it is held in"
+    if v.template == "ex5":
+        q[1:] = float(v.values[fam.k.name])
+        return q, "with the resting joints at k"
+    return q, "in a sample configuration"
+
+
+def figure(v: Variant) -> str:
+    """The variant's robot drawn from its own kinematics (its family's DH table, the variant's lengths)."""
+    d = robots.robot(robot_description(v))
+    q, where = figure_pose(v, d)
+    return (
+        f'<figure class="robot-figure">{robot_figure(d, fam.model(v.robot), "v-fig", q)}'
+        f"<figcaption>The {html.escape(d.joint_types)} robot of this variant, drawn from its kinematics "
+        f"with the variant's numbers, {where} (frame origins, centres of mass, tool).</figcaption></figure>"
+    )
+
+
+def lab_url(v: Variant) -> str:
+    """The robot lab of the variant's robot: the description, with the variant's numbers, in the path."""
+    return page_path(robot_description(v))
+
+
+@lru_cache(maxsize=256)
+def variant_page_of(template: str, seed: int, practice: bool, lab: bool) -> str:
+    """The page of variant (template, seed), kept: the figure and the lab's address take a description."""
+    return variant_page(variant(template, seed), practice, lab)
+
+
+def variant_page(v: Variant, practice: bool, lab: bool = True) -> str:
+    """A variant as the exam page shows an exercise: statement, figure, answer fields, the solution
+    hidden, and beside it the 3D lab of its robot with the variant's numbers."""
     t = TEMPLATES[v.template]
     forms = "".join(_question(v, i) for i in range(len(v.questions)))
     hidden = " hidden" if practice else ""
@@ -70,8 +112,9 @@ def variant_page(v: Variant, practice: bool) -> str:
         "</div></header>"
         f'<main id="main"><section class="exercise" aria-labelledby="v-h" data-template="{v.template}" '
         f'data-seed="{v.seed}" data-practice="{int(practice)}">'
-        f'<h2 id="v-h">{html.escape(t.title)}</h2>'
+        f'<h2 id="v-h">{html.escape(t.title)}</h2><div class="layout"><div class="reading">'
         f'<div class="statement"><p>{html.escape(v.statement)}</p></div>'
+        f"{figure(v)}"
         '<section class="check" aria-labelledby="v-check-h"><h3 id="v-check-h">Your answers</h3>'
         '<p class="hint">Plain text, for example <code>2*q2^2 + 0.5*cos(q1)</code>, <code>sqrt(2)</code>, '
         "<code>pi</code>; decimals are read exactly. Numbers are right within 0.1 %.</p>"
@@ -80,18 +123,23 @@ def variant_page(v: Variant, practice: bool) -> str:
         f"<code>POST /api/variants/{v.template}/{v.seed}/grade</code>.</p></noscript></section>"
         f'<details class="solution" id="v-solution"{hidden}><summary>Show the solution</summary>'
         f'<div class="solution-body">{_solution(v)}</div></details>'
-        f'<p><a href="/practice/">Practice: another exercise</a></p></section></main>' + _foot()
+        f'<p><a href="/practice/">Practice: another exercise</a></p></div>'
+        f"{lab_aside(lab_url(v) if lab else None)}</div></section></main>" + _foot()
     )
 
 
 @router.get("/variants/{template}/{seed}", response_class=HTMLResponse)
 def variant_html(
-    template: str = Path(max_length=8), seed: int = Path(ge=0, le=MAX_SEED), practice: bool = False
+    request: Request,
+    template: str = Path(max_length=8),
+    seed: int = Path(ge=0, le=MAX_SEED),
+    practice: bool = False,
 ):
-    """The page of one variant."""
+    """The page of one variant (with the robot lab when this server runs the 3D lab)."""
     if template not in TEMPLATES:
         raise HTTPException(status_code=404, detail=f"unknown template; templates: {', '.join(TEMPLATES)}")
-    return HTMLResponse(variant_page(variant(template, seed), practice))
+    lab = bool(request.app.state.settings.lab)
+    return HTMLResponse(variant_page_of(template, seed, practice, lab))
 
 
 @router.get("/practice/", response_class=HTMLResponse)

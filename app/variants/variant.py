@@ -231,6 +231,16 @@ def variant(template: str, seed: int) -> Variant:
     return Variant(template, seed, preset, values, _prose(preset, numbers), tuple(questions))
 
 
+def robot_description(v: Variant) -> dict:
+    """The variant's robot as a description (shared/API.md): its family's preset with the variant's numbers."""
+    spec = robots.preset(v.robot)
+    spec["parameters"] = {
+        name: float(v.values[name]) if name in v.values else value
+        for name, value in spec["parameters"].items()
+    }
+    return spec
+
+
 @cache
 def inertia_function(preset: str):
     """M(q, parameters) compiled once per family, for the feasibility checks."""
