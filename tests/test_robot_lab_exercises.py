@@ -190,3 +190,55 @@ def test_regulation_error_series_and_its_energy_balance(name):
     assert np.all(np.diff(V) <= 1e-9 * V[0])  # a Lyapunov function: never increases
     dissipated = np.trapezoid(np.einsum("ni,i,ni->n", r.dq, KD, r.dq), r.t)
     assert V[0] - V[-1] == pytest.approx(dissipated, rel=1e-4)
+
+
+def charts_are_finite(client: ViserClient) -> bool:
+    """Every chart the tab was sent holds finite numbers only."""
+    return all(
+        np.all(np.isfinite(np.asarray(a, dtype=float)))
+        for e in list(client.gui.values())
+        if e["type"] == "GuiUplotMessage"
+        for a in e["props"]["data"]
+    )
+
+
+def test_hostile_exercise_inputs_say_so_and_never_chart_nan(live_server):
+    p_title, tau_title = "p(t) = M(q) q̇", "τ2(t) at T and ±τmax,2"
+    with ViserClient(f"{live_server.url}/lab/robot/2R/", timeout=60) as c:
+        c.wait_for_gui("compute h")
+        valid = c.value("q1(t)")
+        for text, shown in (
+            ("1/t", "not finite on [0, T]"),  # a division by zero at t = 0
+            ("exp(1000*t)", "not finite on [0, T]"),  # overflow
+            ("sin(", "q(t)[0]: an expression in t"),  # a typing slip
+        ):
+            c.set_value("q1(t)", valid)
+            time.sleep(SETTLE)
+            c.click("compute h")
+            c.wait_until(lambda: series(c, p_title))
+            c.set_value("q1(t)", text)
+            time.sleep(SETTLE)
+            c.click("compute h")
+            c.wait_until(lambda shown=shown: shown in c.text_containing(shown))
+            c.wait_until(lambda: series(c, p_title) is None)  # no stale chart beside the message
+            assert charts_are_finite(c)
+        c.click("compute T*")
+        c.wait_until(lambda: series(c, tau_title))
+        c.set_value("q2(s)", "exp(1000*s)")
+        time.sleep(SETTLE)
+        c.click("compute T*")
+        c.wait_until(lambda: "not finite on [0, 1]" in c.text_containing("not finite on [0, 1]"))
+        c.wait_until(lambda: series(c, tau_title) is None)
+        c.set_value("q2(s)", "s")
+        c.set_value("τmax,2 (N m)", 1e-3)  # gravity alone needs more: infeasible for every T
+        time.sleep(SETTLE)
+        c.click("compute T*")
+        c.wait_until(lambda: "INFEASIBLE for every T" in c.text_containing("INFEASIBLE"))
+        assert c.wait_until(lambda: series(c, tau_title))  # τ(t) at T, against the bound it leaves
+        c.set_value("duration T (s), t = s T", -1.0)  # out of range (a crafted message)
+        c.wait_until(lambda: "⚠ T: the duration" in c.text_containing("⚠ T"))
+        c.wait_until(lambda: series(c, tau_title) is None)
+        assert charts_are_finite(c)
+        text = " ".join(c.texts()).lower()
+        assert "nan" not in text and "traceback" not in text
+    assert "Traceback" not in live_server.log()
