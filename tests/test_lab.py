@@ -15,6 +15,7 @@ from websockets.exceptions import ConnectionClosed, InvalidStatus
 from app import numeric
 from app.exercises import ex4, ex5
 from app.lab.geometry import RobotScene, plane_to_world
+from app.lab.panels import Chart
 from app.robot import DEFAULT_ROBOT, Robot
 from tests.conftest import LiveServer
 from tests.viser_client import ViserClient
@@ -51,6 +52,20 @@ def test_drawn_end_effector_is_where_the_kinematics_put_it(local_viser, plane):
         scene.set_pose(q)
         expected = plane_to_world(plane, numeric.end_effector(robot, q))
         assert np.allclose(scene.end_effector_world(), expected, atol=1e-6)
+
+
+def test_a_chart_resends_its_data_only_when_the_shaded_time_moves(local_viser):
+    chart = Chart(local_viser.gui, "test", [("y", "#000")])
+    chart.MARK_PERIOD = 0.0  # every mark is due: only the shading decides
+    x = np.linspace(0.0, 1.0, 11)
+    chart.set_data(x, [x**2], 0.0)
+    sent = chart.handle.data
+    chart.mark(0.05)  # still only the first sample shaded
+    assert chart.handle.data is sent
+    chart.mark(0.55)
+    assert chart.handle.data is not sent
+    assert np.count_nonzero(chart.handle.data[-1]) == 6
+    chart.handle.remove()
 
 
 # -- serving -------------------------------------------------------------------------------------

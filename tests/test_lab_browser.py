@@ -88,3 +88,30 @@ def test_lab_starts_paused_for_reduced_motion_and_names_its_controls(browser, li
         assert box is not None and box["y"] + box["height"] <= 720
     finally:
         page.close()
+
+
+def test_a_typed_value_reaches_its_readout_without_waiting_for_a_frame(browser, live_server):
+    """Viser applies a batch in its next frame when poses are queued; lab.js drains readouts at once.
+
+    With no frame drawn at all (the page's animation frames stopped while the robot plays), the
+    T* readout must still follow a typed T: in software WebGL the next frame is 100-250 ms away.
+    """
+    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    try:
+        page.goto(live_server.url + "/lab/ex5/")
+        readout = page.locator("#feasibility")
+        readout.wait_for(timeout=30000)
+        close_software_webgl_toast(page)
+        page.get_by_role("button", name="Pause").first.wait_for(timeout=10000)  # playing
+        page.evaluate("() => { window.requestAnimationFrame = () => 0; }")  # no frame from now on
+        page.wait_for_timeout(500)
+        box = page.locator('input[aria-label="T (s)"]')
+        box.click()
+        box.press("Control+A")
+        box.type("1.2")
+        box.press("Enter")
+        page.wait_for_function(
+            "() => document.querySelector('#feasibility').innerText.includes('T = 1.2 s')", timeout=10000
+        )
+    finally:
+        page.close()

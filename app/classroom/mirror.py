@@ -243,6 +243,7 @@ class BroadcastClient:
         self.scene = server.scene
         self.gui = BroadcastGui(server.gui)
         self.camera = BroadcastCamera(server, live)
+        self.flush = server.flush  # send what is buffered now, to every follower
 
 
 class LatestWorker:

@@ -175,6 +175,8 @@ class Session:
                 self.player.set_duration(panel.motion.duration)
                 t = self.player.t
             panel.show(t)
+        # Sent now rather than in Viser's next 1/60 s window: the user is waiting for this readout.
+        self.client.flush()
 
     # -- animation
     def tick(self, dt: float) -> None:

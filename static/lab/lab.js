@@ -68,6 +68,34 @@ window.requestAnimationFrame = (callback) => {
 // Every id handed out is ours (never forward it: it could name one of our own native frames).
 window.cancelAnimationFrame = (id) => frameQueue.delete(id);
 
+// -- readouts drain on arrival: Viser applies an incoming batch inside its next frame unless the
+// batch is GUI-only and nothing is queued before it. While the robot moves, pose updates are always
+// queued, so a new readout waited for the next frame, and in software WebGL the frame in progress
+// and the pacing gap before the next one took 100-250 ms. A batch that carries any GUI message now
+// drains the queue at once (as Viser itself does in a hidden tab); poses still land in the next frame.
+function drainReadoutsOnArrival() {
+  const mutable = window.__viserMutable; // Viser's client exposes it (for its own E2E tests)
+  const queue = mutable?.messageQueue;
+  if (!Array.isArray(queue) || queue.rplabDrains) return;
+  queue.rplabDrains = true;
+  let pending = false;
+  const drain = () => {
+    pending = false;
+    if (queue.length && mutable.drainMessageQueue && mutable.getRenderRequestState === "ready") {
+      mutable.drainMessageQueue();
+    }
+  };
+  const push = queue.push;
+  queue.push = function (...messages) {
+    // After the enqueueing call returns (it may drain on its own): one drain per batch.
+    if (!pending && messages.some((m) => m?.type?.startsWith("Gui"))) {
+      pending = true;
+      queueMicrotask(drain);
+    }
+    return push.apply(this, messages);
+  };
+}
+
 const PATH = location.pathname;
 const FOLLOWER = PATH.startsWith("/classroom/follow");
 const MEMORY_KEY = `rplab.lab:${PATH}`;
@@ -311,6 +339,7 @@ function presentButton() {
 // -- one pass over the DOM whenever Viser renders
 let settleTimer = null;
 function pass() {
+  drainReadoutsOnArrival();
   labelControls(document);
   nameButtons(document);
   folderHeaders(document);

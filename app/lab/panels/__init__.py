@@ -70,6 +70,7 @@ class Chart:
         self.x = np.array([0.0, 1.0])
         self.ys = [np.zeros(2) for _ in series]
         self._marked = -1.0
+        self._shaded = -1  # how many samples the last sent shading covered
         specs = [uplot.Series(label="t (s)")]
         for i, (label, color) in enumerate(series):
             spec = uplot.Series(label=label, stroke=color, width=2)
@@ -98,13 +99,16 @@ class Chart:
         self.mark(t, force=True)
 
     def mark(self, t: float, force: bool = False) -> None:
-        """Shade [0, t]; at most every MARK_PERIOD seconds unless forced."""
+        """Shade [0, t]; at most every MARK_PERIOD seconds, and only if the shading moved, unless forced."""
         now = time.monotonic()
         if not force and now - self._marked < self.MARK_PERIOD:
             return
-        self._marked = now
-        elapsed = (self.x <= t + 1e-9).astype(float)
-        self.handle.data = (self.x, *self.ys, elapsed)
+        elapsed = self.x <= t + 1e-9
+        shaded = int(np.count_nonzero(elapsed))
+        if not force and shaded == self._shaded:
+            return  # the same samples shaded (e.g. a motion held at its end): resend nothing
+        self._marked, self._shaded = now, shaded
+        self.handle.data = (self.x, *self.ys, elapsed.astype(float))
 
 
 class Panel:
