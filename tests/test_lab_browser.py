@@ -115,3 +115,61 @@ def test_a_typed_value_reaches_its_readout_without_waiting_for_a_frame(browser, 
         )
     finally:
         page.close()
+
+
+# Every 3D frame made slow (60 ms of the main thread, as software WebGL under load) and recorded:
+# three.js clears the canvas once as it starts drawing a frame.
+SLOW_FRAMES = """
+window.__frameStarts = [];
+const clear = WebGL2RenderingContext.prototype.clear;
+WebGL2RenderingContext.prototype.clear = function (...args) {
+  const start = performance.now();
+  window.__frameStarts.push(start);
+  while (performance.now() - start < 60) {}
+  return clear.apply(this, args);
+};
+"""
+
+
+def test_no_slow_frame_starts_between_a_typed_value_and_its_readout(browser, live_server):
+    """While frames are slow, a key in the panel holds them until the answer (then they resume)."""
+    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    page.add_init_script(SLOW_FRAMES)
+    try:
+        page.goto(live_server.url + "/lab/ex5/")
+        page.locator("#feasibility").wait_for(timeout=30000)
+        close_software_webgl_toast(page)
+        page.get_by_role("button", name="Pause").first.wait_for(timeout=10000)  # playing
+        box = page.locator('input[aria-label="T (s)"]')
+        for value in ("1.2", "2.5"):
+            box.click()
+            box.press("Control+A")
+            box.type(value)
+            page.evaluate(
+                """() => {
+                  window.__answeredAt = null;
+                  const node = document.getElementById('feasibility');
+                  const before = node.textContent;
+                  new MutationObserver((_r, o) => {
+                    if (document.getElementById('feasibility').textContent !== before) {
+                      window.__answeredAt = performance.now();
+                      o.disconnect();
+                    }
+                  }).observe(document.body, {subtree: true, childList: true, characterData: true});
+                  addEventListener('keydown', () => { window.__enterAt = performance.now(); },
+                                   {capture: true, once: true});
+                }"""
+            )
+            box.press("Enter")
+            page.wait_for_function(
+                "(v) => document.querySelector('#feasibility').innerText.includes(`T = ${v} s`)",
+                arg=value,
+                timeout=20000,
+            )
+            enter, answered = page.evaluate("() => [window.__enterAt, window.__answeredAt]")
+            started = page.evaluate("() => window.__frameStarts")
+            assert [s for s in started if enter < s < answered] == [], (enter, answered, started[-8:])
+            assert any(s < enter for s in started)  # frames ran before (the robot was moving)
+            page.wait_for_function(f"() => window.__frameStarts.some(s => s > {answered})", timeout=5000)
+    finally:
+        page.close()

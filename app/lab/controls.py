@@ -8,6 +8,9 @@ import numpy as np
 import viser
 
 SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "4×": 4.0}
+# The panel's share of the frame: the 3D view keeps most of it (an embed 640 px wide gets a 230 px
+# panel), within what keeps a slider usable and what a projector's wide screen needs.
+PANEL_SHARE, PANEL_MIN_PX, PANEL_MAX_PX = 0.36, 200, 400
 
 
 def fmt(value: float, unit: str = "") -> str:
@@ -40,6 +43,18 @@ def fmt_matrix(rows, units) -> str:
 def all_finite(*arrays) -> bool:
     """True if every number in the arrays is finite (a panel never shows NaN)."""
     return all(np.all(np.isfinite(np.asarray(a, dtype=float))) for a in arrays)
+
+
+def panel_width(frame_px: float) -> int:
+    """The control panel's width (px) for a lab frame `frame_px` wide."""
+    return round(min(max(PANEL_SHARE * frame_px, PANEL_MIN_PX), PANEL_MAX_PX))
+
+
+def fit_panel(client: viser.ClientHandle) -> None:
+    """Size this tab's control panel to its frame (the frame's width as its first camera report says)."""
+    frame_px = getattr(client.camera, "image_width", 0)  # a classroom's broadcast has no one frame
+    if frame_px > 0:
+        client.gui.main_panel.set_width(panel_width(frame_px))
 
 
 class Slider:

@@ -14,7 +14,7 @@ from collections.abc import Iterator
 import viser
 
 from app.errors import NoSolutionError, ParameterError
-from app.lab.controls import Player
+from app.lab.controls import Player, fit_panel
 from app.lab.geometry import RobotScene, set_camera
 from app.lab.panels import Panel
 from app.lab.panels.ex1 import Ex1Panel
@@ -71,6 +71,7 @@ class Session:
                 self.restore(seed)
             else:
                 self.switch(start)
+            fit_panel(self.client)
 
     # -- exercise switching and building
     def _chosen(self, options: dict[str, int]) -> None:

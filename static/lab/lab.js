@@ -3,12 +3,17 @@
 // keystroke, reduced motion respected, a lab's settings remembered per exercise, a "present" view.
 // Viser's client is a compiled bundle; everything here works on the DOM it renders.
 
-// -- frame pacing: in software WebGL one frame of the 3D view can take 50-150 ms of the main thread;
-// rendering back to back then starves input and the panel (typing lagged 0.5-0.7 s behind while the
-// robot moved). After a frame that took d ms the next waits d ms more, so drawing takes at most about
-// half of the main thread. (Holding frames back while an answer is awaited does not help: Viser
-// applies incoming messages inside its frame loop.) With a GPU, d is a few ms and nothing changes.
+// -- frame pacing: in software WebGL one frame of the 3D view can take 50-150 ms of the main thread
+// (the canvas is read back for a software compositor); rendering back to back then starves input and
+// the panel (typing lagged 0.5-0.7 s behind while the robot moved). After a frame that took d ms the
+// next waits d ms more, so drawing takes at most about half of the main thread. With a GPU, d is a few
+// ms and nothing changes.
 const GAP = 0.5; // idle time after a frame, as a share of what the frame took
+// Input first, when frames are slow: from a keystroke or a click in the panel until the server's
+// answer (a readout) has arrived, at most HOLD_MS, no frame starts, so neither the key nor the answer
+// waits behind one (the robot pauses for that moment). Fast frames (a GPU) are never held.
+const HOLD_MS = 300;
+const SLOW_FRAME_MS = 20;
 const nativeFrame = window.requestAnimationFrame.bind(window);
 let frameQueue = new Map();
 let frameId = 0;
@@ -16,19 +21,42 @@ let frameState = "idle"; // idle -> waiting (timer) -> requested (native) -> pai
 let frameTimer = null;
 let frameStart = 0;
 let notBefore = 0;
+let holdUntil = 0;
+let lastFrameMs = 0;
 
 function armFrame() {
-  const wait = notBefore - performance.now();
+  const wait = Math.max(notBefore, holdUntil) - performance.now();
   if (wait > 4) {
     frameState = "waiting";
-    frameTimer = setTimeout(() => {
-      frameState = "requested";
-      nativeFrame(runFrame);
-    }, wait);
+    frameTimer = setTimeout(armFrame, wait); // the hold may have grown meanwhile: look again
   } else {
     frameState = "requested";
     nativeFrame(runFrame);
   }
+}
+
+function holdFrames() {
+  if (lastFrameMs > SLOW_FRAME_MS) holdUntil = performance.now() + HOLD_MS;
+}
+
+function releaseFrames() {
+  holdUntil = 0;
+  if (frameState === "waiting") {
+    clearTimeout(frameTimer);
+    armFrame();
+  }
+}
+
+// Keys and clicks in the panel (not on the 3D view, where the camera needs its frames).
+for (const type of ["keydown", "pointerup"]) {
+  addEventListener(
+    type,
+    (event) => {
+      const target = event.target;
+      if (target instanceof Element && !target.closest("canvas")) holdFrames();
+    },
+    true,
+  );
 }
 
 function scheduleFrame() {
@@ -40,12 +68,17 @@ function scheduleFrame() {
 const frameDone = new MessageChannel();
 frameDone.port1.onmessage = () => {
   const now = performance.now();
-  notBefore = now + GAP * (now - frameStart);
+  lastFrameMs = now - frameStart;
+  notBefore = now + GAP * lastFrameMs;
   frameState = "idle";
   if (frameQueue.size) scheduleFrame();
 };
 
 function runFrame(timestamp) {
+  if (holdUntil - performance.now() > 4) {
+    armFrame(); // input came while this frame was already asked for: it waits for the answer too
+    return;
+  }
   frameState = "painting";
   const batch = frameQueue;
   frameQueue = new Map();
@@ -70,27 +103,36 @@ window.cancelAnimationFrame = (id) => frameQueue.delete(id);
 
 // -- readouts drain on arrival: Viser applies an incoming batch inside its next frame unless the
 // batch is GUI-only and nothing is queued before it. While the robot moves, pose updates are always
-// queued, so a new readout waited for the next frame, and in software WebGL the frame in progress
-// and the pacing gap before the next one took 100-250 ms. A batch that carries any GUI message now
-// drains the queue at once (as Viser itself does in a hidden tab); poses still land in the next frame.
+// queued, so a new readout waited for the next frame (100-250 ms away in software WebGL). A batch that
+// carries any GUI message now drains the queue at once (as Viser itself does in a hidden tab); poses
+// still land in the next frame. A readout's text (a "content" update) ends the input hold.
 function drainReadoutsOnArrival() {
   const mutable = window.__viserMutable; // Viser's client exposes it (for its own E2E tests)
   const queue = mutable?.messageQueue;
   if (!Array.isArray(queue) || queue.rplabDrains) return;
   queue.rplabDrains = true;
   let pending = false;
+  let answered = false;
   const drain = () => {
     pending = false;
     if (queue.length && mutable.drainMessageQueue && mutable.getRenderRequestState === "ready") {
       mutable.drainMessageQueue();
     }
+    if (answered) {
+      answered = false;
+      releaseFrames();
+    }
   };
   const push = queue.push;
   queue.push = function (...messages) {
-    // After the enqueueing call returns (it may drain on its own): one drain per batch.
-    if (!pending && messages.some((m) => m?.type?.startsWith("Gui"))) {
-      pending = true;
-      queueMicrotask(drain);
+    for (const m of messages) {
+      if (!m?.type?.startsWith("Gui")) continue;
+      answered ||= m.type === "GuiUpdateMessage" && m.updates && "content" in m.updates;
+      if (!pending) {
+        // After the enqueueing call returns (it may drain on its own): one drain per batch.
+        pending = true;
+        queueMicrotask(drain);
+      }
     }
     return push.apply(this, messages);
   };
