@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from app import robots
+from app.lab.panels import Motion
 from app.robots.exercises.equilibria import pd_gravity_compensation
 from app.robots.exercises.min_time import inverse_dynamics, min_motion_time
 from app.robots.exercises.momentum import momentum_integral
@@ -47,6 +48,55 @@ def labels(client: ViserClient, prefix: str) -> list[str]:
     ]
 
 
+def buttons(client: ViserClient) -> list[tuple[str, str]]:
+    """(uuid, label) of every button, in the order they were made."""
+    return [(u, e["props"]["label"]) for u, e in list(client.gui.items()) if e["type"] == "GuiButtonMessage"]
+
+
+def played_on_the_robot(c: ViserClient, d, time_label: str, t, q, title: str) -> None:
+    """The folder's motion plays on the robot: scrubbed, the robot stands at q there and the chart marks t;
+    started, it pauses the lab's own motion (one player at a time)."""
+    players = [(u, label) for u, label in buttons(c) if label in ("Play", "Pause")]
+    scrubbers = [
+        e["props"]["label"]
+        for e in list(c.gui.values())
+        if e["type"] == "GuiSliderMessage" and e["props"]["label"].startswith(("t (", "t, "))
+    ]
+    mine = scrubbers.index(time_label)  # players are made in the order of their scrubbers
+    assert [label for _, label in players][mine] == "Pause"  # it plays once computed
+    c.send({"type": "GuiUpdateMessage", "uuid": players[mine][0], "updates": {"value": True}})  # pause
+    c.wait_until(
+        lambda: buttons(c) and [label for u, label in buttons(c) if u == players[mine][0]] == ["Play"]
+    )
+    half = float(t[-1]) / 2
+    c.set_value(time_label, half)
+    k = Motion(t, q).index(half)
+    frames = robots.compiled(d).frames(np.asarray(q[k]), d.values)
+    c.wait_until(
+        lambda: (
+            (p := last_position(c, f"/robot/f{d.n}")) is not None
+            and np.allclose(p, frames[d.n][:3, 3], atol=1e-6)
+        )
+    )
+    c.wait_until(lambda: np.array_equal(series(c, title)[-1], (np.asarray(t) <= half + 1e-9).astype(float)))
+    # the lab's own motion started, then this one again: the later one plays, the other pauses
+    lab_player = players[0][0]
+    c.send({"type": "GuiUpdateMessage", "uuid": lab_player, "updates": {"value": True}})
+    c.wait_until(lambda: [label for u, label in buttons(c) if u == lab_player] == ["Pause"])
+    c.send({"type": "GuiUpdateMessage", "uuid": players[mine][0], "updates": {"value": True}})
+    try:
+        c.wait_until(
+            lambda: (
+                [label for u, label in buttons(c) if u in (lab_player, players[mine][0])] == ["Play", "Pause"]
+            ),
+            timeout=10,
+        )
+    except TimeoutError:
+        raise AssertionError(
+            [label for u, label in buttons(c) if u in (lab_player, players[mine][0])]
+        ) from None
+
+
 def joint_texts(client: ViserClient, n: int, variable: str) -> list[str]:
     return [client.value(f"q{i}({variable})") for i in range(1, n + 1)]
 
@@ -71,6 +121,7 @@ def test_momentum_and_min_time_charts_hold_the_solvers_series(live_server, name)
         np.testing.assert_allclose(np.array(p_data[1 : n + 1]).T, r.p, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(np.array(H_data[1 : n + 1]).T, r.running, rtol=1e-12, atol=1e-12)
         assert np.abs(r.p).max() > 1e-3  # the chart shows a moving robot, not zeros
+        played_on_the_robot(c, d, "t, momentum (s)", r.t, r.q, "p(t) = M(q) q̇")
         # the running integral ends at h (an independent route: adaptive quadrature of p)
         np.testing.assert_allclose(np.array(H_data[1 : n + 1])[:, -1], r.h, rtol=1e-6, atol=1e-9)
 
@@ -242,3 +293,32 @@ def test_hostile_exercise_inputs_say_so_and_never_chart_nan(live_server):
         text = " ".join(c.texts()).lower()
         assert "nan" not in text and "traceback" not in text
     assert "Traceback" not in live_server.log()
+
+
+@pytest.mark.parametrize("name", ["2R", "3R", robots.EXAM])
+def test_the_sampled_series_the_lab_charts_agree_with_independent_routes(name):
+    """p(t) from Newton-Euler's M at the sampled q times q̇ by finite differences of those samples; its
+    Simpson integral is h; τ(t) along q(t/T) at the sampled q is Newton-Euler's inverse dynamics."""
+    from scipy.integrate import simpson
+
+    from app.robots.newton_euler import NewtonEuler
+
+    d = robots.robot(name)
+    ne = NewtonEuler(d)
+    texts = [
+        f"{0.2 * i} + 0.5*sin(1.3*t + {i})" if k == "R" else "0.3 + 0.1*t^2"
+        for i, k in enumerate(d.joint_types)
+    ]
+    r = momentum_integral(d, motion(d, texts, "t"), 2.0, samples=2001)
+    dq = np.gradient(r.q, r.t, axis=0, edge_order=2)
+    p = np.einsum("nij,nj->ni", ne.M(r.q), dq)
+    np.testing.assert_allclose(r.p[1:-1], p[1:-1], atol=1e-5 * np.abs(r.p).max())
+    np.testing.assert_allclose(simpson(r.p, x=r.t, axis=0), r.h, rtol=1e-8, atol=1e-10)
+    path = motion(d, [t.replace("t", "s") for t in texts], "s")
+    T = 1.5
+    series_ = inverse_dynamics(d, path, T, samples=2001)
+    t, q = series_["t"], series_["q"]
+    dq = np.gradient(q, t, axis=0, edge_order=2)
+    ddq = np.gradient(dq, t, axis=0, edge_order=2)
+    tau = ne.tau(q, dq, ddq)
+    np.testing.assert_allclose(series_["tau"][5:-5], tau[5:-5], atol=1e-4 * np.abs(series_["tau"]).max())

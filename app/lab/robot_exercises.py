@@ -1,7 +1,8 @@
 """The exam's exercise types on the lab's robot: a folder each, computed on request by app.robots.exercises.
 
 Each folder reads its inputs (expressions in the checker's grammar, numbers) and the lab's current
-parameter values, calls one solver and shows its answer with units and its sampled series as charts;
+parameter values, calls one solver and shows its answer with units and its sampled series as charts,
+the motion played on the robot with the charts marked at the played time (app.lab.robot_playback);
 a wrong or infeasible input is a plain message naming the field, and the folder's charts are hidden
 rather than left showing an older answer. Nothing here computes physics.
 """
@@ -15,7 +16,8 @@ import viser
 
 from app import robots
 from app.lab.controls import all_finite, fmt, fmt_vector
-from app.lab.panels import Chart
+from app.lab.panels import Motion
+from app.lab.robot_playback import Playback
 from app.lab.robot_regulation import SERIES_COLORS, Regulator
 from app.robots import units
 from app.robots.exercises.equilibria import equilibria
@@ -77,20 +79,17 @@ class ExerciseTypes:
                 ]
                 self.T_h = gui.add_number("T (s)", initial_value=2.0, min=0.01, max=1000.0, step=0.01)
                 gui.add_button("compute h").on_click(
-                    lambda _e: self._run(self._momentum, self.h_out, self.momentum_charts)
+                    lambda _e: self._run(self._momentum, self.h_out, self.momentum_play)
                 )
                 self.h_out = gui.add_html("")
-                self.p_chart = Chart(
-                    gui,
-                    "p(t) = M(q) q̇",
-                    [(f"p{i + 1} ({p_units[i]})", _color(i)) for i in range(n)],
+                self.momentum_play = Playback(lab, gui, "t, momentum (s)", self._momentum_at)
+                self.p_chart = self.momentum_play.chart(
+                    "p(t) = M(q) q̇", [(f"p{i + 1} ({p_units[i]})", _color(i)) for i in range(n)]
                 )
-                self.H_chart = Chart(
-                    gui,
+                self.H_chart = self.momentum_play.chart(
                     "∫₀ᵗ p dt, the running integral (h at t = T)",
                     [(f"H{i + 1} ({h_units[i]})", _color(i)) for i in range(n)],
                 )
-                self.momentum_charts = [self.p_chart, self.H_chart]
             with gui.add_folder("Optimal velocity q̇* (Ex. 3)", expand_by_default=False):
                 self.na = gui.add_number("na (fixed momenta)", initial_value=1, min=1, max=n, step=1)
                 self.c = [
@@ -98,7 +97,7 @@ class ExerciseTypes:
                     for i in range(n)
                 ]
                 gui.add_button("compute q̇* at the sliders' q").on_click(
-                    lambda _e: self._run(self._optimal, self.v_out, [])
+                    lambda _e: self._run(self._optimal, self.v_out, None)
                 )
                 self.v_out = gui.add_html("")
             with gui.add_folder("Minimum time T* (Ex. 5)", expand_by_default=False):
@@ -119,9 +118,9 @@ class ExerciseTypes:
                 gui.add_button("compute T*").on_click(lambda _e: self._min_time_now())
                 gui.add_button("use T = T*").on_click(lambda _e: self._use_t_star())
                 self.t_out = gui.add_html("")
+                self.min_time_play = Playback(lab, gui, "t, minimum time (s)", self._torque_at)
                 self.tau_charts = [
-                    Chart(
-                        gui,
+                    self.min_time_play.chart(
                         f"τ{i + 1}(t) at T and ±τmax,{i + 1}",
                         [
                             (f"τ{i + 1} ({force[i]})", _color(i)),
@@ -135,19 +134,19 @@ class ExerciseTypes:
                 self.T_m.on_update(lambda _e: self._min_time_now())
             with gui.add_folder("Gravity equilibria g(q) = 0", expand_by_default=False):
                 gui.add_button("find them (all joints free)").on_click(
-                    lambda _e: self._run(self._equilibria, self.g_out, [])
+                    lambda _e: self._run(self._equilibria, self.g_out, None)
                 )
                 self.g_out = gui.add_html("")
             self.regulator = Regulator(lab, gui, self._robot)
-        for chart in [*self.momentum_charts, *self.tau_charts]:
-            chart.handle.visible = False  # until there is an answer to show
+        self.playbacks = [self.momentum_play, self.min_time_play, self.regulator.playback]
+        self._momentum_shown = self._torques_shown = None
 
     def _robot(self) -> robots.Description:
         """The lab's robot at its current parameter values (validated again: they may break a rule)."""
         values = {name: s.read() for name, s in self.lab.params.items()}
         return robots.robot({**self.lab.d.source, "parameters": values})
 
-    def _run(self, solve: Callable[[], Drawn], out, charts: list[Chart]) -> None:
+    def _run(self, solve: Callable[[], Drawn], out, playback: Playback | None) -> None:
         """Solve outside the tab's lock and show the answer; only the latest request of a folder is shown."""
         with self._serial_lock:
             self._serial += 1
@@ -164,15 +163,15 @@ class ExerciseTypes:
             if self.lab.closed or self._latest.get(id(out)) != ticket:
                 return
             out.content = text
-            if draw is None:
-                for chart in charts:
-                    chart.handle.visible = False
-            else:
+            if draw is not None:
                 draw()
+            elif playback is not None:
+                playback.clear()  # no chart or motion left beside a message
 
     def tick(self, dt: float) -> None:
-        """Advance the played regulation (under the tab's lock)."""
-        self.regulator.tick(dt)
+        """Advance the played exercise motions (under the tab's lock; one plays at a time)."""
+        for playback in self.playbacks:
+            playback.tick(dt)
 
     # -- momentum integral (Ex. 2's type)
     def _momentum(self) -> Drawn:
@@ -188,12 +187,17 @@ class ExerciseTypes:
         )
 
         def draw() -> None:
+            self._momentum_shown = r
             self.p_chart.set_data(r.t, list(r.p.T), 0.0)
             self.H_chart.set_data(r.t, list(r.running.T), 0.0)
-            for chart in self.momentum_charts:
-                chart.handle.visible = True
+            self.momentum_play.load(Motion(r.t, r.q))
 
         return text, draw
+
+    def _momentum_at(self, k: int) -> str:
+        r = self._momentum_shown
+        p_units, h_units = momentum_units(self.kinds)
+        return f"p = {fmt_vector(r.p[k], p_units)}, ∫₀ᵗ p dt = {fmt_vector(r.running[k], h_units)}"
 
     # -- optimal velocity (Ex. 3's type)
     def _optimal(self) -> Drawn:
@@ -214,7 +218,7 @@ class ExerciseTypes:
 
     # -- minimum time (Ex. 5's type)
     def _min_time_now(self) -> None:
-        self._run(self._min_time, self.t_out, self.tau_charts)
+        self._run(self._min_time, self.t_out, self.min_time_play)
 
     def _use_t_star(self) -> None:
         """Set the duration to T* (the T input's update then recomputes the charts)."""
@@ -266,12 +270,16 @@ class ExerciseTypes:
                 head = _note(f"{summary}<br>T = {fmt(T, 's')} ≥ T*: feasible, every |τi(t)| ≤ τmax,i")
 
         def draw() -> None:
+            self._torques_shown = tau
             ones = np.ones(len(t))
             for i, chart in enumerate(self.tau_charts):
                 chart.set_data(t, [tau[:, i], tau_max[i] * ones, -tau_max[i] * ones], 0.0)
-                chart.handle.visible = True
+            self.min_time_play.load(Motion(t, series["q"]))
 
         return head, draw
+
+    def _torque_at(self, k: int) -> str:
+        return f"τ = {fmt_vector(self._torques_shown[k], [units.force_unit(kind) for kind in self.kinds])}"
 
     # -- gravity equilibria
     def _equilibria(self) -> Drawn:

@@ -132,7 +132,7 @@ class RobotLab:
         self.drawing: RobotDrawing | None = None
         self.exercises: ExerciseTypes | None = None
         self._ticks = 0
-        self._was_playing = (False, False)  # (the lab's motion, the regulation) at the last tick
+        self._was_playing: dict[int, bool] = {}  # each player's state at the last tick (0: the lab's motion)
 
     # -- building
     def build(self, seed: dict | None = None) -> None:
@@ -395,7 +395,7 @@ class RobotLab:
         if s is None:
             return
         if self._at_sliders():
-            if not self._regulation_playing():  # the played regulation holds the robot
+            if not self._exercise_playing():  # an exercise's played motion holds the robot
                 self.drawing.set_pose(s.q)
             self._readouts(s.q, s.dq, s.ddq, s.M, s.c, s.g, s.tau, s.Ya, s.Y, s.a, None)
             self.chart.mark(0.0, force=force)
@@ -455,23 +455,23 @@ class RobotLab:
         )
 
     # -- animation
-    def _regulation_playing(self) -> bool:
-        return self.exercises is not None and self.exercises.regulator.playing
+    def _exercise_playing(self) -> bool:
+        return self.exercises is not None and any(p.playing for p in self.exercises.playbacks)
 
     def _one_player_at_a_time(self) -> None:
-        """The player started since the last tick pauses the other one: both pose the same robot."""
-        regulator = self.exercises.regulator if self.exercises is not None else None
-        now = (self.player.playing, regulator is not None and regulator.playing)
-        if now == (True, True):
-            if self._was_playing[1]:  # the regulation was playing: the lab's motion was just started
-                regulator.player.toggle()
-            else:
-                self.player.toggle()
-            now = (self.player.playing, regulator.playing)
-        self._was_playing = now
+        """The player started since the last tick pauses the others: they all pose the same robot."""
+        players = [self.player, *(p.player for p in (self.exercises.playbacks if self.exercises else ()))]
+        playing = [p.playing for p in players]
+        if sum(playing) > 1:
+            started = [i for i, now in enumerate(playing) if now and not self._was_playing.get(i, False)]
+            keep = started[-1] if started else playing.index(True)
+            for i, p in enumerate(players):
+                if playing[i] and i != keep:
+                    p.toggle()
+        self._was_playing = {i: p.playing for i, p in enumerate(players)}
 
     def tick(self, dt: float) -> None:
-        """Advance this tab's motion (or its played regulation) by dt seconds; skipped if the tab is busy."""
+        """Advance this tab's motion (or an exercise's) by dt seconds; skipped if the tab is busy."""
         if not self.lock.acquire(blocking=False):
             return
         try:

@@ -13,15 +13,15 @@ import numpy as np
 import viser
 
 from app import robots
-from app.lab.controls import Player, all_finite, fmt, fmt_vector
-from app.lab.panels import Chart, Motion
+from app.lab.controls import all_finite, fmt, fmt_vector
+from app.lab.panels import Motion
+from app.lab.robot_playback import Playback
 from app.robots import units
 from app.robots.exercises.equilibria import MAX_DURATION, Regulation, pd_gravity_compensation
 from app.robots.exercises.motion import MotionError
 
 SAMPLES = 201  # the pd-gravity route's default, so the lab and the route answer alike
 SERIES_COLORS = ("#1f6fd1", "#e07b00", "#2a9d55", "#a23fb0", "#c83737", "#4b4bc8")
-READOUT_EVERY = 6  # ticks between readout updates while playing (5 Hz at 30 Hz)
 GAIN_MAX = 1e4
 EXPECTED = (MotionError, robots.DescriptionError, np.linalg.LinAlgError, ValueError)
 
@@ -38,15 +38,13 @@ def goal_default(low: float, high: float, start: float, kind: str) -> float:
 
 
 class Regulator:
-    """The folder of one tab: inputs, the simulate button, readouts, charts and the playback."""
+    """The folder of one tab: inputs, the simulate button, readouts, charts and the played regulation."""
 
     def __init__(self, lab, gui: viser.GuiApi, robot: Callable[[], robots.Description]):
         self.lab, self.robot = lab, robot
         self.kinds = kinds = lab.kinds
         n = len(kinds)
         self.result: Regulation | None = None
-        self.motion: Motion | None = None
-        self._ticks = 0
         joint = [units.joint_unit(k) for k in kinds]
         with gui.add_folder("PD + gravity compensation to q_d", expand_by_default=False):
             gui.add_html(
@@ -83,21 +81,17 @@ class Regulator:
             )
             gui.add_button("simulate").on_click(lambda _e: self.simulate())
             self.out = gui.add_html("")
-            self.now = gui.add_html("")
-            self.player = Player(gui, lab.lock, self._seek, time_label="t, regulation (s)")
-            self.player.toggle()  # paused: nothing to play before the first simulation
-            self.q_chart = Chart(
-                gui,
+            self.playback = Playback(lab, gui, "t, regulation (s)", self._readout)
+            self.q_chart = self.playback.chart(
                 "q(t) converging to q_d",
                 [(f"q{i + 1} ({joint[i]})", _color(i)) for i in range(n)]
                 + [(f"q_d,{i + 1} ({joint[i]})", _color(i)) for i in range(n)],
                 dashed=tuple(range(n, 2 * n)),
             )
             units_of_error = " and ".join(sorted(set(joint)))
-            self.e_chart = Chart(
-                gui, "‖q_d − q(t)‖, the distance left", [(f"‖q_d − q‖ ({units_of_error})", "#333333")]
+            self.e_chart = self.playback.chart(
+                "‖q_d − q(t)‖, the distance left", [(f"‖q_d − q‖ ({units_of_error})", "#333333")]
             )
-        self._show_results(False)
 
     # -- inputs
     def _numbers(self, handles, field: str, low: float, high: float) -> np.ndarray:
@@ -142,24 +136,16 @@ class Regulator:
             if self.lab.closed:
                 return
             if r is None:
-                self.result = self.motion = None
-                if self.player.playing:
-                    self.player.toggle()
-                self._show_results(False)
+                self.result = None
+                self.playback.clear()
                 self.out.content = text
                 return
-            self.result, self.motion = r, Motion(r.t, r.q)
+            self.result = r
             self.out.content = self._summary(r)
             ones = np.ones(len(r.t))
             self.q_chart.set_data(r.t, [*r.q.T, *(g * ones for g in q_d)], 0.0)
             self.e_chart.set_data(r.t, [r.error], 0.0)
-            self._show_results(True)
-            self.player.set_duration(r.t[-1])
-            self.player.t = 0.0
-            self.player.scrubber.value = 0.0
-            if not self.player.playing:
-                self.player.toggle()
-            self.show(0.0, force=True)
+            self.playback.load(Motion(r.t, r.q))
 
     def _summary(self, r: Regulation) -> str:
         joint = [units.joint_unit(k) for k in self.kinds]
@@ -171,47 +157,9 @@ class Regulator:
             f"τ(T) = {fmt_vector(r.tau[-1], force)}, g(q_d) held by the compensation"
         )
 
-    def _show_results(self, visible: bool) -> None:
-        for handle in (
-            self.q_chart.handle,
-            self.e_chart.handle,
-            self.now,
-            self.player.button,
-            self.player.scrubber,
-            self.player.speed,
-            self.player.loop,
-        ):
-            if handle.visible != visible:
-                handle.visible = visible
-
-    # -- playing (under the tab's lock)
-    @property
-    def playing(self) -> bool:
-        return self.motion is not None and self.player.playing
-
-    def show(self, t: float, force: bool = False) -> None:
-        """Pose the robot at time t of the regulation and mark t on the charts."""
-        if self.motion is None or self.result is None or self.lab.drawing is None:
-            return
-        k = self.motion.index(t)
-        self.lab.drawing.set_pose(self.motion.q[k])
-        self._ticks += 1
-        if force or self._ticks % READOUT_EVERY == 0:
-            joint = [units.joint_unit(k) for k in self.kinds]
-            self.now.content = _note(
-                f"t = {fmt(self.motion.t[k], 's')}: q = {fmt_vector(self.motion.q[k], joint)}, "
-                f"‖q_d − q‖ = {fmt(self.result.error[k])}"
-            )
-        self.q_chart.mark(t, force=force)
-        self.e_chart.mark(t, force=force)
-
-    def _seek(self, t: float) -> None:
-        if not self.lab.closed:
-            self.show(t, force=True)
-
-    def tick(self, dt: float) -> None:
-        if self.motion is not None and self.player.advance(dt):
-            self.show(self.player.t)
+    def _readout(self, k: int) -> str:
+        joint = [units.joint_unit(kind) for kind in self.kinds]
+        return f"q = {fmt_vector(self.result.q[k], joint)}, ‖q_d − q‖ = {fmt(self.result.error[k])}"
 
 
 def _note(text: str, warn: bool = False) -> str:

@@ -40,12 +40,12 @@ def _torque_parts(description: Description, path: Motion, s: np.ndarray) -> tupl
 
 
 def inverse_dynamics(description: Description, path: Motion, T: float, samples: int = 401) -> dict:
-    """tau(t) along q(t/T) for t in [0, T]: M ddq + c + g at each sample."""
+    """tau(t) along q(t/T) for t in [0, T]: M ddq + c + g at each sample (and q there)."""
     if not (np.isfinite(T) and 0 < T <= 1e4):
         raise MotionError("T", "the duration must be a number in (0, 10000] s")
     s = np.linspace(0.0, 1.0, samples)
     A, g = _torque_parts(description, path, s)
-    return {"t": s * T, "tau": A / T**2 + g}
+    return {"t": s * T, "tau": A / T**2 + g, "q": path.at(s)[0]}
 
 
 def _upper_bound(A, g, tau_max) -> np.ndarray:

@@ -21,6 +21,7 @@ class MomentumAlong:
     p: np.ndarray  # (N, n)
     running: np.ndarray  # (N, n)
     h: np.ndarray  # (n,)
+    q: np.ndarray  # (N, n): the motion at the samples (what the lab plays)
 
 
 def _check_duration(T: float) -> float:
@@ -45,13 +46,14 @@ def momentum_integral(
         raise MotionError("samples", f"between 3 and {MAX_SAMPLES}")
     t = np.linspace(0.0, T, samples)
     p = momentum(description, motion, t)
-    if not np.all(np.isfinite(p)):
+    q = motion.at(t)[0]
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
         raise MotionError("q", "the motion is not finite on [0, T] (a division by zero?)")
     running = cumulative_simpson(p, x=t, axis=0, initial=0.0)
     h, _ = quad_vec(
         lambda x: momentum(description, motion, np.array([x]))[0], 0.0, T, epsabs=1e-12, epsrel=1e-10
     )
-    return MomentumAlong(t, p, running, np.asarray(h, dtype=float))
+    return MomentumAlong(t, p, running, np.asarray(h, dtype=float), q)
 
 
 def momentum_integral_closed_form(
