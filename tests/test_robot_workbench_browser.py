@@ -37,10 +37,18 @@ def test_exercise_charts_render_in_the_robot_lab(browser, live_server, artifacts
     page = browser.new_page(viewport={"width": 1280, "height": 900})
     page.on("request", lambda r: requests.append(r.url))
     errors: list[str] = []
+    console: list[str] = []
     page.on("pageerror", lambda e: errors.append(str(e)))
+    page.on("console", lambda m: console.append(f"{m.type}: {m.text}"))
     try:
         page.goto(live_server.url + "/lab/robot/3R/")
-        page.get_by_text("Exercise types on this robot", exact=True).wait_for(timeout=120000)
+        try:
+            page.get_by_text("Exercise types on this robot", exact=True).wait_for(timeout=120000)
+        except Exception:
+            page.screenshot(path=str(artifacts / "robot_lab_3R_charts_failed.png"))
+            raise AssertionError(
+                f"no lab GUI; console: {console[-20:]}; requests: {requests[-20:]}"
+            ) from None
         dismiss_toast(page)
         page.get_by_text("Exercise types on this robot", exact=True).click()
         page.get_by_text("Momentum integral h (Ex. 2)", exact=True).click()
@@ -53,9 +61,12 @@ def test_exercise_charts_render_in_the_robot_lab(browser, live_server, artifacts
         chart = titles.filter(has_text="q(t) converging to q_d")
         chart.wait_for(timeout=30000)
         chart.scroll_into_view_if_needed()
-        # uPlot drew its series: a canvas with a size inside the chart
-        box = page.locator(".uplot", has=chart).locator("canvas").first.bounding_box()
-        assert box is not None and box["width"] > 100 and box["height"] > 50
+        # uPlot drew its series: a canvas with a size inside the chart (laid out a moment after it shows)
+        canvas = page.locator(".uplot", has=chart).locator("canvas").first
+        deadline = time.monotonic() + 30
+        while (box := canvas.bounding_box()) is None or box["width"] <= 100 or box["height"] <= 50:
+            assert time.monotonic() < deadline, box
+            time.sleep(0.2)
         page.screenshot(path=str(artifacts / "robot_lab_3R_charts.png"))
     finally:
         page.close()
