@@ -137,3 +137,19 @@ def test_a_5r_page_embeds_its_numeric_lab(live_server):
     assert "too large to derive symbolically" in text and "Newton–Euler" in text
     assert "<svg" in text  # the figure, drawn from its own kinematics
     assert "/api/robots/dynamics" in text
+
+
+def test_a_dh_angle_that_is_not_a_multiple_of_half_pi_gets_a_numeric_lab_too(live_server):
+    arm = robots.preset("2R") | {"name": "2R leaning out (alpha1 = pi/3)"}
+    arm["joints"][0]["alpha"] = "pi/3"  # sin(pi/3) is irrational: refused symbolically
+    with pytest.raises(robots.Intractable):
+        robots.model(robots.robot(arm))
+    location = f"/lab/robot/d/{share.encode(arm)}/"
+    with ViserClient(live_server.url + location, timeout=60) as c:
+        c.wait_until(lambda: "id='robot-M'" in c.text_containing("id='robot-M'"))
+        assert "spatial · numeric (Newton–Euler)" in c.text_containing("leaning out")
+        q = [c.value("q1 (rad)"), c.value("q2 (rad)")]
+        body = {"robot": arm, "q": q, "dq": [0, 0], "ddq": [0, 0]}
+        expected = httpx.post(f"{live_server.url}/api/robots/dynamics", json=body, timeout=60).json()
+        np.testing.assert_allclose(matrix_readout(c), expected["M"], rtol=1e-3, atol=1e-4)
+    assert "Traceback" not in live_server.log()
