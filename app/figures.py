@@ -6,6 +6,7 @@ module only maps metres to drawing units and places labels.
 
 import html
 import math
+import re
 from dataclasses import dataclass
 from functools import cache
 
@@ -21,6 +22,31 @@ SCALE = 400.0  # drawing units per metre
 MARGIN = 70.0
 # The configuration of Fig. 1: link 1 raised, the slider half out.
 FIG1_Q = (0.45, 0.35)
+
+# What a label must keep clear of, as static/page.css draws it: stroke widths (drawing units) of the
+# lines, the arrowheads (markers 7 stroke widths long and wide), and the type (22 units, subscripts
+# 15 and lowered); a character is taken as 0.62 em wide, generously.
+STROKE = {
+    "axis": 2,
+    "dim": 1.5,
+    "extension": 1,
+    "gravity": 3,
+    "force": 3.5,
+    "link": 14,
+    "slider": 10,
+    "guide": 26,
+    "angle": 2,
+    "wall-face": 4,
+    "trail": 2.5,
+}
+MARKER = 7
+TEXT, SUB, EM_PER_CHAR, SUB_DROP = 22.0, 15.0, 0.62, 6.6
+CLEARANCE = 3.0
+LABEL_SPACING = 9.0  # between two labels: closer, "g0 y0" reads as one word
+DIMENSION_GAP = 20.0  # from a dimension line to its label's centre
+# Where a label may go when its preferred place is taken: rings around its anchor (drawing units).
+RINGS = (14, 20, 26, 34, 44, 56, 70)
+DIRECTIONS = 24
 
 
 @cache
@@ -63,6 +89,8 @@ class Canvas:
         self.ident = ident
         self.items: list[str] = []
         self.extent: list[np.ndarray] = []
+        self.obstacles: list[tuple[np.ndarray, np.ndarray, float]] = []  # segments (units) + half widths
+        self.labels: list[tuple[bool, np.ndarray, str, float, float, str]] = []  # placed when drawn out
 
     def xy(self, p) -> tuple[float, float]:
         return float(p[0]) * SCALE, -float(p[1]) * SCALE
@@ -77,34 +105,74 @@ class Canvas:
         self.items.append(
             f'<line class="{cls}" x1="{x1:.1f}" y1="{y1:.1f}" x2="{x2:.1f}" y2="{y2:.1f}"{end}/>'
         )
+        width = next((STROKE[k] for k in cls.split() if k in STROKE), 0.0)
+        a, b = np.array([x1, y1]), np.array([x2, y2])
+        if width:
+            self.obstacles.append((a, b, width / 2))
+        if marker and width and np.linalg.norm(b - a) > 0:
+            self.obstacles.extend(arrowhead(a, b, MARKER * width))
 
     def polyline(self, points, cls: str) -> None:
         self.include(*points)
         coords = " ".join("{:.1f},{:.1f}".format(*self.xy(p)) for p in points)
         self.items.append(f'<polyline class="{cls}" points="{coords}"/>')
+        width = STROKE.get(cls, 0.0)
+        if width:
+            xy = [np.array(self.xy(p)) for p in points]
+            self.obstacles.extend((a, b, width / 2) for a, b in zip(xy, xy[1:], strict=False))
 
     def circle(self, p, radius: float, cls: str) -> None:
         x, y = self.xy(p)
         self.items.append(f'<circle class="{cls}" cx="{x:.1f}" cy="{y:.1f}" r="{radius:.1f}"/>')
+        self.obstacles.append((np.array([x, y]), np.array([x, y]), radius + 1.5))
 
     def com(self, p) -> None:
         """The centre-of-mass symbol: a circle with two opposite filled quadrants."""
         x, y = self.xy(p)
         r = 9.0
+        self.obstacles.append((np.array([x, y]), np.array([x, y]), r + 1.0))
         self.items.append(
             f'<g class="com"><circle cx="{x:.1f}" cy="{y:.1f}" r="{r}"/>'
             f'<path d="M{x:.1f},{y:.1f} h{r} a{r},{r} 0 0,0 {-r},{-r} z '
             f'M{x:.1f},{y:.1f} h{-r} a{r},{r} 0 0,0 {r},{r} z"/></g>'
         )
 
-    def label(self, p, body: str, dx: float = 0.0, dy: float = 0.0, anchor: str = "middle") -> None:
-        """A label at p offset by (dx, dy) drawing units; body is trusted SVG text markup."""
-        x, y = self.xy(p)
-        self.include(np.asarray(p) + np.array([dx, -dy]) / SCALE)
-        self.items.append(
-            f'<text x="{x + dx:.1f}" y="{y + dy:.1f}" text-anchor="{anchor}" dominant-baseline="middle">'
-            f"{body}</text>"
-        )
+    def label(
+        self, p, body: str, dx: float = 0.0, dy: float = 0.0, anchor: str = "middle", first: bool = False
+    ) -> None:
+        """A label at p, preferably offset by (dx, dy) drawing units; body is trusted SVG text markup.
+
+        Placed when the figure is drawn out, once every line is known: at the preferred offset if that
+        is clear of lines, arrowheads, joints and the labels placed before, else at the nearest clear
+        place on rings around p. Labels `first` (a dimension's, whose place says what it measures)
+        choose before the others.
+        """
+        self.labels.append((first, np.array(self.xy(p)), body, dx, dy, anchor))
+
+    def obstacle(self, *points) -> None:
+        """A drawn outline (points in drawing units) that labels keep clear of."""
+        xy = [np.asarray(p, dtype=float) for p in points]
+        self.obstacles.extend((a, b, 1.0) for a, b in zip(xy, xy[1:], strict=False))
+
+    def _place_labels(self) -> None:
+        placed: list[tuple[float, float, float, float]] = []
+        for _first, at, body, dx, dy, anchor in sorted(self.labels, key=lambda item: not item[0]):
+            size = text_size(body)
+            spot = next(
+                (o for o in label_offsets(dx, dy) if self._clear(box_at(at + o, size, anchor), placed)),
+                np.array([dx, dy]),
+            )
+            x, y = at + spot
+            placed.append(box_at(at + spot, size, anchor))
+            self.include(np.array([x, -y]) / SCALE)
+            self.items.append(
+                f'<text x="{x:.1f}" y="{y:.1f}" text-anchor="{anchor}" dominant-baseline="middle">{body}</text>'
+            )
+
+    def _clear(self, box, placed) -> bool:
+        if any(segment_box_distance(a, b, box) < half + CLEARANCE for a, b, half in self.obstacles):
+            return False
+        return not any(boxes_overlap(box, other, LABEL_SPACING) for other in placed)
 
     def arc(self, centre, radius_m: float, start: float, stop: float, cls: str) -> None:
         angles = np.linspace(start, stop, 24)
@@ -121,10 +189,10 @@ class Canvas:
         self.line(r + 0.3 * offset_m * normal, b + 0.2 * offset_m * normal, "extension")
         self.line(a, b, "dim", marker=True)
         self.line(b, a, "dim", marker=True)
-        mid = (a + b) / 2 + 0.05 * normal
-        self.label(mid, body, *(np.array([normal[0], -normal[1]]) * 14))
+        self.label((a + b) / 2, body, *(np.array([normal[0], -normal[1]]) * DIMENSION_GAP), first=True)
 
     def svg(self, title: str, desc: str, css_class: str) -> str:
+        self._place_labels()
         pts = np.array(self.extent) * np.array([SCALE, -SCALE])
         x0, y0 = pts.min(axis=0) - MARGIN
         x1, y1 = pts.max(axis=0) + MARGIN
@@ -141,6 +209,87 @@ class Canvas:
             + "".join(self.items)
             + "</svg>"
         )
+
+
+# -- label placement: boxes estimated from the type, distances to the drawn segments (drawing units)
+def text_size(body: str) -> tuple[float, float]:
+    """(width, depth below the centre line) of a label's markup: its text and subscript characters."""
+    subs = "".join(re.findall(r'<tspan class="sub"[^>]*>(.*?)</tspan>', body))
+    text = html.unescape(re.sub(r"<[^>]+>", "", body))
+    main = len(text) - len(html.unescape(subs))
+    width = EM_PER_CHAR * (main * TEXT + len(html.unescape(subs)) * SUB)
+    return width, (SUB_DROP + SUB / 2) if subs else TEXT / 2
+
+
+def box_at(at, size: tuple[float, float], anchor: str) -> tuple[float, float, float, float]:
+    """The box (x0, y0, x1, y1) of a label of `size` anchored at `at` (centred vertically)."""
+    (x, y), (width, depth) = at, size
+    x0 = {"start": x, "middle": x - width / 2, "end": x - width}[anchor]
+    return x0, y - TEXT / 2, x0 + width, y + depth
+
+
+def label_offsets(dx: float, dy: float):
+    """The preferred offset, then rings around the anchor, nearest first, starting towards it."""
+    yield np.array([dx, dy])
+    start = math.atan2(dy, dx) if (dx or dy) else 0.0
+    for radius in RINGS:
+        for i in range(DIRECTIONS):
+            k = (i + 1) // 2 * (1 if i % 2 else -1)  # 0, +1, -1, +2, -2, ...
+            angle = start + 2 * math.pi * k / DIRECTIONS
+            yield radius * np.array([math.cos(angle), math.sin(angle)])
+
+
+def arrowhead(a: np.ndarray, b: np.ndarray, size: float) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """The three edges of the arrowhead at b of the line a-b (the marker's tip 0.1 size beyond b)."""
+    along = (b - a) / np.linalg.norm(b - a)
+    normal = np.array([-along[1], along[0]])
+    tip = b + 0.1 * size * along
+    back = tip - size * along
+    left, right = back + size / 2 * normal, back - size / 2 * normal
+    return [(tip, left, 0.5), (left, right, 0.5), (right, tip, 0.5)]
+
+
+def boxes_overlap(p, q, margin: float) -> bool:
+    return not (
+        p[2] + margin <= q[0] or q[2] + margin <= p[0] or p[3] + margin <= q[1] or q[3] + margin <= p[1]
+    )
+
+
+def segment_box_distance(a: np.ndarray, b: np.ndarray, box) -> float:
+    """0 if the segment a-b crosses the box, else the shortest distance between them."""
+    x0, y0, x1, y1 = box
+    if _crosses(a, b, box):
+        return 0.0
+    corners = [np.array(c) for c in ((x0, y0), (x1, y0), (x0, y1), (x1, y1))]
+    return min(_point_box(a, box), _point_box(b, box), *(_point_segment(c, a, b) for c in corners))
+
+
+def _crosses(a: np.ndarray, b: np.ndarray, box) -> bool:
+    """Liang-Barsky: does the segment a-b pass through the box?"""
+    x0, y0, x1, y1 = box
+    t0, t1, d = 0.0, 1.0, b - a
+    for p, q in ((-d[0], a[0] - x0), (d[0], x1 - a[0]), (-d[1], a[1] - y0), (d[1], y1 - a[1])):
+        if p == 0:
+            if q < 0:
+                return False
+            continue
+        t = q / p
+        if p < 0:
+            t0 = max(t0, t)
+        else:
+            t1 = min(t1, t)
+    return t0 <= t1
+
+
+def _point_box(p: np.ndarray, box) -> float:
+    x0, y0, x1, y1 = box
+    return math.hypot(max(x0 - p[0], 0.0, p[0] - x1), max(y0 - p[1], 0.0, p[1] - y1))
+
+
+def _point_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    t = 0.0 if not ab.any() else float(np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + t * ab)))
 
 
 def sym(name: str, sub: str = "") -> str:
@@ -171,6 +320,8 @@ def _draw_base_and_axes(c: Canvas, length: float = 0.16) -> None:
         '<path class="ground" d="M-22,22 L22,22 M-22,22 l-8,10 M-8,22 l-8,10 M6,22 l-8,10 M20,22 l-8,10"/>'
     )
     c.items.append('<path class="pedestal" d="M0,0 L-14,22 L14,22 z"/>')
+    c.obstacle((-30, 32), (-22, 22), (22, 22), (12, 32))
+    c.obstacle((0, 0), (-14, 22), (14, 22), (0, 0))
     c.line(o, (length, 0.0), "axis", marker=True)
     c.line(o, (0.0, length), "axis", marker=True)
     c.label((length, 0.0), sym("x", "0"), 16, 12)
@@ -188,6 +339,7 @@ def _draw_gravity_normal(c: Canvas, at) -> None:
     at = np.asarray(at, dtype=float)
     x, y = c.xy(at)
     c.include(at + (0.05, 0.05), at - (0.05, 0.05))
+    c.obstacles.append((np.array([x, y]), np.array([x, y]), 13.5))
     c.items.append(
         f'<g class="gravity-normal"><circle cx="{x:.1f}" cy="{y:.1f}" r="12"/>'
         f'<path d="M{x - 8:.1f},{y - 8:.1f} l16,16 M{x + 8:.1f},{y - 8:.1f} l-16,16"/></g>'
@@ -237,14 +389,15 @@ def figure1(
     mid = 0.5 * p.q[0]
     c.label(0.2 * np.array([math.cos(mid), math.sin(mid)]), sym("q", "1"), 6, 0, "start")
     # Dimensions along link 1 (above it) and along link 2 (beside it).
-    c.dimension(p.base, p.joint2, 0.12, sym("l", "1"), side=1.0)
+    # l1 far enough out that d_c1's label fits between the two dimension lines.
+    c.dimension(p.base, p.joint2, 0.17, sym("l", "1"), side=1.0)
     c.dimension(p.base, p.com1, 0.055, sym("d", "c1"), side=1.0)
     c.dimension(p.joint2, p.com2, 0.06, sym("q", "2"), side=1.0)
     c.dimension(p.com2, p.ee, 0.06, sym("l", "2"), side=1.0)
     if gravity:
-        _draw_gravity(c, (-0.22, 0.25))
+        _draw_gravity(c, (-0.28, 0.25))
     else:
-        _draw_gravity_normal(c, (-0.22, 0.2))
+        _draw_gravity_normal(c, (-0.28, 0.2))
     title = "Fig. 1: the RP robot" + ("" if gravity else " on a horizontal plane")
     desc = _robot_desc(robot, p) + (
         " Gravity g0 points down, along minus y0."
