@@ -183,14 +183,18 @@ def test_long_sums_are_broken_into_rows_and_keep_every_term(html):
     block = re.search(r'id="step-ex4-tau_law".*?</math>', html, re.S).group(0)
     assert 'mtable class="broken"' in block and block.count("<mtr>") >= 6
     assert "scroll sideways" not in html
-    from app.page.breaking import _terms
+    from app.page.breaking import _pieces, _terms
 
     for component in ex4.derivation()["tau_law"].expr:
         terms = _terms(component)
         assert sp.simplify(sp.Add(*terms) - component) == 0  # distributing a long term changes nothing
         rows = " ".join(_rows(component))
         for term in terms:
-            assert latex(-term if latex(term).startswith("-") else term) in rows
+            # A term wider than a row continues on the next rows, a factor each: their product is it.
+            pieces = _pieces(term)
+            assert sp.simplify(sp.Mul(*pieces) - term) == 0
+            for piece in pieces:
+                assert latex(-piece if latex(piece).startswith("-") else piece) in rows
 
 
 def test_every_printed_difference_is_shown_at_its_formula(html):
@@ -204,7 +208,7 @@ def test_every_printed_difference_is_shown_at_its_formula(html):
         assert mathml(f"{symbol} = {latex(d.derived)}", "inline") in shown
         before = part[: note.start()]
         # Right after a formula (or after another note that follows one).
-        assert re.search(r"</math></div>\s*(<aside class=\"printed-diff\".*?</aside>\s*)*$", before, re.S)
+        assert re.search(r"</math>(</div>)+\s*(<aside class=\"printed-diff\".*?</aside>\s*)*$", before, re.S)
     for r in REMARKS:
         assert f'id="remark-{r.key}"' in section(html, r.exercise)
 

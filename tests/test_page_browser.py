@@ -52,12 +52,16 @@ def test_page_reads_well_at_projector_and_phone_size(browser, live_server, artif
             page.wait_for_function("() => document.querySelector('#ex1-solution').open")
             sizes = page.eval_on_selector_all(
                 "#ex1-solution math",
-                "ms => ms.map(m => { const r = m.getBoundingClientRect(); return [r.width, r.height]; })",
+                # A wide matrix's entry-by-entry form shows on a phone only, its matrix form elsewhere.
+                "ms => ms.filter(m => !m.closest('.formula > .wide, .formula > .narrow')"
+                " || m.checkVisibility()).map(m => { const r = m.getBoundingClientRect(); return [r.width, r.height]; })",
             )
             assert len(sizes) > 20
             assert all(w > 0 and h > 0 for w, h in sizes), "a MathML element has no size"
             # A big matrix is laid out as a table, taller than one line of text.
-            m_height = page.eval_on_selector("#step-model-M math", "m => m.getBoundingClientRect().height")
+            m_height = page.eval_on_selector_all(
+                "#step-model-M math", "ms => Math.max(...ms.map(m => m.getBoundingClientRect().height))"
+            )
             line = page.eval_on_selector(
                 "#ex1 .statement p", "p => parseFloat(getComputedStyle(p).lineHeight)"
             )

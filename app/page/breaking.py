@@ -45,21 +45,90 @@ def _terms(expr: sp.Basic, depth: int = 3) -> list[sp.Basic]:
     return out
 
 
+def _atom_width(tex: str) -> float:
+    """Visible width of a symbol's TeX in characters: scripts at 0.7, accents and braces nothing."""
+    scripts = "".join(re.findall(r"[_^]\{([^{}]*)\}", tex)) + "".join(re.findall(r"[_^]([^{\\])", tex))
+    body = re.sub(r"[_^]\{[^{}]*\}|[_^][^{\\]", "", tex)
+    body = re.sub(r"\\(dot|ddot|bar|hat|mathrm|operatorname)\b|[{}\s]", "", body)
+    body = re.sub(r"\\[A-Za-z]+", "x", body)  # a Greek letter or other command: one character
+    return len(body) + 0.7 * len(scripts)
+
+
+def _width(expr: sp.Basic) -> float:
+    """About how many characters wide expr is when typeset: fractions as wide as their wider part."""
+    if isinstance(expr, sp.MatrixBase):
+        return max(sum(_width(e) + 2 for e in expr.row(i)) for i in range(expr.rows))
+    if expr.is_Atom or not expr.args:
+        return _atom_width(latex(expr))
+    if isinstance(expr, sp.Add):
+        return sum(_width(t) for t in expr.args) + 2.5 * (len(expr.args) - 1)
+    if isinstance(expr, sp.Pow):
+        if expr.exp.is_negative:
+            return _width(1 / expr)
+        base = _width(expr.base) + (2 if not expr.base.is_Atom else 0)
+        return base + 0.7 * _width(expr.exp)
+    if isinstance(expr, sp.Mul):
+        num, den = sp.fraction(expr)
+        if den != 1:
+            return max(_width(num), _width(den)) + 1
+        return sum(_width(f) + (2 if isinstance(f, sp.Add) else 0) for f in sp.Mul.make_args(expr) if f != -1)
+    if isinstance(expr, sp.Function):
+        return len(type(expr).__name__) + 2 + sum(_width(a) for a in expr.args)
+    return len(spoken(latex(expr)))
+
+
+def _is_sum(factor: sp.Basic) -> bool:
+    return isinstance(factor, sp.Add) or (isinstance(factor, sp.Pow) and isinstance(factor.base, sp.Add))
+
+
+def _factors(expr: sp.Basic):
+    """The factors of a product, nested (unevaluated) products flattened."""
+    if isinstance(expr, sp.Mul):
+        for arg in expr.args:
+            yield from _factors(arg)
+    else:
+        yield expr
+
+
+def _pieces(term: sp.Basic) -> list[sp.Basic]:
+    """A term too wide for a row as factors whose product it is: its fraction of plain factors, then
+    each parenthesised sum on its own (so a row never holds more than one long factor)."""
+    if _width(term) <= ROW_CHARS:
+        return [term]
+    factors = list(_factors(term))
+    sums = [f for f in factors if _is_sum(f) and not f.as_base_exp()[1].is_negative]
+    if not sums:
+        return [term]
+    lead = sp.Mul(*(f for f in factors if not any(f is g for g in sums)))
+    if lead in (1, -1):  # no plain factor: the sign goes with the first sum
+        return [sp.Mul(lead, sums[0], evaluate=False) if lead == -1 else sums[0], *sums[1:]]
+    return [lead, *sums]
+
+
+def _piece_tex(piece: sp.Basic, first: bool) -> str:
+    """A piece's TeX: the first of a term as it is, the others as '· (sum)'."""
+    if first:
+        return latex(piece)
+    tex = latex(piece)
+    return rf"\cdot \left({tex}\right)" if isinstance(piece, sp.Add) else rf"\cdot {tex}"
+
+
 def _rows(expr: sp.Basic) -> list[str]:
-    """The TeX of expr's terms packed into rows of about ROW_CHARS visible characters."""
-    terms = _terms(expr)
+    """The TeX of expr's terms packed into rows of about ROW_CHARS visible characters; a term wider
+    than a row continues on the next rows, one factor each."""
     rows: list[list[str]] = [[]]
-    width = 0
-    for index, term in enumerate(terms):
-        tex = latex(term)
-        if index:
-            tex = f"- {tex[1:].lstrip()}" if tex.startswith("-") else f"+ {tex}"
-        size = len(spoken(tex))
-        if rows[-1] and width + size > ROW_CHARS:
-            rows.append([])
-            width = 0
-        rows[-1].append(tex)
-        width += size
+    width = 0.0
+    for index, term in enumerate(_terms(expr)):
+        for k, piece in enumerate(_pieces(term)):
+            tex = _piece_tex(piece, first=k == 0)
+            size = _width(piece) + (2.5 if k or index else 0) + (2 if k and isinstance(piece, sp.Add) else 0)
+            if k == 0 and index:
+                tex = f"- {tex[1:].lstrip()}" if tex.startswith("-") else f"+ {tex}"
+            if rows[-1] and width + size > ROW_CHARS:
+                rows.append([])
+                width = 0.0
+            rows[-1].append(tex)
+            width += size
     return [" ".join(row) for row in rows]
 
 
@@ -83,6 +152,37 @@ def broken(step: Step) -> str | None:
                 f'<mtr><mtd style="text-align:right">{left}</mtd>'
                 f'<mtd style="text-align:left">{indent}{_inner(row)}</mtd></mtr>'
             )
+    markup = (
+        '<math xmlns="http://www.w3.org/1998/Math/MathML" display="block">'
+        f'<mtable class="broken">{"".join(table)}</mtable></math>'
+    )
+    return with_alttext(markup, f"{spoken(step.symbol)} = {step.text}")
+
+
+def entrywise(step: Step) -> str | None:
+    """A wide matrix as one row per entry, 'J_12 = ...' (long entries broken too), for a phone; None
+    for a vector, a scalar or a matrix short enough to keep its shape."""
+    expr = step.expr
+    if not isinstance(expr, sp.MatrixBase) or 1 in expr.shape or _width(expr) <= ROW_CHARS:
+        return None
+    simple = re.fullmatch(r"\\?[A-Za-z]+", step.symbol)
+    table = []
+    for i in range(expr.rows):
+        for j in range(expr.cols):
+            name = (
+                f"{step.symbol}_{{{i + 1}{j + 1}}}"
+                if simple
+                else rf"\left({step.symbol}\right)_{{{i + 1}{j + 1}}}"
+            )
+            entry = expr[i, j]
+            rows = _rows(entry) if isinstance(entry, sp.Add) else [latex(entry)]
+            for k, row in enumerate(rows):
+                left = f"{_inner(name)}<mo>=</mo>" if k == 0 else ""
+                indent = "" if k == 0 else '<mspace width="1em"></mspace>'
+                table.append(
+                    f'<mtr><mtd style="text-align:right">{left}</mtd>'
+                    f'<mtd style="text-align:left">{indent}{_inner(row)}</mtd></mtr>'
+                )
     markup = (
         '<math xmlns="http://www.w3.org/1998/Math/MathML" display="block">'
         f'<mtable class="broken">{"".join(table)}</mtable></math>'

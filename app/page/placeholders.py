@@ -18,7 +18,7 @@ import sympy as sp
 from app import ROOT, model
 from app import symbols as s
 from app.exercises import ex1, ex2, ex3, ex4, ex5
-from app.page.breaking import broken
+from app.page.breaking import broken, entrywise
 from app.page.mathdown import PlaceholderError
 from app.page.spoken import mathml, spoken
 from app.printed import REMARKS, differences
@@ -66,6 +66,9 @@ def math(key: str, display: bool) -> str:
         return mathml(step.latex, display="inline", text=text)
     # No tab stop and no label here: page.js makes a formula focusable only if it must scroll.
     markup = broken(step) or mathml(step.latex, text=text)
+    by_entry = entrywise(step)
+    if by_entry:  # the matrix on a wide screen and on paper, its entries one per row on a phone
+        markup = f'<div class="wide">{markup}</div><div class="narrow">{by_entry}</div>'
     return (
         f'<div class="formula" id="step-{_slug(key)}" data-step="{html.escape(key)}" '
         f'data-title="{html.escape(step.title)}">{markup}</div>'
