@@ -80,6 +80,15 @@ def test_lab_pages_are_viser_clients_that_can_be_framed(live_server, path):
     assert "frame-ancestors" not in response.headers.get("content-security-policy", "")
 
 
+def test_each_lab_page_is_titled_for_what_it_shows(live_server):
+    for path, title in (
+        ("/lab/ex2/", "3D lab · Exercise 2 · momentum integral · rplab"),
+        ("/lab/", "3D lab · all five exercises · rplab"),
+        ("/lab/robot/3R/", "3D lab · a robot from its DH table · rplab"),
+    ):
+        assert f"<title>{title}</title>" in httpx.get(live_server.url + path).text, path
+
+
 def test_unknown_lab_is_404_and_its_socket_is_refused(live_server):
     assert httpx.get(live_server.url + "/lab/ex9/").status_code == 404
     url = live_server.url.replace("http", "ws") + "/lab/ex9"

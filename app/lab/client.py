@@ -52,6 +52,8 @@ def lab_title(path: str) -> str:
         return LAB_TITLES[match.group(1)] + " · rplab"
     if path.startswith("/classroom"):
         return "3D lab · classroom · rplab"
+    if path.startswith("/lab/robot"):
+        return "3D lab · a robot from its DH table · rplab"
     return LAB_TITLES["all"] + " · rplab"
 
 
