@@ -16,11 +16,11 @@ def close_software_webgl_toast(page) -> None:
     """Viser warns about software WebGL in headless Chromium; the toast never closes by itself."""
     toast = page.locator(".mantine-Notification-root", has_text="Software WebGL")
     try:
-        toast.wait_for(timeout=5000)
+        toast.wait_for(timeout=15000)  # a loaded 2-core machine shows it seconds late
     except Exception:
         return  # no toast (hardware WebGL): nothing to close
     toast.locator("button").last.click()
-    toast.wait_for(state="detached", timeout=5000)
+    toast.wait_for(state="detached", timeout=30000)  # its closing animation, at a few frames/s under load
 
 
 def test_lab_ex5_in_chromium(browser, live_server, artifacts):
