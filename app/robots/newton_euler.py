@@ -41,6 +41,16 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.einsum("...k,...k->...", a, b)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis: np.cross's axis handling costs more than the product for one state."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    x = a1 * b2 - a2 * b1
+    out = np.empty((*x.shape, 3))
+    out[..., 0], out[..., 1], out[..., 2] = x, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    return out
+
+
 def _apply(R: np.ndarray, v: np.ndarray) -> np.ndarray:
     """R v for stacks of matrices and vectors."""
     return np.einsum("...ij,...j->...i", R, v)
@@ -62,10 +72,20 @@ class NewtonEuler:
         self.gravity = np.array([_value(e, subs) for e in description.gravity])
         self.tool = np.array([_value(e, subs) for e in description.tool])
         self.n = description.n
+        self._last_frames: tuple | None = None
 
     def frames(self, q) -> list[np.ndarray]:
-        """T_0^i, i = 0..n, each (..., 4, 4) for states q (..., n)."""
+        """T_0^i, i = 0..n, each (..., 4, 4) for states q (..., n), not to be modified: the last states'
+        are kept, since a simulation step asks M, c and g at one q in turn."""
         q = np.asarray(q, dtype=float)
+        key, last = (q.shape, q.tobytes()), self._last_frames
+        if last is not None and last[0] == key:
+            return last[1]
+        out = self._chain(q)
+        self._last_frames = (key, out)
+        return out
+
+    def _chain(self, q: np.ndarray) -> list[np.ndarray]:
         out = [np.broadcast_to(np.eye(4), (*q.shape[:-1], 4, 4))]
         for i, ((theta, d, a, alpha), kind) in enumerate(zip(self.rows, self.types, strict=True)):
             qi = q[..., i]
@@ -75,9 +95,11 @@ class NewtonEuler:
 
     def tau(self, q, dq, ddq, gravity: bool = True) -> np.ndarray:
         """Inverse dynamics: forward recursion of motion, backward recursion of wrenches (frame 0)."""
-        q, dq, ddq = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (q, dq, ddq)))
+        positions = np.asarray(q, dtype=float)
+        q, dq, ddq = np.broadcast_arrays(positions, *(np.asarray(x, dtype=float) for x in (dq, ddq)))
         batch = q.shape[:-1]
-        T = self.frames(q)
+        # the kinematics of the distinct positions only (M's n unit accelerations share one q)
+        T = [np.broadcast_to(Ti, (*batch, 4, 4)) for Ti in self.frames(positions)]
         w, dw = np.zeros((*batch, 3)), np.zeros((*batch, 3))
         a_origin = np.broadcast_to(
             -self.gravity if gravity else np.zeros(3), (*batch, 3)
@@ -88,23 +110,23 @@ class NewtonEuler:
             qd, qdd = dq[..., i, None], ddq[..., i, None]
             if self.types[i] == "R":
                 w_new = w + z * qd
-                dw_new = dw + z * qdd + np.cross(w, z * qd)
-                a_new = a_origin + np.cross(dw_new, o - o_prev) + np.cross(w_new, np.cross(w_new, o - o_prev))
+                dw_new = dw + z * qdd + _cross(w, z * qd)
+                a_new = a_origin + _cross(dw_new, o - o_prev) + _cross(w_new, _cross(w_new, o - o_prev))
             else:
                 w_new, dw_new = w, dw
                 a_new = (
                     a_origin
                     + z * qdd
-                    + 2 * np.cross(w, z * qd)
-                    + np.cross(dw, o - o_prev)
-                    + np.cross(w, np.cross(w, o - o_prev))
+                    + 2 * _cross(w, z * qd)
+                    + _cross(dw, o - o_prev)
+                    + _cross(w, _cross(w, o - o_prev))
                 )
             R = T[i + 1][..., :3, :3]
             r = _apply(R, self.com[i])  # from frame i+1's origin to the centre of mass
-            a_com = a_new + np.cross(dw_new, r) + np.cross(w_new, np.cross(w_new, r))
+            a_com = a_new + _cross(dw_new, r) + _cross(w_new, _cross(w_new, r))
             inertia = R @ self.inertia[i] @ np.swapaxes(R, -1, -2)
             forces.append(self.mass[i] * a_com)
-            torques.append(_apply(inertia, dw_new) + np.cross(w_new, _apply(inertia, w_new)))
+            torques.append(_apply(inertia, dw_new) + _cross(w_new, _apply(inertia, w_new)))
             coms.append(o + r)
             w, dw, a_origin = w_new, dw_new, a_new
         tau = np.zeros((*batch, self.n))
@@ -113,12 +135,7 @@ class NewtonEuler:
             o_prev = T[i][..., :3, 3]
             f_next, m_next, o_next = f, m, T[i + 1][..., :3, 3]
             f = forces[i] + f_next
-            m = (
-                torques[i]
-                + m_next
-                + np.cross(coms[i] - o_prev, forces[i])
-                + np.cross(o_next - o_prev, f_next)
-            )
+            m = torques[i] + m_next + _cross(coms[i] - o_prev, forces[i]) + _cross(o_next - o_prev, f_next)
             z = T[i][..., :3, 2]
             tau[..., i] = _dot(z, m) if self.types[i] == "R" else _dot(z, f)
         return tau
@@ -134,7 +151,7 @@ class NewtonEuler:
         """M(q), (..., n, n): column j is tau with a unit acceleration of joint j (all j in one pass)."""
         q = np.asarray(q, dtype=float)
         units = np.eye(self.n).reshape((self.n,) + (1,) * (q.ndim - 1) + (self.n,))
-        columns = self.tau(q[None], np.zeros_like(q)[None], units, gravity=False)  # (n, ..., n)
+        columns = self.tau(q, np.zeros_like(q), units, gravity=False)  # (n, ..., n)
         return np.moveaxis(columns, 0, -1)
 
     def tool_position(self, q) -> np.ndarray:
