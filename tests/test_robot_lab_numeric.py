@@ -7,16 +7,23 @@ Real server process, real websocket client (tests.viser_client), the route's JSO
 
 import copy
 import re
+import time
 
 import httpx
 import numpy as np
 import pytest
 
 from app import robots
+from app.lab.controls import fmt
 from app.robots import share
+from app.robots.exercises.equilibria import pd_gravity_compensation
+from app.robots.exercises.min_time import inverse_dynamics
+from app.robots.exercises.momentum import momentum_integral
+from app.robots.exercises.motion import motion
+from app.robots.exercises.optimal_velocity import optimal_velocity
 from app.robots.newton_euler import NewtonEuler, NewtonEulerRobot
 from tests.test_robot_lab import matrix_readout, slider_labels
-from tests.test_robot_lab_exercises import last_position
+from tests.test_robot_lab_exercises import SETTLE, joint_texts, labels, last_position, series
 from tests.viser_client import ViserClient
 
 NUMBER = re.compile(r"(-?\d+(?:\.\d+)?(?:e[-+]?\d+)?) (?:N m|N)\b")
@@ -100,7 +107,8 @@ def test_a_5r_gets_a_working_numeric_lab(live_server):
         note = c.text_containing("too large to derive symbolically")
         assert "Newton–Euler" in note and "Y a" in note
         assert "numeric (Newton–Euler)" in c.text_containing("Planar 5R")
-        assert c.find("compute h") is None  # the exercise types need the compiled model
+        assert "exercise types below" in note  # they compute on Newton-Euler's numbers too
+        assert c.find("compute h") is not None
 
         c.set_value("q2 (rad)", 1.3)  # a joint slider moves: M follows, to the route's numbers there
         q, dq, ddq = joint_state(c, 5)
@@ -152,4 +160,45 @@ def test_a_dh_angle_that_is_not_a_multiple_of_half_pi_gets_a_numeric_lab_too(liv
         body = {"robot": arm, "q": q, "dq": [0, 0], "ddq": [0, 0]}
         expected = httpx.post(f"{live_server.url}/api/robots/dynamics", json=body, timeout=60).json()
         np.testing.assert_allclose(matrix_readout(c), expected["M"], rtol=1e-3, atol=1e-4)
+    assert "Traceback" not in live_server.log()
+
+
+def test_a_5r_lab_has_the_exercise_folders_and_they_compute(live_server):
+    """Each exercise folder of a robot too large to derive answers with its solver's numbers (Newton-Euler's
+    model through app.robots.dynamics), and h says its closed form needs a derivable robot."""
+    description = planar_5r()
+    d = robots.robot(description)
+    with ViserClient(f"{live_server.url}/lab/robot/d/{share.encode(description)}/", timeout=90) as c:
+        c.wait_for_gui("compute h")
+        q = np.array(joint_state(c, d.n)[0])
+        c.click("compute h")
+        p = c.wait_until(lambda: series(c, "p(t) = M(q) q̇"))
+        r = momentum_integral(d, motion(d, joint_texts(c, d.n, "t"), "t"), c.value("T (s)"), samples=201)
+        np.testing.assert_allclose(np.array(p[1 : d.n + 1]).T, r.p, rtol=1e-12, atol=1e-12)
+        assert "no closed form: it needs a derivable robot" in c.text_containing("h = ∫")
+
+        c.click("compute q̇* at the sliders' q")
+        c.wait_until(lambda: c.text_containing("q̇* ="))
+        v = optimal_velocity(d, q, 1, [c.value("c1 (p1 fixed)")])
+        assert f"T = {fmt(v.kinetic_energy, 'J')}" in c.text_containing("q̇* =")
+
+        c.click("compute T*")
+        tau1 = c.wait_until(lambda: series(c, "τ1(t) at T and ±τmax,1"))
+        path = motion(d, joint_texts(c, d.n, "s"), "s")
+        expected = inverse_dynamics(d, path, c.value("duration T (s), t = s T"), samples=201)
+        np.testing.assert_allclose(tau1[1], expected["tau"][:, 0], rtol=1e-12, atol=1e-9)
+        assert "T* =" in c.text_containing("T* =")
+
+        c.click("find them (all joints free)")
+        c.wait_until(lambda: "g(q) = 0 at q" in c.text_containing("g(q) = 0"))
+
+        c.set_value("duration of the regulation (s)", 0.5)
+        time.sleep(SETTLE)
+        c.click("simulate")
+        c.wait_until(lambda: series(c, "q(t) converging to q_d"), timeout=90)
+        q_d = [c.value(label) for label in labels(c, "q_d,")]
+        KP = [c.value(label) for label in labels(c, "KP,")]
+        KD = [c.value(label) for label in labels(c, "KD,")]
+        route = pd_gravity_compensation(d, q_d, KP, KD, q, None, 0.5, 201)
+        assert f"{route.final_error:.4g}" in c.text_containing("regulation-error")
     assert "Traceback" not in live_server.log()

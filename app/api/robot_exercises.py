@@ -7,7 +7,7 @@ from fastapi import APIRouter
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
 from app import robots
-from app.api.derivations import Intractable, intractable, model_of
+from app.api.derivations import Intractable, model_of
 from app.api.errors import RequestError, finite
 from app.api.robots import RobotSpec, _loc, description_of
 from app.robots.exercises import equilibria, min_time, momentum, optimal_velocity
@@ -33,13 +33,14 @@ def _motion(d: robots.Description, texts: list[str], variable: str, constants: d
 
 
 async def _ready(spec) -> robots.Description:
-    """The description, with its model derived (bounded) so the compiled functions exist."""
+    """The description with its numeric model ready: derived (bounded) and compiled, or, for a robot
+    too large to derive, Newton-Euler's (the solvers take either, app.robots.dynamics)."""
     d = description_of(spec)
     try:
         await model_of(d)
-    except Intractable as error:
-        raise intractable(error) from error
-    await asyncio.to_thread(robots.compiled, d)
+    except Intractable:
+        pass  # numbers by Newton-Euler: every exercise type, h without its closed form
+    await asyncio.to_thread(robots.dynamics, d)
     return d
 
 
@@ -85,6 +86,9 @@ class MomentumOut(BaseModel):
     closed_form: list[dict] | None = Field(
         default=None, description="h in closed form (latex, text), if found"
     )
+    closed_form_note: str | None = Field(
+        default=None, description="why closed_form is null when it was asked for"
+    )
 
 
 @router.post("/api/robots/momentum-integral", response_model=MomentumOut, summary="Ex. 2's type: h = ∫ p dt")
@@ -93,16 +97,21 @@ async def momentum_integral(body: MomentumIn) -> MomentumOut:
     d = await _ready(body.robot)
     path = _motion(d, body.q, "t", body.constants, "q")
     result = await asyncio.to_thread(_solve, momentum.momentum_integral, d, path, body.T, body.samples)
-    closed = None
-    if body.closed_form:
+    closed = note = None
+    if body.closed_form and not robots.derivable(d):
+        note = "closed form needs a derivable robot: this one's M(q) is numeric (Newton-Euler); h is by quadrature"
+    elif body.closed_form:
         h = await closed_form_in_worker(d, path, body.T)
         closed = None if h is None else [{"latex": latex(e), "text": text(e)} for e in h]
+        if h is None:
+            note = "sympy found no closed form within its time limit; h is by quadrature"
     return MomentumOut(
         h=finite("h", result.h),
         t=finite("t", result.t),
         p=finite("p", result.p),
         running=finite("running", result.running),
         closed_form=closed,
+        closed_form_note=note,
     )
 
 

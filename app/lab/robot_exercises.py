@@ -181,9 +181,12 @@ class ExerciseTypes:
         if not all_finite(r.t, r.p, r.running, r.h):
             raise MotionError("q(t)", "the momentum is not finite along this motion")
         _, h_units = momentum_units(self.kinds)
+        numeric = (
+            "" if robots.derivable(d) else "; no closed form: it needs a derivable robot (M here is numeric)"
+        )
         text = _note(
-            f"h = ∫ M(q) q̇ dt = {fmt_vector(r.h, h_units)} (adaptive quadrature over [0, {fmt(r.t[-1], 's')}]); "
-            "the charts show p(t) and its running integral, which ends at h"
+            f"h = ∫ M(q) q̇ dt = {fmt_vector(r.h, h_units)} (adaptive quadrature over [0, {fmt(r.t[-1], 's')}]"
+            f"{numeric}); the charts show p(t) and its running integral, which ends at h"
         )
 
         def draw() -> None:

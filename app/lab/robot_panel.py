@@ -227,8 +227,7 @@ class RobotLab:
                 unit = d.units.get(name, "")
                 label = f"{name} ({units.pretty(unit)})" if unit else name
                 self.params[name] = slider(label, *parameter_range(value, unit), value)
-        if self.m is not None:  # the solvers use the compiled model
-            self.exercises = ExerciseTypes(self, gui)
+        self.exercises = ExerciseTypes(self, gui)  # the solvers take either numeric model
         with gui.add_folder("View", expand_by_default=False):
             self.frames_box = gui.add_checkbox("joint frames", initial_value=True)
             self.frames_box.on_update(lambda _e: self._show_frames())
@@ -512,8 +511,8 @@ def _numeric_note() -> str:
         "<div role='note' style='font-size:0.85em'>This robot is too large to derive symbolically "
         "(more than 4 planar or 3 spatial joints, or DH angles that are not multiples of π/2): "
         "M(q), c, g and τ are computed numerically by the Newton–Euler algorithm, as "
-        "<code>POST /api/robots/dynamics</code> does. Y a, the symbolic linear parametrization, and "
-        "the exercise types need a derivable robot.</div>"
+        "<code>POST /api/robots/dynamics</code> does, and so are the exercise types below. Y a, the "
+        "symbolic linear parametrization, and h in closed form need a derivable robot.</div>"
     )
 
 

@@ -345,7 +345,9 @@ def numeric_section() -> str:
         "derivation, no answer boxes and no Y a: the symbolic linear parametrization needs a derivable "
         "robot. M(q), c(q, q̇), g(q) and τ are computed numerically by the recursive Newton–Euler "
         "algorithm, in the lab beside this text (move its joint sliders) and by "
-        "<code>POST /api/robots/dynamics</code>.</p></section>"
+        "<code>POST /api/robots/dynamics</code>; the lab's exercise types (momentum integral, "
+        "optimal velocity, minimum time, equilibria, PD + gravity compensation) and their "
+        "<code>/api/robots/…</code> routes work on these numbers too, h by quadrature only.</p></section>"
     )
 
 

@@ -6,6 +6,7 @@
 - derivation.py: the named steps of the Lagrangian model of any description;
 - parametrization.py: the minimal dynamic coefficients a and the regressor Y;
 - numeric.py: the model compiled once to vectorized numpy functions;
+- newton_euler.py: the same numbers by Newton-Euler, for robots too large to derive;
 - skeleton.py: frame origins, joint axes, centres of mass and tool at one q (for figures);
 - share.py: a description as a URL token, for links that survive restarts.
 """
@@ -16,6 +17,7 @@ from collections import OrderedDict
 from app import cache
 from app.robots.derivation import Intractable, RobotModel, derive
 from app.robots.description import Description, DescriptionError, describe
+from app.robots.newton_euler import NewtonEulerRobot
 from app.robots.numeric import CompiledRobot, compile_model
 from app.robots.presets import EXAM, PRESETS, catalogue, preset
 from app.robots.skeleton import Skeleton, skeleton
@@ -32,6 +34,7 @@ __all__ = [
     "catalogue",
     "compiled",
     "describe",
+    "dynamics",
     "model",
     "preset",
     "robot",
@@ -67,7 +70,7 @@ class _Memo:
         return value
 
 
-_models, _compiled = _Memo(), _Memo()
+_models, _compiled, _dynamics = _Memo(), _Memo(), _Memo()
 
 
 def model(description: Description) -> RobotModel:
@@ -100,3 +103,24 @@ def compiled(description: Description) -> CompiledRobot:
         return compile_model(m, m.tool)
 
     return _compiled.get(description.key, make)
+
+
+def dynamics(description: Description) -> CompiledRobot | NewtonEulerRobot:
+    """The numeric model the exercise solvers use: compiled from the derivation, else by Newton-Euler.
+
+    Both have one interface (M, c, g, tau of states and parameter values); the verdict is kept, so a
+    robot too large to derive is tried symbolically once per process.
+    """
+
+    def make() -> CompiledRobot | NewtonEulerRobot:
+        try:
+            return compiled(description)
+        except Intractable:
+            return NewtonEulerRobot(description)
+
+    return _dynamics.get(description.key, make)
+
+
+def derivable(description: Description) -> bool:
+    """Whether the robot has a symbolic model (its numeric model is not Newton-Euler's)."""
+    return not isinstance(dynamics(description), NewtonEulerRobot)

@@ -11,6 +11,9 @@ from app.robots.description import Description
 from app.robots.exercises.motion import MotionError
 
 MAX_DURATION = 60.0
+# Evaluations of the closed loop's dynamics one simulation may use: high gains on light links make it
+# stiff or fast-oscillating, and an answer must not take minutes (about 1 s compiled, 10 s by Newton-Euler).
+MAX_EVALUATIONS = 10_000
 
 
 @dataclass(frozen=True)
@@ -27,7 +30,7 @@ class Regulation:
 
 def gravity(description: Description, q) -> np.ndarray:
     """g(q) at a configuration."""
-    return robots.compiled(description).g(np.asarray(q, dtype=float), description.values)
+    return robots.dynamics(description).g(np.asarray(q, dtype=float), description.values)
 
 
 def equilibria(description: Description, q, free: list[int], starts: int = 24) -> list[np.ndarray]:
@@ -76,15 +79,23 @@ def pd_gravity_compensation(
         raise MotionError("gains", "KP and KD must be positive")
     if not 0 < duration <= MAX_DURATION:
         raise MotionError("duration", f"in (0, {MAX_DURATION:g}] s")
-    f, values = robots.compiled(description), description.values
+    f, values = robots.dynamics(description), description.values
 
-    def law(q, dq):
-        return KP * (q_d - q) - KD * dq + f.g(q, values)
+    def law(q, dq, g):
+        return KP * (q_d - q) - KD * dq + g
+
+    evaluations = 0
 
     def rhs(_t, x):
+        nonlocal evaluations
+        evaluations += 1
+        if evaluations > MAX_EVALUATIONS:
+            raise MotionError(
+                "gains", "the closed loop is too stiff to simulate in time: lower the gains or the duration"
+            )
         q, dq = x[:n], x[n:]
-        M = f.M(q, values)
-        return np.concatenate([dq, np.linalg.solve(M, law(q, dq) - f.c(q, dq, values) - f.g(q, values))])
+        M, g = f.M(q, values), f.g(q, values)  # g once: the law's and the robot's are the same g(q)
+        return np.concatenate([dq, np.linalg.solve(M, law(q, dq, g) - f.c(q, dq, values) - g)])
 
     t = np.linspace(0.0, duration, samples)
     sol = solve_ivp(
@@ -93,6 +104,6 @@ def pd_gravity_compensation(
     if not sol.success:
         raise MotionError("gains", f"the simulation failed: {sol.message}")
     q, dq = sol.y[:n].T, sol.y[n:].T
-    tau = np.array([law(qk, dqk) for qk, dqk in zip(q, dq, strict=True)])
+    tau = law(q, dq, f.g(q, values))
     error = np.linalg.norm(q_d - q, axis=1)
     return Regulation(sol.t, q, dq, tau, error, float(error[-1]))

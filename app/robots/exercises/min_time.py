@@ -1,7 +1,8 @@
 """Inverse dynamics along a path q(s), s = t/T, and the minimum motion time under torque bounds (Ex. 5's type).
 
 With uniform time scaling, dq = q'(s)/T and ddq = q''(s)/T^2, and c is quadratic in
-dq, so tau_i(s) = A_i(s) lam + g_i(s) with lam = 1/T^2, A = M(q) q'' + c(q, q').
+dq, so tau_i(s) = A_i(s) lam + g_i(s) with lam = 1/T^2, A = M(q) q'' + c(q, q'), which is
+tau(q, q', q'') - g(q): inverse dynamics at T = 1, so any numeric model serves (app.robots.dynamics).
 Gravity makes T* more than a 1/T^2 scaling: each (s, i) allows lam in an interval
 (|A_i lam + g_i| <= tau_max,i), and the feasible lam are their intersection. T* is
 1/sqrt of its largest lam, found on a dense grid and refined at the active
@@ -31,12 +32,15 @@ class MinimumTime:
 
 
 def _torque_parts(description: Description, path: Motion, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A(s) = M q'' + c(q, q') and g(s), each (len(s), n)."""
-    f = robots.compiled(description)
+    """A(s) = M q'' + c(q, q') = tau(q, q', q'') - g(q), and g(s), each (len(s), n).
+
+    Two inverse-dynamics calls of any numeric model (compiled, or Newton-Euler for a robot too
+    large to derive): at the path's q, q', q'' and at rest.
+    """
+    f, values = robots.dynamics(description), description.values
     q, dq, ddq = path.at(s)
-    M = f.M(q, description.values)
-    A = np.einsum("nij,nj->ni", M, ddq) + f.c(q, dq, description.values)
-    return A, f.g(q, description.values)
+    g = f.g(q, values)
+    return f.tau(q, dq, ddq, values) - g, g
 
 
 def inverse_dynamics(description: Description, path: Motion, T: float, samples: int = 401) -> dict:

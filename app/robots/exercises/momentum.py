@@ -32,7 +32,7 @@ def _check_duration(T: float) -> float:
 
 def momentum(description: Description, motion: Motion, t: np.ndarray) -> np.ndarray:
     """p(t) = M(q(t)) dq(t), shape (len(t), n)."""
-    f = robots.compiled(description)
+    f = robots.dynamics(description)
     q, dq, _ = motion.at(t)
     return np.einsum("nij,nj->ni", f.M(q, description.values), dq)
 

@@ -21,7 +21,7 @@ class OptimalVelocity:
 
 def optimal_velocity(description: Description, q, na: int, c) -> OptimalVelocity:
     """Ex. 3 on any robot at configuration q: dq* = (M_aa^-1 c, 0), checked against eq. (4)."""
-    M = robots.compiled(description).M(np.asarray(q, dtype=float), description.values)
+    M = robots.dynamics(description).M(np.asarray(q, dtype=float), description.values)
     dq = optimal_velocity_general(M, na, c)
     p = M @ dq
     return OptimalVelocity(dq, p, float(dq @ M @ dq / 2), optimal_velocity_pseudoinverse(M, na, c))
