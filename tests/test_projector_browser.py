@@ -88,3 +88,17 @@ def test_present_view_panel_text_is_at_least_16_px(browser, live_server, artifac
         page.screenshot(path=str(artifacts / "lab_ex5_present_1920.png"))
     finally:
         page.close()
+
+
+@pytest.mark.parametrize("width, height", [(1280, 800), (1920, 1080)])
+def test_a_robot_pages_lab_gives_the_3d_view_most_of_its_frame(browser, live_server, width, height):
+    page = browser.new_page(viewport={"width": width, "height": height})
+    try:
+        page.goto(live_server.url + "/robots/3R")
+        page.locator("aside.lab iframe").scroll_into_view_if_needed()
+        locator = page.frame_locator("aside.lab iframe")
+        locator.locator('[role="slider"][aria-label]').first.wait_for(state="attached", timeout=90000)
+        frame = next(f for f in page.frames if "/lab/robot/" in f.url)
+        frame.wait_for_function(f"() => ({CANVAS_SHARE})() > 0.6", timeout=20000)
+    finally:
+        page.close()

@@ -21,7 +21,7 @@ import numpy as np
 import viser
 
 from app import robots
-from app.lab.controls import Player, Slider, all_finite, fmt, fmt_vector
+from app.lab.controls import Player, Slider, all_finite, fit_panel, fmt, fmt_vector
 from app.lab.panels import Chart, Motion, escape
 from app.lab.robot_address import description_at
 from app.lab.robot_exercises import ExerciseTypes
@@ -165,6 +165,7 @@ class RobotLab:
             with self.suspended():
                 self._build_panel(gui)
             self.frame_camera()
+            fit_panel(self.client)  # the 3D view keeps most of the frame, as in the exam's labs
         self.request_recompute()
 
     def _build_panel(self, gui: viser.GuiApi) -> None:
