@@ -415,12 +415,13 @@ def target_response(mass: float, damping: float, stiffness: float, z0: float, dz
     """
     sigma = damping / (2.0 * mass)
     w = np.sqrt(complex(sigma**2 - stiffness / mass))
-    wt = w * t
-    sinhc = t if abs(w) < 1e-12 else np.sinh(wt) / w  # sinh(w t) / w, its limit t at w = 0
-    decay = np.exp(-sigma * t)
-    cosh = np.cosh(wt)
-    z = (decay * (cosh * z0 + sinhc * (sigma * z0 + dz0))).real
-    dz = (decay * (cosh * dz0 + sinhc * (-stiffness / mass * z0 - sigma * dz0))).real
+    # exp(-sigma t) cosh(w t) and exp(-sigma t) sinh(w t) / w written with exp((w - sigma) t), which never
+    # exceeds 1: cosh(w t) alone overflows for a strongly overdamped target (KD = 1e6 gives w t ~ 1e6).
+    slow = np.exp(-stiffness / mass / (sigma + w) * t)  # exp((w - sigma) t), w - sigma without cancellation
+    decay_cosh = slow * (1.0 + np.exp(-2.0 * w * t)) / 2.0
+    decay_sinhc = np.exp(-sigma * t) * t if abs(w) < 1e-12 else slow * -np.expm1(-2.0 * w * t) / (2.0 * w)
+    z = (decay_cosh * z0 + decay_sinhc * (sigma * z0 + dz0)).real
+    dz = (decay_cosh * dz0 + decay_sinhc * (-stiffness / mass * z0 - sigma * dz0)).real
     ddz = -(damping * dz + stiffness * z) / mass
     return z, dz, ddz
 
