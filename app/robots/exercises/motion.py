@@ -5,6 +5,7 @@ taken symbolically from the parsed expression (bounded by the parser's size
 limits) and compiled to numpy, so q, dq/dt and d2q/dt2 are exact at any instant.
 """
 
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -12,7 +13,9 @@ import numpy as np
 import sympy as sp
 
 from app.check.parser import AnswerSyntaxError, parse
-from app.robots.description import Description, DescriptionError
+from app.robots.description import RESERVED_NAMES, Description, DescriptionError
+
+NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")  # a constant's name, as a parameter's (shared/API.md)
 
 
 class MotionError(ValueError):
@@ -62,6 +65,11 @@ def motion(
     if len(texts) != description.n:
         raise MotionError(field, f"one expression per joint: {description.n}, got {len(texts)}")
     x = sp.Symbol(variable, real=True)
+    for name in constants:
+        if not NAME.fullmatch(name) or name in RESERVED_NAMES:
+            raise MotionError(
+                f"constants.{name}", "a name of letters, digits and _ starting with a letter, not reserved"
+            )
     clash = set(constants) & (set(description.values) | {variable})
     if clash:
         raise MotionError(
