@@ -7,7 +7,7 @@ from pydantic import BaseModel, Field, model_validator
 
 from app import check as checker
 from app.api.derivations import Intractable, intractable, model_of
-from app.api.robots import RobotSpec, description_of
+from app.api.robots import MAX_MODEL_JOINTS, RobotSpec, description_of, per_robot
 
 router = APIRouter(tags=["check"])
 
@@ -52,11 +52,20 @@ def _state_the_rules(schema: dict) -> None:
         }
         for n in range(1, 6)
     ]
-    robot = {
-        "required": ["robot"],
-        "properties": {"exercise": {"type": "null"}, "robot": {"not": {"type": "null"}}},
-    }
-    schema["anyOf"] = [*exam, robot]
+    robot = [
+        {**branch, "required": ["robot"]}
+        for branch in per_robot(
+            lambda n, _: {"exercise": {"type": "null"}, "quantity": {"enum": robot_quantity_names(n)}},
+            MAX_MODEL_JOINTS,
+        )
+    ]
+    schema["anyOf"] = [*exam, *robot]
+
+
+def robot_quantity_names(n: int) -> list[str]:
+    """The checkable quantities of a robot with n joints, as app.check.robot_quantities names them."""
+    entries = [f"M{i}{j}" for i in range(1, n + 1) for j in range(1, n + 1)]
+    return entries + [f"{key}{i}" for key in ("c", "g", "tau") for i in range(1, n + 1)]
 
 
 class CheckResponse(BaseModel):

@@ -9,7 +9,16 @@ from pydantic import BaseModel, ConfigDict, Field, Strict
 from app import robots
 from app.api.derivations import Intractable, model_of
 from app.api.errors import RequestError, finite
-from app.api.robots import RobotSpec, _loc, description_of
+from app.api.robots import (
+    MAX_MODEL_JOINTS,
+    PARAMETER_NAME,
+    RobotSpec,
+    _loc,
+    description_of,
+    entries,
+    per_robot,
+)
+from app.api.schemas import Count
 from app.robots.exercises import equilibria, min_time, momentum, optimal_velocity
 from app.robots.exercises.motion import MotionError, motion
 from app.steps import latex, text
@@ -17,12 +26,42 @@ from app.steps import latex, text
 router = APIRouter(tags=["robots: exercise types"])
 
 Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
+NUMBER = {"type": "number", "minimum": -1e6, "maximum": 1e6}  # Number in JSON Schema
 Positive = Annotated[float, Strict(), Field(gt=0, le=1e4, allow_inf_nan=False)]
 Expression = Annotated[str, Field(min_length=1, max_length=200)]
 Constants = Annotated[
-    dict[Annotated[str, Field(max_length=16)], Number],
-    Field(default_factory=dict, max_length=16, description="values of extra names used in the expressions"),
+    dict[Annotated[str, Field(max_length=16, json_schema_extra=PARAMETER_NAME)], Number],
+    Field(
+        default_factory=dict,
+        max_length=16,
+        description="values of extra names used in the expressions (not the robot's names nor the variable)",
+    ),
 ]
+MIN_T = 1e-3  # s: the shortest motion or simulation; below it 1/T^2 and the time grid leave float range
+
+
+def joint_numbers(n: int) -> dict:
+    """Distinct joint numbers 1..n, at most n of them."""
+    numbers = {"type": "integer", "minimum": 1, "maximum": n}
+    return {"type": "array", "minItems": 1, "maxItems": n, "uniqueItems": True, "items": numbers}
+
+
+def apart(names: list[str] | None, variable: str) -> dict:
+    """`constants`: names other than the variable and (for a preset) the robot's own parameter names."""
+    taken = [variable, *(names or [])]
+    names_schema = {
+        **PARAMETER_NAME,
+        "maxLength": 16,
+        "not": {"anyOf": [PARAMETER_NAME["not"], {"enum": taken}]},
+    }
+    return {
+        "constants": {
+            "type": "object",
+            "maxProperties": 16,
+            "additionalProperties": NUMBER,
+            "propertyNames": names_schema,
+        }
+    }
 
 
 def _motion(d: robots.Description, texts: list[str], variable: str, constants: dict, field: str):
@@ -65,14 +104,17 @@ class MomentumIn(BaseModel):
                     "constants": {"a": 0.3, "b": 0.6, "k": 0.4, "T": 2.0},
                     "T": 2.0,
                 }
-            ]
+            ],
+            "anyOf": per_robot(
+                lambda n, names: {"q": entries(n)} | apart(names, "t"), MAX_MODEL_JOINTS, names=True
+            ),
         },
     )
     robot: RobotSpec
     q: list[Expression] = Field(max_length=6, description="q_i(t), one expression per joint, in t [rad or m]")
     constants: Constants
-    T: float = Field(gt=0, le=1000, allow_inf_nan=False, description="duration [s]")
-    samples: int = Field(default=201, ge=3, le=2001, description="samples of p(t) and its running integral")
+    T: float = Field(ge=MIN_T, le=1000, allow_inf_nan=False, description=f"duration, >= {MIN_T:g} [s]")
+    samples: Count = Field(default=201, ge=3, le=2001, description="samples of p(t) and its running integral")
     closed_form: bool = Field(default=False, description="also try sympy's closed form (time-limited)")
 
 
@@ -134,11 +176,17 @@ class VelocityIn(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
         strict=True,
-        json_schema_extra={"examples": [{"robot": "3R", "q": [0.1, 0.2, 0.3], "na": 1, "c": [0.5]}]},
+        json_schema_extra={
+            "examples": [{"robot": "3R", "q": [0.1, 0.2, 0.3], "na": 1, "c": [0.5]}],
+            "anyOf": per_robot(
+                lambda n, _: [{"q": entries(n), "na": {"const": na}, "c": entries(na)} for na in range(1, n)],
+                MAX_MODEL_JOINTS,
+            ),
+        },
     )
     robot: RobotSpec
     q: list[Number] = Field(max_length=6, description="configuration [rad or m]")
-    na: int = Field(ge=1, le=5, description="how many leading momenta are fixed (1..n-1)")
+    na: Count = Field(ge=1, le=5, description="how many leading momenta are fixed (1..n-1)")
     c: list[Number] = Field(max_length=5, description="their values")
 
 
@@ -176,7 +224,12 @@ class MinTimeIn(BaseModel):
                     "tau_max": [60, 25],
                     "T": 1.5,
                 }
-            ]
+            ],
+            "anyOf": per_robot(
+                lambda n, names: {"q": entries(n), "tau_max": entries(n)} | apart(names, "s"),
+                MAX_MODEL_JOINTS,
+                names=True,
+            ),
         },
     )
     robot: RobotSpec
@@ -186,9 +239,13 @@ class MinTimeIn(BaseModel):
         max_length=6, description="bounds |tau_i| <= tau_max_i [N m or N]"
     )
     T: float | None = Field(
-        default=None, gt=0, le=1e4, allow_inf_nan=False, description="a duration to check [s]"
+        default=None,
+        ge=MIN_T,
+        le=1e4,
+        allow_inf_nan=False,
+        description=f"a duration to check, >= {MIN_T:g} [s]",
     )
-    samples: int = Field(default=201, ge=3, le=2001)
+    samples: Count = Field(default=201, ge=3, le=2001)
 
 
 class MinTimeOut(BaseModel):
@@ -231,12 +288,21 @@ class EquilibriaIn(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
         strict=True,
-        json_schema_extra={"examples": [{"robot": "2R", "q": [0, 0], "free": [1, 2]}]},
+        json_schema_extra={
+            "examples": [{"robot": "2R", "q": [0, 0], "free": [1, 2]}],
+            "anyOf": per_robot(
+                lambda n, _: {
+                    "q": entries(n),
+                    "free": joint_numbers(n),
+                },
+                MAX_MODEL_JOINTS,
+            ),
+        },
     )
     robot: RobotSpec
     q: list[Number] = Field(max_length=6, description="configuration; the joints not in free stay here")
-    free: list[Annotated[int, Field(ge=1, le=6)]] = Field(
-        min_length=1, max_length=6, description="joints (1-based)"
+    free: list[Annotated[Count, Field(ge=1, le=6)]] = Field(
+        min_length=1, max_length=6, description="distinct joints (1-based), at most n"
     )
 
 
@@ -261,7 +327,14 @@ class RegulationIn(BaseModel):
         extra="forbid",
         strict=True,
         json_schema_extra={
-            "examples": [{"robot": "2R", "q_d": [0.5, 0.5], "KP": [50, 50], "KD": [10, 10], "q0": [0, 0]}]
+            "examples": [{"robot": "2R", "q_d": [0.5, 0.5], "KP": [50, 50], "KD": [10, 10], "q0": [0, 0]}],
+            "anyOf": per_robot(
+                lambda n, _: (
+                    {name: entries(n) for name in ("q_d", "KP", "KD", "q0")}
+                    | {"dq0": {"anyOf": [{"type": "array", **entries(n)}, {"type": "null"}]}}
+                ),
+                MAX_MODEL_JOINTS,
+            ),
         },
     )
     robot: RobotSpec
@@ -270,8 +343,10 @@ class RegulationIn(BaseModel):
     KD: list[Positive] = Field(max_length=6)
     q0: list[Number] = Field(max_length=6)
     dq0: list[Number] | None = Field(default=None, max_length=6)
-    duration: float = Field(default=5.0, gt=0, le=20, allow_inf_nan=False, description="[s]")
-    samples: int = Field(default=201, ge=3, le=2001)
+    duration: float = Field(
+        default=5.0, ge=MIN_T, le=20, allow_inf_nan=False, description=f">= {MIN_T:g} [s]"
+    )
+    samples: Count = Field(default=201, ge=3, le=2001)
 
 
 class RegulationOut(BaseModel):

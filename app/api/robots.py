@@ -10,19 +10,90 @@ from pydantic import BaseModel, ConfigDict, Discriminator, Field, Strict, Tag, m
 from app import robots
 from app.api.derivations import Intractable, intractable, model_of
 from app.api.errors import RequestError, finite
+from app.robots.derivation import MAX_PLANAR_JOINTS
 from app.robots.newton_euler import NewtonEuler
 from app.steps import latex, text
 
 router = APIRouter(tags=["robots"])
 
+_SMALLEST = robots.description.MIN_MAGNITUDE
+# A number in a description: 0, or between MIN_MAGNITUDE and 1e6 in size (exact arithmetic stays small).
+DESCRIPTION_NUMBER = {"anyOf": [{"const": 0}, {"minimum": _SMALLEST}, {"maximum": -_SMALLEST}]}
+DescriptionNumber = Annotated[
+    float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6, json_schema_extra=DESCRIPTION_NUMBER)
+]
+Expression = Annotated[
+    str, Strict(), Field(min_length=1, max_length=robots.description.MAX_EXPRESSION_LENGTH)
+]
 Entry = Annotated[
-    Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
-    | Annotated[str, Strict(), Field(min_length=1, max_length=robots.description.MAX_EXPRESSION_LENGTH)],
+    DescriptionNumber | Expression,
     Field(description="a number, or an expression in the /api/check grammar over the parameter names and pi"),
+]
+Mass = Annotated[
+    Annotated[float, Strict(), Field(allow_inf_nan=False, ge=_SMALLEST, le=1e6)] | Expression,
+    Field(description="a number or an expression; > 0 at the given values [kg]"),
 ]
 Vector3 = Annotated[list[Entry], Field(min_length=3, max_length=3)]
 Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
 PresetName = Literal[tuple(robots.PRESETS)]  # type: ignore[valid-type]
+# A parameter name: letters, digits and _, not a joint variable (q1, dq1, ddq1) nor a name the grammar reserves.
+PARAMETER_NAME = {
+    "pattern": r"^[A-Za-z][A-Za-z0-9_]*$",
+    "not": {"anyOf": [{"pattern": r"^(dd|d)?q[0-9]+$"}, {"enum": sorted(robots.description.RESERVED_NAMES)}]},
+}
+ParameterName = Annotated[
+    str, Field(max_length=robots.description.MAX_NAME_LENGTH, json_schema_extra=PARAMETER_NAME)
+]
+
+
+MAX_MODEL_JOINTS = MAX_PLANAR_JOINTS  # a symbolic model exists for at most 4 planar (3 spatial) joints
+
+
+def joint_count(name: str) -> int:
+    """The number of joints of a preset."""
+    return len(robots.preset(name)["joints"])
+
+
+def description_with_joints(n: int) -> dict:
+    """JSON Schema of a description with n DH rows and n links."""
+    rows = {"minItems": n, "maxItems": n}
+    return {"type": "object", "properties": {"joints": rows, "links": rows}}
+
+
+def per_robot(fields, max_joints: int = robots.description.MAX_JOINTS, names: bool = False) -> list[dict]:
+    """Rules that tie other fields to the robot, as JSON Schema alternatives: one per joint count n.
+
+    `fields(n, names)` gives the other fields' schema (a dict, or a list of alternatives) for a robot of
+    n joints. With `names`, each preset has its own alternative and `names` lists its parameter names
+    (None for a description: its names are its own); else the presets of n joints share one.
+    """
+    robots_and_shapes = []
+    for n in range(1, max_joints + 1):
+        presets = [name for name in robots.PRESETS if joint_count(name) == n]
+        if names:
+            robots_and_shapes += [({"const": name}, fields(n, preset_names(name))) for name in presets]
+            robots_and_shapes.append((description_with_joints(n), fields(n, None)))
+        elif presets:
+            robots_and_shapes.append(
+                ({"anyOf": [{"enum": presets}, description_with_joints(n)]}, fields(n, None))
+            )
+        else:
+            robots_and_shapes.append((description_with_joints(n), fields(n, None)))
+    branches = []
+    for robot, shapes in robots_and_shapes:
+        for shape in shapes if isinstance(shapes, list) else [shapes]:
+            branches.append({"properties": {"robot": robot, **shape}})
+    return branches
+
+
+def preset_names(name: str) -> list[str]:
+    """The parameter names of a preset."""
+    return sorted(robots.preset(name)["parameters"])
+
+
+def entries(n: int) -> dict:
+    """An array of exactly n entries (one per joint)."""
+    return {"minItems": n, "maxItems": n}
 
 
 class JointIn(BaseModel):
@@ -52,7 +123,7 @@ class LinkIn(BaseModel):
     """The link moved by one joint; com and inertia in that joint's frame (the frame at the end of its row)."""
 
     model_config = ConfigDict(extra="forbid", strict=True)
-    mass: Entry = Field(description="> 0 at the given values [kg]")
+    mass: Mass
     com: Vector3 = Field(default=[0.0, 0.0, 0.0], description="centre of mass in the link's frame [m]")
     inertia: InertiaIn = Field(default_factory=InertiaIn)
 
@@ -63,7 +134,13 @@ class DescriptionIn(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
         strict=True,
-        json_schema_extra={"examples": [robots.preset("2R")]},
+        json_schema_extra={
+            "examples": [robots.preset("2R")],
+            "anyOf": [  # one link per joint
+                {"properties": description_with_joints(n)["properties"]}
+                for n in range(1, robots.description.MAX_JOINTS + 1)
+            ],
+        },
     )
     name: str = Field(default="robot", max_length=200)
     description: str | None = Field(default=None, max_length=300)
@@ -71,7 +148,7 @@ class DescriptionIn(BaseModel):
     links: list[LinkIn] = Field(min_length=1, max_length=robots.description.MAX_JOINTS)
     gravity: Vector3 = Field(default=[0.0, 0.0, 0.0], description="gravity acceleration in frame 0 [m/s^2]")
     tool: Vector3 = Field(default=[0.0, 0.0, 0.0], description="end-effector point in the last frame [m]")
-    parameters: dict[Annotated[str, Field(max_length=16)], Number] = Field(
+    parameters: dict[ParameterName, DescriptionNumber] = Field(
         default_factory=dict, max_length=64, description="a value for every name used (SI units)"
     )
 
@@ -135,6 +212,13 @@ class ModelOut(BaseModel):
     steps: list[StepOut]
 
 
+def overrides(names: list[str] | None) -> dict:
+    """`values` of a preset: only its own parameter names (a description's names are its `parameters`)."""
+    if names is None:
+        return {}
+    return {"values": {"anyOf": [{"type": "object", "propertyNames": {"enum": names}}, {"type": "null"}]}}
+
+
 class DynamicsIn(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
@@ -148,14 +232,18 @@ class DynamicsIn(BaseModel):
                     "ddq": [1, 0, 0],
                     "values": {"m3": 2.5},
                 }
-            ]
+            ],
+            "anyOf": per_robot(
+                lambda n, names: {"q": entries(n), "dq": entries(n), "ddq": entries(n)} | overrides(names),
+                names=True,
+            ),
         },
     )
     robot: RobotSpec
     q: list[Number] = Field(description="joint positions [rad or m]", max_length=6)
     dq: list[Number] = Field(description="joint velocities [rad/s or m/s]", max_length=6)
     ddq: list[Number] = Field(description="joint accelerations [rad/s^2 or m/s^2]", max_length=6)
-    values: dict[Annotated[str, Field(max_length=16)], Number] | None = Field(
+    values: dict[ParameterName, DescriptionNumber] | None = Field(
         default=None, max_length=64, description="overrides of the description's parameter values"
     )
 
@@ -216,8 +304,17 @@ def presets() -> PresetsOut:
     return PresetsOut(presets=robots.catalogue(), robots={k: robots.preset(k) for k in robots.PRESETS})
 
 
+class ModelIn(RobotIn):
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [{"robot": "3R"}],
+            "anyOf": per_robot(lambda n, names: {}, MAX_MODEL_JOINTS),
+        }
+    )
+
+
 @router.post("/api/robots/model", response_model=ModelOut, summary="The symbolic dynamic model of any robot")
-async def robot_model(body: RobotIn) -> ModelOut:
+async def robot_model(body: ModelIn) -> ModelOut:
     """M, c, g, the Christoffel matrices, a minimal Y a = tau and every derivation step."""
     d = description_of(body.robot)
     try:

@@ -50,6 +50,7 @@ _WEAK_FIELDS = ("inertia",)
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 _JOINT_VARIABLE = re.compile(r"(dd|d)?q[0-9]+\Z")
 _RESERVED = {"E", "oo", "s1", "c1", *RESERVED}
+RESERVED_NAMES = frozenset(_RESERVED)  # names no parameter may take
 
 
 class DescriptionError(ValueError):
