@@ -11,7 +11,7 @@ from app.api.derivations import Intractable, model_of
 from app.api.errors import RequestError, finite
 from app.api.robots import (
     MAX_MODEL_JOINTS,
-    PARAMETER_NAME,
+    PARAMETER_NAME_PATTERN,
     RobotSpec,
     _loc,
     description_of,
@@ -29,8 +29,13 @@ Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
 NUMBER = {"type": "number", "minimum": -1e6, "maximum": 1e6}  # Number in JSON Schema
 Positive = Annotated[float, Strict(), Field(gt=0, le=1e4, allow_inf_nan=False)]
 Expression = Annotated[str, Field(min_length=1, max_length=200)]
+# A constant's name: letters, digits and _, not a name the grammar reserves (q1 is free: the variable is t or s).
+CONSTANT_NAME = {
+    "pattern": PARAMETER_NAME_PATTERN,
+    "not": {"enum": sorted(robots.description.RESERVED_NAMES)},
+}
 Constants = Annotated[
-    dict[Annotated[str, Field(max_length=16, json_schema_extra=PARAMETER_NAME)], Number],
+    dict[Annotated[str, Field(max_length=16, json_schema_extra=CONSTANT_NAME)], Number],
     Field(
         default_factory=dict,
         max_length=16,
@@ -50,9 +55,9 @@ def apart(names: list[str] | None, variable: str) -> dict:
     """`constants`: names other than the variable and (for a preset) the robot's own parameter names."""
     taken = [variable, *(names or [])]
     names_schema = {
-        **PARAMETER_NAME,
+        **CONSTANT_NAME,
         "maxLength": 16,
-        "not": {"anyOf": [PARAMETER_NAME["not"], {"enum": taken}]},
+        "not": {"enum": [*CONSTANT_NAME["not"]["enum"], *taken]},
     }
     return {
         "constants": {

@@ -37,8 +37,9 @@ Vector3 = Annotated[list[Entry], Field(min_length=3, max_length=3)]
 Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
 PresetName = Literal[tuple(robots.PRESETS)]  # type: ignore[valid-type]
 # A parameter name: letters, digits and _, not a joint variable (q1, dq1, ddq1) nor a name the grammar reserves.
+PARAMETER_NAME_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
 PARAMETER_NAME = {
-    "pattern": r"^[A-Za-z][A-Za-z0-9_]*$",
+    "pattern": PARAMETER_NAME_PATTERN,
     "not": {"anyOf": [{"pattern": r"^(dd|d)?q[0-9]+$"}, {"enum": sorted(robots.description.RESERVED_NAMES)}]},
 }
 ParameterName = Annotated[
