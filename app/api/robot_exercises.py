@@ -10,7 +10,6 @@ from app import robots
 from app.api.derivations import Intractable, model_of
 from app.api.errors import RequestError, finite
 from app.api.robots import (
-    MAX_MODEL_JOINTS,
     PARAMETER_NAME_PATTERN,
     RobotSpec,
     _loc,
@@ -110,9 +109,7 @@ class MomentumIn(BaseModel):
                     "T": 2.0,
                 }
             ],
-            "anyOf": per_robot(
-                lambda n, names: {"q": entries(n)} | apart(names, "t"), MAX_MODEL_JOINTS, names=True
-            ),
+            "anyOf": per_robot(lambda n, names: {"q": entries(n)} | apart(names, "t"), names=True),
         },
     )
     robot: RobotSpec
@@ -185,7 +182,6 @@ class VelocityIn(BaseModel):
             "examples": [{"robot": "3R", "q": [0.1, 0.2, 0.3], "na": 1, "c": [0.5]}],
             "anyOf": per_robot(
                 lambda n, _: [{"q": entries(n), "na": {"const": na}, "c": entries(na)} for na in range(1, n)],
-                MAX_MODEL_JOINTS,
             ),
         },
     )
@@ -232,7 +228,6 @@ class MinTimeIn(BaseModel):
             ],
             "anyOf": per_robot(
                 lambda n, names: {"q": entries(n), "tau_max": entries(n)} | apart(names, "s"),
-                MAX_MODEL_JOINTS,
                 names=True,
             ),
         },
@@ -300,7 +295,6 @@ class EquilibriaIn(BaseModel):
                     "q": entries(n),
                     "free": joint_numbers(n),
                 },
-                MAX_MODEL_JOINTS,
             ),
         },
     )
@@ -338,7 +332,6 @@ class RegulationIn(BaseModel):
                     {name: entries(n) for name in ("q_d", "KP", "KD", "q0")}
                     | {"dq0": {"anyOf": [{"type": "array", **entries(n)}, {"type": "null"}]}}
                 ),
-                MAX_MODEL_JOINTS,
             ),
         },
     )
