@@ -62,6 +62,36 @@ class Busy(RuntimeError):
         self.retry_after = retry_after
 
 
+class Admission:
+    """At most `running` jobs at once in threads of their own and `waiting` more; beyond that, Busy at once.
+
+    For in-process work whose inputs do not pickle (a motion compiled from typed text) but which can
+    take seconds of CPU (Newton-Euler in Python for a robot too large to derive): a crowd of such
+    requests cannot fill the server's thread pool, and at most `running` threads share the GIL with
+    the event loop. A job counts until its thread finishes, even if its client has gone.
+    """
+
+    def __init__(self, name: str, running: int, waiting: int, retry_after: int = 2):
+        self.name, self.limit, self.retry_after = name, running + waiting, retry_after
+        self._threads = concurrent.futures.ThreadPoolExecutor(running, thread_name_prefix=f"rplab-{name}")
+        self._lock = threading.Lock()
+        self._admitted = 0
+
+    async def run(self, fn: Callable, *args: Any) -> Any:
+        """From the event loop: fn(*args) in one of this admission's threads, or Busy if it is full."""
+        with self._lock:
+            if self._admitted >= self.limit:
+                raise Busy(f"the server is busy with {self.name} work; try again shortly", self.retry_after)
+            self._admitted += 1
+        future = self._threads.submit(fn, *args)
+        future.add_done_callback(self._release)
+        return await asyncio.wrap_future(future)
+
+    def _release(self, _future: concurrent.futures.Future) -> None:
+        with self._lock:
+            self._admitted -= 1
+
+
 class TimeLimit(RuntimeError):
     """The job was stopped after its time limit; `partial` is the last value it reported."""
 

@@ -217,6 +217,34 @@ def test_wrong_model_simulations_run_in_the_bounded_pool(server) -> None:
     no_traceback(server)
 
 
+def test_a_crowd_of_newton_euler_simulations_is_admitted_a_few_at_a_time(server) -> None:
+    """A 5R (too large to derive) is simulated by Newton-Euler in Python: seconds of CPU each. Twenty
+    at once get answers or an immediate 503 + Retry-After, never a filled thread pool."""
+    from tests.test_robot_lab_numeric import planar_5r
+
+    body = {
+        "robot": planar_5r(),
+        "q_d": [0.2] * 5,
+        "KP": [100.0] * 5,
+        "KD": [20.0] * 5,
+        "q0": [0.0] * 5,
+        "duration": 0.5,
+        "samples": 11,
+    }
+    post = lambda _: httpx.post(server.url + "/api/robots/pd-gravity", json=body, timeout=300)  # noqa: E731
+    assert post(0).status_code == 200  # the robot is now known to need Newton-Euler: no derivation job
+    responses: list[httpx.Response] = []
+    codes = health_during(server, lambda: responses.extend(ThreadPoolExecutor(20).map(post, range(20))))
+    assert set(codes) == {200}
+    statuses = [r.status_code for r in responses]
+    assert set(statuses) <= {200, 503}, [r.text for r in responses if r.status_code not in (200, 503)]
+    busy = [r for r in responses if r.status_code == 503]
+    assert len(busy) >= 20 - 10, statuses  # 2 running + 8 waiting at most
+    assert all(r.headers["retry-after"].isdigit() for r in busy)
+    assert any(r.status_code == 200 and len(r.json()["t"]) == 11 for r in responses)
+    no_traceback(server)
+
+
 # 5. websockets: per-address cap, handshake deadline --------------------------------------------
 
 

@@ -32,6 +32,8 @@ async def model_of(description: robots.Description) -> RobotModel:
     """The model; raises Intractable for a robot too large to derive, Busy if the pool's queue is full."""
     if robots.in_memory(description) or (cache.enabled() and robots.on_disk(description)):
         return robots.model(description)
+    if why := robots.known_intractable(description):  # tried once already: no worker job to learn it again
+        raise Intractable(why)
     model = await _pool().run(derive_and_store, description, time_limit=TIME_LIMIT)
     robots.remember(description, model)
     return model

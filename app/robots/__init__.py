@@ -71,6 +71,7 @@ class _Memo:
 
 
 _models, _compiled, _dynamics = _Memo(), _Memo(), _Memo()
+_why_not_derivable: dict[str, str] = {}  # key -> the Intractable message, once found
 
 
 def model(description: Description) -> RobotModel:
@@ -88,6 +89,11 @@ def remember(description: Description, derived: RobotModel) -> None:
 def in_memory(description: Description) -> bool:
     """Whether the description's model is derived in this process already."""
     return description.key in _models.items
+
+
+def known_intractable(description: Description) -> str | None:
+    """Why this process already found the description too large to derive; None if it did not."""
+    return _why_not_derivable.get(description.key)
 
 
 def on_disk(description: Description) -> bool:
@@ -115,7 +121,8 @@ def dynamics(description: Description) -> CompiledRobot | NewtonEulerRobot:
     def make() -> CompiledRobot | NewtonEulerRobot:
         try:
             return compiled(description)
-        except Intractable:
+        except Intractable as error:
+            _why_not_derivable[description.key] = str(error)
             return NewtonEulerRobot(description)
 
     return _dynamics.get(description.key, make)
