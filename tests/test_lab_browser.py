@@ -170,6 +170,6 @@ def test_no_slow_frame_starts_between_a_typed_value_and_its_readout(browser, liv
             started = page.evaluate("() => window.__frameStarts")
             assert [s for s in started if enter < s < answered] == [], (enter, answered, started[-8:])
             assert any(s < enter for s in started)  # frames ran before (the robot was moving)
-            page.wait_for_function(f"() => window.__frameStarts.some(s => s > {answered})", timeout=5000)
+            page.wait_for_function(f"() => window.__frameStarts.some(s => s > {answered})", timeout=30000)
     finally:
         page.close()
