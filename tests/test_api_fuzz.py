@@ -36,6 +36,7 @@ warm_up()  # the lifespan does not run under the schemathesis ASGI client: deriv
 app = create_app(Settings(lab=False))
 schema = schemathesis.openapi.from_asgi("/openapi.json", app)
 SIMULATION = "/api/ex4/simulate"
+ROBOT_ROUTES = "^/api/robots/"
 
 
 # ------------------------------------------------------------------ values for the rules no schema can say
@@ -257,10 +258,19 @@ def map_case(context, case):
     return case
 
 
-@schema.exclude(path=SIMULATION).parametrize()
+@schema.exclude(path=SIMULATION).exclude(path_regex=ROBOT_ROUTES).parametrize()
 @seed(20240919)
 @settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
 def test_every_route_conforms(case):
+    case.call_and_validate()
+
+
+# Each valid case of these derives, integrates or simulates a robot (up to seconds, not milliseconds):
+# fewer examples keep the suite within its 10 minutes; the rules are each tested in test_schema_rules.
+@schema.include(path_regex=ROBOT_ROUTES).parametrize()
+@seed(20240919)
+@settings(max_examples=6, deadline=None, suppress_health_check=list(HealthCheck))
+def test_every_robot_route_conforms(case):
     case.call_and_validate()
 
 
