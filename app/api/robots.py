@@ -29,8 +29,13 @@ Entry = Annotated[
     DescriptionNumber | Expression,
     Field(description="a number, or an expression in the /api/check grammar over the parameter names and pi"),
 ]
+# The schema states mass >= 1e-9; the description's own check enforces it, so a refusal names the cell
+# as the contract says (links[1].mass: must be > 0), not as a branch of pydantic's union.
 Mass = Annotated[
-    Annotated[float, Strict(), Field(allow_inf_nan=False, ge=_SMALLEST, le=1e6)] | Expression,
+    Annotated[
+        float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6, json_schema_extra={"minimum": _SMALLEST})
+    ]
+    | Expression,
     Field(description="a number or an expression; > 0 at the given values [kg]"),
 ]
 Vector3 = Annotated[list[Entry], Field(min_length=3, max_length=3)]
