@@ -5,6 +5,7 @@ apart by the X-Rplab-Worker header (their pid) of every response and websocket h
 """
 
 import shutil
+import socket
 import statistics
 import subprocess
 import time
@@ -225,7 +226,11 @@ def test_losing_redis_shows_reconnecting_and_the_room_recovers(course, redis):
 
 
 def test_health_answers_while_redis_is_down_from_the_start():
-    port = free_port()  # nothing listens there
+    # Bound but never listening: connecting is refused, and no socket of the server's own (its
+    # internal Viser port is ephemeral too) can take the port and answer the Redis client.
+    hold = socket.socket()
+    hold.bind(("127.0.0.1", 0))
+    port = hold.getsockname()[1]
     server = LiveServer("--classroom", "--host", "127.0.0.1", "--redis", f"redis://127.0.0.1:{port}")
     try:
         assert server.get("/api/health").status_code == 200
@@ -235,3 +240,4 @@ def test_health_answers_while_redis_is_down_from_the_start():
         assert "Traceback" not in server.log()
     finally:
         server.stop()
+        hold.close()
