@@ -6,11 +6,11 @@ character; an arrow is its line plus its arrowhead (the SVG marker: a triangle 7
 wide), a link its stroked line.
 """
 
-import math
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+import shapely
 
 from app import robot as robot_module
 from app.exercises import ex4
@@ -72,43 +72,10 @@ def strokes(svg: str) -> list[tuple[str, np.ndarray, np.ndarray, float]]:
     return out
 
 
-def point_box_distance(p: np.ndarray, box) -> float:
-    x0, y0, x1, y1 = box
-    dx = max(x0 - p[0], 0.0, p[0] - x1)
-    dy = max(y0 - p[1], 0.0, p[1] - y1)
-    return math.hypot(dx, dy)
-
-
-def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    t = 0.0 if not ab.any() else float(np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + t * ab)))
-
-
 def segment_box_distance(a: np.ndarray, b: np.ndarray, box) -> float:
-    """0 if the segment a-b crosses the box, else the shortest distance between them."""
-    x0, y0, x1, y1 = box
-    # Liang-Barsky: does the segment pass through the box?
-    t0, t1, d = 0.0, 1.0, b - a
-    for p, q in ((-d[0], a[0] - x0), (d[0], x1 - a[0]), (-d[1], a[1] - y0), (d[1], y1 - a[1])):
-        if p == 0:
-            if q < 0:
-                break
-            continue
-        t = q / p
-        if p < 0:
-            t0 = max(t0, t)
-        else:
-            t1 = min(t1, t)
-    else:
-        if t0 <= t1:
-            return 0.0
-    corners = [np.array(c) for c in ((x0, y0), (x1, y0), (x0, y1), (x1, y1))]
-    return min(
-        point_box_distance(a, box),
-        point_box_distance(b, box),
-        *(point_segment_distance(c, a, b) for c in corners),
-    )
+    """0 if the segment a-b crosses the box, else the shortest distance between them (by shapely,
+    so the check does not share the clipping the figures place their labels with)."""
+    return shapely.LineString([a, b]).distance(shapely.box(*box))
 
 
 def boxes_overlap(p, q, margin: float) -> bool:
