@@ -2,6 +2,7 @@
 
 import re
 
+import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
@@ -98,3 +99,27 @@ def test_unknown_preset_and_share_errors(client):
         1,
         "mass",
     ]
+
+
+def _spread(points: np.ndarray) -> float:
+    """How far points are from lying on one line: the second singular value over the first."""
+    s = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+    return float(s[1] / s[0])
+
+
+@pytest.mark.parametrize("name", list(robots.PRESETS))
+def test_each_presets_figure_shows_its_arm_face_on_with_labels_clear(name):
+    from app.page.robot_figure import robot_figure
+    from tests.test_figures import collisions, strokes
+
+    d = robots.robot(name)
+    svg = robot_figure(d, robots.model(d) if robots.derivable(d) else None, "f")
+    assert collisions(svg) == []
+    # The pose the figure states in words, and the links it draws (SVG px).
+    q = [float(v) for v in re.findall(r"q\d = (-?[\d.]+) (?:rad|m)", svg)]
+    drawn = np.array([p for kind, a, b, _ in strokes(svg) if kind in ("link", "slider") for p in (a, b)])
+    skeleton = robots.skeleton(d, q)
+    arm = np.vstack([skeleton.origins, skeleton.tool])
+    # An arm that bends in space must not be drawn as one straight line (edge-on to the view).
+    if _spread(arm) > 0.2:
+        assert _spread(drawn) > 0.25 * _spread(arm), (name, q)

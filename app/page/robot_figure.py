@@ -23,9 +23,23 @@ OBLIQUE = np.array(
 )
 
 
-def drawing_pose(d: robots.Description) -> np.ndarray:
-    """The configuration figures show: revolute joints turned a little, prismatic ones half out."""
-    return np.array([(0.6 if i == 0 else 0.5) if t == "R" else 0.3 for i, t in enumerate(d.joint_types)])
+def drawing_pose(d: robots.Description, view: np.ndarray | None = None) -> np.ndarray:
+    """The configuration figures show: revolute joints turned a little, prismatic ones half out.
+
+    In an oblique view (2 x 3) a turned base can leave the arm edge-on, every link on one vertical line (the
+    3R-spatial at q1 = 0.6 rad seen from azimuth 35 degrees); the base then turns to where the
+    drawn links are longest.
+    """
+    q = np.array([(0.6 if i == 0 else 0.5) if t == "R" else 0.3 for i, t in enumerate(d.joint_types)])
+    if view is None or d.joint_types[0] != "R":
+        return q
+
+    def drawn_length(q1: float) -> float:
+        origins = robots.skeleton(d, np.r_[q1, q[1:]]).origins
+        return float(np.linalg.norm(np.diff(origins, axis=0) @ view.T, axis=1).sum())
+
+    q[0] = max((0.6, -0.6, 0.6 + math.pi / 2, -0.6 - math.pi / 2), key=drawn_length)
+    return q
 
 
 def projection(m: RobotModel | None) -> tuple[np.ndarray, tuple[str, str]]:
@@ -48,9 +62,9 @@ def robot_figure(d: robots.Description, m: RobotModel | None, ident: str, q=None
     m, the derived model, says whether the robot is planar; without it (too large to derive) the
     figure is the oblique view.
     """
-    q = drawing_pose(d) if q is None else np.asarray(q, dtype=float)
-    sk = robots.skeleton(d, q)
     P, (xname, yname) = projection(m)
+    q = drawing_pose(d, P if P is OBLIQUE else None) if q is None else np.asarray(q, dtype=float)
+    sk = robots.skeleton(d, q)
     c = Canvas(ident)
 
     def at(p) -> np.ndarray:
