@@ -31,7 +31,9 @@ def _planar_nr(n: int) -> dict:
         }
     return {
         "name": f"Planar {n}R robot in a vertical plane",
-        "description": f"{n} revolute joints with parallel axes, links of length l_i, moving under gravity",
+        "description": f"{n} revolute joints with parallel axes, links of lengths "
+        + ", ".join(f"l{i}" for i in range(1, n + 1))
+        + ", moving under gravity",
         "joints": joints,
         "links": links,
         "gravity": [0, "-g0", 0],
