@@ -14,10 +14,9 @@ from concurrent.futures import ThreadPoolExecutor
 import httpx
 import msgspec
 import pytest
-from websockets.exceptions import ConnectionClosed, InvalidStatus
+from websockets.exceptions import InvalidStatus
 from websockets.sync.client import connect
 
-from app.lab.limits import HANDSHAKE_SECONDS
 from app.lab.wire import CAMERA, SUBPROTOCOL
 from tests.conftest import LiveServer
 from tests.test_check_hostile import runaway_answer
@@ -245,7 +244,7 @@ def test_a_crowd_of_newton_euler_simulations_is_admitted_a_few_at_a_time(server)
     no_traceback(server)
 
 
-# 5. websockets: per-address cap, handshake deadline --------------------------------------------
+# 5. websockets: per-address cap -------------------------------------------------------------------
 
 
 def lab_socket(server, path: str = "/lab/ex4"):
@@ -265,17 +264,6 @@ def test_one_address_cannot_take_every_place(server) -> None:
     time.sleep(0.5)
     with lab_socket(server) as ws:  # places are given back
         ws.send(msgspec.msgpack.encode(CAMERA))
-    no_traceback(server)
-
-
-def test_a_connection_without_the_lab_handshake_is_closed(server) -> None:
-    with lab_socket(server) as idle:
-        start = time.monotonic()
-        with pytest.raises(ConnectionClosed) as closed:
-            while True:
-                idle.recv(timeout=HANDSHAKE_SECONDS + 10)
-        assert closed.value.rcvd is not None and closed.value.rcvd.code == 1008
-        assert HANDSHAKE_SECONDS - 1 <= time.monotonic() - start <= HANDSHAKE_SECONDS + 10
     no_traceback(server)
 
 

@@ -51,10 +51,24 @@ def panel_width(frame_px: float) -> int:
 
 
 def fit_panel(client: viser.ClientHandle) -> None:
-    """Size this tab's control panel to its frame (the frame's width as its first camera report says)."""
-    frame_px = getattr(client.camera, "image_width", 0)  # a classroom's broadcast has no one frame
+    """Size this tab's control panel to its frame (the frame's width as its camera report says).
+
+    A tab built on the relay's stand-in report (size 0, app.lab.proxy) is fitted at its own first one.
+    """
+    camera = client.camera
+    frame_px = getattr(camera, "image_width", 0)  # a classroom's broadcast has no one frame
     if frame_px > 0:
         client.gui.main_panel.set_width(panel_width(frame_px))
+    elif hasattr(camera, "on_update"):
+        fitted = False
+
+        # async: runs inline on Viser's loop, so the reports of a moving camera cost no thread each
+        @camera.on_update
+        async def _first_sized_report(report) -> None:
+            nonlocal fitted
+            if not fitted and report.image_width > 0:
+                fitted = True
+                client.gui.main_panel.set_width(panel_width(report.image_width))
 
 
 class Slider:

@@ -157,4 +157,4 @@ ADDRESS_FULL = (
     "address). Close a tab and try again; behind a shared address (a classroom's NAT), ask the "
     "lecturer to raise rplab serve --max-connections-per-address."
 )
-HANDSHAKE_SECONDS = 10.0  # a lab connection must report its camera (Viser's hello) within this time
+CAMERA_GRACE_SECONDS = 2.0  # a tab's first camera report waited for before a stand-in is reported

@@ -16,8 +16,8 @@ from starlette.websockets import WebSocketDisconnect, WebSocketState
 from app.lab import internal
 from app.lab.client import client_response
 from app.lab.limits import (
+    CAMERA_GRACE_SECONDS,
     FORWARD_BURST_SECONDS,
-    HANDSHAKE_SECONDS,
     MAX_CONNECTIONS,
     MAX_HELD,
     ConnectionGate,
@@ -25,7 +25,7 @@ from app.lab.limits import (
     TokenBucket,
     message_key,
 )
-from app.lab.wire import client_message
+from app.lab.wire import STAND_IN_CAMERA, client_message
 from app.settings import FORWARD_RATE, MAX_PER_ADDRESS
 
 NOT_RUNNING = "The 3D lab is not running (the server was started with --no-lab)."
@@ -149,8 +149,10 @@ def _viser_on(app, port: int):
 async def _to_upstream(ws: WebSocket, upstream, rate: float, server=None) -> None:
     """Browser -> Viser, until the browser leaves; beyond the budget the latest message per control wins.
 
-    Frames Viser could not take are dropped (never forwarded, never logged); a connection that has
-    not said hello (its first camera report) within HANDSHAKE_SECONDS is closed.
+    Frames Viser could not take are dropped (never forwarded, never logged). Viser builds a tab only
+    on its first camera report, which a busy or hidden tab sends late or never (its 3D view must be
+    laid out first): after CAMERA_GRACE_SECONDS the relay reports a stand-in camera for it, so the
+    tab's lab is built anyway; the browser's own report replaces it whenever it comes.
     """
     read = Intake(rate)
     forward = TokenBucket(rate, rate * FORWARD_BURST_SECONDS)
@@ -194,17 +196,17 @@ async def _to_upstream(ws: WebSocket, upstream, rate: float, server=None) -> Non
             if gone.is_set():
                 return
 
-    async def require_hello() -> None:
+    async def stand_in_camera() -> None:
         try:
-            await asyncio.wait_for(greeted.wait(), HANDSHAKE_SECONDS)
+            await asyncio.wait_for(greeted.wait(), CAMERA_GRACE_SECONDS)
         except TimeoutError:
-            with contextlib.suppress(RuntimeError, WebSocketDisconnect, OSError):
-                await ws.close(code=1008, reason="no camera report: the lab's handshake did not complete")
-            gone.set()
+            # Closing the socket instead would leave the tab empty for good: Viser's client
+            # reconnects only while its document has focus, which an embedded lab never has.
+            held.setdefault(message_key(STAND_IN_CAMERA), STAND_IN_CAMERA)
             wake.set()
 
     reader = asyncio.create_task(receive())
-    hello = asyncio.create_task(require_hello())
+    hello = asyncio.create_task(stand_in_camera())
     try:
         with contextlib.suppress(websockets.ConnectionClosed):
             await forward_held()

@@ -25,6 +25,10 @@ CAMERA = {
     "up_direction": (0.0, 0.0, 1.0),
 }
 
+# What the relay reports for a tab whose own report is late (app.lab.proxy): the frame's size is
+# not known yet (0 x 0), so the panel keeps its default width until the tab's real report.
+STAND_IN_CAMERA = msgspec.msgpack.encode({**CAMERA, "image_height": 0, "image_width": 0})
+
 # What a browser may send a lab: the message types Viser's server registers handlers for.
 CLIENT_MESSAGES = frozenset(
     {
