@@ -378,6 +378,49 @@ function presentButton() {
   document.body.append(button);
 }
 
+// -- reconnecting: Viser's client retries a lost connection only while document.hasFocus(), which an
+// embedded lab (an iframe nobody clicked into) or a background tab never has, so such a lab stayed
+// "Inactive" and empty for good. Here a visible lab counts as focused, and a lab coming into view
+// (or leaving it) tells Viser's listener, which starts (or stops) its retries.
+document.hasFocus = () => document.visibilityState === "visible";
+document.addEventListener("visibilitychange", () => dispatchEvent(new Event(document.hidden ? "blur" : "focus")));
+
+// -- "still connecting": a lab that shows no controls after CONNECTING_NOTICE_S seconds in view
+// (every rplab lab has sliders) says so and offers a retry, rather than leaving an empty frame.
+// Once built, Viser's own status ("Connecting...") covers a lost connection, and it reconnects.
+const CONNECTING_NOTICE_S = 10;
+let unbuiltSeconds = 0;
+let watcher = null;
+
+function connectingNotice() {
+  let notice = document.querySelector(".rplab-connecting");
+  if (notice) return notice;
+  notice = document.createElement("div");
+  notice.className = "rplab-connecting";
+  notice.dataset.rplabOwn = "1";
+  notice.setAttribute("role", "status");
+  const text = document.createElement("p");
+  text.textContent = "Still connecting to the 3D lab… the server or this computer may be busy.";
+  const retry = document.createElement("button");
+  retry.type = "button";
+  retry.textContent = "Retry";
+  retry.addEventListener("click", () => location.reload());
+  notice.append(text, retry);
+  document.body.append(notice);
+  return notice;
+}
+
+function watchConnection() {
+  if (document.hidden) return; // a hidden lab is not waited for (Viser does not even try)
+  if (document.querySelector('#root [role="slider"]')) {
+    document.querySelector(".rplab-connecting")?.remove();
+    clearInterval(watcher);
+  } else if (++unbuiltSeconds >= CONNECTING_NOTICE_S) {
+    connectingNotice();
+  }
+}
+watcher = setInterval(watchConnection, 1000);
+
 // -- one pass over the DOM whenever Viser renders
 let settleTimer = null;
 function pass() {
