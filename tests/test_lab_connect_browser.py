@@ -19,7 +19,9 @@ def room_of_one():
     server.stop()
 
 
-def test_an_embedded_lab_refused_at_first_says_so_and_connects_once_there_is_room(browser, room_of_one):
+def test_an_embedded_lab_refused_at_first_says_so_and_connects_once_there_is_room(
+    browser, room_of_one, artifacts
+):
     holder = ViserClient(room_of_one.url + "/lab/ex4/", timeout=60).connect()  # takes the one place
     page = browser.new_page(viewport={"width": 1100, "height": 760})
     try:
@@ -35,6 +37,7 @@ def test_an_embedded_lab_refused_at_first_says_so_and_connects_once_there_is_roo
         assert frame.get_by_role("button", name="Retry").is_visible()
         assert frame.locator('[role="slider"]').count() == 0
         assert page.frames[1].evaluate("document.visibilityState") == "visible"
+        page.screenshot(path=str(artifacts / "lab_still_connecting.png"))
 
         holder.close()  # a place comes free: the lab connects by itself (nobody clicks into the frame)
         frame.locator('[role="slider"]').first.wait_for(timeout=90000)
