@@ -69,6 +69,10 @@ class Admission:
     take seconds of CPU (Newton-Euler in Python for a robot too large to derive): a crowd of such
     requests cannot fill the server's thread pool, and at most `running` threads share the GIL with
     the event loop. A job counts until its thread finishes, even if its client has gone.
+
+    Threads cannot be killed, so a job with a `time_limit` (CPU seconds of its thread, capped at
+    WALL_FACTOR times it in wall time, as a worker process's) or a `stop` event ends at its next
+    `checkpoint()`: the solvers call it in their inner loops (each evaluation of the dynamics).
     """
 
     def __init__(self, name: str, running: int, waiting: int, retry_after: int = 2):
@@ -77,19 +81,80 @@ class Admission:
         self._lock = threading.Lock()
         self._admitted = 0
 
-    async def run(self, fn: Callable, *args: Any) -> Any:
-        """From the event loop: fn(*args) in one of this admission's threads, or Busy if it is full."""
+    def submit(
+        self,
+        fn: Callable,
+        *args: Any,
+        time_limit: float | None = None,
+        stop: threading.Event | None = None,
+    ) -> concurrent.futures.Future:
+        """From any thread: admit fn(*args) (a Future of its result) or raise Busy at once."""
         with self._lock:
             if self._admitted >= self.limit:
                 raise Busy(f"the server is busy with {self.name} work; try again shortly", self.retry_after)
             self._admitted += 1
-        future = self._threads.submit(fn, *args)
+        try:
+            future = self._threads.submit(_within_budget, fn, args, time_limit, stop)
+        except BaseException:
+            self._release(None)
+            raise
         future.add_done_callback(self._release)
-        return await asyncio.wrap_future(future)
+        return future
 
-    def _release(self, _future: concurrent.futures.Future) -> None:
+    async def run(self, fn: Callable, *args: Any, time_limit: float | None = None) -> Any:
+        """From the event loop: fn(*args) in one of this admission's threads, or Busy if it is full."""
+        return await asyncio.wrap_future(self.submit(fn, *args, time_limit=time_limit))
+
+    def _release(self, _future: concurrent.futures.Future | None) -> None:
         with self._lock:
             self._admitted -= 1
+
+
+class Stopped(RuntimeError):
+    """An admitted job was stopped by its submitter (a newer request superseded it)."""
+
+
+@dataclass
+class _Budget:
+    """What an admitted job may still use: its thread's CPU time and wall time from its start."""
+
+    cpu_start: float
+    wall_start: float
+    time_limit: float | None
+    stop: threading.Event | None
+
+
+_budget = threading.local()  # the admitted job running in this thread, if any
+
+
+def _within_budget(fn: Callable, args: tuple, time_limit: float | None, stop: threading.Event | None) -> Any:
+    _budget.current = _Budget(time.thread_time(), time.monotonic(), time_limit, stop)
+    try:
+        checkpoint()  # stopped while it waited: no work at all
+        return fn(*args)
+    finally:
+        _budget.current = None
+
+
+def checkpoint() -> None:
+    """From a solver's loop: end the admitted job running in this thread if it must end (else nothing).
+
+    Raises Stopped (its submitter stopped it), TimeLimit (it used its time limit of CPU) or Busy (it
+    could not get that CPU within WALL_FACTOR times the limit: the machine is overloaded). Outside
+    an admitted job (a test, the lab's live readouts) it does nothing.
+    """
+    budget = getattr(_budget, "current", None)
+    if budget is None:
+        return
+    if budget.stop is not None and budget.stop.is_set():
+        raise Stopped("superseded by a newer request")
+    limit = budget.time_limit
+    if limit is None:
+        return
+    if time.thread_time() - budget.cpu_start >= limit:
+        raise TimeLimit(f"the computation was stopped after {limit:g} s")
+    if time.monotonic() - budget.wall_start >= WALL_FACTOR * limit:
+        raise Busy("The server is overloaded: the computation could not get its CPU time. Please try again.")
 
 
 class TimeLimit(RuntimeError):

@@ -19,16 +19,13 @@ from app.api.robots import (
 )
 from app.api.schemas import Count
 from app.robots.exercises import equilibria, min_time, momentum, optimal_velocity
+from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
 from app.robots.exercises.motion import MotionError, motion
 from app.steps import latex, text
-from app.workers import Admission
 
 router = APIRouter(tags=["robots: exercise types"])
 
 Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
-# Solvers on a robot too large to derive spend seconds in Python (Newton-Euler): two at a time, eight
-# waiting, then 503 (issue 13's admission control; the compiled robots' answers take milliseconds).
-SOLVING = Admission("robot exercise", running=2, waiting=8)
 NUMBER = {"type": "number", "minimum": -1e6, "maximum": 1e6}  # Number in JSON Schema
 Positive = Annotated[float, Strict(), Field(gt=0, le=1e4, allow_inf_nan=False)]
 Expression = Annotated[str, Field(min_length=1, max_length=200)]
@@ -144,7 +141,9 @@ async def momentum_integral(body: MomentumIn) -> MomentumOut:
     """p(t) = M(q(t)) dq(t) along a typed motion, its running integral and h by quadrature."""
     d = await _ready(body.robot)
     path = _motion(d, body.q, "t", body.constants, "q")
-    result = await SOLVING.run(_solve, momentum.momentum_integral, d, path, body.T, body.samples)
+    result = await SOLVING.run(
+        _solve, momentum.momentum_integral, d, path, body.T, body.samples, time_limit=SOLVE_SECONDS
+    )
     closed = note = None
     if body.closed_form and not robots.derivable(d):
         note = "closed form needs a derivable robot: this one's M(q) is numeric (Newton-Euler); h is by quadrature"
@@ -270,7 +269,9 @@ async def robot_min_time(body: MinTimeIn) -> MinTimeOut:
     """The minimum T with |tau_i(t)| <= tau_max_i along q(t/T), gravity included, and tau(t)."""
     d = await _ready(body.robot)
     path = _motion(d, body.q, "s", body.constants, "q")
-    result = await SOLVING.run(_solve, min_time.min_motion_time, d, path, body.tau_max)
+    result = await SOLVING.run(
+        _solve, min_time.min_motion_time, d, path, body.tau_max, time_limit=SOLVE_SECONDS
+    )
     T = body.T or result.T_star
     warning = None
     if body.T is not None and result.T_star is not None and body.T < result.T_star:
@@ -319,7 +320,7 @@ async def robot_equilibria(body: EquilibriaIn) -> EquilibriaOut:
     d = await _ready(body.robot)
     if len(body.q) != d.n:
         raise RequestError(("body", "q"), f"must have {d.n} entries, one per joint", "length_error")
-    found = await SOLVING.run(_solve, equilibria.equilibria, d, body.q, body.free)
+    found = await SOLVING.run(_solve, equilibria.equilibria, d, body.q, body.free, time_limit=SOLVE_SECONDS)
     return EquilibriaOut(
         g=finite("g", equilibria.gravity(d, body.q)), equilibria=[finite("q", e) for e in found]
     )
@@ -378,6 +379,7 @@ async def robot_pd_gravity(body: RegulationIn) -> RegulationOut:
         body.dq0,
         body.duration,
         body.samples,
+        time_limit=SOLVE_SECONDS,
     )
     return RegulationOut(
         t=finite("t", r.t),

@@ -9,11 +9,13 @@ from scipy.optimize import root
 from app import robots
 from app.robots.description import Description
 from app.robots.exercises.motion import MotionError
+from app.workers import TimeLimit, checkpoint
 
 MAX_DURATION = 60.0
 # Evaluations of the closed loop's dynamics one simulation may use: high gains on light links make it
 # stiff or fast-oscillating, and an answer must not take minutes (about 1 s compiled, 10 s by Newton-Euler).
 MAX_EVALUATIONS = 10_000
+TOO_STIFF = "the closed loop is too stiff to simulate in time: lower the gains or the duration"
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,7 @@ def equilibria(description: Description, q, free: list[int], starts: int = 24) -
     found: list[np.ndarray] = []
 
     def residual(x: np.ndarray) -> np.ndarray:
+        checkpoint()  # an admitted request's time limit (app.robots.exercises.budget)
         full = q.copy()
         full[index] = x
         return gravity(description, full)[index]
@@ -90,17 +93,21 @@ def pd_gravity_compensation(
         nonlocal evaluations
         evaluations += 1
         if evaluations > MAX_EVALUATIONS:
-            raise MotionError(
-                "gains", "the closed loop is too stiff to simulate in time: lower the gains or the duration"
-            )
+            raise MotionError("gains", TOO_STIFF)
+        checkpoint()  # an admitted request's time limit (app.robots.exercises.budget)
         q, dq = x[:n], x[n:]
         M, g = f.M(q, values), f.g(q, values)  # g once: the law's and the robot's are the same g(q)
         return np.concatenate([dq, np.linalg.solve(M, law(q, dq, g) - f.c(q, dq, values) - g)])
 
     t = np.linspace(0.0, duration, samples)
-    sol = solve_ivp(
-        rhs, (0.0, duration), np.concatenate([q0, dq0]), t_eval=t, rtol=1e-8, atol=1e-10, method="LSODA"
-    )
+    try:
+        sol = solve_ivp(
+            rhs, (0.0, duration), np.concatenate([q0, dq0]), t_eval=t, rtol=1e-8, atol=1e-10, method="LSODA"
+        )
+    except TimeLimit as stopped:
+        raise MotionError(
+            "gains", f"{stopped}: too long a simulation; shorten the duration or lower the gains"
+        ) from None
     if not sol.success:
         raise MotionError("gains", f"the simulation failed: {sol.message}")
     q, dq = sol.y[:n].T, sol.y[n:].T

@@ -17,6 +17,7 @@ from scipy.optimize import minimize_scalar
 from app import robots
 from app.robots.description import Description
 from app.robots.exercises.motion import Motion, MotionError
+from app.workers import checkpoint
 
 GRID = 2001
 
@@ -37,6 +38,7 @@ def _torque_parts(description: Description, path: Motion, s: np.ndarray) -> tupl
     Two inverse-dynamics calls of any numeric model (compiled, or Newton-Euler for a robot too
     large to derive): at the path's q, q', q'' and at rest.
     """
+    checkpoint()  # an admitted request's time limit (app.robots.exercises.budget)
     f, values = robots.dynamics(description), description.values
     q, dq, ddq = path.at(s)
     g = f.g(q, values)

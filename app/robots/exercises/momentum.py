@@ -9,8 +9,13 @@ from scipy.integrate import cumulative_simpson, quad_vec
 from app import robots
 from app.robots.description import Description
 from app.robots.exercises.motion import Motion, MotionError
+from app.workers import TimeLimit, checkpoint
 
 MAX_SAMPLES = 5001
+# Subintervals the adaptive quadrature of h may split [0, T] into (21 evaluations of p each): a slow
+# motion over 1000 s needs about 500, a fast one (sin(50 t) over 999 s) thousands, minutes of work.
+QUADRATURE_INTERVALS = 1000
+TOO_FAST = "the motion is too fast for this duration: shorten T or slow q(t)"
 
 
 @dataclass(frozen=True)
@@ -50,9 +55,22 @@ def momentum_integral(
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
         raise MotionError("q", "the motion is not finite on [0, T] (a division by zero?)")
     running = cumulative_simpson(p, x=t, axis=0, initial=0.0)
-    h, _ = quad_vec(
-        lambda x: momentum(description, motion, np.array([x]))[0], 0.0, T, epsabs=1e-12, epsrel=1e-10
-    )
+
+    def integrand(x: float) -> np.ndarray:
+        checkpoint()  # an admitted request's time limit (app.robots.exercises.budget)
+        return momentum(description, motion, np.array([x]))[0]
+
+    try:
+        h, _, info = quad_vec(
+            integrand, 0.0, T, epsabs=1e-12, epsrel=1e-10, limit=QUADRATURE_INTERVALS, full_output=True
+        )
+    except TimeLimit as stopped:
+        raise MotionError("T", f"{stopped} in the quadrature of p(t) over [0, T]; {TOO_FAST}") from None
+    if info.status == 1:  # the subintervals ran out before the error estimate met the tolerance
+        raise MotionError(
+            "T",
+            f"the quadrature of p(t) over [0, T] did not converge in {QUADRATURE_INTERVALS} subintervals: {TOO_FAST}",
+        )
     return MomentumAlong(t, p, running, np.asarray(h, dtype=float), q)
 
 
