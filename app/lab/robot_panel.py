@@ -490,6 +490,8 @@ class RobotLab:
             self.closed = True
             self.player = None
             self.drawing = None
+            if self.exercises is not None:
+                self.exercises.regulator.stop()  # its simulation ends at its next step, unseen
 
 
 def _matrix(rows, unit_rows, element_id: str) -> str:

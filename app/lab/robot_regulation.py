@@ -4,10 +4,18 @@ The folder reads q_d, the gains and the duration, and calls the solver of POST /
 (app.robots.exercises.equilibria.pd_gravity_compensation) from rest at the joint sliders' q. Its answer
 is charted (q(t) against q_d, and the distance left ‖q_d − q(t)‖) and played on the robot by its own
 player, one player at a time with the lab's motion (app.lab.robot_panel). Nothing here computes physics.
+
+A simulation by Newton-Euler takes seconds of CPU, so it runs as the route's does: admitted among the
+exercise solvers' jobs with their time limit (app.robots.exercises.budget), never on the tab's
+callbacks, which stay free for the other controls. A tab has at most one simulation admitted; a newer
+request stops it and follows it, and only the newest request's answer is shown.
 """
 
 import html
+import threading
 from collections.abc import Callable
+from concurrent.futures import Future
+from dataclasses import dataclass
 
 import numpy as np
 import viser
@@ -17,8 +25,10 @@ from app.lab.controls import all_finite, fmt, fmt_vector
 from app.lab.panels import Motion
 from app.lab.robot_playback import Playback
 from app.robots import units
+from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
 from app.robots.exercises.equilibria import MAX_DURATION, Regulation, pd_gravity_compensation
 from app.robots.exercises.motion import MotionError
+from app.workers import Busy, Stopped
 
 SAMPLES = 201  # the pd-gravity route's default, so the lab and the route answer alike
 SERIES_COLORS = ("#1f6fd1", "#e07b00", "#2a9d55", "#a23fb0", "#c83737", "#4b4bc8")
@@ -37,6 +47,27 @@ def goal_default(low: float, high: float, start: float, kind: str) -> float:
     return round(min(max(goal, low), high), 3)
 
 
+@dataclass(frozen=True)
+class Request:
+    """One press of "simulate": the robot and the inputs as they were then."""
+
+    d: robots.Description
+    q_d: np.ndarray
+    KP: np.ndarray
+    KD: np.ndarray
+    q0: np.ndarray
+    duration: float
+
+
+def simulated(request: Request) -> Regulation:
+    """The solver's answer (in an admitted job), refused if it left the finite numbers."""
+    r = request
+    answer = pd_gravity_compensation(r.d, r.q_d, r.KP, r.KD, r.q0, None, r.duration, SAMPLES)
+    if not all_finite(answer.t, answer.q, answer.dq, answer.tau, answer.error):
+        raise MotionError("gains", "the simulation left the finite numbers (gains too large?)")
+    return answer
+
+
 class Regulator:
     """The folder of one tab: inputs, the simulate button, readouts, charts and the played regulation."""
 
@@ -45,6 +76,10 @@ class Regulator:
         self.kinds = kinds = lab.kinds
         n = len(kinds)
         self.result: Regulation | None = None
+        self._jobs = threading.Lock()  # guards the three below
+        self._latest = 0  # the newest request's number: only its answer is shown
+        self._stop: threading.Event | None = None  # the admitted simulation's, if one is admitted
+        self._next: tuple[int, Request] | None = None  # the request that follows it, once it has stopped
         joint = [units.joint_unit(k) for k in kinds]
         with gui.add_folder("PD + gravity compensation to q_d", expand_by_default=False):
             gui.add_html(
@@ -101,8 +136,7 @@ class Regulator:
             raise MotionError(field, f"numbers in [{low:g}, {high:g}]")
         return values
 
-    def _solve(self) -> tuple[Regulation, np.ndarray]:
-        d = self.robot()
+    def _request(self) -> Request:
         q_d = np.array(
             [
                 self._numbers([h], f"q_d[{i}]", lo, hi)[0]
@@ -113,27 +147,78 @@ class Regulator:
         KD = self._numbers(self.KD, "KD", 1e-3, GAIN_MAX)
         duration = float(self._numbers([self.duration], "duration", 0.1, min(20.0, MAX_DURATION))[0])
         q0 = np.array([s.read() for s in self.lab.q])
-        r = pd_gravity_compensation(d, q_d, KP, KD, q0, None, duration, SAMPLES)
-        if not all_finite(r.t, r.q, r.dq, r.tau, r.error):
-            raise MotionError("gains", "the simulation left the finite numbers (gains too large?)")
-        return r, q_d
+        return Request(self.robot(), q_d, KP, KD, q0, duration)
 
-    # -- simulating
+    # -- simulating, outside the tab's callbacks
     def simulate(self) -> None:
-        """Run the solver outside the tab's lock, then chart the answer and play it from t = 0."""
-        self.out.content = _note("simulating…")
+        """Ask for a simulation of the inputs as they are now; it supersedes any older request."""
+        ticket = self.stop()
         try:
-            (r, q_d), text = self._solve(), None
+            request = self._request()
         except EXPECTED as error:
-            r, q_d, text = None, None, _note("⚠ " + html.escape(str(error)), warn=True)
+            self._show(ticket, None, _note("⚠ " + html.escape(str(error)), warn=True))
+            return
+        self._say(ticket, _note("simulating…"))
+        with self._jobs:
+            if ticket != self._latest:
+                return  # a newer request came meanwhile
+            if self._stop is not None:  # the older simulation ends at its next step; this one follows
+                self._next = (ticket, request)
+                return
+            stop = self._stop = threading.Event()
+        self._submit(ticket, request, stop)
+
+    def stop(self) -> int:
+        """Supersede every request so far (stopping the admitted simulation); the number of the next."""
+        with self._jobs:
+            self._latest += 1
+            self._next = None
+            if self._stop is not None:
+                self._stop.set()
+            return self._latest
+
+    def _submit(self, ticket: int, request: Request, stop: threading.Event) -> None:
+        try:
+            future = SOLVING.submit(simulated, request, time_limit=SOLVE_SECONDS, stop=stop)
+        except Busy as error:
+            self._ended()
+            self._show(ticket, None, _note("⚠ " + html.escape(str(error)), warn=True))
+            return
+        future.add_done_callback(lambda done: self._done(ticket, request, done))
+
+    def _ended(self) -> None:
+        """The admitted simulation is over: admit the request that superseded it, if any."""
+        with self._jobs:
+            following, self._next = self._next, None
+            stop = self._stop = threading.Event() if following is not None else None
+        if following is not None:
+            self._submit(*following, stop)
+
+    def _done(self, ticket: int, request: Request, done: Future) -> None:
+        """In the admission's thread: show the answer (if still the newest request), then the next."""
+        self._ended()
+        try:
+            r, text = done.result(), None
+        except Stopped:
+            return  # superseded: the newer request answers
+        except (*EXPECTED, Busy) as error:
+            r, text = None, _note("⚠ " + html.escape(str(error)), warn=True)
         except Exception as error:  # a solver bug must not crash the tab
-            r, q_d, text = (
-                None,
-                None,
-                _note(f"⚠ could not be simulated ({html.escape(type(error).__name__)})", warn=True),
-            )
+            r = None
+            text = _note(f"⚠ could not be simulated ({html.escape(type(error).__name__)})", warn=True)
+        self._show(ticket, r, text, request.q_d)
+
+    def _say(self, ticket: int, text: str) -> None:
         with self.lab.lock:
-            if self.lab.closed:
+            if not self.lab.closed and ticket == self._latest:
+                self.out.content = text
+
+    def _show(
+        self, ticket: int, r: Regulation | None, text: str | None, q_d: np.ndarray | None = None
+    ) -> None:
+        """Chart the answer and play it from t = 0, or say why there is none (if still the newest)."""
+        with self.lab.lock:
+            if self.lab.closed or ticket != self._latest:
                 return
             if r is None:
                 self.result = None
