@@ -141,6 +141,34 @@ def test_a_room_of_tabs_simulating_at_once_gets_busy_answers_and_every_tab_stays
     assert "Traceback" not in short_limit.log()
 
 
+def test_the_lab_s_momentum_folder_stops_at_the_time_limit_with_the_route_s_message(short_limit):
+    """h of a fast motion over a long time on a 5R (Newton-Euler's M at each of ~43 000 quadrature
+    points): the folder says it stopped at the limit, on T, as the route does, and stays usable."""
+    description = planar_5r()
+    d = robots.robot(description)
+    with ViserClient(lab_url(short_limit, description), timeout=90) as c:
+        c.wait_for_gui("compute h")
+        for i in range(1, d.n + 1):
+            c.set_value(f"q{i}(t)", "sin(50*t)")
+        c.set_value("T (s)", 999.0)
+        time.sleep(SETTLE)
+        c.click("compute h")
+        c.wait_until(lambda: "computing…" in c.text_containing("computing…"))
+        readout_follows(c, short_limit, description, d.n)  # the tab answers meanwhile
+        message = c.wait_until(
+            lambda: c.text_containing("shorten T or slow q(t)") or c.text_containing("overloaded"),
+            timeout=3 * LIMIT + 60,
+        )
+        assert f"T: the computation was stopped after {LIMIT} s" in message or "overloaded" in message
+        assert series(c, "p(t) = M(q) q̇") is None
+        c.set_value("T (s)", 0.5)  # a short time is answered
+        time.sleep(SETTLE)
+        c.click("compute h")
+        c.wait_until(lambda: series(c, "p(t) = M(q) q̇"), timeout=90)
+        assert "h = ∫" in c.text_containing("h = ∫")
+    assert "Traceback" not in short_limit.log()
+
+
 def test_a_fast_motion_over_a_long_time_is_a_422_on_t_not_minutes_of_quadrature(short_limit):
     body = {"robot": "4R", "q": ["sin(50*t)"] * 4, "T": 999.0}
     answer = httpx.post(f"{short_limit.url}/api/robots/momentum-integral", json=body, timeout=120)

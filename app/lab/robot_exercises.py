@@ -5,11 +5,15 @@ parameter values, calls one solver and shows its answer with units and its sampl
 the motion played on the robot with the charts marked at the played time (app.lab.robot_playback);
 a wrong or infeasible input is a plain message naming the field, and the folder's charts are hidden
 rather than left showing an older answer. Nothing here computes physics.
+
+A solve runs as the routes' do: admitted among the exercise solvers' jobs with their time limit
+(app.robots.exercises.budget), never on the tab's callbacks; a folder's newer request stops its older one.
 """
 
 import html
 import threading
 from collections.abc import Callable
+from concurrent.futures import Future
 
 import numpy as np
 import viser
@@ -20,11 +24,13 @@ from app.lab.panels import Motion
 from app.lab.robot_playback import Playback
 from app.lab.robot_regulation import SERIES_COLORS, Regulator
 from app.robots import units
+from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
 from app.robots.exercises.equilibria import equilibria
 from app.robots.exercises.min_time import inverse_dynamics, min_motion_time
 from app.robots.exercises.momentum import momentum_integral
 from app.robots.exercises.motion import MotionError, motion
 from app.robots.exercises.optimal_velocity import optimal_velocity
+from app.workers import Busy, Stopped
 
 EXPECTED = (MotionError, robots.DescriptionError, np.linalg.LinAlgError, ValueError)
 SAMPLES = 201  # points of each chart (the API routes' default)
@@ -68,6 +74,7 @@ class ExerciseTypes:
         p_units, h_units = momentum_units(self.kinds)
         self._serial_lock = threading.Lock()
         self._latest: dict[int, int] = {}
+        self._stops: dict[int, threading.Event] = {}  # each folder's latest admitted solve's
         self._serial = 0
         with gui.add_folder("Exercise types on this robot", expand_by_default=False):
             with gui.add_folder("Momentum integral h (Ex. 2)", expand_by_default=False):
@@ -147,18 +154,37 @@ class ExerciseTypes:
         return robots.robot({**self.lab.d.source, "parameters": values})
 
     def _run(self, solve: Callable[[], Drawn], out, playback: Playback | None) -> None:
-        """Solve outside the tab's lock and show the answer; only the latest request of a folder is shown."""
+        """Solve in the solvers' admission and show the answer; a folder's newer request stops its older one."""
         with self._serial_lock:
             self._serial += 1
             ticket = self._latest[id(out)] = self._serial
-        out.content = _note("computing…")
-        draw = None
+            if id(out) in self._stops:
+                self._stops[id(out)].set()
+            stop = self._stops[id(out)] = threading.Event()
+        with self.lab.lock:
+            if self._latest.get(id(out)) == ticket:  # not a newer request's answer already
+                out.content = _note("computing…")
         try:
-            text, draw = solve()
-        except EXPECTED as error:
-            text = _note("⚠ " + html.escape(str(error)), warn=True)
+            future = SOLVING.submit(solve, time_limit=SOLVE_SECONDS, stop=stop)
+        except Busy as error:
+            self._show(ticket, out, playback, _note("⚠ " + html.escape(str(error)), warn=True), None)
+            return
+        future.add_done_callback(lambda done: self._done(ticket, out, playback, done))
+
+    def _done(self, ticket: int, out, playback: Playback | None, done: Future) -> None:
+        try:
+            text, draw = done.result()
+        except Stopped:
+            return  # superseded: the newer request answers
+        except (*EXPECTED, Busy) as error:
+            text, draw = _note("⚠ " + html.escape(str(error)), warn=True), None
         except Exception as error:  # a solver bug must not crash the tab
             text = _note(f"⚠ could not be computed ({html.escape(type(error).__name__)})", warn=True)
+            draw = None
+        self._show(ticket, out, playback, text, draw)
+
+    def _show(self, ticket: int, out, playback: Playback | None, text: str, draw) -> None:
+        """Under the tab's lock: the answer, if it is still the folder's newest request's."""
         with self.lab.lock:
             if self.lab.closed or self._latest.get(id(out)) != ticket:
                 return
@@ -167,6 +193,13 @@ class ExerciseTypes:
                 draw()
             elif playback is not None:
                 playback.clear()  # no chart or motion left beside a message
+
+    def stop(self) -> None:
+        """Stop every folder's admitted solve (the tab is closing)."""
+        with self._serial_lock:
+            for stop in self._stops.values():
+                stop.set()
+        self.regulator.stop()
 
     def tick(self, dt: float) -> None:
         """Advance the played exercise motions (under the tab's lock; one plays at a time)."""

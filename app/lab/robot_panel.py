@@ -491,7 +491,7 @@ class RobotLab:
             self.player = None
             self.drawing = None
             if self.exercises is not None:
-                self.exercises.regulator.stop()  # its simulation ends at its next step, unseen
+                self.exercises.stop()  # their solves end at their next step, unseen
 
 
 def _matrix(rows, unit_rows, element_id: str) -> str:
