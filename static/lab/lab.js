@@ -9,6 +9,10 @@
 // next waits d ms more, so drawing takes at most about half of the main thread. With a GPU, d is a few
 // ms and nothing changes.
 const GAP = 0.5; // idle time after a frame, as a share of what the frame took
+// ... but never more than this: a "frame" measured in seconds is the main thread stalled behind other
+// work (the panel's first build, shader compiles on a loaded machine), and waiting half of it again
+// froze the view and every animation (the panel's own collapse among them) for up to 10 s.
+const MAX_GAP_MS = 100;
 // Input first, when frames are slow: from a keystroke or a click in the panel until the server's
 // answer (a readout) has arrived, at most HOLD_MS, no frame starts, so neither the key nor the answer
 // waits behind one (the robot pauses for that moment). Fast frames (a GPU) are never held.
@@ -69,7 +73,7 @@ const frameDone = new MessageChannel();
 frameDone.port1.onmessage = () => {
   const now = performance.now();
   lastFrameMs = now - frameStart;
-  notBefore = now + GAP * lastFrameMs;
+  notBefore = now + Math.min(GAP * lastFrameMs, MAX_GAP_MS);
   frameState = "idle";
   if (frameQueue.size) scheduleFrame();
 };
