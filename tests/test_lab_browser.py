@@ -173,3 +173,51 @@ def test_no_slow_frame_starts_between_a_typed_value_and_its_readout(browser, liv
             page.wait_for_function(f"() => window.__frameStarts.some(s => s > {answered})", timeout=30000)
     finally:
         page.close()
+
+
+def test_one_stalled_frame_does_not_freeze_the_next_ones(browser, live_server):
+    """A frame that took seconds (a main thread stalled by other work) is followed at once, not after
+    half as long again: the view, and the panel's own animations, keep going."""
+    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    try:
+        page.goto(live_server.url + "/lab/ex5/")
+        page.locator("#feasibility").wait_for(timeout=30000)
+        gap = page.evaluate(
+            """() => new Promise((resolve) => {
+              requestAnimationFrame(() => {
+                const start = performance.now();
+                while (performance.now() - start < 4000) {}  // one frame stalls for 4 s
+                const stalledEnd = performance.now();
+                // The frame after next: the next may already be asked for during this one.
+                requestAnimationFrame(() => requestAnimationFrame(() => resolve(performance.now() - stalledEnd)));
+              });
+            })"""
+        )
+        assert gap < 1000, f"{gap:.0f} ms from a stalled frame to the next frames"  # 2000+ ms before
+    finally:
+        page.close()
+
+
+def test_a_closed_collapse_leaves_no_hole_and_folders_still_open(browser, live_server):
+    """Mantine's collapse animation can race (open and shut within two frames, as the first controls
+    arrive) and leave a closed collapse at its full height: lab.css keeps closed ones at zero height."""
+    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    closed = "[aria-hidden='true'][inert]"
+    try:
+        page.goto(live_server.url + "/lab/ex5/")
+        page.locator("#feasibility").wait_for(timeout=30000)
+        # The race's leftover: an inline height on every closed collapse (the server controls among them).
+        heights = page.evaluate(
+            f"""() => [...document.querySelectorAll("{closed}")].map((e) => {{
+                 e.style.height = '248px';
+                 return e.getBoundingClientRect().height;
+               }})"""
+        )
+        assert heights and max(heights) == 0, heights
+        mass = page.locator('input[aria-label^="m1"]').first
+        assert mass.bounding_box() is None or mass.bounding_box()["height"] == 0 or not mass.is_visible()
+        page.get_by_role("button", name="Robot parameters").click()  # a closed folder still opens
+        mass.wait_for(state="visible", timeout=10000)
+        assert mass.bounding_box()["height"] > 10
+    finally:
+        page.close()
