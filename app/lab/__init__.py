@@ -6,13 +6,14 @@ animation thread ticks every playing tab at about 30 Hz. The lab knows nothing o
 the classroom composes labs through ``add_server`` and its ``seed`` hook.
 """
 
+import asyncio
 import contextlib
 import io
 import logging
 import threading
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import viser
 
@@ -161,8 +162,29 @@ def _robot_lab(server: viser.ViserServer, client: viser.ClientHandle) -> RobotLa
 
 def quiet_viser_server(port: int = 0) -> viser.ViserServer:
     """A Viser server on 127.0.0.1, its banner out of the log, admitting only this process's relays."""
-    with contextlib.redirect_stdout(io.StringIO()):
+    with contextlib.redirect_stdout(io.StringIO()), uvloop_policy():
         return internal.guard(viser.ViserServer(host="127.0.0.1", port=port, verbose=False))
+
+
+@contextlib.contextmanager
+def uvloop_policy() -> Iterator[None]:
+    """uvloop's event-loop policy while a Viser server starts: its thread's loop is then uvloop's.
+
+    Every pose or readout the animation thread sets wakes that loop; asyncio's loop answers each
+    wake-up with a write to its self-pipe (a system call per message, a third of the ticker's time
+    with 50 tabs), where uvloop folds wake-ups that arrive before the loop runs into one.
+    """
+    try:
+        import uvloop
+    except ImportError:  # Windows: plain asyncio
+        yield
+        return
+    previous = asyncio.get_event_loop_policy()
+    asyncio.set_event_loop_policy(uvloop.EventLoopPolicy())
+    try:
+        yield
+    finally:
+        asyncio.set_event_loop_policy(previous)
 
 
 def start_lab(settings: Settings) -> Lab:
