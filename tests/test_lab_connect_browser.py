@@ -20,7 +20,7 @@ def room_of_one():
 
 
 def test_an_embedded_lab_refused_at_first_says_so_and_connects_once_there_is_room(
-    browser, room_of_one, artifacts
+    browser, room_of_one, artifacts, axe_source
 ):
     holder = ViserClient(room_of_one.url + "/lab/ex4/", timeout=60).connect()  # takes the one place
     page = browser.new_page(viewport={"width": 1100, "height": 760})
@@ -38,6 +38,13 @@ def test_an_embedded_lab_refused_at_first_says_so_and_connects_once_there_is_roo
         assert frame.locator('[role="slider"]').count() == 0
         assert page.frames[1].evaluate("document.visibilityState") == "visible"
         page.screenshot(path=str(artifacts / "lab_still_connecting.png"))
+        lab = page.frames[1]
+        lab.add_script_tag(content=axe_source)
+        found = lab.evaluate(
+            """async () => (await axe.run({include: [".rplab-connecting"]}, {resultTypes: ["violations"]}))
+                 .violations.filter((v) => ["critical", "serious"].includes(v.impact)).map((v) => v.id)"""
+        )
+        assert found == [], found  # the notice and its Retry button, by axe-core
 
         holder.close()  # a place comes free: the lab connects by itself (nobody clicks into the frame)
         frame.locator('[role="slider"]').first.wait_for(timeout=90000)
