@@ -35,11 +35,12 @@ format: $(VENV)/.installed-test
 	$(BIN)/ruff format app tests bench
 	$(BIN)/ruff check --fix app tests bench
 
-# Two pytest workers, a test file each at a time: most tests wait on servers and browsers, so two
+# Two pytest workers, a test file each at a time (the files that drive Chromium all on one worker,
+# tests/conftest.py): most tests wait on servers and browsers, so two
 # share this project's 2-core machine well (TEST_WORKERS=0 runs in one process).
 TEST_WORKERS ?= 2
 test: lint
-	$(BIN)/python -m pytest $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile)
+	$(BIN)/python -m pytest $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadgroup)
 
 $(VENV)/.installed-bench: pyproject.toml $(VENV)/.installed-test
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'

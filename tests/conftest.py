@@ -154,3 +154,12 @@ def axe_source() -> str:
             pytest.fail(f"accessibility tests must run in CI: {reason}")
         pytest.skip(reason)
     return AXE.read_text(encoding="utf-8")
+
+
+def pytest_collection_modifyitems(config, items):
+    """`make test`'s two xdist workers (--dist loadgroup): every file that drives Chromium goes to one
+    worker, one file after another (two software-WebGL browsers at once starved each other's labs on
+    two cores); every other file runs whole on either worker, its module fixtures set up once."""
+    browser_files = {item.path for item in items if "browser" in getattr(item, "fixturenames", ())}
+    for item in items:
+        item.add_marker(pytest.mark.xdist_group("chromium" if item.path in browser_files else item.path.name))
