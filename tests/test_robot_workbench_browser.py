@@ -12,6 +12,7 @@ from urllib.parse import urlsplit
 
 import httpx
 import numpy as np
+from playwright.sync_api import Error as PlaywrightError
 
 from app.robots import share
 from tests.test_lab_browser import close_software_webgl_toast
@@ -60,11 +61,19 @@ def test_exercise_charts_render_in_the_robot_lab(browser, live_server, artifacts
         page.get_by_role("button", name="simulate").click()
         chart = titles.filter(has_text="q(t) converging to q_d")
         chart.wait_for(timeout=30000)
-        chart.scroll_into_view_if_needed()
-        # uPlot drew its series: a canvas with a size inside the chart (laid out a moment after it shows)
+        # uPlot drew its series: a canvas with a size inside the chart (laid out a moment after it shows).
+        # The motion plays meanwhile and each shading update may redraw the chart's element anew, so
+        # an element found a moment ago can be gone: look again until the deadline.
         canvas = page.locator(".uplot", has=chart).locator("canvas").first
         deadline = time.monotonic() + 30
-        while (box := canvas.bounding_box()) is None or box["width"] <= 100 or box["height"] <= 50:
+        while True:
+            try:
+                chart.scroll_into_view_if_needed(timeout=2000)
+                box = canvas.bounding_box(timeout=2000)
+            except PlaywrightError:
+                box = None
+            if box is not None and box["width"] > 100 and box["height"] > 50:
+                break
             assert time.monotonic() < deadline, box
             time.sleep(0.2)
         page.screenshot(path=str(artifacts / "robot_lab_3R_charts.png"))
