@@ -52,14 +52,21 @@ def start_server(*extra: str) -> tuple[subprocess.Popen, int]:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-    for _ in range(600):
+    return wait_healthy(proc, port, "the server")
+
+
+def wait_healthy(
+    proc: subprocess.Popen, port: int, what: str, attempts: int = 600
+) -> tuple[subprocess.Popen, int]:
+    """(proc, port) once /api/health answers 200; else the process is killed and this raises."""
+    for _ in range(attempts):
         try:
             if httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=0.5).status_code == 200:
                 return proc, port
         except httpx.HTTPError:
             time.sleep(0.05)
     proc.kill()
-    raise RuntimeError("server did not start")
+    raise RuntimeError(f"{what} did not start")
 
 
 def measure(url: str, pid: int, clients: int, seconds: float, warmup: float) -> dict:

@@ -17,10 +17,8 @@ import sys
 import time
 from pathlib import Path
 
-import httpx
-
 from app import ROOT
-from bench.lab_scale import cpu_seconds, measure
+from bench.lab_scale import cpu_seconds, measure, wait_healthy
 from bench.startup import _free_port
 
 
@@ -31,14 +29,7 @@ def start_in(tree: Path) -> tuple[subprocess.Popen, int]:
     if "max-connections-per-address" in (tree / "app" / "__main__.py").read_text():
         args += ["--max-connections-per-address", "0"]  # every tab comes from 127.0.0.1
     proc = subprocess.Popen(args, cwd=tree, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    for _ in range(1200):
-        try:
-            if httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=0.5).status_code == 200:
-                return proc, port
-        except httpx.HTTPError:
-            time.sleep(0.05)
-    proc.kill()
-    raise RuntimeError(f"the server of {tree} did not start")
+    return wait_healthy(proc, port, f"the server of {tree}", attempts=1200)
 
 
 def one_run(tree: Path, tabs: int, seconds: float, warmup: float) -> dict:
