@@ -35,10 +35,10 @@ format: $(VENV)/.installed-test
 	$(BIN)/ruff format app tests bench
 	$(BIN)/ruff check --fix app tests bench
 
-# Two pytest workers, a test file each at a time (the files that drive Chromium all on one worker,
-# tests/conftest.py): most tests wait on servers and browsers, so two
-# share this project's 2-core machine well (TEST_WORKERS=0 runs in one process).
-TEST_WORKERS ?= 2
+# One pytest process by default. `make test TEST_WORKERS=2` runs two xdist workers, a file at a time
+# each (the files that drive Chromium all on one worker, tests/conftest.py): about 10 min instead of
+# 13 here, but on this 2-core machine a lab test now and then starved in three fresh-clone runs.
+TEST_WORKERS ?= 0
 test: lint
 	$(BIN)/python -m pytest $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadgroup)
 
