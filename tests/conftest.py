@@ -48,19 +48,28 @@ class LiveServer:
         env: dict | None = None,
         prefix: tuple[str, ...] = (),
     ):
-        self.port = free_port()
         self.ca = ca  # the certificate to trust when the server speaks HTTPS (--certfile)
-        self.url = f"{'https' if ca else 'http'}://127.0.0.1:{self.port}"
         ARTIFACTS.mkdir(exist_ok=True)
-        self.log_path = ARTIFACTS / f"server-{self.port}.log"
-        args = [*prefix, *self.command(), "--port", str(self.port), *extra_args]  # prefix: e.g. taskset
-        if not lab:
-            args.append("--no-lab")
-        self._log = open(self.log_path, "w")
-        self.process = subprocess.Popen(
-            args, cwd=ROOT, stdout=self._log, stderr=subprocess.STDOUT, env={**os.environ, **(env or {})}
-        )
-        self._wait_ready()
+        # A port free a moment ago can be taken before the server binds it (another server's
+        # ephemeral Viser port, CI saw it): then the server is started again on another one.
+        for attempt in range(3):
+            self.port = free_port()
+            self.url = f"{'https' if ca else 'http'}://127.0.0.1:{self.port}"
+            self.log_path = ARTIFACTS / f"server-{self.port}.log"
+            args = [*prefix, *self.command(), "--port", str(self.port), *extra_args]  # prefix: e.g. taskset
+            if not lab:
+                args.append("--no-lab")
+            self._log = open(self.log_path, "w")
+            self.process = subprocess.Popen(
+                args, cwd=ROOT, stdout=self._log, stderr=subprocess.STDOUT, env={**os.environ, **(env or {})}
+            )
+            try:
+                self._wait_ready()
+                return
+            except RuntimeError:
+                if attempt == 2 or "address already in use" not in self.log():
+                    raise
+                self._log.close()
 
     def _wait_ready(self, timeout: float = 60.0) -> None:
         deadline = time.monotonic() + timeout
