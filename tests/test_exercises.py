@@ -10,6 +10,7 @@ from app.errors import NoSolutionError, ParameterError
 from app.exercises import ex2, ex3, ex4, ex5
 from app.robot import Robot
 from app.trajectory import Trajectory
+from tests.rk4_closed_loop import simulate_rk4
 from tests.strategies import random_robot, robots
 
 trajectories = st.builds(
@@ -145,7 +146,7 @@ def test_closed_loop_follows_the_target_dynamics():
     # With the exact model, x and y obey eqs. (2)-(3) whatever the wall does.
     robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall()
     dt = 1e-3
-    sim = ex4.simulate_rk4(robot, gains, task, wall, (0.0, 0.2), (0.0, 0.0), duration=1.0, dt=dt)
+    sim = simulate_rk4(robot, gains, task, wall, (0.0, 0.2), (0.0, 0.0), duration=1.0, dt=dt)
     dx, ddx = np.gradient(sim.x, dt), np.gradient(np.gradient(sim.x, dt), dt)
     dy, ddy = np.gradient(sim.y, dt), np.gradient(np.gradient(sim.y, dt), dt)
     inner = slice(5, -5)
@@ -155,7 +156,7 @@ def test_closed_loop_follows_the_target_dynamics():
     assert np.abs(res_y[inner]).max() < 1e-2
 
 
-@pytest.mark.parametrize("simulate", [ex4.simulate_rk4, ex4.simulate_exact])
+@pytest.mark.parametrize("simulate", [simulate_rk4, ex4.simulate_exact])
 def test_simulated_torque_is_the_control_law(simulate):
     robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall()
     sim = simulate(robot, gains, task, wall, (0.0, 0.2), (0.0, 0.0), duration=0.5, dt=1e-3)
@@ -177,7 +178,7 @@ def test_simulated_torque_is_the_control_law(simulate):
 def test_closed_form_path_agrees_with_rk4(gains):
     robot, task, wall = Robot(), ex4.Task(), ex4.Wall()
     q0, dq0 = (0.1, 0.25), (0.3, -0.2)
-    a = ex4.simulate_rk4(robot, gains, task, wall, q0, dq0, duration=2.0, dt=1e-3)
+    a = simulate_rk4(robot, gains, task, wall, q0, dq0, duration=2.0, dt=1e-3)
     b = ex4.simulate_exact(robot, gains, task, wall, q0, dq0, duration=2.0, dt=1e-3)
     for field in ("q", "dq", "x", "y", "contact_force", "tau"):
         np.testing.assert_allclose(getattr(b, field), getattr(a, field), rtol=1e-4, atol=1e-4, err_msg=field)

@@ -1,6 +1,6 @@
 """Two archived exams (2024-06-12, 2024-07-08) through the general engine, against their printed solutions.
 
-The printed formulas are transcribed in app/robots/printed_archive.py; here every
+The printed formulas are transcribed in tests/printed_archive.py; here every
 one is compared with the engine's derivation, each recorded difference is shown
 to be real and to be exactly the typo its explanation names, and the printed
 groupings of dynamic coefficients are compared with the engine's minimal ones.
@@ -11,10 +11,10 @@ import pytest
 import sympy as sp
 
 from app import robots
-from app.robots import printed_archive as pa
 from app.robots.derivation import frames
 from app.robots.description import joint_symbols
 from app.robots.trig import TrigRing
+from tests import printed_archive as pa
 
 KEYS = [*pa.ROBOTS, pa.PENDUBOT]
 

@@ -1,9 +1,10 @@
 """Two archived exams of the course (Robotics 2, 2024-06-12 and 2024-07-08): robots and printed formulas.
 
-Each exam's robot is described as the API contract's "Robots" section says,
+Each exam's robot is a description as POST /api/robots/model takes it (docs/api.md),
 using the exam's own names (a2, dc3, Ic2x, ...). The printed formulas are
 transcribed here on purpose, as app/printed.py does for the seed exam: they are
-the reference the engine is compared against, never what the app computes with.
+the reference the engine is compared against, never what the app computes with,
+so they live with the tests.
 Where the printed text and the derivation differ, DIFFERENCES says why.
 """
 
