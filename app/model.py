@@ -36,7 +36,7 @@ class Derivation:
 
 
 def exam_robot() -> robots.Description:
-    """The exam's RP robot as a description (Fig. 1; the API contract's example)."""
+    """The exam's RP robot as a description (Fig. 1; GET /api/robot's robot)."""
     return robots.robot(robots.EXAM)
 
 

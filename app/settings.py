@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 MAX_CONNECTIONS = 200  # lab and classroom websockets at a time
 FORWARD_RATE = 60.0  # messages/s a connection may send on to a lab (a dragged slider sends ~60)
 MAX_PER_ADDRESS = 40  # lab and classroom websockets from one client address (a NAT shares one)
-MAX_BODY_BYTES = 1 << 20  # request body limit: 1 MiB (the API contract, "Overload and size")
+MAX_BODY_BYTES = 1 << 20  # request body limit: 1 MiB (docs/api.md, "Errors")
 MAX_HTTP_CONNECTIONS = 2000  # open connections of every kind, HTTP and websocket (app.server)
 
 

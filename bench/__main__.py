@@ -25,7 +25,7 @@ from bench import (
     workers,
 )
 
-# The figures 1-6, classroom mode, any robot (7), 1 vs 2 workers (8), the crowded room (9),
+# The figures of README's table: 1-6, classroom mode, any robot (7), 1 vs 2 workers (8), the crowded room (9),
 # typed value -> readout in Chromium (10), the answer checker.
 FIGURES = [
     evaluation,

@@ -1,4 +1,4 @@
-"""The answer checker (issues 13 and 14): parse() of hostile text in milliseconds, and a judgement's cost."""
+"""The answer checker: parse() of hostile text in milliseconds, and a judgement's cost."""
 
 from app.check import context, parse
 from app.check.judge import judge
@@ -6,7 +6,7 @@ from app.check.parser import AnswerSyntaxError
 from app.quantities import quantities
 from bench.timing import figure, median_seconds
 
-HOSTILE = "sqrt((10^30)^40*(10^30)^40*(10^30)^40*(10^30)^40+1)"  # ~30 s in parse() before issue 13/14
+HOSTILE = "sqrt((10^30)^40*(10^30)^40*(10^30)^40*(10^30)^40+1)"  # ~30 s in parse() before it bounded each exact number
 TYPICAL = [
     ("M11", "I1 + I2 + m1*dc1^2 + m2*(l1^2 + q2^2)"),
     ("tau2", "-m2*b*pi^2/T^2*(l1*cos(pi*t/T) + k*b*sin(pi*t/T)^2)"),

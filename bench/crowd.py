@@ -1,8 +1,8 @@
-"""Figure 9 (issue 13): a crowded room, each load from its own process beside a /api/health poller.
+"""Figure 9: a crowded room, each load from its own process beside a /api/health poller.
 
 * a class pressing "check" together: 200 concurrent checks (half the same right answer, half
   distinct wrong ones) -> every one answered (verdict or 503) within 10 s, /api/health p99 <= 100 ms;
-* the issue's 51-character costly answer, 6 at once -> answered (422 or a verdict) within 2 s,
+* a 51-character answer that cost ~30 s before parse() bounded each exact number, 6 at once -> answered (422 or a verdict) within 2 s,
   /api/health p99 <= 100 ms;
 * 200 clients x 10 ordinary requests (the page's JSON calls) -> p99 <= 0.5 s.
 

@@ -27,7 +27,7 @@ from bench.timing import figure, interleaved_best
 THREADS = os.cpu_count() or 1  # Pinocchio's batch on every core of the machine
 SOLVER = {"rtol": 1e-8, "atol": 1e-10, "method": "LSODA"}  # as the engine's regulation
 
-# Targets of issue 11, seconds per cold derivation.
+# Targets, seconds per cold derivation: a new robot's first page and lab wait on it.
 TARGETS = {"planar<=3": 1.0, "planar4": 3.0, "spatial3": 5.0}
 
 COLD = """

@@ -70,7 +70,7 @@ def run(quick: bool = False) -> list[dict]:
             "3. ex4 simulate, wrong model (adaptive LSODA)",
             wrong * 1e3,
             "ms",
-            f"<= {WRONG_MODEL_TARGET_MS:g} ms (issue 13)",
+            f"<= {WRONG_MODEL_TARGET_MS:g} ms",
             wrong * 1e3 <= WRONG_MODEL_TARGET_MS,
             baseline="plain-Python RK4",
             baseline_value=base * 1e3,

@@ -163,7 +163,7 @@ function render(d) {
   );
 }
 
-// A cell's text as the contract's entry: a number when it reads as one, else an expression.
+// A cell's text as a description's entry: a number when it reads as one, else an expression.
 function entry(text) {
   const t = String(text).trim();
   if (t === "") return 0;

@@ -7,7 +7,7 @@
   M = sum m Jv^T Jv + Jw^T R I R^T Jw, g = -sum m Jv^T g0, c from the Christoffel
   symbols of that M by differences again, U = -sum m g0^T p_c.
 
-Both read the contract's JSON themselves (test data only: presets and drawn robots),
+Both read the description's JSON themselves (test data only: presets and drawn robots),
 so a misreading of a description by app.robots is caught too.
 """
 

@@ -1,4 +1,4 @@
-"""Hypothesis strategies for random serial robots, as descriptions in the contract's JSON (shared/API.md).
+"""Hypothesis strategies for random serial robots, as descriptions in JSON (as /api/robots/ takes them, docs/api.md).
 
 A drawn robot has 1 to 3 joints, each R or P, with DH twist alpha in {0, pi/2, -pi/2};
 theta in {0, pi/2, -pi/2, pi}; a and d are 0, a number, or a named length; each link has a
@@ -74,7 +74,7 @@ def _inertia(draw, i: int, values: dict) -> dict:
 
 @st.composite
 def dh_robots(draw) -> dict:
-    """A random robot description with 1 to 3 joints (the contract's JSON)."""
+    """A random robot description with 1 to 3 joints (a description's JSON)."""
     n = draw(st.sampled_from((3, 2, 1)))  # three joints first: the richest case is the most drawn
     values: dict[str, float] = {}
     joints, links = [], []

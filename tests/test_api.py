@@ -1,4 +1,4 @@
-"""The JSON API of shared/API.md through Starlette's TestClient: numbers checked, bad input refused.
+"""The JSON API (docs/api.md) through Starlette's TestClient: numbers checked, bad input refused.
 
 Independent routes: the geometry of Fig. 1 coded here by hand and differentiated
 numerically (kinetic energy, potential energy, end-effector), KKT systems for
@@ -556,7 +556,8 @@ def test_overflowing_results_are_a_422_not_a_500(client):
     assert response.status_code == 422 and "not a finite number" in response.json()["detail"][0]["msg"]
 
 
-# Issue 13: the cross-field rules the schema states are the rules the server enforces.
+# The cross-field rules the schema states are the rules the server enforces (a client that reads
+# /openapi.json is never refused a body the schema allows).
 @pytest.mark.parametrize(
     ("body", "accepted"),
     [

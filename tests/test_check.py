@@ -1,4 +1,4 @@
-"""Answer checking in-process (issue 6): the whitelist parser, the judge, the feedback.
+"""Answer checking in-process: the whitelist parser, the judge, the feedback.
 
 The judge runs here without the worker pool (tests/test_check_api.py and
 tests/test_check_hostile.py go through it); the expected answers are the solvers' own.

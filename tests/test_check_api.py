@@ -1,4 +1,4 @@
-"""POST /api/check and GET /api/check/quantities through the real app (issue 6, shared/API.md)."""
+"""POST /api/check and GET /api/check/quantities through the real app (docs/api.md)."""
 
 import pytest
 from fastapi.testclient import TestClient
@@ -8,7 +8,7 @@ from app.main import create_app
 from app.quantities import quantities
 from app.settings import Settings
 
-# The issue's list, per exercise.
+# What each exercise asks the student for, per exercise: every one must be checkable.
 REQUIRED = {
     1: {
         "M11",

@@ -1,4 +1,4 @@
-"""Equivalence in the spirit of STACK's AlgEquiv answer-test rows, and the branch-cut probe (issue 14).
+"""Equivalence in the spirit of STACK's AlgEquiv answer-test rows, and the probe across branch cuts.
 
 Each pair is judged in both directions against the exam's real domain (real q, xE, yE of
 either sign; positive parameters): "correct" must hold exactly when the two are equal at

@@ -1,4 +1,4 @@
-"""Feedback that does not mislead (issue 14, point 3), and symbols shown as the page shows them."""
+"""Feedback that does not mislead, and symbols shown as the page shows them."""
 
 import re
 from fractions import Fraction

@@ -1,4 +1,4 @@
-"""Hostile answers (issue 6): refused or judged "not equivalent", nothing executed, the server lives on,
+"""Hostile answers: refused or judged "not equivalent", nothing executed, the server lives on,
 runaway simplifications are stopped, and no judging process outlives its server."""
 
 import json

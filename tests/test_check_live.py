@@ -1,4 +1,4 @@
-"""Issue 14 through POST /api/check on a real `rplab serve` process: no false accept, what students
+"""The answer checker through POST /api/check on a real `rplab serve` process: no false accept, what students
 type, feedback that names the mistake, the grammar route, and huge numbers answered 422 at once."""
 
 import json

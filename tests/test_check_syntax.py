@@ -1,5 +1,5 @@
-"""What students type (issue 14, point 2): each form accepted as decided, or refused with the column
-and what to type; and the bounds that keep parse() to milliseconds whatever the text (issue 13)."""
+"""What students type: each form accepted as decided, or refused with the column
+and what to type; and the bounds that keep parse() to milliseconds whatever the text (a crowd of hostile answers cannot stall the pool)."""
 
 import pytest
 import sympy as sp

@@ -1,4 +1,4 @@
-"""Classroom mode against an attacker on the same machine or the same Wi-Fi (issue 13, items 7 and 11).
+"""Classroom mode against an attacker on the same machine or the same Wi-Fi.
 
 Real `rplab serve --classroom` processes; the attacks are real websockets and HTTP requests.
 """

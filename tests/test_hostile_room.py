@@ -1,4 +1,4 @@
-"""Issue 13: a hostile or just crowded room, each attack in a small fast version against a real server.
+"""A hostile or just crowded room, each attack in a small fast version against a real server.
 
 Every test asserts that the attack gets a clear 4xx/503 (never a 500), that /api/health still
 answers meanwhile, and that the server's log holds no traceback. Timings are in bench/crowd.py.
@@ -27,7 +27,7 @@ pytestmark = [pytest.mark.live, pytest.mark.timeout(180)]
 BODY_LIMIT = 64 * 1024
 HTTP_CAP = 60
 PER_ADDRESS = 4
-COSTLY = "sqrt((10^30)^40*(10^30)^40*(10^30)^40*(10^30)^40+1)"  # the issue's 51 characters
+COSTLY = "sqrt((10^30)^40*(10^30)^40*(10^30)^40*(10^30)^40+1)"  # 51 characters that cost ~30 s before parse() bounded each exact number
 HUGE = "(10^30)^40*(10^30)^40*(10^30)^40*(10^30)^40"
 M11 = "I1 + I2 + m1*dc1^2 + m2*(l1^2 + q2^2)"
 

@@ -1,4 +1,4 @@
-"""The Robots routes of shared/API.md: presets, the symbolic model, dynamics, and every way to be refused."""
+"""The /api/robots/ routes (docs/api.md): presets, the symbolic model, dynamics, and every way to be refused."""
 
 import copy
 

@@ -1,4 +1,4 @@
-"""The robot description's rules (shared/API.md, "Robots"): what is not a robot is refused with the field and the rule.
+"""The robot description's rules (docs/api.md, "Robots" and `RobotIn`): what is not a robot is refused with the field and the rule.
 
 Every case here is small: describe() must answer each at once (no timing asserted;
 bench/ measures speed).

@@ -1,4 +1,4 @@
-"""The OpenAPI schema states the rules the server enforces (issue 13, item 10): each rule below is checked
+"""The OpenAPI schema states the rules the server enforces: each rule below is checked
 both ways, against the server (422 naming the field, or an answer) and against /openapi.json itself
 (a JSON Schema 2020-12 validator over the component), so the two cannot drift apart unnoticed."""
 

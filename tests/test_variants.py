@@ -1,4 +1,4 @@
-"""Exam variants (issue 17): reproducible seeds, valid data for 1 000 seeds, answers cross-checked."""
+"""Exam variants: reproducible seeds, valid data for 1 000 seeds, answers cross-checked."""
 
 import numpy as np
 import pytest

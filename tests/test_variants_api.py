@@ -1,4 +1,4 @@
-"""The variants' JSON API through the real app and the real checker (issue 17)."""
+"""The variants' JSON API through the real app and the real checker."""
 
 import pytest
 from fastapi.testclient import TestClient

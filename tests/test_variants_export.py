@@ -1,4 +1,4 @@
-"""Exports of the variants (issue 17): Maxima confirms every teacher's answer, STACK's structure, PrairieLearn."""
+"""Exports of the variants: Maxima confirms every teacher's answer, STACK's structure, PrairieLearn."""
 
 import importlib.util
 import re

@@ -1,4 +1,4 @@
-"""The variant pages (issue 17): through the app, and in a real Chromium at 320 px with the keyboard."""
+"""The variant pages: through the app, and in a real Chromium at 320 px with the keyboard."""
 
 import html
 import re

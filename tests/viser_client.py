@@ -1,6 +1,6 @@
 """A headless Viser websocket client: what a browser tab does, minus the rendering.
 
-Protocol (Viser 1.1.1, see shared/notes/viser.md section 3):
+Protocol (Viser 1.1.1, as viser/infra/_infra.py and viser/_messages.py implement it):
 * subprotocol ``viser-v{version}``; the websocket URL is the page URL without its trailing slash;
 * the client becomes a "client" (on_client_connect fires) after its first ViewerCameraMessage;
 * server -> client frames: ``[u64 inner_len][u64 zstd_len][zstd(msgpack window)][pad][raw buffers]``,

@@ -1,4 +1,4 @@
-"""A cap on request bodies (the API contract, "Overload and size"): 413, reading no further than the limit.
+"""A cap on request bodies (docs/api.md, "Errors"): 413, reading no further than the limit.
 
 A body announced larger than the limit is refused before any of it is read; a body sent without a
 length (chunked) is counted as it arrives and refused as soon as it passes the limit, so a 200 MB

@@ -173,7 +173,7 @@ async def unreadable_body(request: Request, exc: HTTPException):
 
 
 async def busy(request: Request, exc: Busy) -> JSONResponse:
-    """A bounded worker pool is full: 503 at once, with when to retry (the API contract, "Overload")."""
+    """A bounded worker pool is full: 503 at once, with when to retry (docs/api.md, "Errors")."""
     return JSONResponse(
         status_code=503, content={"detail": str(exc)}, headers={"Retry-After": str(exc.retry_after)}
     )

@@ -1,4 +1,4 @@
-"""Any robot as a DH table (the API contract, "Robots"): presets, the symbolic model, dynamics at a state."""
+"""Any robot as a DH table (docs/api.md, "Robots"): presets, the symbolic model, dynamics at a state."""
 
 import asyncio
 import json
@@ -32,7 +32,7 @@ Entry = Annotated[
     Field(description="a number, or an expression in the /api/check grammar over the parameter names and pi"),
 ]
 # The schema states mass >= 1e-9; the description's own check enforces it, so a refusal names the cell
-# as the contract says (links[1].mass: must be > 0), not as a branch of pydantic's union.
+# as every other rule is (links[1].mass: must be > 0), not as a branch of pydantic's union.
 Mass = Annotated[
     Annotated[
         float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6, json_schema_extra={"minimum": _SMALLEST})
@@ -137,7 +137,7 @@ class LinkIn(BaseModel):
 
 
 class DescriptionIn(BaseModel):
-    """A robot description (the API contract, "Robots")."""
+    """A robot description: DH joints, links with mass, centre of mass and inertia, gravity, tool, parameters."""
 
     model_config = ConfigDict(
         extra="forbid",

@@ -1,4 +1,4 @@
-"""Pydantic models of the API contract: every field with its unit, its rule and a default where one exists.
+"""Pydantic models of the JSON API (docs/api.md is written from them): every field with its unit, its rule and a default where one exists.
 
 Numbers are JSON numbers only (strict mode: "2" or true is not a number), finite
 (NaN, Infinity and overflowing literals are rejected) and at most LIMIT in

@@ -275,7 +275,7 @@ def robot_vocabulary(description, model) -> dict[str, sp.Basic]:
 
 
 def check_robot(description, model, quantity: str, answer: str) -> dict:
-    """Judge one answer about any robot's M_ij, c_i, g_i or tau_i (the API contract, "Robots")."""
+    """Judge one answer about any robot's M_ij, c_i, g_i or tau_i (docs/api.md, "Robots")."""
     return submit_robot(description, model, quantity, answer).result()
 
 

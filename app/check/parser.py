@@ -1,4 +1,4 @@
-"""A whitelist parser for answers typed in the exam's notation (issues 6 and 14).
+"""A whitelist parser for answers typed in the exam's notation.
 
 The student's text is never handed to eval, exec, sympify or parse_expr: a small
 tokenizer and a precedence-climbing parser build sympy objects directly from a

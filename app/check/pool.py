@@ -1,4 +1,4 @@
-"""Reading and judging answers in worker processes with an enforced time budget (issues 6 and 13).
+"""Reading and judging answers in worker processes with an enforced time budget.
 
 The whole job on user text, parsing included, runs in a worker of ``app.workers`` (never in a
 request thread): a runaway is stopped, not awaited, and a crowd beyond the pool's queue gets

@@ -1,4 +1,4 @@
-"""Random points of the valid domain, and two evaluators of sympy trees on them (issues 6 and 14).
+"""Random points of the valid domain, and two evaluators of sympy trees on them.
 
 Both evaluators walk the tree themselves (no lambdify, no generated code) and know only
 the node types the answer parser and the solvers produce.

@@ -1,4 +1,4 @@
-"""'Use it from code': a curl and a Python call per exercise, for the routes of the API contract.
+"""'Use it from code': a curl and a Python call per exercise, for the routes of docs/api.md.
 
 The bodies are built from the documented defaults (Robot, Trajectory, Gains,
 Task), so they stay valid when a default changes.

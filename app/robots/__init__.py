@@ -1,4 +1,4 @@
-"""Any serial robot of the course, given as a DH table (the API contract, "Robots").
+"""Any serial robot of the course, given as a DH table (docs/api.md, "Robots").
 
 - description.py: the validated description type (DH rows, links, gravity, tool, values, units);
 - presets.py: the course's robots, including this exam's RP robot;
@@ -56,7 +56,7 @@ __all__ = [
 
 
 def robot(spec: str | dict) -> Description:
-    """A preset by name, or a description given as the contract's JSON."""
+    """A preset by name, or a description given as JSON."""
     if isinstance(spec, str):
         if spec not in PRESETS:
             raise DescriptionError("robot", f"unknown preset {spec[:40]!r}; presets: {', '.join(PRESETS)}")

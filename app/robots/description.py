@@ -1,6 +1,6 @@
-"""A robot description: a standard DH table with per-link inertial data (the API contract, "Robots").
+"""A robot description: a standard DH table with per-link inertial data (docs/api.md, "Robots").
 
-``describe(data)`` turns the contract's JSON into a validated, immutable
+``describe(data)`` turns the description's JSON into a validated, immutable
 :class:`Description` whose entries are sympy expressions over the robot's own
 parameter names. Expression text goes through the answer checker's whitelist
 parser only. Every rule broken raises :class:`DescriptionError` naming the
@@ -33,7 +33,7 @@ INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 JOINT_FIELDS = ("alpha", "a", "d", "theta")
 FIELDS = ("name", "description", "joints", "links", "gravity", "tool", "parameters")
 
-# The unit a name takes from the field it appears in (the API contract).
+# The unit a name takes from the field it appears in (a length in `a`, an angle in `theta`, ...).
 UNIT_OF_FIELD = {
     "alpha": "rad",
     "theta": "rad",
@@ -368,7 +368,7 @@ def _units(roles: dict[str, list[tuple[str, str]]]) -> dict[str, str]:
 
 
 def describe(data: object) -> Description:
-    """Validate the contract's JSON and build the Description; raises DescriptionError."""
+    """Validate the description's JSON and build the Description; raises DescriptionError."""
     if not isinstance(data, dict):
         raise DescriptionError("robot", "must be an object (a description) or a preset name", data)
     misspelled = sorted(str(k) for k in set(data) - set(FIELDS))

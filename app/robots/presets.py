@@ -1,4 +1,4 @@
-"""The course's robots as descriptions (the API contract, "Robots"), named by their joint strings.
+"""The course's robots as descriptions (docs/api.md, "Robots"), named by their joint strings.
 
 Conventions, as in the course's exams: a planar robot whose first joint is
 revolute moves in the (x0, y0) plane with gravity along -y0; one whose first

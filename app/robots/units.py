@@ -2,7 +2,7 @@
 
 A revolute joint's variable is an angle (rad) and its generalized force a torque (N m); a prismatic
 joint's is a length (m) and a force (N). M_ij = tau_i / ddq_j, and the dynamic coefficients a_j take
-their units from the parameters' (the API contract: a name's unit follows from where it appears).
+their units from the parameters' (a name's unit follows from the field it appears in).
 """
 
 from fractions import Fraction

@@ -240,7 +240,7 @@ def variant(template: str, seed: int) -> Variant:
 
 
 def robot_description(v: Variant) -> dict:
-    """The variant's robot as a description (the API contract): its family's preset with the variant's numbers."""
+    """The variant's robot as a description (as /api/robots/ takes it): its family's preset with the variant's numbers."""
     spec = robots.preset(v.robot)
     spec["parameters"] = {
         name: float(v.values[name]) if name in v.values else value

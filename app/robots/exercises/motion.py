@@ -16,7 +16,7 @@ from app.check.parser import AnswerSyntaxError, derivative_sizes, parse
 from app.robots.description import RESERVED_NAMES, Description, DescriptionError
 from app.workers import report
 
-NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")  # a constant's name, as a parameter's (the API contract)
+NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")  # a constant's name, as a robot parameter's
 # The solvers need q'' too: an estimate of its tree size above this is refused before differentiating
 # (a course motion's is below 200; 38 nested sines' is 87 000, and sympy takes seconds to build it).
 MAX_DERIVATIVE_SIZE = 20_000
