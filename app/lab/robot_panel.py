@@ -35,7 +35,9 @@ log = logging.getLogger("rplab.lab")
 
 SAMPLES = 241  # points along one period of the played motion
 READOUT_EVERY = 6  # ticks between readout updates while playing (5 Hz at 30 Hz)
-PI = 3.14  # revolute sliders span ±3.14 rad (labels stay short; ±π itself is a hair beyond)
+# A revolute slider's bound (rad), not π: a whole number of its 0.01 rad steps, so the ends read ±3.14
+# and are reached exactly (±π is off that grid); 1.6 mrad short of a half-turn shows every pose that matters.
+REVOLUTE_BOUND = 3.14
 
 
 def reach_of(f: robots.CompiledRobot, d: robots.Description) -> float:
@@ -81,7 +83,7 @@ class JointRanges:
         step = float(f"{length / 200:.1g}")
         for i, kind in enumerate(kinds):
             if kind == "R":
-                q.append((-PI, PI, 0.01, round(0.3 + 0.1 * i, 2)))
+                q.append((-REVOLUTE_BOUND, REVOLUTE_BOUND, 0.01, round(0.3 + 0.1 * i, 2)))
                 dq.append((-5.0, 5.0, 0.05, 0.5))
                 ddq.append((-10.0, 10.0, 0.1, 1.0))
             else:
