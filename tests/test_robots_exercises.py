@@ -17,9 +17,11 @@ from app.robot import Robot
 from app.robots.exercises.equilibria import arbitrary_joints, equilibria, pd_gravity_compensation
 from app.robots.exercises.min_time import inverse_dynamics, min_motion_time
 from app.robots.exercises.momentum import momentum_integral, momentum_integral_closed_form
-from app.robots.exercises.motion import MotionError, motion
+from app.robots.exercises.motion import motion
 from app.robots.exercises.optimal_velocity import optimal_velocity
+from app.robots.field_error import FieldError
 from app.robots.newton_euler import NewtonEuler
+from app.robots.redundancy.simulate import reference_expressions
 from app.settings import Settings
 
 MOTIONS = {
@@ -232,11 +234,27 @@ def test_every_lab_default_regulation_simulates_and_converges(name):
 
 def test_motion_text_is_parsed_by_the_whitelist_only():
     d = robots.robot("2R")
-    with pytest.raises(MotionError) as error:
+    with pytest.raises(FieldError) as error:
         motion(d, ["__import__('os')", "t"])
     assert error.value.field == "q[0]"
-    with pytest.raises(MotionError):
+    with pytest.raises(FieldError):
         motion(d, ["t"])  # one expression per joint
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["sin(" * 38 + "t" + ")" * 38, "t +* 1"],
+    ids=["second derivative too large", "outside the grammar"],
+)
+def test_a_task_trajectory_is_refused_by_the_same_rule_as_a_typed_motion(text):
+    """Both are typed functions of t read by one bounded parse: the same text, the same field's rule."""
+    d = robots.robot("3R")
+    with pytest.raises(FieldError) as as_motion:
+        motion(d, [text, "t", "t"])
+    with pytest.raises(FieldError) as as_task:
+        reference_expressions(d, [text, "0.3"], "tasks[0].trajectory")
+    assert (as_motion.value.field, as_task.value.field) == ("q[0]", "tasks[0].trajectory[0]")
+    assert as_task.value.rule == as_motion.value.rule
 
 
 def test_a_motion_with_abs_integrates_across_its_kink():
@@ -255,7 +273,7 @@ def test_a_motion_with_abs_integrates_across_its_kink():
 
 def test_min_time_refuses_a_velocity_jump_inside_the_path_and_not_at_its_end():
     d, tau_max = robots.robot("2R"), [50.0, 50.0]
-    with pytest.raises(MotionError) as refused:
+    with pytest.raises(FieldError) as refused:
         min_motion_time(d, motion(d, ["abs(s - 0.5)", "s"], "s"), tau_max)
     assert refused.value.field == "q[0]" and "0.5" in refused.value.rule
     at_the_end = min_motion_time(d, motion(d, ["abs(s)", "s"], "s"), tau_max)  # abs(s) = s on [0, 1]

@@ -20,8 +20,9 @@ from app.main import create_app
 from app.robots.exercises.equilibria import equilibria, pd_gravity_compensation
 from app.robots.exercises.min_time import min_motion_time
 from app.robots.exercises.momentum import momentum_integral
-from app.robots.exercises.motion import MotionError, motion
+from app.robots.exercises.motion import motion
 from app.robots.exercises.optimal_velocity import optimal_velocity
+from app.robots.field_error import FieldError
 from app.robots.newton_euler import NewtonEuler, NewtonEulerRobot
 from app.settings import Settings
 from tests.test_robot_lab_numeric import planar_5r
@@ -239,7 +240,7 @@ def test_a_closed_loop_too_fast_to_simulate_in_time_says_so():
     d = robots.robot("2R")
     fast = pd_gravity_compensation(d, [0.4, 0.4], [1e4, 1e4], [1e-3, 1e-3], [0.0, 0.0], None, 20.0, 11)
     assert np.all(np.isfinite(fast.q))
-    with pytest.raises(MotionError, match="too stiff to simulate") as error:
+    with pytest.raises(FieldError, match="too stiff to simulate") as error:
         pd_gravity_compensation(d, [0.4, 0.4], [1e4, 1e4], [1e-3, 1e-3], [0.0, 0.0], None, 60.0, 11)
     assert error.value.field == "gains"
 

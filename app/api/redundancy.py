@@ -26,6 +26,7 @@ from app.api.robots import (
 from app.api.schemas import Count
 from app.robots.exercises import typed as typed_jobs
 from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
+from app.robots.field_error import FieldError
 from app.robots.redundancy import simulate as simulation
 from app.robots.redundancy import symbolic
 from app.robots.redundancy.inverses import SingularError
@@ -39,7 +40,7 @@ from app.robots.redundancy.solve import (
     Scheme,
     solve,
 )
-from app.robots.redundancy.tasks import KINDS, Task, TaskError, unmovable
+from app.robots.redundancy.tasks import KINDS, Task, unmovable
 from app.workers import TimeLimit, within_budget
 
 router = APIRouter(tags=["robots: redundancy"])
@@ -265,7 +266,7 @@ def _task(c: Chain, t: RedundancyTaskIn, i: int, scheme: str) -> Task:
         if (component := unmovable(c, task, f"tasks[{i}]")) is not None:
             field = "joint" if t.task == "joint" else "components"
             raise _fail((*where, field), f"{component}: no joint of this robot moves it")
-    except TaskError as error:
+    except FieldError as error:
         raise _fail(_loc(error.field), error.rule) from error
     return task
 
@@ -368,7 +369,7 @@ def _solve(fn, *args):
     """Run a solve, turning the engine's refusals into 422s that name the field."""
     try:
         return fn(*args)
-    except TaskError as error:
+    except FieldError as error:
         raise RequestError(("body", *_loc(error.field)), error.rule, "task_error") from error
     except SingularError as error:
         raise RequestError(("body", "scheme"), f"singular request: {error.what}", "singular") from error
@@ -394,7 +395,7 @@ async def _references(d: robots.Description, requests: dict) -> dict:
             None,
             time_limit=SOLVE_SECONDS + KILL_MARGIN,
         )
-    except TaskError as error:
+    except FieldError as error:
         raise RequestError(("body", *_loc(error.field)), error.rule, "task_error") from error
     except TimeLimit as stopped:
         where = ("body", *_loc(stopped.partial)) if stopped.partial else ("body",)

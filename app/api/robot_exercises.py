@@ -20,8 +20,8 @@ from app.api.robots import (
 from app.api.schemas import Count
 from app.robots.exercises import equilibria, momentum, optimal_velocity, profiles, typed
 from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
-from app.robots.exercises.motion import MotionError
 from app.robots.exercises.typed import Unsolvable
+from app.robots.field_error import FieldError
 from app.steps import latex, text
 from app.workers import TimeLimit, shared_pool, within_budget
 
@@ -80,7 +80,7 @@ async def _typed(job, *args):
         return await typed.pool().run(
             within_budget, job, args, SOLVE_SECONDS, None, time_limit=SOLVE_SECONDS + KILL_MARGIN
         )
-    except MotionError as error:
+    except FieldError as error:
         raise RequestError(("body", *_loc(error.field)), error.rule, "motion_error") from error
     except robots.DescriptionError as error:
         raise RequestError(("body", *_loc(error.field)), error.rule, "description_error") from error
@@ -106,7 +106,7 @@ async def _ready(spec, request: Request) -> robots.Description:
 def _solve(fn, *args):
     try:
         return fn(*args)
-    except MotionError as error:
+    except FieldError as error:
         raise RequestError(("body", *_loc(error.field)), error.rule, "motion_error") from error
     except ValueError as error:  # ParameterError/NoSolutionError from the general Ex. 3 solver
         raise RequestError(("body",), str(error), "no_solution") from error

@@ -16,12 +16,11 @@ import numpy as np
 
 from app import robots
 from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
-from app.robots.exercises.motion import MotionError
-from app.robots.redundancy.tasks import TaskError
+from app.robots.field_error import FieldError
 from app.workers import Busy, Stopped
 
 # What a solver refuses with a sentence the student can act on (anything else is a bug, shown by name).
-EXPECTED = (MotionError, TaskError, robots.DescriptionError, np.linalg.LinAlgError, ValueError)
+EXPECTED = (FieldError, robots.DescriptionError, np.linalg.LinAlgError, ValueError)
 
 
 def note(text: str, warn: bool = False) -> str:

@@ -28,11 +28,11 @@ from app.robots import units
 from app.robots.exercises import typed
 from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
 from app.robots.exercises.equilibria import arbitrary_joints, equilibria
-from app.robots.exercises.motion import MotionError
 from app.robots.exercises.optimal_velocity import optimal_velocity
+from app.robots.field_error import FieldError
 from app.workers import Busy, Stopped, TimeLimit, WorkerFailed, within_budget
 
-EXPECTED = (MotionError, robots.DescriptionError, np.linalg.LinAlgError, ValueError, TimeLimit, WorkerFailed)
+EXPECTED = (FieldError, robots.DescriptionError, np.linalg.LinAlgError, ValueError, TimeLimit, WorkerFailed)
 KILL_MARGIN = 5.0  # s beyond the solvers' own limit before a typed-motion job's worker is killed
 SAMPLES = 201  # points of each chart (the API routes' default)
 BOUND_COLOR = "#c92a2a"
@@ -175,7 +175,7 @@ class ExerciseTypes:
                 time_limit=SOLVE_SECONDS + KILL_MARGIN,
             )
         except TimeLimit as stopped:  # stuck in one call past the limit: the worker was killed
-            raise MotionError(stopped.partial or "inputs", f"{stopped}; use a simpler expression") from None
+            raise FieldError(stopped.partial or "inputs", f"{stopped}; use a simpler expression") from None
 
     def _run(self, solve: Callable[[], Drawn], out, playback: Playback | None) -> None:
         """Solve in the solvers' admission and show the answer; a folder's newer request stops its older one."""
@@ -237,7 +237,7 @@ class ExerciseTypes:
         texts = [str(w.value) for w in self.q_t]
         r = self._typed(typed.momentum_job, texts, {}, float(self.T_h.value), SAMPLES, "q(t)").result
         if not all_finite(r.t, r.p, r.running, r.h):
-            raise MotionError("q(t)", "the momentum is not finite along this motion")
+            raise FieldError("q(t)", "the momentum is not finite along this motion")
         _, h_units = momentum_units(self.kinds)
         numeric = (
             "" if robots.derivable(d) else "; no closed form: it needs a derivable robot (M here is numeric)"
@@ -309,7 +309,7 @@ class ExerciseTypes:
         r, series = answer.result, answer.series
         t, tau = series["t"], series["tau"]
         if not all_finite(t, tau):
-            raise MotionError("q(s)", "the torques are not finite along this path")
+            raise FieldError("q(s)", "the torques are not finite along this path")
         force = [units.force_unit(k) for k in self.kinds]
         over = [i + 1 for i in range(d.n) if np.abs(tau[:, i]).max() > tau_max[i]]
         exceeded = ", ".join(f"τ{i}" for i in over)

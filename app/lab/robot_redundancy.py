@@ -19,12 +19,13 @@ from app.lab.latest_solve import LatestSolve, note
 from app.lab.panels import Motion
 from app.lab.robot_playback import Playback
 from app.robots import units
+from app.robots.field_error import FieldError
 from app.robots.redundancy import simulate as simulation
 from app.robots.redundancy.inverses import manipulability
 from app.robots.redundancy.kinematics import Chain, chain
 from app.robots.redundancy.self_motion import self_motion
 from app.robots.redundancy.solve import Scheme
-from app.robots.redundancy.tasks import Task, TaskError, evaluate
+from app.robots.redundancy.tasks import Task, evaluate
 
 SAMPLES = 201
 RATE = 200.0  # Hz, the simulated control loop's (the route's default is 1 kHz; 200 Hz charts alike)
@@ -72,7 +73,7 @@ def simulated(r: Request) -> dict:
     if "H" not in answer:  # only the manipulability scheme needs it; the chart shows it for every scheme
         answer["H"] = np.array([manipulability(evaluate(r.c, r.task, q).J) for q in answer["q"]])
     if not all_finite(*answer.values()):
-        raise TaskError("scheme", "the simulation left the finite numbers (near a singularity?)")
+        raise FieldError("scheme", "the simulation left the finite numbers (near a singularity?)")
     return answer
 
 
@@ -143,7 +144,7 @@ class Redundancy:
     def _number(self, handle, field: str) -> float:
         value = float(handle.value)
         if not (np.isfinite(value) and handle.min <= value <= handle.max):
-            raise TaskError(field, f"a number in [{handle.min:g}, {handle.max:g}]")
+            raise FieldError(field, f"a number in [{handle.min:g}, {handle.max:g}]")
         return value
 
     def _request(self) -> Request:

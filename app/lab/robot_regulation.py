@@ -22,7 +22,7 @@ from app.lab.panels import Motion
 from app.lab.robot_playback import Playback
 from app.robots import units
 from app.robots.exercises.equilibria import MAX_DURATION, Regulation, pd_gravity_compensation
-from app.robots.exercises.motion import MotionError
+from app.robots.field_error import FieldError
 
 SAMPLES = 201  # the pd-gravity route's default, so the lab and the route answer alike
 SERIES_COLORS = ("#1f6fd1", "#e07b00", "#2a9d55", "#a23fb0", "#c83737", "#4b4bc8")
@@ -58,7 +58,7 @@ def simulated(request: Request) -> Regulation:
     r = request
     answer = pd_gravity_compensation(r.d, r.q_d, r.KP, r.KD, r.q0, None, r.duration, SAMPLES)
     if not all_finite(answer.t, answer.q, answer.dq, answer.tau, answer.error):
-        raise MotionError("gains", "the simulation left the finite numbers (gains too large?)")
+        raise FieldError("gains", "the simulation left the finite numbers (gains too large?)")
     return answer
 
 
@@ -128,7 +128,7 @@ class Regulator:
         """The values of number inputs, refused (naming the field) if a client sent one out of range."""
         values = np.array([float(h.value) for h in handles])
         if not (np.all(np.isfinite(values)) and np.all(values >= low) and np.all(values <= high)):
-            raise MotionError(field, f"numbers in [{low:g}, {high:g}]")
+            raise FieldError(field, f"numbers in [{low:g}, {high:g}]")
         return values
 
     def simulate(self) -> None:

@@ -8,7 +8,7 @@ from scipy.optimize import root
 
 from app import robots
 from app.robots.description import Description
-from app.robots.exercises.motion import MotionError
+from app.robots.field_error import FieldError
 from app.workers import TimeLimit, checkpoint
 
 MAX_DURATION = 60.0
@@ -45,7 +45,7 @@ def gravity(description: Description, q) -> np.ndarray:
 def _checked(description: Description, free: list[int]) -> None:
     n = description.n
     if not free or any(not 1 <= i <= n for i in free) or len(set(free)) != len(free):
-        raise MotionError("free", f"distinct joint numbers in 1..{n}")
+        raise FieldError("free", f"distinct joint numbers in 1..{n}")
 
 
 def arbitrary_joints(description: Description, free: list[int], probes: int = 8) -> list[int]:
@@ -118,7 +118,7 @@ def evaluation_cap(M: list[np.ndarray], KP: np.ndarray, duration: float) -> floa
     try:
         omega = max(np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(m, np.diag(KP)))).max()) for m in M)
     except np.linalg.LinAlgError:
-        raise MotionError("robot", SINGULAR) from None
+        raise FieldError("robot", SINGULAR) from None
     return BASE_EVALUATIONS + EVALUATIONS_PER_RADIAN * float(omega) * duration
 
 
@@ -131,9 +131,9 @@ def pd_gravity_compensation(
     dq0 = np.zeros(n) if dq0 is None else np.asarray(dq0, dtype=float)
     KP, KD = (np.broadcast_to(np.asarray(k, dtype=float), (n,)) for k in (KP, KD))
     if np.any(KP <= 0) or np.any(KD <= 0):
-        raise MotionError("gains", "KP and KD must be positive")
+        raise FieldError("gains", "KP and KD must be positive")
     if not 0 < duration <= MAX_DURATION:
-        raise MotionError("duration", f"in (0, {MAX_DURATION:g}] s")
+        raise FieldError("duration", f"in (0, {MAX_DURATION:g}] s")
     f, values = robots.dynamics(description), description.values
 
     def law(q, dq, g):
@@ -141,7 +141,7 @@ def pd_gravity_compensation(
 
     evaluations, cap = 0, evaluation_cap([f.M(q0, values), f.M(q_d, values)], KP, duration)
     if not cap <= MAX_EVALUATIONS:  # NaN too
-        raise MotionError("gains", TOO_STIFF)
+        raise FieldError("gains", TOO_STIFF)
     closed_loop, p = f.closed_loop, f.parameter_values(values)
     kp, kd, goal = tuple(KP.tolist()), tuple(KD.tolist()), tuple(q_d.tolist())
 
@@ -149,12 +149,12 @@ def pd_gravity_compensation(
         nonlocal evaluations
         evaluations += 1
         if evaluations > cap:
-            raise MotionError("gains", TOO_STIFF)
+            raise FieldError("gains", TOO_STIFF)
         checkpoint()  # an admitted request's time limit (app.robots.exercises.budget)
         try:
             return closed_loop(x.tolist(), p, kp, kd, goal)
         except ZeroDivisionError:
-            raise MotionError("robot", SINGULAR) from None
+            raise FieldError("robot", SINGULAR) from None
 
     t = np.linspace(0.0, duration, samples)
     try:
@@ -162,11 +162,11 @@ def pd_gravity_compensation(
             rhs, (0.0, duration), np.concatenate([q0, dq0]), t_eval=t, rtol=1e-8, atol=1e-10, method="LSODA"
         )
     except TimeLimit as stopped:
-        raise MotionError(
+        raise FieldError(
             "gains", f"{stopped}: too long a simulation; shorten the duration or lower the gains"
         ) from None
     if not sol.success:
-        raise MotionError("gains", f"the simulation failed: {sol.message}")
+        raise FieldError("gains", f"the simulation failed: {sol.message}")
     q, dq = sol.y[:n].T, sol.y[n:].T
     tau = law(q, dq, f.g(q, values))
     error = np.linalg.norm(q_d - q, axis=1)

@@ -16,7 +16,8 @@ from scipy.optimize import minimize_scalar
 
 from app import robots
 from app.robots.description import Description
-from app.robots.exercises.motion import Motion, MotionError
+from app.robots.exercises.motion import Motion
+from app.robots.field_error import FieldError
 from app.workers import checkpoint
 
 GRID = 2001
@@ -42,7 +43,7 @@ def _torque_parts(description: Description, path: Motion, s: np.ndarray) -> tupl
     kink = path.first_kink(0.0, 1.0)
     if kink is not None:
         joint, where = kink
-        raise MotionError(
+        raise FieldError(
             f"q[{joint}]",
             f"its velocity jumps at {path.variable} ≈ {where:.4g} (an abs() turning inside (0, 1)), so the "
             "acceleration and the torque there are impulsive and no finite bound holds: use a smooth path",
@@ -56,7 +57,7 @@ def _torque_parts(description: Description, path: Motion, s: np.ndarray) -> tupl
 def inverse_dynamics(description: Description, path: Motion, T: float, samples: int = 401) -> dict:
     """tau(t) along q(t/T) for t in [0, T]: M ddq + c + g at each sample (and q there)."""
     if not (np.isfinite(T) and 0 < T <= 1e4):
-        raise MotionError("T", "the duration must be a number in (0, 10000] s")
+        raise FieldError("T", "the duration must be a number in (0, 10000] s")
     s = np.linspace(0.0, 1.0, samples)
     A, g = _torque_parts(description, path, s)
     return {"t": s * T, "tau": A / T**2 + g, "q": path.at(s)[0]}
@@ -73,11 +74,11 @@ def min_motion_time(description: Description, path: Motion, tau_max) -> MinimumT
     """T* = min T with |tau_i(t)| <= tau_max_i for every joint and instant, and the saturating joints."""
     tau_max = np.asarray(tau_max, dtype=float)
     if tau_max.shape != (description.n,) or not np.all(np.isfinite(tau_max)) or np.any(tau_max <= 0):
-        raise MotionError("tau_max", f"{description.n} positive finite bounds, one per joint [N m or N]")
+        raise FieldError("tau_max", f"{description.n} positive finite bounds, one per joint [N m or N]")
     s = np.linspace(0.0, 1.0, GRID)
     A, g = _torque_parts(description, path, s)
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(g))):
-        raise MotionError("q", "the path or its derivatives are not finite on [0, 1]")
+        raise FieldError("q", "the path or its derivatives are not finite on [0, 1]")
     over = np.abs(g) > tau_max
     if np.any(over & (np.abs(A) < 1e-12)):
         k, i = np.argwhere(over & (np.abs(A) < 1e-12))[0]

@@ -8,7 +8,8 @@ from scipy.integrate import cumulative_simpson, quad_vec
 
 from app import robots
 from app.robots.description import Description
-from app.robots.exercises.motion import Motion, MotionError
+from app.robots.exercises.motion import Motion
+from app.robots.field_error import FieldError
 from app.workers import TimeLimit, checkpoint
 
 MAX_SAMPLES = 5001
@@ -31,7 +32,7 @@ class MomentumAlong:
 
 def _check_duration(T: float) -> float:
     if not (isinstance(T, int | float) and np.isfinite(T) and 0 < T <= 1e3):
-        raise MotionError("T", "the duration must be a number in (0, 1000] s")
+        raise FieldError("T", "the duration must be a number in (0, 1000] s")
     return float(T)
 
 
@@ -48,12 +49,12 @@ def momentum_integral(
     """h = integral of p(t) over [0, T] by adaptive quadrature; p(t) and its running integral on a grid."""
     T = _check_duration(T)
     if not 3 <= samples <= MAX_SAMPLES:
-        raise MotionError("samples", f"between 3 and {MAX_SAMPLES}")
+        raise FieldError("samples", f"between 3 and {MAX_SAMPLES}")
     t = np.linspace(0.0, T, samples)
     p = momentum(description, motion, t)
     q = motion.at(t)[0]
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
-        raise MotionError("q", "the motion is not finite on [0, T] (a division by zero?)")
+        raise FieldError("q", "the motion is not finite on [0, T] (a division by zero?)")
     running = cumulative_simpson(p, x=t, axis=0, initial=0.0)
 
     def integrand(x: float) -> np.ndarray:
@@ -65,9 +66,9 @@ def momentum_integral(
             integrand, 0.0, T, epsabs=1e-12, epsrel=1e-10, limit=QUADRATURE_INTERVALS, full_output=True
         )
     except TimeLimit as stopped:
-        raise MotionError("T", f"{stopped} in the quadrature of p(t) over [0, T]; {TOO_FAST}") from None
+        raise FieldError("T", f"{stopped} in the quadrature of p(t) over [0, T]; {TOO_FAST}") from None
     if info.status == 1:  # the subintervals ran out before the error estimate met the tolerance
-        raise MotionError(
+        raise FieldError(
             "T",
             f"the quadrature of p(t) over [0, T] did not converge in {QUADRATURE_INTERVALS} subintervals: {TOO_FAST}",
         )

@@ -6,31 +6,21 @@ limits) and compiled to numpy, so q, dq/dt and d2q/dt2 are exact at any instant.
 """
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
 
 from app.check.parser import AnswerSyntaxError, derivative_sizes, parse
-from app.robots.description import RESERVED_NAMES, Description, DescriptionError
+from app.robots.description import RESERVED_NAMES, Description
+from app.robots.field_error import FieldError
 from app.workers import report
 
 NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")  # a constant's name, as a robot parameter's
 # The solvers need q'' too: an estimate of its tree size above this is refused before differentiating
 # (a course motion's is below 200; 38 nested sines' is 87 000, and sympy takes seconds to build it).
 MAX_DERIVATIVE_SIZE = 20_000
-
-
-class MotionError(ValueError):
-    """A motion that cannot be used; ``field`` names the JSON path, ``rule`` what is wrong."""
-
-    def __init__(self, field: str, rule: str):
-        self.field, self.rule = field, rule
-        super().__init__(f"{field}: {rule}")
-
-    def __reduce__(self):  # crosses a worker process's pipe with its field and rule
-        return (type(self), (self.field, self.rule))
 
 
 @dataclass(frozen=True)
@@ -88,50 +78,56 @@ def motion(
     """Parse one expression per joint in `variable`, the robot's parameters and `constants`, and compile it."""
     constants = dict(constants or {})
     if len(texts) != description.n:
-        raise MotionError(field, f"one expression per joint: {description.n}, got {len(texts)}")
+        raise FieldError(field, f"one expression per joint: {description.n}, got {len(texts)}")
     x = sp.Symbol(variable, real=True)
     for name in constants:
         if not NAME.fullmatch(name) or name in RESERVED_NAMES:
-            raise MotionError(
+            raise FieldError(
                 f"constants.{name}", "a name of letters, digits and _ starting with a letter, not reserved"
             )
     clash = set(constants) & (set(description.values) | {variable})
     if clash:
-        raise MotionError(
+        raise FieldError(
             f"{field}_constants", f"{sorted(clash)[0]!r} is already a name of the robot or the variable"
         )
     vocabulary = {variable: x, **description.symbols, **{k: sp.Symbol(k, real=True) for k in constants}}
     values = {**description.numeric_values(), **{vocabulary[k]: float(v) for k, v in constants.items()}}
-    exprs, symbolic = [], []
-    for i, text in enumerate(texts):
-        report(f"{field}[{i}]")  # in a worker: the expression being read, named if the job is stopped
-        try:
-            parsed = parse(text, names=vocabulary)
-        except AnswerSyntaxError as error:
-            raise MotionError(
-                f"{field}[{i}]", f"an expression in {variable} in the /api/check grammar: {error}"
-            ) from None
-        except DescriptionError as error:  # pragma: no cover - parse raises only syntax errors
-            raise MotionError(f"{field}[{i}]", str(error)) from None
-        second_size = derivative_sizes(parsed, x)[2]
-        if second_size > MAX_DERIVATIVE_SIZE:
-            raise MotionError(
-                f"{field}[{i}]",
-                f"its second derivative in {variable} would have about {second_size} parts, more than "
-                f"{MAX_DERIVATIVE_SIZE}: nest fewer functions (each nested call multiplies the size of "
-                "the derivatives)",
-            )
-        symbolic.append(parsed)
-        exprs.append(parsed.xreplace(values))
-    return compiled_motion(description.n, variable, x, tuple(symbolic), values, exprs)
+    symbolic = tuple(
+        typed_function(text, vocabulary, variable, f"{field}[{i}]") for i, text in enumerate(texts)
+    )
+    exprs = [e.xreplace(values) for e in symbolic]
+    return compiled_motion(description.n, variable, x, symbolic, values, exprs)
+
+
+def typed_function(text: str, vocabulary: dict[str, sp.Symbol], variable: str, field: str) -> sp.Expr:
+    """One typed function of `variable` read by the whitelist parser, refused if its q'' is too large to build."""
+    report(field)  # in a worker: the expression being read, named if the job is stopped
+    try:
+        parsed = parse(text, names=vocabulary)
+    except AnswerSyntaxError as error:
+        raise FieldError(field, f"an expression in {variable} in the /api/check grammar: {error}") from None
+    second_size = derivative_sizes(parsed, vocabulary[variable])[2]
+    if second_size > MAX_DERIVATIVE_SIZE:
+        raise FieldError(
+            field,
+            f"its second derivative in {variable} would have about {second_size} parts, more than "
+            f"{MAX_DERIVATIVE_SIZE}: nest fewer functions (each nested call multiplies the size of "
+            "the derivatives)",
+        )
+    return parsed
+
+
+def derivatives(exprs: Sequence[sp.Expr], x: sp.Symbol) -> tuple[list[sp.Expr], list[sp.Expr]]:
+    """d/dx and d2/dx2 of each expression; the second keeps abs()'s Dirac impulses for the caller."""
+    first = [sp.diff(e, x) for e in exprs]
+    return first, [sp.diff(e, x) for e in first]
 
 
 def compiled_motion(
     n: int, variable: str, x: sp.Symbol, symbolic: tuple, values: dict, exprs: list[sp.Expr]
 ) -> Motion:
     """A Motion from expressions in x alone (`exprs`; `symbolic` before the values were put in)."""
-    first = [sp.diff(e, x) for e in exprs]
-    second = [sp.diff(e, x) for e in first]
+    first, second = derivatives(exprs, x)
     # abs() is in the grammar: where its argument changes sign the velocity jumps and q'' holds a
     # Dirac impulse. Away from those points the impulse is zero, so the numbers drop it; the places
     # are kept, for the solvers that need a finite acceleration to refuse such a motion by name.

@@ -14,7 +14,8 @@ import sympy as sp
 from app import robots
 from app.robots.description import Description, DescriptionError
 from app.robots.exercises import min_time, momentum, profiles
-from app.robots.exercises.motion import MotionError, compiled_motion, motion
+from app.robots.exercises.motion import compiled_motion, motion
+from app.robots.field_error import FieldError
 from app.workers import report, shared_pool
 
 
@@ -32,7 +33,7 @@ def _solving(fn, *args):
     report(None)  # stopped from here on: the solve, not a field, ran out of time
     try:
         return fn(*args)
-    except (MotionError, DescriptionError):
+    except (FieldError, DescriptionError):
         raise
     except ValueError as error:  # ParameterError / NoSolutionError, whose constructors differ
         raise Unsolvable(str(error)) from None
@@ -106,7 +107,7 @@ def profile_min_time_job(
     try:
         exprs = profiles.profile_path(shape, start, end, s, ramp)
     except ValueError as error:
-        raise MotionError("profile", str(error)) from None
+        raise FieldError("profile", str(error)) from None
     path = compiled_motion(d.n, "s", s, tuple(exprs), {}, exprs)
     result = _solving(min_time.min_motion_time, d, path, np.asarray(tau_max, dtype=float))
     duration = T or result.T_star

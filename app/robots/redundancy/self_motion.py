@@ -7,9 +7,10 @@ the finite steps to the task's starting value. One parameter λ, in the joint un
 
 import numpy as np
 
+from app.robots.field_error import FieldError
 from app.robots.redundancy.inverses import RANK_TOLERANCE, pseudoinverse_matrix, rank
 from app.robots.redundancy.kinematics import Chain
-from app.robots.redundancy.tasks import Task, TaskError, evaluate
+from app.robots.redundancy.tasks import Task, evaluate
 
 
 def null_direction(J: np.ndarray, previous: np.ndarray | None = None) -> np.ndarray:
@@ -17,7 +18,7 @@ def null_direction(J: np.ndarray, previous: np.ndarray | None = None) -> np.ndar
     Vt = np.linalg.svd(J, full_matrices=True)[2]
     basis = Vt[rank(J, RANK_TOLERANCE) :].T  # (n, nullity): the right-singular vectors beyond the rank
     if basis.shape[1] == 0:
-        raise TaskError("tasks", "the task leaves the robot no self-motion here (J has full column rank)")
+        raise FieldError("tasks", "the task leaves the robot no self-motion here (J has full column rank)")
     if previous is not None:
         projected = basis @ (basis.T @ previous)
         size = np.linalg.norm(projected)

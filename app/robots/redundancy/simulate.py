@@ -12,12 +12,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 import sympy as sp
 
-from app.check.parser import AnswerSyntaxError, derivative_sizes, parse
 from app.robots.description import Description
-from app.robots.exercises.motion import MAX_DERIVATIVE_SIZE
+from app.robots.exercises.motion import derivatives, typed_function
 from app.robots.redundancy.kinematics import Chain
 from app.robots.redundancy.solve import ACCELERATION_SCHEMES, Dynamics, Goal, Scheme, solve
-from app.robots.redundancy.tasks import Task, TaskError, evaluate
+from app.robots.redundancy.tasks import Task, evaluate
 from app.workers import checkpoint, report
 
 CHECK_EVERY = 64  # steps between checks of the solve's time budget
@@ -47,29 +46,14 @@ def reference_expressions(description: Description, texts: list[str], field: str
     t = sp.Symbol("t", real=True)
     vocabulary = {"t": t, **description.symbols}
     values = description.numeric_values()
-    exprs = []
-    for i, text in enumerate(texts):
-        report(f"{field}[{i}]")  # in a worker: the expression being read, named if the job is stopped
-        try:
-            parsed = parse(text, names=vocabulary)
-        except AnswerSyntaxError as error:
-            raise TaskError(
-                f"{field}[{i}]", f"an expression in t in the /api/check grammar: {error}"
-            ) from None
-        second_size = derivative_sizes(parsed, t)[2]
-        if second_size > MAX_DERIVATIVE_SIZE:
-            raise TaskError(
-                f"{field}[{i}]",
-                f"its second derivative in t would have about {second_size} parts, more than "
-                f"{MAX_DERIVATIVE_SIZE}: nest fewer functions",
-            )
-        exprs.append(parsed.xreplace(values))
-        if exprs[-1].free_symbols - {t}:
-            raise TaskError(f"{field}[{i}]", "may use t and the robot's parameter names only")
-    first = [sp.diff(e, t) for e in exprs]
+    exprs = [
+        typed_function(text, vocabulary, "t", f"{field}[{i}]").xreplace(values)
+        for i, text in enumerate(texts)
+    ]
+    first, second = derivatives(exprs, t)
     # abs() turning makes a Dirac impulse in the second derivative: zero everywhere but at one
     # instant, which a sampled control loop never hits, and which numpy and math cannot print.
-    second = [sp.diff(e, t).replace(sp.DiracDelta, lambda *_: 0) for e in first]
+    second = [e.replace(sp.DiracDelta, lambda *_: 0) for e in second]
     return tuple(exprs), tuple(first), tuple(second)
 
 

@@ -9,9 +9,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from app.robots.field_error import FieldError
 from app.robots.redundancy import dynamic, inverses, objectives, priority, reduced_gradient, sns
 from app.robots.redundancy.kinematics import Chain
-from app.robots.redundancy.tasks import Task, TaskError, TaskState, evaluate, stack
+from app.robots.redundancy.tasks import Task, TaskState, evaluate, stack
 
 VELOCITY_SCHEMES = (
     "pseudoinverse",
@@ -83,7 +84,7 @@ def _velocity(goal: Goal, state: TaskState, i: int) -> np.ndarray:
     if state.velocity is not None:
         return state.velocity
     if goal.velocity is None:
-        raise TaskError(f"tasks[{i}].velocity", "is required by this scheme, one entry per component")
+        raise FieldError(f"tasks[{i}].velocity", "is required by this scheme, one entry per component")
     velocity = np.asarray(goal.velocity, dtype=float)
     if goal.value is not None:
         velocity = velocity + goal.Kp * _error(goal, state, i)
@@ -92,7 +93,7 @@ def _velocity(goal: Goal, state: TaskState, i: int) -> np.ndarray:
 
 def _error(goal: Goal, state: TaskState, i: int) -> np.ndarray:
     if state.value is None:
-        raise TaskError(f"tasks[{i}].components", "angular-velocity components have no value to track")
+        raise FieldError(f"tasks[{i}].components", "angular-velocity components have no value to track")
     return np.asarray(goal.value, dtype=float) - state.value
 
 
@@ -113,7 +114,7 @@ def objective(c: Chain, goals: list[Goal], scheme: Scheme) -> Callable[[np.ndarr
             return objectives.obstacle_distance(np.vstack([T[:, :3, 3], tool]), obstacle)
 
         return distance
-    raise TaskError("scheme.objective", f"unknown objective {name!r}")
+    raise FieldError("scheme.objective", f"unknown objective {name!r}")
 
 
 def gradient(c: Chain, goals: list[Goal], scheme: Scheme, q: np.ndarray) -> tuple[float, np.ndarray]:
@@ -174,7 +175,7 @@ def solve(c: Chain, goals: list[Goal], scheme: Scheme, q, dq=None, dynamics: Dyn
     elif name == "null-space":
         dq0 = preferred_velocity(c, goals, scheme, q, out)
         if dq0 is None:
-            raise TaskError("scheme.dq0", "null-space needs dq0 or an objective")
+            raise FieldError("scheme.dq0", "null-space needs dq0 or an objective")
         P = inverses.projector(J, J_pinv)
         dq_out = J_pinv @ dr + P @ dq0
         out |= {"J_pinv": J_pinv, "projector": P, "dq0": dq0, "dq_task": J_pinv @ dr, "dq_null": P @ dq0}
@@ -204,7 +205,7 @@ def solve(c: Chain, goals: list[Goal], scheme: Scheme, q, dq=None, dynamics: Dyn
             out["dq0"] = dq0
     elif name == "reduced-gradient":
         if scheme.objective is None:
-            raise TaskError("scheme.objective", "reduced-gradient needs an objective")
+            raise FieldError("scheme.objective", "reduced-gradient needs an objective")
         H, grad = gradient(c, goals, scheme, q)
         sign = 1.0 if scheme.objective in MAXIMIZED else -1.0
         basic = None if scheme.basic is None else [j - 1 for j in scheme.basic]
@@ -212,7 +213,7 @@ def solve(c: Chain, goals: list[Goal], scheme: Scheme, q, dq=None, dynamics: Dyn
         dq_out = result.dq
         out |= {"H": H, "grad_H": grad, "basic": result.basic, "reduced_gradient": result.reduced_gradient}
     else:
-        raise TaskError("scheme.name", f"unknown scheme {name!r}")
+        raise FieldError("scheme.name", f"unknown scheme {name!r}")
     out["dq"] = dq_out
     out["velocity"] = dr
     out["task_error"] = J @ dq_out - dr
@@ -223,13 +224,13 @@ def solve(c: Chain, goals: list[Goal], scheme: Scheme, q, dq=None, dynamics: Dyn
 
 def _acceleration_level(c, goals, states, scheme, q, dq, J, J_pinv, dJdq, dynamics, out) -> dict:
     if dJdq is None:
-        raise TaskError(
+        raise FieldError(
             "tasks", "acceleration-level schemes take position, orientation, point and joint tasks"
         )
     accelerations = []
     for i, g in enumerate(goals):
         if g.acceleration is None:
-            raise TaskError(
+            raise FieldError(
                 f"tasks[{i}].acceleration", "is required at acceleration level, one per component"
             )
         ddr = np.asarray(g.acceleration, dtype=float)

@@ -13,21 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.robots.field_error import FieldError
 from app.robots.redundancy.kinematics import Chain, point
 
 AXES = {"x": 0, "y": 1, "z": 2}
 KINDS = ("position", "orientation", "point", "joint", "pointing")
-
-
-class TaskError(ValueError):
-    """A task the robot cannot carry out as asked; ``field`` names the request path, ``rule`` the reason."""
-
-    def __init__(self, field: str, rule: str):
-        self.field, self.rule = field, rule
-        super().__init__(f"{field}: {rule}")
-
-    def __reduce__(self):  # crosses a worker process's pipe with its field and rule
-        return (type(self), (self.field, self.rule))
 
 
 @dataclass(frozen=True)
@@ -76,7 +66,7 @@ def wrap_angle(angle: float) -> float:
 
 def _planar(c: Chain, what: str) -> tuple[int, int, int]:
     if c.normal is None:
-        raise TaskError(what, "needs a planar robot (this one moves in space)")
+        raise FieldError(what, "needs a planar robot (this one moves in space)")
     u, v = c.plane
     return c.normal, u, v
 
@@ -124,7 +114,7 @@ def _pointing(c: Chain, task: Task, pm, where: str) -> TaskState:
         d = np.asarray(task.target, dtype=float) - p
         rho2 = float(d @ d)
         if rho2 < 1e-12:
-            raise TaskError(f"{where}.target", "is at the tool point: the direction to it is undefined")
+            raise FieldError(f"{where}.target", "is at the tool point: the direction to it is undefined")
         alpha_d = math.atan2(d[1], d[0])
         J_alpha_d = np.array([[d[1], -d[0]]]) / rho2
         J_r = J_alpha_d @ J_p - J_alpha
