@@ -279,7 +279,7 @@ def test_samples_are_bounded():
 
 
 @pytest.mark.parametrize(
-    "robot,gains",
+    ("robot", "gains"),
     [
         (Robot(), ex4.Gains(Md=5e-324)),  # found by schemathesis: overflow in the closed form
         (Robot(I1=0.0, I2=5e-324, dc1=0.0), ex4.Gains()),  # found by schemathesis: math domain error

@@ -246,7 +246,9 @@ def test_200_connect_disconnect_cycles_leave_no_trace():
         server.stop()
 
 
-@pytest.mark.parametrize("lab,keys", [("ex1", ("Y12", "Y22")), ("ex4", ("wall_force",)), ("ex5", ("tau2",))])
+@pytest.mark.parametrize(
+    ("lab", "keys"), [("ex1", ("Y12", "Y22")), ("ex4", ("wall_force",)), ("ex5", ("tau2",))]
+)
 def test_each_lab_says_where_the_printed_solution_differs(live_server, lab, keys):
     from app import printed
 

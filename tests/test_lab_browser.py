@@ -286,7 +286,7 @@ def crowded_marks(frame) -> list:
     return found
 
 
-@pytest.mark.parametrize("width, height", [(1280, 720), (1920, 1080), (390, 844)])
+@pytest.mark.parametrize(("width", "height"), [(1280, 720), (1920, 1080), (390, 844)])
 def test_slider_end_labels_never_run_into_each_other(browser, live_server, width, height):
     """Viser's min/max labels ("-3.141593", "3.141593") on narrow sliders: shown only where they fit."""
     page = browser.new_page(viewport={"width": width, "height": height})

@@ -32,7 +32,7 @@ def test_balanced_coefficients_reproduce_tau_with_the_balanced_regressor(q, dq, 
     assert np.allclose(tau, numeric.torque(robot, q, dq, ddq), rtol=1e-9, atol=1e-9)
 
 
-@pytest.mark.parametrize("q0, c", [((0.0, 0.3), 1.0), ((-1.2, -0.4), 0.2), ((2.0, 0.9), 2.5)])
+@pytest.mark.parametrize(("q0", "c"), [((0.0, 0.3), 1.0), ((-1.2, -0.4), 0.2), ((2.0, 0.9), 2.5)])
 def test_motion_under_optimal_velocity_turns_joint_1_at_c_over_m11(q0, c):
     robot = Robot()
     t = np.linspace(0.0, 3.0, 31)

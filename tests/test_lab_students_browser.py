@@ -24,7 +24,7 @@ def classroom():
     server.stop()
 
 
-@pytest.mark.parametrize("width, height", [(1280, 720), (390, 844)])
+@pytest.mark.parametrize(("width", "height"), [(1280, 720), (390, 844)])
 def test_a_connected_follower_shows_no_still_connecting_notice(browser, classroom, artifacts, width, height):
     """A follower has no slider to show (it only watches); its status line says it is connected."""
     page = browser.new_page(viewport={"width": width, "height": height})

@@ -49,7 +49,7 @@ def lab_frame(page, n: int):
     return next(f for f in page.frames if f"/lab/ex{n}/" in f.url)
 
 
-@pytest.mark.parametrize("width, height", [(1280, 800), (1920, 1080)])
+@pytest.mark.parametrize(("width", "height"), [(1280, 800), (1920, 1080)])
 def test_embedded_lab_gives_the_3d_view_most_of_its_frame(browser, live_server, width, height):
     page = browser.new_page(viewport={"width": width, "height": height})
     try:
@@ -90,7 +90,7 @@ def test_present_view_panel_text_is_at_least_16_px(browser, live_server, artifac
         page.close()
 
 
-@pytest.mark.parametrize("width, height", [(1280, 800), (1920, 1080)])
+@pytest.mark.parametrize(("width", "height"), [(1280, 800), (1920, 1080)])
 def test_a_robot_pages_lab_gives_the_3d_view_most_of_its_frame(browser, live_server, width, height):
     page = browser.new_page(viewport={"width": width, "height": height})
     try:

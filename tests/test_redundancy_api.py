@@ -217,7 +217,7 @@ def test_symbolic_jacobian_steps_agree_with_the_numeric_jacobian(client):
 
 
 @pytest.mark.parametrize(
-    "change,loc,words",
+    ("change", "loc", "words"),
     [
         (
             {"tasks": [{"task": "position", "components": ["z"], "velocity": [1]}]},
@@ -357,7 +357,7 @@ def test_simulate_follows_a_reference_with_a_kink(client):
 
 
 @pytest.mark.parametrize(
-    "change,loc",
+    ("change", "loc"),
     [
         ({"T": 60, "rate": 10000}, ["body", "T"]),
         (

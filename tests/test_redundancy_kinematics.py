@@ -31,7 +31,7 @@ def test_frames_are_the_engines(name):
         assert np.allclose(c.tool_position(q), compiled.tool(q, d.values), atol=1e-12)
 
 
-@pytest.mark.parametrize("name,normal", [("3R", 2), ("PR", 1), ("3R-spatial", None), ("PRR", 1)])
+@pytest.mark.parametrize(("name", "normal"), [("3R", 2), ("PR", 1), ("3R-spatial", None), ("PRR", 1)])
 def test_plane_normal_is_the_derivations(name, normal):
     d = robots.robot(name)
     assert chain(d).normal == normal == robots.model(d).plane_normal

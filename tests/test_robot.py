@@ -14,7 +14,7 @@ def test_defaults_have_units_and_rules():
 
 
 @pytest.mark.parametrize(
-    "field,value",
+    ("field", "value"),
     [
         ("l1", 0.0),
         ("l1", -1.0),

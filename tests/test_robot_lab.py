@@ -142,7 +142,7 @@ BAD_DESCRIPTION = robots.preset("PRP") | {"links": [{"mass": -1}, {"mass": "m2"}
 
 
 @pytest.mark.parametrize(
-    "path,status,field",
+    ("path", "status", "field"),
     [
         ("/lab/robot/?d=not*base64", 422, "d"),
         ("/lab/robot/?d=QUJD", 422, "d"),  # base64 of 'ABC', not zlib

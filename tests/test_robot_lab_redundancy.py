@@ -21,7 +21,7 @@ from tests.viser_client import ViserClient
 XY = Task("position", ("x", "y"))
 
 
-@pytest.mark.parametrize("name,q0", [("3R", [0.3, 0.5, -0.4]), ("4R", [0.2, 0.5, 0.6, 0.4])])
+@pytest.mark.parametrize(("name", "q0"), [("3R", [0.3, 0.5, -0.4]), ("4R", [0.2, 0.5, 0.6, 0.4])])
 def test_self_motion_keeps_the_tool_and_moves_the_joints(name, q0):
     c = chain(robots.robot(name))
     path = self_motion(c, XY, q0, 1.0, 200)

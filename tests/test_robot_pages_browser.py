@@ -172,7 +172,7 @@ M_CLIPPED = (
 )
 
 
-@pytest.mark.parametrize("width, height", [(1280, 720), (1920, 1080), (390, 844)])
+@pytest.mark.parametrize(("width", "height"), [(1280, 720), (1920, 1080), (390, 844)])
 def test_the_model_at_a_glance_shows_every_entry_of_m_without_scrolling(
     browser, server, artifacts, width, height
 ):
@@ -197,7 +197,7 @@ SIDEWAYS = """() => {
 }"""
 
 
-@pytest.mark.parametrize("width, height", [(1280, 720), (390, 844)])
+@pytest.mark.parametrize(("width", "height"), [(1280, 720), (390, 844)])
 def test_no_formula_of_any_preset_scrolls_sideways(browser, server, width, height):
     """c, g, T, τ, Y, Ṁ − 2S and the coefficients a_k, 3R-spatial's among them: rows that fit."""
     page = browser.new_page(viewport={"width": width, "height": height})

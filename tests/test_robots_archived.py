@@ -108,7 +108,7 @@ def test_every_entry_of_each_printed_inertia_matrix_is_transcribed():
         assert M == M.T
 
 
-@pytest.mark.parametrize("robot,r", [("RRR-2024-06-12", 6), ("PRR-2024-07-08", 5)])
+@pytest.mark.parametrize(("robot", "r"), [("RRR-2024-06-12", 6), ("PRR-2024-07-08", 5)])
 def test_the_printed_coefficients_are_a_minimal_set_spanning_the_engines(robot, r):
     """2024-06-12: six rho for M(q) ddq ("the minimum number ... six"); 2024-07-08: p = 5 for tau."""
     d = pa.description(robot)

@@ -49,7 +49,7 @@ def test_an_unknown_preset_names_the_presets():
 
 
 @pytest.mark.parametrize(
-    "name,unit",
+    ("name", "unit"),
     [("l1", "m"), ("dc1", "m"), ("m1", "kg"), ("I1", "kg m^2"), ("g0", "m/s^2")],
 )
 def test_units_follow_from_where_a_name_appears(name, unit):
@@ -72,7 +72,7 @@ def test_a_name_inside_an_inertia_formula_keeps_its_own_unit():
 
 
 @pytest.mark.parametrize(
-    "data,field",
+    ("data", "field"),
     [
         (changed(lambda d: d.update(joints=[], links=[])), "joints"),
         (changed(lambda d: d.pop("joints")), "joints"),
@@ -110,7 +110,7 @@ def test_seven_joints_says_the_limit():
 
 
 @pytest.mark.parametrize(
-    "mass,values",
+    ("mass", "values"),
     [
         (0, {}),
         (-1.5, {}),
@@ -239,7 +239,7 @@ def test_an_inertia_negative_by_its_value():
 
 
 @pytest.mark.parametrize(
-    "edit,field",
+    ("edit", "field"),
     [
         (lambda d: d["links"][0].update(com=[0, 0]), "links[0].com"),
         (lambda d: d["links"][0].update(com=[0, 0, 0, 0]), "links[0].com"),
@@ -255,7 +255,7 @@ def test_a_vector_of_the_wrong_length(edit, field):
 
 
 @pytest.mark.parametrize(
-    "edit,field,name",
+    ("edit", "field", "name"),
     [
         (lambda d: d["links"][1].update(mass="l1"), "links[1].mass", "l1"),
         (lambda d: d.update(gravity=[0, "-m1", 0]), "gravity[1]", "m1"),
@@ -271,7 +271,7 @@ def test_one_unit_per_name(edit, field, name):
 
 
 @pytest.mark.parametrize(
-    "edit,field",
+    ("edit", "field"),
     [
         (lambda d: d["joints"][0].update(offset=0.1), "joints[0].offset"),
         (lambda d: d["links"][0].update(density=1), "links[0].density"),

@@ -60,7 +60,7 @@ def test_momentum_closed_form_of_the_exam_equals_quadrature_and_exercise_2():
     np.testing.assert_allclose([float(e) for e in closed], momentum_integral(d, path, 2.0).h, rtol=1e-10)
 
 
-@pytest.mark.parametrize("name,na", [("3R", 1), ("3R", 2), ("PRP", 2), ("RRP-polar", 1), ("4R", 3)])
+@pytest.mark.parametrize(("name", "na"), [("3R", 1), ("3R", 2), ("PRP", 2), ("RRP-polar", 1), ("4R", 3)])
 def test_optimal_velocity_against_a_kkt_solve(name, na):
     d = robots.robot(name)
     rng = np.random.default_rng(7)
@@ -150,7 +150,7 @@ def test_equilibria_are_zeros_of_gravity(name):
 
 
 @pytest.mark.parametrize(
-    "name,free,arbitrary", [("PR", [1, 2], [1]), ("RRP-polar", [1, 2, 3], [1]), ("2R", [1, 2], [])]
+    ("name", "free", "arbitrary"), [("PR", [1, 2], [1]), ("RRP-polar", [1, 2, 3], [1]), ("2R", [1, 2], [])]
 )
 def test_a_joint_gravity_ignores_is_arbitrary_not_sampled(name, free, arbitrary):
     """A joint g(q) does not depend on is said to be arbitrary: the equilibria hold it at the given q
@@ -301,7 +301,7 @@ def client_of_app():
 
 
 @pytest.mark.parametrize(
-    "shape,peak",  # the timing law's largest |σ''|: T* = sqrt(peak M11 Δ / τmax) on one constant inertia
+    ("shape", "peak"),  # the timing law's largest |σ''|: T* = sqrt(peak M11 Δ / τmax) on one constant inertia
     [
         ("cubic", 6.0),
         ("quintic", 10 / np.sqrt(3)),

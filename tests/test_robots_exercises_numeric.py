@@ -154,7 +154,7 @@ def test_momentum_integral_against_simpson_of_newton_euler(d):
     np.testing.assert_allclose(result.h, simpson(p, t), rtol=1e-7, atol=1e-9)
 
 
-@pytest.mark.parametrize("d,na", [(FIVE, 2), (FIVE, 4), (LEANING, 1), (LEANING, 2)], ids=str)
+@pytest.mark.parametrize(("d", "na"), [(FIVE, 2), (FIVE, 4), (LEANING, 1), (LEANING, 2)], ids=str)
 def test_optimal_velocity_against_a_kkt_solve(d, na):
     rng = np.random.default_rng(3)
     q, c = rng.uniform(-1, 1, d.n), rng.uniform(0.2, 1.0, na)
@@ -196,7 +196,7 @@ def bisect_min_time(d, path, tau_max) -> float:
 
 
 @pytest.mark.parametrize(
-    "d,texts,tau_max",
+    ("d", "texts", "tau_max"),
     [
         (FIVE, ["pi/3*s^2*(3 - 2*s)", "0.5*s", "-s^2", "0.3*s", "0.2 - 0.4*s^2"], [150, 65, 25, 8, 1.5]),
         (LEANING, ["pi/3*(1 - cos(pi*s))", "0.5*s", "-s^2"], [90.0, 16.0, 3.0]),
@@ -211,7 +211,7 @@ def test_min_time_against_a_bisection_over_time(d, texts, tau_max):
 
 
 @pytest.mark.parametrize(
-    "d,KP,KD",
+    ("d", "KP", "KD"),
     [
         # light last links get gains our fixed-step RK4 (h = 10 ms) integrates stably
         (FIVE, [40.0, 30.0, 15.0, 4.0, 1.0], [12.0, 8.0, 4.0, 1.0, 0.12]),

@@ -214,7 +214,7 @@ PRESET_ROUTES = [
 ]
 
 
-@pytest.mark.parametrize("name,route", PRESET_ROUTES)
+@pytest.mark.parametrize(("name", "route"), PRESET_ROUTES)
 def test_preset_against_independent_routes(name: str, route: str):
     data = robots.preset(name)
     d = robots.robot(name)
@@ -286,7 +286,7 @@ def test_once_an_engine_bug(case: str):
         CHECKS[route](data, d, rng)
 
 
-@pytest.mark.parametrize("theta,extra", [(0.4, {}), ("th1", {"th1": 0.4})])
+@pytest.mark.parametrize(("theta", "extra"), [(0.4, {}), ("th1", {"th1": 0.4})])
 def test_irrational_dh_angles_are_refused(theta, extra):
     """A DH angle with irrational sine is refused for symbolic derivation, not derived wrong."""
     with pytest.raises(robots.Intractable):

@@ -31,7 +31,7 @@ def test_the_token_is_url_safe_and_compressed():
 
 
 @pytest.mark.parametrize(
-    "token, says",
+    ("token", "says"),
     [
         ("", "required"),
         ("not a token!", "only letters"),

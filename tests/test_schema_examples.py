@@ -67,7 +67,7 @@ def test_every_route_with_a_request_body_has_an_example():
 
 
 @pytest.mark.parametrize(
-    "method, path, parameters, body",
+    ("method", "path", "parameters", "body"),
     CASES,
     ids=[f"{m} {p} {' '.join(str(v) for _, v in ps)}".strip() for m, p, ps, _ in CASES],
 )

@@ -147,7 +147,7 @@ def test_the_lab_address_of_a_tower_is_refused_and_health_keeps_answering(server
 
 
 @pytest.mark.parametrize(
-    "route,body",
+    ("route", "body"),
     [
         ("/api/robots/momentum-integral", {"robot": "2R", "q": [SIN_38, "t"], "constants": {}, "T": 1.0}),
         ("/api/robots/min-time", {"robot": "2R", "q": [ATAN_30, "s"], "tau_max": [60, 25]}),

@@ -21,7 +21,7 @@ def seeds_per_family(template: str, count: int = 60) -> dict[str, int]:
     return found
 
 
-@pytest.mark.parametrize("robot, seed", sorted(seeds_per_family("ex5").items()))
+@pytest.mark.parametrize(("robot", "seed"), sorted(seeds_per_family("ex5").items()))
 def test_ex5_lab_robot_has_no_gravity_and_gives_the_answers(robot, seed):
     v = variant("ex5", seed)
     assert "horizontal plane (no gravity)" in v.statement
