@@ -9,6 +9,7 @@ recently used files (by modification time, which a load renews) are removed unti
 at most RPLAB_CACHE_MAX_MB megabytes (default DEFAULT_MAX_MB; `rplab serve --cache-max-mb`).
 """
 
+import contextlib
 import functools
 import hashlib
 import os
@@ -113,10 +114,8 @@ def _store(path: Path, result: object) -> None:
 
 def _touch(path: Path) -> None:
     # The modification time is the "last used" time of the eviction order (atime is often not kept).
-    try:
+    with contextlib.suppress(OSError):
         os.utime(path)
-    except OSError:
-        pass
 
 
 def evict(folder: Path, limit: int, keep: Path | None = None) -> None:
@@ -139,8 +138,6 @@ def evict(folder: Path, limit: int, keep: Path | None = None) -> None:
             break
         if keep is not None and name == str(keep):
             continue
-        try:
+        with contextlib.suppress(OSError):  # another process removed it first
             os.remove(name)
-        except OSError:
-            pass  # another process removed it first
         total -= size

@@ -9,6 +9,7 @@ says why and exits instead of answering health checks for an app that will never
 """
 
 import asyncio
+import contextlib
 import json
 import os
 import sys
@@ -92,10 +93,10 @@ def _in_daemon_thread(fn: Callable[[], Any]) -> asyncio.Future:
             result = fn()
         except BaseException as raised:
             error = raised
-        try:
+        with contextlib.suppress(
+            RuntimeError
+        ):  # the server stopped meanwhile and its loop is closed: nobody waits
             loop.call_soon_threadsafe(_settle, future, result, error)
-        except RuntimeError:  # the server stopped meanwhile and its loop is closed: nobody waits
-            pass
 
     threading.Thread(target=run, name="rplab-build", daemon=True).start()
     return future

@@ -32,6 +32,7 @@ Use, e.g. for deriving a new robot's model (a route maps `Busy` to 503 + Retry-A
 import asyncio
 import atexit
 import concurrent.futures
+import contextlib
 import math
 import multiprocessing
 import os
@@ -228,14 +229,10 @@ def _serve(conn: Connection, server_pid: int, memory_limit: int, initializer: st
     global _conn
     _conn = conn
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the server, which then ends us
-    try:
+    with contextlib.suppress(ValueError, OSError):  # a lower hard limit already applies
         resource.setrlimit(resource.RLIMIT_AS, (memory_limit, memory_limit))
-    except (ValueError, OSError):  # a lower hard limit already applies
-        pass
-    try:
+    with contextlib.suppress(OSError):
         os.nice(NICENESS)
-    except OSError:
-        pass
     threading.Thread(target=_watch_server, args=(server_pid,), daemon=True).start()
     configure_worker_log()  # a user's expression may warn (numpy overflow) here as in the server
     if initializer:

@@ -1,5 +1,6 @@
 """Shared fixtures: free ports, a real rplab server process, a real Chromium."""
 
+import contextlib
 import itertools
 import os
 import re
@@ -69,7 +70,7 @@ class LiveServer:
             args = [*prefix, *self.command(), "--port", str(self.port), *extra_args]  # prefix: e.g. taskset
             if not lab:
                 args.append("--no-lab")
-            self._log = open(self.log_path, "w")
+            self._log = open(self.log_path, "w")  # noqa: SIM115 - the server's stdout while it runs; stop() closes it
             self.process = subprocess.Popen(
                 args, cwd=ROOT, stdout=self._log, stderr=subprocess.STDOUT, env={**os.environ, **(env or {})}
             )
@@ -87,10 +88,8 @@ class LiveServer:
         while time.monotonic() < deadline:
             if self.process.poll() is not None:
                 raise RuntimeError(f"rplab exited early:\n{self.log()}")
-            try:
+            with contextlib.suppress(httpx.HTTPError):
                 answered = answered or self.get("/api/health", timeout=1.0).status_code == 200
-            except httpx.HTTPError:
-                pass
             if answered and self.log().count("warmed up in ") >= self.warm_lines:
                 return
             time.sleep(0.1)

@@ -89,7 +89,7 @@ PENDUBOT = "2R"
 @cache
 def description(key: str) -> robots.Description:
     """One archived robot (or a preset), validated."""
-    return robots.robot(ROBOTS[key] if key in ROBOTS else key)
+    return robots.robot(ROBOTS.get(key, key))
 
 
 def _names(key: str) -> dict[str, sp.Symbol]:

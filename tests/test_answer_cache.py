@@ -54,7 +54,7 @@ def test_a_question_that_raised_is_not_kept_and_asked_again():
         raise ValueError("overflow")
 
     for _ in range(2):
-        with pytest.raises(ValueError):
+        with pytest.raises(ValueError, match="overflow"):
             cache.get(exact(1.0), refused)
     assert len(calls) == 2 and not cache.answers
 

@@ -183,8 +183,8 @@ def post(server, answer: object, quantity: str = "M11", exercise: int = 1) -> ht
 def test_the_parser_only_returns_an_expression_or_its_own_error(answer: str) -> None:
     try:
         expr = parse(answer)
-    except AnswerSyntaxError as exc:
-        assert 1 <= exc.column <= len(answer) + 1 or exc.rule == "max_length"
+    except AnswerSyntaxError as exc:  # either outcome is right here, so not pytest.raises
+        assert 1 <= exc.column <= len(answer) + 1 or exc.rule == "max_length"  # noqa: PT017
         return
     assert isinstance(expr, sp.Basic)
     assert not expr.has(sp.zoo, sp.nan)

@@ -30,7 +30,7 @@ def test_a_custom_vocabulary_replaces_the_exam_symbols() -> None:
 
 def test_a_vocabulary_cannot_shadow_functions_or_hold_non_names() -> None:
     for bad in ("sin", "pi", "2x", "a b", ""):
-        with pytest.raises(ValueError):
+        with pytest.raises(ValueError, match="cannot be a name of the vocabulary"):
             parse("1", {bad: sp.Symbol("x")})
 
 

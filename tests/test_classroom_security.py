@@ -58,7 +58,8 @@ def test_a_local_process_cannot_drive_the_shared_session_through_an_internal_por
             with websockets.sync.client.connect(
                 f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL], open_timeout=5
             ) as intruder:
-                with pytest.raises(ConnectionClosed) as closed:
+                # sends until the server hangs up: the loop is the one statement that raises
+                with pytest.raises(ConnectionClosed) as closed:  # noqa: PT012
                     intruder.send(msgspec.msgpack.encode(CAMERA))
                     while True:  # whatever it would say, the server hangs up first
                         intruder.send(

@@ -109,13 +109,13 @@ def proxied(tmp_path_factory):
     config = folder / "Caddyfile"
     config.write_text(caddyfile_for(f"127.0.0.1:{server.port}"))
     env = {**os.environ, "RPLAB_SITE": f"127.0.0.1:{port}", "XDG_DATA_HOME": str(folder), "HOME": str(folder)}
-    log = open(folder / "caddy.log", "w")
-    caddy = subprocess.Popen(
-        [caddy, "run", "--config", str(config), "--adapter", "caddyfile"],
-        env=env,
-        stdout=log,
-        stderr=subprocess.STDOUT,
-    )
+    with open(folder / "caddy.log", "w") as log:  # caddy writes to its own copy of the file
+        caddy = subprocess.Popen(
+            [caddy, "run", "--config", str(config), "--adapter", "caddyfile"],
+            env=env,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+        )
     url = f"https://127.0.0.1:{port}"
     try:
         deadline = time.monotonic() + 30
@@ -132,7 +132,6 @@ def proxied(tmp_path_factory):
     finally:
         caddy.terminate()
         caddy.wait(timeout=10)
-        log.close()
         server.stop()
         redis.stop()
 

@@ -121,7 +121,7 @@ def test_printed_identity_of_exercise_3_is_a_typo():
     M = A @ A.T + np.eye(4)
     Ma = M[:2]
     np.testing.assert_allclose(Ma @ np.linalg.solve(M, Ma.T), M[:2, :2], atol=1e-10)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="mismatch in its core dimension"):
         Ma.T @ np.linalg.solve(M, Ma)
 
 
@@ -291,7 +291,7 @@ def test_extreme_settings_are_a_clear_error_not_a_crash(robot, gains):
             sim = ex4.simulate(
                 robot, gains, ex4.Task(), ex4.Wall(), (0.0, 0.2), (0.0, 0.0), 0.2, belief=belief
             )
-        except NoSolutionError as e:
-            assert str(e)
+        except NoSolutionError as e:  # a clear refusal or finite numbers: either is right
+            assert str(e)  # noqa: PT017
         else:
             assert np.all(np.isfinite(sim.tau)) and np.all(np.isfinite(sim.q))

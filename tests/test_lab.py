@@ -92,9 +92,11 @@ def test_each_lab_page_is_titled_for_what_it_shows(live_server):
 def test_unknown_lab_is_404_and_its_socket_is_refused(live_server):
     assert httpx.get(live_server.url + "/lab/ex9/").status_code == 404
     url = live_server.url.replace("http", "ws") + "/lab/ex9"
-    with pytest.raises((ConnectionClosed, InvalidStatus)):
-        with websockets.sync.client.connect(url, subprotocols=[f"viser-v{viser.__version__}"]) as ws:
-            ws.recv(timeout=5)
+    with (
+        pytest.raises((ConnectionClosed, InvalidStatus)),
+        websockets.sync.client.connect(url, subprotocols=[f"viser-v{viser.__version__}"]) as ws,
+    ):
+        ws.recv(timeout=5)
 
 
 # -- one tab -------------------------------------------------------------------------------------

@@ -162,9 +162,11 @@ def test_bad_robot_links_get_a_clear_error(live_server, path, status, field):
 
 def test_bad_robot_socket_is_closed_with_the_reason(live_server):
     url = live_server.url.replace("http", "ws") + "/lab/robot/d/QUJD"
-    with websockets.sync.client.connect(url, subprotocols=[SUBPROTOCOL], open_timeout=30) as ws:
-        with pytest.raises(ConnectionClosed) as closed:
-            ws.recv(timeout=30)
+    with (
+        websockets.sync.client.connect(url, subprotocols=[SUBPROTOCOL], open_timeout=30) as ws,
+        pytest.raises(ConnectionClosed) as closed,
+    ):
+        ws.recv(timeout=30)
     assert closed.value.rcvd.code == 1008
     assert closed.value.rcvd.reason.startswith("d: ")
     assert "Traceback" not in live_server.log()

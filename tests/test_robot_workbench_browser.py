@@ -6,6 +6,7 @@ such a robot opens that page.
 Few tests: Chromium rendering a WebGL scene takes both cores of this machine.
 """
 
+import contextlib
 import re
 import time
 from urllib.parse import urlsplit
@@ -23,10 +24,8 @@ NUMBER = re.compile(r"(-?[0-9.]+(?:e-?[0-9]+)?) kg m²")
 
 def dismiss_toast(page) -> None:
     """Close Viser's software-WebGL toast if it closes (it only covers part of the screenshots)."""
-    try:
+    with contextlib.suppress(Exception):
         close_software_webgl_toast(page)
-    except Exception:
-        pass
 
 
 def only_local(urls: list[str]) -> set:

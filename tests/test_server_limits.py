@@ -5,6 +5,7 @@ would hold every connection, unfinished multi-megabyte headers, requests that ma
 handshakes of another Viser version. The limits are app.server's and app.logs'.
 """
 
+import contextlib
 import json
 import socket
 import time
@@ -99,10 +100,8 @@ def test_slow_bodies_cannot_hold_every_connection(server) -> None:
         deadline = time.monotonic() + 12  # past the body grace: the deadline also closes them now
         while time.monotonic() < deadline:
             for s in slow:
-                try:
+                with contextlib.suppress(OSError):  # closed by the server
                     s.send(b" ")
-                except OSError:
-                    pass  # closed by the server
             codes.append(health(server))
             time.sleep(1.0)  # the attacker's pace: one byte a second
         answers = [answer_of(s, 0.2) for s in slow]

@@ -42,7 +42,7 @@ def test_every_family_is_drawn():
 
 def test_seeds_out_of_range_are_refused():
     for seed in (-1, 2**32, True, 1.5):
-        with pytest.raises(ValueError):
+        with pytest.raises(ValueError, match="seed must be an integer"):
             variant("ex1", seed)
 
 

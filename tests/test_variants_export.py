@@ -154,7 +154,7 @@ def test_formulas_printer_spells_powers_and_constants_for_formulas():
     assert formulas(x ** sp.Rational(3, 2)) == "x**(3/2)"
     assert formulas(-(x**2)) == "-x**2"
     assert formulas(sp.sqrt(x) * sp.exp(1)) == "exp(1)*sqrt(x)"
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="no Formulas spelling for the function atan2"):
         formulas(sp.atan2(x, y))
 
 

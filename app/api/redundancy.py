@@ -1,6 +1,7 @@
 """Redundancy resolution on any robot: one instant, and a scheme along a task trajectory (thin routes)."""
 
 import asyncio
+import contextlib
 from typing import Annotated, Literal
 
 import numpy as np
@@ -229,9 +230,8 @@ def _task(c: Chain, t: RedundancyTaskIn, i: int, scheme: str) -> Task:
             raise _fail((*where, "components"), "must be distinct")
         if "phi" in components and (t.task != "orientation" or len(components) > 1):
             raise _fail((*where, "components"), "phi is an orientation component on its own (planar robots)")
-    if t.task == "point":
-        if t.link is None or t.link > n:
-            raise _fail((*where, "link"), f"is required: a frame number 1..{n}")
+    if t.task == "point" and (t.link is None or t.link > n):
+        raise _fail((*where, "link"), f"is required: a frame number 1..{n}")
     if t.task == "joint" and (t.joint is None or t.joint > n):
         raise _fail((*where, "joint"), f"is required: a joint number 1..{n}")
     if t.task == "pointing":
@@ -350,10 +350,8 @@ async def _dynamics(d: robots.Description, values: dict[str, float], overrides: 
     """M(q) and c + g from the engine (derived in a bounded worker, or Newton-Euler's); `values` with
     the overrides checked as the description's own (M(q) positive definite: 422 naming the name)."""
     at = await values_of(d, overrides)
-    try:
+    with contextlib.suppress(Intractable):
         await model_of(at, loc=values_loc(d, overrides))
-    except Intractable:
-        pass
     engine = await asyncio.to_thread(robots.dynamics, d)
     return Dynamics(
         M=lambda q: np.asarray(engine.M(q, values)),

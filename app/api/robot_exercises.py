@@ -1,6 +1,7 @@
 """The exam's exercise types on any robot: thin routes over app.robots.exercises."""
 
 import asyncio
+import contextlib
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Request
@@ -95,10 +96,10 @@ async def _ready(spec, request: Request) -> robots.Description:
     """The description with its numeric model ready: derived (bounded) and compiled, or, for a robot
     too large to derive, Newton-Euler's (the solvers take either, app.robots.dynamics)."""
     d = await description_of(spec)
-    try:
+    with contextlib.suppress(
+        Intractable
+    ):  # numbers by Newton-Euler: every exercise type, h without its closed form
         await model_of(d, client_of(request), numeric=True)
-    except Intractable:
-        pass  # numbers by Newton-Euler: every exercise type, h without its closed form
     await asyncio.to_thread(robots.dynamics, d)
     return d
 

@@ -17,6 +17,7 @@ presenter's secret, with a sequence and a send time); a message that does not ve
 is dropped and counted, so a program that reaches Redis without the secret cannot drive the room.
 """
 
+import contextlib
 import hashlib
 import json
 import logging
@@ -218,10 +219,8 @@ class RedisBus(Bus):
                 self.connected = False
                 self._totals = None
             finally:
-                try:
+                with contextlib.suppress(self._redis.RedisError, OSError):
                     pubsub.close()
-                except (self._redis.RedisError, OSError):
-                    pass
             self._stop.wait(RETRY_S)
 
     # -- counts and the connection cap

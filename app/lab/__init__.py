@@ -33,13 +33,13 @@ ROBOT_LAB = (
 TICK_HZ = 30.0
 # Collapsible, medium panel: the 3D view keeps most of the frame. The brand colour is the page's
 # accent, dark enough for white button text (8:1; Viser's default blue is 3.5:1).
-THEME = dict(
-    control_layout="collapsible",
-    control_width="medium",
-    show_logo=False,
-    show_share_button=False,
-    brand_color=(11, 79, 138),
-)
+THEME = {
+    "control_layout": "collapsible",
+    "control_width": "medium",
+    "show_logo": False,
+    "show_share_button": False,
+    "brand_color": (11, 79, 138),
+}
 
 
 class Lab:

@@ -145,10 +145,7 @@ def simulate(
             _record(out, c, goals, t, q, dq, result)
         if k == steps:
             break
-        if acceleration:
-            dq = dq + result["ddq"] * dt
-        else:
-            dq = result["dq"]
+        dq = dq + result["ddq"] * dt if acceleration else result["dq"]
         q = q + dq * dt
     return out
 
