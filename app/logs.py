@@ -79,7 +79,8 @@ class CappedAccessFormatter(AccessFormatter):
         return cap_lines(super().format(record))
 
 
-def _log_warning(message, category, filename, lineno, file=None, line=None) -> None:
+# warnings.showwarning's signature.
+def _log_warning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ARG001
     # The message goes into the template, so that each kind of warning is rate-limited on its own.
     text = f"{category.__name__}: {message}".replace("%", "%%")
     logging.getLogger("py.warnings").warning(f"{text} (%s:%s)", filename, lineno)

@@ -166,7 +166,7 @@ def run(seconds: float = 900.0, tabs: int = 20, clients: int = 8, warmup: float 
         proc.wait(timeout=30)
 
 
-def interrupt(signum: int, frame) -> None:
+def interrupt(signum: int, frame) -> None:  # noqa: ARG001 - a signal handler's signature
     """SIGTERM handled as Ctrl-C: the soak's `finally` then stops the server and the lab tabs it started."""
     raise KeyboardInterrupt
 

@@ -257,7 +257,7 @@ def pytest_ignore_collect(collection_path: Path, config) -> bool | None:
 
 
 @pytest.hookimpl(tryfirst=True)  # before `-m` deselects by these markers
-def pytest_collection_modifyitems(config, items):
+def pytest_collection_modifyitems(items):
     """Each test gets its file's tiers (browser, live, slow), and a test that opens Chromium is a
     browser test wherever it lives. `make test`'s two xdist workers (--dist loadgroup): every file that
     drives Chromium goes to one worker, one file after another (two software-WebGL browsers at once

@@ -188,7 +188,8 @@ def test_model_M_text_evaluates_to_the_inertia_of_fig1(client):
 
 
 @pytest.mark.parametrize("trial", range(4))
-def test_dynamics_matches_the_lagrangian_of_fig1(client, trial):
+# Four trials, each at a fresh random state.
+def test_dynamics_matches_the_lagrangian_of_fig1(client, trial):  # noqa: ARG001
     q, dq, ddq = random_state()
     body = post(client, "/api/ex1/dynamics", {"robot": ROBOT, "q": q, "dq": dq, "ddq": ddq})
     M, c, g, tau = (np.array(body[k]) for k in ("M", "c", "g", "tau"))

@@ -282,7 +282,7 @@ def seed_list(seeds: str) -> str:
 
 
 @schema.hook
-def map_case(context, case):
+def map_case(context, case):  # noqa: ARG001 - schemathesis's hook signature
     """In a positive case, replace only the fields whose rules no JSON Schema can state."""
     if case.meta is None or not case.meta.generation.mode.is_positive:
         return case

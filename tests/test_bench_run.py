@@ -15,10 +15,10 @@ def _module(name: str, run) -> types.ModuleType:
 
 
 def test_a_figure_that_fails_is_reported_and_the_run_goes_on(tmp_path, monkeypatch, capsys):
-    def broken(quick: bool = False):
+    def broken(quick: bool = False):  # noqa: ARG001 - a figure's signature
         raise RuntimeError("a server slow to stop")
 
-    def fine(quick: bool = False):
+    def fine(quick: bool = False):  # noqa: ARG001 - a figure's signature
         return [figure("fine figure", 1.0, "ms", "<= 2 ms", True)]
 
     monkeypatch.setattr(bench, "FIGURES", [_module("broken", broken), _module("fine", fine)])
@@ -40,10 +40,10 @@ def test_a_figure_compares_with_the_previous_run_not_with_this_runs_first_figure
     monkeypatch.setattr(startup, "PREVIOUS", report)
     seen = []
 
-    def first(quick: bool = False):
+    def first(quick: bool = False):  # noqa: ARG001 - a figure's signature
         return [figure("first figure", 1.0, "ms", "<= 2 ms", True)]
 
-    def start_up(quick: bool = False):
+    def start_up(quick: bool = False):  # noqa: ARG001 - a figure's signature
         seen.append(startup.previous("5. start-up"))
         return [figure("5. start-up", 1.5, "s", "<= 2.5 s", True)]
 

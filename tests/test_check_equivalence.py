@@ -157,7 +157,7 @@ def test_different_pairs_are_not_correct_both_ways(left: str, right: str) -> Non
 REAL = [sym for sym in s.BY_NAME.values() if not sym.is_nonnegative]
 FORMS = [
     (lambda u, v: sp.sqrt(u / v), lambda u, v: sp.sqrt(u) / sp.sqrt(v)),
-    (lambda u, v: sp.sqrt(u / v) * sp.sqrt(v / u), lambda u, v: sp.Integer(1)),
+    (lambda u, v: sp.sqrt(u / v) * sp.sqrt(v / u), lambda _u, _v: sp.Integer(1)),
     (lambda u, v: v / sp.sqrt(u), lambda u, v: v * sp.sqrt(1 / u)),
 ]
 

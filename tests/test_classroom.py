@@ -107,7 +107,7 @@ def test_presenter_moves_T_and_every_follower_gets_the_new_pose_and_T_star(room,
             q_now = q[Motion(t, q).index(0.6)]
             wxyz, position = revolute_wxyz(q_now[0]), prismatic_position(DEFAULT_ROBOT, q_now[1])
 
-            def posed(f, wxyz=wxyz, position=position) -> bool:
+            def posed(f, wxyz=wxyz) -> bool:
                 o, s = (
                     last(f, "SetOrientationMessage", "/plane/j1"),
                     last(f, "SetPositionMessage", "/plane/j1/j2"),
@@ -254,7 +254,8 @@ def test_a_flood_of_slider_messages_does_not_slow_the_room(room, presenter):
     assert "Traceback" not in room.log()
 
 
-def test_latest_slider_value_wins_when_a_client_sends_faster_than_its_budget(room, presenter):
+@pytest.mark.usefixtures("presenter")  # the lab at Exercise 5's defaults
+def test_latest_slider_value_wins_when_a_client_sends_faster_than_its_budget(room):
     with ViserClient(room.url + "/classroom/explore/") as e:
         e.wait_for_gui("T (s)")
         uuid = e.find("T (s)")

@@ -145,7 +145,7 @@ def test_a_replayed_genuine_message_drives_nothing(redis, room):
     all_dropped(follower, before, sent)
 
 
-def test_a_stale_sealed_message_is_dropped_after_its_sender_is_gone(redis):
+def test_a_stale_sealed_message_is_dropped_after_its_sender_is_gone():
     then = time.time() - 2 * MAX_AGE_S
     old = Sealer(SECRET, clock=lambda: then).seal(
         {"worker": "gone", "since": then, "snap": {"exercise": 2, "values": {}}}

@@ -22,7 +22,7 @@ def small_app() -> tuple[KeptGZip, TestClient]:
     async def text(request):
         return PlainTextResponse(TEXT[request.path_params["key"]])
 
-    async def stream(request):
+    async def stream(request):  # noqa: ARG001 - a Starlette endpoint's signature
         async def pieces():
             for _ in range(3):
                 yield TEXT["a"].encode()

@@ -149,7 +149,7 @@ def test_caddy_terminates_https_and_forwards_websockets_and_the_scheme(proxied):
         f.wait_until(lambda: f.text_containing("classroom-status"))
 
 
-def test_the_image_builds_and_its_health_check_answers(tmp_path):
+def test_the_image_builds_and_its_health_check_answers():
     docker = shutil.which("docker")
     info = subprocess.run([docker, "info"], capture_output=True, text=True) if docker else None
     if info is None or info.returncode != 0:

@@ -61,7 +61,7 @@ class Outline(HTMLParser):
         if tag not in {"meta", "link", "input", "br", "img", "line", "circle", "path", "rect", "polyline"}:
             self.stack.append(tag)
 
-    def handle_startendtag(self, tag, attrs):
+    def handle_startendtag(self, tag, attrs):  # noqa: ARG002 - HTMLParser's handler signature
         attrs = dict(attrs)
         if "id" in attrs:
             self.ids.add(attrs["id"])

@@ -30,7 +30,7 @@ def test_the_gallery_shows_every_preset_with_its_own_figure(client):
     assert 'href="/"' in page and 'id="describe"' in page
 
 
-def test_each_figure_is_drawn_from_the_robots_own_kinematics(client):
+def test_each_figure_is_drawn_from_the_robots_own_kinematics():
     # Different link lengths move the tool in the figure's description (numbers from the engine).
     from app.page.robot_figure import robot_figure
 

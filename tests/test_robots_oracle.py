@@ -93,7 +93,8 @@ def _lambdified(m: robots.RobotModel, key: str):
     return sp.lambdify((m.q, m.dq, m.parameters), m[key], modules="numpy")
 
 
-def check_skew(data: dict, d: robots.Description, rng: np.random.Generator) -> None:
+# Every check of CHECKS takes (data, d, rng).
+def check_skew(data: dict, d: robots.Description, rng: np.random.Generator) -> None:  # noqa: ARG001
     """c = S dq, dM/dt - 2S skew (dM/dt by differences along the motion), and the step N equal to it."""
     m, cr = robots.model(d), robots.compiled(d)
     S_of, N_of = _lambdified(m, "S"), _lambdified(m, "N")
@@ -147,7 +148,7 @@ def check_energy(data: dict, d: robots.Description, rng: np.random.Generator) ->
             _close(E, E0, f"T + U after {step} steps of 1 ms", 0, 1e-6 * (1 + np.abs(E0) + T0).max())
 
 
-def _tau_oracle(data: dict, d: robots.Description):
+def _tau_oracle(data: dict):
     """tau by an independent route: mechanics up to 3 joints, else the Jacobian oracle."""
     oracle = mechanics(data)
     if oracle is not None:
@@ -164,7 +165,7 @@ def check_regressor(data: dict, d: robots.Description, rng: np.random.Generator)
     assert m.coefficients.free_symbols <= set(d.symbols.values())
     assert not m.Y.free_symbols & dynamic, "Y must be free of the dynamic parameters"
     assert m.Y.shape == (d.n, m.r) and m.coefficients.shape == (m.r, 1)
-    tau_of = _tau_oracle(data, d)
+    tau_of = _tau_oracle(data)
     for _ in range(4):
         values = random_values(rng, d)
         q, dq, ddq = random_state(rng, d)

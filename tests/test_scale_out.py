@@ -96,7 +96,7 @@ def health_pids(server: LiveServer, tries: int = 200) -> set[str]:
     return seen
 
 
-def test_two_workers_share_one_port_and_each_tab_is_its_own(tmp_path):
+def test_two_workers_share_one_port_and_each_tab_is_its_own():
     server = LiveServer("--workers", "2", "--max-connections", "100")
     tabs: list[ViserClient] = []
     try:

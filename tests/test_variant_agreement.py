@@ -22,7 +22,8 @@ def seeds_per_family(template: str, count: int = 60) -> dict[str, int]:
 
 
 @pytest.mark.parametrize(("robot", "seed"), sorted(seeds_per_family("ex5").items()))
-def test_ex5_lab_robot_has_no_gravity_and_gives_the_answers(robot, seed):
+# The family, in the test's id.
+def test_ex5_lab_robot_has_no_gravity_and_gives_the_answers(robot, seed):  # noqa: ARG001
     v = variant("ex5", seed)
     assert "horizontal plane (no gravity)" in v.statement
     assert "vertical plane." not in v.data  # a family named after a vertical plane says it lies flat here

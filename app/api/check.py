@@ -26,7 +26,7 @@ class CheckRequest(BaseModel):
         json_schema_extra={"maxLength": checker.MAX_LENGTH},
     )
 
-    model_config = {"json_schema_extra": lambda schema, cls: _state_the_rules(schema)}
+    model_config = {"json_schema_extra": lambda schema, _cls: _state_the_rules(schema)}
 
     @model_validator(mode="after")
     def exercise_or_robot(self) -> "CheckRequest":

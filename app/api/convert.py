@@ -30,12 +30,13 @@ def trajectory_from(body: schemas.TrajectoryIn, where: str = "trajectory") -> Tr
 # Robots and trajectories are frozen, and most requests name the same few: each is checked once
 # (its checks cost as much as a request's numerics), then shared. A refused one raises, and is not kept.
 @lru_cache(maxsize=1024)
-def _robot(key: bytes, values: tuple[float, ...]) -> Robot:
+# `key` is what lru_cache tells calls apart by: the values bit for bit (-0.0 is not 0.0).
+def _robot(key: bytes, values: tuple[float, ...]) -> Robot:  # noqa: ARG001
     return Robot(**dict(zip(ROBOT_FIELDS, values, strict=True)))
 
 
 @lru_cache(maxsize=1024)
-def _trajectory(key: bytes, values: tuple[float, ...]) -> Trajectory:
+def _trajectory(key: bytes, values: tuple[float, ...]) -> Trajectory:  # noqa: ARG001
     return Trajectory(**dict(zip(TRAJECTORY_FIELDS, values, strict=True)))
 
 

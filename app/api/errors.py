@@ -116,7 +116,8 @@ def _unprocessable(items: list[dict]) -> JSONResponse:
     return JSONResponse(status_code=422, content={"detail": items})
 
 
-async def validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
+# FastAPI calls every exception handler with (request, exc): these answer from exc alone.
+async def validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:  # noqa: ARG001
     """FastAPI's 422 with its echo of the input made JSON-safe (NaN, 1e400, surrogates) and truncated."""
     errors = exc.errors()
     items = [_error_item(dict(error)) for error in errors[:ECHO_ERRORS]]
@@ -127,19 +128,19 @@ async def validation_error(request: Request, exc: RequestValidationError) -> JSO
     return _unprocessable(items)
 
 
-async def request_error(request: Request, exc: RequestError) -> JSONResponse:
+async def request_error(request: Request, exc: RequestError) -> JSONResponse:  # noqa: ARG001
     """A solver refused the request: 422 naming the field and saying why."""
     return _unprocessable([_detail(exc.loc, exc.msg, exc.kind, exc.value)])
 
 
-async def parameter_error(request: Request, exc: ParameterError) -> JSONResponse:
+async def parameter_error(request: Request, exc: ParameterError) -> JSONResponse:  # noqa: ARG001
     """A ParameterError that no route located: the field it names, under body."""
     return _unprocessable(
         [_detail(("body", exc.field), f"{exc.field} must be {exc.rule}", "parameter_error", exc.value)]
     )
 
 
-async def no_solution_error(request: Request, exc: NoSolutionError) -> JSONResponse:
+async def no_solution_error(request: Request, exc: NoSolutionError) -> JSONResponse:  # noqa: ARG001
     """A NoSolutionError that no route located: the request as a whole."""
     return _unprocessable([_detail(("body",), str(exc), "no_solution")])
 
@@ -151,7 +152,7 @@ def _overflow_message(exc: BaseException) -> str:
     )
 
 
-async def arithmetic_error(request: Request, exc: ArithmeticError) -> JSONResponse:
+async def arithmetic_error(request: Request, exc: ArithmeticError) -> JSONResponse:  # noqa: ARG001
     """Valid but extreme inputs can overflow a solver outside blame(): 422 with the reason."""
     log.warning("solver failed numerically", exc_info=exc)
     return _unprocessable([_detail(("body",), _overflow_message(exc), "no_solution")])
@@ -172,19 +173,19 @@ async def unreadable_body(request: Request, exc: HTTPException):
     return await http_exception_handler(request, exc)
 
 
-async def busy(request: Request, exc: Busy) -> JSONResponse:
+async def busy(request: Request, exc: Busy) -> JSONResponse:  # noqa: ARG001
     """A bounded worker pool is full: 503 at once, with when to retry (docs/api.md, "Errors")."""
     return JSONResponse(
         status_code=503, content={"detail": str(exc)}, headers={"Retry-After": str(exc.retry_after)}
     )
 
 
-async def time_limit(request: Request, exc: TimeLimit) -> JSONResponse:
+async def time_limit(request: Request, exc: TimeLimit) -> JSONResponse:  # noqa: ARG001
     """A job on these inputs ran past its time limit: they are what makes it too costly, a 422."""
     return _unprocessable([_detail(("body",), f"{exc}; use smaller or simpler inputs.", "time_limit")])
 
 
-async def worker_failed(request: Request, exc: WorkerFailed) -> JSONResponse:
+async def worker_failed(request: Request, exc: WorkerFailed) -> JSONResponse:  # noqa: ARG001
     """A worker process died under a job: logged (rate-limited), answered 503 so the client retries."""
     log.warning("a worker process failed: %s", exc)
     return JSONResponse(

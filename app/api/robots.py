@@ -337,7 +337,7 @@ class ModelIn(RobotIn):
     model_config = ConfigDict(
         json_schema_extra={
             "examples": [{"robot": "3R"}],
-            "anyOf": per_robot(lambda n, names: {}, MAX_MODEL_JOINTS),
+            "anyOf": per_robot(lambda _n, _names: {}, MAX_MODEL_JOINTS),
         }
     )
 

@@ -79,7 +79,7 @@ def judge(
     answer: sp.Basic,
     expected: sp.Basic,
     context: feedback.Context,
-    report: Callable[[dict], None] = lambda verdict: None,
+    report: Callable[[dict], None] = lambda _verdict: None,
 ) -> dict:
     """The verdict on one answer; `report` receives the numeric verdict before the symbolic work.
 
@@ -113,7 +113,7 @@ def _verdict(
                 "mistakes": [],
             }
         )
-        report = lambda verdict: None  # noqa: E731 - nothing later may replace that verdict
+        report = lambda _verdict: None  # noqa: E731 - nothing later may replace that verdict
     cmp = precise_comparison(answer, expected, compare(answer, expected))
     usable = int(cmp.usable.sum())
     numeric: dict[str, object] = {"points": POINTS, "usable_points": usable, "agreed": bool(cmp.equal)}

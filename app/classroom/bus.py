@@ -88,7 +88,8 @@ class Bus:
         """Counts and open connections of the whole course (here: this process)."""
         return self.reporter()
 
-    def take_place(self, limit: int) -> bool:
+    # The gate's interface; the Redis bus counts against the limit.
+    def take_place(self, limit: int) -> bool:  # noqa: ARG002
         return True  # the process's own gate is the whole course's
 
     def leave_place(self) -> None:

@@ -220,12 +220,12 @@ def presenter_without_slash(secret: str, request: Request) -> Response:
 
 @router.get("/classroom/presenter")
 @router.get("/classroom/presenter/{rest:path}")
-def presenter_without_secret(request: Request, rest: str = "") -> Response:
+def presenter_without_secret(rest: str = "") -> Response:  # noqa: ARG001 - whatever the path, the same 403
     """Anything else under /classroom/presenter: the 403 page (no hint of what exists)."""
     return _forbidden()
 
 
 @router.websocket("/classroom/presenter")
 @router.websocket("/classroom/presenter/{rest:path}")
-async def presenter_socket_without_secret(ws: WebSocket, rest: str = "") -> None:
+async def presenter_socket_without_secret(ws: WebSocket, rest: str = "") -> None:  # noqa: ARG001 - any path
     await ws.close()

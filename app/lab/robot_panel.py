@@ -137,7 +137,8 @@ class RobotLab:
         self._was_playing: dict[int, bool] = {}  # each player's state at the last tick (0: the lab's motion)
 
     # -- building
-    def build(self, seed: dict | None = None) -> None:
+    # Every lab's build(seed); a robot lab starts from its path, never from a snapshot.
+    def build(self, seed: dict | None = None) -> None:  # noqa: ARG002
         """The tab's scene and panel for the robot its path names; a plain message if there is none."""
         with self.lock:
             if self.closed:

@@ -217,7 +217,8 @@ class Redundancy:
         self.self_play.clear()
         self.self_out.content = text
 
-    def _moved(self, request, answer: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+    # LatestSolve calls back with (request, answer).
+    def _moved(self, request, answer: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:  # noqa: ARG002
         lam, q, drift = answer
         self.path = q
         self.q_chart.set_data(lam + SELF_MOTION, list(q.T), 0.0)

@@ -111,25 +111,26 @@ async def robot_lab_shared(request: Request, d: str | None = None) -> Response:
     return RedirectResponse(f"{PREFIX}/d/{d}/" + (f"?{query}" if query else ""), status_code=307)
 
 
+# The routes below match the path; the page and the proxy read the robot from the path themselves.
 @router.get(f"{PREFIX}/d/{{token}}/", include_in_schema=False)
-async def robot_lab_described(token: str, request: Request) -> Response:
+async def robot_lab_described(token: str, request: Request) -> Response:  # noqa: ARG001
     """The lab of a described robot, its description in the path (a shared link)."""
     return await _page(request)
 
 
 @router.get(f"{PREFIX}/{{preset}}/", include_in_schema=False)
-async def robot_lab_preset(preset: str, request: Request) -> Response:
+async def robot_lab_preset(preset: str, request: Request) -> Response:  # noqa: ARG001
     """The lab of a preset robot, e.g. /lab/robot/3R/."""
     return await _page(request)
 
 
 @router.websocket(f"{PREFIX}/d/{{token}}")
-async def robot_lab_described_socket(ws: WebSocket, token: str) -> None:
+async def robot_lab_described_socket(ws: WebSocket, token: str) -> None:  # noqa: ARG001
     await _proxy(ws)
 
 
 @router.websocket(f"{PREFIX}/{{preset}}")
-async def robot_lab_preset_socket(ws: WebSocket, preset: str) -> None:
+async def robot_lab_preset_socket(ws: WebSocket, preset: str) -> None:  # noqa: ARG001
     await _proxy(ws)
 
 

@@ -56,7 +56,8 @@ def _inline_placeholder(state: StateInline, silent: bool) -> bool:
     return True
 
 
-def _block(state: StateBlock, start_line: int, end_line: int, silent: bool) -> bool:
+# markdown-it calls a block rule with (state, start_line, end_line, silent).
+def _block(state: StateBlock, start_line: int, end_line: int, silent: bool) -> bool:  # noqa: ARG001
     """A line holding only a placeholder or ``$$...$$``: a displayed block, optionally numbered."""
     begin = state.bMarks[start_line] + state.tShift[start_line]
     found = BLOCK_LINE.match(state.src[begin : state.eMarks[start_line]])
@@ -82,14 +83,15 @@ def make_renderer(resolve: Resolver) -> Callable[[str], str]:
     md.inline.ruler.before("math_inline", "placeholder_inline", _inline_placeholder)
     md.block.ruler.before("paragraph", "math_block", _block, {"alt": ["paragraph"]})
 
-    def render_inline_math(self, tokens, idx, options, env) -> str:
+    # markdown-it calls each renderer with (self, tokens, idx, options, env).
+    def render_inline_math(self, tokens, idx, options, env) -> str:  # noqa: ARG001
         return mathml(tokens[idx].content, display="inline")
 
-    def render_inline_placeholder(self, tokens, idx, options, env) -> str:
+    def render_inline_placeholder(self, tokens, idx, options, env) -> str:  # noqa: ARG001
         meta = tokens[idx].meta
         return resolve(meta["kind"], meta["key"], False)
 
-    def render_block(self, tokens, idx, options, env) -> str:
+    def render_block(self, tokens, idx, options, env) -> str:  # noqa: ARG001
         meta = tokens[idx].meta
         if meta["tex"] is not None:
             body = f'<div class="formula">{mathml(meta["tex"].strip())}</div>'

@@ -372,7 +372,7 @@ def numeric_section() -> str:
     )
 
 
-def error_page(status: int, title: str, message: str) -> str:
+def error_page(title: str, message: str) -> str:
     """A clear page for a bad robot link or an unknown preset."""
     return (
         head(f"{title} · rplab", scripts=())

@@ -36,7 +36,7 @@ def _page(preset: str | None, token: str | None, lab: bool, symbolic: bool = Tru
 
 
 def _error(status: int, title: str, message: str, headers: dict | None = None) -> HTMLResponse:
-    return HTMLResponse(error_page(status, title, message), status_code=status, headers=headers)
+    return HTMLResponse(error_page(title, message), status_code=status, headers=headers)
 
 
 async def _robot_response(d: robots.Description, request: Request, preset=None, token=None) -> HTMLResponse:

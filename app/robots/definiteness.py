@@ -168,7 +168,7 @@ def _boxes(d: Description, M: sp.Matrix, joints: list[int], q: tuple[sp.Symbol, 
         if result == "proven":
             continue
         for point in points:
-            found = _exact_counterexample(P, gens, kinds, point)
+            found = _exact_counterexample(P, kinds, point)
             if found is not None:
                 at, sign = found
                 how = "zero" if sign == 0 else "negative"
@@ -385,7 +385,7 @@ def _configuration(point: np.ndarray, kinds: list[str]) -> list[float]:
     ]
 
 
-def _exact_value(P: sp.Poly, gens: list[sp.Symbol], values: list[Fraction]) -> Fraction:
+def _exact_value(P: sp.Poly, values: list[Fraction]) -> Fraction:
     """P at rational generator values, exactly."""
     total = Fraction(0)
     for monom, coefficient in P.terms():
@@ -411,9 +411,7 @@ def _generators_at(kinds: list[str], rationals: Sequence[Fraction | None]) -> li
     return out
 
 
-def _exact_counterexample(
-    P: sp.Poly, gens, kinds: list[str], point: np.ndarray
-) -> tuple[list[float], int] | None:
+def _exact_counterexample(P: sp.Poly, kinds: list[str], point: np.ndarray) -> tuple[list[float], int] | None:
     """A rational configuration near `point` where P <= 0, exactly: (joint values, sign of P) or None."""
     values = _configuration(point, kinds)
     if any(math.isinf(v) for v in values):
@@ -427,7 +425,7 @@ def _exact_counterexample(
                 continue
             exact = Fraction(x)
             rationals.append(exact.limit_denominator(limit) if limit else exact)
-        value = _exact_value(P, gens, _generators_at(kinds, rationals))
+        value = _exact_value(P, _generators_at(kinds, rationals))
         if value <= 0:
             joint_values = [
                 (math.pi if t is None else 2 * math.atan(t)) if kind == "R" else float(t or 0)
@@ -448,7 +446,7 @@ def _odd_degree_witness(P: sp.Poly, gens, joints: list[int], kinds: list[str], x
                         values.append(t)
                     else:
                         values.append(sign * far if gens[g_index] == x else Fraction(0))
-                if _exact_value(P, gens, _generators_at(kinds, values)) < 0:
+                if _exact_value(P, _generators_at(kinds, values)) < 0:
                     return {
                         j: (2 * math.atan(v) if kind == "R" else float(v))
                         for j, v, kind in zip(joints, values, kinds, strict=True)

@@ -27,7 +27,7 @@ NUMERICAL_FORMULA = 100  # Formulas' answer type: numbers, + - * / ^, pi and fun
 class FormulasPrinter(StrPrinter):
     """sympy -> the Formulas language: ** is the power (^ is xor there), pi a constant, no E."""
 
-    def _print_Exp1(self, expr) -> str:
+    def _print_Exp1(self, expr) -> str:  # noqa: ARG002 - sympy's printer method signature
         return "exp(1)"
 
     def _print_Float(self, expr: sp.Float) -> str:
@@ -45,7 +45,7 @@ class FormulasPrinter(StrPrinter):
     def emptyPrinter(self, expr):
         raise ValueError(f"no Formulas spelling for {type(expr).__name__}")
 
-    def _print_ImaginaryUnit(self, expr) -> str:
+    def _print_ImaginaryUnit(self, expr) -> str:  # noqa: ARG002 - sympy's printer method signature
         raise ValueError("Formulas has no complex numbers")
 
 

@@ -15,7 +15,8 @@ FUNCTIONS = {"sin": "sin", "cos": "cos", "tan": "tan", "exp": "exp", "Abs": "abs
 class MaximaPrinter(StrPrinter):
     """sympy -> Maxima text: the same tree, Maxima's spelling."""
 
-    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
+    # sympy's StrPrinter._print_Pow signature.
+    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:  # noqa: ARG002
         base, exp = expr.as_base_exp()
         if exp == sp.S.Half:
             return f"sqrt({self._print(base)})"
@@ -29,13 +30,13 @@ class MaximaPrinter(StrPrinter):
             e = f"({e})"
         return f"{b}^{e}"
 
-    def _print_Pi(self, expr) -> str:
+    def _print_Pi(self, expr) -> str:  # noqa: ARG002 - sympy's printer method signature
         return "%pi"
 
-    def _print_Exp1(self, expr) -> str:
+    def _print_Exp1(self, expr) -> str:  # noqa: ARG002 - sympy's printer method signature
         return "%e"
 
-    def _print_ImaginaryUnit(self, expr) -> str:
+    def _print_ImaginaryUnit(self, expr) -> str:  # noqa: ARG002 - sympy's printer method signature
         return "%i"
 
     def _print_Float(self, expr: sp.Float) -> str:

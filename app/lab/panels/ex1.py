@@ -95,7 +95,8 @@ class Ex1Panel(Panel):
             raise ValueError("the model produced a non-finite number")
         return Ex1Result(robot, q, d, ya, balanced, bal_a, bal_y, ex1.minimality(robot))
 
-    def apply(self, r: Ex1Result, t: float) -> None:
+    # Every panel's apply(result, t); Ex. 1's readouts do not depend on t.
+    def apply(self, r: Ex1Result, t: float) -> None:  # noqa: ARG002
         d = r.d
         self.scene.set_robot(r.robot)
         self.scene.set_pose(r.q)
