@@ -24,6 +24,7 @@ from collections import OrderedDict
 from collections.abc import Callable
 
 from app import cache
+from app.robots import backend
 from app.robots.definiteness import NotPositiveDefinite, Verdict, definiteness
 from app.robots.derivation import HEAVY_COST, Intractable, RobotModel, derive
 from app.robots.derivation import cost as derivation_cost
@@ -210,20 +211,21 @@ def compiled(description: Description) -> CompiledRobot:
 compile_elsewhere: Callable[[RobotModel], dict] | None = None  # model -> numeric.compiled_code's result
 
 
-def dynamics(description: Description) -> CompiledRobot | NewtonEulerRobot:
-    """The numeric model the exercise solvers use: compiled from the derivation, else by Newton-Euler.
+def dynamics(description: Description) -> CompiledRobot | backend.Routed | NewtonEulerRobot:
+    """The numeric model the exercise solvers use: compiled from the derivation (with the quantities
+    Pinocchio computes faster routed to it, app.robots.backend), else Pinocchio's and Newton-Euler's.
 
-    Both have one interface (M, c, g, tau of states and parameter values); the verdict is kept, so a
+    All have one interface (M, c, g, tau of states and parameter values); the verdict is kept, so a
     robot too large to derive is tried symbolically once per process.
     """
 
-    def make() -> CompiledRobot | NewtonEulerRobot:
+    def make() -> CompiledRobot | backend.Routed | NewtonEulerRobot:
         stored = in_memory(description) or (cache.enabled() and on_disk(description))
         if heavy(description) and not stored:
             _why_not_derivable[description.key] = HEAVY_REASON
             return NewtonEulerRobot(description)
         try:
-            return compiled(description)
+            return backend.routed(compiled(description), NewtonEulerRobot(description))
         except Intractable as error:
             _why_not_derivable[description.key] = str(error)
             return NewtonEulerRobot(description)

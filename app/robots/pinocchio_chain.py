@@ -1,14 +1,14 @@
 """A description's dynamics by Pinocchio, the field's rigid-body library: the numeric backend of the
-robots beyond the symbolic derivation.
+robots beyond the symbolic derivation, and of tau and c of the large derived ones.
 
-Why Pinocchio and not our own numpy (app.robots.newton_euler, kept for the kinematics the lab draws and
-as the tests' independent route): measured side by side (bench figure 7) on a spatial 6R, its rnea is
-about 30-100x faster at one state and 1.2-2x at 1000 states (looped), its crba (looped) as fast as
-our composite-rigid-body M in numpy. One chain's Pinocchio data is not
-shared between threads (a lock), since the lab's callbacks and the solvers' threads use one chain.
+Why Pinocchio and not our own numpy (app.robots.newton_euler, kept for the kinematics the lab draws,
+a large batch's M and as the tests' independent route): measured side by side, app.robots.backend.
+One chain's Pinocchio data and pools are not shared between threads (a lock), since the lab's
+callbacks and the solvers' threads use one chain.
 """
 
 import importlib
+import os
 import threading
 
 import numpy as np
@@ -50,52 +50,63 @@ def pinocchio_model(d: Description, values: dict[str, float] | None = None):
 
 
 class PinocchioChain:
-    """M, c, g, tau and the PD + gravity loop of one description at its numeric values."""
+    """M, c, g, tau and the PD + gravity loop of one description at its numeric values.
+
+    One state: Pinocchio's rnea, computeGeneralizedGravity, crba. A batch of states: its rneaInParallel
+    on every core for tau, c and g (on 1000 states of the PUMA-like 6R 0.41 ms against 1.5 ms for rnea
+    looped in Python, 0.81 ms on one thread; already ahead from 10 states, and with two other processes
+    spinning on the two cores: app.robots.backend); M by crba state by state, into one array.
+    """
 
     def __init__(self, description: Description, values: dict[str, float] | None = None):
         self.n = description.n
-        self.pin = _pinocchio()
+        self.pin = pin = _pinocchio()
         self.model = pinocchio_model(description, values)
         self.free = self.model.copy()  # without gravity, for c
         self.free.gravity.linear = np.zeros(3)
         self.data, self.free_data = self.model.createData(), self.free.createData()
+        self.threads = os.cpu_count() or 1
+        self.pool, self.free_pool = (
+            pin.ModelPool(self.model, self.threads),
+            pin.ModelPool(self.free, self.threads),
+        )
+        # one chain's data and pools are Pinocchio's scratch space, and the lab's callbacks and the
+        # solvers' threads share a chain
         self.lock = threading.Lock()
         self._strict_lower = np.tril_indices(self.n, -1)
-
-    def _batch(self, *given) -> tuple[tuple, list[np.ndarray]]:
-        arrays = [np.asarray(x, dtype=float) for x in given]
-        if any(x.shape != arrays[0].shape for x in arrays):
-            arrays = list(np.broadcast_arrays(*arrays))
-        return arrays[0].shape, [x.reshape(-1, self.n) for x in arrays]
 
     def _one(self, *given) -> list[np.ndarray] | None:
         """One state's q (dq, ddq) as Pinocchio takes them; None for a batch of states."""
         arrays = [np.asarray(x, dtype=float) for x in given]
         return arrays if all(x.shape == (self.n,) for x in arrays) else None
 
+    def _batch(self, *given) -> tuple[tuple, list[np.ndarray]]:
+        """The states' shape (..., n) and each array as C-contiguous (N, n): its transpose is the
+        column-major (n, N) that Pinocchio's batch functions take, with no copy."""
+        arrays = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in given))
+        return arrays[0].shape, [np.ascontiguousarray(x.reshape(-1, self.n)) for x in arrays]
+
+    def _parallel(self, model_pool, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        out = np.empty_like(q)
+        with self.lock:
+            self.pin.rneaInParallel(self.threads, model_pool, q.T, dq.T, ddq.T, out.T)
+        return out
+
     def tau(self, q, dq, ddq) -> np.ndarray:
         one = self._one(q, dq, ddq)
         if one is not None:
             with self.lock:
                 return self.pin.rnea(self.model, self.data, *one).copy()
-        # a loop, not rneaInParallel: its threads lose to the loop on a busy 2-core machine (bench figure 7)
         shape, (q, dq, ddq) = self._batch(q, dq, ddq)
-        out = np.empty_like(q)
-        with self.lock:
-            for k in range(len(q)):
-                out[k] = self.pin.rnea(self.model, self.data, q[k], dq[k], ddq[k])
-        return out.reshape(shape)
+        return self._parallel(self.pool, q, dq, ddq).reshape(shape)
 
     def c(self, q, dq) -> np.ndarray:
-        zero = np.zeros(self.n)
         one = self._one(q, dq)
         if one is not None:
             with self.lock:
-                return self.pin.rnea(self.free, self.free_data, *one, zero).copy()
+                return self.pin.rnea(self.free, self.free_data, *one, np.zeros(self.n)).copy()
         shape, (q, dq) = self._batch(q, dq)
-        with self.lock:
-            out = [self.pin.rnea(self.free, self.free_data, q[k], dq[k], zero) for k in range(len(q))]
-        return np.array(out).reshape(shape)
+        return self._parallel(self.free_pool, q, dq, np.zeros_like(q)).reshape(shape)
 
     def g(self, q) -> np.ndarray:
         one = self._one(q)
@@ -103,16 +114,16 @@ class PinocchioChain:
             with self.lock:
                 return self.pin.computeGeneralizedGravity(self.model, self.data, one[0]).copy()
         shape, (q,) = self._batch(q)
-        with self.lock:
-            out = [self.pin.computeGeneralizedGravity(self.model, self.data, x) for x in q]
-        return np.array(out).reshape(shape)
+        zero = np.zeros_like(q)
+        return self._parallel(self.pool, q, zero, zero).reshape(shape)
 
     def M(self, q) -> np.ndarray:
         shape, (q,) = self._batch(q)
         M = np.empty((len(q), self.n, self.n))
+        crba, model, data = self.pin.crba, self.model, self.data
         with self.lock:
-            for k in range(len(q)):
-                M[k] = self.pin.crba(self.model, self.data, q[k])
+            for k, x in enumerate(q):
+                M[k] = crba(model, data, x)
         i, j = self._strict_lower
         M[:, i, j] = M[:, j, i]  # crba fills the upper triangle
         return M.reshape(*shape, self.n)

@@ -1,0 +1,93 @@
+"""Which code computes each numeric quantity of a robot: the compiled derivation, our numpy
+composite-rigid-body M, or Pinocchio (app.robots.pinocchio_chain), chosen by measurement.
+
+Measured on this 2-core machine (bench figure 7 and side-by-side runs, fastest of interleaved rounds,
+quiet and with two processes spinning on both cores: the same order), the PUMA-like 6R:
+
+- tau of 1000 states: Pinocchio's rneaInParallel on 2 threads 0.41 ms (1 thread 0.81 ms), rnea looped
+  in Python 1.5 ms, our numpy Newton-Euler 1.1 ms, the compiled closed forms (derivable with the
+  limits lifted) 3.7 ms; at 10 states 5 us, 16 us, 200 us and 1.5 ms. At one state rnea 1.2 us,
+  the compiled tau 32 us and c 25 us: the closed forms of c grow like n^3, rnea like n. So tau, c
+  and the PD + gravity loop (aba) of a robot of PINOCCHIO_JOINTS joints or more are Pinocchio's,
+  derivable or not; below, the compiled ones (the 3R's one-state tau 4 us, its 1000 states 0.46 ms
+  against 0.28 ms, not worth Pinocchio's import on a robot the course derives).
+- M of 1000 states: our numpy composite rigid bodies 0.69 ms, the compiled M 0.44-0.79 ms, crba
+  looped 1.2 ms (Pinocchio has no batch crba); at 100 states 150 us, 500 us, 120 us, at 10 states
+  100 us, 430 us, 12 us. So M of fewer than CRBA_LOOP_BELOW states is crba's, looped; of more,
+  numpy's: the compiled M where the robot is derived, else our composite rigid bodies.
+- g: the compiled g (1.8 us at one state, 0.31 ms at 1000) as fast as Pinocchio's, so it stays.
+
+Every route has the interface of the compiled model (M, c, g, tau of states (n,), (N, n) or
+(..., n) and the parameter values) and agrees with it to 1e-9 (tests/test_robots_backend.py).
+"""
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:  # newton_euler routes its own M here
+    from app.robots.newton_euler import NewtonEulerRobot
+    from app.robots.numeric import CompiledRobot
+
+PINOCCHIO_JOINTS = 5  # from this many joints, tau, c and the loop by Pinocchio
+CRBA_LOOP_BELOW = 128  # states: a smaller batch's M by crba looped, a larger one's in numpy
+
+
+def states(q) -> int:
+    """The number of states in q (..., n); 0 for one state of shape (n,)."""
+    shape = np.shape(q)
+    return 0 if len(shape) <= 1 else int(np.prod(shape[:-1]))
+
+
+def M_by_crba(q) -> bool:
+    """Whether Pinocchio's crba (one state, or looped over a small batch) is the faster M of q."""
+    return states(q) < CRBA_LOOP_BELOW
+
+
+class Routed:
+    """A derived robot of PINOCCHIO_JOINTS joints or more: the compiled model, with tau, c, the loop
+    and small batches' M by Pinocchio at the same parameter values."""
+
+    def __init__(self, compiled: "CompiledRobot", numeric: "NewtonEulerRobot"):
+        self.compiled, self.numeric = compiled, numeric
+
+    def __getattr__(self, name: str):
+        return getattr(self.compiled, name)
+
+    def tau(self, q, dq, ddq, values: dict[str, float]) -> np.ndarray:
+        return self.numeric.tau(q, dq, ddq, values)
+
+    def c(self, q, dq, values: dict[str, float]) -> np.ndarray:
+        return self.numeric.c(q, dq, values)
+
+    def M(self, q, values: dict[str, float]) -> np.ndarray:
+        if M_by_crba(q):
+            return self.numeric.dynamics(values).M(q)
+        return self.compiled.M(q, values)
+
+    def parameter_values(self, values: dict[str, float]) -> dict[str, float]:
+        """The parameters as closed_loop takes them: Pinocchio's chain is built from the values."""
+        return values
+
+    def closed_loop(self, x: list[float], values: dict[str, float], kp, kd, qd) -> list[float]:
+        return self.numeric.closed_loop(x, values, kp, kd, qd)
+
+
+def routed(compiled: "CompiledRobot", numeric: "NewtonEulerRobot") -> "CompiledRobot | Routed":
+    """The numeric model of a derived robot: the compiled one, routed to Pinocchio where it is faster."""
+    return compiled if compiled.n < PINOCCHIO_JOINTS else Routed(compiled, numeric)
+
+
+def source(f, quantity: str, q) -> str:
+    """Which code computes `quantity` (tau, c, g, M) of the states q for the numeric model f, in words."""
+    from app.robots.newton_euler import NewtonEulerRobot  # it imports this module
+
+    beyond = isinstance(f, NewtonEulerRobot)
+    pinocchio = beyond or isinstance(f, Routed)
+    if quantity in ("tau", "c") and pinocchio or quantity == "g" and beyond:
+        return "Pinocchio rnea" if states(q) == 0 else "Pinocchio rneaInParallel"
+    if quantity == "M" and pinocchio:
+        if M_by_crba(q):
+            return "Pinocchio crba" if states(q) == 0 else "Pinocchio crba looped"
+        return "numpy composite rigid bodies" if beyond else "compiled"
+    return "compiled"
