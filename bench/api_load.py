@@ -15,6 +15,7 @@ import time
 import httpx
 
 from app import ROOT
+from bench.processes import stop
 from bench.startup import _free_port
 from bench.timing import figure
 
@@ -127,8 +128,7 @@ def run(quick: bool = False) -> list[dict]:
         rounds, seconds = (2, 0.5) if quick else (10, 0.4)
         results = {route[1]: rounds_of(port, server.pid, route, rounds, seconds) for route in ROUTES[1:]}
     finally:
-        server.terminate()
-        server.wait(timeout=10)
+        stop(server, grace=10)
     health = [h for pairs in results.values() for h, _ in pairs]
     health_rps = statistics.median(h["rps"] for h in health)
     rows = [

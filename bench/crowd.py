@@ -20,6 +20,7 @@ import time
 import httpx
 
 from app import ROOT
+from bench.processes import stop
 from bench.startup import _free_port
 from bench.timing import figure
 
@@ -223,8 +224,7 @@ def run(quick: bool = False) -> list[dict]:
             )
         )
     finally:
-        server.terminate()
-        server.wait(timeout=10)
+        stop(server, grace=10)
     return rows
 
 

@@ -13,6 +13,7 @@ import time
 
 from app import ROOT
 from bench.lab_scale import wait_healthy
+from bench.processes import stop
 from bench.startup import _free_port
 
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader"]
@@ -73,8 +74,7 @@ def main() -> None:
                 reloaded.append(time.monotonic() - start)
             browser.close()
     finally:
-        proc.terminate()
-        proc.wait(timeout=20)
+        stop(proc, grace=20)
     print(f"asleep, read again: usable (moving) after median {statistics.median(woken):.2f} s {woken}")
     print(f"unloaded, read again: panel back after median {statistics.median(reloaded):.2f} s {reloaded}")
 

@@ -14,6 +14,7 @@ import httpx
 
 from app import ROOT
 from bench import wsload
+from bench.processes import stop
 from bench.startup import _free_port
 from bench.timing import figure
 
@@ -98,8 +99,7 @@ def run(quick: bool = False) -> list[dict]:
         try:
             r = measure(f"ws://127.0.0.1:{port}/lab/ex5", proc.pid, n, seconds, warmup)
         finally:
-            proc.terminate()
-            proc.wait(timeout=20)
+            stop(proc, grace=20)
         met = r["fps_min"] >= TARGET_FPS and r["server_cpu_percent"] <= 100 if n == 100 else None
         rows.append(
             figure(

@@ -23,6 +23,7 @@ import httpx
 from app import ROOT
 from bench import wsload
 from bench.lab_scale import rss_mb, start_server
+from bench.processes import stop
 
 RIGHT_M11 = "I1 + I2 + m1*dc1^2 + m2*(l1^2 + q2^2)"
 
@@ -160,10 +161,8 @@ def run(seconds: float = 900.0, tabs: int = 20, clients: int = 8, warmup: float 
         }
     finally:
         if lab is not None and lab.poll() is None:
-            lab.terminate()
-            lab.wait(timeout=30)
-        proc.terminate()
-        proc.wait(timeout=30)
+            stop(lab)
+        stop(proc)
 
 
 def interrupt(signum: int, frame) -> None:

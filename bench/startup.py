@@ -17,6 +17,7 @@ from pathlib import Path
 import httpx
 
 from app import ROOT
+from bench.processes import stop
 from bench.timing import figure
 
 TARGET_S = 2.5
@@ -48,6 +49,7 @@ def start_up(*extra: str, timeout: float = 30.0, warm_timeout: float = 120.0) ->
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
         text=True,
+        start_new_session=True,  # its own process group: stop() can end its forked workers too
     )
 
     def read() -> None:
@@ -70,8 +72,7 @@ def start_up(*extra: str, timeout: float = 30.0, warm_timeout: float = 120.0) ->
         all_warm.wait(warm_timeout)
         return first, (warmed[-1] if all_warm.is_set() else float("inf"))
     finally:
-        proc.terminate()
-        proc.wait(timeout=30)
+        stop(proc)
 
 
 def previous(name: str) -> dict:

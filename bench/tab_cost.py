@@ -19,6 +19,7 @@ from pathlib import Path
 
 from app import ROOT
 from bench.lab_scale import cpu_seconds, measure, wait_healthy
+from bench.processes import stop
 from bench.startup import _free_port
 
 
@@ -42,8 +43,7 @@ def one_run(tree: Path, tabs: int, seconds: float, warmup: float) -> dict:
         idle = 100 * (cpu_seconds(proc.pid) - c0) / (time.monotonic() - t0)
         r = measure(f"ws://127.0.0.1:{port}/lab/ex5", proc.pid, tabs, seconds, warmup)
     finally:
-        proc.terminate()
-        proc.wait(timeout=20)
+        stop(proc, grace=20)
     cpu, fps = r["server_cpu_percent"], r["fps_median"]
     return {
         "cpu": cpu,

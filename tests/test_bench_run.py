@@ -52,3 +52,50 @@ def test_a_figure_compares_with_the_previous_run_not_with_this_runs_first_figure
     bench.main()
     assert seen == [{"baseline": "previous run (earlier)", "baseline_value": 9.0}]
     assert [r["figure"] for r in json.loads(report.read_text())["figures"]] == ["first figure", "5. start-up"]
+
+
+STUBBORN = """
+import os, signal, subprocess, sys, time
+signal.signal(signal.SIGTERM, signal.SIG_IGN)
+child = subprocess.Popen([sys.executable, "-c", "import signal, time; signal.signal(signal.SIGTERM, signal.SIG_IGN); time.sleep(600)"])
+print(child.pid, flush=True)
+time.sleep(600)
+"""
+
+
+def test_a_server_slow_to_stop_is_killed_with_its_workers_and_nothing_raises():
+    """A server that ignores SIGTERM (and its forked worker) is killed after the grace; stop() returns."""
+    import os
+    import subprocess
+    import time
+
+    from bench.processes import stop
+
+    proc = subprocess.Popen(
+        [sys.executable, "-c", STUBBORN], stdout=subprocess.PIPE, text=True, start_new_session=True
+    )
+    child = int(proc.stdout.readline())  # the worker is running once its pid is printed
+    try:
+        stop(proc, grace=0.5)
+        assert proc.returncode == -9
+        # the worker is gone too: SIGKILL went to the whole group (poll its pid, with a deadline)
+        deadline = time.monotonic() + 10
+        while not _gone(child):
+            assert time.monotonic() < deadline, "the worker outlived stop()"
+            time.sleep(0.01)
+    finally:
+        for pid in (proc.pid, child):
+            try:
+                os.kill(pid, 9)
+            except ProcessLookupError:
+                pass
+        proc.stdout.close()
+
+
+def _gone(pid: int) -> bool:
+    """Whether the process ended (reaped, or a zombie its new parent has not reaped yet)."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except FileNotFoundError:
+        return True
