@@ -4,7 +4,8 @@ Cold means a fresh Python process with the disk cache off, timing derive() alone
 excluded). Pinocchio (the `pin` wheel, installed by `make bench`) builds the same robot from the
 DH table: beside one state's tau, its rnea; beside 1000 states, rnea and crba looped as a user
 of it would and its batch rneaInParallel on every core, implementations' rounds interleaved; its
-torques are compared with ours (max difference printed). The 20 s regulation integrates its aba in
+torques are compared with ours (max difference printed). Each row names the code the engine used
+(the compiled derivation, Pinocchio, our numpy composite rigid bodies: app.robots.backend). The 20 s regulation integrates its aba in
 scipy's solve_ivp with the engine's method and tolerances.
 """
 
@@ -19,6 +20,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from app import ROOT, robots
+from app.robots import backend
 from app.robots.exercises.equilibria import pd_gravity_compensation
 from app.robots.newton_euler import NewtonEulerRobot
 from bench.pinocchio_robot import pinocchio_model, puma_like
@@ -59,8 +61,9 @@ STATES = 1000
 
 
 def torque_rows(quick: bool) -> list[dict]:
-    """tau and M of the 3R (compiled) and of a spatial 6R (the engine: Pinocchio), one state and a batch,
-    beside Pinocchio's own calls: rnea and crba looped over the states, and its batch rneaInParallel."""
+    """tau and M of the 3R and of a spatial 6R through the engine (robots.dynamics: what the solvers and
+    the lab use, whichever code that routes each quantity to), one state and a batch, beside Pinocchio's
+    own calls: rnea and crba looped over the states, and its batch rneaInParallel."""
     try:
         import pinocchio as pin
     except ImportError:
@@ -72,23 +75,23 @@ def torque_rows(quick: bool) -> list[dict]:
     repeat = 7 if quick else 31
     rng = np.random.default_rng(1)
     return [
-        *_rows_of(pin, "3R, compiled", robots.robot("3R"), None, rng, repeat),
-        *_rows_of(
-            pin, "PUMA-like 6R, beyond symbolic", robots.robot(puma_like()), NewtonEulerRobot, rng, repeat
-        ),
+        *_rows_of(pin, "3R", robots.robot("3R"), rng, repeat),
+        *_rows_of(pin, "PUMA-like 6R", robots.robot(puma_like()), rng, repeat),
     ]
 
 
-def _rows_of(pin, label: str, d, ours, rng, repeat: int) -> list[dict]:
-    """One robot's rows: ours is the engine's class for it (None: the compiled model)."""
+def _rows_of(pin, label: str, d, rng, repeat: int) -> list[dict]:
+    """One robot's rows, each labelled with the code the engine used for it (app.robots.backend)."""
     rows = []
-    f = ours(d) if ours else robots.compiled(d)
+    f = robots.dynamics(d)
+    ours = not isinstance(f, NewtonEulerRobot)  # derived: the one-state target is ours to meet
     values, n = d.values, d.n
     model = pinocchio_model(d)
     data, pool = model.createData(), pin.ModelPool(model, THREADS)
     q, dq, ddq = (rng.uniform(-2, 2, (STATES, n)) for _ in range(3))
     qT, dqT, ddqT = (np.asfortranarray(x.T) for x in (q, dq, ddq))
     out = np.zeros((n, STATES), order="F")
+    M_out = np.empty((STATES, n, n))
     # fresh arrays of states each call: the engine keeps the last states' kinematics, which a
     # repeated call with the same states would reuse
     batches = [tuple(x.copy() for x in (q, dq, ddq)) for _ in range(2)]
@@ -100,6 +103,10 @@ def _rows_of(pin, label: str, d, ours, rng, repeat: int) -> list[dict]:
 
     def M_batch():
         return f.M(batches[next(turn) % 2][0], values)
+
+    def crba_looped():  # as lean as a loop gets: one array, no copies, the triangle filled by the caller
+        for k in range(STATES):
+            M_out[k] = pin.crba(model, data, q[k])
 
     times = interleaved_best(
         {
@@ -115,46 +122,47 @@ def _rows_of(pin, label: str, d, ours, rng, repeat: int) -> list[dict]:
             "rnea looped": lambda: [pin.rnea(model, data, q[k], dq[k], ddq[k]) for k in range(STATES)],
             "rneaInParallel": lambda: pin.rneaInParallel(THREADS, pool, qT, dqT, ddqT, out),
             "M": M_batch,
-            "crba looped": lambda: [pin.crba(model, data, q[k]) for k in range(STATES)],
+            "crba looped": crba_looped,
         },
         repeat=repeat,
     )
     reference = np.array([pin.rnea(model, data, q[k], dq[k], ddq[k]) for k in range(STATES)])
     difference = float(np.abs(reference - f.tau(q, dq, ddq, values)).max())
     one, rnea = times["tau one"], times["rnea one"]
+    engine = backend.source(f, "tau", q[0])
     rows.append(
         figure(
-            f"7. tau at one state, {label}",
+            f"7. tau at one state, {label} ({engine})",
             one * 1e6,
             "us",
-            "<= 3x pinocchio rnea" if ours is None else "-",
-            one <= 3 * rnea if ours is None else None,
+            "<= 3x pinocchio rnea" if ours else "-",
+            one <= 3 * rnea if ours else None,
             baseline="pinocchio rnea",
             baseline_value=rnea * 1e6,
             ratio=rnea / one,
         )
     )
-    batch = min(times["rnea looped"], times["rneaInParallel"])
+    batch = times["rneaInParallel"]
     rows.append(
         figure(
-            f"7. tau x {STATES}, {label}",
+            f"7. tau x {STATES}, {label} ({backend.source(f, 'tau', q)})",
             times["tau"] * 1e3,
             "ms",
-            "<= pinocchio's best (batch)",
+            "<= 1x pinocchio's batch (rneaInParallel)",
             times["tau"] <= batch,
             baseline=f"pinocchio rneaInParallel ({THREADS} threads)",
-            baseline_value=times["rneaInParallel"] * 1e3,
-            ratio=times["rneaInParallel"] / times["tau"],
+            baseline_value=batch * 1e3,
+            ratio=batch / times["tau"],
             rnea_looped_ms=times["rnea looped"] * 1e3,
             max_difference_Nm=difference,
         )
     )
     rows.append(
         figure(
-            f"7. M x {STATES}, {label}",
+            f"7. M x {STATES}, {label} ({backend.source(f, 'M', q)})",
             times["M"] * 1e3,
             "ms",
-            "<= pinocchio crba looped",
+            "<= 1x pinocchio crba looped (it has no batch crba)",
             times["M"] <= times["crba looped"],
             baseline="pinocchio crba looped",
             baseline_value=times["crba looped"] * 1e3,

@@ -83,8 +83,12 @@ class PinocchioChain:
     def _batch(self, *given) -> tuple[tuple, list[np.ndarray]]:
         """The states' shape (..., n) and each array as C-contiguous (N, n): its transpose is the
         column-major (n, N) that Pinocchio's batch functions take, with no copy."""
-        arrays = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in given))
-        return arrays[0].shape, [np.ascontiguousarray(x.reshape(-1, self.n)) for x in arrays]
+        arrays = [np.asarray(x, dtype=float) for x in given]
+        shape = arrays[0].shape
+        if any(x.shape != shape for x in arrays):
+            arrays = np.broadcast_arrays(*arrays)
+            shape = arrays[0].shape
+        return shape, [np.ascontiguousarray(x.reshape(-1, self.n)) for x in arrays]
 
     def _parallel(self, model_pool, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         out = np.empty_like(q)
