@@ -2,7 +2,6 @@
 
 import argparse
 import json
-import math
 import os
 import platform
 import time
@@ -24,6 +23,7 @@ from bench import (
     startup,
     workers,
 )
+from bench.timing import failed
 
 # The issue's figures 1-6, classroom mode, any robot (7), 1 vs 2 workers (8), the crowded room (9),
 # typed value -> readout in Chromium (10), the answer checker.
@@ -102,12 +102,6 @@ def figures_of(module, quick: bool) -> list[dict]:
         rows = [failed(name, error)]
     print(table(rows), flush=True)
     return rows
-
-
-def failed(name: str, error: BaseException) -> dict:
-    """The row of a figure that could not be measured."""
-    why = f"{type(error).__name__}: {error}".splitlines()[0][:160]
-    return {"figure": f"{name}: FAILED", "value": math.nan, "unit": "", "target": why, "met": False}
 
 
 if __name__ == "__main__":

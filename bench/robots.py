@@ -12,6 +12,7 @@ scipy's solve_ivp with the engine's method and tolerances.
 import json
 import math
 import os
+import statistics
 import subprocess
 import sys
 import time
@@ -24,7 +25,7 @@ from app.robots import backend
 from app.robots.exercises.equilibria import pd_gravity_compensation
 from app.robots.newton_euler import NewtonEulerRobot
 from bench.pinocchio_robot import pinocchio_model, puma_like
-from bench.timing import figure, interleaved_best
+from bench.timing import figure, guarded, interleaved_best, interleaved_rounds
 
 THREADS = os.cpu_count() or 1  # Pinocchio's batch on every core of the machine
 SOLVER = {"rtol": 1e-8, "atol": 1e-10, "method": "LSODA"}  # as the engine's regulation
@@ -116,7 +117,7 @@ def _rows_of(pin, label: str, d, rng, repeat: int) -> list[dict]:
         repeat=repeat,
         number=200,
     )
-    times |= interleaved_best(
+    rounds = interleaved_rounds(
         {
             "tau": tau_batch,
             "rnea looped": lambda: [pin.rnea(model, data, q[k], dq[k], ddq[k]) for k in range(STATES)],
@@ -126,6 +127,11 @@ def _rows_of(pin, label: str, d, rng, repeat: int) -> list[dict]:
         },
         repeat=repeat,
     )
+    times |= {name: min(r) for name, r in rounds.items()}
+    # a parallel call also waits for a free core: the medians show what a busy machine makes of it
+    medians = {
+        f"{name.replace(' ', '_')}_median_ms": statistics.median(r) * 1e3 for name, r in rounds.items()
+    }
     reference = np.array([pin.rnea(model, data, q[k], dq[k], ddq[k]) for k in range(STATES)])
     difference = float(np.abs(reference - f.tau(q, dq, ddq, values)).max())
     one, rnea = times["tau one"], times["rnea one"]
@@ -155,6 +161,8 @@ def _rows_of(pin, label: str, d, rng, repeat: int) -> list[dict]:
             ratio=batch / times["tau"],
             rnea_looped_ms=times["rnea looped"] * 1e3,
             max_difference_Nm=difference,
+            load_average=os.getloadavg()[0],
+            **{k: v for k, v in medians.items() if not k.startswith(("M_", "crba"))},
         )
     )
     rows.append(
@@ -167,6 +175,7 @@ def _rows_of(pin, label: str, d, rng, repeat: int) -> list[dict]:
             baseline="pinocchio crba looped",
             baseline_value=times["crba looped"] * 1e3,
             ratio=times["crba looped"] / times["M"],
+            **{k: v for k, v in medians.items() if k.startswith(("M_", "crba"))},
         )
     )
     return rows
@@ -231,15 +240,18 @@ def run(quick: bool = False) -> list[dict]:
     rows = []
     names = ["2R", "3R", "PRR", "4R", "3R-spatial"] if quick else list(robots.PRESETS)
     for name in names:
-        result = cold_derivation(name)
-        kind, target = _target(result)
-        rows.append(
-            figure(
-                f"7. cold derivation, {name}",
-                result["seconds"],
-                "s",
-                f"<= {target:g} s ({kind})",
-                result["seconds"] <= target,
-            )
-        )
-    return rows + torque_rows(quick) + simulation_rows(quick)
+        rows += guarded(f"7. cold derivation, {name}", lambda name=name: [cold_row(name)])
+    rows += guarded("7. tau and M beside Pinocchio", lambda: torque_rows(quick))
+    return rows + guarded("7. 20 s PD + gravity regulation", lambda: simulation_rows(quick))
+
+
+def cold_row(name: str) -> dict:
+    result = cold_derivation(name)
+    kind, target = _target(result)
+    return figure(
+        f"7. cold derivation, {name}",
+        result["seconds"],
+        "s",
+        f"<= {target:g} s ({kind})",
+        result["seconds"] <= target,
+    )

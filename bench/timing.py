@@ -1,7 +1,9 @@
 """Timing helpers: medians of repeated runs, so a noisy shared machine still gives stable figures."""
 
+import math
 import statistics
 import time
+import traceback
 from collections.abc import Callable
 
 
@@ -28,6 +30,14 @@ def interleaved_best(
     """The fastest round's wall time per call of each fn, their rounds interleaved: the cost of the code
     itself, without the time other processes took from it (a median of a few microseconds measures the
     shared machine's load as much), and a load that comes and goes weighs on every implementation alike."""
+    return {name: min(r) for name, r in interleaved_rounds(fns, repeat, number).items()}
+
+
+def interleaved_rounds(
+    fns: dict[str, Callable[[], object]], repeat: int = 21, number: int = 1
+) -> dict[str, list[float]]:
+    """Every round's wall time per call of each fn, their rounds interleaved (after one warm-up call
+    each): the fastest for the code's own cost, the median for what a busy machine makes of it."""
     for fn in fns.values():
         fn()  # warm caches and compiled code
     rounds: dict[str, list[float]] = {name: [] for name in fns}
@@ -37,4 +47,19 @@ def interleaved_best(
             for _ in range(number):
                 fn()
             rounds[name].append((time.perf_counter() - start) / number)
-    return {name: min(r) for name, r in rounds.items()}
+    return rounds
+
+
+def failed(name: str, error: BaseException) -> dict:
+    """The row of a figure that could not be measured."""
+    why = f"{type(error).__name__}: {error}".splitlines()[0][:160]
+    return {"figure": f"{name}: FAILED", "value": math.nan, "unit": "", "target": why, "met": False}
+
+
+def guarded(name: str, rows: Callable[[], list[dict]]) -> list[dict]:
+    """A part of a figure's rows; if it fails, one row saying so, and the figure's other parts go on."""
+    try:
+        return rows()
+    except Exception as error:  # noqa: BLE001 - any failure of one part is reported, not fatal
+        traceback.print_exc()
+        return [failed(name, error)]

@@ -99,3 +99,21 @@ def _gone(pid: int) -> bool:
             return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
     except FileNotFoundError:
         return True
+
+
+def test_a_failing_part_of_figure_7_leaves_its_other_rows(monkeypatch):
+    """The tau and M rows failing (say, Pinocchio refusing a model) still leave the cold derivations and
+    the regulation's rows, and say why."""
+    from bench import robots
+
+    def broken(quick: bool):
+        raise ValueError("no such joint model")
+
+    monkeypatch.setattr(robots, "cold_derivation", lambda name: {"seconds": 0.5, "planar": True, "n": 2})
+    monkeypatch.setattr(robots, "torque_rows", broken)
+    monkeypatch.setattr(robots, "simulation_rows", lambda quick: [figure("7. 20 s", 0.1, "s", "-", None)])
+    rows = robots.run(quick=True)
+    names = [r["figure"] for r in rows]
+    assert names[-2:] == ["7. tau and M beside Pinocchio: FAILED", "7. 20 s"]
+    assert sum(name.startswith("7. cold derivation") for name in names) == 5
+    assert "no such joint model" in rows[-2]["target"]

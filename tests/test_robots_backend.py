@@ -3,6 +3,7 @@ every shape of states, a chain shared by two threads answers each right, and eve
 rnea, rneaInParallel and crba, our numpy composite rigid bodies) equals the compiled derivation to
 1e-9 on every preset and on the PUMA-like 6R, derived here with the joint limits lifted."""
 
+import os
 import threading
 
 import numpy as np
@@ -12,7 +13,7 @@ from app import robots
 from app.robots import backend, derivation
 from app.robots.newton_euler import NewtonEulerRobot
 from app.robots.numeric import compile_model
-from app.robots.pinocchio_chain import PinocchioChain
+from app.robots.pinocchio_chain import PinocchioChain, threads_to_use
 from bench.pinocchio_robot import puma_like
 
 TOLERANCE = 1e-9
@@ -45,10 +46,13 @@ def puma_chain() -> PinocchioChain:
     return PinocchioChain(robots.robot(puma_like()))
 
 
+@pytest.mark.parametrize("load", [0.0, 99.0], ids=["quiet", "busy"])
 @pytest.mark.parametrize("shape", [(), (1,), (7,), (3, 4)], ids=["one", "N=1", "N=7", "3x4"])
-def test_batch_equals_one_state_at_a_time(puma_chain, shape):
-    """rneaInParallel on (N, n) and (a, b, n) states (and one state by rnea) equals rnea state by state;
-    M of a batch equals crba's of each state, both triangles."""
+def test_batch_equals_one_state_at_a_time(puma_chain, shape, load, monkeypatch):
+    """rneaInParallel on (N, n) and (a, b, n) states (and one state by rnea) equals rnea state by state,
+    on every core (a quiet machine) or one (a busy one); M of a batch equals crba's of each state."""
+    monkeypatch.setattr(os, "getloadavg", lambda: (load, load, load))
+    assert threads_to_use(2) == (2 if load == 0.0 else 1)
     q, dq, ddq = _states(np.random.default_rng(len(shape) * 10 + sum(shape)), shape, puma_chain.n)
     expected = _one_by_one(puma_chain, q, dq, ddq)
     got = _batch(puma_chain, q, dq, ddq)

@@ -1,16 +1,21 @@
 """Which code computes each numeric quantity of a robot: the compiled derivation, our numpy
 composite-rigid-body M, or Pinocchio (app.robots.pinocchio_chain), chosen by measurement.
 
-Measured on this 2-core machine (bench figure 7 and side-by-side runs, fastest of interleaved rounds,
-quiet and with two processes spinning on both cores: the same order), the PUMA-like 6R:
+Measured on this 2-core machine on 2026-12-20 (fastest of interleaved rounds unless said), the
+PUMA-like 6R:
 
-- tau of 1000 states: Pinocchio's rneaInParallel on 2 threads 0.41 ms (1 thread 0.81 ms), rnea looped
+- tau of 1000 states: Pinocchio's rneaInParallel 0.41 ms on 2 threads, 0.81 ms on 1, rnea looped
   in Python 1.5 ms, our numpy Newton-Euler 1.1 ms, the compiled closed forms (derivable with the
-  limits lifted) 3.7 ms; at 10 states 5 us, 16 us, 200 us and 1.5 ms. At one state rnea 1.2 us,
-  the compiled tau 32 us and c 25 us: the closed forms of c grow like n^3, rnea like n. So tau, c
-  and the PD + gravity loop (aba) of a robot of PINOCCHIO_JOINTS joints or more are Pinocchio's,
-  derivable or not; below, the compiled ones (the 3R's one-state tau 4 us, its 1000 states 0.46 ms
-  against 0.28 ms, not worth Pinocchio's import on a robot the course derives).
+  limits lifted) 3.7 ms; at 10 states 5 us, 10 us, 16 us, 200 us and 1.5 ms. But a parallel call
+  waits for its slowest thread: with other sessions' work on both cores (load average 5), over
+  20 s of calls back to back the medians were 10.6 ms on 2 threads, 0.94 ms on 1, 2.0 ms looped.
+  So a batch's tau, c and g are rneaInParallel's, on every core while the load leaves them free
+  and on one thread otherwise (pinocchio_chain.threads_to_use).
+- tau at one state: rnea 1.2 us, the compiled tau 32 us and c 25 us (the closed forms of c grow
+  like n^3, rnea like n). So tau, c and the PD + gravity loop (aba) of a robot of PINOCCHIO_JOINTS
+  joints or more are Pinocchio's, derivable or not. Below, the compiled ones: the 3R's one-state
+  tau 4 us, its 1000 states 0.29-0.46 ms against rneaInParallel's 0.23-0.28 ms on a quiet
+  machine, not worth Pinocchio's import (0.3-0.6 s) on a robot the course derives.
 - M of 1000 states: our numpy composite rigid bodies 0.69 ms, the compiled M 0.44-0.79 ms, crba
   looped 1.2 ms (Pinocchio has no batch crba); at 100 states 150 us, 500 us, 120 us, at 10 states
   100 us, 430 us, 12 us. So M of fewer than CRBA_LOOP_BELOW states is crba's, looped; of more,
@@ -21,9 +26,12 @@ Every route has the interface of the compiled model (M, c, g, tau of states (n,)
 (..., n) and the parameter values) and agrees with it to 1e-9 (tests/test_robots_backend.py).
 """
 
+import os
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from app.robots.pinocchio_chain import threads_to_use
 
 if TYPE_CHECKING:  # newton_euler routes its own M here
     from app.robots.newton_euler import NewtonEulerRobot
@@ -85,7 +93,10 @@ def source(f, quantity: str, q) -> str:
     beyond = isinstance(f, NewtonEulerRobot)
     pinocchio = beyond or isinstance(f, Routed)
     if quantity in ("tau", "c") and pinocchio or quantity == "g" and beyond:
-        return "Pinocchio rnea" if states(q) == 0 else "Pinocchio rneaInParallel"
+        if states(q) == 0:
+            return "Pinocchio rnea"
+        threads = threads_to_use(os.cpu_count() or 1)
+        return f"Pinocchio rneaInParallel, {threads} thread{'s' if threads > 1 else ''}"
     if quantity == "M" and pinocchio:
         if M_by_crba(q):
             return "Pinocchio crba" if states(q) == 0 else "Pinocchio crba looped"

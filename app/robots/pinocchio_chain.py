@@ -49,13 +49,19 @@ def pinocchio_model(d: Description, values: dict[str, float] | None = None):
     return model
 
 
+def threads_to_use(cores: int) -> int:
+    """Every core while the machine has them to spare (its load average below the cores less half a
+    one, this process counted), else one: a parallel call waits for its slowest thread, and on a busy
+    machine for a core to run it (measured in app.robots.backend)."""
+    return cores if cores > 1 and os.getloadavg()[0] < cores - 0.5 else 1
+
+
 class PinocchioChain:
     """M, c, g, tau and the PD + gravity loop of one description at its numeric values.
 
     One state: Pinocchio's rnea, computeGeneralizedGravity, crba. A batch of states: its rneaInParallel
-    on every core for tau, c and g (on 1000 states of the PUMA-like 6R 0.41 ms against 1.5 ms for rnea
-    looped in Python, 0.81 ms on one thread; already ahead from 10 states, and with two other processes
-    spinning on the two cores: app.robots.backend); M by crba state by state, into one array.
+    for tau, c and g, on as many threads as `threads_to_use` says (app.robots.backend: why); M by
+    crba state by state, into one array.
     """
 
     def __init__(self, description: Description, values: dict[str, float] | None = None):
@@ -92,8 +98,9 @@ class PinocchioChain:
 
     def _parallel(self, model_pool, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         out = np.empty_like(q)
+        threads = threads_to_use(self.threads)
         with self.lock:
-            self.pin.rneaInParallel(self.threads, model_pool, q.T, dq.T, ddq.T, out.T)
+            self.pin.rneaInParallel(threads, model_pool, q.T, dq.T, ddq.T, out.T)
         return out
 
     def tau(self, q, dq, ddq) -> np.ndarray:
