@@ -128,10 +128,9 @@ def _rows_of(pin, label: str, d, rng, repeat: int) -> list[dict]:
         repeat=repeat,
     )
     times |= {name: min(r) for name, r in rounds.items()}
-    # a parallel call also waits for a free core: the medians show what a busy machine makes of it
-    medians = {
-        f"{name.replace(' ', '_')}_median_ms": statistics.median(r) * 1e3 for name, r in rounds.items()
-    }
+    # A parallel call also waits for a second core, which a busy machine makes it do in most rounds
+    # and the fastest round hides: tau's batch is compared by the medians of the interleaved rounds.
+    medians = {name: statistics.median(r) for name, r in rounds.items()}
     reference = np.array([pin.rnea(model, data, q[k], dq[k], ddq[k]) for k in range(STATES)])
     difference = float(np.abs(reference - f.tau(q, dq, ddq, values)).max())
     one, rnea = times["tau one"], times["rnea one"]
@@ -148,21 +147,23 @@ def _rows_of(pin, label: str, d, rng, repeat: int) -> list[dict]:
             ratio=rnea / one,
         )
     )
-    batch = times["rneaInParallel"]
+    ours, batch = medians["tau"], medians["rneaInParallel"]
     rows.append(
         figure(
             f"7. tau x {STATES}, {label} ({backend.source(f, 'tau', q)})",
-            times["tau"] * 1e3,
+            ours * 1e3,
             "ms",
-            "<= 1x pinocchio's batch (rneaInParallel)",
-            times["tau"] <= batch,
-            baseline=f"pinocchio rneaInParallel ({THREADS} threads)",
+            "<= 1x pinocchio's batch (rneaInParallel), medians",
+            ours <= batch,
+            baseline=f"pinocchio rneaInParallel ({THREADS} threads), median",
             baseline_value=batch * 1e3,
-            ratio=batch / times["tau"],
-            rnea_looped_ms=times["rnea looped"] * 1e3,
+            ratio=batch / ours,
+            rnea_looped_median_ms=medians["rnea looped"] * 1e3,
+            best_round_ms=times["tau"] * 1e3,
+            rneaInParallel_best_ms=times["rneaInParallel"] * 1e3,
+            rnea_looped_best_ms=times["rnea looped"] * 1e3,
             max_difference_Nm=difference,
             load_average=os.getloadavg()[0],
-            **{k: v for k, v in medians.items() if not k.startswith(("M_", "crba"))},
         )
     )
     rows.append(
@@ -175,7 +176,8 @@ def _rows_of(pin, label: str, d, rng, repeat: int) -> list[dict]:
             baseline="pinocchio crba looped",
             baseline_value=times["crba looped"] * 1e3,
             ratio=times["crba looped"] / times["M"],
-            **{k: v for k, v in medians.items() if k.startswith(("M_", "crba"))},
+            median_ms=medians["M"] * 1e3,
+            crba_looped_median_ms=medians["crba looped"] * 1e3,
         )
     )
     return rows
