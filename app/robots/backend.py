@@ -22,6 +22,9 @@ PUMA-like 6R:
   numpy's: the compiled M where the robot is derived, else our composite rigid bodies.
 - g: the compiled g (1.8 us at one state, 0.31 ms at 1000) as fast as Pinocchio's, so it stays.
 
+Pinocchio 4.1's batch calls are rneaInParallel and abaInParallel (and collisions'): a batch's g is
+rneaInParallel at zero velocity and acceleration, c on a copy of the model without gravity.
+
 Every route has the interface of the compiled model (M, c, g, tau of states (n,), (N, n) or
 (..., n) and the parameter values) and agrees with it to 1e-9 (tests/test_robots_backend.py).
 """
