@@ -106,6 +106,35 @@ def test_two_threads_share_a_chain(puma_chain):
     assert errors == []
 
 
+def test_two_threads_share_a_robot_beyond_the_derivation():
+    """Two threads asking one NewtonEulerRobot for M of large batches (numpy, its kinematics kept for
+    the last states) and tau get their own states' answers."""
+    d = robots.robot(puma_like())
+    f, values = NewtonEulerRobot(d), d.values
+    chain = f.dynamics(values)
+    work = [_states(np.random.default_rng(seed), (backend.CRBA_LOOP_BELOW + 1,), d.n) for seed in (21, 22)]
+    expected = [(_one_by_one(chain, *w)["M"], _one_by_one(chain, *w)["tau"]) for w in work]
+    start, errors = threading.Barrier(2), []
+
+    def run(k: int) -> None:
+        q, dq, ddq = work[k]
+        start.wait(timeout=30)
+        try:
+            for _ in range(40):
+                assert np.abs(f.M(q, values) - expected[k][0]).max() <= TOLERANCE
+                assert np.abs(f.tau(q, dq, ddq, values) - expected[k][1]).max() <= TOLERANCE
+        except Exception as error:  # noqa: BLE001 - reported by the main thread
+            errors.append(error)
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=120)
+    assert not any(t.is_alive() for t in threads)
+    assert errors == []
+
+
 def _compare(f, reference, d, rng) -> None:
     """f's M, c, g, tau equal the reference's on one state, a small batch (crba looped) and a large one
     (numpy composite rigid bodies, or the compiled M)."""
