@@ -93,9 +93,9 @@ def _rows_of(pin, label: str, d, rng, repeat: int) -> list[dict]:
     qT, dqT, ddqT = (np.asfortranarray(x.T) for x in (q, dq, ddq))
     out = np.zeros((n, STATES), order="F")
     M_out = np.empty((STATES, n, n))
-    # fresh arrays of states each call: the engine keeps the last states' kinematics, which a
-    # repeated call with the same states would reuse
-    batches = [tuple(x.copy() for x in (q, dq, ddq)) for _ in range(2)]
+    # other states each call: the numpy chain keeps the last states' kinematics, keyed by their bytes,
+    # which a copy of the same states would reuse (copies made every figure of it a cache hit)
+    batches = [(q, dq, ddq), tuple(rng.uniform(-2, 2, (STATES, n)) for _ in range(3))]
     turn = iter(range(10**9))
 
     def tau_batch():

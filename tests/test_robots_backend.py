@@ -1,6 +1,6 @@
 """The numeric backends (app.robots.backend): Pinocchio's batch calls equal its one-state calls on
 every shape of states, a chain shared by two threads answers each right, and every route (Pinocchio's
-rnea, rneaInParallel and crba, our numpy composite rigid bodies) equals the compiled derivation to
+rnea, rneaInParallel and crba, the compiled M of a large batch) equals the compiled derivation to
 1e-9 on every preset and on the PUMA-like 6R, derived here with the joint limits lifted."""
 
 import os
@@ -107,8 +107,7 @@ def test_two_threads_share_a_chain(puma_chain):
 
 
 def test_two_threads_share_a_robot_beyond_the_derivation():
-    """Two threads asking one NewtonEulerRobot for M of large batches (numpy, its kinematics kept for
-    the last states) and tau get their own states' answers."""
+    """Two threads asking one NewtonEulerRobot for M and tau of batches get their own states' answers."""
     d = robots.robot(puma_like())
     f, values = NewtonEulerRobot(d), d.values
     chain = f.dynamics(values)
@@ -136,8 +135,8 @@ def test_two_threads_share_a_robot_beyond_the_derivation():
 
 
 def _compare(f, reference, d, rng) -> None:
-    """f's M, c, g, tau equal the reference's on one state, a small batch (crba looped) and a large one
-    (numpy composite rigid bodies, or the compiled M)."""
+    """f's M, c, g, tau equal the reference's on one state, a small batch and a large one (a derived
+    robot's M: crba looped, then compiled)."""
     for shape in [(), (5,), (2, backend.CRBA_LOOP_BELOW)]:
         q, dq, ddq = _states(rng, shape, d.n)
         pairs = {
@@ -153,7 +152,7 @@ def _compare(f, reference, d, rng) -> None:
 
 
 @pytest.mark.parametrize("name", list(robots.PRESETS))
-def test_pinocchio_and_numpy_routes_equal_the_compiled_model(name):
+def test_pinocchio_routes_equal_the_compiled_model(name):
     """Every preset through the routes a robot beyond the derivation takes equals its compiled model."""
     d = robots.robot(name)
     _compare(NewtonEulerRobot(d), robots.compiled(d), d, np.random.default_rng(5))

@@ -1,12 +1,13 @@
-"""Which code computes each numeric quantity of a robot: the compiled derivation, our numpy
-composite-rigid-body M, or Pinocchio (app.robots.pinocchio_chain), chosen by measurement.
+"""Which code computes each numeric quantity of a robot: the compiled derivation or Pinocchio
+(app.robots.pinocchio_chain), chosen by measurement; our numpy Newton-Euler and composite rigid
+bodies (app.robots.newton_euler) were measured too, and lost.
 
 Measured on this 2-core machine on 2026-12-20 (fastest of interleaved rounds unless said), the
 PUMA-like 6R:
 
 - tau of 1000 states: Pinocchio's rneaInParallel 0.41 ms on 2 threads, 0.81 ms on 1, rnea looped
-  in Python 1.5 ms, our numpy Newton-Euler 1.1 ms, the compiled closed forms (derivable with the
-  limits lifted) 3.7 ms; at 10 states 5 us, 10 us, 16 us, 200 us and 1.5 ms. But a parallel call
+  in Python 1.5 ms, our numpy Newton-Euler 2.5 ms, the compiled closed forms (derivable with the
+  limits lifted) 3.7 ms; at 10 states 5 us, 10 us, 16 us, 330 us and 1.5 ms. But a parallel call
   waits for its slowest thread: with other sessions' work on both cores (load average 5), over
   20 s of calls back to back the medians were 10.6 ms on 2 threads, 0.94 ms on 1, 2.0 ms looped.
   So a batch's tau, c and g are rneaInParallel's, on every core while the load leaves them free
@@ -16,10 +17,12 @@ PUMA-like 6R:
   joints or more are Pinocchio's, derivable or not. Below, the compiled ones: the 3R's one-state
   tau 4 us, its 1000 states 0.29-0.46 ms against rneaInParallel's 0.23-0.28 ms on a quiet
   machine, not worth Pinocchio's import (0.3-0.6 s) on a robot the course derives.
-- M of 1000 states: our numpy composite rigid bodies 0.69 ms, the compiled M 0.44-0.79 ms, crba
-  looped 1.2 ms (Pinocchio has no batch crba); at 100 states 150 us, 500 us, 120 us, at 10 states
-  100 us, 430 us, 12 us. So M of fewer than CRBA_LOOP_BELOW states is crba's, looped; of more,
-  numpy's: the compiled M where the robot is derived, else our composite rigid bodies.
+- M of 1000 states: the compiled M (derivable with the limits lifted) 0.75 ms, Pinocchio's crba
+  looped 1.37 ms (it has no batch crba; its WORLD convention no faster), our numpy composite rigid
+  bodies 2.6 ms (its kinematics alone 2.7 ms: arrays of every link and state outgrow the caches);
+  at 300 states 0.37 ms, 0.40 ms; at 100 0.29 ms, 0.13 ms and 0.30 ms; at 10 0.26 ms, 0.014 ms.
+  So M is crba's, looped, below CRBA_LOOP_BELOW states, and from there the compiled M where the
+  robot is derived; a robot beyond the derivation takes crba's at every size.
 - g: the compiled g (1.8 us at one state, 0.31 ms at 1000) as fast as Pinocchio's, so it stays.
 
 Pinocchio 4.1's batch calls are rneaInParallel and abaInParallel (and collisions'): a batch's g is
@@ -30,18 +33,15 @@ Every route has the interface of the compiled model (M, c, g, tau of states (n,)
 """
 
 import os
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from app.robots.newton_euler import NewtonEulerRobot
+from app.robots.numeric import CompiledRobot
 from app.robots.pinocchio_chain import threads_to_use
 
-if TYPE_CHECKING:  # newton_euler routes its own M here
-    from app.robots.newton_euler import NewtonEulerRobot
-    from app.robots.numeric import CompiledRobot
-
 PINOCCHIO_JOINTS = 5  # from this many joints, tau, c and the loop by Pinocchio
-CRBA_LOOP_BELOW = 128  # states: a smaller batch's M by crba looped, a larger one's in numpy
+CRBA_LOOP_BELOW = 400  # states: a derived robot's smaller batch's M by crba looped, a larger one's compiled
 
 
 def states(q) -> int:
@@ -51,7 +51,8 @@ def states(q) -> int:
 
 
 def M_by_crba(q) -> bool:
-    """Whether Pinocchio's crba (one state, or looped over a small batch) is the faster M of q."""
+    """Whether Pinocchio's crba (one state, or looped over a small batch) is a derived robot's faster M
+    of q than its compiled M."""
     return states(q) < CRBA_LOOP_BELOW
 
 
@@ -59,7 +60,7 @@ class Routed:
     """A derived robot of PINOCCHIO_JOINTS joints or more: the compiled model, with tau, c, the loop
     and small batches' M by Pinocchio at the same parameter values."""
 
-    def __init__(self, compiled: "CompiledRobot", numeric: "NewtonEulerRobot"):
+    def __init__(self, compiled: CompiledRobot, numeric: NewtonEulerRobot):
         self.compiled, self.numeric = compiled, numeric
 
     def __getattr__(self, name: str):
@@ -84,15 +85,13 @@ class Routed:
         return self.numeric.closed_loop(x, values, kp, kd, qd)
 
 
-def routed(compiled: "CompiledRobot", numeric: "NewtonEulerRobot") -> "CompiledRobot | Routed":
+def routed(compiled: CompiledRobot, numeric: NewtonEulerRobot) -> "CompiledRobot | Routed":
     """The numeric model of a derived robot: the compiled one, routed to Pinocchio where it is faster."""
     return compiled if compiled.n < PINOCCHIO_JOINTS else Routed(compiled, numeric)
 
 
 def source(f, quantity: str, q) -> str:
     """Which code computes `quantity` (tau, c, g, M) of the states q for the numeric model f, in words."""
-    from app.robots.newton_euler import NewtonEulerRobot  # it imports this module
-
     beyond = isinstance(f, NewtonEulerRobot)
     pinocchio = beyond or isinstance(f, Routed)
     if quantity in ("tau", "c") and pinocchio or quantity == "g" and beyond:
@@ -100,8 +99,6 @@ def source(f, quantity: str, q) -> str:
             return "Pinocchio rnea"
         threads = threads_to_use(os.cpu_count() or 1)
         return f"Pinocchio rneaInParallel, {threads} thread{'s' if threads > 1 else ''}"
-    if quantity == "M" and pinocchio:
-        if M_by_crba(q):
-            return "Pinocchio crba" if states(q) == 0 else "Pinocchio crba looped"
-        return "numpy composite rigid bodies" if beyond else "compiled"
+    if quantity == "M" and (beyond or isinstance(f, Routed) and M_by_crba(q)):
+        return "Pinocchio crba" if states(q) == 0 else "Pinocchio crba looped"
     return "compiled"

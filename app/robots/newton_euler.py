@@ -1,10 +1,9 @@
 """Numeric dynamics of any description in numpy: Newton-Euler for tau, composite rigid bodies for M.
 
 For robots beyond a symbolic derivation (DH angles that are not multiples of pi/2, or too costly):
-their kinematics, the checks of a description, POST /api/robots/dynamics and a large batch's M;
-their c, g, tau and one state's M for the lab and the solvers are Pinocchio's
-(app.robots.pinocchio_chain, measured faster: app.robots.backend), and these stay its independent
-route. tau(q, dq, ddq) by the recursive Newton-Euler algorithm, M(q) by
+their kinematics, the checks of a description and POST /api/robots/dynamics; their M, c, g, tau for
+the lab and the solvers are Pinocchio's (app.robots.pinocchio_chain, measured faster:
+app.robots.backend), and these stay its independent route. tau(q, dq, ddq) by the recursive Newton-Euler algorithm, M(q) by
 composite rigid bodies (each joint's twist applied to the momentum of the links beyond it), g and c
 as tau with no motion and with no gravity. Numbers only: there is no Y a for these robots.
 
@@ -23,7 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.robots import backend
 from app.robots.description import Description, value_at
 from app.robots.pinocchio_chain import PinocchioChain
 
@@ -240,9 +238,9 @@ class NewtonEuler:
 
 class NewtonEulerRobot:
     """The compiled model's interface (M, c, g, tau, tool, frames, coms) for a robot beyond the symbolic
-    derivation, at any values: tau, c, g and one state's M by Pinocchio (app.robots.pinocchio_chain),
-    a large batch's M and the kinematics the lab draws by our numpy chain (app.robots.backend says
-    why); no regressor (Y a needs the symbolic model).
+    derivation, at any values: the dynamics by Pinocchio (app.robots.pinocchio_chain; app.robots.backend
+    says why), the kinematics the lab draws by our numpy chain; no regressor (Y a needs the symbolic
+    model).
     """
 
     CHAINS = 8  # parameter settings kept (a slider moved back and forth reuses them)
@@ -283,9 +281,7 @@ class NewtonEulerRobot:
         return self.dynamics(values).closed_loop(x, kp, kd, qd)
 
     def M(self, q, values: dict[str, float]) -> np.ndarray:
-        if backend.M_by_crba(q):
-            return self.dynamics(values).M(q)
-        return self.chain(values).M(q)
+        return self.dynamics(values).M(q)
 
     def c(self, q, dq, values: dict[str, float]) -> np.ndarray:
         return self.dynamics(values).c(q, dq)

@@ -1,8 +1,8 @@
 """A description's dynamics by Pinocchio, the field's rigid-body library: the numeric backend of the
 robots beyond the symbolic derivation, and of tau and c of the large derived ones.
 
-Why Pinocchio and not our own numpy (app.robots.newton_euler, kept for the kinematics the lab draws,
-a large batch's M and as the tests' independent route): measured side by side, app.robots.backend.
+Why Pinocchio and not our own numpy (app.robots.newton_euler, kept for the kinematics the lab draws
+and as the tests' independent route): measured side by side, app.robots.backend.
 One chain's Pinocchio data and pools are not shared between threads (a lock), since the lab's
 callbacks and the solvers' threads use one chain.
 """
