@@ -77,11 +77,10 @@ class Routed:
             return self.numeric.dynamics(values).M(q)
         return self.compiled.M(q, values)
 
-    def parameter_values(self, values: dict[str, float]) -> dict[str, float]:
-        """The parameters as closed_loop takes them: Pinocchio's chain is built from the values."""
-        return values
-
-    def closed_loop(self, x: list[float], values: dict[str, float], kp, kd, qd) -> list[float]:
+    def closed_loop(self, x: list[float], parameters: tuple, kp, kd, qd) -> list[float]:
+        """[dq, ddq] of the PD + gravity loop by Pinocchio's aba, at the compiled model's parameter
+        values (its parameter_values' tuple, so every caller of the compiled model's loop can call it)."""
+        values = dict(zip(self.compiled.parameter_names, parameters, strict=True))
         return self.numeric.closed_loop(x, values, kp, kd, qd)
 
 
