@@ -5,8 +5,8 @@ excluded). Pinocchio (the `pin` wheel, installed by `make bench`) builds the sam
 DH table: beside one state's tau, its rnea; beside 1000 states, rnea and crba looped as a user
 of it would and its batch rneaInParallel on every core, implementations' rounds interleaved; its
 torques are compared with ours (max difference printed). Each row names the code the engine used
-(the compiled derivation, Pinocchio, our numpy composite rigid bodies: app.robots.backend). The 20 s regulation integrates its aba in
-scipy's solve_ivp with the engine's method and tolerances.
+(the compiled derivation or Pinocchio: app.robots.backend). The 20 s regulation integrates its aba
+in scipy's solve_ivp with the engine's method and tolerances.
 """
 
 import json
@@ -147,17 +147,17 @@ def _rows_of(pin, label: str, d, rng, repeat: int) -> list[dict]:
             ratio=rnea / one,
         )
     )
-    ours, batch = medians["tau"], medians["rneaInParallel"]
+    mine, batch = medians["tau"], medians["rneaInParallel"]
     rows.append(
         figure(
             f"7. tau x {STATES}, {label} ({backend.source(f, 'tau', q)})",
-            ours * 1e3,
+            mine * 1e3,
             "ms",
             "<= 1x pinocchio's batch (rneaInParallel), medians",
-            ours <= batch,
+            mine <= batch,
             baseline=f"pinocchio rneaInParallel ({THREADS} threads), median",
             baseline_value=batch * 1e3,
-            ratio=batch / ours,
+            ratio=batch / mine,
             rnea_looped_median_ms=medians["rnea looped"] * 1e3,
             best_round_ms=times["tau"] * 1e3,
             rneaInParallel_best_ms=times["rneaInParallel"] * 1e3,
