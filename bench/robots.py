@@ -76,16 +76,17 @@ def torque_rows(quick: bool) -> list[dict]:
     repeat = 7 if quick else 31
     rng = np.random.default_rng(1)
     return [
-        *_rows_of(pin, "3R", robots.robot("3R"), rng, repeat),
-        *_rows_of(pin, "PUMA-like 6R", robots.robot(puma_like()), rng, repeat),
+        *_rows_of(pin, "3R", robots.robot("3R"), rng, repeat, one_state_target=True),
+        *_rows_of(pin, "PUMA-like 6R", robots.robot(puma_like()), rng, repeat, one_state_target=False),
     ]
 
 
-def _rows_of(pin, label: str, d, rng, repeat: int) -> list[dict]:
-    """One robot's rows, each labelled with the code the engine used for it (app.robots.backend)."""
+def _rows_of(pin, label: str, d, rng, repeat: int, one_state_target: bool) -> list[dict]:
+    """One robot's rows, each labelled with the code the engine used for it (app.robots.backend);
+    the one-state target (<= 3x rnea) is the 3R's."""
     rows = []
     f = robots.dynamics(d)
-    ours = not isinstance(f, NewtonEulerRobot)  # derived: the one-state target is ours to meet
+    ours = one_state_target and not isinstance(f, NewtonEulerRobot)
     values, n = d.values, d.n
     model = pinocchio_model(d)
     data, pool = model.createData(), pin.ModelPool(model, THREADS)

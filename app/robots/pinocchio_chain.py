@@ -83,8 +83,14 @@ class PinocchioChain:
 
     def _one(self, *given) -> list[np.ndarray] | None:
         """One state's q (dq, ddq) as Pinocchio takes them; None for a batch of states."""
-        arrays = [np.asarray(x, dtype=float) for x in given]
-        return arrays if all(x.shape == (self.n,) for x in arrays) else None
+        out, shape = [], (self.n,)
+        for x in given:
+            if type(x) is not np.ndarray or x.dtype != np.float64:  # a float array as it is: the lab's
+                x = np.asarray(x, dtype=float)
+            if x.shape != shape:
+                return None
+            out.append(x)
+        return out
 
     def _batch(self, *given) -> tuple[tuple, list[np.ndarray]]:
         """The states' shape (..., n) and each array as C-contiguous (N, n): its transpose is the
