@@ -1,5 +1,6 @@
 """`make bench` goes on when a figure fails: the failure is one row of the report, the next figure runs."""
 
+import contextlib
 import json
 import sys
 import types
@@ -85,10 +86,8 @@ def test_a_server_slow_to_stop_is_killed_with_its_workers_and_nothing_raises():
             time.sleep(0.01)
     finally:
         for pid in (proc.pid, child):
-            try:
+            with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, 9)
-            except ProcessLookupError:
-                pass
         proc.stdout.close()
 
 
@@ -106,12 +105,12 @@ def test_a_failing_part_of_figure_7_leaves_its_other_rows(monkeypatch):
     the regulation's rows, and say why."""
     from bench import robots
 
-    def broken(quick: bool):
+    def broken(quick: bool):  # noqa: ARG001 - the signature of the figure part it replaces
         raise ValueError("no such joint model")
 
-    monkeypatch.setattr(robots, "cold_derivation", lambda name: {"seconds": 0.5, "planar": True, "n": 2})
+    monkeypatch.setattr(robots, "cold_derivation", lambda _name: {"seconds": 0.5, "planar": True, "n": 2})
     monkeypatch.setattr(robots, "torque_rows", broken)
-    monkeypatch.setattr(robots, "simulation_rows", lambda quick: [figure("7. 20 s", 0.1, "s", "-", None)])
+    monkeypatch.setattr(robots, "simulation_rows", lambda _quick: [figure("7. 20 s", 0.1, "s", "-", None)])
     rows = robots.run(quick=True)
     names = [r["figure"] for r in rows]
     assert names[-2:] == ["7. tau and M beside Pinocchio: FAILED", "7. 20 s"]

@@ -159,15 +159,14 @@ def test_pinocchio_routes_equal_the_compiled_model(name):
 
 
 @pytest.fixture(scope="module")
-def derived_puma(request):
+def derived_puma():
     """The PUMA-like 6R derived and compiled with the joint limits lifted (no disk cache: a stored model
     would make it derivable for the other tests)."""
-    patch = pytest.MonkeyPatch()
-    request.addfinalizer(patch.undo)
-    patch.setattr(derivation, "MAX_SPATIAL_JOINTS", 6, raising=False)  # where limits are by joint count
-    d = robots.robot(puma_like())
-    model = derivation.derive(d)
-    return d, compile_model(model, model.tool)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(derivation, "MAX_SPATIAL_JOINTS", 6, raising=False)  # where limits are by joint count
+        d = robots.robot(puma_like())
+        model = derivation.derive(d)
+        yield d, compile_model(model, model.tool)
 
 
 def test_routed_six_joints_equal_the_compiled_model(derived_puma):
