@@ -114,28 +114,36 @@ class CompiledRobot:
     def _values(self, values: dict[str, float]) -> list[float]:
         return [float(values[name]) for name in self.parameter_names]
 
+    # One state given as 1-D arrays, the simulations', solvers' and readouts' call, goes straight to the
+    # printed code on floats: a 1-D array's length is checked by the code's unpacking (a batch is 2-D).
+
     def M(self, q, values: dict[str, float]) -> np.ndarray:
+        if type(q) is np.ndarray and q.ndim == 1:
+            return np.array(self._M1(q.tolist(), self._pick(values))).reshape(self.n, self.n)
         one = self._one(q)
         if one is not None:
-            return np.array(self._M1(*one, self._pick(values)))
+            return np.array(self._M1(*one, self._pick(values))).reshape(self.n, self.n)
         out = self._M(*self._args(q), *self._values(values))
         return out.reshape(*out.shape[:-1], self.n, self.n)
 
     def c(self, q, dq, values: dict[str, float]) -> np.ndarray:
+        if type(q) is type(dq) is np.ndarray and q.ndim == dq.ndim == 1:
+            return np.array(self._c1(q.tolist(), dq.tolist(), self._pick(values)))
         one = self._one(q, dq)
         if one is not None:
             return np.array(self._c1(*one, self._pick(values)))
         return self._c(*self._args(q, dq), *self._values(values))
 
     def g(self, q, values: dict[str, float]) -> np.ndarray:
+        if type(q) is np.ndarray and q.ndim == 1:
+            return np.array(self._g1(q.tolist(), self._pick(values)))
         one = self._one(q)
         if one is not None:
             return np.array(self._g1(*one, self._pick(values)))
         return self._g(*self._args(q), *self._values(values))
 
     def tau(self, q, dq, ddq, values: dict[str, float]) -> np.ndarray:
-        if type(q) is type(dq) is type(ddq) is np.ndarray and q.shape == dq.shape == ddq.shape == (self.n,):
-            # the simulations' and readouts' call, as directly as it gets
+        if type(q) is type(dq) is type(ddq) is np.ndarray and q.ndim == dq.ndim == ddq.ndim == 1:
             return np.array(self._tau1(q.tolist(), dq.tolist(), ddq.tolist(), self._pick(values)))
         one = self._one(q, dq, ddq)
         if one is not None:
@@ -179,10 +187,11 @@ class CompiledRobot:
 
 
 def _symmetric(n: int) -> list[str]:
-    """The return line of a symmetric matrix printed from its lower triangle's entries e_k."""
+    """The return line of a symmetric matrix printed from its lower triangle's entries e_k, its rows one
+    after another: numpy makes an array of a flat sequence several times faster than of nested lists."""
     index = {pair: k for k, pair in enumerate(straight_line.lower(n))}
-    rows = [", ".join(f"e_{index[max(i, j), min(i, j)]}" for j in range(n)) for i in range(n)]
-    return ["return [" + ", ".join(f"[{row}]" for row in rows) + "]"]
+    entries = [f"e_{index[max(i, j), min(i, j)]}, " for i in range(n) for j in range(n)]
+    return ["return (" + "".join(entries) + ")"]
 
 
 def compile_model(model: RobotModel, tool_3d: sp.Matrix) -> CompiledRobot:

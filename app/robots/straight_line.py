@@ -12,6 +12,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import sympy as sp
+from sympy.printing.precedence import precedence
 from sympy.printing.pycode import PythonCodePrinter
 
 
@@ -61,7 +62,7 @@ def code(
     parameters = {safe[s] for s in groups[-1]}
     coefficients: dict[sp.Expr, sp.Symbol] = {}
     exprs = [_hoisted(sp.sympify(e).xreplace(safe), parameters, coefficients) for e in entries]
-    printer = PythonCodePrinter({"standard": "python3"})
+    printer = _Printer({"standard": "python3"})
     last = len(groups) - 1
     prelude = [f"def _constants(g{last}):", unpack[last] or "    pass"]
     shared, reduced = sp.cse(list(coefficients), symbols=sp.numbered_symbols("y_"))
@@ -88,24 +89,53 @@ def code(
     return marshal.dumps(compile(source, f"<{name}>", "exec"))
 
 
+class _Printer(PythonCodePrinter):
+    """Python source of an expression, small integer powers as products: a float's ** calls pow()."""
+
+    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
+        base, exp = expr.as_base_exp()
+        if exp.is_Integer and 2 <= exp <= 4:
+            return "*".join([self.parenthesize(base, precedence(expr))] * int(exp))
+        return super()._print_Pow(expr, rational)
+
+
 def _hoisted(expr: sp.Expr, parameters: set, coefficients: dict) -> sp.Expr:
-    """expr as sum of h_k * (a product of the state's atoms), each coefficient h_k of the parameters only
-    named in `coefficients`; unchanged if expr is not a polynomial in those atoms."""
-    atoms = {a for a in expr.atoms(sp.Function) if a.free_symbols - parameters}
-    atoms |= {s for s in expr.free_symbols - parameters if not any(s in a.free_symbols for a in atoms)}
-    try:
-        poly = sp.Poly(expr, *sorted(atoms, key=str)) if atoms else None
-    except sp.PolynomialError:
+    """expr as a sum over monomials of the state's bare symbols (rates, a prismatic joint's q) of the
+    monomial times a trigonometric polynomial sum h_k * (a product of sines and cosines), each coefficient
+    h_k of the parameters only named in `coefficients`; unchanged if expr is not polynomial so.
+
+    Nested, not one flat sum: a monomial such as dq_1 dq_2 multiplies its sines' sum once, not each term,
+    and an inertia entry is one sum shared by every torque that its acceleration enters."""
+    functions = {a for a in expr.atoms(sp.Function) if a.free_symbols - parameters}
+    symbols = {s for s in expr.free_symbols - parameters if not any(s in a.free_symbols for a in functions)}
+    outer = _terms(expr, symbols)
+    if outer is None:
         return expr
-    terms: list[tuple[tuple[int, ...], sp.Expr]] = [((), expr)] if poly is None else poly.terms()
-    gens: tuple[sp.Expr, ...] = poly.gens if poly else ()
     out = []
-    for monomial, coefficient in terms:
-        if coefficient == 0:
+    for monomial, rest in outer:
+        inner = _terms(rest, functions)
+        if inner is None:
+            out.append(monomial * rest)
             continue
-        h = coefficients.setdefault(coefficient, sp.Symbol(f"h_{len(coefficients)}"))
-        out.append(h * sp.Mul(*(g**k for g, k in zip(gens, monomial, strict=True))))
+        hoisted = [
+            coefficients.setdefault(k, sp.Symbol(f"h_{len(coefficients)}")) * t for t, k in inner if k != 0
+        ]
+        out.append(monomial * sp.Add(*hoisted))
     return sp.Add(*out)
+
+
+def _terms(expr: sp.Expr, gens: set) -> list[tuple[sp.Expr, sp.Expr]] | None:
+    """expr as (monomial in gens, coefficient) pairs; None if it is not a polynomial in them."""
+    if not gens:
+        return [(sp.S.One, expr)]
+    try:
+        poly = sp.Poly(expr, *sorted(gens, key=str))
+    except sp.PolynomialError:
+        return None
+    return [
+        (sp.Mul(*(g**k for g, k in zip(poly.gens, monomial, strict=True))), coefficient)
+        for monomial, coefficient in poly.terms()
+    ]
 
 
 def lower(n: int) -> list[tuple[int, int]]:
