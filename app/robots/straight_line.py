@@ -104,24 +104,49 @@ def _hoisted(expr: sp.Expr, parameters: set, coefficients: dict) -> sp.Expr:
     monomial times a trigonometric polynomial sum h_k * (a product of sines and cosines), each coefficient
     h_k of the parameters only named in `coefficients`; unchanged if expr is not polynomial so.
 
-    Nested, not one flat sum: a monomial such as dq_1 dq_2 multiplies its sines' sum once, not each term,
-    and an inertia entry is one sum shared by every torque that its acceleration enters."""
+    Nested, not one flat sum: a monomial such as dq_1 dq_2 multiplies its sines' sum once, not each term;
+    monomials whose sums are equal up to a number share one (c's dq_1^2 + 2 dq_0 dq_1 times one sum, as
+    Christoffel symbols pair them); and an inertia entry is one sum shared by every torque it enters."""
     functions = {a for a in expr.atoms(sp.Function) if a.free_symbols - parameters}
     symbols = {s for s in expr.free_symbols - parameters if not any(s in a.free_symbols for a in functions)}
     outer = _terms(expr, symbols)
     if outer is None:
         return expr
     out = []
+    alike: dict[tuple, list] = {}  # a sum scaled to a leading coefficient of 1 -> its monomials and scales
     for monomial, rest in outer:
         inner = _terms(rest, functions)
         if inner is None:
             out.append(monomial * rest)
             continue
-        hoisted = [
-            coefficients.setdefault(k, sp.Symbol(f"h_{len(coefficients)}")) * t for t, k in inner if k != 0
-        ]
-        out.append(monomial * sp.Add(*hoisted))
+        inner = [(t, k) for t, k in inner if k != 0]
+        if inner:
+            scale = _leading_number(inner[0][1])
+            alike.setdefault(tuple((t, sp.expand(k / scale)) for t, k in inner), []).append(
+                (monomial, scale, inner)
+            )
+    for scaled, members in alike.items():
+        if len(members) == 1:  # the sum as it is: no number to multiply the monomial by
+            monomial, _, inner = members[0]
+            out.append(monomial * _named(inner, coefficients))
+        else:
+            out.append(sp.Add(*(scale * m for m, scale, _ in members)) * _named(scaled, coefficients))
     return sp.Add(*out)
+
+
+def _named(terms: Sequence[tuple[sp.Expr, sp.Expr]], coefficients: dict) -> sp.Expr:
+    """sum h_k * monomial, each coefficient named h_k in `coefficients` once."""
+    return sp.Add(*(coefficients.setdefault(k, sp.Symbol(f"h_{len(coefficients)}")) * t for t, k in terms))
+
+
+def _leading_number(coefficient: sp.Expr) -> sp.Expr:
+    """The number multiplying a coefficient's leading term (1 if it is not a polynomial)."""
+    if coefficient.is_Number:
+        return coefficient
+    try:
+        return sp.Poly(coefficient).LC()
+    except sp.PolynomialError:
+        return sp.S.One
 
 
 def _terms(expr: sp.Expr, gens: set) -> list[tuple[sp.Expr, sp.Expr]] | None:
