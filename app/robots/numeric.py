@@ -10,10 +10,9 @@ rotations (N, n+1, 3, 3), centres of mass (N, n, 3).
 import builtins
 import importlib
 import marshal
-import operator
 import types
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -81,17 +80,10 @@ class CompiledRobot:
     _g1: Callable
     _tau1: Callable
     closed_loop: Callable
-    _pick: Callable = field(init=False)
 
-    def __post_init__(self):
-        names = self.parameter_names
-        pick = operator.itemgetter(*names) if names else (lambda _values: ())
-        # itemgetter of one name gives the value, not a tuple of one
-        object.__setattr__(self, "_pick", (lambda v: (pick(v),)) if len(names) == 1 else pick)
-
-    def parameter_values(self, values: dict[str, float]) -> tuple:
-        """The parameters' values in the compiled functions' order."""
-        return self._pick(values)
+    def parameter_values(self, values: dict[str, float]) -> dict[str, float]:
+        """The parameters as closed_loop takes them: the values by name (it keeps their constants)."""
+        return values
 
     def _one(self, *states) -> list | None:
         """q (and dq, ddq) of one state as lists of floats; None when any is a batch of states."""
@@ -119,35 +111,35 @@ class CompiledRobot:
 
     def M(self, q, values: dict[str, float]) -> np.ndarray:
         if type(q) is np.ndarray and q.ndim == 1:
-            return np.array(self._M1(q.tolist(), self._pick(values))).reshape(self.n, self.n)
+            return np.array(self._M1(q.tolist(), values)).reshape(self.n, self.n)
         one = self._one(q)
         if one is not None:
-            return np.array(self._M1(*one, self._pick(values))).reshape(self.n, self.n)
+            return np.array(self._M1(*one, values)).reshape(self.n, self.n)
         out = self._M(*self._args(q), *self._values(values))
         return out.reshape(*out.shape[:-1], self.n, self.n)
 
     def c(self, q, dq, values: dict[str, float]) -> np.ndarray:
         if type(q) is type(dq) is np.ndarray and q.ndim == dq.ndim == 1:
-            return np.array(self._c1(q.tolist(), dq.tolist(), self._pick(values)))
+            return np.array(self._c1(q.tolist(), dq.tolist(), values))
         one = self._one(q, dq)
         if one is not None:
-            return np.array(self._c1(*one, self._pick(values)))
+            return np.array(self._c1(*one, values))
         return self._c(*self._args(q, dq), *self._values(values))
 
     def g(self, q, values: dict[str, float]) -> np.ndarray:
         if type(q) is np.ndarray and q.ndim == 1:
-            return np.array(self._g1(q.tolist(), self._pick(values)))
+            return np.array(self._g1(q.tolist(), values))
         one = self._one(q)
         if one is not None:
-            return np.array(self._g1(*one, self._pick(values)))
+            return np.array(self._g1(*one, values))
         return self._g(*self._args(q), *self._values(values))
 
     def tau(self, q, dq, ddq, values: dict[str, float]) -> np.ndarray:
         if type(q) is type(dq) is type(ddq) is np.ndarray and q.ndim == dq.ndim == ddq.ndim == 1:
-            return np.array(self._tau1(q.tolist(), dq.tolist(), ddq.tolist(), self._pick(values)))
+            return np.array(self._tau1(q.tolist(), dq.tolist(), ddq.tolist(), values))
         one = self._one(q, dq, ddq)
         if one is not None:
-            return np.array(self._tau1(*one, self._pick(values)))
+            return np.array(self._tau1(*one, values))
         return self._tau(*self._args(q, dq, ddq), *self._values(values))
 
     def Y(self, q, dq, ddq, values: dict[str, float]) -> np.ndarray:
@@ -238,7 +230,7 @@ def from_code(code: dict) -> CompiledRobot:
     fields: dict[str, Any] = {}
     for name, value in code.items():
         if name.endswith("1") or name == "closed_loop":
-            fields[name] = straight_line.loaded(*value)
+            fields[name] = straight_line.loaded(*value, code["parameter_names"])
         elif name.startswith("_"):
             fields[name] = _compile(value)
         else:

@@ -8,6 +8,7 @@ printed as one Python function of floats (the math module): one state then costs
 
 import marshal
 import math
+import operator
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -16,21 +17,17 @@ from sympy.printing.precedence import precedence
 from sympy.printing.pycode import PythonCodePrinter
 
 
-def function(
-    name: str,
-    groups: Sequence[Sequence[sp.Symbol]],
-    entries: Sequence[sp.Expr],
-    tail: Sequence[str] = (),
-    extra: Sequence[str] = (),
-) -> Callable:
-    """The function `code` prints and compiles (see there)."""
-    return loaded(name, code(name, groups, entries, tail, extra))
-
-
-def loaded(name: str, compiled: bytes) -> Callable:
-    """The function of `code`'s marshalled module: defining it costs no compilation (so a server
-    that gets the bytes from a worker process never holds the GIL compiling a large model)."""
-    namespace: dict[str, Any] = {"math": math, "_kept": [((), ())]}
+def loaded(name: str, compiled: bytes, parameters: Sequence[str]) -> Callable:
+    """The function of `code`'s marshalled module, its parameters' values read by these names: defining it
+    costs no compilation (so a server that gets the bytes from a worker process never holds the GIL
+    compiling a large model)."""
+    pick = operator.itemgetter(*parameters) if parameters else (lambda _values: ())
+    namespace: dict[str, Any] = {
+        "math": math,
+        "_kept": [(None, None, ())],
+        # itemgetter of one name gives the value, not a tuple of one
+        "_pick": (lambda values: (pick(values),)) if len(parameters) == 1 else pick,
+    }
     exec(marshal.loads(compiled), namespace)  # noqa: S102 - compiled from the model's printed source
     return namespace[name]
 
@@ -42,13 +39,15 @@ def code(
     tail: Sequence[str] = (),
     extra: Sequence[str] = (),
 ) -> bytes:
-    """def name(g0, g1, ..., *extra): each group a sequence of floats unpacked to its symbols' values, the
-    entries e_0, e_1, ... computed, then the `tail` lines (using e_k, a_k the groups' values in order and
-    the extra arguments); returns the tail's return, else the tuple of entries.
+    """def name(g0, g1, ..., values, *extra): each group but the last a sequence of floats unpacked to its
+    symbols' values, the entries e_0, e_1, ... computed, then the `tail` lines (using e_k, a_k the groups'
+    values in order and the extra arguments); returns the tail's return, else the tuple of entries.
 
-    The last group holds the parameters, which change far less often than the state: each entry is
-    written as a polynomial in the state's sines, cosines and rates whose coefficients, functions of the
-    parameters alone, are computed once per parameter values (kept for the last values seen).
+    The last group holds the parameters, which change far less often than the state, and is passed as the
+    dict of their values by name (`loaded` says the names): each entry is written as a polynomial in the
+    state's sines, cosines and rates whose coefficients, functions of the parameters alone, are computed
+    once per values, kept for the last dict seen while it is that dict and unchanged (its copy compared,
+    a dict changed in place is seen), which costs less per call than reading the values out of it.
     """
     safe: dict[sp.Symbol, sp.Symbol] = {}
     unpack = []
@@ -69,14 +68,15 @@ def code(
     prelude += [f"    {s} = {printer.doprint(e)}" for s, e in shared]
     prelude.append(f"    return ({''.join(f'{printer.doprint(e)}, ' for e in reduced)})")
     shared, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x_"))
-    arguments = ", ".join([*(f"g{k}" for k in range(len(groups))), *extra])
+    arguments = ", ".join([*(f"g{k}" for k in range(last)), "values", *extra])
     lines = [f"def {name}({arguments}):", *filter(None, unpack[:last])]
     if coefficients:
         lines += [
             "    kept = _kept[0]",
-            f"    if kept[0] != g{last}:",
-            f"        kept = _kept[0] = (g{last}, _constants(g{last}))",  # one assignment: threads see a pair
-            f"    {''.join(f'{h}, ' for h in coefficients.values())}= kept[1]",
+            "    if values is not kept[0] or values != kept[1]:",
+            # one assignment: other threads see the dict, its copy and its constants together
+            "        kept = _kept[0] = (values, dict(values), _constants(_pick(values)))",
+            f"    {''.join(f'{h}, ' for h in coefficients.values())}= kept[2]",
         ]
     lines += [f"    {s} = {printer.doprint(e)}" for s, e in shared]
     lines += [f"    e_{k} = {printer.doprint(e)}" for k, e in enumerate(reduced)]
@@ -188,17 +188,6 @@ def ldl_solve(n: int, matrix: dict[tuple[int, int], str], rhs: list[str], out: s
     return lines
 
 
-def regulation(
-    q: Sequence[sp.Symbol],
-    dq: Sequence[sp.Symbol],
-    parameters: Sequence[sp.Symbol],
-    M: sp.Matrix,
-    c: Sequence[sp.Expr],
-) -> Callable:
-    """closed_loop from `regulation_code`."""
-    return loaded("closed_loop", regulation_code(q, dq, parameters, M, c))
-
-
 def regulation_code(
     q: Sequence[sp.Symbol],
     dq: Sequence[sp.Symbol],
@@ -206,7 +195,7 @@ def regulation_code(
     M: sp.Matrix,
     c: Sequence[sp.Expr],
 ) -> bytes:
-    """closed_loop(x, p, kp, kd, qd) -> [dq, ddq] of M ddq + c + g = KP (q_d - q) - KD dq + g(q).
+    """closed_loop(x, values, kp, kd, qd) -> [dq, ddq] of M ddq + c + g = KP (q_d - q) - KD dq + g(q).
 
     g cancels, so the loop's accelerations need M and c only: ddq = M^-1 (KP (q_d - q) - KD dq - c).
     """
