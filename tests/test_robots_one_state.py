@@ -98,3 +98,42 @@ def test_one_state_equals_pinocchio(name):
         tau = KP * (q_d - q) - KD * dq + pin.computeGeneralizedGravity(model, data, q)
         out = f.closed_loop([*q, *dq], f.parameter_values(d.values), tuple(KP), tuple(KD), tuple(q_d))
         np.testing.assert_allclose(out[d.n :], pin.aba(model, data, q, dq, tau), atol=1e-9)
+
+
+def _one_and_batch(f, q, dq, ddq, values) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Each of M, c, g, tau at one state (1-D arrays: the straight-line code) and as a batch of one."""
+    return {
+        "M": (f.M(q, values), f.M(q[None], values)[0]),
+        "c": (f.c(q, dq, values), f.c(q[None], dq[None], values)[0]),
+        "g": (f.g(q, values), f.g(q[None], values)[0]),
+        "tau": (f.tau(q, dq, ddq, values), f.tau(q[None], dq[None], ddq[None], values)[0]),
+    }
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_one_state_follows_the_values_changed_between_calls(name):
+    """The one-state code keeps constants of the last values dict: other values, the first again, and the
+    first dict changed in place must each give the batch's numbers (which read the values on every call)."""
+    d = robots.robot(name)
+    f = robots.compiled(d)
+    rng = np.random.default_rng(5)
+    a = dict(d.values)
+    b = {k: v * rng.uniform(0.5, 2.0) for k, v in a.items()}
+    mutated = {k: v * rng.uniform(0.5, 2.0) for k, v in a.items()}
+    q, dq, ddq = _state(rng, d)
+    seen = []
+    for values, change in ((a, None), (b, None), (a, None), (a, mutated)):
+        if change:
+            values.update(change)  # the same dict object, other numbers
+        results = _one_and_batch(f, q, dq, ddq, values)
+        for key, (one, batch) in results.items():
+            scale = 1.0 + np.abs(batch).max()
+            np.testing.assert_allclose(one, batch, rtol=1e-12, atol=1e-12 * scale, err_msg=f"{key} {values}")
+        KP, KD, q_d = np.full(d.n, 50.0), np.full(d.n, 10.0), np.zeros(d.n)
+        out = f.closed_loop([*q, *dq], f.parameter_values(values), tuple(KP), tuple(KD), tuple(q_d))
+        M, c = results["M"][1], results["c"][1]
+        ddq_lu = np.linalg.solve(M, KP * (q_d - q) - KD * dq - c)
+        np.testing.assert_allclose(out[d.n :], ddq_lu, rtol=1e-9, atol=1e-9 * (1 + np.abs(ddq_lu).max()))
+        seen.append(results["tau"][1])
+    # the values do change the numbers (else the test could not see stale constants)
+    assert not np.allclose(seen[0], seen[1]) and not np.allclose(seen[2], seen[3])
