@@ -230,7 +230,8 @@ def from_code(code: dict) -> CompiledRobot:
     fields: dict[str, Any] = {}
     for name, value in code.items():
         if name.endswith("1") or name == "closed_loop":
-            fields[name] = straight_line.loaded(*value, code["parameter_names"])
+            function, compiled = value
+            fields[name] = straight_line.loaded(function, compiled, code["parameter_names"])
         elif name.startswith("_"):
             fields[name] = _compile(value)
         else:
