@@ -111,35 +111,35 @@ class CompiledRobot:
 
     def M(self, q, values: dict[str, float]) -> np.ndarray:
         if type(q) is np.ndarray and q.ndim == 1:
-            return np.array(self._M1(q.tolist(), values)).reshape(self.n, self.n)
+            return self._M1(q.tolist(), values)
         one = self._one(q)
         if one is not None:
-            return np.array(self._M1(*one, values)).reshape(self.n, self.n)
+            return self._M1(*one, values)
         out = self._M(*self._args(q), *self._values(values))
         return out.reshape(*out.shape[:-1], self.n, self.n)
 
     def c(self, q, dq, values: dict[str, float]) -> np.ndarray:
         if type(q) is type(dq) is np.ndarray and q.ndim == dq.ndim == 1:
-            return np.array(self._c1(q.tolist(), dq.tolist(), values))
+            return self._c1(q.tolist(), dq.tolist(), values)
         one = self._one(q, dq)
         if one is not None:
-            return np.array(self._c1(*one, values))
+            return self._c1(*one, values)
         return self._c(*self._args(q, dq), *self._values(values))
 
     def g(self, q, values: dict[str, float]) -> np.ndarray:
         if type(q) is np.ndarray and q.ndim == 1:
-            return np.array(self._g1(q.tolist(), values))
+            return self._g1(q.tolist(), values)
         one = self._one(q)
         if one is not None:
-            return np.array(self._g1(*one, values))
+            return self._g1(*one, values)
         return self._g(*self._args(q), *self._values(values))
 
     def tau(self, q, dq, ddq, values: dict[str, float]) -> np.ndarray:
         if type(q) is type(dq) is type(ddq) is np.ndarray and q.ndim == dq.ndim == ddq.ndim == 1:
-            return np.array(self._tau1(q.tolist(), dq.tolist(), ddq.tolist(), values))
+            return self._tau1(q.tolist(), dq.tolist(), ddq.tolist(), values)
         one = self._one(q, dq, ddq)
         if one is not None:
-            return np.array(self._tau1(*one, values))
+            return self._tau1(*one, values)
         return self._tau(*self._args(q, dq, ddq), *self._values(values))
 
     def Y(self, q, dq, ddq, values: dict[str, float]) -> np.ndarray:
@@ -178,12 +178,17 @@ class CompiledRobot:
         return out.reshape(*out.shape[:-1], self.n, 3)
 
 
+def _array(entries: list[str], shape: tuple[int, ...]) -> list[str]:
+    """Lines returning the entries, row after row, as a new float array of the shape: numpy sets a few
+    floats into an empty array faster than it converts a tuple of them (which finds their type first)."""
+    lines = [f"out = _empty({len(entries)})", *(f"out[{k}] = {e}" for k, e in enumerate(entries))]
+    return [*lines, f"return out.reshape{shape}" if len(shape) > 1 else "return out"]
+
+
 def _symmetric(n: int) -> list[str]:
-    """The return line of a symmetric matrix printed from its lower triangle's entries e_k, its rows one
-    after another: numpy makes an array of a flat sequence several times faster than of nested lists."""
+    """A symmetric matrix's entries, row after row, named by its lower triangle's entries e_k."""
     index = {pair: k for k, pair in enumerate(straight_line.lower(n))}
-    entries = [f"e_{index[max(i, j), min(i, j)]}, " for i in range(n) for j in range(n)]
-    return ["return (" + "".join(entries) + ")"]
+    return [f"e_{index[max(i, j), min(i, j)]}" for i in range(n) for j in range(n)]
 
 
 def compile_model(model: RobotModel, tool_3d: sp.Matrix) -> CompiledRobot:
@@ -201,6 +206,8 @@ def compiled_code(model: RobotModel, tool_3d: sp.Matrix) -> dict:
     args = (*state, *model.parameters)
     q, dq, ddq, parameters = model.q, model.dq, model.ddq, model.parameters
     lower = [model.M[i, j] for i, j in straight_line.lower(model.n)]
+    n = model.n
+    vector = _array([f"e_{k}" for k in range(n)], (n,))
     return {
         "n": model.n,
         "r": model.r,
@@ -214,10 +221,10 @@ def compiled_code(model: RobotModel, tool_3d: sp.Matrix) -> dict:
         "_tool": _lambdified(args, list(tool_3d)),
         "_frames": _lambdified(args, [e for T in model.frames for e in T[:3, :]]),
         "_coms": _lambdified(args, [e for p in model.coms for e in p]),
-        "_M1": ("M", straight_line.code("M", [q, parameters], lower, _symmetric(model.n))),
-        "_c1": ("c", straight_line.code("c", [q, dq, parameters], list(model.c))),
-        "_g1": ("g", straight_line.code("g", [q, parameters], list(model.g))),
-        "_tau1": ("tau", straight_line.code("tau", [q, dq, ddq, parameters], list(model.tau))),
+        "_M1": ("M", straight_line.code("M", [q, parameters], lower, _array(_symmetric(n), (n, n)))),
+        "_c1": ("c", straight_line.code("c", [q, dq, parameters], list(model.c), vector)),
+        "_g1": ("g", straight_line.code("g", [q, parameters], list(model.g), vector)),
+        "_tau1": ("tau", straight_line.code("tau", [q, dq, ddq, parameters], list(model.tau), vector)),
         "closed_loop": (
             "closed_loop",
             straight_line.regulation_code(model.q, model.dq, model.parameters, model.M, list(model.c)),

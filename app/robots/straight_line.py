@@ -12,6 +12,7 @@ import operator
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
 import sympy as sp
 from sympy.printing.precedence import precedence
 from sympy.printing.pycode import PythonCodePrinter
@@ -24,6 +25,7 @@ def loaded(name: str, compiled: bytes, parameters: Sequence[str]) -> Callable:
     pick = operator.itemgetter(*parameters) if parameters else (lambda _values: ())
     namespace: dict[str, Any] = {
         "math": math,
+        "_empty": np.empty,
         "_kept": [(None, None, ())],
         # itemgetter of one name gives the value, not a tuple of one
         "_pick": (lambda values: (pick(values),)) if len(parameters) == 1 else pick,
