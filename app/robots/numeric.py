@@ -21,6 +21,8 @@ import sympy as sp
 from app.robots import straight_line
 from app.robots.derivation import RobotModel
 
+_ndarray = np.ndarray  # one name to look up in the one-state calls' checks, not np and its attribute
+
 
 def _lambdified(args: tuple, entries: list[sp.Expr]) -> tuple[bytes, dict]:
     """lambdify with shared subexpressions, as its marshalled code and the globals it names: what a
@@ -110,7 +112,7 @@ class CompiledRobot:
     # printed code on floats: a 1-D array's length is checked by the code's unpacking (a batch is 2-D).
 
     def M(self, q, values: dict[str, float]) -> np.ndarray:
-        if type(q) is np.ndarray and q.ndim == 1:
+        if type(q) is _ndarray and q.ndim == 1:
             return self._M1(q.tolist(), values)
         one = self._one(q)
         if one is not None:
@@ -119,7 +121,7 @@ class CompiledRobot:
         return out.reshape(*out.shape[:-1], self.n, self.n)
 
     def c(self, q, dq, values: dict[str, float]) -> np.ndarray:
-        if type(q) is type(dq) is np.ndarray and q.ndim == dq.ndim == 1:
+        if type(q) is type(dq) is _ndarray and q.ndim == dq.ndim == 1:
             return self._c1(q.tolist(), dq.tolist(), values)
         one = self._one(q, dq)
         if one is not None:
@@ -127,7 +129,7 @@ class CompiledRobot:
         return self._c(*self._args(q, dq), *self._values(values))
 
     def g(self, q, values: dict[str, float]) -> np.ndarray:
-        if type(q) is np.ndarray and q.ndim == 1:
+        if type(q) is _ndarray and q.ndim == 1:
             return self._g1(q.tolist(), values)
         one = self._one(q)
         if one is not None:
@@ -135,7 +137,7 @@ class CompiledRobot:
         return self._g(*self._args(q), *self._values(values))
 
     def tau(self, q, dq, ddq, values: dict[str, float]) -> np.ndarray:
-        if type(q) is type(dq) is type(ddq) is np.ndarray and q.ndim == dq.ndim == ddq.ndim == 1:
+        if type(q) is type(dq) is type(ddq) is _ndarray and q.ndim == dq.ndim == ddq.ndim == 1:
             return self._tau1(q.tolist(), dq.tolist(), ddq.tolist(), values)
         one = self._one(q, dq, ddq)
         if one is not None:
