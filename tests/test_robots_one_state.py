@@ -112,8 +112,9 @@ def _one_and_batch(f, q, dq, ddq, values) -> dict[str, tuple[np.ndarray, np.ndar
 
 @pytest.mark.parametrize("name", PRESETS)
 def test_one_state_follows_the_values_changed_between_calls(name):
-    """The one-state code keeps constants of the last values dict: other values, the first again, and the
-    first dict changed in place must each give the batch's numbers (which read the values on every call)."""
+    """The one-state code keeps constants of the last values dict: other values, a new dict of the same
+    values, the first again, and the first dict changed in place must each give the batch's numbers (which
+    read the values on every call)."""
     d = robots.robot(name)
     f = robots.compiled(d)
     rng = np.random.default_rng(5)
@@ -122,7 +123,7 @@ def test_one_state_follows_the_values_changed_between_calls(name):
     mutated = {k: v * rng.uniform(0.5, 2.0) for k, v in a.items()}
     q, dq, ddq = _state(rng, d)
     seen = []
-    for values, change in ((a, None), (b, None), (a, None), (a, mutated)):
+    for values, change in ((a, None), (b, None), (dict(b), None), (a, None), (a, mutated)):
         if change:
             values.update(change)  # the same dict object, other numbers
         results = _one_and_batch(f, q, dq, ddq, values)
@@ -136,4 +137,4 @@ def test_one_state_follows_the_values_changed_between_calls(name):
         np.testing.assert_allclose(out[d.n :], ddq_lu, rtol=1e-9, atol=1e-9 * (1 + np.abs(ddq_lu).max()))
         seen.append(results["tau"][1])
     # the values do change the numbers (else the test could not see stale constants)
-    assert not np.allclose(seen[0], seen[1]) and not np.allclose(seen[2], seen[3])
+    assert not np.allclose(seen[0], seen[1]) and not np.allclose(seen[3], seen[4])

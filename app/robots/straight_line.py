@@ -22,14 +22,19 @@ def loaded(name: str, compiled: bytes, parameters: Sequence[str]) -> Callable:
     """The function of `code`'s marshalled module, its parameters' values read by these names: defining it
     costs no compilation (so a server that gets the bytes from a worker process never holds the GIL
     compiling a large model)."""
-    pick = operator.itemgetter(*parameters) if parameters else (lambda _values: ())
-    namespace: dict[str, Any] = {
-        "math": math,
-        "_empty": np.empty,
-        "_kept": [(None, None, ())],
-        # itemgetter of one name gives the value, not a tuple of one
-        "_pick": (lambda values: (pick(values),)) if len(parameters) == 1 else pick,
-    }
+    get = operator.itemgetter(*parameters) if parameters else (lambda _values: ())
+    # itemgetter of one name gives the value, not a tuple of one
+    pick: Callable[[dict], tuple] = (lambda values: (get(values),)) if len(parameters) == 1 else get
+    namespace: dict[str, Any] = {"math": math, "_empty": np.empty, "_kept": [(None, None, ())]}
+
+    def kept_for(values: dict, kept: tuple) -> tuple:
+        """(values, a copy, the constants) for a dict other than the last or changed: a new dict of the
+        same values (a lab's readout makes one each time) keeps the constants, other values get theirs."""
+        if values == kept[1]:
+            return values, kept[1], kept[2]
+        return values, dict(values), namespace["_constants"](pick(values))
+
+    namespace["_kept_for"] = kept_for
     exec(marshal.loads(compiled), namespace)  # noqa: S102 - compiled from the model's printed source
     return namespace[name]
 
@@ -77,7 +82,7 @@ def code(
             "    kept = _kept[0]",
             "    if values is not kept[0] or values != kept[1]:",
             # one assignment: other threads see the dict, its copy and its constants together
-            "        kept = _kept[0] = (values, dict(values), _constants(_pick(values)))",
+            "        kept = _kept[0] = _kept_for(values, kept)",
             f"    {''.join(f'{h}, ' for h in coefficients.values())}= kept[2]",
         ]
     lines += [f"    {s} = {printer.doprint(e)}" for s, e in shared]
