@@ -147,27 +147,31 @@ def _named(terms: Sequence[tuple[sp.Expr, sp.Expr]], coefficients: dict) -> sp.E
 
 
 def _leading_number(coefficient: sp.Expr) -> sp.Expr:
-    """The number multiplying a coefficient's leading term (1 if it is not a polynomial)."""
-    if coefficient.is_Number:
-        return coefficient
-    try:
-        return sp.Poly(coefficient).LC()
-    except sp.PolynomialError:
-        return sp.S.One
+    """The number multiplying the coefficient's first term, its terms ordered without their numbers: so a
+    multiple of a coefficient has the multiple of its number."""
+    terms = (t.as_coeff_Mul() for t in sp.Add.make_args(coefficient))
+    return min(terms, key=lambda pair: sp.default_sort_key(pair[1]))[0]
 
 
 def _terms(expr: sp.Expr, gens: set) -> list[tuple[sp.Expr, sp.Expr]] | None:
-    """expr as (monomial in gens, coefficient) pairs; None if it is not a polynomial in them."""
+    """expr as (monomial in gens, coefficient) pairs in a fixed order; None if it is not a polynomial in
+    them. Split term by term (sympy's Poly over coefficients holding sines takes several times longer)."""
     if not gens:
         return [(sp.S.One, expr)]
-    try:
-        poly = sp.Poly(expr, *sorted(gens, key=str))
-    except sp.PolynomialError:
-        return None
-    return [
-        (sp.Mul(*(g**k for g, k in zip(poly.gens, monomial, strict=True))), coefficient)
-        for monomial, coefficient in poly.terms()
-    ]
+    grouped: dict[sp.Expr, list[sp.Expr]] = {}
+    for term in sp.Add.make_args(sp.expand(expr)):
+        coefficient, monomial = term.as_independent(*gens, as_Add=False)
+        if not all(_power_of(f, gens) for f in sp.Mul.make_args(monomial)):
+            return None
+        grouped.setdefault(monomial, []).append(coefficient)
+    pairs = [(monomial, sp.Add(*parts)) for monomial, parts in grouped.items()]
+    return sorted(pairs, key=lambda pair: sp.default_sort_key(pair[0]))
+
+
+def _power_of(factor: sp.Expr, gens: set) -> bool:
+    """Whether the factor is 1, a generator or its positive integer power."""
+    base, exp = factor.as_base_exp()
+    return factor == 1 or (base in gens and exp.is_Integer and exp > 0)
 
 
 def lower(n: int) -> list[tuple[int, int]]:
