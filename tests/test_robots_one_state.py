@@ -12,6 +12,7 @@ import sympy as sp
 from hypothesis import HealthCheck, given, settings
 
 from app import robots
+from app.robots import straight_line
 from tests.robot_strategies import dh_robots
 
 PRESETS = tuple(robots.PRESETS)
@@ -138,3 +139,16 @@ def test_one_state_follows_the_values_changed_between_calls(name):
         seen.append(results["tau"][1])
     # the values do change the numbers (else the test could not see stale constants)
     assert not np.allclose(seen[0], seen[1]) and not np.allclose(seen[3], seen[4])
+
+
+def test_an_entry_not_polynomial_in_sines_and_rates_is_printed_as_it_is():
+    """The printed code's fallback: an entry with the state in a denominator keeps its parameters in
+    place (read from the values), and equals sympy's value; its polynomial neighbour is hoisted."""
+    q, dq, m, k = sp.symbols("q dq m k")
+    entries = [m * dq / (1 + sp.cos(q) ** 2) + k, k * m * sp.sin(q) * dq**2]
+    source = straight_line.code("f", [[q], [dq], [m, k]], entries)
+    f = straight_line.loaded("f", source, ["m", "k"])
+    values = {"m": 2.5, "k": -0.75}
+    for x, v in ((0.3, 1.7), (-1.1, 0.4)):
+        exact = [float(e.subs({q: x, dq: v, m: 2.5, k: -0.75})) for e in entries]
+        np.testing.assert_allclose(f([x], [v], values), exact, rtol=1e-14)

@@ -25,7 +25,7 @@ def loaded(name: str, compiled: bytes, parameters: Sequence[str]) -> Callable:
     get = operator.itemgetter(*parameters) if parameters else (lambda _values: ())
     # itemgetter of one name gives the value, not a tuple of one
     pick: Callable[[dict], tuple] = (lambda values: (get(values),)) if len(parameters) == 1 else get
-    namespace: dict[str, Any] = {"math": math, "_empty": np.empty, "_kept": [(None, None, ())]}
+    namespace: dict[str, Any] = {"math": math, "_empty": np.empty, "_kept": [(None, None, ())], "_pick": pick}
 
     def kept_for(values: dict, kept: tuple) -> tuple:
         """(values, a copy, the constants) for a dict other than the last or changed: a new dict of the
@@ -77,6 +77,8 @@ def code(
     shared, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x_"))
     arguments = ", ".join([*(f"g{k}" for k in range(last)), "values", *extra])
     lines = [f"def {name}({arguments}):", *filter(None, unpack[:last])]
+    if any(e.free_symbols & parameters for e in exprs):  # an entry not polynomial so reads them itself
+        lines.append(f"    {''.join(f'{safe[s]}, ' for s in groups[-1])}= _pick(values)")
     if coefficients:
         lines += [
             "    kept = _kept[0]",
