@@ -10,10 +10,9 @@ rotations (N, n+1, 3, 3), centres of mass (N, n, 3).
 import builtins
 import importlib
 import marshal
-import operator
 import types
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -21,6 +20,8 @@ import sympy as sp
 
 from app.robots import straight_line
 from app.robots.derivation import RobotModel
+
+_ndarray = np.ndarray  # one name to look up in the one-state calls' checks, not np and its attribute
 
 
 def _lambdified(args: tuple, entries: list[sp.Expr]) -> tuple[bytes, dict]:
@@ -81,17 +82,10 @@ class CompiledRobot:
     _g1: Callable
     _tau1: Callable
     closed_loop: Callable
-    _pick: Callable = field(init=False)
 
-    def __post_init__(self):
-        names = self.parameter_names
-        pick = operator.itemgetter(*names) if names else (lambda _values: ())
-        # itemgetter of one name gives the value, not a tuple of one
-        object.__setattr__(self, "_pick", (lambda v: (pick(v),)) if len(names) == 1 else pick)
-
-    def parameter_values(self, values: dict[str, float]) -> tuple:
-        """The parameters' values in the compiled functions' order."""
-        return self._pick(values)
+    def parameter_values(self, values: dict[str, float]) -> dict[str, float]:
+        """The parameters as closed_loop takes them: the values by name (it keeps their constants)."""
+        return values
 
     def _one(self, *states) -> list | None:
         """q (and dq, ddq) of one state as lists of floats; None when any is a batch of states."""
@@ -114,32 +108,40 @@ class CompiledRobot:
     def _values(self, values: dict[str, float]) -> list[float]:
         return [float(values[name]) for name in self.parameter_names]
 
+    # One state given as 1-D arrays, the simulations', solvers' and readouts' call, goes straight to the
+    # printed code on floats: a 1-D array's length is checked by the code's unpacking (a batch is 2-D).
+
     def M(self, q, values: dict[str, float]) -> np.ndarray:
+        if type(q) is _ndarray and q.ndim == 1:
+            return self._M1(q.tolist(), values)
         one = self._one(q)
         if one is not None:
-            return np.array(self._M1(*one, self._pick(values)))
+            return self._M1(*one, values)
         out = self._M(*self._args(q), *self._values(values))
         return out.reshape(*out.shape[:-1], self.n, self.n)
 
     def c(self, q, dq, values: dict[str, float]) -> np.ndarray:
+        if type(q) is type(dq) is _ndarray and q.ndim == dq.ndim == 1:
+            return self._c1(q.tolist(), dq.tolist(), values)
         one = self._one(q, dq)
         if one is not None:
-            return np.array(self._c1(*one, self._pick(values)))
+            return self._c1(*one, values)
         return self._c(*self._args(q, dq), *self._values(values))
 
     def g(self, q, values: dict[str, float]) -> np.ndarray:
+        if type(q) is _ndarray and q.ndim == 1:
+            return self._g1(q.tolist(), values)
         one = self._one(q)
         if one is not None:
-            return np.array(self._g1(*one, self._pick(values)))
+            return self._g1(*one, values)
         return self._g(*self._args(q), *self._values(values))
 
     def tau(self, q, dq, ddq, values: dict[str, float]) -> np.ndarray:
-        if type(q) is type(dq) is type(ddq) is np.ndarray and q.shape == dq.shape == ddq.shape == (self.n,):
-            # the simulations' and readouts' call, as directly as it gets
-            return np.array(self._tau1(q.tolist(), dq.tolist(), ddq.tolist(), self._pick(values)))
+        if type(q) is type(dq) is type(ddq) is _ndarray and q.ndim == dq.ndim == ddq.ndim == 1:
+            return self._tau1(q.tolist(), dq.tolist(), ddq.tolist(), values)
         one = self._one(q, dq, ddq)
         if one is not None:
-            return np.array(self._tau1(*one, self._pick(values)))
+            return self._tau1(*one, values)
         return self._tau(*self._args(q, dq, ddq), *self._values(values))
 
     def Y(self, q, dq, ddq, values: dict[str, float]) -> np.ndarray:
@@ -178,11 +180,17 @@ class CompiledRobot:
         return out.reshape(*out.shape[:-1], self.n, 3)
 
 
+def _array(entries: list[str], shape: tuple[int, ...]) -> list[str]:
+    """Lines returning the entries, row after row, as a new float array of the shape: numpy sets a few
+    floats into an empty array faster than it converts a tuple of them (which finds their type first)."""
+    lines = [f"out = _empty({len(entries)})", *(f"out[{k}] = {e}" for k, e in enumerate(entries))]
+    return [*lines, f"return out.reshape{shape}" if len(shape) > 1 else "return out"]
+
+
 def _symmetric(n: int) -> list[str]:
-    """The return line of a symmetric matrix printed from its lower triangle's entries e_k."""
+    """A symmetric matrix's entries, row after row, named by its lower triangle's entries e_k."""
     index = {pair: k for k, pair in enumerate(straight_line.lower(n))}
-    rows = [", ".join(f"e_{index[max(i, j), min(i, j)]}" for j in range(n)) for i in range(n)]
-    return ["return [" + ", ".join(f"[{row}]" for row in rows) + "]"]
+    return [f"e_{index[max(i, j), min(i, j)]}" for i in range(n) for j in range(n)]
 
 
 def compile_model(model: RobotModel, tool_3d: sp.Matrix) -> CompiledRobot:
@@ -200,6 +208,8 @@ def compiled_code(model: RobotModel, tool_3d: sp.Matrix) -> dict:
     args = (*state, *model.parameters)
     q, dq, ddq, parameters = model.q, model.dq, model.ddq, model.parameters
     lower = [model.M[i, j] for i, j in straight_line.lower(model.n)]
+    n = model.n
+    vector = _array([f"e_{k}" for k in range(n)], (n,))
     return {
         "n": model.n,
         "r": model.r,
@@ -213,10 +223,10 @@ def compiled_code(model: RobotModel, tool_3d: sp.Matrix) -> dict:
         "_tool": _lambdified(args, list(tool_3d)),
         "_frames": _lambdified(args, [e for T in model.frames for e in T[:3, :]]),
         "_coms": _lambdified(args, [e for p in model.coms for e in p]),
-        "_M1": ("M", straight_line.code("M", [q, parameters], lower, _symmetric(model.n))),
-        "_c1": ("c", straight_line.code("c", [q, dq, parameters], list(model.c))),
-        "_g1": ("g", straight_line.code("g", [q, parameters], list(model.g))),
-        "_tau1": ("tau", straight_line.code("tau", [q, dq, ddq, parameters], list(model.tau))),
+        "_M1": ("M", straight_line.code("M", [q, parameters], lower, _array(_symmetric(n), (n, n)))),
+        "_c1": ("c", straight_line.code("c", [q, dq, parameters], list(model.c), vector)),
+        "_g1": ("g", straight_line.code("g", [q, parameters], list(model.g), vector)),
+        "_tau1": ("tau", straight_line.code("tau", [q, dq, ddq, parameters], list(model.tau), vector)),
         "closed_loop": (
             "closed_loop",
             straight_line.regulation_code(model.q, model.dq, model.parameters, model.M, list(model.c)),
@@ -229,7 +239,8 @@ def from_code(code: dict) -> CompiledRobot:
     fields: dict[str, Any] = {}
     for name, value in code.items():
         if name.endswith("1") or name == "closed_loop":
-            fields[name] = straight_line.loaded(*value)
+            function, compiled = value
+            fields[name] = straight_line.loaded(function, compiled, code["parameter_names"])
         elif name.startswith("_"):
             fields[name] = _compile(value)
         else:

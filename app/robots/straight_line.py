@@ -8,28 +8,33 @@ printed as one Python function of floats (the math module): one state then costs
 
 import marshal
 import math
+import operator
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
 import sympy as sp
+from sympy.printing.precedence import precedence
 from sympy.printing.pycode import PythonCodePrinter
 
 
-def function(
-    name: str,
-    groups: Sequence[Sequence[sp.Symbol]],
-    entries: Sequence[sp.Expr],
-    tail: Sequence[str] = (),
-    extra: Sequence[str] = (),
-) -> Callable:
-    """The function `code` prints and compiles (see there)."""
-    return loaded(name, code(name, groups, entries, tail, extra))
+def loaded(name: str, compiled: bytes, parameters: Sequence[str]) -> Callable:
+    """The function of `code`'s marshalled module, its parameters' values read by these names: defining it
+    costs no compilation (so a server that gets the bytes from a worker process never holds the GIL
+    compiling a large model)."""
+    get = operator.itemgetter(*parameters) if parameters else (lambda _values: ())
+    # itemgetter of one name gives the value, not a tuple of one
+    pick: Callable[[dict], tuple] = (lambda values: (get(values),)) if len(parameters) == 1 else get
+    namespace: dict[str, Any] = {"math": math, "_empty": np.empty, "_kept": [(None, None, ())], "_pick": pick}
 
+    def kept_for(values: dict, kept: tuple) -> tuple:
+        """(values, a copy, the constants) for a dict other than the last or changed: a new dict of the
+        same values (a lab's readout makes one each time) keeps the constants, other values get theirs."""
+        if values == kept[1]:
+            return values, kept[1], kept[2]
+        return values, dict(values), namespace["_constants"](pick(values))
 
-def loaded(name: str, compiled: bytes) -> Callable:
-    """The function of `code`'s marshalled module: defining it costs no compilation (so a server
-    that gets the bytes from a worker process never holds the GIL compiling a large model)."""
-    namespace: dict[str, Any] = {"math": math, "_kept": [((), ())]}
+    namespace["_kept_for"] = kept_for
     exec(marshal.loads(compiled), namespace)  # noqa: S102 - compiled from the model's printed source
     return namespace[name]
 
@@ -41,13 +46,15 @@ def code(
     tail: Sequence[str] = (),
     extra: Sequence[str] = (),
 ) -> bytes:
-    """def name(g0, g1, ..., *extra): each group a sequence of floats unpacked to its symbols' values, the
-    entries e_0, e_1, ... computed, then the `tail` lines (using e_k, a_k the groups' values in order and
-    the extra arguments); returns the tail's return, else the tuple of entries.
+    """def name(g0, g1, ..., values, *extra): each group but the last a sequence of floats unpacked to its
+    symbols' values, the entries e_0, e_1, ... computed, then the `tail` lines (using e_k, a_k the groups'
+    values in order and the extra arguments); returns the tail's return, else the tuple of entries.
 
-    The last group holds the parameters, which change far less often than the state: each entry is
-    written as a polynomial in the state's sines, cosines and rates whose coefficients, functions of the
-    parameters alone, are computed once per parameter values (kept for the last values seen).
+    The last group holds the parameters, which change far less often than the state, and is passed as the
+    dict of their values by name (`loaded` says the names): each entry is written as a polynomial in the
+    state's sines, cosines and rates whose coefficients, functions of the parameters alone, are computed
+    once per values, kept for the last dict seen while it is that dict and unchanged (its copy compared,
+    a dict changed in place is seen), which costs less per call than reading the values out of it.
     """
     safe: dict[sp.Symbol, sp.Symbol] = {}
     unpack = []
@@ -61,21 +68,24 @@ def code(
     parameters = {safe[s] for s in groups[-1]}
     coefficients: dict[sp.Expr, sp.Symbol] = {}
     exprs = [_hoisted(sp.sympify(e).xreplace(safe), parameters, coefficients) for e in entries]
-    printer = PythonCodePrinter({"standard": "python3"})
+    printer = _Printer({"standard": "python3"})
     last = len(groups) - 1
     prelude = [f"def _constants(g{last}):", unpack[last] or "    pass"]
     shared, reduced = sp.cse(list(coefficients), symbols=sp.numbered_symbols("y_"))
     prelude += [f"    {s} = {printer.doprint(e)}" for s, e in shared]
     prelude.append(f"    return ({''.join(f'{printer.doprint(e)}, ' for e in reduced)})")
     shared, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x_"))
-    arguments = ", ".join([*(f"g{k}" for k in range(len(groups))), *extra])
+    arguments = ", ".join([*(f"g{k}" for k in range(last)), "values", *extra])
     lines = [f"def {name}({arguments}):", *filter(None, unpack[:last])]
+    if any(e.free_symbols & parameters for e in exprs):  # an entry not polynomial so reads them itself
+        lines.append(f"    {''.join(f'{safe[s]}, ' for s in groups[-1])}= _pick(values)")
     if coefficients:
         lines += [
             "    kept = _kept[0]",
-            f"    if kept[0] != g{last}:",
-            f"        kept = _kept[0] = (g{last}, _constants(g{last}))",  # one assignment: threads see a pair
-            f"    {''.join(f'{h}, ' for h in coefficients.values())}= kept[1]",
+            "    if values is not kept[0] or values != kept[1]:",
+            # one assignment: other threads see the dict, its copy and its constants together
+            "        kept = _kept[0] = _kept_for(values, kept)",
+            f"    {''.join(f'{h}, ' for h in coefficients.values())}= kept[2]",
         ]
     lines += [f"    {s} = {printer.doprint(e)}" for s, e in shared]
     lines += [f"    e_{k} = {printer.doprint(e)}" for k, e in enumerate(reduced)]
@@ -88,24 +98,82 @@ def code(
     return marshal.dumps(compile(source, f"<{name}>", "exec"))
 
 
+class _Printer(PythonCodePrinter):
+    """Python source of an expression, small integer powers as products: a float's ** calls pow()."""
+
+    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
+        base, exp = expr.as_base_exp()
+        if exp.is_Integer and 2 <= exp <= 4:
+            return "*".join([self.parenthesize(base, precedence(expr))] * int(exp))
+        return super()._print_Pow(expr, rational)
+
+
 def _hoisted(expr: sp.Expr, parameters: set, coefficients: dict) -> sp.Expr:
-    """expr as sum of h_k * (a product of the state's atoms), each coefficient h_k of the parameters only
-    named in `coefficients`; unchanged if expr is not a polynomial in those atoms."""
-    atoms = {a for a in expr.atoms(sp.Function) if a.free_symbols - parameters}
-    atoms |= {s for s in expr.free_symbols - parameters if not any(s in a.free_symbols for a in atoms)}
-    try:
-        poly = sp.Poly(expr, *sorted(atoms, key=str)) if atoms else None
-    except sp.PolynomialError:
+    """expr as a sum over monomials of the state's bare symbols (rates, a prismatic joint's q) of the
+    monomial times a trigonometric polynomial sum h_k * (a product of sines and cosines), each coefficient
+    h_k of the parameters only named in `coefficients`; unchanged if expr is not polynomial so.
+
+    Nested, not one flat sum: a monomial such as dq_1 dq_2 multiplies its sines' sum once, not each term;
+    monomials whose sums are equal up to a number share one (c's dq_1^2 + 2 dq_0 dq_1 times one sum, as
+    Christoffel symbols pair them); and an inertia entry is one sum shared by every torque it enters."""
+    functions = {a for a in expr.atoms(sp.Function) if a.free_symbols - parameters}
+    symbols = {s for s in expr.free_symbols - parameters if not any(s in a.free_symbols for a in functions)}
+    outer = _terms(expr, symbols)
+    if outer is None:
         return expr
-    terms: list[tuple[tuple[int, ...], sp.Expr]] = [((), expr)] if poly is None else poly.terms()
-    gens: tuple[sp.Expr, ...] = poly.gens if poly else ()
     out = []
-    for monomial, coefficient in terms:
-        if coefficient == 0:
+    alike: dict[tuple, list] = {}  # a sum scaled to a leading coefficient of 1 -> its monomials and scales
+    for monomial, rest in outer:
+        inner = _terms(rest, functions)
+        if inner is None:
+            out.append(monomial * rest)
             continue
-        h = coefficients.setdefault(coefficient, sp.Symbol(f"h_{len(coefficients)}"))
-        out.append(h * sp.Mul(*(g**k for g, k in zip(gens, monomial, strict=True))))
+        inner = [(t, k) for t, k in inner if k != 0]
+        if inner:
+            scale = _leading_number(inner[0][1])
+            alike.setdefault(tuple((t, sp.expand(k / scale)) for t, k in inner), []).append(
+                (monomial, scale, inner)
+            )
+    for scaled, members in alike.items():
+        if len(members) == 1:  # the sum as it is: no number to multiply the monomial by
+            monomial, _, inner = members[0]
+            out.append(monomial * _named(inner, coefficients))
+        else:
+            out.append(sp.Add(*(scale * m for m, scale, _ in members)) * _named(scaled, coefficients))
     return sp.Add(*out)
+
+
+def _named(terms: Sequence[tuple[sp.Expr, sp.Expr]], coefficients: dict) -> sp.Expr:
+    """sum h_k * monomial, each coefficient named h_k in `coefficients` once."""
+    return sp.Add(*(coefficients.setdefault(k, sp.Symbol(f"h_{len(coefficients)}")) * t for t, k in terms))
+
+
+def _leading_number(coefficient: sp.Expr) -> sp.Expr:
+    """The number multiplying the coefficient's first term, its terms ordered without their numbers: so a
+    multiple of a coefficient has the multiple of its number."""
+    terms = (t.as_coeff_Mul() for t in sp.Add.make_args(coefficient))
+    return min(terms, key=lambda pair: sp.default_sort_key(pair[1]))[0]
+
+
+def _terms(expr: sp.Expr, gens: set) -> list[tuple[sp.Expr, sp.Expr]] | None:
+    """expr as (monomial in gens, coefficient) pairs in a fixed order; None if it is not a polynomial in
+    them. Split term by term (sympy's Poly over coefficients holding sines takes several times longer)."""
+    if not gens:
+        return [(sp.S.One, expr)]
+    grouped: dict[sp.Expr, list[sp.Expr]] = {}
+    for term in sp.Add.make_args(sp.expand(expr)):
+        coefficient, monomial = term.as_independent(*gens, as_Add=False)
+        if not all(_power_of(f, gens) for f in sp.Mul.make_args(monomial)):
+            return None
+        grouped.setdefault(monomial, []).append(coefficient)
+    pairs = [(monomial, sp.Add(*parts)) for monomial, parts in grouped.items()]
+    return sorted(pairs, key=lambda pair: sp.default_sort_key(pair[0]))
+
+
+def _power_of(factor: sp.Expr, gens: set) -> bool:
+    """Whether the factor is 1, a generator or its positive integer power."""
+    base, exp = factor.as_base_exp()
+    return factor == 1 or (base in gens and exp.is_Integer and exp > 0)
 
 
 def lower(n: int) -> list[tuple[int, int]]:
@@ -133,17 +201,6 @@ def ldl_solve(n: int, matrix: dict[tuple[int, int], str], rhs: list[str], out: s
     return lines
 
 
-def regulation(
-    q: Sequence[sp.Symbol],
-    dq: Sequence[sp.Symbol],
-    parameters: Sequence[sp.Symbol],
-    M: sp.Matrix,
-    c: Sequence[sp.Expr],
-) -> Callable:
-    """closed_loop from `regulation_code`."""
-    return loaded("closed_loop", regulation_code(q, dq, parameters, M, c))
-
-
 def regulation_code(
     q: Sequence[sp.Symbol],
     dq: Sequence[sp.Symbol],
@@ -151,7 +208,7 @@ def regulation_code(
     M: sp.Matrix,
     c: Sequence[sp.Expr],
 ) -> bytes:
-    """closed_loop(x, p, kp, kd, qd) -> [dq, ddq] of M ddq + c + g = KP (q_d - q) - KD dq + g(q).
+    """closed_loop(x, values, kp, kd, qd) -> [dq, ddq] of M ddq + c + g = KP (q_d - q) - KD dq + g(q).
 
     g cancels, so the loop's accelerations need M and c only: ddq = M^-1 (KP (q_d - q) - KD dq - c).
     """
