@@ -77,10 +77,9 @@ class Routed:
             return self.numeric.dynamics(values).M(q)
         return self.compiled.M(q, values)
 
-    def closed_loop(self, x: list[float], parameters: tuple, kp, kd, qd) -> list[float]:
-        """[dq, ddq] of the PD + gravity loop by Pinocchio's aba, at the compiled model's parameter
-        values (its parameter_values' tuple, so every caller of the compiled model's loop can call it)."""
-        values = dict(zip(self.compiled.parameter_names, parameters, strict=True))
+    def closed_loop(self, x: list[float], values: dict[str, float], kp, kd, qd) -> list[float]:
+        """[dq, ddq] of the PD + gravity loop by Pinocchio's aba, at the values the compiled model's
+        loop takes (its parameter_values), so every caller of that loop can call this one."""
         return self.numeric.closed_loop(x, values, kp, kd, qd)
 
 

@@ -98,7 +98,7 @@ class PinocchioChain:
         arrays = [np.asarray(x, dtype=float) for x in given]
         shape = arrays[0].shape
         if any(x.shape != shape for x in arrays):
-            arrays = np.broadcast_arrays(*arrays)
+            arrays = list(np.broadcast_arrays(*arrays))
             shape = arrays[0].shape
         return shape, [np.ascontiguousarray(x.reshape(-1, self.n)) for x in arrays]
 
