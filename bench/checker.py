@@ -2,7 +2,7 @@
 
 from app.check import context, parse
 from app.check.judge import judge
-from app.check.parser import AnswerSyntaxError
+from app.grammar.parser import AnswerSyntaxError
 from app.quantities import quantities
 from bench.timing import figure, median_seconds
 

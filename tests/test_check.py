@@ -14,7 +14,7 @@ from app import ROOT
 from app import symbols as s
 from app.check import context, parse
 from app.check.judge import judge
-from app.check.parser import MAX_DEPTH, MAX_EXPONENT, AnswerSyntaxError, allowed_names
+from app.grammar.parser import MAX_DEPTH, MAX_EXPONENT, AnswerSyntaxError, allowed_names
 from app.printed import differences, printed_forms
 from app.quantities import quantities
 from app.steps import text

@@ -6,10 +6,10 @@ from fractions import Fraction
 import pytest
 
 from app.check import context, parse
-from app.check.dimensions import unit
 from app.check.feedback import display, display_name
 from app.check.judge import judge
-from app.check.parser import AnswerSyntaxError
+from app.grammar.dimensions import unit
+from app.grammar.parser import AnswerSyntaxError
 from app.quantities import quantities
 
 QUANTITIES = quantities()

@@ -19,7 +19,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from app import ROOT
-from app.check.parser import MAX_LENGTH, AnswerSyntaxError, parse
+from app.grammar.parser import MAX_LENGTH, AnswerSyntaxError, parse
 from app.quantities import quantities
 from app.steps import text
 from tests.conftest import LiveServer

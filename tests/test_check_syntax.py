@@ -5,7 +5,7 @@ import pytest
 import sympy as sp
 
 from app import symbols as s
-from app.check.parser import AnswerSyntaxError, grammar, parse, plain
+from app.grammar.parser import AnswerSyntaxError, grammar, parse, plain
 
 q1, q2, m2, l1, b = s.q1, s.q2, s.m2, s.l1, s.b
 

@@ -5,7 +5,7 @@ import sympy as sp
 
 from app.check.feedback import Context
 from app.check.judge import judge
-from app.check.parser import AnswerSyntaxError, parse
+from app.grammar.parser import AnswerSyntaxError, parse
 
 # A 4-joint robot's names, none of them in app.symbols.BY_NAME.
 q3, dq4, ddq6 = sp.symbols("q3 dq4 ddq6", real=True)

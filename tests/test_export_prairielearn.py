@@ -12,8 +12,8 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from app.check.parser import FUNCTIONS as CHECKER_FUNCTIONS
-from app.check.parser import TWO_ARGUMENT_FUNCTIONS
+from app.grammar.parser import FUNCTIONS as CHECKER_FUNCTIONS
+from app.grammar.parser import TWO_ARGUMENT_FUNCTIONS
 from app.variants import variant
 from app.variants.diagnosis import sentences
 from app.variants.prairielearn import folders

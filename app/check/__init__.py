@@ -1,11 +1,12 @@
 """Answer checking: parse a student's formula safely, judge it against the solver's, teach.
 
-- parser.py: the whitelist grammar (never eval/exec/sympify/parse_expr of user text);
 - sampling.py: random points of the valid domain and a tree-walking numeric evaluator;
 - judge.py: numeric and symbolic equivalence, and which test decided;
 - feedback.py: the kind of mistake (sign, factor, missing/extra term, units, printed form);
-- dimensions.py: SI units of the exam's symbols;
 - pool.py: worker processes that enforce the time budget.
+
+It reads answers with the grammar (app.grammar, below it) and judges them against the exam's
+quantities and the engine's units, all imported downward.
 """
 
 import asyncio
@@ -16,20 +17,24 @@ from functools import cache
 
 import sympy as sp
 
-from app.check.dimensions import unit_of
 from app.check.feedback import Context
-from app.check.parser import (
+from app.check.pool import BUDGET, CheckerBusy, pool, read_and_judge, warm_in_background
+from app.grammar.dimensions import unit_of
+from app.grammar.parser import (
     FUNCTIONS,
     MAX_DEPTH,
     MAX_LENGTH,
     MAX_NODES,
+    NAMES,
     SHORTHAND,
     TWO_ARGUMENT_FUNCTIONS,
     AnswerSyntaxError,
     grammar,
     parse,
 )
-from app.check.pool import BUDGET, CheckerBusy, pool, read_and_judge, warm_in_background
+from app.printed import differences, printed_forms
+from app.quantities import quantities
+from app.robots.units import dimensions_of
 from app.steps import text
 
 __all__ = [
@@ -56,8 +61,6 @@ class UnknownQuantity(ValueError):
 
 
 def _quantities() -> dict:
-    from app.quantities import quantities
-
     return quantities()
 
 
@@ -69,8 +72,6 @@ def names_of(exercise: int) -> list[str]:
 @cache
 def context(name: str) -> Context:
     """What the feedback on quantity `name` may refer to (its units, printed form, neighbours)."""
-    from app.printed import differences, printed_forms
-
     qs = _quantities()
     q = qs[name]
     corrected = {d.quantity: d for d in differences()}
@@ -200,8 +201,6 @@ def _settle(verdict: concurrent.futures.Future, key: tuple, header: dict, outcom
 
 def syntax() -> dict:
     """The accepted syntax, for the page and for error messages."""
-    from app.check.parser import NAMES
-
     return {
         "symbols": list(NAMES),
         "shorthand": {name: text(expr) for name, expr in SHORTHAND.items()},
@@ -292,8 +291,6 @@ def submit_robot(description, model, quantity: str, answer: str) -> concurrent.f
     symbol, meaning, expected = table[quantity]
     family = quantity.rstrip("0123456789")
     others = {k: (v[1], v[2]) for k, v in table.items() if k != quantity and k.rstrip("0123456789") == family}
-    from app.robots.units import dimensions_of  # the engine's units; app.robots imports app.check
-
     dimensions = dimensions_of(description)
     context = Context(
         name=quantity,

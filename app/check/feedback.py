@@ -14,8 +14,8 @@ from itertools import combinations
 import numpy as np
 import sympy as sp
 
-from app.check.dimensions import Table, dimension_problem, unit_of, units_known
 from app.check.sampling import Comparison, close, compare, evaluate
+from app.grammar.dimensions import Table, dimension_problem, unit_of, units_known
 
 MAX_TERMS_FOR_SUBSETS = 10  # 2^10 subsets of terms at most
 MAX_EXPANDED_TERMS = 200  # expand the answer only if the result stays this small

@@ -20,7 +20,7 @@ def read_and_judge(answer: str, expected, context, names: dict | None = None) ->
     Reports what it has as it goes: the answer as read, then the numeric verdict.
     """
     from app.check.judge import judge
-    from app.check.parser import parse, plain
+    from app.grammar.parser import parse, plain
 
     expr = parse(answer) if names is None else parse(answer, names=names)
     read_as = {"answer_read_as": plain(expr)}  # in the grammar it was read with: log, Abs, E parse back

@@ -18,7 +18,7 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
-from app.check.parser import RESERVED, AnswerSyntaxError, parse
+from app.grammar.parser import RESERVED, AnswerSyntaxError, parse
 from app.workers import report
 
 MAX_JOINTS = 6

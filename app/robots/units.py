@@ -9,7 +9,7 @@ from fractions import Fraction
 
 import sympy as sp
 
-from app.check.dimensions import unit
+from app.grammar.dimensions import unit
 from app.robots.description import Description, joint_symbols
 
 Dimension = tuple[Fraction, Fraction, Fraction]  # exponents of kg, m, s

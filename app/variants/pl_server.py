@@ -12,7 +12,7 @@ import ast
 import math
 import random
 
-# The functions rplab's own checker reads (app/check/parser.py), so an answer right there is right here.
+# The functions rplab's own checker reads (app/grammar/parser.py), so an answer right there is right here.
 FUNCTIONS = {
     "sin": math.sin, "cos": math.cos, "tan": math.tan,
     "sec": lambda x: 1 / math.cos(x), "csc": lambda x: 1 / math.sin(x), "cot": lambda x: 1 / math.tan(x),

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from app.check.parser import AnswerSyntaxError, derivative_sizes, parse
+from app.grammar.parser import AnswerSyntaxError, derivative_sizes, parse
 from app.robots.description import RESERVED_NAMES, Description, DescriptionError
 from app.workers import report
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import sympy as sp
 
-from app.check.parser import AnswerSyntaxError, derivative_sizes, parse
+from app.grammar.parser import AnswerSyntaxError, derivative_sizes, parse
 from app.robots.description import Description
 from app.robots.exercises.motion import MAX_DERIVATIVE_SIZE
 from app.robots.redundancy.kinematics import Chain
