@@ -9,6 +9,7 @@ import pytest
 
 from app.exercises import ex1, ex2, ex3, ex4, ex5
 from app.robot import DEFAULT_ROBOT, Robot
+from app.robots.exercises.optimal_velocity import optimal_velocity_general
 from app.trajectory import Trajectory
 
 from .conftest import LiveServer
@@ -72,7 +73,7 @@ def request_for(i: int, rng: np.random.Generator) -> tuple[str, str, dict | None
     if kind == 6:
         A = rng.normal(size=(4, 4))
         M = (A @ A.T + 4 * np.eye(4)).tolist()
-        expected = ex3.optimal_velocity_general(M, 2, [1.0, -1.0])
+        expected = optimal_velocity_general(M, 2, [1.0, -1.0])
         body = {"M": M, "na": 2, "c": [1.0, -1.0]}
         return "POST", "/api/ex3/optimal-velocity/general", body, lambda a: close(a["dq_star"], expected)
     if kind == 7:

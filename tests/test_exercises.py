@@ -9,6 +9,7 @@ from app import numeric
 from app.errors import NoSolutionError, ParameterError
 from app.exercises import ex2, ex3, ex4, ex5
 from app.robot import Robot
+from app.robots.exercises.optimal_velocity import optimal_velocity_general, optimal_velocity_pseudoinverse
 from app.trajectory import Trajectory
 from tests.strategies import random_robot, robots
 
@@ -86,8 +87,8 @@ def test_optimal_velocity_matches_a_kkt_solve(n, data):
     na = data.draw(st.integers(1, n - 1))
     c = rng.uniform(0.1, 3, na)
     expected = kkt_solution(M, na, c)
-    np.testing.assert_allclose(ex3.optimal_velocity_general(M, na, c), expected, atol=1e-8)
-    np.testing.assert_allclose(ex3.optimal_velocity_pseudoinverse(M, na, c), expected, atol=1e-8)
+    np.testing.assert_allclose(optimal_velocity_general(M, na, c), expected, atol=1e-8)
+    np.testing.assert_allclose(optimal_velocity_pseudoinverse(M, na, c), expected, atol=1e-8)
     np.testing.assert_allclose((M @ expected)[:na], c, atol=1e-8)
 
 
@@ -103,14 +104,14 @@ def test_optimal_velocity_for_the_rp_robot():
 
 def test_optimal_velocity_rejects_bad_problems():
     with pytest.raises(NoSolutionError, match="symmetric"):
-        ex3.optimal_velocity_general([[1, 2], [0, 1]], 1, [1])
+        optimal_velocity_general([[1, 2], [0, 1]], 1, [1])
     with pytest.raises(NoSolutionError, match="positive definite"):
-        ex3.optimal_velocity_general([[1, 2], [2, 1]], 1, [1])
+        optimal_velocity_general([[1, 2], [2, 1]], 1, [1])
     with pytest.raises(ParameterError) as err:
-        ex3.optimal_velocity_general(np.eye(3), 3, [1, 1, 1])
+        optimal_velocity_general(np.eye(3), 3, [1, 1, 1])
     assert err.value.field == "na"
     with pytest.raises(ParameterError):
-        ex3.optimal_velocity_general(np.eye(3), 1, [1, 1])
+        optimal_velocity_general(np.eye(3), 1, [1, 1])
 
 
 def test_printed_identity_of_exercise_3_is_a_typo():

@@ -23,6 +23,7 @@ from app.page.placeholders import resolve
 from app.printed import REMARKS, differences
 from app.quantities import quantities
 from app.robot import DEFAULT_ROBOT
+from app.robots.exercises.optimal_velocity import optimal_velocity_pseudoinverse
 from app.settings import Settings
 from app.steps import latex, mathml
 
@@ -262,7 +263,7 @@ def test_appended_ex3_general_derivation_matches_the_numeric_pseudoinverse():
     values = {names[i, j]: M[i, j] for i in range(3) for j in range(3)}
     values.update({sp.Symbol("c_{1}"): c[0], sp.Symbol("c_{2}"): c[1]})
     symbolic = np.array(steps["generic"].expr.subs(values), dtype=float).reshape(3)
-    assert symbolic == pytest.approx(ex3.optimal_velocity_pseudoinverse(M, 2, c), rel=1e-9)
+    assert symbolic == pytest.approx(optimal_velocity_pseudoinverse(M, 2, c), rel=1e-9)
 
 
 def test_appended_ex4_law_structure_gives_the_control_torque():

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from app.exercises.ex3 import optimal_velocity_pseudoinverse
+from app.robots.exercises.optimal_velocity import optimal_velocity_pseudoinverse
 from app.variants import TEMPLATES, draw, is_feasible, variant
 from app.variants import families as fam
 

@@ -8,6 +8,11 @@ from app.api import schemas
 from app.api.convert import robot_from
 from app.api.errors import blame, finite
 from app.exercises import ex3
+from app.robots.exercises.optimal_velocity import (
+    check_inertia,
+    optimal_velocity_general,
+    optimal_velocity_pseudoinverse,
+)
 
 router = APIRouter(tags=["exercise 3"])
 
@@ -39,11 +44,11 @@ def ex3_optimal_velocity(body: schemas.OptimalVelocityIn) -> schemas.OptimalVelo
 def ex3_optimal_velocity_general(body: schemas.GeneralOptimalVelocityIn) -> schemas.GeneralOptimalVelocityOut:
     """Ex. 3 for any n: dq* = (Maa^-1 c, 0), and eq. (4) as a cross-check."""
     with blame("M"):
-        ex3.check_inertia(body.M)
+        check_inertia(body.M)
     # An ill-conditioned M may overflow; finite() below turns that into a 422 with its reason.
     with blame(), np.errstate(all="ignore"):
-        dq_star = ex3.optimal_velocity_general(body.M, body.na, body.c)
-        dq_pinv = ex3.optimal_velocity_pseudoinverse(body.M, body.na, body.c)
+        dq_star = optimal_velocity_general(body.M, body.na, body.c)
+        dq_pinv = optimal_velocity_pseudoinverse(body.M, body.na, body.c)
         energy = ex3.kinetic_energy(body.M, dq_star)
     return schemas.GeneralOptimalVelocityOut(
         dq_star=finite("dq_star", dq_star),

@@ -6,7 +6,8 @@ from fastapi import APIRouter
 
 from app import robot as rp
 from app.api import schemas
-from app.exercises import ex3, ex4, ex5
+from app.exercises import ex4, ex5
+from app.robots.exercises.optimal_velocity import MAX_JOINTS as GENERAL_MAX_JOINTS
 from app.trajectory import DEFAULT_TRAJECTORY
 from app.trajectory import UNITS as TRAJECTORY_UNITS
 
@@ -38,6 +39,6 @@ def robot() -> schemas.RobotOut:
             "simulation_dt_min": schemas.MIN_DT,
             "simulation_dt_max": schemas.MAX_DT,
             "samples": ex5.MAX_SAMPLES,
-            "joints": ex3.MAX_JOINTS,
+            "joints": GENERAL_MAX_JOINTS,
         },
     )

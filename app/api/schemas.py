@@ -10,8 +10,9 @@ from typing import Annotated
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationInfo, field_validator
 
-from app.exercises import ex3, ex4, ex5
+from app.exercises import ex4, ex5
 from app.robot import DEFAULT_ROBOT, MEANINGS, RULES, UNITS
+from app.robots.exercises.optimal_velocity import MAX_JOINTS as GENERAL_MAX_JOINTS
 from app.trajectory import DEFAULT_TRAJECTORY
 from app.trajectory import UNITS as TRAJECTORY_UNITS
 
@@ -336,7 +337,7 @@ def _sizes() -> list[dict]:
                 "c": {"minItems": na, "maxItems": na},
             }
         }
-        for n in range(2, ex3.MAX_JOINTS + 1)
+        for n in range(2, GENERAL_MAX_JOINTS + 1)
         for na in range(1, n)
     ]
 
@@ -346,19 +347,19 @@ class GeneralOptimalVelocityIn(Strict):
 
     model_config = _example(_sizes(), M=[[2.0, 0.3, 0.1], [0.3, 1.5, 0.2], [0.1, 0.2, 1.0]], na=1, c=[1.0])
 
-    M: list[Annotated[list[Finite], Field(min_length=2, max_length=ex3.MAX_JOINTS)]] = Field(
-        description=f"inertia matrix, n x n with 2 <= n <= {ex3.MAX_JOINTS}, symmetric positive definite "
+    M: list[Annotated[list[Finite], Field(min_length=2, max_length=GENERAL_MAX_JOINTS)]] = Field(
+        description=f"inertia matrix, n x n with 2 <= n <= {GENERAL_MAX_JOINTS}, symmetric positive definite "
         "[SI units of each joint]",
         min_length=2,
-        max_length=ex3.MAX_JOINTS,
+        max_length=GENERAL_MAX_JOINTS,
     )
     na: Count = Field(
-        description="number of constrained momenta, 1 <= na <= n - 1", ge=1, le=ex3.MAX_JOINTS - 1
+        description="number of constrained momenta, 1 <= na <= n - 1", ge=1, le=GENERAL_MAX_JOINTS - 1
     )
     c: list[Finite] = Field(
         description="required momenta of the first na joints [SI]",
         min_length=1,
-        max_length=ex3.MAX_JOINTS - 1,
+        max_length=GENERAL_MAX_JOINTS - 1,
     )
 
     _square = field_validator("M")(_check_square)
