@@ -27,10 +27,11 @@ from app import cache
 from app.robots.definiteness import NotPositiveDefinite, Verdict, definiteness
 from app.robots.derivation import HEAVY_COST, Intractable, RobotModel, derive
 from app.robots.derivation import cost as derivation_cost
-from app.robots.description import Description, DescriptionError, check_values, describe
+from app.robots.description import Description, DescriptionError
 from app.robots.newton_euler import NewtonEulerRobot
 from app.robots.numeric import CompiledRobot, compile_model, from_code
 from app.robots.presets import EXAM, PRESETS, catalogue, preset
+from app.robots.reader import check_values, describe
 from app.robots.skeleton import Skeleton, skeleton
 
 __all__ = [

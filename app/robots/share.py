@@ -13,7 +13,8 @@ import json
 import re
 import zlib
 
-from app.robots.description import Description, DescriptionError, describe
+from app.robots.description import Description, DescriptionError
+from app.robots.reader import describe
 
 MAX_TOKEN_CHARS = 4096  # fits every browser's and proxy's URL limit with room to spare
 MAX_JSON_BYTES = 32 * 1024  # a 6-joint description with long names is about 2 kB
