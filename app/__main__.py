@@ -219,19 +219,6 @@ def main(argv: list[str] | None = None) -> int:
     return 2
 
 
-def warm_pools() -> None:
-    """One idle worker in each bounded pool (in background threads)."""
-    from app.api import reading
-    from app.api.ex4 import compute_pool
-    from app.check.pool import warm_in_background
-    from app.robots.exercises import typed
-
-    warm_in_background()
-    compute_pool().warm_in_background()
-    reading.pool().warm_in_background()  # a shared link's first reader is ready when it is clicked
-    typed.pool().warm_in_background()
-
-
 def serve(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -275,8 +262,8 @@ def serve(args: argparse.Namespace) -> int:
     if args.certfile:
         options.update(ssl_certfile=str(args.certfile), ssl_keyfile=str(args.keyfile))
     if args.workers == 1:
-        report_warm_up()
-        warm_pools_after_warm_up()
+        starting.report_warm_up()
+        starting.warm_pools_after_warm_up()
         uvicorn.run(starting.serving(settings), **options)
         return 0
     print(f"rplab: {args.workers} worker processes on port {args.port}", flush=True)
@@ -328,24 +315,6 @@ def announce_when_answering(host: str, port: int, tls: bool, line: str, timeout:
     threading.Thread(target=watch, name="rplab-announce", daemon=True).start()
 
 
-def report_warm_up(who: str = "") -> None:
-    """Say on the terminal when this process has warmed up, how long it took, and whether the model
-    came from the disk cache: from then on nothing waits for it."""
-    from app import warmup
-
-    def report(warmed) -> None:
-        from app import cache
-
-        if warmed.exception() is None:
-            source = f"loaded from {cache.cache_dir()}" if cache.loaded else "derived"
-            print(
-                f"rplab: {who}warmed up in {warmed.result():.2f} s (model {source} in {warmup.done.result():.2f} s)",
-                flush=True,
-            )
-
-    warmup.warmed.add_done_callback(report)
-
-
 def fork_workers() -> None:
     """Let uvicorn's supervisor fork its workers from this process instead of spawning fresh ones.
 
@@ -360,14 +329,6 @@ def fork_workers() -> None:
     import uvicorn._subprocess
 
     uvicorn._subprocess.spawn = multiprocessing.get_context("fork")
-
-
-def warm_pools_after_warm_up() -> None:
-    """One idle worker in each bounded pool once this process has warmed up: no cold first check or
-    simulation, and no worker start competing with the derivations for the CPU."""
-    from app import warmup
-
-    warmup.done.add_done_callback(lambda _done: warm_pools())
 
 
 def print_classroom(base: str, secret: str) -> None:

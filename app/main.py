@@ -1,8 +1,8 @@
 """create_app(): the FastAPI application, whose lifespan starts the warm-up and owns the lab.
 
 In classroom mode the lifespan wraps the lab in a classroom (``app.classroom``): the lab is started
-first and knows nothing of it. ``worker_app()`` is the same app for each of `rplab serve --workers N`
-processes, its settings handed over by the serving process in the environment.
+first and knows nothing of it. Each of `rplab serve --workers N` processes builds the same app
+(app.starting), its settings handed over by the serving process in the environment.
 """
 
 import contextlib
@@ -14,7 +14,7 @@ from fastapi.middleware.cors import CORSMiddleware
 
 from app import ROOT, __version__, workers
 from app.compression import KeptGZip
-from app.settings import Settings, settings_from_env
+from app.settings import Settings
 from app.warmup import WarmGate, start_warming
 
 
@@ -121,15 +121,6 @@ class WorkerHeader:
             await send(message)
 
         await self.app(scope, receive, send_with_header)
-
-
-def worker_app() -> FastAPI:
-    """The app of one `rplab serve --workers N` process, from the settings its parent exported."""
-    from app.__main__ import report_warm_up, warm_pools_after_warm_up
-
-    report_warm_up(f"worker {os.getpid()} ")
-    warm_pools_after_warm_up()  # this worker's own checking and simulation pools
-    return create_app(settings_from_env())
 
 
 app = create_app()

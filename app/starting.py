@@ -17,6 +17,9 @@ import traceback
 from collections.abc import Callable
 from typing import Any
 
+from app import warmup
+from app.settings import settings_from_env
+
 HEALTH = "/api/health"
 EXIT_FAILED = 3  # the process's exit status when the app could not be built or started
 
@@ -122,11 +125,50 @@ def serving(settings) -> StartingApp:
 
 
 def worker_app() -> StartingApp:
-    """The app of one `rplab serve --workers N` process (uvicorn's factory), built after the fork."""
+    """The app of one `rplab serve --workers N` process (uvicorn's factory), built after the fork
+    from the settings its parent exported."""
 
     def build():
-        from app.main import worker_app
+        from app.main import create_app
 
-        return worker_app()
+        report_warm_up(f"worker {os.getpid()} ")
+        warm_pools_after_warm_up()  # this worker's own checking and simulation pools
+        return create_app(settings_from_env())
 
     return StartingApp(build)
+
+
+def report_warm_up(who: str = "") -> None:
+    """Say on the terminal when this process has warmed up, how long it took, and whether the model
+    came from the disk cache: from then on nothing waits for it."""
+
+    def report(warmed) -> None:
+        from app import cache
+
+        if warmed.exception() is None:
+            source = f"loaded from {cache.cache_dir()}" if cache.loaded else "derived"
+            print(
+                f"rplab: {who}warmed up in {warmed.result():.2f} s (model {source} in {warmup.done.result():.2f} s)",
+                flush=True,
+            )
+
+    warmup.warmed.add_done_callback(report)
+
+
+def warm_pools_after_warm_up() -> None:
+    """One idle worker in each bounded pool once this process has warmed up: no cold first check or
+    simulation, and no worker start competing with the derivations for the CPU."""
+    warmup.done.add_done_callback(lambda _done: warm_pools())
+
+
+def warm_pools() -> None:
+    """One idle worker in each bounded pool (in background threads)."""
+    from app.api import reading
+    from app.api.ex4 import compute_pool
+    from app.check.pool import warm_in_background
+    from app.robots.exercises import typed
+
+    warm_in_background()
+    compute_pool().warm_in_background()
+    reading.pool().warm_in_background()  # a shared link's first reader is ready when it is clicked
+    typed.pool().warm_in_background()
