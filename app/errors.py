@@ -17,3 +17,11 @@ class ParameterError(ValueError):
 
 class NoSolutionError(ValueError):
     """The configuration has no answer (singular Jacobian, M not positive definite, ...)."""
+
+
+class RequestError(Exception):
+    """A solver's refusal, located at the request field it comes from."""
+
+    def __init__(self, loc: tuple[str, ...], msg: str, kind: str, value: object = None):
+        super().__init__(msg)
+        self.loc, self.msg, self.kind, self.value = loc, msg, kind, value

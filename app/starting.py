@@ -163,12 +163,12 @@ def warm_pools_after_warm_up() -> None:
 
 def warm_pools() -> None:
     """One idle worker in each bounded pool (in background threads)."""
-    from app.api import reading
     from app.api.ex4 import compute_pool
     from app.check.pool import warm_in_background
     from app.robots.exercises import typed
+    from app.services import descriptions
 
     warm_in_background()
     compute_pool().warm_in_background()
-    reading.pool().warm_in_background()  # a shared link's first reader is ready when it is clicked
+    descriptions.pool().warm_in_background()  # a shared link's first reader is ready when it is clicked
     typed.pool().warm_in_background()

@@ -10,8 +10,8 @@ import statistics
 import time
 
 from app import robots
-from app.api import reading
 from app.robots.exercises import typed
+from app.services import descriptions
 from app.workers import within_budget
 from bench.timing import figure
 
@@ -44,7 +44,7 @@ def run(quick: bool = False) -> list[dict]:
                 loads_ms=_median_ms(lambda b=blob: pickle.loads(b), repeat),
             )
         )
-    pool = reading.pool()
+    pool = descriptions.pool()
     data = robots.preset("3R")
     pool.call(robots.robot, data, time_limit=30.0)  # the worker started
     in_worker = _median_ms(lambda: pool.call(robots.robot, data, time_limit=30.0), repeat)
@@ -79,8 +79,8 @@ def run(quick: bool = False) -> list[dict]:
         )
     )
     text = {**robots.preset("4R"), "name": "a 4R read once"}
-    asyncio.run(reading.description(text))
-    hits = _median_ms(lambda: reading.remembered(text), repeat)
+    asyncio.run(descriptions.description(text))
+    hits = _median_ms(lambda: descriptions.remembered(text), repeat)
     rows.append(figure("a remembered description (same text again)", hits, "ms", "a lookup", None))
     return rows
 

@@ -6,8 +6,8 @@ from fastapi import APIRouter, HTTPException, Request
 from pydantic import BaseModel, Field, model_validator
 
 from app import check as checker
-from app.api.derivations import Intractable, client_of, intractable, model_of
 from app.api.robots import MAX_MODEL_JOINTS, RobotSpec, description_of, per_robot
+from app.services.models import Intractable, client_of, intractable, model_of
 
 router = APIRouter(tags=["check"])
 

@@ -12,18 +12,10 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException
 
-from app.errors import NoSolutionError, ParameterError
+from app.errors import NoSolutionError, ParameterError, RequestError
 from app.workers import Busy, TimeLimit, WorkerFailed
 
 log = logging.getLogger("rplab.api")
-
-
-class RequestError(Exception):
-    """A solver's refusal, located at the request field it comes from."""
-
-    def __init__(self, loc: tuple[str, ...], msg: str, kind: str, value: object = None):
-        super().__init__(msg)
-        self.loc, self.msg, self.kind, self.value = loc, msg, kind, value
 
 
 @contextlib.contextmanager

@@ -8,8 +8,7 @@ from fastapi import APIRouter
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
 from app import robots
-from app.api.derivations import Intractable, model_of
-from app.api.errors import RequestError, finite
+from app.api.errors import finite
 from app.api.robot_exercises import KILL_MARGIN
 from app.api.robots import (
     DescriptionNumber,
@@ -24,6 +23,7 @@ from app.api.robots import (
     values_of,
 )
 from app.api.schemas import Count
+from app.errors import RequestError
 from app.robots.exercises import typed as typed_jobs
 from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
 from app.robots.redundancy import simulate as simulation
@@ -40,6 +40,7 @@ from app.robots.redundancy.solve import (
     solve,
 )
 from app.robots.redundancy.tasks import KINDS, Task, TaskError, unmovable
+from app.services.models import Intractable, model_of
 from app.workers import TimeLimit, within_budget
 
 router = APIRouter(tags=["robots: redundancy"])

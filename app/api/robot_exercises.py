@@ -7,8 +7,7 @@ from fastapi import APIRouter, Request
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
 from app import robots
-from app.api.derivations import Intractable, client_of, model_of
-from app.api.errors import RequestError, finite
+from app.api.errors import finite
 from app.api.robots import (
     PARAMETER_NAME_PATTERN,
     RobotSpec,
@@ -18,10 +17,12 @@ from app.api.robots import (
     per_robot,
 )
 from app.api.schemas import Count
+from app.errors import RequestError
 from app.robots.exercises import equilibria, momentum, optimal_velocity, profiles, typed
 from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
 from app.robots.exercises.motion import MotionError
 from app.robots.exercises.typed import Unsolvable
+from app.services.models import Intractable, client_of, model_of
 from app.steps import latex, text
 from app.workers import TimeLimit, shared_pool, within_budget
 

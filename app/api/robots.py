@@ -9,11 +9,12 @@ from fastapi import APIRouter, Request, Response
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Strict, Tag, model_validator
 
 from app import robots
-from app.api import reading
-from app.api.derivations import Intractable, client_of, intractable, model_of
-from app.api.errors import RequestError, finite
+from app.api.errors import finite
+from app.errors import RequestError
 from app.robots.derivation import MAX_PLANAR_JOINTS
 from app.robots.newton_euler import NewtonEuler
+from app.services import descriptions
+from app.services.models import Intractable, client_of, intractable, model_of
 from app.steps import latex, text
 
 router = APIRouter(tags=["robots"])
@@ -301,7 +302,7 @@ async def description_of(spec) -> robots.Description:
     remembered); 422 naming the field otherwise, 503 + Retry-After if the readers are all busy."""
     data = spec if isinstance(spec, str) else spec.model_dump(exclude_none=True)
     try:
-        return await reading.description(data)
+        return await descriptions.description(data)
     except robots.DescriptionError as error:
         loc = ("body", "robot") if error.field == "robot" else ("body", "robot", *_loc(error.field))
         raise RequestError(loc, error.rule, "description_error", error.value) from error
@@ -311,7 +312,7 @@ async def values_of(d: robots.Description, overrides: dict | None) -> robots.Des
     """The robot at a request's `values` overrides, checked as the description's own values are
     (in a worker); 422 naming `values.<name>` and the rule otherwise."""
     try:
-        return await reading.with_values(d, overrides)
+        return await descriptions.with_values(d, overrides)
     except robots.DescriptionError as error:
         raise RequestError(("body", *_loc(error.field)), error.rule, "description_error") from error
 
@@ -358,7 +359,7 @@ async def robot_model(body: ModelIn, request: Request) -> ModelOut:
     return Response(rendered, media_type="application/json")
 
 
-_rendered = reading.Remembered(64)  # the JSON bytes of each model answered
+_rendered = descriptions.Remembered(64)  # the JSON bytes of each model answered
 
 
 def _render_model(d: robots.Description, m, verdict: robots.Verdict | None) -> bytes:

@@ -3,8 +3,8 @@
 from fastapi import APIRouter
 from pydantic import BaseModel, Field
 
-from app.api.errors import RequestError
 from app.api.robots import RobotIn, description_of
+from app.errors import RequestError
 from app.robots import DescriptionError, share
 
 router = APIRouter(tags=["robots"])

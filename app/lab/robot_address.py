@@ -10,6 +10,7 @@ import viser
 
 from app import robots
 from app.robots import share
+from app.services import descriptions
 
 PREFIX = "/lab/robot"
 
@@ -39,11 +40,8 @@ def spec_at(path: str) -> str | dict:
 
 def description_at(path: str) -> robots.Description:
     """The robot a lab path names, from any thread: read already by the page's or websocket's route
-    (app.api.reading), so a tab's session costs a lookup; raises DescriptionError naming the problem."""
-    # Imported here: the API package's docs page imports the site bar, which imports the lab package.
-    from app.api import reading
-
-    return reading.remembered(spec_at(path))
+    (app.services.descriptions), so a tab's session costs a lookup; raises DescriptionError naming the problem."""
+    return descriptions.remembered(spec_at(path))
 
 
 def connection_path(server: viser.ViserServer, client_id: int) -> str | None:

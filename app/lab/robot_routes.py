@@ -15,11 +15,11 @@ from fastapi import APIRouter, Request, WebSocket
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 
 from app import robots
-from app.api import reading
-from app.api.derivations import client_of, model_of
 from app.lab.proxy import NOT_RUNNING, relay, viser_page
 from app.lab.robot_address import PREFIX, spec_at
 from app.robots import share
+from app.services import descriptions
+from app.services.models import client_of, model_of
 from app.workers import Busy
 
 router = APIRouter()
@@ -46,7 +46,7 @@ class LabRefused(Exception):
 async def ready_robot(path: str, client: str = "") -> robots.Description:
     """The robot at a lab path, validated, derived and compiled (unless too large to derive); LabRefused otherwise."""
     try:
-        d = await reading.description(spec_at(path))
+        d = await descriptions.description(spec_at(path))
     except robots.DescriptionError as error:
         status = 404 if error.rule.startswith("unknown preset") else 422
         raise LabRefused(status, error.field, error.rule) from None

@@ -11,13 +11,13 @@ from fastapi import APIRouter, Query, Request
 from fastapi.responses import HTMLResponse, JSONResponse
 
 from app import robots
-from app.api import reading
-from app.api.derivations import client_of, model_of
-from app.api.errors import RequestError
+from app.errors import RequestError
 from app.page.examples import served_from
 from app.page.robot_pages import error_page, gallery_page, robot_page
 from app.robots import share
 from app.robots.derivation import Intractable
+from app.services import descriptions
+from app.services.models import client_of, model_of
 from app.workers import Busy
 
 router = APIRouter(include_in_schema=False)
@@ -30,7 +30,7 @@ def _gallery() -> str:
 
 @lru_cache(maxsize=32)
 def _page(preset: str | None, token: str | None, lab: bool, symbolic: bool = True) -> str:
-    d = reading.preset(preset) if preset is not None else reading.remembered_token(token)
+    d = descriptions.preset(preset) if preset is not None else descriptions.remembered_token(token)
     m = robots.model(d) if symbolic else None  # None: too large to derive, a numeric page and lab
     return robot_page(d, m, preset=preset, token=token, lab=lab)
 
@@ -60,9 +60,9 @@ async def gallery() -> HTMLResponse:
 
 
 async def _shared(d: str) -> robots.Description | HTMLResponse:
-    """The link's robot, read in a worker process (app.api.reading); a 422 page naming the field if none."""
+    """The link's robot, read in a worker process (app.services.descriptions); a 422 page naming the field if none."""
     try:
-        return await reading.shared(d)
+        return await descriptions.shared(d)
     except robots.DescriptionError as error:
         return _error(422, "This robot link does not hold a robot", f"{error.field}: {error.rule}")
     except Busy as error:
@@ -94,7 +94,7 @@ async def preset_robot(name: str, request: Request):
         return _error(
             404, "No such robot", f"There is no preset {name[:40]!r}; presets: {', '.join(robots.PRESETS)}."
         )
-    return await _robot_response(reading.preset(name), request, preset=name)
+    return await _robot_response(descriptions.preset(name), request, preset=name)
 
 
 @router.get("/robots/{name}/description.json")
@@ -102,7 +102,7 @@ def preset_robot_json(name: str):
     """A preset's description as a JSON file."""
     if name not in robots.PRESETS:
         return JSONResponse({"detail": f"no preset {name[:40]!r}"}, status_code=404)
-    return _download(reading.preset(name), f"{name}.json")
+    return _download(descriptions.preset(name), f"{name}.json")
 
 
 def _download(d: robots.Description, filename: str) -> JSONResponse:

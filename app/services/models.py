@@ -16,7 +16,7 @@ from collections import deque
 from dataclasses import dataclass
 
 from app import cache, robots
-from app.api.errors import RequestError
+from app.errors import RequestError
 from app.robots import numeric
 from app.robots.derivation import Intractable, RobotModel
 from app.workers import Busy, in_worker, shared_pool
