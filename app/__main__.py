@@ -223,7 +223,7 @@ def serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from app import cache, server, starting
-    from app.classroom import access
+    from app.services import access
 
     if args.cache_max_mb is not None:  # through the environment, so every worker process keeps it
         os.environ[cache.MAX_MB_ENV] = f"{args.cache_max_mb:g}"
@@ -333,7 +333,7 @@ def fork_workers() -> None:
 
 def print_classroom(base: str, secret: str) -> None:
     """The two addresses of classroom mode and the students' one as a QR code, on the terminal only."""
-    from app.classroom import access
+    from app.services import access
 
     students = access.students_url(base)
     print(f"rplab: classroom mode. Students open  {students}", flush=True)

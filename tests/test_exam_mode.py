@@ -8,8 +8,8 @@ import httpx
 import pytest
 from fastapi.testclient import TestClient
 
-from app.api.lecturer import COOKIE
 from app.main import create_app
+from app.services.access import COOKIE
 from app.settings import Settings
 from app.steps import text
 from app.variants import variant

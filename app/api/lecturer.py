@@ -11,33 +11,17 @@ import html
 from fastapi import APIRouter, HTTPException, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
-from app.classroom import access
+from app.services import access
+from app.services.access import COOKIE, answers_shown, is_lecturer, secret_of
 from app.variants import TEMPLATES
 
 router = APIRouter(include_in_schema=False)
 
-COOKIE = "rplab_lecturer"
 PRIVATE = {"Cache-Control": "no-store", "Referrer-Policy": "no-referrer"}
 NEEDS_SECRET = (
     "exam mode: a variant's solutions and exports need the lecturer's secret "
     "(Authorization: Bearer <secret>, or the cookie set by /lecturer/<secret>/)"
 )
-
-
-def _secret(request: Request) -> str:
-    return request.app.state.settings.classroom_secret
-
-
-def is_lecturer(request: Request) -> bool:
-    """The request carries the lecturer's secret, as a bearer token or as the lecturer's cookie."""
-    scheme, _, token = request.headers.get("authorization", "").partition(" ")
-    given = token.strip() if scheme.lower() == "bearer" else request.cookies.get(COOKIE)
-    return access.is_presenter(given, _secret(request))
-
-
-def answers_shown(request: Request) -> bool:
-    """A variant's answers may be shown: always in practice mode, to the lecturer in exam mode."""
-    return not request.app.state.settings.exam or is_lecturer(request)
 
 
 def require_answers(request: Request) -> None:
@@ -57,7 +41,7 @@ def _page(body: str) -> str:
 @router.get("/lecturer/{secret}/")
 def lecturer_login(secret: str, request: Request) -> Response:
     """Trade the secret for the lecturer's cookie, then show an address without it."""
-    if not request.app.state.settings.exam or not access.is_presenter(secret, _secret(request)):
+    if not request.app.state.settings.exam or not access.is_presenter(secret, secret_of(request)):
         return Response(status_code=403)
     response = RedirectResponse("/lecturer/", status_code=303, headers=PRIVATE)
     response.set_cookie(

@@ -15,7 +15,6 @@
 from fastapi import APIRouter, Request, WebSocket
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 
-from app.classroom import access
 from app.classroom.pages import (
     how_to_page,
     presenter_page,
@@ -33,6 +32,7 @@ from app.lab.proxy import (
     relay,
     viser_page,
 )
+from app.services import access
 
 router = APIRouter(include_in_schema=False)
 

@@ -1,5 +1,6 @@
-"""What several adapters need of the engine, behind their routes: robots read from user text in a
-worker process (descriptions.py) and their models derived fairly in worker lanes (models.py).
+"""What several adapters need behind their routes: robots read from user text in a worker process
+(descriptions.py), their models derived fairly in worker lanes (models.py), and who may drive a
+classroom or see a variant's answers (access.py).
 
 Below the adapters (the JSON API, the lab, the pages), above the engine and the exercise types; the
 adapters share these instead of importing each other.

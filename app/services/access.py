@@ -1,4 +1,5 @@
-"""Who may drive: the presenter's secret, the machine's network address, the URLs and their QR code.
+"""Who may drive: the presenter's secret, the machine's network address, the URLs and their QR code;
+in exam mode, who may see a variant's answers (the lecturer, who holds the same secret).
 
 The machine's address is read from its own interface table (``ip -j addr``, netlink: no packet
 leaves the machine); nothing is ever sent to another host to find it.
@@ -12,6 +13,7 @@ import shutil
 import subprocess
 
 import segno
+from starlette.requests import HTTPConnection
 
 SECRET_BYTES = 24  # 192 bits
 
@@ -95,3 +97,24 @@ def qr_terminal(text: str) -> str:
 def qr_svg(text: str, scale: int = 6) -> str:
     """A QR code of `text` as an inline SVG element."""
     return segno.make(text, error="m").svg_inline(scale=scale, border=2, dark="#111", light="#fff")
+
+
+# The lecturer's cookie, set once the secret is traded for it (app.api.lecturer).
+COOKIE = "rplab_lecturer"
+
+
+def secret_of(request: HTTPConnection) -> str:
+    """The course's secret this app was started with (its settings)."""
+    return request.app.state.settings.classroom_secret
+
+
+def is_lecturer(request: HTTPConnection) -> bool:
+    """The request carries the lecturer's secret, as a bearer token or as the lecturer's cookie."""
+    scheme, _, token = request.headers.get("authorization", "").partition(" ")
+    given = token.strip() if scheme.lower() == "bearer" else request.cookies.get(COOKIE)
+    return is_presenter(given, secret_of(request))
+
+
+def answers_shown(request: HTTPConnection) -> bool:
+    """A variant's answers may be shown: always in practice mode, to the lecturer in exam mode."""
+    return not request.app.state.settings.exam or is_lecturer(request)
