@@ -8,7 +8,7 @@ from urllib.parse import parse_qs
 
 from fastapi.staticfiles import StaticFiles
 
-from app.lab.client import IMMUTABLE, asset_version
+from app.site import IMMUTABLE, asset_version
 
 
 class StaticAssets(StaticFiles):

@@ -2,7 +2,7 @@
 
 import html
 
-from app.page.site import head_links, site_bar
+from app.site import head_links, site_bar
 
 HEAD = (
     "<!doctype html><html lang='en'><head><meta charset='utf-8'>"

@@ -18,7 +18,7 @@ import viser
 from fastapi import Request
 from fastapi.responses import Response
 
-from app import ROOT
+from app.site import IMMUTABLE, asset_version
 
 VISER_INDEX = Path(viser.__file__).parent / "client" / "build" / "index.html"
 WRAPPER = ("lab/lab.css", "lab/lab.js")
@@ -34,7 +34,6 @@ LAB_TITLES = {
     "ex4": "3D lab · Exercise 4 · force control",
     "ex5": "3D lab · Exercise 5 · minimum time",
 }
-IMMUTABLE = "public, max-age=31536000, immutable"
 
 
 @dataclass(frozen=True)
@@ -42,11 +41,6 @@ class ClientPage:
     plain: bytes
     zipped: bytes
     etag: str
-
-
-def asset_version(name: str) -> str:
-    """A short hash of static/<name>, appended to its URL so a changed file is fetched anew."""
-    return hashlib.sha256((ROOT / "static" / name).read_bytes()).hexdigest()[:12]
 
 
 def lab_title(path: str) -> str:

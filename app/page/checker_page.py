@@ -8,7 +8,7 @@ import html
 from functools import cache
 
 from app import check
-from app.page.site import head_links, site_bar
+from app.site import head_links, site_bar
 
 LIMIT_WORDS = {
     "length": "characters in one answer",

@@ -9,9 +9,9 @@ from app.lab.client import lab_version
 from app.page.examples import ORIGIN, examples
 from app.page.mathdown import make_renderer
 from app.page.placeholders import resolve
-from app.page.site import head_links, site_bar
 from app.page.spoken import mathml, spoken
 from app.quantities import quantities
+from app.site import head_links, site_bar
 
 CONTENT = ROOT / "content"
 EXERCISES = (1, 2, 3, 4, 5)

@@ -12,9 +12,9 @@ from app.check import robot_quantities
 from app.page.breaking import broken, entrywise
 from app.page.examples import ORIGIN, Example
 from app.page.robot_figure import robot_figure
-from app.page.site import head_links, site_bar
 from app.robots.derivation import RobotModel
 from app.robots.description import INERTIA_KEYS, joint_symbols
+from app.site import head_links, site_bar
 from app.steps import Step, latex, latex_name, mathml
 
 PAGE_URL = "/robots/custom?d="

@@ -16,8 +16,8 @@ from app import __version__, robots
 from app.lab.robot_address import page_path
 from app.page.robot_figure import drawing_pose, robot_figure
 from app.page.robot_pages import lab_aside
-from app.page.site import head_links, site_bar
 from app.services.access import answers_shown
+from app.site import head_links, site_bar
 from app.steps import mathml
 from app.variants import families as fam
 from app.variants.hint import typing_hint

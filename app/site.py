@@ -1,8 +1,16 @@
-"""The site's own bar: the few places a student goes, the same on every page, and the one favicon."""
+"""The site's own bar: the few places a student goes, the same on every page, the one favicon, and
+the versioned address of every static file.
 
+Every adapter's pages share it (the exam page, the API docs, the classroom's, the variants', the
+lab's own page): so it sits below them all, and none of them imports another for it.
+"""
+
+import hashlib
 import html
 
-from app.lab.client import asset_version
+from app import ROOT
+
+IMMUTABLE = "public, max-age=31536000, immutable"  # Cache-Control of a versioned address
 
 # (address, name): the exam, the workbench, practice, the variants, how a classroom starts, the API.
 PLACES = (
@@ -13,6 +21,11 @@ PLACES = (
     ("/classroom/how-to/", "Classroom"),
     ("/docs", "API docs"),
 )
+
+
+def asset_version(name: str) -> str:
+    """A short hash of static/<name>, appended to its URL so a changed file is fetched anew."""
+    return hashlib.sha256((ROOT / "static" / name).read_bytes()).hexdigest()[:12]
 
 
 def static_url(name: str) -> str:
