@@ -33,10 +33,12 @@ run: $(VENV)/.installed-run
 classroom: $(VENV)/.installed-run
 	$(BIN)/rplab serve --classroom --port $(PORT) $(if $(filter command line,$(origin HOST)),--host $(HOST))
 
+# lint-imports: the layers of [tool.importlinter] in pyproject.toml (no cache written: it takes 0.5 s).
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check app tests bench
 	$(BIN)/ruff format --check app tests bench
 	$(BIN)/mypy
+	$(BIN)/lint-imports --no-cache
 
 # The packages of [tool.mypy] files in pyproject.toml.
 types: $(VENV)/.installed-test
