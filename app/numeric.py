@@ -67,6 +67,12 @@ def _inertia_vector() -> Callable:
     return compile_vector(ARGS, derivation()["M"].reshape(4, 1))
 
 
+def warm() -> None:
+    """Compile the model's quantities and the inertia along a path, once per process."""
+    compiled()
+    _inertia_vector()
+
+
 def inertia_along(robot: Robot, q: np.ndarray) -> np.ndarray:
     """M(q) at many joint positions q (N, 2) in one call, shape (N, 2, 2)."""
     q = np.asarray(q, dtype=float)

@@ -52,6 +52,12 @@ def _regressor_vectors():
     )
 
 
+def warm() -> None:
+    """Compile both regressors (for one state and for many), once per process."""
+    _balanced_regressor()
+    _regressor_vectors()
+
+
 def stacked_regressor(robot: Robot, samples: int = 40, seed: int = 0, balanced: bool = False) -> np.ndarray:
     """Y evaluated at random states and stacked, (2 samples) x r."""
     rng = np.random.default_rng(seed)

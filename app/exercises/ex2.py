@@ -78,6 +78,11 @@ def _compiled():
     )
 
 
+def warm() -> None:
+    """Derive Ex. 2 and compile its answers, once per process."""
+    _compiled()
+
+
 def _times(t) -> np.ndarray:
     return np.atleast_1d(np.asarray(t, dtype=float))
 

@@ -97,6 +97,12 @@ def _optimal_flow_is_uniform() -> bool:
     return sp.simplify(dq_star[1]) == 0 and not dq_star.has(s.q1)
 
 
+def warm() -> None:
+    """Derive Ex. 3, compile its answer and decide the optimal flow's shape, once per process."""
+    _compiled()
+    _optimal_flow_is_uniform()
+
+
 def motion_under_optimal_velocity(robot: Robot, q0, c: float, t) -> np.ndarray:
     """Ex. 3: q(t) of the robot commanded dq = dq*(q) from q0, on the times t (N,), shape (N, 2).
 

@@ -379,7 +379,8 @@ def simulate_adaptive(
 
 
 def warm() -> None:
-    """Compile everything simulate() uses (a worker process calls this once, before its first job)."""
+    """Derive Ex. 4 and compile everything simulate() uses: the server's warm-up (the lab simulates in
+    process) and each simulation worker (before its first job) call it once."""
     _compiled(), _compiled_vectors(), _compiled_positions(), _equilibrium_fn()
 
 

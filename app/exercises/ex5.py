@@ -60,6 +60,11 @@ def _compiled():
     )
 
 
+def warm() -> None:
+    """Derive Ex. 5 and compile its answers, once per process."""
+    _compiled()
+
+
 def torque_along(robot: Robot, traj: Trajectory, t) -> np.ndarray:
     """Ex. 5: tau(t) along (1) with g0 = 0, shape (N, 2)."""
     t = np.atleast_1d(np.asarray(t, dtype=float))
