@@ -13,8 +13,21 @@ from fastapi import FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 
 from app import ROOT, __version__, workers
+from app.api import install as install_api
+from app.api.body_limit import BodyLimit
+from app.api.lecturer import router as lecturer_router
+from app.api.redundancy import router as redundancy_router
+from app.classroom.room import start_classroom
+from app.classroom.routes import router as classroom_router
 from app.compression import KeptGZip
+from app.head import HeadAsGet
+from app.lab import start_lab
+from app.lab.routes import router as lab_router
+from app.page import router as page_router
+from app.page.robot_routes import router as robot_pages_router
 from app.settings import Settings
+from app.static_files import StaticAssets
+from app.variants.page import router as variants_page_router
 from app.warmup import WarmGate, start_warming
 
 
@@ -28,12 +41,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         start_warming()  # in the background: the port answers first, WarmGate holds what needs it
         lab = classroom = None
         if settings.lab:
-            from app.lab import start_lab
-
             lab = start_lab(settings)
         if lab is not None and settings.classroom:
-            from app.classroom.room import start_classroom
-
             classroom = start_classroom(app, lab, settings)
         app.state.lab, app.state.classroom = lab, classroom
         try:
@@ -73,18 +82,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             allow_methods=["GET", "POST"],
             allow_headers=["Content-Type"],
         )
-
-    from app.api import install as install_api
-    from app.api.body_limit import BodyLimit
-    from app.api.lecturer import router as lecturer_router
-    from app.api.redundancy import router as redundancy_router
-    from app.classroom.routes import router as classroom_router
-    from app.head import HeadAsGet
-    from app.lab.routes import router as lab_router
-    from app.page import router as page_router
-    from app.page.robot_routes import router as robot_pages_router
-    from app.static_files import StaticAssets
-    from app.variants.page import router as variants_page_router
 
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
     install_api(app)

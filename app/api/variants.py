@@ -14,7 +14,9 @@ from app.check import MAX_LENGTH, CheckerBusy, UnknownQuantity
 from app.steps import text
 from app.variants import TEMPLATES, variant
 from app.variants.grading import grade, gradescope
-from app.variants.variant import MAX_SEED
+from app.variants.moodle import stream
+from app.variants.prairielearn import folders
+from app.variants.variant import MAX_SEED, parse_seeds
 
 router = APIRouter(tags=["variants"])
 
@@ -135,8 +137,6 @@ MAX_API_SEEDS = 200  # an export over HTTP stays a few seconds of work; the CLI 
 
 
 def _seeds(spec: str) -> list[int]:
-    from app.variants.variant import parse_seeds
-
     try:
         seeds = parse_seeds(spec)
     except ValueError as exc:
@@ -172,8 +172,6 @@ def export_moodle(
 ) -> Response:
     """Moodle XML: one STACK question per seed, one Formulas question per seed that asks numbers
     (the same bytes as `rplab export moodle`), streamed one question at a time."""
-    from app.variants.moodle import stream
-
     require_answers(request)
     seed_list = _seeds(seeds)
     return StreamingResponse(
@@ -201,8 +199,6 @@ def export_prairielearn(
     """PrairieLearn question folders as a zip (fixed timestamps: same input, same bytes)."""
     import io
     import zipfile
-
-    from app.variants.prairielearn import folders
 
     require_answers(request)
     seed_list = _seeds(seeds)

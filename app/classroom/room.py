@@ -11,8 +11,9 @@ from app.classroom.bus import Bus, RedisBus, SharedGate
 from app.classroom.hub import Hub
 from app.classroom.mirror import BroadcastClient, LatestWorker
 from app.classroom.state import clean_snapshot
-from app.lab import internal
+from app.lab import internal, quiet_viser_server
 from app.lab.controls import fmt
+from app.lab.proxy import gate
 from app.lab.session import PANELS, Session
 from app.settings import Settings
 
@@ -50,8 +51,6 @@ class Classroom:
     """The shared session, the servers around it and the thread that keeps it in step."""
 
     def __init__(self, lab, settings: Settings, bus: Bus | None = None):
-        from app.lab import quiet_viser_server
-
         if not settings.classroom_secret:
             raise ValueError("classroom mode needs the presenter's secret (Settings.classroom_secret)")
         self.lab = lab
@@ -232,8 +231,6 @@ class Classroom:
 
 def start_classroom(app, lab, settings: Settings) -> Classroom:
     """Wrap the running lab in a classroom; with settings.redis_url, one classroom for every worker."""
-    from app.lab.proxy import gate
-
     if settings.redis_url:
         bus = RedisBus(settings.redis_url, settings.classroom_secret, settings.redis_password)
     else:

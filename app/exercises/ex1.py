@@ -7,6 +7,7 @@ import numpy as np
 
 from app import model, numeric
 from app.robot import Robot
+from app.symbols import ROBOT_SYMBOLS
 
 
 @dataclass(frozen=True)
@@ -100,8 +101,6 @@ def regressor_torque(robot: Robot, q, dq, ddq) -> np.ndarray:
 
 @cache
 def _balanced_coefficients():
-    from app.symbols import ROBOT_SYMBOLS
-
     return numeric.compile_expr(ROBOT_SYMBOLS, model.balanced_parametrization()[0])
 
 

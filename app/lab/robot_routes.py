@@ -15,6 +15,7 @@ from fastapi import APIRouter, Request, WebSocket
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 
 from app import robots
+from app.lab import ROBOT_LAB
 from app.lab.proxy import NOT_RUNNING, relay, viser_page
 from app.lab.robot_address import PREFIX, spec_at
 from app.robots import share
@@ -148,6 +149,4 @@ async def _proxy(ws: WebSocket) -> None:
         reason = f"{error.field}: {error.rule}".encode()[:123].decode(errors="ignore")
         await ws.close(code=1008, reason=reason)  # a close reason is at most 123 bytes
         return
-    from app.lab import ROBOT_LAB
-
     await relay(ws, lab.port(ROBOT_LAB), path=ws.url.path)

@@ -19,7 +19,7 @@ from app import ROOT, model
 from app import symbols as s
 from app.exercises import ex1, ex2, ex3, ex4, ex5
 from app.page.breaking import broken, entrywise
-from app.page.mathdown import PlaceholderError
+from app.page.mathdown import PlaceholderError, make_renderer
 from app.page.spoken import mathml, spoken
 from app.printed import REMARKS, differences
 from app.quantities import quantities
@@ -83,8 +83,6 @@ def note(key: str, plain: str) -> str:
     path = NOTES / f"{key}.md"
     if not path.exists():
         return html.escape(plain)
-    from app.page.mathdown import make_renderer
-
     rendered = make_renderer(resolve)(path.read_text(encoding="utf-8")).strip()
     return re.sub(r"^<p>(.*)</p>$", r"\1", rendered, flags=re.S)
 

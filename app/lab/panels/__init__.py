@@ -15,7 +15,7 @@ import numpy as np
 import viser
 import viser.uplot as uplot
 
-from app import numeric
+from app import numeric, printed
 from app.lab.controls import Slider
 from app.lab.geometry import Plane
 from app.robot import DEFAULT_ROBOT, UNITS, Robot
@@ -213,8 +213,6 @@ class Panel:
 
 def printed_note(*keys: str) -> str:
     """HTML notes, beside a formula, where the printed solution differs (app.printed says why)."""
-    from app import printed
-
     why = {d.quantity: d.explanation for d in printed.differences()} | {
         r.key: r.text for r in printed.REMARKS
     }
