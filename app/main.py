@@ -25,9 +25,9 @@ from app.lab import start_lab
 from app.lab.routes import router as lab_router
 from app.page import router as page_router
 from app.page.robot_routes import router as robot_pages_router
+from app.page.variants import router as variants_page_router
 from app.settings import Settings
 from app.static_files import StaticAssets
-from app.variants.page import router as variants_page_router
 from app.warmup import WarmGate, start_warming
 
 

@@ -70,6 +70,8 @@ BAD_IMPORTS = {
     "exam stack -> checker": ("exercises/ex1.py", "app.check.feedback", FLOW),
     # one adapter asking another (the lab asking the exam page's layout)
     "adapter -> adapter": ("lab/limits.py", "app.page.layout", FLOW),
+    # the variants, which the API and the pages serve, asking a page
+    "variants -> adapter": ("variants/hint.py", "app.page.variants", FLOW),
     # a service asking an adapter (what moved out of the API importing it again)
     "service -> adapter": ("services/models.py", "app.api.errors", FLOW),
     # the engine's core asking one of its exercise types

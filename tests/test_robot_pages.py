@@ -32,7 +32,7 @@ def test_the_gallery_shows_every_preset_with_its_own_figure(client):
 
 def test_each_figure_is_drawn_from_the_robots_own_kinematics(client):
     # Different link lengths move the tool in the figure's description (numbers from the engine).
-    from app.page.robot_figure import robot_figure
+    from app.robot_figure import robot_figure
 
     short = robots.robot("2R")
     data = robots.preset("2R")
@@ -124,7 +124,7 @@ def _spread(points: np.ndarray) -> float:
 
 @pytest.mark.parametrize("name", list(robots.PRESETS))
 def test_each_presets_figure_shows_its_arm_face_on_with_labels_clear(name):
-    from app.page.robot_figure import robot_figure
+    from app.robot_figure import robot_figure
     from tests.test_figures import collisions, strokes
 
     d = robots.robot(name)

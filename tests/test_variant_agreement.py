@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from app.lab.robot_address import description_at
+from app.page.variants import figure, lab_url
 from app.robots.newton_euler import NewtonEuler
-from app.variants.page import figure, lab_url
 from app.variants.variant import TEMPLATES, variant
 
 

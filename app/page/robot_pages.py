@@ -11,7 +11,7 @@ from app import __version__, robots
 from app.check import robot_quantities
 from app.page.breaking import broken, entrywise
 from app.page.examples import ORIGIN, Example
-from app.page.robot_figure import robot_figure
+from app.robot_figure import robot_figure
 from app.robots.derivation import RobotModel
 from app.robots.description import INERTIA_KEYS, joint_symbols
 from app.site import head_links, site_bar

@@ -10,13 +10,26 @@ import re
 from functools import cache
 from html import escape
 
+import numpy as np
+
 from app import ROOT, robots
-from app.page.robot_figure import robot_figure
+from app.robot_figure import drawing_pose, robot_figure
 from app.variants import families as fam
-from app.variants.page import figure_pose
 from app.variants.variant import Variant, robot_description
 
 LINE = 26  # px: one line of the numbers under the drawing, in the figure's units
+
+
+def figure_pose(v: Variant, d: robots.Description) -> tuple[np.ndarray, str]:
+    """The configuration the statement fixes, where it fixes one (q̄; the resting joints at k), and its words."""
+    q = drawing_pose(d)
+    if v.template == "ex4":
+        bars = [v.values[s.name] for s in fam.holding_configuration(fam.model(v.robot))]
+        return np.array([float(b) for b in bars]), "at the configuration q̄ it is held in"
+    if v.template == "ex5":
+        q[1:] = float(v.values[fam.k.name])
+        return q, "with the resting joints at k"
+    return q, "in a sample configuration"
 
 
 @cache

@@ -7,19 +7,19 @@ by POST /api/variants/{template}/{seed}/grade. Progress in practice mode stays i
 import html
 from functools import lru_cache
 
-import numpy as np
 import sympy as sp
 from fastapi import APIRouter, HTTPException, Path, Request
 from fastapi.responses import HTMLResponse
 
 from app import __version__, robots
 from app.lab.robot_address import page_path
-from app.page.robot_figure import drawing_pose, robot_figure
 from app.page.robot_pages import lab_aside
+from app.robot_figure import robot_figure
 from app.services.access import answers_shown
 from app.site import head_links, site_bar
 from app.steps import mathml
 from app.variants import families as fam
+from app.variants.figure_file import figure_pose
 from app.variants.hint import typing_hint
 from app.variants.variant import MAX_SEED, TEMPLATES, Variant, robot_description, variant
 
@@ -67,18 +67,6 @@ def _solution(v: Variant) -> str:
         value = f" ≈ {q.value:.6g} {html.escape(q.unit)}" if q.value is not None else ""
         rows.append(f"<p>{mathml(f'{q.symbol} = {sp.latex(q.expr)}', 'inline')}{value}</p>")
     return "".join(rows)
-
-
-def figure_pose(v: Variant, d: robots.Description) -> tuple[np.ndarray, str]:
-    """The configuration the statement fixes, where it fixes one (q̄; the resting joints at k), and its words."""
-    q = drawing_pose(d)
-    if v.template == "ex4":
-        bars = [v.values[s.name] for s in fam.holding_configuration(fam.model(v.robot))]
-        return np.array([float(b) for b in bars]), "at the configuration q̄ it is held in"
-    if v.template == "ex5":
-        q[1:] = float(v.values[fam.k.name])
-        return q, "with the resting joints at k"
-    return q, "in a sample configuration"
 
 
 def figure(v: Variant) -> str:
