@@ -260,12 +260,12 @@ def test_sigterm_stops_the_server_within_seconds_while_a_heavy_job_runs():
 
 def test_the_lab_s_use_t_star_button_is_admitted_and_stopped_at_the_solvers_limit():
     """ "use T = T*" solves as every folder does: admitted, in a worker process, with the routes' limit
-    (here 0.05 s of CPU, below the 0.13 s this 5R's T* takes); it used to run unbounded in the tab's
-    callback and set T."""
+    (here 0.005 s of CPU, below the 0.02 s this 5R's T* takes in a worker that has imported everything,
+    0.15 s in a fresh one); it used to run unbounded in the tab's callback and set T."""
     from tests.test_robot_lab_numeric import planar_5r
     from tests.viser_client import ViserClient
 
-    s = PatientServer(env={"RPLAB_SOLVE_SECONDS": "0.05"})
+    s = PatientServer(env={"RPLAB_SOLVE_SECONDS": "0.005"})
     try:
         with ViserClient(f"{s.url}/lab/robot/d/{share.encode(planar_5r())}/", timeout=90) as c:
             c.wait_for_gui("use T = T*")
@@ -273,7 +273,7 @@ def test_the_lab_s_use_t_star_button_is_admitted_and_stopped_at_the_solvers_limi
             c.click("use T = T*")
             message = c.wait_until(lambda: c.text_containing("⚠"), timeout=120)
             # stopped at its limit, or (a loaded machine gave it no CPU within 3 times that) as overloaded
-            stopped = "stopped after 0.05 s" in message and "use a simpler expression" in message
+            stopped = "stopped after 0.005 s" in message and "use a simpler expression" in message
             assert stopped or "overloaded" in message, message
             assert c.value("duration T (s), t = s T") == before
         assert "Traceback" not in s.log()
