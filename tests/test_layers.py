@@ -1,8 +1,8 @@
 """The layers contract of `make lint` ([tool.importlinter] in pyproject.toml): kept by the app as it
-is, broken by one import that runs the wrong way.
+is, broken by one import that runs the wrong way or by a module given no layer.
 
-Each bad import goes into a copy of app/ in a temporary folder (never into the working tree), and
-`lint-imports` reads that copy: the report must name the contract it breaks.
+Each bad import (or new module) goes into a copy of app/ in a temporary folder, never into the
+working tree, and `lint-imports` reads that copy: the report must name the contract it breaks.
 """
 
 import os
@@ -95,3 +95,19 @@ def test_one_import_the_wrong_way_breaks_its_contract(copy_of_app, case):
     assert verdicts(result.stdout)[contract] == "BROKEN", result.stdout
     importer = "app." + module.removesuffix(".py").replace("/", ".")
     assert importer.rsplit(".", 1)[-1] in result.stdout, result.stdout
+
+
+@pytest.mark.parametrize(
+    ("module", "contract"), [("unplaced.py", FLOW), ("robots/unplaced.py", ENGINE)], ids=["app", "engine"]
+)
+def test_a_new_module_given_no_layer_breaks_its_contract(copy_of_app, module, contract):
+    """Both layer contracts are exhaustive: a module must be placed before it is merged."""
+    path = copy_of_app / "app" / module
+    try:
+        path.write_text('"""A module nobody placed."""\n', encoding="utf-8")
+        result = lint(copy_of_app)
+    finally:
+        path.unlink()
+    assert result.returncode != 0, result.stdout
+    assert verdicts(result.stdout)[contract] == "BROKEN", result.stdout
+    assert "unplaced" in result.stdout, result.stdout
