@@ -9,7 +9,6 @@ names), the contract's limits and the numeric evaluation of its entries: what th
 import hashlib
 import json
 import math
-import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
@@ -21,33 +20,12 @@ from app.grammar.parser import RESERVED
 MAX_JOINTS = 6
 MAX_EXPRESSION_LENGTH = 200  # characters in one entry of a description
 MAX_NAME_LENGTH = 16
-MAX_PARAMETERS = 64
 # An entry's size once expanded: the derivation's cost grows with it (a 2R with one com of degree 8 takes
 # over a minute), and a description has no need of more (m1*l1^2/12 has degree 3).
 MAX_DEGREE = 4
 MAX_TERMS = 16
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 JOINT_FIELDS = ("alpha", "a", "d", "theta")
-FIELDS = ("name", "description", "joints", "links", "gravity", "tool", "parameters")
-
-# The unit a name takes from the field it appears in (the API contract).
-UNIT_OF_FIELD = {
-    "alpha": "rad",
-    "theta": "rad",
-    "a": "m",
-    "d": "m",
-    "com": "m",
-    "tool": "m",
-    "mass": "kg",
-    "inertia": "kg m^2",
-    "gravity": "m/s^2",
-}
-# Inertias are built from masses and lengths (m1*l1^2/12): a name there takes this unit only
-# when no other field gives it one.
-_WEAK_FIELDS = ("inertia",)
-
-_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
-_JOINT_VARIABLE = re.compile(r"(dd|d)?q[0-9]+\Z")
 _RESERVED = {"E", "oo", "s1", "c1", *RESERVED}
 RESERVED_NAMES = frozenset(_RESERVED)  # names no parameter may take
 

@@ -8,26 +8,21 @@ Newton-Euler dynamics: so the reader sits above them, and the Description they r
 """
 
 import math
+import re
 
 import numpy as np
 import sympy as sp
 
 from app.grammar.parser import AnswerSyntaxError, parse
 from app.robots.description import (
-    _JOINT_VARIABLE,
-    _NAME,
-    _RESERVED,
-    _WEAK_FIELDS,
-    FIELDS,
     INERTIA_KEYS,
     JOINT_FIELDS,
     MAX_DEGREE,
     MAX_EXPRESSION_LENGTH,
     MAX_JOINTS,
     MAX_NAME_LENGTH,
-    MAX_PARAMETERS,
     MAX_TERMS,
-    UNIT_OF_FIELD,
+    RESERVED_NAMES,
     Description,
     DescriptionError,
     Joint,
@@ -39,6 +34,28 @@ from app.robots.description import (
 )
 from app.robots.newton_euler import NewtonEuler
 from app.workers import report
+
+FIELDS = ("name", "description", "joints", "links", "gravity", "tool", "parameters")
+MAX_PARAMETERS = 64
+
+# The unit a name takes from the field it appears in (the API contract).
+UNIT_OF_FIELD = {
+    "alpha": "rad",
+    "theta": "rad",
+    "a": "m",
+    "d": "m",
+    "com": "m",
+    "tool": "m",
+    "mass": "kg",
+    "inertia": "kg m^2",
+    "gravity": "m/s^2",
+}
+# Inertias are built from masses and lengths (m1*l1^2/12): a name there takes this unit only
+# when no other field gives it one.
+_WEAK_FIELDS = ("inertia",)
+
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+_JOINT_VARIABLE = re.compile(r"(dd|d)?q[0-9]+\Z")
 
 
 class _Reader:
@@ -131,8 +148,8 @@ def _parameters(data: dict) -> dict[str, float]:
             raise DescriptionError(
                 path, "q1..qn, dq1..dqn, ddq1..ddqn are joint variables, not parameter names"
             )
-        if name in _RESERVED:
-            raise DescriptionError(path, f"{name!r} is reserved ({', '.join(sorted(_RESERVED))})")
+        if name in RESERVED_NAMES:
+            raise DescriptionError(path, f"{name!r} is reserved ({', '.join(sorted(RESERVED_NAMES))})")
         out[name] = _finite(path, value)
     return out
 
