@@ -7,6 +7,7 @@ import numpy as np
 
 from app import model, numeric
 from app.robot import Robot
+from app.symbols import ROBOT_SYMBOLS
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,12 @@ def _regressor_vectors():
     )
 
 
+def warm() -> None:
+    """Compile both regressors (for one state and for many), once per process."""
+    _balanced_regressor()
+    _regressor_vectors()
+
+
 def stacked_regressor(robot: Robot, samples: int = 40, seed: int = 0, balanced: bool = False) -> np.ndarray:
     """Y evaluated at random states and stacked, (2 samples) x r."""
     rng = np.random.default_rng(seed)
@@ -94,8 +101,6 @@ def regressor_torque(robot: Robot, q, dq, ddq) -> np.ndarray:
 
 @cache
 def _balanced_coefficients():
-    from app.symbols import ROBOT_SYMBOLS
-
     return numeric.compile_expr(ROBOT_SYMBOLS, model.balanced_parametrization()[0])
 
 

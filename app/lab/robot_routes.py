@@ -15,11 +15,12 @@ from fastapi import APIRouter, Request, WebSocket
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 
 from app import robots
-from app.api import reading
-from app.api.derivations import client_of, model_of
+from app.lab import ROBOT_LAB
 from app.lab.proxy import NOT_RUNNING, relay, viser_page
 from app.lab.robot_address import PREFIX, spec_at
 from app.robots import share
+from app.services import descriptions
+from app.services.models import client_of, model_of
 from app.workers import Busy
 
 router = APIRouter()
@@ -46,7 +47,7 @@ class LabRefused(Exception):
 async def ready_robot(path: str, client: str = "") -> robots.Description:
     """The robot at a lab path, validated, derived and compiled (unless too large to derive); LabRefused otherwise."""
     try:
-        d = await reading.description(spec_at(path))
+        d = await descriptions.description(spec_at(path))
     except robots.DescriptionError as error:
         status = 404 if error.rule.startswith("unknown preset") else 422
         raise LabRefused(status, error.field, error.rule) from None
@@ -149,6 +150,4 @@ async def _proxy(ws: WebSocket) -> None:
         reason = f"{error.field}: {error.rule}".encode()[:123].decode(errors="ignore")
         await ws.close(code=1008, reason=reason)  # a close reason is at most 123 bytes
         return
-    from app.lab import ROBOT_LAB
-
     await relay(ws, lab.port(ROBOT_LAB), path=ws.url.path)
