@@ -11,6 +11,7 @@ way it shows the exam's RP robot.
 """
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -19,7 +20,7 @@ import sympy as sp
 
 from app.robots.description import Description, expanded_size, joint_symbols, value_at
 from app.robots.parametrization import Parametrization, minimal_parametrization
-from app.robots.trig import NotPolynomial, TrigRing, matmul, transpose
+from app.robots.trig import NotPolynomial, Shown, TrigRing, matmul, transpose
 from app.steps import Step
 
 # Symbolic derivation is tractable up to these sizes (seconds, not minutes); beyond, numbers only.
@@ -45,10 +46,22 @@ class RobotModel:
     parameters: tuple[sp.Symbol, ...]  # in the description's order
     steps: dict[str, Step]
     parametrization: Parametrization
-    frames: tuple[sp.Matrix, ...]  # T_0^i, i = 0..n, in frame 0 (for figures and the 3D lab)
-    coms: tuple[sp.Matrix, ...]  # centres of mass in frame 0 (3-vectors)
-    tool: sp.Matrix  # the tool point in frame 0 (3-vector)
+    shown_frames: tuple[Shown, ...]  # T_0^i, i = 0..n, in frame 0 (for figures and the 3D lab)
+    shown_coms: tuple[Shown, ...]  # centres of mass in frame 0 (3-vectors)
+    shown_tool: Shown  # the tool point in frame 0 (3-vector)
     plane_normal: int | None  # 0, 1, 2 for x0, y0, z0 when the robot is planar
+
+    @functools.cached_property
+    def frames(self) -> tuple[sp.Matrix, ...]:
+        return tuple(f.expr for f in self.shown_frames)
+
+    @functools.cached_property
+    def coms(self) -> tuple[sp.Matrix, ...]:
+        return tuple(p.expr for p in self.shown_coms)
+
+    @property
+    def tool(self) -> sp.Matrix:
+        return self.shown_tool.expr
 
     def __getitem__(self, key: str) -> sp.Basic:
         return self.steps[key].expr
@@ -208,9 +221,8 @@ def derive(description: Description) -> RobotModel:
     R = ring.R
     steps: list[Step] = []
 
-    def step(key: str, title: str, symbol: str, expr: sp.Basic) -> sp.Basic:
-        steps.append(Step(key, title, symbol, expr))
-        return expr
+    def step(key: str, title: str, symbol: str, source) -> None:
+        steps.append(LazyStep(key, title, symbol, source))
 
     chain = frames(ring, description)
     coms = [point_in_frame(ring, chain[i + 1], link.com) for i, link in enumerate(description.links)]
@@ -220,22 +232,22 @@ def derive(description: Description) -> RobotModel:
     planar = normal is not None
     check_tractable(description, planar)
     ring = dataclasses.replace(ring, parallel=planar)
-    to_expr = ring.to_expr
 
-    def shown(v: Vector) -> sp.Matrix:
+    def shown(v: Vector) -> Shown:
         # A planar robot's vectors are shown in its plane, as the exam writes them.
-        return sp.Matrix([to_expr(v[k]) for k in (IN_PLANE[normal] if normal is not None else range(3))])
+        return Shown(ring, [v[k] for k in (IN_PLANE[normal] if normal is not None else range(3))])
 
-    def matrix(m: Matrix) -> sp.Matrix:
-        return sp.Matrix([[to_expr(e) for e in row] for row in m])
+    def matrix(m: Matrix) -> Shown:
+        return Shown(ring, [list(row) for row in m])
 
+    def scalar(e) -> Shown:
+        return Shown(ring, e)
+
+    shown_frames = tuple(matrix(f) for f in chain)
     if not planar:
         for i in range(1, n + 1):
             step(
-                f"T0{i}",
-                f"Frame {i} in frame 0, from the DH table",
-                rf"{{}}^{{0}}T_{{{i}}}",
-                matrix(chain[i]),
+                f"T0{i}", f"Frame {i} in frame 0, from the DH table", rf"{{}}^{{0}}T_{{{i}}}", shown_frames[i]
             )
     for i, p in enumerate(coms, start=1):
         step(f"p_c{i}", f"Centre of mass of link {i}", rf"p_{{c{i}}}", shown(p))
@@ -248,7 +260,7 @@ def derive(description: Description) -> RobotModel:
                 f"omega_{i}",
                 f"Angular velocity of link {i}, about the plane's normal",
                 rf"\omega_{{{i}}}",
-                to_expr(w[normal]),
+                scalar(w[normal]),
             )
         else:
             step(f"omega_{i}", f"Angular velocity of link {i}, in frame 0", rf"\omega_{{{i}}}", shown(w))
@@ -265,9 +277,9 @@ def derive(description: Description) -> RobotModel:
         translational = ring.element(link.mass) * sum((x * x for x in v), R.zero)
         Ti = ring.reduce(translational + rotational).quo_ground(2)
         kinetic.append(Ti)
-        step(f"T{i + 1}", f"Kinetic energy of link {i + 1} (König)", rf"T_{{{i + 1}}}", to_expr(Ti))
+        step(f"T{i + 1}", f"Kinetic energy of link {i + 1} (König)", rf"T_{{{i + 1}}}", scalar(Ti))
     T = sum(kinetic, R.zero)
-    step("T", "Kinetic energy", "T", to_expr(T))
+    step("T", "Kinetic energy", "T", scalar(T))
 
     M = [[T.diff(ring.dq[j]).diff(ring.dq[k]) for k in range(n)] for j in range(n)]
     step("M", "Inertia matrix, the Hessian of T in the joint velocities", "M(q)", matrix(M))
@@ -276,12 +288,7 @@ def derive(description: Description) -> RobotModel:
         step(f"C{i}", f"Christoffel matrix of row {i}", rf"C_{{{i}}}(q)", matrix(Ci))
     S = [[sum((ring.dq[j] * Ci[j][k] for j in range(n)), R.zero) for k in range(n)] for Ci in C]
     c = [sum((S[i][k] * ring.dq[k] for k in range(n)), R.zero) for i in range(n)]
-    step(
-        "c",
-        "Coriolis and centrifugal vector, c_i = dq^T C_i dq",
-        r"c(q,\dot{q})",
-        sp.Matrix([to_expr(e) for e in c]),
-    )
+    step("c", "Coriolis and centrifugal vector, c_i = dq^T C_i dq", r"c(q,\dot{q})", Shown(ring, c))
     step("S", "Factorization matrix with rows dq^T C_i: c = S dq", r"S(q,\dot{q})", matrix(S))
     N = [[ring.time_derivative(M[i][k]) - 2 * S[i][k] for k in range(n)] for i in range(n)]
     step("N", "dM/dt - 2S, skew-symmetric", r"\dot{M} - 2S", matrix(N))
@@ -291,13 +298,13 @@ def derive(description: Description) -> RobotModel:
     for i, (link, p) in enumerate(zip(description.links, coms, strict=True), start=1):
         Ui = -ring.element(link.mass) * sum((gravity[k] * p[k] for k in range(3)), R.zero)
         potentials.append(Ui)
-        step(f"U{i}", f"Potential energy of link {i}", rf"U_{{{i}}}", to_expr(Ui))
+        step(f"U{i}", f"Potential energy of link {i}", rf"U_{{{i}}}", scalar(Ui))
     U = sum(potentials, R.zero)
-    step("U", "Potential energy", "U", to_expr(U))
+    step("U", "Potential energy", "U", scalar(U))
     g = [ring.diff(U, i) for i in range(n)]
-    step("g", "Gravity vector, the gradient of U", "g(q)", sp.Matrix([to_expr(e) for e in g]))
+    step("g", "Gravity vector, the gradient of U", "g(q)", Shown(ring, g))
     tau = [sum((M[i][k] * ring.ddq[k] for k in range(n)), c[i] + g[i]) for i in range(n)]
-    step("tau", "Dynamic model M(q) ddq + c + g", r"\tau", sp.Matrix([to_expr(e) for e in tau]))
+    step("tau", "Dynamic model M(q) ddq + c + g", r"\tau", Shown(ring, tau))
 
     dynamic = tuple(description.symbols[k] for k in description.dynamic_names)
     com_names = tuple(
@@ -307,12 +314,12 @@ def derive(description: Description) -> RobotModel:
     )
     meanings = {name: com_meaning(description, name) for name in com_names}
     par = minimal_parametrization(ring, tau, dynamic, description.gravity_names, com_names, meanings)
-    step("a", "Dynamic coefficients (a minimal set)", "a", par.coefficients)
-    step("Y", "Regressor matrix, extracted from tau", r"Y(q,\dot{q},\ddot{q})", par.Y)
+    step("a", "Dynamic coefficients (a minimal set)", "a", Given(par.coefficients))
+    step("Y", "Regressor matrix, extracted from tau", r"Y(q,\dot{q},\ddot{q})", par.shown_Y)
 
     p_ee = shown(tool)
     step("p_ee", "End-effector position", r"p_{ee}", p_ee)
-    step("J", "Jacobian of the end-effector position", r"J(q)", p_ee.jacobian(q))
+    step("J", "Jacobian of the end-effector position", r"J(q)", Jacobian(p_ee, q))
     return RobotModel(
         key=description.key,
         n=n,
@@ -324,11 +331,42 @@ def derive(description: Description) -> RobotModel:
         parameters=tuple(description.symbols[k] for k in description.values),
         steps={st.key: st for st in steps},
         parametrization=par,
-        frames=tuple(matrix(f) for f in chain),
-        coms=tuple(sp.Matrix([to_expr(e) for e in p]) for p in coms),
-        tool=sp.Matrix([to_expr(e) for e in tool]),
+        shown_frames=shown_frames,
+        shown_coms=tuple(Shown(ring, p) for p in coms),
+        shown_tool=Shown(ring, tool),
         plane_normal=normal,
     )
+
+
+class LazyStep(Step):
+    """A step whose expression is made when first asked for (`source.expr`: a Shown, a Jacobian)."""
+
+    def __init__(self, key: str, title: str, symbol: str, source):
+        for name, value in (("key", key), ("title", title), ("symbol", symbol), ("source", source)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def expr(self) -> sp.Basic:
+        return self.source.expr
+
+
+@dataclass(frozen=True)
+class Given:
+    """An expression made already (the parametrization's a), as a step's source."""
+
+    expr: sp.Basic
+
+
+@dataclass(frozen=True)
+class Jacobian:
+    """d p / d q of a shown vector, by sympy on its shown form (the form the page shows beside it)."""
+
+    of: Shown
+    q: tuple[sp.Symbol, ...]
+
+    @property
+    def expr(self) -> sp.Matrix:
+        return self.of.expr.jacobian(self.q)
 
 
 def christoffel_matrix(ring: TrigRing, M: Matrix, i: int) -> Matrix:

@@ -19,7 +19,7 @@ import numpy as np
 import sympy as sp
 from sympy.polys.matrices import DomainMatrix
 
-from app.robots.trig import TrigRing
+from app.robots.trig import Shown, TrigRing
 
 _SEED = 20240919
 _TOLERANCE = 1e-9
@@ -41,9 +41,13 @@ class Parametrization:
     """a (r coefficients in the dynamic parameters) and Y (n x r) with Y a = tau."""
 
     coefficients: sp.Matrix
-    Y: sp.Matrix
+    shown_Y: Shown  # Y's entries, in the ring until shown
     r: int
     special_cases: tuple[SpecialCase, ...] = ()
+
+    @property
+    def Y(self) -> sp.Matrix:
+        return self.shown_Y.expr
 
 
 def _forms(ring: TrigRing, tau: list, dynamic: tuple):
@@ -117,16 +121,18 @@ def _fewer(r: int, rank: int) -> str:
 
 
 def special_cases(
-    forms, keys, columns, dynamic, known_values, r, gravity_names, com_names, com_meanings=None
+    forms, keys, columns, dynamic, known_values, r, gravity_names, com_names, com_meanings=None, A=None
 ) -> tuple:
     """The ranks when g0 = 0 (no gravity), one centre-of-mass name is 0, or two of them are at once
-    (a pair listed when it loses more than each of its names alone)."""
+    (a pair listed when it loses more than each of its names alone); A is the forms at known_values,
+    when made already."""
     com_meanings = com_meanings or {}
     out = []
     for name in gravity_names:
         values = {s: (0.0 if s.name == name else v) for s, v in known_values.items()}
-        A = np.array([[float(forms[k].get(p, sp.S.Zero).xreplace(values)) for p in columns] for k in keys])
-        rank = _rank(A)
+        rank = _rank(
+            np.array([[float(forms[k].get(p, sp.S.Zero).xreplace(values)) for p in columns] for k in keys])
+        )
         if rank < r:
             out.append(
                 SpecialCase(
@@ -141,10 +147,13 @@ def special_cases(
     def rank_without(zeroed: tuple[str, ...]) -> int:
         index = [names.index(name) for name in zeroed]
         kept = [j for j, p in enumerate(columns) if all(p[i] == 0 for i in index)]
+        return _rank(at_values[:, kept])
+
+    if A is None:
         A = np.array(
-            [[float(forms[k].get(columns[j], sp.S.Zero).xreplace(known_values)) for j in kept] for k in keys]
+            [[float(forms[k].get(p, sp.S.Zero).xreplace(known_values)) for p in columns] for k in keys]
         )
-        return _rank(A)
+    at_values = A.reshape(len(keys), len(columns))
 
     alone = {}
     for name in com_names:
@@ -183,7 +192,7 @@ def minimal_parametrization(
     keys = sorted(forms, key=lambda k: _row_order(k, n, ns))
     columns = sorted({p for f in forms.values() for p in f}, key=lambda p: tuple(reversed(p)))
     if not keys:
-        return Parametrization(sp.zeros(0, 1), sp.zeros(n, 0), 0)
+        return Parametrization(sp.zeros(0, 1), Shown(ring, [[] for _ in range(n)]), 0)
     known = {s for f in forms.values() for v in f.values() for s in v.free_symbols}
     values = _values_for(known)
     A = np.array(
@@ -224,8 +233,8 @@ def minimal_parametrization(
         if ring.reduce(total) != ring.reduce(tau[i] * ring.R.from_expr(common)):
             raise RuntimeError("the regressor does not reproduce tau; the parametrization is wrong")
     coefficients = sp.Matrix([sp.expand(a / k) for a, k in zip(coefficients, scale, strict=True)])
-    Y = sp.Matrix([[sp.factor_terms(ring.to_expr(e)) for e in row] for row in Y_ring])
-    cases = special_cases(forms, keys, columns, dynamic, values, r, gravity_names, com_names, com_meanings)
+    Y = Shown(ring, Y_ring, sp.factor_terms)
+    cases = special_cases(forms, keys, columns, dynamic, values, r, gravity_names, com_names, com_meanings, A)
     return Parametrization(coefficients, Y, r, cases)
 
 

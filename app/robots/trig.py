@@ -11,6 +11,7 @@ unique trigonometric form.
 """
 
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import sympy as sp
@@ -45,8 +46,13 @@ class TrigRing:
         for i, r in enumerate(revolute):
             names += [sp.Dummy(f"s{i + 1}", real=True), sp.Dummy(f"c{i + 1}", real=True)] if r else [q[i]]
         names += [*dq, *ddq]
-        state_count = len(names)
-        R = PolyRing([*names, *parameters], QQ)
+        return cls.on(PolyRing([*names, *parameters], QQ), tuple(q), revolute)
+
+    @classmethod
+    def on(
+        cls, R: PolyRing, q: tuple[sp.Symbol, ...], revolute: tuple[bool, ...], parallel=False
+    ) -> "TrigRing":
+        """The robot's ring on R, whose first generators are the state's (as `of` orders them)."""
         gens = iter(R.gens)
         s: list[PolyElement | None] = []
         c: list[PolyElement | None] = []
@@ -63,7 +69,12 @@ class TrigRing:
         n = len(revolute)
         dqs = tuple(next(gens) for _ in range(n))
         ddqs = tuple(next(gens) for _ in range(n))
-        return cls(R, tuple(q), revolute, tuple(s), tuple(c), tuple(qp), dqs, ddqs, state_count)
+        state_count = sum(2 if r else 1 for r in revolute) + 2 * n
+        return cls(R, tuple(q), revolute, tuple(s), tuple(c), tuple(qp), dqs, ddqs, state_count, parallel)
+
+    def __reduce__(self):
+        # sympy's PolyRing does not pickle (its __getstate__ fails); its symbols and order do
+        return (_ring_on, (self.R.symbols, self.q, self.revolute, self.parallel))
 
     def element(self, expr: sp.Expr) -> PolyElement:
         """A description's entry (a polynomial in the parameters) as a ring element."""
@@ -196,3 +207,55 @@ def matmul(A: list[list], B: list[list], zero) -> list[list]:
 
 def transpose(A: list[list]) -> list[list]:
     return [list(row) for row in zip(*A, strict=True)]
+
+
+def _ring_on(symbols: tuple, q: tuple, revolute: tuple, parallel: bool) -> TrigRing:
+    """TrigRing.on, from what a pickle keeps of it."""
+    return TrigRing.on(PolyRing(symbols, QQ), q, revolute, parallel)
+
+
+class Shown:
+    """Ring elements (one, a vector or a matrix as rows) as sympy, converted when first asked for.
+
+    Why: converting (to_expr's Fourier form above all) is most of a derivation's time, the algebra a
+    small part, and most steps are never shown; the conversion then runs once, for what is shown.
+    Pickles as the ring and the elements' terms (sympy's ring elements do not), with the form if made.
+    """
+
+    def __init__(self, ring: TrigRing, value, finish: Callable[[sp.Expr], sp.Expr] | None = None):
+        self.ring, self.value, self.finish = ring, value, finish
+        self._expr: sp.Basic | None = None
+
+    @property
+    def expr(self) -> sp.Basic:
+        if self._expr is None:
+            self._expr = self._converted()
+        return self._expr
+
+    def _converted(self) -> sp.Basic:
+        to_expr = self.ring.to_expr
+        if self.finish is not None:
+            finish = self.finish
+            to_expr = lambda p: finish(self.ring.to_expr(p))  # noqa: E731
+        if isinstance(self.value, list) and self.value and isinstance(self.value[0], list):
+            return sp.Matrix(
+                len(self.value), len(self.value[0]), [to_expr(e) for row in self.value for e in row]
+            )
+        if isinstance(self.value, list):
+            return sp.Matrix([to_expr(e) for e in self.value])
+        return to_expr(self.value)
+
+    def __getstate__(self) -> dict:
+        def terms(v):
+            return [terms(x) for x in v] if isinstance(v, list) else dict(v)
+
+        return {"ring": self.ring, "value": terms(self.value), "finish": self.finish, "_expr": self._expr}
+
+    def __setstate__(self, state: dict) -> None:
+        R = state["ring"].R
+
+        def element(v):
+            return [element(x) for x in v] if isinstance(v, list) else R.from_dict(v)
+
+        self.ring, self.finish, self._expr = state["ring"], state["finish"], state["_expr"]
+        self.value = element(state["value"])
