@@ -62,6 +62,9 @@ EXACT_CONSTANT = "decided exactly (M does not depend on q)"
 EXACT_ONE = "decided exactly (Sturm's root count of each leading minor in tan(q/2) or d)"
 SAMPLED = f"sampled at {GRID_POINTS} configurations and local minimizations, not proven"
 MAX_BOXES = 40_000  # boxes bounded in one branch and bound before it is given up
+# and boxes times the terms bounded on each (the polynomial's and its slopes'): a six-joint minor has
+# hundreds of terms, and 40 000 of its boxes take tens of seconds (a 4R's largest minor takes 1.3 M)
+MAX_TERM_BOXES = 4_000_000
 TOTAL_BOXES = 120_000  # and in all, for one M: a few seconds at most, inside the derivation's time limit
 MIN_WIDTH = 1e-9  # no box narrower than this (radians, or u for a sliding joint) is split again
 
@@ -340,12 +343,15 @@ def _branch_and_bound(
     """('proven', [], boxes) when P > 0 (P >= 0 unless strict) on the whole joint space; else
     ('open', midpoints of the boxes left, boxes)."""
     Q = _compact(P, gens)
+    derivatives = _derivatives(Q, gens, kinds)
     bound = intervals.Enclosure(Q)
-    slopes = [intervals.Enclosure(D) for D in _derivatives(Q, gens, kinds)]
+    slopes = [intervals.Enclosure(D) for D in derivatives]
+    terms = len(Q.terms()) + sum(len(D.terms()) for D in derivatives)
+    budget = min(MAX_BOXES, MAX_TERM_BOXES // max(terms, 1))
     lo, hi = _roots(kinds)
     width = hi[0] - lo[0]
     used, suspects = 0, []
-    while len(lo) and used < MAX_BOXES:
+    while len(lo) and used < budget:
         used += len(lo)
         middle = (lo + hi) / 2
         box = _variables(lo, hi, kinds)
@@ -491,14 +497,24 @@ def _sampled(d: Description, M: sp.Matrix, joints: list[int], q: tuple[sp.Symbol
         minors = np.stack([np.linalg.det(m[:, :k, :k]) for k in range(1, n + 1)], -1)
         return np.where(diagonal > 0, minors / np.where(diagonal > 0, diagonal, 1.0), -1.0)
 
+    upper = np.array([hi for _, hi in bounds])
+    step = math.sqrt(np.finfo(float).eps)
+
+    def with_slope(z: np.ndarray, k: int) -> tuple[float, np.ndarray]:
+        """The k-th ratio and its forward-difference gradient, every point in one call: per call, the
+        entries' evaluation costs far more than a point, and a six-joint robot needs seven points."""
+        h = step * np.where(z >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(z))
+        h = np.where(z + h > upper, -np.abs(h), h)  # inside the bounds, as scipy's own differences
+        points = np.vstack([z, z + np.diag(h)])
+        values = ratios(points)[:, k - 1]
+        return float(values[0]), (values[1:] - values[0]) / h
+
     grid = np.array(list(itertools.product(*(np.linspace(lo, hi, per_axis) for lo, hi in bounds))))
     values = ratios(grid)
     for k in range(1, n + 1):
         worst, at = math.inf, grid[0]
         for start in grid[np.argsort(values[:, k - 1])[:3]]:
-            found = minimize(
-                lambda z, k=k: float(ratios(z[None, :])[0, k - 1]), start, bounds=bounds, method="L-BFGS-B"
-            )
+            found = minimize(with_slope, start, args=(k,), jac=True, bounds=bounds, method="L-BFGS-B")
             if found.fun < worst:
                 worst, at = float(found.fun), found.x
         if not worst > SAMPLED_RELATIVE:
