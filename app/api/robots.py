@@ -12,9 +12,9 @@ from app import robots
 from app.api import reading
 from app.api.derivations import Intractable, client_of, intractable, model_of
 from app.api.errors import RequestError, finite
-from app.robots.derivation import MAX_PLANAR_JOINTS
 from app.robots.newton_euler import NewtonEuler
 from app.steps import latex, text
+from app.workers import shared_pool
 
 router = APIRouter(tags=["robots"])
 
@@ -54,7 +54,7 @@ ParameterName = Annotated[
 ]
 
 
-MAX_MODEL_JOINTS = MAX_PLANAR_JOINTS  # a symbolic model exists for at most 4 planar (3 spatial) joints
+MAX_MODEL_JOINTS = robots.description.MAX_JOINTS  # a symbolic model is offered for any joint count it costs
 
 
 def joint_count(name: str) -> int:
@@ -352,13 +352,17 @@ async def robot_model(body: ModelIn, request: Request) -> ModelOut:
         raise intractable(error) from error
     key = (d.key, json.dumps(d.source, sort_keys=True))
     rendered = _rendered.get(key)
-    if rendered is None:  # printing M, Y and every step as LaTeX, MathML and text: once, off the loop
-        rendered = await asyncio.to_thread(_render_model, d, m, robots.verdict(d))
+    if rendered is None:  # every step made, then printed as LaTeX, MathML and text: once, off the loop
+        # in a worker process: a six-joint robot's steps take tens of seconds of sympy, which in a server
+        # thread would hold the GIL the event loop needs
+        pool = shared_pool("render", size=1, queue=8, memory_limit=2 << 30)
+        rendered = await pool.run(_render_model, d, m, robots.verdict(d), time_limit=RENDER_SECONDS)
         _rendered.put(key, rendered)
     return Response(rendered, media_type="application/json")
 
 
 _rendered = reading.Remembered(64)  # the JSON bytes of each model answered
+RENDER_SECONDS = 120.0  # CPU seconds to make and print every step (a 6R's: 30 s; the 3R's: 1 s)
 
 
 def _render_model(d: robots.Description, m, verdict: robots.Verdict | None) -> bytes:
@@ -394,8 +398,8 @@ def _render_model(d: robots.Description, m, verdict: robots.Verdict | None) -> b
 async def robot_dynamics(body: DynamicsIn, request: Request) -> DynamicsOut:
     """tau = M(q) ddq + c(q, dq) + g(q) = Y a at one state, with the description's values or overrides.
 
-    Robots too large for a symbolic model (more than 4 planar or 3 spatial joints) get M, c, g and tau
-    from the numeric Newton-Euler algorithm, and no Y a.
+    Robots too large for a symbolic model (a derivation of minutes, or estimated costly and not derived
+    yet) get M, c, g and tau from the numeric Newton-Euler algorithm, and no Y a.
     """
     d = await description_of(body.robot)
     if len(body.q) != d.n:

@@ -513,7 +513,8 @@ def _numeric_note() -> str:
     """What a robot too large to derive gets, and what it does not."""
     return (
         "<div role='note' style='font-size:0.85em'>This robot is too large to derive symbolically "
-        "(more than 4 planar or 3 spatial joints, or DH angles that are not multiples of π/2): "
+        "on request (its derivation is estimated to take too long, or its DH angles are not multiples "
+        "of π/2): "
         "M(q), c, g and τ are computed numerically by the Newton–Euler algorithm, as "
         "<code>POST /api/robots/dynamics</code> does, and so are the exercise types below. Y a, the "
         "symbolic linear parametrization, and h in closed form need a derivable robot.</div>"

@@ -361,8 +361,9 @@ def numeric_section() -> str:
     """What a robot too large to derive gets instead of its derivation."""
     return (
         '<section class="model" aria-labelledby="model-h"><h2 id="model-h">Dynamic model</h2>'
-        '<p class="numeric-note" role="note">This robot is too large to derive symbolically (more than '
-        "4 planar or 3 spatial joints, or DH angles that are not multiples of π/2), so this page has no "
+        '<p class="numeric-note" role="note">This robot is too large to derive symbolically on '
+        "request (its derivation is estimated to take too long, or its DH angles are not multiples of "
+        "π/2), so this page has no "
         "derivation, no answer boxes and no Y a: the symbolic linear parametrization needs a derivable "
         "robot. M(q), c(q, q̇), g(q) and τ are computed numerically by the recursive Newton–Euler "
         "algorithm, in the lab beside this text (move its joint sliders) and by "

@@ -23,9 +23,13 @@ from app.robots.parametrization import Parametrization, minimal_parametrization
 from app.robots.trig import NotPolynomial, Shown, TrigRing, matmul, transpose
 from app.steps import Step
 
-# Symbolic derivation is tractable up to these sizes (seconds, not minutes); beyond, numbers only.
-MAX_PLANAR_JOINTS = 4
-MAX_SPATIAL_JOINTS = 3
+# A symbolic derivation is offered where it takes seconds, not minutes; beyond, numbers only. What it
+# costs is read off the algebra's sizes as it goes: the pairs of terms the kinetic energy multiplies
+# (known from the velocities; a planar 6R's 490 000 take 2 s, a planar 5R with 3-term centres of mass
+# has 1.3 M), then M(q)'s terms (the planar and spatial 6R have 1300-1500 and derive in 5-8 s; a
+# PUMA-like 6R with 3-term centres of mass and full inertia tensors has 4 800 and takes minutes).
+MAX_KINETIC_PRODUCTS = 1_000_000
+MAX_INERTIA_TERMS = 2500
 
 
 class Intractable(ValueError):
@@ -185,15 +189,23 @@ def cost(description: Description) -> int:
     return description.n**2 * max(1, terms)
 
 
-def check_tractable(description: Description, planar: bool) -> None:
-    limit = MAX_PLANAR_JOINTS if planar else MAX_SPATIAL_JOINTS
-    if description.n > limit:
-        kind = "planar" if planar else "spatial"
+def check_tractable(what: str, size: int, limit: int) -> None:
+    """Intractable when a size of the derivation so far says the rest would take minutes."""
+    if size > limit:
         raise Intractable(
-            f"a symbolic derivation is offered for planar robots of up to {MAX_PLANAR_JOINTS} joints "
-            f"and spatial ones of up to {MAX_SPATIAL_JOINTS}; this {kind} robot has {description.n}. "
-            "POST /api/robots/dynamics still computes M, c, g and tau numerically."
+            f"a symbolic derivation is offered where it takes seconds, for {what} up to {limit}; this "
+            f"robot's are {size} (its links' masses, centres of mass and inertias have many terms), "
+            "which would take minutes. POST /api/robots/dynamics still computes M, c, g and tau numerically."
         )
+
+
+def kinetic_products(velocities: list[Vector], local_omegas: list[Vector], masses, inertias) -> int:
+    """The pairs of terms that m v.v and w^T I w multiply, summed over the links (before multiplying)."""
+    total = 0
+    for v, w, m, inertia in zip(velocities, local_omegas, masses, inertias, strict=True):
+        inertia_terms = max(1, sum(len(e) for row in inertia for e in row))
+        total += sum(len(x) for x in v) ** 2 * len(m) + sum(len(x) for x in w) ** 2 * inertia_terms
+    return total
 
 
 def _ring_of(description: Description, q, dq, ddq) -> TrigRing:
@@ -230,7 +242,6 @@ def derive(description: Description) -> RobotModel:
     omegas = angular_velocities(ring, chain)
     normal = plane_normal(ring, [*coms, tool, *([f[r][3] for r in range(3)] for f in chain)], omegas)
     planar = normal is not None
-    check_tractable(description, planar)
     ring = dataclasses.replace(ring, parallel=planar)
 
     def shown(v: Vector) -> Shown:
@@ -265,16 +276,23 @@ def derive(description: Description) -> RobotModel:
         else:
             step(f"omega_{i}", f"Angular velocity of link {i}, in frame 0", rf"\omega_{{{i}}}", shown(w))
 
+    local_omegas = [
+        [ring.reduce(e[0]) for e in matmul(transpose(rotation(frame)), [[x] for x in w], R.zero)]
+        for w, frame in zip(omegas, chain[1:], strict=True)
+    ]
+    masses = [ring.element(link.mass) for link in description.links]
+    inertias = [
+        [[ring.element(e) for e in row] for row in link.inertia_matrix.tolist()] for link in description.links
+    ]
+    products = kinetic_products(velocities, local_omegas, masses, inertias)
+    check_tractable("the pairs of terms its kinetic energy multiplies", products, MAX_KINETIC_PRODUCTS)
     kinetic = []
-    for i, (link, v, w, frame) in enumerate(
-        zip(description.links, velocities, omegas, chain[1:], strict=True)
+    for i, (v, w_local, mass, inertia) in enumerate(
+        zip(velocities, local_omegas, masses, inertias, strict=True)
     ):
-        Rt = transpose(rotation(frame))
-        w_local = [ring.reduce(e[0]) for e in matmul(Rt, [[x] for x in w], R.zero)]
-        inertia = [[ring.element(e) for e in row] for row in link.inertia_matrix.tolist()]
         Iw = matmul(inertia, [[x] for x in w_local], R.zero)
         rotational = sum((w_local[k] * Iw[k][0] for k in range(3)), R.zero)
-        translational = ring.element(link.mass) * sum((x * x for x in v), R.zero)
+        translational = mass * sum((x * x for x in v), R.zero)
         Ti = ring.reduce(translational + rotational).quo_ground(2)
         kinetic.append(Ti)
         step(f"T{i + 1}", f"Kinetic energy of link {i + 1} (König)", rf"T_{{{i + 1}}}", scalar(Ti))
@@ -282,6 +300,7 @@ def derive(description: Description) -> RobotModel:
     step("T", "Kinetic energy", "T", scalar(T))
 
     M = [[T.diff(ring.dq[j]).diff(ring.dq[k]) for k in range(n)] for j in range(n)]
+    check_tractable("the terms of M(q)", sum(len(e) for row in M for e in row), MAX_INERTIA_TERMS)
     step("M", "Inertia matrix, the Hessian of T in the joint velocities", "M(q)", matrix(M))
     C = [christoffel_matrix(ring, M, i) for i in range(n)]
     for i, Ci in enumerate(C, start=1):
