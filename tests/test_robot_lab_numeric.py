@@ -30,11 +30,16 @@ NUMBER = re.compile(r"(-?\d+(?:\.\d+)?(?:e[-+]?\d+)?) (?:N m|N)\b")
 
 
 def planar_5r() -> dict:
-    """The 4R preset with a fifth link: one joint beyond the symbolic derivation's planar limit."""
+    """The 4R preset with a fifth link, each centre of mass offset by u_i v_i - w_i along the link and
+    u_i - v_i + w_i across it (offsets zero at these values): beyond the symbolic derivation, whose
+    kinetic energy would multiply more than a million pairs of terms (the plain 5R derives in seconds)."""
     d = copy.deepcopy(robots.preset("4R")) | {"name": "Planar 5R (numeric)"}
     d["joints"].append({"type": "R", "alpha": 0, "a": "l5", "d": 0, "theta": 0})
     d["links"].append({"mass": "m5", "com": ["dc5 - l5", 0, 0], "inertia": {"zz": "I5"}})
     d["parameters"] |= {"l5": 0.2, "dc5": 0.1, "m5": 1.0, "I5": 0.0033}
+    for i, link in enumerate(d["links"], 1):
+        link["com"] = [f"dc{i} - l{i} + u{i}*v{i} - w{i}", f"u{i} - v{i} + w{i}", 0]
+        d["parameters"] |= {f"u{i}": 0.0, f"v{i}": 0.0, f"w{i}": 0.0}
     return d
 
 

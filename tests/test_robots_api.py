@@ -118,11 +118,15 @@ def test_dynamics_value_overrides_change_the_answer(client):
     assert wrong.status_code == 422 and wrong.json()["detail"][0]["loc"][-1] == "zz"
 
 
-def test_a_six_joint_arm_is_refused_symbolically_and_computed_numerically(client):
-    arm = six_joint_arm()
+def test_a_six_joint_arm_of_a_derivation_of_minutes_is_refused_symbolically_and_computed_numerically(client):
+    arm = six_joint_arm()  # its derivation takes seconds; with many-term centres of mass, minutes
+    for link in arm["links"]:
+        link["com"] = ["-l/2 + u*v - w", "u - v + w", "w*u + v - u"]
+    arm["parameters"] |= {"u": 0.0, "v": 0.0, "w": 0.0}
     refused = client.post("/api/robots/model", json={"robot": arm})
     assert refused.status_code == 422
-    assert "planar robots of up to 4 joints" in refused.json()["detail"][0]["msg"]
+    message = refused.json()["detail"][0]["msg"]
+    assert "kinetic energy multiplies" in message and "would take minutes" in message, message
     state = {"q": [0.1] * 6, "dq": [0.2] * 6, "ddq": [0.3] * 6}
     body = client.post("/api/robots/dynamics", json={"robot": arm, **state}).json()
     assert body["method"] == "newton-euler" and body["Y"] is None

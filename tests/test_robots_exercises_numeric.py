@@ -58,7 +58,7 @@ def five_as_3r(q4: float, q5: float) -> dict:
     three["links"] = three["links"][:2] + [
         {"mass": mass, "com": [float(center[0]), float(center[1]), 0], "inertia": {"zz": inertia}}
     ]
-    used = {"l1", "dc1", "m1", "I1", "l2", "dc2", "m2", "I2", "l3", "g0"}
+    used = {"l1", "dc1", "m1", "I1", "l2", "dc2", "m2", "I2", "l3", "g0", "u1", "v1", "w1", "u2", "v2", "w2"}
     three["parameters"] = {k: x for k, x in v.items() if k in used}
     return three
 
