@@ -179,7 +179,8 @@ def test_a_task_trajectory_whose_derivatives_blow_up_is_refused_and_health_keeps
 
 
 def heavy_robot() -> dict:
-    """A legal 4R whose derivation takes minutes: three-term polynomials in every centre of mass."""
+    """A legal 4R estimated costly (seconds of a worker to derive): three-term polynomials in every centre
+    of mass."""
     data = robots.preset("4R")
     for i, link in enumerate(data["links"], 1):
         for name in (f"u{i}", f"v{i}", f"w{i}"):
