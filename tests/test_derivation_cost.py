@@ -14,6 +14,7 @@ import sympy as sp
 from app import robots
 from app.robots import derivation
 from app.robots.derivation import Intractable, derive
+from app.robots.newton_euler import NewtonEuler
 from app.robots.pinocchio_chain import pinocchio_model
 from app.robots.trig import TrigRing
 from bench.pinocchio_robot import puma_like
@@ -126,3 +127,18 @@ def test_a_lazy_model_pickles_and_gives_the_same_expressions_after(conversions):
 
 def test_the_derivation_s_limit_is_not_a_joint_count():
     assert not hasattr(derivation, "MAX_PLANAR_JOINTS") and not hasattr(derivation, "MAX_SPATIAL_JOINTS")
+
+
+def test_a_robot_given_in_numbers_only_has_one_state_numbers():
+    """No parameter names (a numeric 6R derives now): the one-state functions get an empty group."""
+    two = {
+        "name": "numeric 2R",
+        "joints": [{"type": "R", "alpha": 0, "a": 0.3, "d": 0, "theta": 0} for _ in range(2)],
+        "links": [{"mass": 1.0, "com": [-0.15, 0, 0], "inertia": {"zz": 0.01}} for _ in range(2)],
+    }
+    d = robots.robot(two)
+    f = robots.compiled(d)
+    q, dq, ddq = np.array([0.1, 0.2]), np.array([0.3, -0.4]), np.array([0.5, 0.6])
+    reference = NewtonEuler(d)
+    np.testing.assert_allclose(f.M(q, d.values), reference.M(q), atol=1e-12)
+    np.testing.assert_allclose(f.tau(q, dq, ddq, d.values), reference.tau(q, dq, ddq), atol=1e-12)

@@ -169,7 +169,9 @@ def test_acceleration_and_torque_levels(client):
     assert all(abs(v) <= 2 + 1e-9 for v in out["ddq"])
 
 
-def test_a_robot_beyond_symbolic_reach(client):
+def test_a_planar_6r_given_in_numbers_only(client):
+    """Derived symbolically (in seconds), with no parameter names: its one-state functions' parameter
+    group is empty."""
     six = {
         "name": "planar 6R",
         "joints": [{"type": "R", "alpha": 0, "a": 0.3, "d": 0, "theta": 0} for _ in range(6)],

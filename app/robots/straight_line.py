@@ -29,7 +29,7 @@ def function(
 def loaded(name: str, compiled: bytes) -> Callable:
     """The function of `code`'s marshalled module: defining it costs no compilation (so a server
     that gets the bytes from a worker process never holds the GIL compiling a large model)."""
-    namespace: dict[str, Any] = {"math": math, "_kept": [((), ())]}
+    namespace: dict[str, Any] = {"math": math, "_kept": [(None, ())]}  # None: no values seen yet
     exec(marshal.loads(compiled), namespace)  # noqa: S102 - compiled from the model's printed source
     return namespace[name]
 
