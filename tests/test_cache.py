@@ -1,6 +1,7 @@
 """The derivation cache returns exactly what a fresh derivation gives."""
 
 import os
+import random
 import subprocess
 import sys
 import time
@@ -44,7 +45,7 @@ def test_fingerprint_covers_the_model_source():
 
 
 RACE = """
-import pickle, sys
+import pickle, sys, zlib
 from pathlib import Path
 from app import cache
 path = Path(sys.argv[1]) / "race.pickle"
@@ -56,7 +57,7 @@ for i in range(30):
     else:
         try:
             with open(path, "rb") as f:
-                value = pickle.load(f)
+                value = pickle.loads(zlib.decompress(f.read()))
         except FileNotFoundError:
             continue
         torn += value not in values
@@ -83,20 +84,21 @@ def test_the_folder_is_capped_and_the_least_recently_used_results_go_first(tmp_p
     monkeypatch.setenv(cache.MAX_MB_ENV, "0.05")  # 50 kB: five results of 9 kB
     monkeypatch.delenv("RPLAB_NO_CACHE", raising=False)
     folder = cache.cache_dir()
+    payload = random.Random(0).randbytes(9_000)  # incompressible: 9 kB on disk too
     for i in range(5):
-        cache.cached(f"r{i}", lambda: bytes(9_000))
+        cache.cached(f"r{i}", lambda: payload)
     files = {i: folder / f"r{i}-{cache.fingerprint()}.pickle" for i in range(5)}
     for i, path in files.items():  # used an hour ago, r0 first
         os.utime(path, (0, time.time() - 3600 + i))
     used_before = files[0].stat().st_mtime
-    assert cache.cached("r0", lambda: b"derived again") == bytes(9_000)  # loaded: now the most recent
+    assert cache.cached("r0", lambda: b"derived again") == payload  # loaded: now the most recent
     assert files[0].stat().st_mtime > used_before
-    cache.cached("r5", lambda: bytes(9_000))  # 54 kB now: the least recently used one goes
+    cache.cached("r5", lambda: payload)  # 54 kB now: the least recently used one goes
     left = sorted(p.name.partition("-")[0] for p in folder.glob("*.pickle"))
     assert left == ["r0", "r2", "r3", "r4", "r5"]
     assert sum(p.stat().st_size for p in folder.glob("*.pickle")) <= 50_000
     # A result larger than the whole cap is still kept (the one just derived), the rest make room.
-    cache.cached("big", lambda: bytes(80_000))
+    cache.cached("big", lambda: random.Random(1).randbytes(80_000))
     assert [p.name.partition("-")[0] for p in folder.glob("*.pickle")] == ["big"]
 
 
