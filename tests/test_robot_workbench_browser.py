@@ -1,7 +1,7 @@
 """The workbench's additions in a real Chromium: the exercise-type charts render in the robot lab, and a
-robot too large to derive (a planar 5R) has a page whose embedded lab shows M(q) as
-/api/robots/dynamics computes it, following a joint slider moved by keyboard; typed into the editor,
-such a robot opens that page.
+robot too large to derive (a planar 5R with many-term centres of mass) has a page whose embedded lab
+shows M(q) as /api/robots/dynamics computes it, following a joint slider moved by keyboard; a plain 5R
+typed into the editor opens its derived page.
 
 Few tests: Chromium rendering a WebGL scene takes both cores of this machine.
 """
@@ -136,19 +136,20 @@ def test_a_5r_page_embeds_a_lab_whose_M_follows_its_slider(browser, live_server,
     assert only_local(requests) == {"127.0.0.1"}
 
 
-def test_a_5r_typed_into_the_editor_opens_its_numeric_page(browser, live_server):
+def test_a_5r_typed_into_the_editor_opens_its_derived_page(browser, live_server):
     page = browser.new_page(viewport={"width": 390, "height": 844})
     try:
         page.goto(live_server.url + "/robots/")
         page.locator("#start-from").select_option("2R")
         page.locator("#load-preset").click()
-        for _ in range(3):  # 2R + 3 = 5 joints: beyond the symbolic derivation's planar limit
+        for _ in range(3):  # 2R + 3 = 5 joints: derived symbolically, in seconds
             page.locator("#add-joint").click()
         assert page.locator(".joint-row").count() == 5
         page.locator("#derive").click()
-        page.wait_for_url("**/robots/custom?d=*", timeout=60_000)
+        page.wait_for_url("**/robots/custom?d=*", timeout=180_000)  # derived, checked and printed
         assert "RRRRR" in page.locator("h1 span").text_content()
-        assert "too large to derive symbolically" in page.locator(".numeric-note").text_content()
+        assert page.locator(".numeric-note").count() == 0
+        assert page.locator('[data-step="C5"]').count() == 1  # its derivation, to the last Christoffel matrix
         src = page.locator("aside.lab iframe").get_attribute("src")
         assert src.startswith("/lab/robot/?d=")
         assert httpx.get(live_server.url + src, timeout=60, follow_redirects=True).status_code == 200
