@@ -91,8 +91,17 @@ _why_not_derivable: dict[str, str] = {}  # key -> the Intractable message, once 
 def model(description: Description) -> RobotModel:
     """The derived model of a description: from memory, else from the disk cache, else derived."""
     return _models.get(
-        description.key, lambda: cache.cached(f"robot-{description.key}", lambda: derive(description))
+        description.key, lambda: cache.cached(f"robot-{description.key}", lambda: _derived(description))
     )
+
+
+def _derived(description: Description) -> RobotModel:
+    """The derivation with M, c, g, tau and the tool made as sympy: what every user of a stored model
+    reads, the checker's table on the event loop too; made where the derivation runs (a worker) and
+    stored with it. The other steps are made when a page or the model route shows them."""
+    derived = derive(description)
+    _ = derived.M, derived.c, derived.g, derived.tau, derived.tool
+    return derived
 
 
 def remember(description: Description, derived: RobotModel, verdict: Verdict) -> None:
