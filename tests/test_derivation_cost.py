@@ -71,7 +71,9 @@ def test_the_5r_and_the_puma_like_6r_derive_and_their_tau_is_pinocchio_s(spec):
 @pytest.mark.parametrize(
     "spec,why",
     [
-        (lambda: full_puma(False), "the terms of M(q) up to 2500"),
+        pytest.param(  # its kinetic energy is multiplied out first: 1-5 s
+            lambda: full_puma(False), "the terms of M(q) up to 2500", marks=pytest.mark.slow
+        ),
         (lambda: full_puma(True), "the pairs of terms its kinetic energy multiplies up to 1000000"),
         (planar_5r, "the pairs of terms its kinetic energy multiplies up to 1000000"),
     ],
