@@ -11,6 +11,7 @@ way it shows the exam's RP robot.
 """
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -19,12 +20,16 @@ import sympy as sp
 
 from app.robots.description import Description, expanded_size, joint_symbols, value_at
 from app.robots.parametrization import Parametrization, minimal_parametrization
-from app.robots.trig import NotPolynomial, TrigRing, matmul, transpose
+from app.robots.trig import NotPolynomial, Shown, TrigRing, matmul, transpose
 from app.steps import Step
 
-# Symbolic derivation is tractable up to these sizes (seconds, not minutes); beyond, numbers only.
-MAX_PLANAR_JOINTS = 4
-MAX_SPATIAL_JOINTS = 3
+# A symbolic derivation is offered where it takes seconds, not minutes; beyond, numbers only. What it
+# costs is read off the algebra's sizes as it goes: the pairs of terms the kinetic energy multiplies
+# (known from the velocities; a planar 6R's 490 000 take 2 s, a planar 5R with 3-term centres of mass
+# has 1.3 M), then M(q)'s terms (the planar and spatial 6R have 1300-1500 and derive in 5-8 s; a
+# PUMA-like 6R with 3-term centres of mass and full inertia tensors has 4 800 and takes minutes).
+MAX_KINETIC_PRODUCTS = 1_000_000
+MAX_INERTIA_TERMS = 2500
 
 
 class Intractable(ValueError):
@@ -45,10 +50,22 @@ class RobotModel:
     parameters: tuple[sp.Symbol, ...]  # in the description's order
     steps: dict[str, Step]
     parametrization: Parametrization
-    frames: tuple[sp.Matrix, ...]  # T_0^i, i = 0..n, in frame 0 (for figures and the 3D lab)
-    coms: tuple[sp.Matrix, ...]  # centres of mass in frame 0 (3-vectors)
-    tool: sp.Matrix  # the tool point in frame 0 (3-vector)
+    shown_frames: tuple[Shown, ...]  # T_0^i, i = 0..n, in frame 0 (for figures and the 3D lab)
+    shown_coms: tuple[Shown, ...]  # centres of mass in frame 0 (3-vectors)
+    shown_tool: Shown  # the tool point in frame 0 (3-vector)
     plane_normal: int | None  # 0, 1, 2 for x0, y0, z0 when the robot is planar
+
+    @functools.cached_property
+    def frames(self) -> tuple[sp.Matrix, ...]:
+        return tuple(f.expr for f in self.shown_frames)
+
+    @functools.cached_property
+    def coms(self) -> tuple[sp.Matrix, ...]:
+        return tuple(p.expr for p in self.shown_coms)
+
+    @property
+    def tool(self) -> sp.Matrix:
+        return self.shown_tool.expr
 
     def __getitem__(self, key: str) -> sp.Basic:
         return self.steps[key].expr
@@ -172,15 +189,23 @@ def cost(description: Description) -> int:
     return description.n**2 * max(1, terms)
 
 
-def check_tractable(description: Description, planar: bool) -> None:
-    limit = MAX_PLANAR_JOINTS if planar else MAX_SPATIAL_JOINTS
-    if description.n > limit:
-        kind = "planar" if planar else "spatial"
+def check_tractable(what: str, size: int, limit: int) -> None:
+    """Intractable when a size of the derivation so far says the rest would take minutes."""
+    if size > limit:
         raise Intractable(
-            f"a symbolic derivation is offered for planar robots of up to {MAX_PLANAR_JOINTS} joints "
-            f"and spatial ones of up to {MAX_SPATIAL_JOINTS}; this {kind} robot has {description.n}. "
-            "POST /api/robots/dynamics still computes M, c, g and tau numerically."
+            f"a symbolic derivation is offered where it takes seconds, for {what} up to {limit}; this "
+            f"robot's are {size} (its links' masses, centres of mass and inertias have many terms), "
+            "which would take minutes. POST /api/robots/dynamics still computes M, c, g and tau numerically."
         )
+
+
+def kinetic_products(velocities: list[Vector], local_omegas: list[Vector], masses, inertias) -> int:
+    """The pairs of terms that m v.v and w^T I w multiply, summed over the links (before multiplying)."""
+    total = 0
+    for v, w, m, inertia in zip(velocities, local_omegas, masses, inertias, strict=True):
+        inertia_terms = max(1, sum(len(e) for row in inertia for e in row))
+        total += sum(len(x) for x in v) ** 2 * len(m) + sum(len(x) for x in w) ** 2 * inertia_terms
+    return total
 
 
 def _ring_of(description: Description, q, dq, ddq) -> TrigRing:
@@ -208,9 +233,8 @@ def derive(description: Description) -> RobotModel:
     R = ring.R
     steps: list[Step] = []
 
-    def step(key: str, title: str, symbol: str, expr: sp.Basic) -> sp.Basic:
-        steps.append(Step(key, title, symbol, expr))
-        return expr
+    def step(key: str, title: str, symbol: str, source) -> None:
+        steps.append(LazyStep(key, title, symbol, source))
 
     chain = frames(ring, description)
     coms = [point_in_frame(ring, chain[i + 1], link.com) for i, link in enumerate(description.links)]
@@ -218,24 +242,23 @@ def derive(description: Description) -> RobotModel:
     omegas = angular_velocities(ring, chain)
     normal = plane_normal(ring, [*coms, tool, *([f[r][3] for r in range(3)] for f in chain)], omegas)
     planar = normal is not None
-    check_tractable(description, planar)
     ring = dataclasses.replace(ring, parallel=planar)
-    to_expr = ring.to_expr
 
-    def shown(v: Vector) -> sp.Matrix:
+    def shown(v: Vector) -> Shown:
         # A planar robot's vectors are shown in its plane, as the exam writes them.
-        return sp.Matrix([to_expr(v[k]) for k in (IN_PLANE[normal] if normal is not None else range(3))])
+        return Shown(ring, [v[k] for k in (IN_PLANE[normal] if normal is not None else range(3))])
 
-    def matrix(m: Matrix) -> sp.Matrix:
-        return sp.Matrix([[to_expr(e) for e in row] for row in m])
+    def matrix(m: Matrix) -> Shown:
+        return Shown(ring, [list(row) for row in m])
 
+    def scalar(e) -> Shown:
+        return Shown(ring, e)
+
+    shown_frames = tuple(matrix(f) for f in chain)
     if not planar:
         for i in range(1, n + 1):
             step(
-                f"T0{i}",
-                f"Frame {i} in frame 0, from the DH table",
-                rf"{{}}^{{0}}T_{{{i}}}",
-                matrix(chain[i]),
+                f"T0{i}", f"Frame {i} in frame 0, from the DH table", rf"{{}}^{{0}}T_{{{i}}}", shown_frames[i]
             )
     for i, p in enumerate(coms, start=1):
         step(f"p_c{i}", f"Centre of mass of link {i}", rf"p_{{c{i}}}", shown(p))
@@ -248,40 +271,43 @@ def derive(description: Description) -> RobotModel:
                 f"omega_{i}",
                 f"Angular velocity of link {i}, about the plane's normal",
                 rf"\omega_{{{i}}}",
-                to_expr(w[normal]),
+                scalar(w[normal]),
             )
         else:
             step(f"omega_{i}", f"Angular velocity of link {i}, in frame 0", rf"\omega_{{{i}}}", shown(w))
 
+    local_omegas = [
+        [ring.reduce(e[0]) for e in matmul(transpose(rotation(frame)), [[x] for x in w], R.zero)]
+        for w, frame in zip(omegas, chain[1:], strict=True)
+    ]
+    masses = [ring.element(link.mass) for link in description.links]
+    inertias = [
+        [[ring.element(e) for e in row] for row in link.inertia_matrix.tolist()] for link in description.links
+    ]
+    products = kinetic_products(velocities, local_omegas, masses, inertias)
+    check_tractable("the pairs of terms its kinetic energy multiplies", products, MAX_KINETIC_PRODUCTS)
     kinetic = []
-    for i, (link, v, w, frame) in enumerate(
-        zip(description.links, velocities, omegas, chain[1:], strict=True)
+    for i, (v, w_local, mass, inertia) in enumerate(
+        zip(velocities, local_omegas, masses, inertias, strict=True)
     ):
-        Rt = transpose(rotation(frame))
-        w_local = [ring.reduce(e[0]) for e in matmul(Rt, [[x] for x in w], R.zero)]
-        inertia = [[ring.element(e) for e in row] for row in link.inertia_matrix.tolist()]
         Iw = matmul(inertia, [[x] for x in w_local], R.zero)
         rotational = sum((w_local[k] * Iw[k][0] for k in range(3)), R.zero)
-        translational = ring.element(link.mass) * sum((x * x for x in v), R.zero)
+        translational = mass * sum((x * x for x in v), R.zero)
         Ti = ring.reduce(translational + rotational).quo_ground(2)
         kinetic.append(Ti)
-        step(f"T{i + 1}", f"Kinetic energy of link {i + 1} (König)", rf"T_{{{i + 1}}}", to_expr(Ti))
+        step(f"T{i + 1}", f"Kinetic energy of link {i + 1} (König)", rf"T_{{{i + 1}}}", scalar(Ti))
     T = sum(kinetic, R.zero)
-    step("T", "Kinetic energy", "T", to_expr(T))
+    step("T", "Kinetic energy", "T", scalar(T))
 
     M = [[T.diff(ring.dq[j]).diff(ring.dq[k]) for k in range(n)] for j in range(n)]
+    check_tractable("the terms of M(q)", sum(len(e) for row in M for e in row), MAX_INERTIA_TERMS)
     step("M", "Inertia matrix, the Hessian of T in the joint velocities", "M(q)", matrix(M))
     C = [christoffel_matrix(ring, M, i) for i in range(n)]
     for i, Ci in enumerate(C, start=1):
         step(f"C{i}", f"Christoffel matrix of row {i}", rf"C_{{{i}}}(q)", matrix(Ci))
     S = [[sum((ring.dq[j] * Ci[j][k] for j in range(n)), R.zero) for k in range(n)] for Ci in C]
     c = [sum((S[i][k] * ring.dq[k] for k in range(n)), R.zero) for i in range(n)]
-    step(
-        "c",
-        "Coriolis and centrifugal vector, c_i = dq^T C_i dq",
-        r"c(q,\dot{q})",
-        sp.Matrix([to_expr(e) for e in c]),
-    )
+    step("c", "Coriolis and centrifugal vector, c_i = dq^T C_i dq", r"c(q,\dot{q})", Shown(ring, c))
     step("S", "Factorization matrix with rows dq^T C_i: c = S dq", r"S(q,\dot{q})", matrix(S))
     N = [[ring.time_derivative(M[i][k]) - 2 * S[i][k] for k in range(n)] for i in range(n)]
     step("N", "dM/dt - 2S, skew-symmetric", r"\dot{M} - 2S", matrix(N))
@@ -291,13 +317,13 @@ def derive(description: Description) -> RobotModel:
     for i, (link, p) in enumerate(zip(description.links, coms, strict=True), start=1):
         Ui = -ring.element(link.mass) * sum((gravity[k] * p[k] for k in range(3)), R.zero)
         potentials.append(Ui)
-        step(f"U{i}", f"Potential energy of link {i}", rf"U_{{{i}}}", to_expr(Ui))
+        step(f"U{i}", f"Potential energy of link {i}", rf"U_{{{i}}}", scalar(Ui))
     U = sum(potentials, R.zero)
-    step("U", "Potential energy", "U", to_expr(U))
+    step("U", "Potential energy", "U", scalar(U))
     g = [ring.diff(U, i) for i in range(n)]
-    step("g", "Gravity vector, the gradient of U", "g(q)", sp.Matrix([to_expr(e) for e in g]))
+    step("g", "Gravity vector, the gradient of U", "g(q)", Shown(ring, g))
     tau = [sum((M[i][k] * ring.ddq[k] for k in range(n)), c[i] + g[i]) for i in range(n)]
-    step("tau", "Dynamic model M(q) ddq + c + g", r"\tau", sp.Matrix([to_expr(e) for e in tau]))
+    step("tau", "Dynamic model M(q) ddq + c + g", r"\tau", Shown(ring, tau))
 
     dynamic = tuple(description.symbols[k] for k in description.dynamic_names)
     com_names = tuple(
@@ -307,12 +333,12 @@ def derive(description: Description) -> RobotModel:
     )
     meanings = {name: com_meaning(description, name) for name in com_names}
     par = minimal_parametrization(ring, tau, dynamic, description.gravity_names, com_names, meanings)
-    step("a", "Dynamic coefficients (a minimal set)", "a", par.coefficients)
-    step("Y", "Regressor matrix, extracted from tau", r"Y(q,\dot{q},\ddot{q})", par.Y)
+    step("a", "Dynamic coefficients (a minimal set)", "a", Given(par.coefficients))
+    step("Y", "Regressor matrix, extracted from tau", r"Y(q,\dot{q},\ddot{q})", par.shown_Y)
 
     p_ee = shown(tool)
     step("p_ee", "End-effector position", r"p_{ee}", p_ee)
-    step("J", "Jacobian of the end-effector position", r"J(q)", p_ee.jacobian(q))
+    step("J", "Jacobian of the end-effector position", r"J(q)", Jacobian(p_ee, q))
     return RobotModel(
         key=description.key,
         n=n,
@@ -324,11 +350,44 @@ def derive(description: Description) -> RobotModel:
         parameters=tuple(description.symbols[k] for k in description.values),
         steps={st.key: st for st in steps},
         parametrization=par,
-        frames=tuple(matrix(f) for f in chain),
-        coms=tuple(sp.Matrix([to_expr(e) for e in p]) for p in coms),
-        tool=sp.Matrix([to_expr(e) for e in tool]),
+        shown_frames=shown_frames,
+        shown_coms=tuple(Shown(ring, p) for p in coms),
+        shown_tool=Shown(ring, tool),
         plane_normal=normal,
     )
+
+
+class LazyStep(Step):
+    """A step whose expression is made when first asked for (`source.expr`: a Shown, a Jacobian)."""
+
+    source: "Shown | Jacobian | Given"
+
+    def __init__(self, key: str, title: str, symbol: str, source):
+        for name, value in (("key", key), ("title", title), ("symbol", symbol), ("source", source)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def expr(self) -> sp.Basic:
+        return self.source.expr
+
+
+@dataclass(frozen=True)
+class Given:
+    """An expression made already (the parametrization's a), as a step's source."""
+
+    expr: sp.Basic
+
+
+@dataclass(frozen=True)
+class Jacobian:
+    """d p / d q of a shown vector, by sympy on its shown form (the form the page shows beside it)."""
+
+    of: Shown
+    q: tuple[sp.Symbol, ...]
+
+    @property
+    def expr(self) -> sp.Matrix:
+        return self.of.expr.jacobian(self.q)
 
 
 def christoffel_matrix(ring: TrigRing, M: Matrix, i: int) -> Matrix:
