@@ -31,31 +31,47 @@ THREADS = os.cpu_count() or 1  # Pinocchio's batch on every core of the machine
 SOLVER = {"rtol": 1e-8, "atol": 1e-10, "method": "LSODA"}  # as the engine's regulation
 
 # Targets, seconds per cold derivation: a new robot's first page and lab wait on it.
-TARGETS = {"planar<=3": 1.0, "planar4": 3.0, "spatial3": 5.0}
+TARGETS = {"planar<=3": 1.0, "planar4": 3.0, "planar5+": 5.0, "spatial": 5.0}
 
 COLD = """
 import json, sys, time
 from app import robots
 from app.robots.derivation import derive
-d = robots.robot(sys.argv[1])
+spec = sys.argv[1]
+d = robots.robot(json.loads(spec) if spec.startswith("{") else spec)
 start = time.perf_counter()
 m = derive(d)
 print(json.dumps({"seconds": time.perf_counter() - start, "planar": m.planar, "n": m.n}))
 """
 
 
-def cold_derivation(name: str) -> dict:
+def cold_derivation(robot: str | dict) -> dict:
+    """One cold derive() of a preset (its name) or a description (its JSON) in a fresh process."""
     env = {**os.environ, "RPLAB_NO_CACHE": "1"}
+    spec = robot if isinstance(robot, str) else json.dumps(robot)
     out = subprocess.run(
-        [sys.executable, "-c", COLD, name], cwd=ROOT, env=env, capture_output=True, text=True, check=True
+        [sys.executable, "-c", COLD, spec], cwd=ROOT, env=env, capture_output=True, text=True, check=True
     )
     return json.loads(out.stdout)
 
 
 def _target(result: dict) -> tuple[str, float]:
-    if result["planar"]:
-        return ("planar<=3", TARGETS["planar<=3"]) if result["n"] <= 3 else ("planar4", TARGETS["planar4"])
-    return "spatial3", TARGETS["spatial3"]
+    if not result["planar"]:
+        return "spatial", TARGETS["spatial"]
+    kind = "planar<=3" if result["n"] <= 3 else "planar4" if result["n"] == 4 else "planar5+"
+    return kind, TARGETS[kind]
+
+
+def planar_5r() -> dict:
+    """The 4R preset with a fifth link like its others: beyond the symbolic limits while they were
+    joint counts, within them as the derivation's sizes."""
+    d = robots.preset("4R")
+    return d | {
+        "name": "Planar 5R",
+        "joints": [*d["joints"], {"type": "R", "alpha": 0, "a": "l5", "d": 0, "theta": 0}],
+        "links": [*d["links"], {"mass": "m5", "com": ["dc5 - l5", 0, 0], "inertia": {"zz": "I5"}}],
+        "parameters": d["parameters"] | {"l5": 0.2, "dc5": 0.1, "m5": 1.0, "I5": 0.0033},
+    }
 
 
 STATES = 1000
@@ -78,14 +94,20 @@ def torque_rows(quick: bool) -> list[dict]:
     return [
         *_rows_of(pin, "3R", robots.robot("3R"), rng, repeat, one_state_target=True),
         *_rows_of(pin, "PUMA-like 6R", robots.robot(puma_like()), rng, repeat, one_state_target=False),
+        *_rows_of(pin, "PUMA-like 6R derived", robots.robot(puma_like()), rng, repeat, False, derived=True),
     ]
 
 
-def _rows_of(pin, label: str, d, rng, repeat: int, one_state_target: bool) -> list[dict]:
+def _rows_of(pin, label: str, d, rng, repeat: int, one_state_target: bool, derived=False) -> list[dict]:
     """One robot's rows, each labelled with the code the engine used for it (app.robots.backend);
-    the one-state target (<= 3x rnea) is the 3R's."""
+    the one-state target (<= 3x rnea) is the 3R's. A robot too costly to derive on request gets
+    Pinocchio's numbers until POST /api/robots/model derives it; `derived`: its numbers after that."""
     rows = []
-    f = robots.dynamics(d)
+    if derived:
+        robots.model(d)  # as the model route does, in this process
+        f = backend.routed(robots.compiled(d), NewtonEulerRobot(d))  # robots.dynamics of a stored model
+    else:
+        f = robots.dynamics(d)
     ours = one_state_target and not isinstance(f, NewtonEulerRobot)
     values, n = d.values, d.n
     model = pinocchio_model(d)
@@ -244,15 +266,17 @@ def run(quick: bool = False) -> list[dict]:
     names = ["2R", "3R", "PRR", "4R", "3R-spatial"] if quick else list(robots.PRESETS)
     for name in names:
         rows += guarded(f"7. cold derivation, {name}", lambda name=name: [cold_row(name)])
+    for spec in (planar_5r(), puma_like()):
+        rows += guarded(f"7. cold derivation, {spec['name']}", lambda spec=spec: [cold_row(spec)])
     rows += guarded("7. tau and M beside Pinocchio", lambda: torque_rows(quick))
     return rows + guarded("7. 20 s PD + gravity regulation", lambda: simulation_rows(quick))
 
 
-def cold_row(name: str) -> dict:
-    result = cold_derivation(name)
+def cold_row(robot: str | dict) -> dict:
+    result = cold_derivation(robot)
     kind, target = _target(result)
     return figure(
-        f"7. cold derivation, {name}",
+        f"7. cold derivation, {robot if isinstance(robot, str) else robot['name']}",
         result["seconds"],
         "s",
         f"<= {target:g} s ({kind})",
