@@ -114,5 +114,5 @@ def test_a_failing_part_of_figure_7_leaves_its_other_rows(monkeypatch):
     rows = robots.run(quick=True)
     names = [r["figure"] for r in rows]
     assert names[-2:] == ["7. tau and M beside Pinocchio: FAILED", "7. 20 s"]
-    assert sum(name.startswith("7. cold derivation") for name in names) == 5
+    assert sum(name.startswith("7. cold derivation") for name in names) == 5 + 2  # quick presets, 5R, 6R
     assert "no such joint model" in rows[-2]["target"]
