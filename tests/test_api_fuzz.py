@@ -61,6 +61,11 @@ MOTIONS = ["0", "1", "{x}", "2*{x} - 1", "{x}^2*(3 - 2*{x})", "sin(pi*{x})/2", "
 ANSWERS = ["0", "1", "17/2", "2*pi", "sqrt(2) - 1", "sin(1)^2 + cos(1)^2", "3*(4 - 1)^2", "-5/7"]
 
 
+# A repaired body's robot of 5 or 6 joints derives now (a planar 6R in 5-10 s, its steps printed in
+# more under load, /api/check's table too), once per process: the deadline catches a hang, not that.
+DERIVATION_DEADLINE = 120.0  # s
+
+
 def planar_chain(n: int) -> dict:
     """A planar nR robot under gravity: masses > 0 and I_zz > 0 make M positive definite for any n."""
     rows = [{"type": "R", "alpha": 0, "a": f"l{i}", "d": 0, "theta": 0} for i in range(1, n + 1)]
@@ -299,7 +304,7 @@ def map_case(context, case):  # noqa: ARG001 - schemathesis's hook signature
 @seed(20240919)
 @settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
 def test_every_route_conforms(case):
-    case.call_and_validate()
+    case.call_and_validate(timeout=DERIVATION_DEADLINE)
 
 
 # Each valid case of these derives, integrates or simulates a robot (up to seconds, not milliseconds):
@@ -308,7 +313,7 @@ def test_every_route_conforms(case):
 @seed(20240919)
 @settings(max_examples=6, deadline=None, suppress_health_check=list(HealthCheck))
 def test_every_robot_route_conforms(case):
-    case.call_and_validate()
+    case.call_and_validate(timeout=DERIVATION_DEADLINE)
 
 
 @schema.include(path=SIMULATION).parametrize()

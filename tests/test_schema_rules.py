@@ -125,16 +125,19 @@ def test_a_description_s_joint_count_ties_the_other_fields(client, openapi, n):
     assert not schema_accepts(openapi, "/api/robots/share", rows_and_links)
 
 
-def test_five_joints_have_no_symbolic_model_as_the_schema_says(client, openapi):
-    body = {"robot": description(5)}
-    response = client.post("/api/robots/model", json=body)
-    assert response.status_code == 422 and response.json()["detail"][0]["loc"][:3] == [
-        "body",
-        "robot",
-        "joints",
-    ]
-    assert not schema_accepts(openapi, "/api/robots/model", body)
-    assert schema_accepts(openapi, "/api/robots/share", body)
+def test_five_joints_have_a_symbolic_model_and_seven_none_as_the_schema_says(client, openapi):
+    """The symbolic limits are the derivation's sizes, not a joint count: a plain 5R derives; the
+    description's own limit (6 joints) is the schema's."""
+    five = {"robot": description(5)}
+    response = client.post("/api/robots/model", json=five)
+    assert response.status_code == 200, response.text[:300]
+    assert schema_accepts(openapi, "/api/robots/model", five)
+    seven = {"robot": description(7)}
+    response = client.post("/api/robots/model", json=seven)
+    # the robot field is a preset's name or a description: pydantic names the branch it tried
+    assert response.status_code == 422
+    assert response.json()["detail"][0]["loc"] == ["body", "robot", "description", "joints"]
+    assert not schema_accepts(openapi, "/api/robots/model", seven)
 
 
 @pytest.mark.parametrize("name", ["2R", "3R", "4R"])
