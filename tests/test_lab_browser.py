@@ -8,6 +8,7 @@ import time
 from urllib.parse import urlsplit
 
 import pytest
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 from app.exercises import ex5
 from app.lab.panels.ex5 import DEFAULT_TAU_MAX
@@ -301,7 +302,13 @@ def test_slider_end_labels_never_run_into_each_other(browser, live_server, width
             for n in range(1, 6):
                 page.evaluate(f"document.getElementById('ex{n}').scrollIntoView()")
                 frame = page.frame_locator(f"#ex{n} aside.lab iframe")
-                frame.locator('[role="slider"][aria-label]').first.wait_for(timeout=60000)
+                # an embedded lab that never builds is a failure of its own (its socket closed after
+                # "Connected!" in loaded runs): say what every frame showed, for the next one to read
+                try:
+                    frame.locator('[role="slider"][aria-label]').first.wait_for(timeout=60000)
+                except PlaywrightTimeout:
+                    shown = [f.evaluate("document.body.innerText.slice(0, 300)") for f in page.frames]
+                    raise AssertionError(f"the embedded Ex. {n} lab never built: {shown}") from None
                 lab = next(f for f in page.frames if f"/lab/ex{n}/" in f.url)
                 crowded[f"embedded ex{n}"] = crowded_marks(lab)
         assert not any(crowded.values()), crowded
