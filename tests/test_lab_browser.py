@@ -302,13 +302,20 @@ def test_slider_end_labels_never_run_into_each_other(browser, live_server, width
             for n in range(1, 6):
                 page.evaluate(f"document.getElementById('ex{n}').scrollIntoView()")
                 frame = page.frame_locator(f"#ex{n} aside.lab iframe")
-                # an embedded lab that never builds is a failure of its own (its socket closed after
-                # "Connected!" in loaded runs): say what every frame showed, for the next one to read
+                # An embedded lab whose socket closed after "Connected!" (seen in loaded fresh-clone
+                # runs) says "Still connecting" with a Retry button, and a student presses it; this
+                # test is about the labels, so it does too, once, and fails saying what every frame
+                # showed if the lab still does not build.
+                slider = frame.locator('[role="slider"][aria-label]').first
                 try:
-                    frame.locator('[role="slider"][aria-label]').first.wait_for(timeout=60000)
+                    slider.wait_for(timeout=60000)
                 except PlaywrightTimeout:
-                    shown = [f.evaluate("document.body.innerText.slice(0, 300)") for f in page.frames]
-                    raise AssertionError(f"the embedded Ex. {n} lab never built: {shown}") from None
+                    frame.get_by_role("button", name="Retry").click(timeout=30000)
+                    try:
+                        slider.wait_for(timeout=60000)
+                    except PlaywrightTimeout:
+                        shown = [f.evaluate("document.body.innerText.slice(0, 300)") for f in page.frames]
+                        raise AssertionError(f"the embedded Ex. {n} lab never built: {shown}") from None
                 lab = next(f for f in page.frames if f"/lab/ex{n}/" in f.url)
                 crowded[f"embedded ex{n}"] = crowded_marks(lab)
         assert not any(crowded.values()), crowded
