@@ -279,6 +279,20 @@ CROWDED_MARKS = """() => {
 }"""
 
 
+# What the exam page shows when an embedded lab does not build: each lab's src, the section being read
+# (aria-current), where each section is against the viewport, and the text of each loaded lab.
+EMBEDDED_STATE = """() => ({
+  scrollY: scrollY, innerHeight: innerHeight, hidden: document.hidden,
+  reading: document.querySelector('nav[aria-label="Exercises"] a[aria-current="true"]')?.hash,
+  sections: [...document.querySelectorAll("section.exercise")].map((s) => {
+    const r = s.getBoundingClientRect(), f = s.querySelector("aside.lab iframe");
+    let text = null;
+    try { text = f?.contentDocument?.body?.innerText.slice(0, 200); } catch (e) { text = String(e); }
+    return {id: s.id, top: Math.round(r.top), height: Math.round(r.height), src: f?.getAttribute("src"), text};
+  }),
+})"""
+
+
 def crowded_marks(frame) -> list:
     """What CROWDED_MARKS finds once the panel has its width (given until a deadline to settle)."""
     deadline = time.monotonic() + 15
@@ -291,6 +305,8 @@ def crowded_marks(frame) -> list:
 def test_slider_end_labels_never_run_into_each_other(browser, live_server, width, height):
     """Viser's min/max labels ("-3.141593", "3.141593") on narrow sliders: shown only where they fit."""
     page = browser.new_page(viewport={"width": width, "height": height})
+    console = []  # what the labs' pages printed, told if an embedded lab never builds
+    page.on("console", lambda m: console.append(f"{m.type}: {m.text}"[:200]))
     try:
         crowded = {}
         for path in ("/lab/ex2/", "/lab/ex4/", "/lab/robot/RRP-polar/"):
@@ -302,20 +318,14 @@ def test_slider_end_labels_never_run_into_each_other(browser, live_server, width
             for n in range(1, 6):
                 page.evaluate(f"document.getElementById('ex{n}').scrollIntoView()")
                 frame = page.frame_locator(f"#ex{n} aside.lab iframe")
-                # An embedded lab whose socket closed after "Connected!" (seen in loaded fresh-clone
-                # runs) says "Still connecting" with a Retry button, and a student presses it; this
-                # test is about the labels, so it does too, once, and fails saying what every frame
-                # showed if the lab still does not build.
-                slider = frame.locator('[role="slider"][aria-label]').first
                 try:
-                    slider.wait_for(timeout=60000)
+                    frame.locator('[role="slider"][aria-label]').first.wait_for(timeout=60000)
                 except PlaywrightTimeout:
-                    frame.get_by_role("button", name="Retry").click(timeout=30000)
-                    try:
-                        slider.wait_for(timeout=60000)
-                    except PlaywrightTimeout:
-                        shown = [f.evaluate("document.body.innerText.slice(0, 300)") for f in page.frames]
-                        raise AssertionError(f"the embedded Ex. {n} lab never built: {shown}") from None
+                    state = page.evaluate(EMBEDDED_STATE)
+                    log = live_server.log()[-3000:]
+                    raise AssertionError(
+                        f"the embedded Ex. {n} lab never built: {state}\nconsole: {console[-40:]}\nserver: {log}"
+                    ) from None
                 lab = next(f for f in page.frames if f"/lab/ex{n}/" in f.url)
                 crowded[f"embedded ex{n}"] = crowded_marks(lab)
         assert not any(crowded.values()), crowded
