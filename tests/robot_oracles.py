@@ -99,13 +99,17 @@ def derive_kane_equations(data: dict) -> tuple[sp.Matrix, sp.Matrix]:
     gravity = [entry(e, symbols) for e in data["gravity"]]
     g_vector = gravity[0] * N.x + gravity[1] * N.y + gravity[2] * N.z
     frame, origin, bodies, loads = N, O, [], []
+    friction = data.get("friction") or [{}] * n
+    previous_origin = O  # the origin of the frame before joint i, fixed in the link before it
     for i, (row, link) in enumerate(zip(_joint_rows(data, symbols), _links(data, symbols), strict=True)):
+        before, axis = frame, frame.z  # joint i's axis z_{i-1}, fixed in the link before it
         theta = row["theta"] + (q[i] if row["type"] == "R" else 0)
         d = row["d"] + (q[i] if row["type"] == "P" else 0)
         # A_i = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)
         turned = frame.orientnew(f"Z{i + 1}", "Axis", [theta, frame.z])
         new = turned.orientnew(f"F{i + 1}", "Axis", [row["alpha"], turned.x])
         origin = origin.locatenew(f"O{i + 1}", d * frame.z + row["a"] * turned.x)
+        origin.set_vel(N, origin.pos_from(O).dt(N))
         cx, cy, cz = link["com"]
         com = origin.locatenew(f"G{i + 1}", cx * new.x + cy * new.y + cz * new.z)
         com.set_vel(N, com.pos_from(O).dt(N))
@@ -113,6 +117,21 @@ def derive_kane_equations(data: dict) -> tuple[sp.Matrix, sp.Matrix]:
         dyadic = me.inertia(new, J["xx"], J["yy"], J["zz"], J["xy"], J["yz"], J["xz"])
         bodies.append(me.RigidBody(f"B{i + 1}", com, new, link["mass"], (dyadic, com)))
         loads.append((com, link["mass"] * g_vector))
+        # the joint's friction as an action-reaction pair between the two links it joins
+        f = entry(friction[i].get("viscous", 0), symbols) * u[i] + entry(
+            friction[i].get("coulomb", 0), symbols
+        ) * sp.sign(u[i])
+        if row["type"] == "R":
+            loads.append((new, -f * axis))
+            if before is not N:
+                loads.append((before, f * axis))
+        else:  # a force on link i at its centre of mass, its reaction at the coincident point of the link before
+            loads.append((com, -f * axis))
+            if before is not N:
+                there = previous_origin.locatenew(f"P{i + 1}", com.pos_from(previous_origin))
+                there.v2pt_theory(previous_origin, N, before)
+                loads.append((there, f * axis))
+        previous_origin = origin
         frame = new
     kane = me.KanesMethod(N, q_ind=q, u_ind=u, kd_eqs=[qi.diff() - ui for qi, ui in zip(q, u, strict=True)])
     kane.kanes_equations(bodies, loads)

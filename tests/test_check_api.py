@@ -66,7 +66,7 @@ def test_quantities_lists_every_required_name_per_exercise(listing) -> None:
     assert listing["syntax"]["shorthand"] == {"s1": "sin(q1)", "c1": "cos(q1)"}
     assert set(listing["syntax"]["functions"]) == {
         *("sin", "cos", "tan", "sec", "csc", "cot", "atan", "atan2", "sinh", "cosh", "tanh"),
-        *("sqrt", "exp", "ln", "abs"),
+        *("sqrt", "exp", "ln", "abs", "sign"),
     }
 
 

@@ -137,6 +137,15 @@ class LinkIn(BaseModel):
     inertia: InertiaIn = Field(default_factory=InertiaIn)
 
 
+class FrictionIn(BaseModel):
+    """One joint's friction, tau_f = viscous dq + coulomb sign(dq); each >= 0 at the given values
+    [N m s/rad and N m at a revolute joint, N s/m and N at a prismatic one]."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+    viscous: Entry = 0.0
+    coulomb: Entry = 0.0
+
+
 class DescriptionIn(BaseModel):
     """A robot description: DH joints, links with mass, centre of mass and inertia, gravity, tool, parameters."""
 
@@ -159,6 +168,11 @@ class DescriptionIn(BaseModel):
     tool: Vector3 = Field(default=[0.0, 0.0, 0.0], description="end-effector point in the last frame [m]")
     parameters: dict[ParameterName, DescriptionNumber] = Field(
         default_factory=dict, max_length=64, description="a value for every name used (SI units)"
+    )
+    friction: list[FrictionIn] | None = Field(
+        default=None,
+        max_length=robots.description.MAX_JOINTS,
+        description="per joint, viscous and Coulomb friction: a term of the model (one entry per joint)",
     )
 
 

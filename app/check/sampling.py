@@ -98,6 +98,7 @@ _FUNCTIONS: dict[type, Callable[[np.ndarray], np.ndarray]] = {
     sp.exp: np.exp,
     sp.log: np.log,
     sp.Abs: np.abs,
+    sp.sign: lambda z: np.sign(z.real) + 0j * z,  # Coulomb friction's sign(dq); a complex z has none
 }
 
 
@@ -257,6 +258,10 @@ class _Precise:
         ctx = self.ctx
         if func is sp.Abs:
             return ctx.mpc(abs(z))
+        if func is sp.sign:
+            if z.imag != 0:
+                raise ValueError("sign of a complex number")
+            return ctx.mpc(ctx.sign(z.real))
         if func is sp.log:
             if z == 0:
                 raise ZeroDivisionError("log of 0")

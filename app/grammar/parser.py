@@ -81,6 +81,7 @@ FUNCTIONS = {
     "exp": sp.exp,
     "ln": sp.log,
     "abs": sp.Abs,
+    "sign": sp.sign,  # Coulomb friction's sign(dq1), as a model with friction writes it
 }
 TWO_ARGUMENT_FUNCTIONS = {"atan2": sp.atan2}  # atan2(y, x), the angle of the point (x, y)
 OPERATORS = ("+", "-", "*", "/", "^", "**", "(", ")", ",")
@@ -738,6 +739,7 @@ FUNCTION_MEANINGS = {
     "exp": "exponential",
     "ln": "natural logarithm (principal value)",
     "abs": "absolute value |x|",
+    "sign": "sign(x): 1 for x > 0, -1 for x < 0, 0 at 0",
     "atan2": "atan2(y, x): the angle of the point (x, y), in (-pi, pi]",
 }
 ACCEPTED_EXAMPLES = [

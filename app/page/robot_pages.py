@@ -119,6 +119,26 @@ def links_table(d: robots.Description) -> str:
     )
 
 
+def friction_table(d: robots.Description) -> str:
+    """Each joint's viscous and Coulomb friction, in its joint's units; nothing for a robot without."""
+    if not d.friction:
+        return ""
+    rows = []
+    for i, ((fv, fc), kind) in enumerate(zip(d.friction, d.joint_types, strict=True)):
+        units = ("N m s/rad", "N m") if kind == "R" else ("N s/m", "N")
+        rows.append(
+            f"<tr><th scope='row'>{i + 1}</th><td>{alt_math(latex(fv), str(fv))} {units[0]}</td>"
+            f"<td>{alt_math(latex(fc), str(fc))} {units[1]}</td></tr>"
+        )
+    return (
+        '<div class="table-box"><table class="friction"><caption>Joint friction, '
+        "τ<sub>f,i</sub> = F<sub>v,i</sub> q̇<sub>i</sub> + F<sub>c,i</sub> sign(q̇<sub>i</sub>): a torque at "
+        "a revolute joint, a force at a prismatic one</caption>"
+        "<thead><tr><th scope='col'>joint</th><th scope='col'>viscous F<sub>v</sub></th>"
+        f"<th scope='col'>Coulomb F<sub>c</sub></th></tr></thead><tbody>{''.join(rows)}</tbody></table></div>"
+    )
+
+
 def parameters_table(d: robots.Description) -> str:
     rows = "".join(
         f"<tr><th scope='row'><span class='sr-only'>{esc(k)}</span>{alt_math(latex_name(k), k)}</th><td>{v:g}</td><td>{esc(d.units.get(k) or '—')}</td></tr>"
@@ -344,6 +364,7 @@ def robot_page(
         + "robot drawn from its own kinematics (frame origins, centres of mass, tool).</figcaption></figure>"
         + dh_table(d)
         + links_table(d)
+        + friction_table(d)
         + f"<p>Gravity in frame 0: {_vector(d.gravity)} m/s²; tool point in frame {d.n}: {_vector(d.tool)} m.</p>"
         + parameters_table(d)
         + f"{download}</section>"

@@ -178,7 +178,11 @@ def checked_values(description: Description, overrides: dict[str, float] | None)
 def culprit(description: Description, field: str, overrides: dict[str, float]) -> str:
     """The overridden name to blame for a refusal at `field` (links[1].mass, links[0].inertia, links)."""
     names = list(overrides)
-    if field.startswith("links[") and "]" in field:
+    if field.startswith("friction[") and "]" in field:
+        pair = description.friction[int(field[9 : field.index("]")])]
+        used = {s.name for e in pair for s in e.free_symbols}
+        names = [n for n in names if n in used] or names
+    elif field.startswith("links[") and "]" in field:
         link = description.links[int(field[6 : field.index("]")])]
         part = field.split(".")[1] if "." in field else ""
         entries = {"mass": [link.mass], "inertia": list(link.inertia)}.get(

@@ -87,6 +87,11 @@ class RobotModel:
         return self["tau"]
 
     @property
+    def friction(self) -> sp.Matrix:
+        """tau_f, the joints' friction (zeros for a robot without)."""
+        return self["tau_f"] if "tau_f" in self.steps else sp.zeros(self.n, 1)
+
+    @property
     def Y(self) -> sp.Matrix:
         return self["Y"]
 
@@ -323,7 +328,14 @@ def derive(description: Description) -> RobotModel:
     g = [ring.diff(U, i) for i in range(n)]
     step("g", "Gravity vector, the gradient of U", "g(q)", Shown(ring, g))
     tau = [sum((M[i][k] * ring.ddq[k] for k in range(n)), c[i] + g[i]) for i in range(n)]
-    step("tau", "Dynamic model M(q) ddq + c + g", r"\tau", Shown(ring, tau))
+    friction = sp.Matrix(description.friction_torque(dq)) if description.friction else None
+    if friction is None:
+        step("tau", "Dynamic model M(q) ddq + c + g", r"\tau", Shown(ring, tau))
+    else:
+        step(
+            "tau_f", "Joint friction, viscous and Coulomb: F_v dq + F_c sign(dq)", r"\tau_f", Given(friction)
+        )
+        step("tau", "Dynamic model M(q) ddq + c + g + tau_f", r"\tau", Plus(Shown(ring, tau), friction))
 
     dynamic = tuple(description.symbols[k] for k in description.dynamic_names)
     com_names = tuple(
@@ -332,7 +344,9 @@ def derive(description: Description) -> RobotModel:
         if any(name in {s.name for e in lk.com for s in e.free_symbols} for lk in description.links)
     )
     meanings = {name: com_meaning(description, name) for name in com_names}
-    par = minimal_parametrization(ring, tau, dynamic, description.gravity_names, com_names, meanings)
+    par = minimal_parametrization(
+        ring, tau, dynamic, description.gravity_names, com_names, meanings, friction=friction
+    )
     step("a", "Dynamic coefficients (a minimal set)", "a", Given(par.coefficients))
     step("Y", "Regressor matrix, extracted from tau", r"Y(q,\dot{q},\ddot{q})", par.shown_Y)
 
@@ -360,7 +374,7 @@ def derive(description: Description) -> RobotModel:
 class LazyStep(Step):
     """A step whose expression is made when first asked for (`source.expr`: a Shown, a Jacobian)."""
 
-    source: "Shown | Jacobian | Given"
+    source: "Shown | Jacobian | Given | Plus"
 
     def __init__(self, key: str, title: str, symbol: str, source):
         for name, value in (("key", key), ("title", title), ("symbol", symbol), ("source", source)):
@@ -376,6 +390,18 @@ class Given:
     """An expression made already (the parametrization's a), as a step's source."""
 
     expr: sp.Basic
+
+
+@dataclass(frozen=True)
+class Plus:
+    """A shown vector plus a sympy one (the rigid body's tau and the joints' friction), as a step's source."""
+
+    of: Shown
+    added: sp.Matrix
+
+    @functools.cached_property
+    def expr(self) -> sp.Matrix:
+        return self.of.expr + self.added
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,8 @@ MAX_DEGREE = 4
 MAX_TERMS = 16
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 JOINT_FIELDS = ("alpha", "a", "d", "theta")
+FRICTION_KEYS = ("viscous", "coulomb")  # F_v dq and F_c sign(dq), per joint
+STOPPING_RATE = 1e-3  # rad/s or m/s: below it, a simulated loop's Coulomb friction fades to 0
 _RESERVED = {"E", "oo", "s1", "c1", *RESERVED}
 RESERVED_NAMES = frozenset(_RESERVED)  # names no parameter may take
 
@@ -87,6 +89,11 @@ class Description:
     units: dict[str, str]
     symbols: dict[str, sp.Symbol]
     source: dict  # the JSON it was read from, normalized (for hashing and download)
+    friction: tuple[tuple[sp.Expr, sp.Expr], ...] = ()  # (viscous, coulomb) per joint; () for none
+
+    def friction_torque(self, dq: tuple[sp.Expr, ...]) -> list[sp.Expr]:
+        """tau_f,i = F_v,i dq_i + F_c,i sign(dq_i): the joints' friction, a term of the model."""
+        return [fv * v + fc * sp.sign(v) for (fv, fc), v in zip(self.friction, dq, strict=True)]
 
     @property
     def n(self) -> int:
@@ -113,7 +120,7 @@ class Description:
             for link in self.links
             for e in (link.mass, *link.com, *link.inertia)
             for s in e.free_symbols
-        }
+        } | {s.name for pair in self.friction for e in pair for s in e.free_symbols}
         return tuple(name for name in self.values if name in dynamic - kinematic)
 
     @cached_property
@@ -249,4 +256,5 @@ def with_value(d: Description, name: str, value: float) -> Description:
         units={k: v for k, v in d.units.items() if k != name},
         symbols={k: v for k, v in d.symbols.items() if k != name},
         source=source,
+        friction=tuple((sub(fv), sub(fc)) for fv, fc in d.friction),
     )

@@ -31,6 +31,12 @@ def _value(expr, subs) -> float:
     return value_at(expr, subs)
 
 
+def friction_coefficients(description: Description, subs) -> tuple[np.ndarray, np.ndarray]:
+    """The joints' viscous and Coulomb coefficients at the values, (n,) each (zeros without friction)."""
+    pairs = description.friction or [(0, 0)] * description.n
+    return (np.array([_value(fv, subs) for fv, _ in pairs]), np.array([_value(fc, subs) for _, fc in pairs]))
+
+
 # Arrays are laid out (link, component(s), state): every product below is then an elementwise operation
 # on contiguous rows of states, and every sum (over components, or the running sums over links) adds
 # whole rows; numpy's reductions over a short last axis, and its matmul of small matrices (one BLAS
@@ -130,6 +136,7 @@ class NewtonEuler:
         ).reshape(n, 3, 3)
         self.gravity = np.array([_value(e, subs) for e in description.gravity])
         self.tool = np.array([_value(e, subs) for e in description.tool])
+        self.viscous, self.coulomb = friction_coefficients(description, subs)
         self._last: tuple | None = None
 
     def kinematics(self, q: np.ndarray) -> Kinematics:
@@ -170,8 +177,18 @@ class NewtonEuler:
         T = T.reshape(*shape[:-1], self.n + 1, 4, 4)
         return [T[..., i, :, :] for i in range(self.n + 1)]
 
-    def tau(self, q, dq, ddq, gravity: bool = True) -> np.ndarray:
-        """Inverse dynamics: the forward recursion of motion and the backward one of wrenches (frame 0)."""
+    def tau(self, q, dq, ddq, gravity: bool = True, friction: bool = True) -> np.ndarray:
+        """Inverse dynamics: the forward recursion of motion and the backward one of wrenches (frame 0),
+        plus the joints' friction."""
+        rigid = self._rigid_tau(q, dq, ddq, gravity)
+        return rigid + self.friction(dq) if friction else rigid
+
+    def friction(self, dq) -> np.ndarray:
+        """F_v dq + F_c sign(dq), joint by joint."""
+        dq = np.asarray(dq, dtype=float)
+        return self.viscous * dq + self.coulomb * np.sign(dq)
+
+    def _rigid_tau(self, q, dq, ddq, gravity: bool) -> np.ndarray:
         q, dq, ddq = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (q, dq, ddq)))
         shape, k = self._states(q)
         n = self.n
@@ -200,10 +217,10 @@ class NewtonEuler:
 
     def g(self, q) -> np.ndarray:
         zero = np.zeros_like(np.asarray(q, dtype=float))
-        return self.tau(q, zero, zero)
+        return self.tau(q, zero, zero, friction=False)
 
     def c(self, q, dq) -> np.ndarray:
-        return self.tau(q, dq, np.zeros_like(np.asarray(q, dtype=float)), gravity=False)
+        return self.tau(q, dq, np.zeros_like(np.asarray(q, dtype=float)), gravity=False, friction=False)
 
     def M(self, q) -> np.ndarray:
         """M(q), (..., n, n), by composite rigid bodies: for i <= j, M_ij is joint i's unit twist applied to

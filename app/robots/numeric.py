@@ -20,6 +20,7 @@ import sympy as sp
 
 from app.robots import straight_line
 from app.robots.derivation import RobotModel
+from app.robots.description import STOPPING_RATE
 
 _ndarray = np.ndarray  # one name to look up in the one-state calls' checks, not np and its attribute
 
@@ -193,6 +194,12 @@ def _symmetric(n: int) -> list[str]:
     return [f"e_{index[max(i, j), min(i, j)]}" for i in range(n) for j in range(n)]
 
 
+def smoothed(friction: sp.Matrix) -> sp.Matrix:
+    """Friction with sign(dq) as tanh(dq / STOPPING_RATE): a simulation's integrator steps through a joint
+    stopping, where sign's jump would make it shrink its steps without end (stiction is beyond the model)."""
+    return friction.replace(sp.sign, lambda x: sp.tanh(x / sp.Float(STOPPING_RATE)))
+
+
 def compile_model(model: RobotModel, tool_3d: sp.Matrix) -> CompiledRobot:
     """Compile every numeric quantity of one model (once per robot and process)."""
     return from_code(compiled_code(model, tool_3d))
@@ -229,7 +236,9 @@ def compiled_code(model: RobotModel, tool_3d: sp.Matrix) -> dict:
         "_tau1": ("tau", straight_line.code("tau", [q, dq, ddq, parameters], list(model.tau), vector)),
         "closed_loop": (
             "closed_loop",
-            straight_line.regulation_code(model.q, model.dq, model.parameters, model.M, list(model.c)),
+            straight_line.regulation_code(
+                model.q, model.dq, model.parameters, model.M, list(model.c + smoothed(model.friction))
+            ),
         ),
     }
 

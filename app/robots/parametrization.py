@@ -13,6 +13,8 @@ chosen ones with known coefficients; those combinations, times their
 monomials, are Y. r is the rank of that span: no smaller a can reproduce tau.
 """
 
+import functools
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +24,7 @@ from sympy.polys.matrices import DomainMatrix
 from app.robots.trig import Shown, TrigRing
 
 _SEED = 20240919
+_RATE = re.compile(r"dq[0-9]+")  # a joint rate's name (no parameter takes one)
 _TOLERANCE = 1e-9
 
 
@@ -41,13 +44,27 @@ class Parametrization:
     """a (r coefficients in the dynamic parameters) and Y (n x r) with Y a = tau."""
 
     coefficients: sp.Matrix
-    shown_Y: Shown  # Y's entries, in the ring until shown
+    shown_Y: "Shown | WithColumns"  # Y's entries, in the ring until shown
     r: int
     special_cases: tuple[SpecialCase, ...] = ()
 
     @property
     def Y(self) -> sp.Matrix:
         return self.shown_Y.expr
+
+
+@dataclass(frozen=True)
+class WithColumns:
+    """A regressor made in the ring, widened by columns of sympy entries (the joints' friction's)."""
+
+    of: Shown
+    added: sp.Matrix  # n x (r - the ring's columns): the new coefficients' columns
+    joined: sp.Matrix  # n x (the ring's columns): added to those
+
+    @functools.cached_property
+    def expr(self) -> sp.Matrix:
+        rigid = self.of.expr if self.joined.cols else sp.zeros(self.added.rows, 0)
+        return (rigid + self.joined).row_join(self.added)
 
 
 def _forms(ring: TrigRing, tau: list, dynamic: tuple):
@@ -121,11 +138,21 @@ def _fewer(r: int, rank: int) -> str:
 
 
 def special_cases(
-    forms, keys, columns, dynamic, known_values, r, gravity_names, com_names, com_meanings=None, A=None
+    forms,
+    keys,
+    columns,
+    dynamic,
+    known_values,
+    r,
+    gravity_names,
+    com_names,
+    com_meanings=None,
+    A=None,
+    extra: int = 0,
 ) -> tuple:
     """The ranks when g0 = 0 (no gravity), one centre-of-mass name is 0, or two of them are at once
     (a pair listed when it loses more than each of its names alone); A is the forms at known_values,
-    when made already."""
+    when made already; `extra` coefficients (friction's) beyond the forms' are counted in every rank."""
     com_meanings = com_meanings or {}
     out = []
     for name in gravity_names:
@@ -138,8 +165,9 @@ def special_cases(
                 SpecialCase(
                     name,
                     0.0,
-                    rank,
-                    f"{name} = 0 (no gravity): the gravity coefficients drop out; {_fewer(r, rank)}",
+                    rank + extra,
+                    f"{name} = 0 (no gravity): the gravity coefficients drop out; "
+                    f"{_fewer(r + extra, rank + extra)}",
                 )
             )
     names = [d.name for d in dynamic]
@@ -160,7 +188,7 @@ def special_cases(
         alone[name] = rank = rank_without((name,))
         if rank < r:
             meaning = com_meanings.get(name, f"{name} = 0")
-            out.append(SpecialCase(name, 0.0, rank, f"{meaning}: {_fewer(r, rank)}"))
+            out.append(SpecialCase(name, 0.0, rank + extra, f"{meaning}: {_fewer(r + extra, rank + extra)}"))
     for i, first in enumerate(com_names):
         for second in com_names[i + 1 :]:
             rank = rank_without((first, second))
@@ -169,8 +197,9 @@ def special_cases(
                     SpecialCase(
                         f"{first}, {second}",
                         0.0,
-                        rank,
-                        f"{first} = {second} = 0 together: {_fewer(r, rank)}, more than each alone",
+                        rank + extra,
+                        f"{first} = {second} = 0 together: {_fewer(r + extra, rank + extra)}, "
+                        "more than each alone",
                         (first, second),
                     )
                 )
@@ -184,8 +213,23 @@ def minimal_parametrization(
     gravity_names: tuple = (),
     com_names: tuple = (),
     com_meanings: dict[str, str] | None = None,
+    friction: sp.Matrix | None = None,
 ) -> Parametrization:
-    """The minimal a and Y with Y a = tau, for tau's entries in canonical ring form."""
+    """The minimal a and Y with Y a = tau (+ friction), for tau's entries in canonical ring form and the
+    joints' friction (F_v dq + F_c sign(dq)) as sympy."""
+    rigid = _rigid_parametrization(ring, tau, dynamic, gravity_names, com_names, com_meanings, friction)
+    return rigid if friction is None else _with_friction(rigid, friction, dynamic)
+
+
+def _rigid_parametrization(
+    ring: TrigRing,
+    tau: list,
+    dynamic: tuple,
+    gravity_names: tuple,
+    com_names: tuple,
+    com_meanings: dict[str, str] | None,
+    friction: sp.Matrix | None,
+) -> Parametrization:
     n = len(tau)
     gens, forms = _forms(ring, tau, dynamic)
     ns = len(gens)
@@ -234,8 +278,71 @@ def minimal_parametrization(
             raise RuntimeError("the regressor does not reproduce tau; the parametrization is wrong")
     coefficients = sp.Matrix([sp.expand(a / k) for a, k in zip(coefficients, scale, strict=True)])
     Y = Shown(ring, Y_ring, sp.factor_terms)
-    cases = special_cases(forms, keys, columns, dynamic, values, r, gravity_names, com_names, com_meanings, A)
+    extra = 0 if friction is None else len(_friction_coefficients(friction, coefficients, dynamic)[0])
+    cases = special_cases(
+        forms, keys, columns, dynamic, values, r, gravity_names, com_names, com_meanings, A, extra
+    )
     return Parametrization(coefficients, Y, r, cases)
+
+
+def _friction_coefficients(friction: sp.Matrix, rigid: sp.Matrix, dynamic: tuple) -> tuple[list, list]:
+    """The new coefficients friction needs beyond the rigid body's a, each free of known factors (F_v1, F_c1,
+    one b shared by two joints once), and every entry's F as [(coefficient, its state function)] per joint."""
+    added: list[sp.Expr] = []
+    basis = [_vector(a, dynamic) for a in rigid]
+    known = {s for e in [*friction, *rigid] for s in e.free_symbols} - set(dynamic)
+    values = _values_for(known)
+    rates = {s for s in known if _RATE.fullmatch(s.name)}
+    terms = []
+    for entry in friction:
+        pairs = []
+        for term in sp.Add.make_args(sp.expand(entry)):
+            if term == 0:
+                continue
+            coefficient, state = term.as_independent(*rates)
+            pairs.append((coefficient, state))
+            form = _vector(coefficient, dynamic)
+            if not _spanned(form, basis, values):
+                normalized = _without_known_factor(sp.Poly(coefficient, *dynamic).as_dict())
+                added.append(
+                    sp.Add(
+                        *(
+                            k * sp.Mul(*(d**e for d, e in zip(dynamic, m, strict=True)))
+                            for m, k in normalized.items()
+                        )
+                    )
+                )
+                basis.append(_vector(added[-1], dynamic))
+        terms.append(pairs)
+    return added, terms
+
+
+def _vector(e: sp.Expr, dynamic: tuple) -> dict:
+    return sp.Poly(e, *dynamic).as_dict() if dynamic else {(): e}
+
+
+def _spanned(form: dict, basis: list[dict], values: dict) -> bool:
+    """Whether a form (monomial of the dynamic names -> known coefficient) is a combination of the basis'."""
+    monomials = sorted({m for f in [form, *basis] for m in f})
+
+    def row(f: dict) -> list[float]:
+        return [float(sp.sympify(f.get(m, 0)).xreplace(values)) for m in monomials]
+
+    if not basis:
+        return False
+    B = np.array([row(f) for f in basis])
+    return _rank(np.vstack([B, row(form)])) == _rank(B)
+
+
+def _with_friction(rigid: Parametrization, friction: sp.Matrix, dynamic: tuple) -> Parametrization:
+    """The rigid body's a and Y widened by the columns of the joints' friction: a term linear in dq_i or in
+    sign(dq_i) alone, which no rigid-body term is, so every new coefficient is identifiable."""
+    added, _ = _friction_coefficients(friction, rigid.coefficients, dynamic)
+    coefficients = sp.Matrix([*rigid.coefficients, *added])
+    Y = regressor(friction, coefficients, dynamic)
+    r0 = rigid.r
+    shown = WithColumns(rigid.shown_Y, Y[:, r0:], Y[:, :r0])  # type: ignore[arg-type]
+    return Parametrization(coefficients, shown, r0 + len(added), rigid.special_cases)
 
 
 def regressor(tau: sp.Matrix, coefficients: sp.Matrix, dynamic: tuple) -> sp.Matrix:

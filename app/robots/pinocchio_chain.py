@@ -13,7 +13,7 @@ import threading
 
 import numpy as np
 
-from app.robots.description import Description, value_at
+from app.robots.description import STOPPING_RATE, Description, value_at
 
 
 def _pinocchio():
@@ -49,6 +49,11 @@ def pinocchio_model(d: Description, values: dict[str, float] | None = None):
     return model
 
 
+def _smooth_sign(dq):
+    """sign(dq) as a simulated loop takes it (app.robots.numeric.smoothed says why)."""
+    return np.tanh(np.asarray(dq) / STOPPING_RATE)
+
+
 def threads_to_use(cores: int) -> int:
     """Every core while the machine has them to spare (its load average below the cores less half a
     one, this process counted), else one: a parallel call waits for its slowest thread, and on a busy
@@ -80,6 +85,18 @@ class PinocchioChain:
         # solvers' threads share a chain
         self.lock = threading.Lock()
         self._strict_lower = np.tril_indices(self.n, -1)
+        # the joints' friction, added to rnea's torques: Pinocchio's own damping and friction fields are
+        # read by none of the algorithms used here
+        subs = description.numeric_values(values)
+        pairs = description.friction
+        self.viscous = np.array([value_at(fv, subs) for fv, _ in pairs]) if pairs else None
+        self.coulomb = np.array([value_at(fc, subs) for _, fc in pairs]) if pairs else None
+
+    def friction(self, dq, sign=np.sign) -> np.ndarray | float:
+        """F_v dq + F_c sign(dq), joint by joint (0 for a robot without friction)."""
+        if self.viscous is None:
+            return 0.0
+        return self.viscous * dq + self.coulomb * sign(dq)
 
     def _one(self, *given) -> list[np.ndarray] | None:
         """One state's q (dq, ddq) as Pinocchio takes them; None for a batch of states."""
@@ -113,9 +130,9 @@ class PinocchioChain:
         one = self._one(q, dq, ddq)
         if one is not None:
             with self.lock:
-                return self.pin.rnea(self.model, self.data, *one).copy()
+                return self.pin.rnea(self.model, self.data, *one) + self.friction(one[1])
         shape, (q, dq, ddq) = self._batch(q, dq, ddq)
-        return self._parallel(self.pool, q, dq, ddq).reshape(shape)
+        return (self._parallel(self.pool, q, dq, ddq) + self.friction(dq)).reshape(shape)
 
     def c(self, q, dq) -> np.ndarray:
         one = self._one(q, dq)
@@ -146,11 +163,15 @@ class PinocchioChain:
         return M.reshape(*shape, self.n)
 
     def closed_loop(self, x: list[float], kp, kd, qd) -> list[float]:
-        """[dq, ddq] of M ddq + c + g = KP (q_d - q) - KD dq + g(q), by the articulated-body algorithm."""
+        """[dq, ddq] of M ddq + c + g + tau_f = KP (q_d - q) - KD dq + g(q), by the articulated-body
+        algorithm (aba's torque is what the loop applies less the joints' friction, its Coulomb part
+        smoothed as the compiled loop's: app.robots.numeric.smoothed)."""
         n = self.n
         q, dq = np.array(x[:n]), np.array(x[n:])
         with self.lock:
-            tau = np.asarray(kp) * (np.asarray(qd) - q) - np.asarray(kd) * dq
+            tau = (
+                np.asarray(kp) * (np.asarray(qd) - q) - np.asarray(kd) * dq - self.friction(dq, _smooth_sign)
+            )
             tau += self.pin.computeGeneralizedGravity(self.model, self.data, q)
             ddq = self.pin.aba(self.model, self.data, q, dq, tau)
         return [*x[n:], *ddq.tolist()]

@@ -15,6 +15,7 @@ import sympy as sp
 
 from app.grammar.parser import AnswerSyntaxError, parse
 from app.robots.description import (
+    FRICTION_KEYS,
     INERTIA_KEYS,
     JOINT_FIELDS,
     MAX_DEGREE,
@@ -35,7 +36,7 @@ from app.robots.description import (
 from app.robots.newton_euler import NewtonEuler
 from app.workers import report
 
-FIELDS = ("name", "description", "joints", "links", "gravity", "tool", "parameters")
+FIELDS = ("name", "description", "joints", "links", "gravity", "tool", "parameters", "friction")
 MAX_PARAMETERS = 64
 
 # The unit a name takes from the field it appears in (a length in `a`, an angle in `theta`, ...).
@@ -49,6 +50,11 @@ UNIT_OF_FIELD = {
     "mass": "kg",
     "inertia": "kg m^2",
     "gravity": "m/s^2",
+    # friction's unit follows its joint: a torque at a revolute joint, a force at a prismatic one
+    "viscous_R": "N m s/rad",
+    "viscous_P": "N s/m",
+    "coulomb_R": "N m",
+    "coulomb_P": "N",
 }
 # Inertias are built from masses and lengths (m1*l1^2/12): a name there takes this unit only
 # when no other field gives it one.
@@ -234,6 +240,7 @@ def describe(data: object) -> Description:
         )
         links.append(Link(mass, com, inertia))
 
+    friction = _friction(reader, data.get("friction"), [j.type for j in joints])
     gravity = reader.vector("gravity", "gravity", data.get("gravity", [0, 0, 0]))
     tool = reader.vector("tool", "tool", data.get("tool", [0, 0, 0]))
     units = _units(reader.roles)
@@ -253,9 +260,35 @@ def describe(data: object) -> Description:
         units={k: units.get(k, "") for k in values},
         symbols=symbols,
         source=_normalized(data, values),
+        friction=tuple((sub(fv), sub(fc)) for fv, fc in friction),
     )
     check_values(description)
     return description
+
+
+def _friction(reader: _Reader, data: object, types: list[str]) -> list[tuple[sp.Expr, sp.Expr]]:
+    """Each joint's viscous and Coulomb coefficients (0 where not given); [] for a robot without friction."""
+    if data is None:
+        return []
+    if not isinstance(data, list) or len(data) != len(types):
+        raise DescriptionError(
+            "friction", f"a list with one object {{viscous, coulomb}} per joint ({len(types)})", data
+        )
+    out = []
+    for i, (entry, kind) in enumerate(zip(data, types, strict=True)):
+        path = f"friction[{i}]"
+        if not isinstance(entry, dict):
+            raise DescriptionError(path, "an object {viscous, coulomb} (numbers or expressions, >= 0)", entry)
+        unknown = set(entry) - set(FRICTION_KEYS)
+        if unknown:
+            raise DescriptionError(
+                f"{path}.{sorted(unknown)[0]}", "not a friction coefficient (viscous, coulomb)"
+            )
+        fv, fc = (
+            reader.expression(f"{path}.{key}", f"{key}_{kind}", entry.get(key, 0)) for key in FRICTION_KEYS
+        )
+        out.append((fv, fc))
+    return out
 
 
 def _symbols(values: dict[str, float], roles: dict[str, list[tuple[str, str]]]) -> dict[str, sp.Symbol]:
@@ -293,6 +326,8 @@ def _normalized(data: dict, values: dict[str, float]) -> dict:
         "tool": list(data.get("tool", [0, 0, 0])),
         "parameters": dict(values),
     }
+    if data.get("friction") is not None:  # only then: every description without friction keeps its hash
+        out["friction"] = [{k: f.get(k, 0) for k in FRICTION_KEYS} for f in data["friction"]]
     if isinstance(data.get("description"), str):
         out["description"] = data["description"][:300]
     return out
@@ -317,6 +352,14 @@ def check_values(d: Description) -> None:
         for k, e in enumerate(link.com):
             if not math.isfinite(float(e.xreplace(subs))):
                 raise DescriptionError(f"links[{i}].com[{k}]", "must be finite at the given values")
+    for i, pair in enumerate(d.friction):
+        for key, e in zip(FRICTION_KEYS, pair, strict=True):
+            value = value_at(e, subs)
+            if not value >= 0:  # nan too
+                raise DescriptionError(
+                    f"friction[{i}].{key}",
+                    f"must be >= 0 at the given values (friction dissipates; it is {value:g})",
+                )
     report("links")
     problem = positive_definite_problem(d)
     if problem:

@@ -117,7 +117,12 @@ def _hoisted(expr: sp.Expr, parameters: set, coefficients: dict) -> sp.Expr:
     monomials whose sums are equal up to a number share one (c's dq_1^2 + 2 dq_0 dq_1 times one sum, as
     Christoffel symbols pair them); and an inertia entry is one sum shared by every torque it enters."""
     functions = {a for a in expr.atoms(sp.Function) if a.free_symbols - parameters}
+    # sign(dq_i) (Coulomb friction; tanh in a simulated loop) multiplies like a rate, not like a sine of
+    # the configuration
+    signs = {a for a in functions if isinstance(a, sp.sign | sp.tanh)}
+    functions -= signs
     symbols = {s for s in expr.free_symbols - parameters if not any(s in a.free_symbols for a in functions)}
+    symbols |= signs
     outer = _terms(expr, symbols)
     if outer is None:
         return expr
@@ -129,6 +134,9 @@ def _hoisted(expr: sp.Expr, parameters: set, coefficients: dict) -> sp.Expr:
             out.append(monomial * rest)
             continue
         inner = [(t, k) for t, k in inner if k != 0]
+        if any(k.free_symbols - parameters for _, k in inner):  # not a polynomial so: left as it is
+            out.append(monomial * rest)
+            continue
         if inner:
             scale = _leading_number(inner[0][1])
             alike.setdefault(tuple((t, sp.expand(k / scale)) for t, k in inner), []).append(
@@ -210,7 +218,8 @@ def regulation_code(
 ) -> bytes:
     """closed_loop(x, values, kp, kd, qd) -> [dq, ddq] of M ddq + c + g = KP (q_d - q) - KD dq + g(q).
 
-    g cancels, so the loop's accelerations need M and c only: ddq = M^-1 (KP (q_d - q) - KD dq - c).
+    g cancels, so the loop's accelerations need M and c only: ddq = M^-1 (KP (q_d - q) - KD dq - c);
+    c here is every velocity term, the joints' friction included.
     """
     n = len(q)
     pairs = lower(n)

@@ -18,6 +18,7 @@ FUNCTIONS = {
     "sec": lambda x: 1 / math.cos(x), "csc": lambda x: 1 / math.sin(x), "cot": lambda x: 1 / math.tan(x),
     "atan": math.atan, "sinh": math.sinh, "cosh": math.cosh, "tanh": math.tanh,
     "sqrt": math.sqrt, "exp": math.exp, "ln": math.log, "abs": abs,
+    "sign": lambda x: math.copysign(1.0, x) if x else 0.0,
 }  # fmt: skip
 TWO_ARGUMENT_FUNCTIONS = {"atan2": math.atan2}
 CONSTANTS = {"pi": math.pi, "e": math.e}
