@@ -32,7 +32,9 @@ the prose here says what the schema cannot.
 - **Robots**: routes under `/api/robots/` take `robot` as a preset's name (`GET /api/robots/presets`)
   or a full description (Denavit–Hartenberg joints, links with mass, centre of mass and inertia,
   gravity, tool, parameter values; optionally each joint's viscous and Coulomb `friction`, a term
-  tau_f = F_v dq + F_c sign(dq) of the model, its own step and its own columns of Y a); `values`
+  tau_f = F_v dq + F_c sign(dq) of the model, its own step and its own columns of Y a; `payloads`,
+  point masses on links folded into them; a `base`, frame 0 placed in the world frame, so positions,
+  Jacobians and gravity are the world's); `values`
   overrides parameter values for one request.
 
 ## Errors

@@ -89,6 +89,27 @@ def kane_equations(data: dict, cache: Path | None = None) -> tuple[sp.Matrix, sp
     return equations
 
 
+def _base_frame(data: dict, symbols: dict, N: me.ReferenceFrame, O: me.Point):
+    """Frame 0 and its origin, placed in the world frame N by the description's base (N itself without)."""
+    base = data.get("base")
+    if base is None:
+        return N, O
+    rotation = base.get("rotation", [0, 0, 0])
+    if isinstance(rotation[0], list):  # a matrix: its columns are frame 0's axes in the world frame
+        R = sp.Matrix([[entry(v, symbols) for v in row] for row in rotation])
+        frame = N.orientnew("W0", "DCM", R.T)
+        if frame.x.to_matrix(N) != R[:, 0]:  # sympy's convention for a DCM, resolved here
+            frame = N.orientnew("W0", "DCM", R)
+        assert all(getattr(frame, a).to_matrix(N) == R[:, k] for k, a in enumerate("xyz"))
+    else:  # roll about x, pitch about y, yaw about z, fixed axes: intrinsic z-y'-x''
+        roll, pitch, yaw = (entry(v, symbols) for v in rotation)
+        frame = N.orientnew("W0", "Body", [yaw, pitch, roll], "ZYX")
+    tx, ty, tz = (entry(v, symbols) for v in base.get("translation", [0, 0, 0]))
+    origin = O.locatenew("O0", tx * N.x + ty * N.y + tz * N.z)
+    origin.set_vel(N, 0)
+    return frame, origin
+
+
 def derive_kane_equations(data: dict) -> tuple[sp.Matrix, sp.Matrix]:
     """M(q) and forcing(q, dq) by sympy.physics.mechanics' KanesMethod on frames built from the DH rows."""
     symbols = parameter_symbols(data)
@@ -98,9 +119,10 @@ def derive_kane_equations(data: dict) -> tuple[sp.Matrix, sp.Matrix]:
     O.set_vel(N, 0)
     gravity = [entry(e, symbols) for e in data["gravity"]]
     g_vector = gravity[0] * N.x + gravity[1] * N.y + gravity[2] * N.z
-    frame, origin, bodies, loads = N, O, [], []
+    frame, origin = _base_frame(data, symbols, N, O)
+    bodies, loads = [], []
     friction = data.get("friction") or [{}] * n
-    previous_origin = O  # the origin of the frame before joint i, fixed in the link before it
+    previous_origin = origin  # the origin of the frame before joint i, fixed in the link before it
     for i, (row, link) in enumerate(zip(_joint_rows(data, symbols), _links(data, symbols), strict=True)):
         before, axis = frame, frame.z  # joint i's axis z_{i-1}, fixed in the link before it
         theta = row["theta"] + (q[i] if row["type"] == "R" else 0)
@@ -117,6 +139,16 @@ def derive_kane_equations(data: dict) -> tuple[sp.Matrix, sp.Matrix]:
         dyadic = me.inertia(new, J["xx"], J["yy"], J["zz"], J["xy"], J["yz"], J["xz"])
         bodies.append(me.RigidBody(f"B{i + 1}", com, new, link["mass"], (dyadic, com)))
         loads.append((com, link["mass"] * g_vector))
+        # a payload: a particle of its own on the link, not folded into it
+        for k, payload in enumerate(data.get("payloads") or []):
+            if payload["link"] != i + 1:
+                continue
+            px, py, pz = (entry(e, symbols) for e in payload.get("at", [0, 0, 0]))
+            point = origin.locatenew(f"L{k + 1}", px * new.x + py * new.y + pz * new.z)
+            point.set_vel(N, point.pos_from(O).dt(N))
+            mass = entry(payload["mass"], symbols)
+            bodies.append(me.Particle(f"load{k + 1}", point, mass))
+            loads.append((point, mass * g_vector))
         # the joint's friction as an action-reaction pair between the two links it joins
         f = entry(friction[i].get("viscous", 0), symbols) * u[i] + entry(
             friction[i].get("coulomb", 0), symbols

@@ -146,6 +146,34 @@ class FrictionIn(BaseModel):
     coulomb: Entry = 0.0
 
 
+class PayloadIn(BaseModel):
+    """A point mass carried by a link, folded into it (mass added, centre of mass and inertia moved)."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+    link: int = Field(ge=1, le=robots.description.MAX_JOINTS, description="the link that carries it, 1..n")
+    mass: Entry = Field(description="a number or an expression; >= 0 at the given values [kg]")
+    at: Vector3 = Field(default=[0.0, 0.0, 0.0], description="its place in the link's frame [m]")
+
+
+class BaseIn(BaseModel):
+    """Frame 0 in the world frame: p_world = R p_0 + translation, so positions, Jacobians and gravity are the world's."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+    rotation: (
+        Vector3
+        | Annotated[
+            list[Annotated[list[Number], Field(min_length=3, max_length=3)]],
+            Field(min_length=3, max_length=3),
+        ]
+    ) = Field(
+        default=[0.0, 0.0, 0.0],
+        description="roll, pitch, yaw [rad] (R = Rot_z(yaw) Rot_y(pitch) Rot_x(roll)), or R's 3 rows of numbers",
+    )
+    translation: Vector3 = Field(
+        default=[0.0, 0.0, 0.0], description="frame 0's origin in the world frame [m]"
+    )
+
+
 class DescriptionIn(BaseModel):
     """A robot description: DH joints, links with mass, centre of mass and inertia, gravity, tool, parameters."""
 
@@ -164,7 +192,10 @@ class DescriptionIn(BaseModel):
     description: str | None = Field(default=None, max_length=300)
     joints: list[JointIn] = Field(min_length=1, max_length=robots.description.MAX_JOINTS)
     links: list[LinkIn] = Field(min_length=1, max_length=robots.description.MAX_JOINTS)
-    gravity: Vector3 = Field(default=[0.0, 0.0, 0.0], description="gravity acceleration in frame 0 [m/s^2]")
+    gravity: Vector3 = Field(
+        default=[0.0, 0.0, 0.0],
+        description="gravity acceleration in frame 0 (the world frame with a base) [m/s^2]",
+    )
     tool: Vector3 = Field(default=[0.0, 0.0, 0.0], description="end-effector point in the last frame [m]")
     parameters: dict[ParameterName, DescriptionNumber] = Field(
         default_factory=dict, max_length=64, description="a value for every name used (SI units)"
@@ -174,6 +205,10 @@ class DescriptionIn(BaseModel):
         max_length=robots.description.MAX_JOINTS,
         description="per joint, viscous and Coulomb friction: a term of the model (one entry per joint)",
     )
+    payloads: list[PayloadIn] | None = Field(
+        default=None, max_length=12, description="point masses on links (loads, motors), folded into them"
+    )
+    base: BaseIn | None = Field(default=None, description="a fixed transform from the world frame to frame 0")
 
 
 def _spec_kind(value: object) -> str:

@@ -119,6 +119,38 @@ def links_table(d: robots.Description) -> str:
     )
 
 
+def base_table(d: robots.Description) -> str:
+    """Where frame 0 is in the world frame; nothing for a robot without a base."""
+    if d.base is None:
+        return ""
+    rotation = alt_math(latex(d.base_rotation), str(d.base_rotation.tolist()))
+    angles = f"<td>{_vector(d.base.angles)} [rad]</td>" if d.base.angles else "<td>given as a matrix</td>"
+    return (
+        '<div class="table-box"><table class="base"><caption>Base: frame 0 in the world frame, '
+        "p<sub>world</sub> = R p<sub>0</sub> + t (positions, Jacobians and gravity are the world's)</caption>"
+        "<thead><tr><th scope='col'>roll, pitch, yaw</th><th scope='col'>R</th><th scope='col'>t [m]</th>"
+        f"</tr></thead><tbody><tr>{angles}<td>{rotation}</td><td>{_vector(d.base.translation)}</td></tr>"
+        "</tbody></table></div>"
+    )
+
+
+def payloads_table(d: robots.Description) -> str:
+    """The point masses the links carry; nothing for a robot without."""
+    if not d.payloads:
+        return ""
+    rows = "".join(
+        f"<tr><th scope='row'>{k}</th><td>{p.link + 1}</td><td>{alt_math(latex(p.mass), str(p.mass))}</td>"
+        f"<td>{_vector(p.at)}</td></tr>"
+        for k, p in enumerate(d.payloads, start=1)
+    )
+    return (
+        '<div class="table-box"><table class="payloads"><caption>Payloads: point masses [kg] carried by a link, '
+        "at a place in the link's frame [m], folded into the link (mass added, centre of mass and inertia "
+        "moved)</caption><thead><tr><th scope='col'>payload</th><th scope='col'>link</th>"
+        f"<th scope='col'>mass</th><th scope='col'>at</th></tr></thead><tbody>{rows}</tbody></table></div>"
+    )
+
+
 def friction_table(d: robots.Description) -> str:
     """Each joint's viscous and Coulomb friction, in its joint's units; nothing for a robot without."""
     if not d.friction:
@@ -364,6 +396,8 @@ def robot_page(
         + "robot drawn from its own kinematics (frame origins, centres of mass, tool).</figcaption></figure>"
         + dh_table(d)
         + links_table(d)
+        + base_table(d)
+        + payloads_table(d)
         + friction_table(d)
         + f"<p>Gravity in frame 0: {_vector(d.gravity)} m/s²; tool point in frame {d.n}: {_vector(d.tool)} m.</p>"
         + parameters_table(d)

@@ -182,6 +182,10 @@ def culprit(description: Description, field: str, overrides: dict[str, float]) -
         pair = description.friction[int(field[9 : field.index("]")])]
         used = {s.name for e in pair for s in e.free_symbols}
         names = [n for n in names if n in used] or names
+    elif field.startswith("payloads[") and "]" in field:
+        payload = description.payloads[int(field[9 : field.index("]")])]
+        used = {s.name for e in (payload.mass, *payload.at) for s in e.free_symbols}
+        names = [n for n in names if n in used] or names
     elif field.startswith("links[") and "]" in field:
         link = description.links[int(field[6 : field.index("]")])]
         part = field.split(".")[1] if "." in field else ""

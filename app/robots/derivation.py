@@ -131,9 +131,19 @@ def dh_matrix(ring: TrigRing, i: int, joint) -> Matrix:
 
 
 def frames(ring: TrigRing, description: Description) -> list[Matrix]:
-    """T_0^i for i = 0..n, each reduced to canonical form."""
+    """T_0^i for i = 0..n, each reduced to canonical form; in the world frame for a robot with a base
+    (T_w0 first: every position, axis and velocity below is then the world's)."""
     R = ring.R
-    chain = [[[R.one if r == k else R.zero for k in range(4)] for r in range(4)]]
+    rotation, translation = description.base_rotation, description.base_translation
+    chain = [
+        [
+            *(
+                [ring.constant(rotation[r, k]) for k in range(3)] + [ring.element(translation[r])]
+                for r in range(3)
+            ),
+            [R.zero, R.zero, R.zero, R.one],
+        ]
+    ]
     for i, joint in enumerate(description.joints):
         product = matmul(chain[-1], dh_matrix(ring, i, joint), R.zero)
         chain.append([[ring.reduce(e) for e in row] for row in product])
@@ -190,7 +200,7 @@ def cost(description: Description) -> int:
         for link in description.links
         for e in (link.mass, *link.com, *link.inertia)
         if e != 0
-    )
+    ) + sum(expanded_size(e)[1] for p in description.payloads for e in (p.mass, *p.at) if e != 0)
     return description.n**2 * max(1, terms)
 
 
@@ -217,6 +227,21 @@ def _ring_of(description: Description, q, dq, ddq) -> TrigRing:
     """The polynomial ring of the robot; DH angles must have rational sines and cosines (0, pi/2, pi, ...)."""
     parameters = tuple(description.symbols[k] for k in description.values)
     ring = TrigRing.of(q, dq, ddq, description.joint_types, parameters)
+    if description.base is not None:
+        try:
+            rotation = sp.Matrix(3, 3, [ring.constant(e).as_expr() for e in description.base_rotation])
+        except NotPolynomial:
+            raise Intractable(
+                "base.rotation: a symbolic derivation is offered for base angles whose sine and cosine are "
+                "rational (multiples of pi/2) or a rotation matrix of exact numbers; "
+                "POST /api/robots/dynamics still computes M, c, g and tau numerically."
+            ) from None
+        if sp.simplify(rotation.T * rotation - sp.eye(3)) != sp.zeros(3):
+            raise Intractable(
+                "base.rotation: the matrix is a rotation only to within rounding (like 0.7071), and the "
+                "derivation is exact: write it with exact entries (3/5, 4/5) or as angles; "
+                "POST /api/robots/dynamics still computes M, c, g and tau numerically."
+            )
     for i, j in enumerate(description.joints):
         for name, angle in (("alpha", j.alpha), ("theta", j.theta)):
             try:
@@ -244,8 +269,12 @@ def derive(description: Description) -> RobotModel:
     chain = frames(ring, description)
     coms = [point_in_frame(ring, chain[i + 1], link.com) for i, link in enumerate(description.links)]
     tool = point_in_frame(ring, chain[n], description.tool)
+    # a payload is a particle of its link: its m v.v in the link's kinetic energy and its m g.p in the
+    # link's potential is what folding it into the link's mass, centre of mass and inertia gives
+    payloads = [point_in_frame(ring, chain[p.link + 1], p.at) for p in description.payloads]
     omegas = angular_velocities(ring, chain)
-    normal = plane_normal(ring, [*coms, tool, *([f[r][3] for r in range(3)] for f in chain)], omegas)
+    points = [*coms, *payloads, tool, *([f[r][3] for r in range(3)] for f in chain)]
+    normal = plane_normal(ring, points, omegas)
     planar = normal is not None
     ring = dataclasses.replace(ring, parallel=planar)
 
@@ -261,13 +290,19 @@ def derive(description: Description) -> RobotModel:
 
     shown_frames = tuple(matrix(f) for f in chain)
     if not planar:
+        where = (
+            "frame 0, from the DH table"
+            if description.base is None
+            else "the world frame, from the base and the DH table"
+        )
         for i in range(1, n + 1):
-            step(
-                f"T0{i}", f"Frame {i} in frame 0, from the DH table", rf"{{}}^{{0}}T_{{{i}}}", shown_frames[i]
-            )
+            step(f"T0{i}", f"Frame {i} in {where}", rf"{{}}^{{0}}T_{{{i}}}", shown_frames[i])
     for i, p in enumerate(coms, start=1):
         step(f"p_c{i}", f"Centre of mass of link {i}", rf"p_{{c{i}}}", shown(p))
+    for k, (payload, p) in enumerate(zip(description.payloads, payloads, strict=True), start=1):
+        step(f"p_p{k}", f"Payload {k}, carried by link {payload.link + 1}", rf"p_{{p{k}}}", shown(p))
     velocities = [[ring.time_derivative(e) for e in p] for p in coms]
+    payload_velocities = [[ring.time_derivative(e) for e in p] for p in payloads]
     for i, v in enumerate(velocities, start=1):
         step(f"v_c{i}", f"Velocity of link {i}'s centre of mass", rf"v_{{c{i}}}", shown(v))
     for i, w in enumerate(omegas, start=1):
@@ -289,7 +324,10 @@ def derive(description: Description) -> RobotModel:
     inertias = [
         [[ring.element(e) for e in row] for row in link.inertia_matrix.tolist()] for link in description.links
     ]
-    products = kinetic_products(velocities, local_omegas, masses, inertias)
+    payload_masses = [ring.element(p.mass) for p in description.payloads]
+    products = kinetic_products(velocities, local_omegas, masses, inertias) + sum(
+        sum(len(x) for x in v) ** 2 * len(m) for v, m in zip(payload_velocities, payload_masses, strict=True)
+    )
     check_tractable("the pairs of terms its kinetic energy multiplies", products, MAX_KINETIC_PRODUCTS)
     kinetic = []
     for i, (v, w_local, mass, inertia) in enumerate(
@@ -298,9 +336,13 @@ def derive(description: Description) -> RobotModel:
         Iw = matmul(inertia, [[x] for x in w_local], R.zero)
         rotational = sum((w_local[k] * Iw[k][0] for k in range(3)), R.zero)
         translational = mass * sum((x * x for x in v), R.zero)
+        carried = [k for k, p in enumerate(description.payloads) if p.link == i]
+        for k in carried:
+            translational += payload_masses[k] * sum((x * x for x in payload_velocities[k]), R.zero)
         Ti = ring.reduce(translational + rotational).quo_ground(2)
         kinetic.append(Ti)
-        step(f"T{i + 1}", f"Kinetic energy of link {i + 1} (König)", rf"T_{{{i + 1}}}", scalar(Ti))
+        title = f"Kinetic energy of link {i + 1} (König" + (", with its payload)" if carried else ")")
+        step(f"T{i + 1}", title, rf"T_{{{i + 1}}}", scalar(Ti))
     T = sum(kinetic, R.zero)
     step("T", "Kinetic energy", "T", scalar(T))
 
@@ -321,6 +363,12 @@ def derive(description: Description) -> RobotModel:
     potentials = []
     for i, (link, p) in enumerate(zip(description.links, coms, strict=True), start=1):
         Ui = -ring.element(link.mass) * sum((gravity[k] * p[k] for k in range(3)), R.zero)
+        for mass, point in (
+            (m, pt)
+            for m, pt, pl in zip(payload_masses, payloads, description.payloads, strict=True)
+            if pl.link == i - 1
+        ):
+            Ui -= mass * sum((gravity[k] * point[k] for k in range(3)), R.zero)
         potentials.append(Ui)
         step(f"U{i}", f"Potential energy of link {i}", rf"U_{{{i}}}", scalar(Ui))
     U = sum(potentials, R.zero)

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
+import numpy as np
 import sympy as sp
 
 from app.grammar.parser import RESERVED
@@ -77,6 +78,43 @@ class Link:
 
 
 @dataclass(frozen=True)
+class Base:
+    """A fixed transform from the world frame to frame 0: p_world = rotation p_0 + translation."""
+
+    rotation: tuple[tuple[sp.Expr, sp.Expr, sp.Expr], ...]  # rows of R_w0
+    translation: tuple[sp.Expr, sp.Expr, sp.Expr]
+    angles: tuple[sp.Expr, ...] = ()  # roll, pitch, yaw when given so (R = Rz(yaw) Ry(pitch) Rx(roll))
+
+
+def rpy_matrix(roll: sp.Expr, pitch: sp.Expr, yaw: sp.Expr) -> sp.Matrix:
+    """R = Rot_z(yaw) Rot_y(pitch) Rot_x(roll): roll about x, then pitch about y, then yaw about z, fixed axes."""
+    cr, sr, cp, sp_, cy, sy = (
+        sp.cos(roll),
+        sp.sin(roll),
+        sp.cos(pitch),
+        sp.sin(pitch),
+        sp.cos(yaw),
+        sp.sin(yaw),
+    )
+    return sp.Matrix(
+        [
+            [cy * cp, cy * sp_ * sr - sy * cr, cy * sp_ * cr + sy * sr],
+            [sy * cp, sy * sp_ * sr + cy * cr, sy * sp_ * cr - cy * sr],
+            [-sp_, cp * sr, cp * cr],
+        ]
+    )
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A point mass carried by one link (a load, a motor): its mass and its place in that link's frame."""
+
+    link: int  # 0-based: links[link], the link joint link+1 moves
+    mass: sp.Expr
+    at: tuple[sp.Expr, sp.Expr, sp.Expr]
+
+
+@dataclass(frozen=True)
 class Description:
     """A validated robot: DH joints, links, gravity, tool and the values of its parameter names."""
 
@@ -90,6 +128,16 @@ class Description:
     symbols: dict[str, sp.Symbol]
     source: dict  # the JSON it was read from, normalized (for hashing and download)
     friction: tuple[tuple[sp.Expr, sp.Expr], ...] = ()  # (viscous, coulomb) per joint; () for none
+    payloads: tuple[Payload, ...] = ()
+    base: "Base | None" = None  # where frame 0 is in the world frame; None: frame 0 is the world's
+
+    @property
+    def base_rotation(self) -> sp.Matrix:
+        return sp.eye(3) if self.base is None else sp.Matrix(self.base.rotation)
+
+    @property
+    def base_translation(self) -> sp.Matrix:
+        return sp.zeros(3, 1) if self.base is None else sp.Matrix(self.base.translation)
 
     def friction_torque(self, dq: tuple[sp.Expr, ...]) -> list[sp.Expr]:
         """tau_f,i = F_v,i dq_i + F_c,i sign(dq_i): the joints' friction, a term of the model."""
@@ -115,12 +163,16 @@ class Description:
     def dynamic_names(self) -> tuple[str, ...]:
         """Names of the dynamic parameters: in masses, centres of mass and inertias only."""
         kinematic = {s.name for e in self._kinematic_entries() for s in e.free_symbols}
-        dynamic = {
-            s.name
-            for link in self.links
-            for e in (link.mass, *link.com, *link.inertia)
-            for s in e.free_symbols
-        } | {s.name for pair in self.friction for e in pair for s in e.free_symbols}
+        dynamic = (
+            {
+                s.name
+                for link in self.links
+                for e in (link.mass, *link.com, *link.inertia)
+                for s in e.free_symbols
+            }
+            | {s.name for pair in self.friction for e in pair for s in e.free_symbols}
+            | {s.name for p in self.payloads for e in (p.mass, *p.at) for s in e.free_symbols}
+        )
         return tuple(name for name in self.values if name in dynamic - kinematic)
 
     @cached_property
@@ -129,7 +181,8 @@ class Description:
 
     def _kinematic_entries(self) -> list[sp.Expr]:
         rows = [e for j in self.joints for e in (j.alpha, j.a, j.d, j.theta)]
-        return [*rows, *self.gravity, *self.tool]
+        base = [] if self.base is None else [*self.base.angles, *self.base.translation]
+        return [*rows, *self.gravity, *self.tool, *base]
 
     def numeric_values(self, overrides: dict[str, float] | None = None) -> dict[sp.Symbol, float]:
         """Symbol → value, with optional overrides checked against the parameter names."""
@@ -257,4 +310,40 @@ def with_value(d: Description, name: str, value: float) -> Description:
         symbols={k: v for k, v in d.symbols.items() if k != name},
         source=source,
         friction=tuple((sub(fv), sub(fc)) for fv, fc in d.friction),
+        payloads=tuple(Payload(p.link, sub(p.mass), tuple(map(sub, p.at))) for p in d.payloads),
+        base=None
+        if d.base is None
+        else Base(
+            tuple(tuple(map(sub, row)) for row in d.base.rotation),
+            tuple(map(sub, d.base.translation)),
+            tuple(map(sub, d.base.angles)),
+        ),
     )
+
+
+def rigid_bodies(d: Description, subs: dict[sp.Symbol, float]) -> list[tuple[float, np.ndarray, np.ndarray]]:
+    """Each link with its payloads folded in, at the values: (mass, centre of mass, inertia about it), in
+    the link's frame. The payloads' masses add, the centre of mass is the masses' mean place, and each
+    part's inertia moves to it by the parallel-axis theorem: the one rigid body the numeric dynamics see."""
+    out = []
+    for i, link in enumerate(d.links):
+        parts = [
+            (
+                value_at(link.mass, subs),
+                [value_at(e, subs) for e in link.com],
+                link.inertia_matrix.xreplace(subs),
+            ),
+            *(
+                (value_at(p.mass, subs), [value_at(e, subs) for e in p.at], sp.zeros(3))
+                for p in d.payloads
+                if p.link == i
+            ),
+        ]
+        mass = sum(m for m, _, _ in parts)
+        com = sum((m * np.array(c) for m, c, _ in parts), np.zeros(3)) / mass
+        inertia = np.zeros((3, 3))
+        for m, c, own in parts:
+            r = np.array(c) - com
+            inertia += np.array(own, dtype=float) + m * (r @ r * np.eye(3) - np.outer(r, r))
+        out.append((mass, com, inertia))
+    return out

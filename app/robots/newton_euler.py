@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.robots.description import Description, value_at
+from app.robots.description import Description, rigid_bodies, value_at
 from app.robots.pinocchio_chain import PinocchioChain
 
 
@@ -129,14 +129,18 @@ class NewtonEuler:
         self.ca, self.sa = np.cos(rows[:, 3]), np.sin(rows[:, 3])
         self.revolute = np.array([t == "R" for t in self.types], dtype=float)
         self.prismatic = 1.0 - self.revolute
-        self.mass = np.array([_value(lk.mass, subs) for lk in description.links])
-        self.com = [np.array([_value(e, subs) for e in lk.com]) for lk in description.links]
-        self.inertia = np.array(
-            [np.array(lk.inertia_matrix.xreplace(subs), dtype=float) for lk in description.links]
-        ).reshape(n, 3, 3)
+        bodies = rigid_bodies(description, subs)  # each link with its payloads folded in
+        self.mass = np.array([m for m, _, _ in bodies])
+        self.com = [c for _, c, _ in bodies]
+        self.inertia = np.array([inertia for _, _, inertia in bodies]).reshape(n, 3, 3)
         self.gravity = np.array([_value(e, subs) for e in description.gravity])
         self.tool = np.array([_value(e, subs) for e in description.tool])
         self.viscous, self.coulomb = friction_coefficients(description, subs)
+        # frame 0 in the world frame: every quantity below is the world's
+        self.base_rotation = np.array(
+            [[_value(e, subs) for e in row] for row in description.base_rotation.tolist()]
+        )
+        self.base_translation = np.array([_value(e, subs) for e in description.base_translation])
         self._last: tuple | None = None
 
     def kinematics(self, q: np.ndarray) -> Kinematics:
@@ -149,7 +153,7 @@ class NewtonEuler:
         d = self.d + self.prismatic[:, None] * q
         ct, st = np.cos(theta), np.sin(theta)
         axes, origins = np.empty((n + 1, 3, 3, N)), np.empty((n + 1, 3, N))
-        axes[0], origins[0] = np.eye(3)[..., None], 0.0
+        axes[0], origins[0] = self.base_rotation[..., None], self.base_translation[:, None]
         x, y, z, o = axes[0, :, 0], axes[0, :, 1], axes[0, :, 2], origins[0]
         for i in range(n):  # A_i = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha), axis by axis
             c, s, ca, sa = ct[i], st[i], self.ca[i], self.sa[i]

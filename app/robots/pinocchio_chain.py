@@ -13,7 +13,7 @@ import threading
 
 import numpy as np
 
-from app.robots.description import STOPPING_RATE, Description, value_at
+from app.robots.description import STOPPING_RATE, Description, rigid_bodies, value_at
 
 
 def _pinocchio():
@@ -28,8 +28,11 @@ def pinocchio_model(d: Description, values: dict[str, float] | None = None):
     subs = d.numeric_values(values)
     value = lambda e: value_at(e, subs)  # noqa: E731 - floats by the math module, never evalf
     model = pin.Model()
-    parent, placement = 0, pin.SE3.Identity()
-    for i, (joint, link) in enumerate(zip(d.joints, d.links, strict=True)):
+    rotation = np.array([[value(e) for e in row] for row in d.base_rotation.tolist()])
+    # frame 0 in the world frame (Pinocchio's universe): the first joint's placement
+    parent, placement = 0, pin.SE3(rotation, np.array([value(e) for e in d.base_translation]))
+    bodies = rigid_bodies(d, subs)  # each link with its payloads folded in
+    for i, (joint, (mass, own_com, own_inertia)) in enumerate(zip(d.joints, bodies, strict=True)):
         kind = pin.JointModelRZ() if joint.type == "R" else pin.JointModelPZ()
         jid = model.addJoint(parent, kind, placement, f"joint{i + 1}")
         theta0, d0, a, alpha = (value(e) for e in (joint.theta, joint.d, joint.a, joint.alpha))
@@ -39,11 +42,9 @@ def pinocchio_model(d: Description, values: dict[str, float] | None = None):
             * pin.SE3(np.eye(3), np.array([a, 0.0, 0.0]))
             * pin.SE3(pin.utils.rotate("x", alpha), np.zeros(3))
         )
-        com = fixed.act(np.array([value(e) for e in link.com]))
-        inertia = (
-            fixed.rotation @ np.array(link.inertia_matrix.xreplace(subs), dtype=float) @ fixed.rotation.T
-        )
-        model.appendBodyToJoint(jid, pin.Inertia(value(link.mass), com, inertia), pin.SE3.Identity())
+        com = fixed.act(own_com)
+        inertia = fixed.rotation @ own_inertia @ fixed.rotation.T
+        model.appendBodyToJoint(jid, pin.Inertia(mass, com, inertia), pin.SE3.Identity())
         parent, placement = jid, fixed
     model.gravity.linear = np.array([value(e) for e in d.gravity])
     return model

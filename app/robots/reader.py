@@ -24,19 +24,34 @@ from app.robots.description import (
     MAX_NAME_LENGTH,
     MAX_TERMS,
     RESERVED_NAMES,
+    Base,
     Description,
     DescriptionError,
     Joint,
     Link,
+    Payload,
     _exact,
     _finite,
     expanded_size,
+    rpy_matrix,
     value_at,
 )
 from app.robots.newton_euler import NewtonEuler
 from app.workers import report
 
-FIELDS = ("name", "description", "joints", "links", "gravity", "tool", "parameters", "friction")
+FIELDS = (
+    "name",
+    "description",
+    "joints",
+    "links",
+    "gravity",
+    "tool",
+    "parameters",
+    "friction",
+    "payloads",
+    "base",
+)
+MAX_PAYLOADS = 12
 MAX_PARAMETERS = 64
 
 # The unit a name takes from the field it appears in (a length in `a`, an angle in `theta`, ...).
@@ -241,6 +256,8 @@ def describe(data: object) -> Description:
         links.append(Link(mass, com, inertia))
 
     friction = _friction(reader, data.get("friction"), [j.type for j in joints])
+    payloads = _payloads(reader, data.get("payloads"), len(joints))
+    base = _base(reader, data.get("base"))
     gravity = reader.vector("gravity", "gravity", data.get("gravity", [0, 0, 0]))
     tool = reader.vector("tool", "tool", data.get("tool", [0, 0, 0]))
     units = _units(reader.roles)
@@ -261,6 +278,14 @@ def describe(data: object) -> Description:
         symbols=symbols,
         source=_normalized(data, values),
         friction=tuple((sub(fv), sub(fc)) for fv, fc in friction),
+        payloads=tuple(Payload(p.link, sub(p.mass), tuple(map(sub, p.at))) for p in payloads),
+        base=None
+        if base is None
+        else Base(
+            tuple(tuple(map(sub, row)) for row in base.rotation),
+            tuple(map(sub, base.translation)),
+            tuple(map(sub, base.angles)),
+        ),
     )
     check_values(description)
     return description
@@ -288,6 +313,90 @@ def _friction(reader: _Reader, data: object, types: list[str]) -> list[tuple[sp.
             reader.expression(f"{path}.{key}", f"{key}_{kind}", entry.get(key, 0)) for key in FRICTION_KEYS
         )
         out.append((fv, fc))
+    return out
+
+
+ROTATION_TOLERANCE = 1e-9  # |R^T R - I| and |det R - 1| of a base's rotation given as a matrix
+
+
+def _base(reader: _Reader, data: object) -> Base | None:
+    """The world frame's transform to frame 0: a rotation (roll, pitch, yaw angles, or a 3 x 3 matrix of
+    numbers) and a translation, both optional; None for a robot without."""
+    if data is None:
+        return None
+    if not isinstance(data, dict):
+        raise DescriptionError("base", "an object {rotation, translation}", data)
+    unknown = set(data) - {"rotation", "translation"}
+    if unknown:
+        raise DescriptionError(f"base.{sorted(unknown)[0]}", "not a base field (rotation, translation)")
+    translation = reader.vector("base.translation", "d", data.get("translation", [0, 0, 0]))
+    rotation = data.get("rotation", [0, 0, 0])
+    rule = (
+        "roll, pitch, yaw angles [rad] (R = Rot_z(yaw) Rot_y(pitch) Rot_x(roll)), or a 3 x 3 rotation matrix "
+        "of numbers (its rows)"
+    )
+    if not isinstance(rotation, list) or len(rotation) != 3:
+        raise DescriptionError("base.rotation", rule, rotation)
+    if all(isinstance(row, list) for row in rotation):
+        rows = []
+        for i, row in enumerate(rotation):
+            if len(row) != 3:
+                raise DescriptionError(f"base.rotation[{i}]", "a row of 3 numbers", row)
+            for k, v in enumerate(row):
+                if (
+                    isinstance(v, bool)
+                    or not isinstance(v, int | float)
+                    or not math.isfinite(v)
+                    or abs(v) > 1
+                ):
+                    raise DescriptionError(f"base.rotation[{i}][{k}]", "a finite number in [-1, 1]", v)
+            rows.append(row)
+        R = np.array(rows, dtype=float)
+        if (
+            np.abs(R.T @ R - np.eye(3)).max() > ROTATION_TOLERANCE
+            or abs(np.linalg.det(R) - 1) > ROTATION_TOLERANCE
+        ):
+            raise DescriptionError(
+                "base.rotation",
+                f"a rotation matrix: orthonormal rows and determinant +1 (to {ROTATION_TOLERANCE:g})",
+            )
+        exact = tuple(tuple(_exact(float(v)) for v in row) for row in rows)
+        return Base(exact, translation)
+    if any(isinstance(row, list) for row in rotation):
+        raise DescriptionError("base.rotation", rule, rotation)
+    angles = tuple(reader.expression(f"base.rotation[{i}]", "theta", v) for i, v in enumerate(rotation))
+    matrix = rpy_matrix(*angles)
+    return Base(tuple(tuple(matrix.row(i)) for i in range(3)), translation, angles)
+
+
+def _payloads(reader: _Reader, data: object, n: int) -> list[Payload]:
+    """Point masses on links: {link (1..n, as the page numbers them), mass (>= 0), at (in that link's frame)}."""
+    if data is None:
+        return []
+    if not isinstance(data, list) or len(data) > MAX_PAYLOADS:
+        raise DescriptionError(
+            "payloads", f"a list of at most {MAX_PAYLOADS} objects {{link, mass, at}}", data
+        )
+    out = []
+    for k, entry in enumerate(data):
+        path = f"payloads[{k}]"
+        if not isinstance(entry, dict):
+            raise DescriptionError(path, "an object {link, mass, at}", entry)
+        unknown = set(entry) - {"link", "mass", "at"}
+        if unknown:
+            raise DescriptionError(f"{path}.{sorted(unknown)[0]}", "not a payload field (link, mass, at)")
+        link = entry.get("link")
+        if isinstance(link, bool) or not isinstance(link, int) or not 1 <= link <= n:
+            raise DescriptionError(
+                f"{path}.link",
+                f"the number of the link that carries it, 1 to {n} (link i moves with joint i)",
+                link,
+            )
+        if "mass" not in entry:
+            raise DescriptionError(f"{path}.mass", "required: the payload's mass (>= 0)")
+        mass = reader.expression(f"{path}.mass", "mass", entry["mass"])
+        at = reader.vector(f"{path}.at", "com", entry.get("at", [0, 0, 0]))
+        out.append(Payload(link - 1, mass, at))
     return out
 
 
@@ -326,8 +435,20 @@ def _normalized(data: dict, values: dict[str, float]) -> dict:
         "tool": list(data.get("tool", [0, 0, 0])),
         "parameters": dict(values),
     }
-    if data.get("friction") is not None:  # only then: every description without friction keeps its hash
+    # only when given: every description without them keeps its hash
+    if data.get("friction") is not None:
         out["friction"] = [{k: f.get(k, 0) for k in FRICTION_KEYS} for f in data["friction"]]
+    if data.get("base") is not None:
+        base = data["base"]
+        out["base"] = {
+            "rotation": base.get("rotation", [0, 0, 0]),
+            "translation": list(base.get("translation", [0, 0, 0])),
+        }
+    if data.get("payloads") is not None:
+        out["payloads"] = [
+            {"link": p["link"], "mass": p["mass"], "at": list(p.get("at", [0, 0, 0]))}
+            for p in data["payloads"]
+        ]
     if isinstance(data.get("description"), str):
         out["description"] = data["description"][:300]
     return out
@@ -352,6 +473,15 @@ def check_values(d: Description) -> None:
         for k, e in enumerate(link.com):
             if not math.isfinite(float(e.xreplace(subs))):
                 raise DescriptionError(f"links[{i}].com[{k}]", "must be finite at the given values")
+    for k, payload in enumerate(d.payloads):
+        mass = value_at(payload.mass, subs)
+        if not mass >= 0:
+            raise DescriptionError(
+                f"payloads[{k}].mass", f"must be >= 0 at the given values (it is {mass:g})"
+            )
+        for j, e in enumerate(payload.at):
+            if not math.isfinite(value_at(e, subs)):
+                raise DescriptionError(f"payloads[{k}].at[{j}]", "must be finite at the given values")
     for i, pair in enumerate(d.friction):
         for key, e in zip(FRICTION_KEYS, pair, strict=True):
             value = value_at(e, subs)
