@@ -123,6 +123,48 @@ function parameterRow(name, value) {
   return row;
 }
 
+// Friction, payloads and a base have no cells: they are edited as JSON, and kept as they are when the
+// table is edited (so a description loaded with them keeps them).
+const EXTRAS = ["friction", "payloads", "base"];
+
+function extrasGroup(d) {
+  const present = Object.fromEntries(EXTRAS.filter((k) => d[k] !== undefined && d[k] !== null).map((k) => [k, d[k]]));
+  const id = `cell-${++serial}`;
+  const area = el("textarea", {
+    id,
+    rows: "4",
+    spellcheck: "false",
+    "data-role": "extras",
+    "aria-describedby": `${id}-err`,
+  });
+  area.value = Object.keys(present).length ? JSON.stringify(present, null, 1) : "";
+  return el(
+    "fieldset",
+    { class: "group extras" },
+    el("legend", { text: "Joint friction, payloads and base (JSON, optional)" }),
+    el("label", {
+      for: id,
+      text: 'e.g. {"friction": [{"viscous": "Fv1", "coulomb": 0.2}, …], "payloads": [{"link": 2, "mass": "mp", "at": [0, 0, 0]}], "base": {"rotation": [0, 0, "pi/2"], "translation": [0, 0, 0.5]}}',
+    }),
+    area,
+    el("span", { class: "cell-error", id: `${id}-err` }),
+    ...EXTRAS.map((k) => el("div", { "data-path": k }, el("p", { class: "cell-error group-error", role: "status" }))),
+  );
+}
+
+// The extras' JSON as fields of the description; throws a SyntaxError naming what is wrong.
+function extras() {
+  const text = editor.querySelector('[data-role="extras"]')?.value.trim() ?? "";
+  if (!text) return {};
+  const parsed = JSON.parse(text);
+  if (typeof parsed !== "object" || parsed === null || Array.isArray(parsed)) {
+    throw new SyntaxError("an object with friction, payloads or base");
+  }
+  const unknown = Object.keys(parsed).filter((k) => !EXTRAS.includes(k));
+  if (unknown.length) throw new SyntaxError(`${unknown[0]} is not one of ${EXTRAS.join(", ")}`);
+  return parsed;
+}
+
 function render(d) {
   editor.replaceChildren();
   editor.append(
@@ -154,6 +196,7 @@ function render(d) {
     ),
     el("h3", { text: "Parameter values (SI units)" }),
   );
+  editor.append(extrasGroup(d));
   const params = el("div", { class: "params", "data-path": "parameters" });
   for (const [name, value] of Object.entries(d.parameters ?? {})) params.append(parameterRow(name, value));
   editor.append(
@@ -203,6 +246,12 @@ function collect() {
     const raw = row.querySelector('[data-role="param-value"]').value.trim();
     if (name) parameters[name] = raw === "" ? "" : entry(raw);
   }
+  let more = {};
+  try {
+    more = extras();
+  } catch {
+    more = {}; // shown by submit(), which reads the JSON again
+  }
   return {
     name: value("name").trim() || "robot",
     joints,
@@ -210,6 +259,7 @@ function collect() {
     gravity: XYZ.map((_, k) => entry(value(`gravity[${k}]`))),
     tool: XYZ.map((_, k) => entry(value(`tool[${k}]`))),
     parameters,
+    ...more,
   };
 }
 
@@ -321,6 +371,18 @@ async function post(url, body) {
 
 async function submit() {
   clearErrors();
+  try {
+    extras();
+  } catch (error) {
+    const area = editor.querySelector('[data-role="extras"]');
+    area.setAttribute("aria-invalid", "true");
+    document.getElementById(area.getAttribute("aria-describedby")).textContent =
+      `Not JSON the editor can read: ${error.message}`;
+    status.className = "feedback error";
+    status.textContent = "The friction, payloads and base field is not JSON the editor can read; see it marked.";
+    area.focus();
+    return;
+  }
   const robot = collect();
   status.className = "feedback";
   status.textContent = "Deriving the model…";

@@ -1,0 +1,36 @@
+"""The DH editor in a real Chromium keeps and sends a description's friction, payloads and base, edited
+as JSON beside the table: typed there, they reach the robot's page; a refusal of one is shown there."""
+
+import json
+
+from tests.test_robots_friction import ROBOTS
+
+
+def test_friction_typed_as_json_reaches_the_page_and_a_refusal_is_shown(browser, live_server):
+    page = browser.new_page(viewport={"width": 390, "height": 844})
+    try:
+        page.goto(live_server.url + "/robots/")
+        page.locator("#start-from").select_option("2R")
+        page.locator("#load-preset").click()
+        extras = page.locator('[data-role="extras"]')
+        extras.fill(json.dumps({"friction": [{"viscous": -1}, {}]}))
+        page.locator("#derive").click()
+        slot = page.locator('[data-path="friction"] .group-error')
+        slot.wait_for(state="visible", timeout=60_000)
+        assert ">= 0" in slot.text_content()
+        extras.fill("{not json")
+        page.locator("#derive").click()
+        assert extras.get_attribute("aria-invalid") == "true"
+        extras.fill(json.dumps({"friction": ROBOTS["2R mixed"]["friction"]}))
+        page.locator("#add-param").click()
+        page.locator('[data-role="param-name"]').last.fill("fc")
+        page.locator('[data-role="param-value"]').last.fill("0.7")
+        page.locator("#add-joint").click()  # the table re-rendered: the JSON is kept
+        page.locator(".joint-row").last.locator("button.remove").click()
+        assert "coulomb" in extras.input_value()
+        page.locator("#derive").click()
+        page.wait_for_url("**/robots/custom?d=*", timeout=180_000)
+        assert page.locator("table.friction").count() == 1
+        assert page.locator('[data-step="tau_f"]').count() == 1
+    finally:
+        page.close()
