@@ -17,6 +17,8 @@ from app import robots
 from app.main import create_app
 from app.robots import DescriptionError, backend
 from app.robots.derivation import derive
+from app.robots.exercises.min_time import inverse_dynamics
+from app.robots.exercises.motion import motion
 from app.robots.newton_euler import NewtonEuler, NewtonEulerRobot
 from app.robots.numeric import compile_model
 from app.robots.pinocchio_chain import PinocchioChain
@@ -296,3 +298,26 @@ def test_bad_friction_is_a_422_naming_the_field(client, friction, where):
     assert answer.status_code == 422, answer.text
     loc = answer.json()["detail"][0]["loc"]
     assert any(tuple(loc[i : i + len(where)]) == where for i in range(len(loc))), loc
+
+
+def test_torques_along_a_timed_path_carry_friction_at_its_own_speed():
+    """tau(t) along q(t/T) is tau(q, q'/T, q''/T^2) with friction at those rates, not a 1/T^2 scaling."""
+    d = robots.robot(ROBOTS["2R named"])
+    path = motion(d, ["pi/2*s^2*(3 - 2*s)", "-pi/3*s^2*(3 - 2*s)"], "s")
+    T = 1.7
+    out = inverse_dynamics(d, path, T, samples=21)
+    s = np.linspace(0.0, 1.0, 21)
+    q, dq, ddq = path.at(s)
+    rigid = robots.compiled(robots.robot("2R"))
+    expected = rigid.tau(q, dq / T, ddq / T**2, robots.robot("2R").values) + _friction(
+        ROBOTS["2R named"], dq / T
+    )
+    np.testing.assert_allclose(out["tau"], expected, rtol=0, atol=TOLERANCE)
+
+
+def test_minimum_time_refuses_friction_naming_it(client):
+    """T* by time scaling assumes tau - g ~ 1/T^2: a robot with friction is a 422 naming robot.friction."""
+    body = {"robot": ROBOTS["2R named"], "q": ["s", "s"], "tau_max": [50, 50]}
+    answer = client.post("/api/robots/min-time", json=body)
+    assert answer.status_code == 422, answer.text
+    assert answer.json()["detail"][0]["loc"][-2:] == ["robot", "friction"], answer.json()

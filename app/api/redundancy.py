@@ -354,6 +354,11 @@ async def _dynamics(d: robots.Description, values: dict[str, float], overrides: 
     with contextlib.suppress(Intractable):
         await model_of(at, loc=values_loc(d, overrides))
     engine = await asyncio.to_thread(robots.dynamics, d)
+    if d.friction:  # tau at rest acceleration is c + g + tau_f: every velocity term of the model
+        return Dynamics(
+            M=lambda q: np.asarray(engine.M(q, values)),
+            n=lambda q, dq: np.asarray(engine.tau(q, dq, np.zeros_like(np.asarray(dq, dtype=float)), values)),
+        )
     return Dynamics(
         M=lambda q: np.asarray(engine.M(q, values)),
         n=lambda q, dq: np.asarray(engine.c(q, dq, values) + engine.g(q, values)),

@@ -59,6 +59,10 @@ def inverse_dynamics(description: Description, path: Motion, T: float, samples: 
     if not (np.isfinite(T) and 0 < T <= 1e4):
         raise FieldError("T", "the duration must be a number in (0, 10000] s")
     s = np.linspace(0.0, 1.0, samples)
+    if description.friction:  # friction scales as 1/T (viscous) or not at all (Coulomb): tau at T itself
+        q, dq, ddq = path.at(s)
+        tau = robots.dynamics(description).tau(q, dq / T, ddq / T**2, description.values)
+        return {"t": s * T, "tau": tau, "q": q}
     A, g = _torque_parts(description, path, s)
     return {"t": s * T, "tau": A / T**2 + g, "q": path.at(s)[0]}
 
@@ -75,6 +79,12 @@ def min_motion_time(description: Description, path: Motion, tau_max) -> MinimumT
     tau_max = np.asarray(tau_max, dtype=float)
     if tau_max.shape != (description.n,) or not np.all(np.isfinite(tau_max)) or np.any(tau_max <= 0):
         raise FieldError("tau_max", f"{description.n} positive finite bounds, one per joint [N m or N]")
+    if description.friction:
+        raise FieldError(
+            "robot.friction",
+            "T* by uniform time scaling needs tau - g to scale as 1/T^2, and joint friction does not "
+            "(viscous as 1/T, Coulomb not at all): this type takes a robot without friction",
+        )
     s = np.linspace(0.0, 1.0, GRID)
     A, g = _torque_parts(description, path, s)
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(g))):
