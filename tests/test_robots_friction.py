@@ -321,3 +321,21 @@ def test_minimum_time_refuses_friction_naming_it(client):
     answer = client.post("/api/robots/min-time", json=body)
     assert answer.status_code == 422, answer.text
     assert answer.json()["detail"][0]["loc"][-2:] == ["robot", "friction"], answer.json()
+
+
+def test_a_robot_of_numbers_only_takes_friction_too():
+    """No parameter names at all (every coefficient known): Y a = tau still, friction included."""
+    data = {
+        "joints": [{"type": "R", "a": 0.5}, {"type": "P"}],
+        "links": [{"mass": 2, "com": [-0.25, 0, 0], "inertia": {"zz": 0.1}}, {"mass": 1}],
+        "gravity": [0, -9.81, 0],
+        "friction": [{"viscous": 0.2, "coulomb": 0.1}, {"viscous": 0.5}],
+    }
+    d = robots.robot(data)
+    cr = robots.compiled(d)
+    rng = np.random.default_rng(4)
+    for _ in range(4):
+        q, dq, ddq = random_state(rng, d)
+        tau = PinocchioChain(d).tau(q, dq, ddq)
+        np.testing.assert_allclose(cr.tau(q, dq, ddq, d.values), tau, rtol=0, atol=TOLERANCE)
+        np.testing.assert_allclose(cr.regressor_torque(q, dq, ddq, d.values), tau, rtol=0, atol=1e-9)

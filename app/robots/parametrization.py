@@ -317,6 +317,19 @@ def _friction_coefficients(friction: sp.Matrix, rigid: sp.Matrix, dynamic: tuple
     return added, terms
 
 
+def _combination(form: dict, basis: list[dict]) -> list[sp.Expr]:
+    """The known weights w with form = sum_j w_j basis_j, monomial by monomial (exact)."""
+    weights = sp.symbols(f"w0:{len(basis)}")
+    monomials = {m for f in [form, *basis] for m in f}
+    equations = [
+        sum((w * sp.sympify(b.get(m, 0)) for w, b in zip(weights, basis, strict=True)), sp.Integer(0))
+        - sp.sympify(form.get(m, 0))
+        for m in monomials
+    ]
+    (solution,) = sp.linsolve(equations, weights)
+    return [sp.cancel(x.xreplace(dict.fromkeys(weights, 0))) for x in solution]
+
+
 def _vector(e: sp.Expr, dynamic: tuple) -> dict:
     return sp.Poly(e, *dynamic).as_dict() if dynamic else {(): e}
 
@@ -337,9 +350,16 @@ def _spanned(form: dict, basis: list[dict], values: dict) -> bool:
 def _with_friction(rigid: Parametrization, friction: sp.Matrix, dynamic: tuple) -> Parametrization:
     """The rigid body's a and Y widened by the columns of the joints' friction: a term linear in dq_i or in
     sign(dq_i) alone, which no rigid-body term is, so every new coefficient is identifiable."""
-    added, _ = _friction_coefficients(friction, rigid.coefficients, dynamic)
+    added, terms = _friction_coefficients(friction, rigid.coefficients, dynamic)
     coefficients = sp.Matrix([*rigid.coefficients, *added])
-    Y = regressor(friction, coefficients, dynamic)
+    basis = [_vector(a, dynamic) for a in coefficients]
+    Y = sp.zeros(len(terms), len(coefficients))
+    for i, pairs in enumerate(terms):
+        for coefficient, state in pairs:
+            for j, weight in enumerate(_combination(_vector(coefficient, dynamic), basis)):
+                Y[i, j] += weight * state
+    if sp.expand(Y * coefficients - friction) != sp.zeros(len(terms), 1):
+        raise RuntimeError("the regressor does not reproduce the friction; the parametrization is wrong")
     r0 = rigid.r
     shown = WithColumns(rigid.shown_Y, Y[:, r0:], Y[:, :r0])  # type: ignore[arg-type]
     return Parametrization(coefficients, shown, r0 + len(added), rigid.special_cases)
