@@ -3,6 +3,9 @@ as JSON beside the table: typed there, they reach the robot's page; a refusal of
 
 import json
 
+import httpx
+
+from tests.test_accessibility_browser import grave_violations
 from tests.test_robots_friction import ROBOTS
 
 
@@ -32,5 +35,25 @@ def test_friction_typed_as_json_reaches_the_page_and_a_refusal_is_shown(browser,
         page.wait_for_url("**/robots/custom?d=*", timeout=180_000)
         assert page.locator("table.friction").count() == 1
         assert page.locator('[data-step="tau_f"]').count() == 1
+    finally:
+        page.close()
+
+
+def test_a_page_with_friction_payloads_and_a_base_passes_axe_on_a_phone(browser, live_server, axe_source):
+    """The three tables (base, payloads, friction) on a robot's page: no grave axe finding, no sideways
+    scroll at 390 px."""
+    data = json.loads(json.dumps(ROBOTS["2R named"]))
+    data["payloads"] = [{"link": 2, "mass": 1.5, "at": [0, 0.05, 0]}]
+    data["base"] = {"rotation": ["pi/2", 0, 0], "translation": [0.1, 0, 0.8]}
+    data["gravity"] = [0, 0, "-g0"]
+    links = httpx.post(live_server.url + "/api/robots/share", json={"robot": data}, timeout=60).json()
+    page = browser.new_page(viewport={"width": 390, "height": 844})
+    try:
+        page.goto(live_server.url + links["page"], timeout=180_000)
+        for table in ("base", "payloads", "friction"):
+            assert page.locator(f"table.{table}").count() == 1, table
+        assert page.evaluate("document.documentElement.scrollWidth") <= 390, "sideways scroll"
+        found = grave_violations(page, axe_source, exclude=["iframe"])
+        assert found == [], found
     finally:
         page.close()
