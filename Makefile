@@ -5,6 +5,10 @@ VENV := .venv
 BIN := $(VENV)/bin
 HOST ?= 127.0.0.1
 PORT ?= 8000
+# Python may write its bytecode caches: with PYTHONDONTWRITEBYTECODE set (some images set it) every
+# server a test starts compiled the app again, and pytest rewrote ~330 modules' asserts (its own and
+# the plugins') at every collection: 80 s of collection became 25 s once the caches could be kept.
+unexport PYTHONDONTWRITEBYTECODE
 
 .PHONY: run classroom deps check test lint types format lock bench clean
 
