@@ -139,7 +139,7 @@ def lab_capacity(workers: int, ladder: tuple[int, ...], seconds: float) -> dict:
 
 
 def followers(workers: int, redis_url: str, n: int, seconds: float) -> dict:
-    from tests.test_classroom import presenter_url
+    from tests.classroom.test_classroom import presenter_url
     from tests.viser_client import ViserClient
 
     server = Server(workers, "--classroom", "--host", "127.0.0.1", "--redis", redis_url)
@@ -166,7 +166,7 @@ def followers(workers: int, redis_url: str, n: int, seconds: float) -> dict:
 
 
 def run(quick: bool = False) -> list[dict]:
-    from tests.test_scale_out import Redis
+    from tests.classroom.test_scale_out import Redis
 
     seconds = 3.0 if quick else 8.0
     ladders = {1: (40, 80, 120, 160, 200), 2: (80, 140, 200, 260, 320, 380)}

@@ -1,7 +1,7 @@
 """Writes docs/api.md, the JSON API's reference: the prose conventions below, then every route and
 type as the server's own OpenAPI schema describes them (`python -m docs.api_doc`).
 
-Generated, so the document cannot drift from the routes: tests/test_api_doc.py fails when a route or
+Generated, so the document cannot drift from the routes: tests/api/test_api_doc.py fails when a route or
 field changes and docs/api.md was not written anew.
 """
 

@@ -9,9 +9,9 @@ AXE=node_modules/axe-core/axe.min.js
 
 # name|how it is found|why the tests need it
 TOOLS='chromium|/usr/bin/chromium|the browser and accessibility tests drive Debian'"'"'s Chromium through Playwright
-redis-server|redis-server|classroom mode across workers (tests/test_scale_out.py, tests/test_deploy.py)
-caddy|caddy|the reverse proxy of deploy/Caddyfile run for real (tests/test_deploy.py)
-maxima|maxima|the STACK export'"'"'s answers evaluated by Maxima (tests/test_variants_export.py)'
+redis-server|redis-server|classroom mode across workers (tests/classroom/test_scale_out.py, tests/project/test_deploy.py)
+caddy|caddy|the reverse proxy of deploy/Caddyfile run for real (tests/project/test_deploy.py)
+maxima|maxima|the STACK export'"'"'s answers evaluated by Maxima (tests/variants/test_variants_export.py)'
 
 present() {
     case "$1" in

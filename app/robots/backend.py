@@ -29,7 +29,7 @@ Pinocchio 4.1's batch calls are rneaInParallel and abaInParallel (and collisions
 rneaInParallel at zero velocity and acceleration, c on a copy of the model without gravity.
 
 Every route has the interface of the compiled model (M, c, g, tau of states (n,), (N, n) or
-(..., n) and the parameter values) and agrees with it to 1e-9 (tests/test_robots_backend.py).
+(..., n) and the parameter values) and agrees with it to 1e-9 (tests/robots/test_robots_backend.py).
 """
 
 import os

@@ -1,0 +1,329 @@
+"""Schemathesis over every route of the app's own /openapi.json: no 5xx, answers conform to the schema.
+
+Every check runs on every route, positive_data_acceptance included: the schema states each rule JSON
+Schema can say (joint counts per robot, n x n M with na <= n - 1 and len(c) = na, duration / dt in
+bands, I1 + I2 + m1 dc1^2 > 0, each exercise's and robot's quantity names, parameter names, number
+sizes; tests/api/test_schema_rules.py checks each against the server), so a schema-valid request must be
+accepted. A few rules no JSON Schema can state remain (an expression's grammar, a positive definite
+M, a description's physics, comparisons between fields, properties of the computed motion, a
+variant's names that depend on its seed); for those fields alone, `map_case` below gives a positive
+case a value that keeps the rule, each with its reason. The server's 422 for each broken rule is
+tested in tests/api/test_api.py, tests/robots/test_robots_api.py and tests/robots/test_robots_exercises*.py. Negative
+cases are sent as generated.
+
+Seeded so a failure reproduces; modest example counts keep it to a few minutes (valid robot requests
+derive, integrate and judge for real).
+"""
+
+import copy
+import json
+import math
+import zlib
+from types import SimpleNamespace
+
+import pytest
+import schemathesis
+from hypothesis import HealthCheck, seed, settings
+
+from app import robots
+from app.api.schemas import DEFAULT_GAINS, DEFAULT_ROBOT, DEFAULT_TASK
+from app.exercises import ex4
+from app.main import create_app
+from app.settings import Settings
+from app.variants import variant
+from app.warmup import warm_up
+
+app = create_app(Settings(lab=False))
+schema = schemathesis.openapi.from_asgi("/openapi.json", app)
+SIMULATION = "/api/ex4/simulate"
+ROBOT_ROUTES = "^/api/robots/"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def warmed() -> None:
+    """The model derived before the first case: the lifespan does not run under schemathesis' ASGI
+    client. A fixture, not an import-time call, so collecting the suite derives nothing here."""
+    warm_up()
+
+
+# ------------------------------------------------------------------ values for the rules no schema can say
+# Coverage-phase cases pass through `map_case` only, so each value is chosen from the generated one
+# (a stable hash picks among valid values): the same generated case always becomes the same request.
+
+
+def pick(options: list, generated: object):
+    """One of `options`, chosen by the generated value (stable across runs)."""
+    return options[zlib.crc32(json.dumps(generated, sort_keys=True, default=str).encode()) % len(options)]
+
+
+# Finite on any interval and in the checker's grammar: products, sums, sin, cos and powers of the variable.
+MOTIONS = ["0", "1", "{x}", "2*{x} - 1", "{x}^2*(3 - 2*{x})", "sin(pi*{x})/2", "0.3 + cos({x})", "pi/4*{x}^3"]
+ANSWERS = ["0", "1", "17/2", "2*pi", "sqrt(2) - 1", "sin(1)^2 + cos(1)^2", "3*(4 - 1)^2", "-5/7"]
+
+
+# A repaired body's robot of 5 or 6 joints derives now (a planar 6R in 5-10 s, its steps printed in
+# more under load, /api/check's table too), once per process: the deadline catches a hang, not that.
+DERIVATION_DEADLINE = 120.0  # s
+
+
+def planar_chain(n: int) -> dict:
+    """A planar nR robot under gravity: masses > 0 and I_zz > 0 make M positive definite for any n."""
+    rows = [{"type": "R", "alpha": 0, "a": f"l{i}", "d": 0, "theta": 0} for i in range(1, n + 1)]
+    links = [
+        {"mass": f"m{i}", "com": [f"dc{i} - l{i}", 0, 0], "inertia": {"zz": f"I{i}"}} for i in range(1, n + 1)
+    ]
+    values = {
+        f"{k}{i}": v for i in range(1, n + 1) for k, v in (("l", 0.5), ("dc", 0.25), ("m", 2), ("I", 0.05))
+    }
+    gravity = [0, "-g0", 0]
+    return {
+        "name": f"planar {n}R",
+        "joints": rows,
+        "links": links,
+        "gravity": gravity,
+        "parameters": {**values, "g0": 9.81},
+    }
+
+
+def descriptions(n: int) -> list[dict]:
+    """Valid descriptions with n joints: the presets' own (2 to 4 joints), else a planar chain."""
+    presets = [robots.preset(name) for name in robots.PRESETS if len(robots.preset(name)["joints"]) == n]
+    return presets or [planar_chain(n)]
+
+
+robots.model(robots.robot(planar_chain(1)))  # derived here once, so no request waits for a worker to start
+
+
+def parameter_names(robot) -> list[str]:
+    return sorted((robots.preset(robot) if isinstance(robot, str) else robot)["parameters"])
+
+
+def symmetric_positive_definite(M: list[list[float]]) -> list[list[float]]:
+    """The generated M made symmetric and strictly diagonally dominant with diagonal >= 1 (Gershgorin)."""
+    n = len(M)
+    out = [
+        [0.0 if i == j else max(-1e4, min(1e4, (M[i][j] + M[j][i]) / 2)) for j in range(n)] for i in range(n)
+    ]
+    for i in range(n):
+        out[i][i] = 1.0 + min(abs(M[i][i]), 1e4) + sum(abs(v) for v in out[i])
+    return out
+
+
+def renamed(names: list[str], mapping: dict) -> dict:
+    """`mapping`'s values under the given names, in order."""
+    return dict(zip(names, mapping.values(), strict=False))
+
+
+# ------------------------------------------------------------------ the rules, one repair each
+
+
+def valid_robot(body: dict) -> dict:
+    """A description must parse in the grammar, use only the names it gives values and make M positive
+    definite: no JSON Schema says that of free text and numbers together, so a positive case's
+    description is a valid one with the same number of joints (the schema ties the other fields to it).
+    Its names then replace the generated ones in `values` and `constants`."""
+    robot = body.get("robot")
+    if isinstance(robot, dict):
+        body["robot"] = copy.deepcopy(pick(descriptions(len(robot["joints"])), robot))
+        names = parameter_names(body["robot"])
+        if isinstance(body.get("values"), dict):
+            body["values"] = renamed(names, body["values"])
+        if isinstance(body.get("constants"), dict):
+            body["constants"] = {k: v for k, v in body["constants"].items() if k not in names}
+    return body
+
+
+def motion_in(variable: str):
+    """q(t) or q(s): each expression must parse in the grammar and stay finite on the interval.
+
+    A motion in t goes through its MOTIONS shape once over [0, T] (t/T in place of s): a motion that turns
+    a joint hundreds of times makes the adaptive quadrature take seconds.
+    """
+
+    def repair(body: dict) -> dict:
+        if body.get("q") is None:  # min-time's path given as a standard profile instead
+            return body
+        x = variable if variable == "s" else f"(t/{body['T']!r})"
+        body["q"] = [pick(MOTIONS, text).format(x=x) for text in body["q"]]
+        return body
+
+    return repair
+
+
+def answer(body: dict) -> dict:
+    """An answer must parse in the checker's grammar (no regular expression states balanced brackets)."""
+    body["answer"] = pick(ANSWERS, body["answer"])
+    return body
+
+
+def spd(body: dict) -> dict:
+    """M symmetric positive definite: no JSON Schema compares entries with each other or states eigenvalues."""
+    body["M"] = symmetric_positive_definite(body["M"])
+    return body
+
+
+def regular_and_finite(body: dict) -> dict:
+    """q2 != -l2 compares two fields; and 1/Md (the target dynamics) and Fd/Kd (its rest point) overflow
+    for Md or Kd below ~1e-300: the case keeps |q2 + l2| >= 1e-3 and Md, Kd >= 1e-6, all else as generated."""
+    robot = body.get("robot") or {}
+    q = "q" if "q" in body else "q0"
+    if q in body and abs(body[q][1] + robot.get("l2", DEFAULT_ROBOT.l2)) < 1e-3:
+        body[q] = [body[q][0], body[q][1] + 1.0]
+    gains = body.get("gains")
+    for name in ("Md", "Kd"):
+        if isinstance(gains, dict) and name in gains:
+            gains[name] = max(gains[name], 1e-6)
+    return body
+
+
+def from_rest_point(body: dict) -> dict:
+    """Whether the closed loop reaches the singularity q2 = -l2 (or, with a wrong model, leaves 1e6) is a
+    property of the motion, the very answer asked for: a positive case starts at rest at the rest point
+    of (2)-(3), x = xE + Fd/Kd, y = yE, moved within 1e5 m and farther than l1 from the base, so the
+    motion stays off the singularity; a belief is the plant with a 10 % heavier link 2."""
+    body = regular_and_finite(body)
+    robot = {**DEFAULT_ROBOT.as_dict(), **(body.get("robot") or {})}
+    task = {name: body.get(name, getattr(DEFAULT_TASK, name)) for name in ("Fd", "xE", "yE")}
+    gains = {**vars(DEFAULT_GAINS), **(body.get("gains") or {})}
+    x = max(-1e5, min(1e5, task["xE"] + task["Fd"] / gains["Kd"]))
+    y = max(-1e5, min(1e5, task["yE"])) + (1.0 if abs(task["yE"]) < 1e-3 else 0.0)
+    body["xE"], body["yE"] = x - task["Fd"] / gains["Kd"], y
+    robot["l1"] = min(robot["l1"], math.hypot(x, y) / 2)
+    body["robot"] = robot
+    body["q0"], body["dq0"] = list(ex4.inverse_kinematics(SimpleNamespace(**robot), x, y)), [0.0, 0.0]
+    if isinstance(body.get("belief"), dict):
+        body["belief"] = {**robot, "m2": robot["m2"] * 1.1}
+    return body
+
+
+def integrable(body: dict) -> dict:
+    """Whether the closed loop can be integrated within its budget of evaluations (else 'too stiff')
+    depends on the gains, the inertia and the distance to go together: a positive case keeps KP <= 100,
+    KD <= 20 and q_d, q0, dq0 within 3 of 0. And, a cost, not a rule: the run is cut to 1 s."""
+    for name, limit in (("KP", 100.0), ("KD", 20.0)):
+        body[name] = [min(v, limit) for v in body[name]]
+    for name in ("q_d", "q0", "dq0"):
+        if isinstance(body.get(name), list):
+            body[name] = [max(-3.0, min(3.0, v)) for v in body[name]]
+    body["duration"] = min(body.get("duration", 5.0), 1.0)
+    return body
+
+
+def reachable_bounds(body: dict) -> dict:
+    """T* <= 1e4 s depends on the robot and the path: bounds of at least 1 N (m) keep it far below."""
+    body["tau_max"] = [max(bound, 1.0) for bound in body["tau_max"]]
+    return body
+
+
+def without_closed_form(body: dict) -> dict:
+    """Not a rule, a cost: sympy's closed form takes up to 5 s (tests/robots/test_robots_exercises.py checks it)."""
+    body["closed_form"] = False
+    return body
+
+
+def redundancy_request(body: dict) -> dict:
+    """Tasks and a scheme's parameters must fit the robot and each other (a component it can move, a link
+    or joint it has, bounds in order, the parameters the scheme reads, a trajectory in the grammar): no
+    JSON Schema compares those with the robot. A positive case moves joint 1, the scheme's parameters made
+    valid, the rest as generated; a simulation is cut to 0.2 s at 100 Hz (a cost, not a rule)."""
+    n = len(body["q"])
+    simulate = "T" in body
+    task = {"task": "joint", "joint": 1}
+    task |= {"trajectory": ["0.1*t"]} if simulate else {"velocity": [0.1], "acceleration": [0.1]}
+    body["tasks"] = [task]
+    if body.get("weights") != "inertia":
+        body["weights"] = [1.0] * n
+    body["damping"] = body.get("damping") if body.get("damping") is not None else 0.1
+    body["threshold"] = max(body.get("threshold") or 1.0, 1e-3)
+    body["limits"] = {"q_min": [-3.0] * n, "q_max": [3.0] * n, "dq_min": [-2.0] * n, "dq_max": [2.0] * n}
+    body["limits"] |= {"ddq_min": [-5.0] * n, "ddq_max": [5.0] * n}
+    body["obstacle"] = [5.0, 5.0, 5.0]
+    body["basic"] = None
+    if body.get("objective") is None and body.get("scheme") in ("null-space", "reduced-gradient"):
+        body["objective"] = "joint-range"
+    if simulate:
+        body["T"], body["rate"] = min(body["T"], 0.2), 100.0
+    return body
+
+
+def chain(*repairs):
+    def repair(body: dict) -> dict:
+        for step in repairs:
+            body = step(body)
+        return body
+
+    return repair
+
+
+BODY_REPAIRS = {
+    "/api/ex3/optimal-velocity/general": spd,
+    "/api/ex4/control-torque": regular_and_finite,
+    SIMULATION: from_rest_point,
+    "/api/check": chain(valid_robot, answer),
+    "/api/robots/model": valid_robot,
+    "/api/robots/share": valid_robot,
+    "/api/robots/dynamics": valid_robot,
+    "/api/robots/optimal-velocity": valid_robot,
+    "/api/robots/equilibria": valid_robot,
+    "/api/robots/pd-gravity": chain(valid_robot, integrable),
+    "/api/robots/momentum-integral": chain(valid_robot, motion_in("t"), without_closed_form),
+    "/api/robots/min-time": chain(valid_robot, motion_in("s"), reachable_bounds),
+    "/api/robots/redundancy": chain(valid_robot, redundancy_request),
+    "/api/robots/redundancy/simulate": chain(valid_robot, redundancy_request),
+}
+
+
+def graded_names(case) -> dict:
+    """A variant's quantity names depend on its seed, a path parameter no body schema can see."""
+    v = variant(case.path_parameters["template"], int(float(case.path_parameters["seed"])))
+    return {**case.body, "answers": renamed([q.name for q in v.questions], case.body["answers"])}
+
+
+def seed_list(seeds: str) -> str:
+    """At most 200 seeds: no regular expression counts the seeds of 'N-M' (the parameter's description
+    states the rule)."""
+    first = int(seeds.split(",")[0].split("-")[0][-4:])
+    return f"{first},{first + 1}-{first + 3}"
+
+
+@schema.hook
+def map_case(context, case):  # noqa: ARG001 - schemathesis's hook signature
+    """In a positive case, replace only the fields whose rules no JSON Schema can state."""
+    if case.meta is None or not case.meta.generation.mode.is_positive:
+        return case
+    if case.path in BODY_REPAIRS and isinstance(case.body, dict):
+        case.body = BODY_REPAIRS[case.path](copy.deepcopy(case.body))
+    elif case.path == "/api/variants/{template}/{seed}/grade" and isinstance(case.body, dict):
+        case.body = graded_names(case)
+    elif case.path.startswith("/api/export/") and isinstance((case.query or {}).get("seeds"), str):
+        case.query = {**case.query, "seeds": seed_list(case.query["seeds"])}
+    return case
+
+
+@schema.exclude(path=SIMULATION).exclude(path_regex=ROBOT_ROUTES).parametrize()
+@seed(20240919)
+@settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
+def test_every_route_conforms(case):
+    case.call_and_validate(timeout=DERIVATION_DEADLINE)
+
+
+# Each valid case of these derives, integrates or simulates a robot (up to seconds, not milliseconds):
+# fewer examples keep the suite within its 10 minutes; the rules are each tested in test_schema_rules.
+@schema.include(path_regex=ROBOT_ROUTES).parametrize()
+@seed(20240919)
+@settings(max_examples=6, deadline=None, suppress_health_check=list(HealthCheck))
+def test_every_robot_route_conforms(case):
+    case.call_and_validate(timeout=DERIVATION_DEADLINE)
+
+
+@schema.include(path=SIMULATION).parametrize()
+@seed(20240919)
+@settings(max_examples=15, deadline=None, suppress_health_check=list(HealthCheck))
+def test_simulation_route_conforms(case):
+    # Each valid run is cut to at most 0.2 s of simulated time: validating thousands of samples against
+    # the schema is what costs here, and long runs are checked in tests/api/test_api.py. Invalid durations
+    # (> 20 s, not a number) are sent as generated.
+    body = case.body
+    if isinstance(body, dict) and type(body.get("duration")) in (int, float) and 0 < body["duration"] <= 20:
+        body["duration"] = min(body["duration"], 0.2)
+    case.call_and_validate()
