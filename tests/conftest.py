@@ -124,6 +124,20 @@ class LiveServer:
         self._log.close()
 
 
+@pytest.fixture(scope="module")
+def client():
+    """The app in this process without its lab (FastAPI's TestClient), one per test module."""
+    from fastapi.testclient import (
+        TestClient,  # the app is imported by the tests that use it, not by every run
+    )
+
+    from app.main import create_app
+    from app.settings import Settings
+
+    with TestClient(create_app(Settings(lab=False))) as c:
+        yield c
+
+
 @pytest.fixture(scope="session")
 def live_server():
     """One real rplab process (with the lab) shared by the tests that need it."""

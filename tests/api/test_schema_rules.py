@@ -4,19 +4,10 @@ both ways, against the server (422 naming the field, or an answer) and against /
 
 import jsonschema_rs
 import pytest
-from fastapi.testclient import TestClient
 
 from app import check as checker
 from app import robots
 from app.api.check import robot_quantity_names
-from app.main import create_app
-from app.settings import Settings
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
 
 
 @pytest.fixture(scope="module")

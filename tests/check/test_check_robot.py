@@ -3,19 +3,10 @@ own joints (a revolute q2 is an angle; the exam's table made it a length, a fals
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 
 from app import robots
 from app.check import robot_quantities
-from app.main import create_app
 from app.robots.redundancy.kinematics import chain
-from app.settings import Settings
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
 
 
 def check(client, robot, quantity, answer) -> dict:

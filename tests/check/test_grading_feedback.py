@@ -2,18 +2,7 @@
 
 import re
 
-import pytest
-from fastapi.testclient import TestClient
-
-from app.main import create_app
-from app.settings import Settings
 from app.variants.variant import variant
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
 
 
 def post(client, template, seed, answers, **extra):

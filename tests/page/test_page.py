@@ -8,14 +8,12 @@ from html.parser import HTMLParser
 import numpy as np
 import pytest
 import sympy as sp
-from fastapi.testclient import TestClient
 
 from app import ROOT, numeric
 from app import symbols as s
 from app.exercises import ex3, ex4
 from app.figures import SCALE, figure1, figure2
 from app.lab.client import lab_version
-from app.main import create_app
 from app.page import page_html
 from app.page.examples import ORIGIN, examples
 from app.page.mathdown import PLACEHOLDER, PlaceholderError, make_renderer
@@ -24,7 +22,6 @@ from app.printed import REMARKS, differences
 from app.quantities import quantities
 from app.robot import DEFAULT_ROBOT
 from app.robots.exercises.optimal_velocity import optimal_velocity_pseudoinverse
-from app.settings import Settings
 from app.steps import latex, mathml
 
 MATH = re.compile(r"<math\b.*?</math>", re.S)
@@ -33,12 +30,6 @@ MATH = re.compile(r"<math\b.*?</math>", re.S)
 @pytest.fixture(scope="module")
 def html() -> str:
     return page_html().decode("utf-8")
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
 
 
 class Outline(HTMLParser):

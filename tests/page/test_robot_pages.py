@@ -5,18 +5,9 @@ import re
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 
 from app import robots
-from app.main import create_app
 from app.robots import share
-from app.settings import Settings
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
 
 
 def test_the_gallery_shows_every_preset_with_its_own_figure(client):

@@ -26,12 +26,6 @@ PAGES = (
 ICON = re.compile(r'<link rel="icon" href="([^"]+)"')
 
 
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
-
-
 def bar(html: str) -> str:
     found = re.search(r'<nav class="sitebar" aria-label="Site">.*?</nav>', html)
     assert found, "no site bar"

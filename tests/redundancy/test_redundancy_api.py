@@ -6,23 +6,14 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
-from fastapi.testclient import TestClient
 
 from app import robots
-from app.main import create_app
 from app.robots.redundancy import symbolic
 from app.robots.redundancy.kinematics import chain
 from app.robots.redundancy.tasks import Task, evaluate
-from app.settings import Settings
 
 Q3 = [0.3, 0.5, -0.4]
 XY = {"task": "position", "components": ["x", "y"], "velocity": [0.2, -0.1]}
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
 
 
 def post(client, body, status=200, path="/api/robots/redundancy"):

@@ -11,13 +11,10 @@ import math
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 
 from app import robots
-from app.main import create_app
 from app.robots.redundancy.kinematics import chain
 from app.robots.redundancy.tasks import Task, evaluate
-from app.settings import Settings
 
 UNIT_4R = {f"l{i}": 1.0 for i in range(1, 5)}
 Q = [0.0, math.pi / 2, 0.0, -math.pi / 4]
@@ -38,12 +35,6 @@ PRINTED_J_R = [0.1751, -0.4022, -0.4722, -0.5423]
 PRINTED_DQ_H = [0.3681, -2.4370, -0.9927, 0.4516]
 # Question 1: J_r = (1/d) (-(3.2113 + d), -(2.4142 + d), -(1.7071 + d), -(1 + d)), the target at distance d.
 PRINTED_J_R_TIMES_D = [3.2113, 2.4142, 1.7071, 1.0]
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
 
 
 def _ask(client, target, k, beta=20.0, scheme="null-space"):

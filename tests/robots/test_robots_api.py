@@ -4,12 +4,9 @@ import copy
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 
 from app import robots
-from app.main import create_app
 from app.robots.newton_euler import NewtonEuler
-from app.settings import Settings
 
 CONTRACT_NAMES = {
     "rp-2024-09-19",
@@ -26,12 +23,6 @@ CONTRACT_NAMES = {
     "RRP-polar",
     "RPP-cylindrical",
 }
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
 
 
 def six_joint_arm() -> dict:

@@ -13,10 +13,8 @@ import copy
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 
 from app import robots
-from app.main import create_app
 from app.robots.exercises.equilibria import equilibria, pd_gravity_compensation
 from app.robots.exercises.min_time import min_motion_time
 from app.robots.exercises.momentum import momentum_integral
@@ -24,7 +22,6 @@ from app.robots.exercises.motion import motion
 from app.robots.exercises.optimal_velocity import optimal_velocity
 from app.robots.field_error import FieldError
 from app.robots.newton_euler import NewtonEuler, NewtonEulerRobot
-from app.settings import Settings
 from tests.lab.test_robot_lab_numeric import planar_5r
 from tests.robots.test_robots_exercises import rk4_pd, simpson
 
@@ -263,12 +260,6 @@ ROUTES = {
         "samples": 11,
     },
 }
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
 
 
 @pytest.mark.parametrize("route", list(ROUTES))

@@ -3,18 +3,7 @@
 import io
 import zipfile
 
-import pytest
-from fastapi.testclient import TestClient
-
-from app.main import create_app
-from app.settings import Settings
 from app.variants.variant import variant
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
 
 
 def asks_velocities(template: str, seed: int) -> list[str]:

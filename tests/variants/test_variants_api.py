@@ -1,18 +1,9 @@
 """The variants' JSON API through the real app and the real checker."""
 
 import pytest
-from fastapi.testclient import TestClient
 
-from app.main import create_app
-from app.settings import Settings
 from app.steps import text
 from app.variants import variant
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
 
 
 def right_answers(template, seed):

@@ -14,12 +14,6 @@ from app.steps import text
 from app.variants import variant
 
 
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
-
-
 def test_variant_page_has_statement_labelled_fields_and_hidden_solution(client):
     v = variant("ex1", 4)
     r = client.get("/variants/ex1/4")
