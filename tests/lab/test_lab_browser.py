@@ -307,6 +307,8 @@ def test_slider_end_labels_never_run_into_each_other(browser, live_server, width
     page = browser.new_page(viewport={"width": width, "height": height})
     console = []  # what the labs' pages printed, told if an embedded lab never builds
     page.on("console", lambda m: console.append(f"{m.type}: {m.text}"[:200]))
+    # Viser's websocket lives in a worker: its "Connected!" and "Disconnected! code=..." lines are there.
+    page.on("worker", lambda w: w.on("console", lambda m: console.append(f"worker {m.text}"[:200])))
     try:
         crowded = {}
         for path in ("/lab/ex2/", "/lab/ex4/", "/lab/robot/RRP-polar/"):
