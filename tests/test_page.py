@@ -14,7 +14,6 @@ from app import ROOT, numeric
 from app import symbols as s
 from app.exercises import ex3, ex4
 from app.figures import SCALE, figure1, figure2
-from app.lab.client import lab_version
 from app.main import create_app
 from app.page import page_html
 from app.page.examples import ORIGIN, examples
@@ -24,6 +23,7 @@ from app.printed import REMARKS, differences
 from app.quantities import quantities
 from app.robot import DEFAULT_ROBOT
 from app.robots.exercises.optimal_velocity import optimal_velocity_pseudoinverse
+from app.services.lab_page import lab_version
 from app.settings import Settings
 from app.steps import latex, mathml
 

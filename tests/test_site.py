@@ -7,8 +7,8 @@ from fastapi.testclient import TestClient
 
 from app.check import grammar
 from app.classroom.pages import presenter_page, room_full_page, students_page
-from app.lab.client import client_page, lab_title
 from app.main import create_app
+from app.services.lab_page import client_page, lab_title
 from app.settings import Settings
 from app.site import PLACES, asset_version
 

@@ -7,9 +7,9 @@ Lagrangian the answers were derived from), with gravity on, as the lab computes 
 import numpy as np
 import pytest
 
-from app.lab.robot_address import description_at
 from app.page.variants import figure, lab_url
 from app.robots.newton_euler import NewtonEuler
+from app.services.lab_address import description_at
 from app.variants.variant import TEMPLATES, variant
 
 

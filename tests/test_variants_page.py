@@ -7,8 +7,8 @@ import pytest
 from fastapi.testclient import TestClient
 
 from app import robots
-from app.lab.robot_address import description_at
 from app.main import create_app
+from app.services.lab_address import description_at
 from app.settings import Settings
 from app.steps import text
 from app.variants import variant

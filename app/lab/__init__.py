@@ -18,7 +18,6 @@ from collections.abc import Callable, Iterator
 import viser
 
 from app.lab import internal
-from app.lab.robot_address import connection_path
 from app.lab.robot_panel import RobotLab
 from app.lab.session import PANELS, Session
 from app.settings import Settings
@@ -28,7 +27,7 @@ log = logging.getLogger("rplab.lab")
 # The labs served: path name -> exercises it offers. "all" is /lab/, "ex4" is /lab/ex4/.
 LABS: dict[str, tuple[int, ...]] = {"all": tuple(PANELS), **{f"ex{n}": (n,) for n in PANELS}}
 ROBOT_LAB = (
-    "robot"  # any described robot: /lab/robot/<preset>/, /lab/robot/d/<token>/ (app.lab.robot_address)
+    "robot"  # any described robot: /lab/robot/<preset>/, /lab/robot/d/<token>/ (app.services.lab_address)
 )
 TICK_HZ = 30.0
 # Collapsible, medium panel: the 3D view keeps most of the frame. The brand colour is the page's
@@ -157,7 +156,7 @@ class Lab:
 
 def _robot_lab(server: viser.ViserServer, client: viser.ClientHandle) -> RobotLab:
     """A tab of the robot lab: its robot is named by the path its relay connected with."""
-    return RobotLab(client, connection_path(server, client.client_id))
+    return RobotLab(client, internal.connection_path(server, client.client_id))
 
 
 def quiet_viser_server(port: int = 0) -> viser.ViserServer:

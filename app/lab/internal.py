@@ -4,7 +4,8 @@ Every Viser server of the lab (and of classroom mode) listens on 127.0.0.1, wher
 or a page in a local browser scanning localhost, could open a websocket to it directly and bypass
 the secret, the connection cap and the message budget. So each process draws a random token at
 start-up, its relays send it as a header of the websocket handshake (which no browser page can
-set), and a server closes any connection without it before that connection becomes a client.
+set), and a server closes any connection without it before that connection becomes a client. The
+same handshake carries the path a relay connected with, which names a robot lab's robot.
 """
 
 import hmac
@@ -57,3 +58,15 @@ def guard(server: viser.ViserServer) -> viser.ViserServer:
 def admitted(server: viser.ViserServer, client_id: int) -> bool:
     """False for a connection that `guard` refused (checked again where a session would be built)."""
     return client_id not in _refused.get(server, ())
+
+
+def connection_path(server: viser.ViserServer, client_id: int) -> str | None:
+    """The websocket path a client of `server` connected with (None once it has left).
+
+    Viser keeps the handshake only in its websocket layer (where `guard` reads the relay's header);
+    there is no public accessor in Viser 1.1.
+    """
+    connections = getattr(server._websock_server, "_live_connections", {})
+    connection = connections.get(client_id)
+    request = getattr(connection, "request", None)
+    return None if request is None else request.path.partition("?")[0]

@@ -23,13 +23,13 @@ import viser
 from app import robots
 from app.lab.controls import Player, Slider, all_finite, fit_panel, fmt, fmt_vector
 from app.lab.panels import Chart, Motion, escape
-from app.lab.robot_address import description_at
 from app.lab.robot_exercises import ExerciseTypes
 from app.lab.robot_regulation import SERIES_COLORS
 from app.lab.robot_scene import RobotDrawing
 from app.robots import units
 from app.robots.motion import periodic_motion
 from app.robots.newton_euler import NewtonEulerRobot
+from app.services.lab_address import description_at
 
 log = logging.getLogger("rplab.lab")
 

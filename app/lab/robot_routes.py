@@ -1,7 +1,7 @@
 """The robot lab through the app's own port: /lab/robot/<preset>/ and /lab/robot/?d=<token>.
 
 The shareable form ``?d=`` (app.robots.share) redirects to ``/lab/robot/d/<token>/``, because Viser's
-client opens the websocket of its page's path and drops the query (app.lab.robot_address). Before
+client opens the websocket of its page's path and drops the query (app.services.lab_address). Before
 the page is served or the websocket relayed, the robot is validated and its model derived (in the
 API's bounded derivation queue), so a bad link gets a clear 422 and never reaches the lab; a robot too
 large to derive gets its numeric lab (app.lab.robot_panel).
@@ -17,9 +17,9 @@ from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Resp
 from app import robots
 from app.lab import ROBOT_LAB
 from app.lab.proxy import NOT_RUNNING, relay, viser_page
-from app.lab.robot_address import PREFIX, spec_at
 from app.robots import share
 from app.services import descriptions
+from app.services.lab_address import PREFIX, spec_at
 from app.services.models import client_of, model_of
 from app.workers import Busy
 

@@ -5,12 +5,12 @@ from pathlib import Path
 
 from app import ROOT, __version__
 from app.figures import exercise_figure
-from app.lab.client import lab_version
 from app.page.examples import ORIGIN, examples
 from app.page.mathdown import make_renderer
 from app.page.placeholders import resolve
 from app.page.spoken import mathml, spoken
 from app.quantities import quantities
+from app.services.lab_page import lab_version
 from app.site import head_links, site_bar
 
 CONTENT = ROOT / "content"

@@ -12,10 +12,10 @@ from fastapi import APIRouter, HTTPException, Path, Request
 from fastapi.responses import HTMLResponse
 
 from app import __version__, robots
-from app.lab.robot_address import page_path
 from app.page.robot_pages import lab_aside
 from app.robot_figure import robot_figure
 from app.services.access import answers_shown
+from app.services.lab_address import page_path
 from app.site import head_links, site_bar
 from app.steps import mathml
 from app.variants import families as fam

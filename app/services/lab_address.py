@@ -4,9 +4,9 @@ Viser's client opens the websocket of its page's path without the query, so the 
 path: ``/lab/robot/?d=<token>`` (the shareable form, app.robots.share) redirects to
 ``/lab/robot/d/<token>/``. The relay connects to the robot lab's Viser server with that same path,
 which is how a new tab's session learns its robot.
-"""
 
-import viser
+Shared below the adapters: the lab serves these addresses and the pages link to them.
+"""
 
 from app import robots
 from app.robots import share
@@ -42,15 +42,3 @@ def description_at(path: str) -> robots.Description:
     """The robot a lab path names, from any thread: read already by the page's or websocket's route
     (app.services.descriptions), so a tab's session costs a lookup; raises DescriptionError naming the problem."""
     return descriptions.remembered(spec_at(path))
-
-
-def connection_path(server: viser.ViserServer, client_id: int) -> str | None:
-    """The websocket path a client of `server` connected with (None once it has left).
-
-    Viser keeps the handshake only in its websocket layer (the same place app.lab.internal reads
-    the relay's header); there is no public accessor in Viser 1.1.
-    """
-    connections = getattr(server._websock_server, "_live_connections", {})
-    connection = connections.get(client_id)
-    request = getattr(connection, "request", None)
-    return None if request is None else request.path.partition("?")[0]
