@@ -1,6 +1,6 @@
 """create_app(): the FastAPI application, whose lifespan starts the warm-up and owns the lab.
 
-In classroom mode the lifespan wraps the lab in a classroom (``app.classroom``): the lab is started
+In classroom mode the lifespan wraps the lab in a classroom (``app.lab.classroom``): the lab is started
 first and knows nothing of it. Each of `rplab serve --workers N` processes builds the same app
 (app.starting), its settings handed over by the serving process in the environment.
 """
@@ -17,11 +17,11 @@ from app.api import install as install_api
 from app.api.body_limit import BodyLimit
 from app.api.lecturer import router as lecturer_router
 from app.api.redundancy import router as redundancy_router
-from app.classroom.room import start_classroom
-from app.classroom.routes import router as classroom_router
 from app.compression import KeptGZip
 from app.head import HeadAsGet
 from app.lab import start_lab
+from app.lab.classroom.room import start_classroom
+from app.lab.classroom.routes import router as classroom_router
 from app.lab.routes import router as lab_router
 from app.page import router as page_router
 from app.page.robot_routes import router as robot_pages_router

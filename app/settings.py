@@ -21,7 +21,7 @@ class Settings:
     lab: bool = True  # start the Viser lab in the lifespan
     lab_port: int = 0  # internal Viser port(s); 0 = free ephemeral ports
     cors_origins: tuple[str, ...] = field(default_factory=tuple)
-    classroom: bool = False  # a presenter drives a shared session that students follow (app.classroom)
+    classroom: bool = False  # a presenter drives a shared session that students follow (app.lab.classroom)
     exam: bool = False  # a variant's solutions and exports only for the secret's holder (app.api.lecturer)
     # The presenter's (and, in exam mode, the lecturer's) secret: kept out of repr() so it never reaches a log.
     classroom_secret: str = field(default="", repr=False)

@@ -14,8 +14,8 @@ import viser
 import websockets.sync.client
 from websockets.exceptions import InvalidStatus
 
-from app.classroom.pages import presenter_refused_page
 from app.exercises import ex2, ex5
+from app.lab.classroom.pages import presenter_refused_page
 from app.lab.geometry import prismatic_position, revolute_wxyz
 from app.lab.panels import Motion
 from app.lab.panels.ex5 import SAMPLES

@@ -15,8 +15,8 @@ import yaml
 
 from app import ROOT
 from app.__main__ import REDIS_PASSWORD_ENV
-from app.classroom.bus import RedisBus
-from app.classroom.seal import MAX_AGE_S, Sealer
+from app.lab.classroom.bus import RedisBus
+from app.lab.classroom.seal import MAX_AGE_S, Sealer
 from tests.conftest import LiveServer
 from tests.test_classroom import EX5, follower, plain, presenter_url
 from tests.test_scale_out import Redis

@@ -6,7 +6,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from app.check import grammar
-from app.classroom.pages import presenter_page, room_full_page, students_page
+from app.lab.classroom.pages import presenter_page, room_full_page, students_page
 from app.main import create_app
 from app.services.lab_page import client_page, lab_title
 from app.settings import Settings
@@ -188,7 +188,7 @@ def test_a_hostile_host_header_never_reaches_the_page(host):
 
 
 def test_the_followers_play_and_pause_signs_are_drawn_not_glyphs_a_font_may_lack():
-    from app.classroom.room import Classroom
+    from app.lab.classroom.room import Classroom
 
     for playing, words in ((False, "paused at t = 0.6 s"), (True, "playing at ")):
         player = {"playing": playing, "t": 0.6, "speed": 2, "loop": False}

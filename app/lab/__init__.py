@@ -3,7 +3,7 @@
 Users never see these servers' ports: FastAPI serves Viser's client under ``/lab/`` and proxies the
 websocket (``app.lab.routes``), and the servers refuse anyone else (``app.lab.internal``). One
 animation thread ticks every playing tab at about 30 Hz. The lab knows nothing of classroom mode:
-the classroom composes labs through ``add_server`` and its ``seed`` hook.
+the classroom (``app.lab.classroom``) composes labs through ``add_server`` and its ``seed`` hook.
 """
 
 import asyncio

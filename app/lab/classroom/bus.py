@@ -12,7 +12,7 @@ Redis server), for the counts and the connection cap. Redis going away never sto
 followers see "reconnecting", its cap falls back to its own count, and it subscribes again when
 Redis is back.
 
-Whatever a worker publishes is sealed (``app.classroom.seal``: an HMAC under a key derived from the
+Whatever a worker publishes is sealed (``app.lab.classroom.seal``: an HMAC under a key derived from the
 presenter's secret, with a sequence and a send time); a message that does not verify, or a replay,
 is dropped and counted, so a program that reaches Redis without the secret cannot drive the room.
 """
@@ -28,8 +28,8 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from app.classroom.seal import Sealer
-from app.classroom.state import clean_snapshot
+from app.lab.classroom.seal import Sealer
+from app.lab.classroom.state import clean_snapshot
 
 log = logging.getLogger("rplab.classroom")
 

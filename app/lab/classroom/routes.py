@@ -15,7 +15,7 @@
 from fastapi import APIRouter, Request, WebSocket
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 
-from app.classroom.pages import (
+from app.lab.classroom.pages import (
     how_to_page,
     presenter_page,
     presenter_refused_page,

@@ -7,11 +7,11 @@ import logging
 import threading
 import time
 
-from app.classroom.bus import Bus, RedisBus, SharedGate
-from app.classroom.hub import Hub
-from app.classroom.mirror import BroadcastClient, LatestWorker
-from app.classroom.state import clean_snapshot
 from app.lab import internal, quiet_viser_server
+from app.lab.classroom.bus import Bus, RedisBus, SharedGate
+from app.lab.classroom.hub import Hub
+from app.lab.classroom.mirror import BroadcastClient, LatestWorker
+from app.lab.classroom.state import clean_snapshot
 from app.lab.controls import fmt
 from app.lab.proxy import gate
 from app.lab.session import PANELS, Session
