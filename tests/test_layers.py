@@ -9,6 +9,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -54,6 +55,13 @@ def test_the_app_keeps_every_contract():
     assert verdicts(result.stdout) == dict.fromkeys(CONTRACTS, "KEPT"), result.stdout
 
 
+def test_the_flow_contract_excuses_no_import():
+    """No import is let through the layers: adapters share what they need from a lower layer instead."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    (flow,) = [c for c in config["tool"]["importlinter"]["contracts"] if c["name"] == FLOW]
+    assert flow.get("ignored_imports", []) == []
+
+
 def test_the_copy_keeps_them_too(copy_of_app):
     """The copy is read, not the installed app: unspoiled, it keeps every contract as the app does."""
     result = lint(copy_of_app)
@@ -70,6 +78,12 @@ BAD_IMPORTS = {
     "exam stack -> checker": ("exercises/ex1.py", "app.check.feedback", FLOW),
     # one adapter asking another (the lab asking the exam page's layout)
     "adapter -> adapter": ("lab/limits.py", "app.page.layout", FLOW),
+    # the exam page asking the lab again for what both now take from a service (the lab page's version)
+    "page -> lab": ("page/layout.py", "app.lab.client", FLOW),
+    # the classroom, inside the lab, is held to the lab's layer: it may not ask a page either
+    "classroom -> page": ("lab/classroom/pages.py", "app.page.layout", FLOW),
+    # the lab asking the classroom that is built on it
+    "lab -> its classroom": ("lab/session.py", "app.lab.classroom.room", CIRCLE),
     # the variants, which the API and the pages serve, asking a page
     "variants -> adapter": ("variants/hint.py", "app.page.variants", FLOW),
     # a service asking an adapter (what moved out of the API importing it again)
