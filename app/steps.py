@@ -7,34 +7,34 @@ from functools import cached_property
 import sympy as sp
 from latex2mathml.converter import convert as latex_to_mathml
 
-from app import symbols as s
+from app import symbols as exam
 
 # Display names in the exam's notation: dotted velocities, c1/s1 shorthand.
 _S1, _C1 = sp.symbols("s1 c1", real=True)
 LATEX_NAMES = {
-    s.dq1: r"\dot{q}_{1}",
-    s.dq2: r"\dot{q}_{2}",
-    s.ddq1: r"\ddot{q}_{1}",
-    s.ddq2: r"\ddot{q}_{2}",
-    s.dc1: r"d_{c1}",
-    s.g0: r"g_{0}",
-    s.xE: r"x_{E}",
-    s.yE: r"y_{E}",
-    s.Md: r"M_{d}",
-    s.Dd: r"D_{d}",
-    s.Kd: r"K_{d}",
-    s.KD: r"K_{D}",
-    s.KP: r"K_{P}",
-    s.Fd: r"F_{d}",
-    s.Ke: r"K_{e}",
-    s.De: r"D_{e}",
-    s.tau_max1: r"\tau_{\max,1}",
-    s.dx: r"\dot{x}",
-    s.dy: r"\dot{y}",
-    s.Fx: r"F_{x}",
-    s.Fy: r"F_{y}",
-    s.ax: r"a_{x}",
-    s.ay: r"a_{y}",
+    exam.dq1: r"\dot{q}_{1}",
+    exam.dq2: r"\dot{q}_{2}",
+    exam.ddq1: r"\ddot{q}_{1}",
+    exam.ddq2: r"\ddot{q}_{2}",
+    exam.dc1: r"d_{c1}",
+    exam.g0: r"g_{0}",
+    exam.xE: r"x_{E}",
+    exam.yE: r"y_{E}",
+    exam.Md: r"M_{d}",
+    exam.Dd: r"D_{d}",
+    exam.Kd: r"K_{d}",
+    exam.KD: r"K_{D}",
+    exam.KP: r"K_{P}",
+    exam.Fd: r"F_{d}",
+    exam.Ke: r"K_{e}",
+    exam.De: r"D_{e}",
+    exam.tau_max1: r"\tau_{\max,1}",
+    exam.dx: r"\dot{x}",
+    exam.dy: r"\dot{y}",
+    exam.Fx: r"F_{x}",
+    exam.Fy: r"F_{y}",
+    exam.ax: r"a_{x}",
+    exam.ay: r"a_{y}",
     _S1: r"s_{1}",
     _C1: r"c_{1}",
 }

@@ -26,7 +26,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from app import symbols as s
+from app import symbols as exam
 
 # Ranges per symbol, from its assumptions (positive, nonnegative, real) and the exam's setting:
 # positive parameters away from 0 and from each other, q1 over a full turn, other reals of
@@ -34,7 +34,7 @@ from app import symbols as s
 POSITIVE_RANGE = (0.4, 2.5)
 REAL_RANGE = (-2.0, 2.0)
 ANGLE_RANGE = (-np.pi, np.pi)
-ANGLES = {s.q1}
+ANGLES = {exam.q1}
 POINTS = 48  # random points per comparison
 MIN_POINTS = 16  # points where the expected value must be defined for the numeric test to count
 RTOL = 1e-9  # relative tolerance of the floating-point explorations
@@ -52,10 +52,10 @@ def sample_points(symbols: set[sp.Symbol], n: int, seed: int) -> dict[sp.Symbol,
     rng = np.random.default_rng(seed)
     values: dict[sp.Symbol, np.ndarray] = {}
     wanted = set(symbols)
-    if s.t in wanted:
-        wanted.add(s.T)
+    if exam.t in wanted:
+        wanted.add(exam.T)
     for sym in sorted(wanted, key=lambda v: v.name):
-        if sym == s.t:
+        if sym == exam.t:
             continue
         if sym in ANGLES:
             low, high = ANGLE_RANGE
@@ -64,8 +64,8 @@ def sample_points(symbols: set[sp.Symbol], n: int, seed: int) -> dict[sp.Symbol,
         else:
             low, high = REAL_RANGE
         values[sym] = _on_grid(rng.uniform(low, high, n))
-    if s.t in wanted:
-        values[s.t] = _on_grid(rng.uniform(0.0, 1.0, n) * values[s.T])
+    if exam.t in wanted:
+        values[exam.t] = _on_grid(rng.uniform(0.0, 1.0, n) * values[exam.T])
     return values
 
 

@@ -10,7 +10,7 @@ from fractions import Fraction
 
 import sympy as sp
 
-from app import symbols as s
+from app import symbols as exam
 
 Dimension = tuple[Fraction, Fraction, Fraction]
 
@@ -21,35 +21,35 @@ def _dim(kg: int = 0, m: int = 0, sec: int = 0) -> Dimension:
 
 NONE = _dim()
 DIMENSIONS: dict[sp.Symbol, Dimension] = {
-    s.q1: NONE,
-    s.q2: _dim(m=1),
-    s.dq1: _dim(sec=-1),
-    s.dq2: _dim(m=1, sec=-1),
-    s.ddq1: _dim(sec=-2),
-    s.ddq2: _dim(m=1, sec=-2),
-    s.l1: _dim(m=1),
-    s.l2: _dim(m=1),
-    s.dc1: _dim(m=1),
-    s.m1: _dim(kg=1),
-    s.m2: _dim(kg=1),
-    s.I1: _dim(kg=1, m=2),
-    s.I2: _dim(kg=1, m=2),
-    s.g0: _dim(m=1, sec=-2),
-    s.a: NONE,
-    s.b: NONE,
-    s.k: _dim(m=1),
-    s.T: _dim(sec=1),
-    s.t: _dim(sec=1),
-    s.c: _dim(kg=1, m=2, sec=-1),  # the constrained momentum of the revolute joint 1
-    s.Md: _dim(kg=1),
-    s.Dd: _dim(kg=1, sec=-1),
-    s.Kd: _dim(kg=1, sec=-2),
-    s.KD: _dim(sec=-1),
-    s.KP: _dim(sec=-2),
-    s.Fd: _dim(kg=1, m=1, sec=-2),
-    s.xE: _dim(m=1),
-    s.yE: _dim(m=1),
-    s.tau_max1: _dim(kg=1, m=2, sec=-2),
+    exam.q1: NONE,
+    exam.q2: _dim(m=1),
+    exam.dq1: _dim(sec=-1),
+    exam.dq2: _dim(m=1, sec=-1),
+    exam.ddq1: _dim(sec=-2),
+    exam.ddq2: _dim(m=1, sec=-2),
+    exam.l1: _dim(m=1),
+    exam.l2: _dim(m=1),
+    exam.dc1: _dim(m=1),
+    exam.m1: _dim(kg=1),
+    exam.m2: _dim(kg=1),
+    exam.I1: _dim(kg=1, m=2),
+    exam.I2: _dim(kg=1, m=2),
+    exam.g0: _dim(m=1, sec=-2),
+    exam.a: NONE,
+    exam.b: NONE,
+    exam.k: _dim(m=1),
+    exam.T: _dim(sec=1),
+    exam.t: _dim(sec=1),
+    exam.c: _dim(kg=1, m=2, sec=-1),  # the constrained momentum of the revolute joint 1
+    exam.Md: _dim(kg=1),
+    exam.Dd: _dim(kg=1, sec=-1),
+    exam.Kd: _dim(kg=1, sec=-2),
+    exam.KD: _dim(sec=-1),
+    exam.KP: _dim(sec=-2),
+    exam.Fd: _dim(kg=1, m=1, sec=-2),
+    exam.xE: _dim(m=1),
+    exam.yE: _dim(m=1),
+    exam.tau_max1: _dim(kg=1, m=2, sec=-2),
 }
 
 

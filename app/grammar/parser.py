@@ -47,7 +47,7 @@ from fractions import Fraction
 
 import sympy as sp
 
-from app import symbols as s
+from app import symbols as exam
 
 # The bounds, all checked before any costly sympy work.
 MAX_LENGTH = 2000  # characters
@@ -64,7 +64,7 @@ MAX_ROOT_BITS = 128  # size of an exact number under a root or fractional power 
 # of exp(exp(20)) to find its angle). No exam answer needs either.
 MAX_GROWTH_NUMBER = 10_000  # |number| in a growing function's constant argument (exp(1e4): 4343 digits)
 
-SHORTHAND: dict[str, sp.Basic] = {"s1": sp.sin(s.q1), "c1": sp.cos(s.q1)}
+SHORTHAND: dict[str, sp.Basic] = {"s1": sp.sin(exam.q1), "c1": sp.cos(exam.q1)}
 CONSTANTS: dict[str, sp.Basic] = {"pi": sp.pi, "e": sp.E}
 FUNCTIONS = {
     "sin": sp.sin,
@@ -134,8 +134,8 @@ UNICODE_HINTS = {
 
 
 # The exam's vocabulary: its symbols and the shorthand s1, c1 (pi and e come with every vocabulary).
-EXAM_VOCABULARY: dict[str, sp.Basic] = {**s.BY_NAME, **SHORTHAND}
-NAMES: dict[str, sp.Basic] = {**s.BY_NAME, **CONSTANTS}  # the exam's symbols and the constants
+EXAM_VOCABULARY: dict[str, sp.Basic] = {**exam.BY_NAME, **SHORTHAND}
+NAMES: dict[str, sp.Basic] = {**exam.BY_NAME, **CONSTANTS}  # the exam's symbols and the constants
 RESERVED = {*CONSTANTS, *FUNCTIONS, *TWO_ARGUMENT_FUNCTIONS}
 
 
@@ -819,7 +819,7 @@ def grammar() -> dict:
             "A number takes the e only when digits follow: 2e-1 is 0.2 (type 2*e - 1 for that), 2e is 2*e"
         ),
         "names": {
-            "symbols": list(s.BY_NAME),
+            "symbols": list(exam.BY_NAME),
             "shorthand": {name: plain(expr) for name, expr in SHORTHAND.items()},
             "constants": {"pi": "π = 3.14159...", "e": "Euler's number 2.71828..."},
             "rule": "a name is the longest run of letters, digits and _: dc1 is one name, never d*c1; "
