@@ -11,8 +11,8 @@ from app.api import (
     ex3,
     ex4,
     ex5,
+    exam_robot,
     health,
-    robot,
     robot_exercises,
     robots,
     share,
@@ -24,7 +24,7 @@ def install(app: FastAPI) -> None:
     """Add every API router, the offline docs and the 422 error handlers to the app."""
     errors.install_handlers(app)
     app.include_router(health.router)
-    app.include_router(robot.router)
+    app.include_router(exam_robot.router)
     for exercise in (ex1, ex2, ex3, ex4, ex5):
         app.include_router(exercise.router)
     app.include_router(robots.router)

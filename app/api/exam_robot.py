@@ -1,4 +1,4 @@
-"""GET /api/robot: the defaults, units and rules of every shared object."""
+"""GET /api/robot: the exam's RP robot, with the defaults, units and rules of every shared object."""
 
 from dataclasses import asdict
 
