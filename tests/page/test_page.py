@@ -13,7 +13,6 @@ from app import ROOT, numeric
 from app import symbols as s
 from app.exercises import ex3, ex4
 from app.figures import SCALE, figure1, figure2
-from app.lab.client import lab_version
 from app.page import page_html
 from app.page.examples import ORIGIN, examples
 from app.page.mathdown import PLACEHOLDER, PlaceholderError, make_renderer
@@ -22,6 +21,7 @@ from app.printed import REMARKS, differences
 from app.quantities import quantities
 from app.robot import DEFAULT_ROBOT
 from app.robots.exercises.optimal_velocity import optimal_velocity_pseudoinverse
+from app.services.lab_page import lab_version
 from app.steps import latex, mathml
 
 MATH = re.compile(r"<math\b.*?</math>", re.S)
