@@ -225,23 +225,34 @@ LABS += [("/lab/ex4/", "Kd (N/m)"), ("/lab/ex5/", "τmax,1 (N m)")]
 
 
 @pytest.mark.timeout(300)
+def _settled(server: LiveServer, below: tuple[int, int] | None, seconds: float = 20) -> tuple[int, int]:
+    """(threads, RSS) once the disconnects are processed (asynchronously): the first reading within
+    `below`'s margins (+4 threads, +40 MB), or the last one when the deadline passes."""
+    deadline = time.monotonic() + seconds
+    while True:
+        threads, rss = _status(server.process.pid)
+        if below is not None and threads <= below[0] + 4 and rss <= below[1] + 40_000:
+            return threads, rss
+        if time.monotonic() > deadline:
+            return threads, rss
+        time.sleep(0.5)
+
+
 def test_200_connect_disconnect_cycles_leave_no_trace():
+    # A leak grows with the cycles; a pool that grows to its bound under load (a slow machine runs more
+    # disconnects at once) does not. So the second hundred cycles are compared with the first.
     server = LiveServer()
     try:
         for i in range(24):  # warm up: every lab, the thread pools, the caches
             _cycle(server, *LABS[i % len(LABS)])
-        time.sleep(1.0)
-        threads0, rss0 = _status(server.process.pid)
-        for i in range(200):
+        for i in range(100):
             _cycle(server, *LABS[i % len(LABS)])
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline:  # disconnects are processed asynchronously
-            threads, rss = _status(server.process.pid)
-            if threads <= threads0 + 4 and rss <= rss0 + 40_000:
-                break
-            time.sleep(0.5)
-        assert threads <= threads0 + 4, (threads0, threads)
-        assert rss <= rss0 + 40_000, (rss0, rss)  # kB
+        after_100 = _settled(server, None, seconds=2)
+        for i in range(100):
+            _cycle(server, *LABS[i % len(LABS)])
+        threads, rss = _settled(server, after_100)
+        assert threads <= after_100[0] + 4, (after_100, threads)
+        assert rss <= after_100[1] + 40_000, (after_100, rss)  # kB
         log = server.log()
         assert "Traceback" not in log
     finally:

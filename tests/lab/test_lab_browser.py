@@ -5,6 +5,7 @@ Kept to one test: Chromium animating a WebGL scene takes both cores of this mach
 
 import re
 import time
+import warnings
 from urllib.parse import urlsplit
 
 import pytest
@@ -301,6 +302,39 @@ def crowded_marks(frame) -> list:
     return found
 
 
+class EmbeddedLabReloaded(UserWarning):
+    """An embedded lab that did not build within a minute built after the exam page was reloaded."""
+
+
+def embedded_lab(page, n: int, live_server, console: list):
+    """Ex. n's lab frame on the exam page once its panel is built.
+
+    In about one loaded full run in three, one embedded lab never built (a different exercise each
+    time, nothing in the server's log) and its cause is not found yet. A student would reload the
+    page; so does this test, once, and it warns with what the page, the console and the server showed
+    (pytest prints it in the warnings summary); a lab that fails after the reload too fails the test.
+    """
+    seen = []
+    for attempt in range(2):
+        if attempt:
+            page.reload()
+        page.evaluate(f"document.getElementById('ex{n}').scrollIntoView()")
+        try:
+            page.frame_locator(f"#ex{n} aside.lab iframe").locator(
+                '[role="slider"][aria-label]'
+            ).first.wait_for(timeout=60000)
+        except PlaywrightTimeout:
+            state = page.evaluate(EMBEDDED_STATE)
+            seen.append(f"{state}\nconsole: {console[-40:]}\nserver: {live_server.log()[-3000:]}")
+            continue
+        if seen:
+            warnings.warn(
+                EmbeddedLabReloaded(f"Ex. {n} built only after a reload; before it: {seen[0]}"), stacklevel=2
+            )
+        return next(f for f in page.frames if f"/lab/ex{n}/" in f.url)
+    raise AssertionError(f"the embedded Ex. {n} lab never built, even after a reload: {seen}")
+
+
 @pytest.mark.parametrize(("width", "height"), [(1280, 720), (1920, 1080), (390, 844)])
 def test_slider_end_labels_never_run_into_each_other(browser, live_server, width, height):
     """Viser's min/max labels ("-3.141593", "3.141593") on narrow sliders: shown only where they fit."""
@@ -318,17 +352,7 @@ def test_slider_end_labels_never_run_into_each_other(browser, live_server, width
         if width == 1280:  # the exam page's embedded labs: their panels are narrowest
             page.goto(live_server.url + "/")
             for n in range(1, 6):
-                page.evaluate(f"document.getElementById('ex{n}').scrollIntoView()")
-                frame = page.frame_locator(f"#ex{n} aside.lab iframe")
-                try:
-                    frame.locator('[role="slider"][aria-label]').first.wait_for(timeout=60000)
-                except PlaywrightTimeout:
-                    state = page.evaluate(EMBEDDED_STATE)
-                    log = live_server.log()[-3000:]
-                    raise AssertionError(
-                        f"the embedded Ex. {n} lab never built: {state}\nconsole: {console[-40:]}\nserver: {log}"
-                    ) from None
-                lab = next(f for f in page.frames if f"/lab/ex{n}/" in f.url)
+                lab = embedded_lab(page, n, live_server, console)
                 crowded[f"embedded ex{n}"] = crowded_marks(lab)
         assert not any(crowded.values()), crowded
     finally:
