@@ -51,8 +51,10 @@ types: $(VENV)/.installed-test
 # The fast tier while working: lint, types and the unit tests (no server process, no browser, none of
 # the files measured slow; tests/conftest.py sets those markers from each file).
 UNIT := not browser and not live and not slow
+# Two workers: the unit tier starts no server and no browser, so nothing in it can starve on two cores.
+CHECK_WORKERS ?= 2
 check: lint
-	$(BIN)/python -m pytest -q -m "$(UNIT)" $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadgroup)
+	$(BIN)/python -m pytest -q -m "$(UNIT)" $(if $(filter 0,$(CHECK_WORKERS)),,-n $(CHECK_WORKERS) --dist loadgroup)
 
 format: $(VENV)/.installed-test
 	$(BIN)/ruff format app tests bench

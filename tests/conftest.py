@@ -228,6 +228,13 @@ SLOW_FILES = frozenset(
         "test_robots_exercises_numeric.py",  # 23 s
         "test_fair_derivation.py",  # 18 s
         "test_robot_pages.py",  # 16 s
+        # Measured 2026-12-21 under a load average of ~10 (the figures are 3-5x a quiet machine's):
+        "test_export_size.py",  # 340 s: whole exports written and streamed
+        "test_export_stack_random.py",  # 250 s: Maxima with STACK's library, per template
+        "test_export_stack_answers.py",  # 90 s: Maxima grading a class's typed answers
+        "test_definiteness.py",  # 85 s: exact and sampled proofs of M > 0
+        "test_robots_backend.py",  # 75 s: a six-joint robot derived to compare with Pinocchio
+        "test_first_compile.py",  # 68 s: a fresh robot compiled while health is asked
     }
 )
 

@@ -124,6 +124,7 @@ def test_docs_are_served_from_this_server(client):
     assert "http" not in client.get("/redoc").text.split("<body>")[1]
 
 
+@pytest.mark.slow  # every route's example, robot derivations and simulations among them: ~15 s
 def test_openapi_has_an_example_for_every_request_body(client):
     schema = client.get("/openapi.json").json()
     components = schema["components"]["schemas"]
