@@ -1,5 +1,8 @@
 """A corpus of answers as students type them, per exported question: the statement's decimals, exact
-fractions, rearranged, and the classic wrong ones (sign, factor, missing term), with the verdicts due."""
+fractions, rearranged, and the classic wrong ones (sign, factor, missing term), with the verdicts due.
+
+A number's sign slip is named as such; a number off by a factor or a missing term is only a wrong
+number (any two numbers differ by a factor), so its verdict is the plain "wrong" sentence."""
 
 import re
 
@@ -7,7 +10,8 @@ import sympy as sp
 
 from app.variants import families as fam
 from app.variants import variant
-from app.variants.diagnosis import classic_wrong
+from app.variants.diagnosis import OTHER, classic_wrong
+from app.variants.grading import NUMERIC_RTOL
 from app.variants.maxima import maxima
 
 # One seed per (template, robot family): every family each template draws.
@@ -25,6 +29,19 @@ def typed_with_decimals(template: str, robot: str, name: str, values: dict) -> s
     return body
 
 
+def wrong_numbers(template: str, robot: str, name: str, values: dict, right: float) -> dict[str, float]:
+    """A number's classic mistakes: the family's formula doubled, or without its last term, evaluated with
+    the statement's numbers; none that a numeric test could not tell from the right number or its negative."""
+    expr = next(a.expr for a in fam.answers(template, robot) if a.name == name)
+    numbers = {s: values[s.name] for s in expr.free_symbols}
+    out = {}
+    for kind, wrong in classic_wrong(expr).items():
+        value = float(sp.N(wrong.xreplace(numbers), 17))
+        if kind != "sign" and min(abs(value - right), abs(value + right)) > 10 * NUMERIC_RTOL * abs(right):
+            out[kind] = value
+    return out
+
+
 def corpus(template: str, seed: int) -> list[tuple[int, str, str, str]]:
     """(input, label, typed Maxima text, expected verdict: 'right' or the mistake's kind)."""
     v = variant(template, seed)
@@ -40,4 +57,6 @@ def corpus(template: str, seed: int) -> list[tuple[int, str, str, str]]:
             rows.append((i, "four digits", f"{q.value:.4g}", "right"))
             if q.value != 0:
                 rows.append((i, "sign", f"{-q.value:.6g}", "sign"))
+            for kind, wrong in wrong_numbers(template, v.robot, q.name, v.values, q.value).items():
+                rows.append((i, kind, f"{wrong:.6g}", OTHER))
     return rows
