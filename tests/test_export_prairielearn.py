@@ -6,15 +6,17 @@ here (not on PyPI): these tests run the exported server.py on data dicts shaped 
 documented v3 contract, the element's part (pl-string-input's test answers) written from its source."""
 
 import importlib.util
+import json
 import random
 import re
 import xml.etree.ElementTree as ET
 
+import jsonschema_rs
 import pytest
 
 from app.grammar.parser import FUNCTIONS as CHECKER_FUNCTIONS
 from app.grammar.parser import TWO_ARGUMENT_FUNCTIONS
-from app.variants import variant
+from app.variants import TEMPLATES, variant
 from app.variants.diagnosis import sentences
 from app.variants.prairielearn import folders
 from tests.typed_answers import SEEDS, corpus
@@ -152,3 +154,51 @@ def test_every_variant_carries_its_figure_and_the_lecturer_sees_its_seed(tmp_pat
             v = variant(template, entry["seed"])
             shown = "".join(t.text or "" for t in root.iter("{http://www.w3.org/2000/svg}text"))
             assert all(f"{k} = " in shown for k in v.values), shown
+
+
+# The rules of PrairieLearn's question info schema (apps/prairielearn/src/schemas/schemas/infoQuestion.json
+# in PrairieLearn/PrairieLearn) that an exported info.json can meet or break: its required keys, the
+# uuid's pattern, the types, and no key outside the schema's list.
+INFO_QUESTION = {
+    "type": "object",
+    "required": ["uuid", "type", "title", "topic"],
+    "additionalProperties": False,
+    "properties": {
+        "comment": {},
+        "uuid": {"type": "string", "pattern": "^([0-9a-fA-F]{8}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{12})$"},
+        "type": {"type": "string", "enum": ["Calculation", "MultipleChoice", "Checkbox", "File", "MultipleTrueFalse", "v3"]},
+        "title": {"type": "string"},
+        "topic": {"type": "string"},
+        "tags": {"type": "array", "items": {"type": "string"}},
+        "authors": {"type": "array", "maxItems": 10},
+        "clientFiles": {"type": "array", "items": {"type": "string"}},
+        "clientTemplates": {"type": "array", "items": {"type": "string"}},
+        "template": {"type": "string"},
+        "gradingMethod": {"type": "string", "enum": ["Internal", "External", "Manual"]},
+        "singleVariant": {"type": "boolean"},
+        "showCorrectAnswer": {"type": "boolean"},
+        "partialCredit": {"type": "boolean"},
+        "options": {"type": "object"},
+        "externalGradingOptions": {"type": "object", "required": ["image"]},
+        "dependencies": {"type": "object"},
+        "workspaceOptions": {"type": "object", "required": ["image"]},
+        "sharingSets": {"type": "array", "items": {"type": "string"}},
+        "sharePublicly": {"type": "boolean"},
+        "shareSourcePublicly": {"type": "boolean"},
+        "preferences": {"type": "object"},
+        "sharedStateAccess": {"type": "array", "items": {"type": "string"}},
+    },
+}  # fmt: skip
+
+
+def test_every_info_json_meets_prairielearns_question_schema_with_a_uuid_of_its_own():
+    validator = jsonschema_rs.Draft7Validator(INFO_QUESTION)
+    assert not validator.is_valid({"uuid": "x", "type": "v3", "title": "t", "topic": "t"})  # it can refuse
+    uuids = []
+    for _template, name, files in exported():
+        info = json.loads(files["info.json"])
+        errors = [e.message for e in validator.iter_errors(info)]
+        assert not errors, (name, errors)
+        assert info["type"] == "v3"  # server.py and the elements are v3's
+        uuids.append(info["uuid"])
+    assert len(set(uuids)) == len(uuids) == sum(len(TEMPLATES[t].families) for t in SEEDS)
