@@ -2,18 +2,20 @@
 exported questions: decimals as the statement gives them, exact fractions and rearranged forms score 1;
 the classic wrong answers (sign, factor, missing term) score 0, each with the checker's sentence."""
 
+import copy
 import re
 import subprocess
 import xml.etree.ElementTree as ET
 
 import pytest
+import sympy as sp
 
 from app import ROOT
-from app.variants import variant
+from app.variants import TEMPLATES, variant
 from app.variants.diagnosis import sentences
 from app.variants.moodle import quiz
 from tests.conftest import program
-from tests.typed_answers import SEEDS, corpus
+from tests.typed_answers import SEEDS, corpus, corpus_at
 
 # A clone has shared/ beside it; a worktree under wt/ has it two levels up.
 STACK = next(
@@ -110,7 +112,11 @@ def test_stack_grades_typed_answers_as_a_class_types_them():
             questions.append(q)
             answers.append([(i, text) for i, _, text, _ in rows])
             expected += [(template, seed, i, label, text, verdict) for i, label, text, verdict in rows]
-    got = run_prts(questions, answers)
+    assert_graded(expected, run_prts(questions, answers), said)
+
+
+def assert_graded(expected: list[tuple], got: list[tuple[float, str, str]], said: dict[str, str]) -> None:
+    """Each right answer scored 1, each wrong one 0 with the checker's sentence for its kind."""
     wrong = []
     for (template, seed, i, label, text, verdict), (score, note, feedback) in zip(expected, got, strict=True):
         if verdict == "right":
@@ -123,6 +129,71 @@ def test_stack_grades_typed_answers_as_a_class_types_them():
     kinds = {e[-1] for e in expected}
     assert {"right", "sign", "factor", "missing_term"} <= kinds
     assert not wrong, f"{len(wrong)} of {len(expected)} graded wrongly:\n" + "\n".join(map(str, wrong[:30]))
+
+
+STACK_SEEDS = (7, 4242)  # deployed seeds of the questions that draw their own numbers
+
+
+def drawn_numbers(
+    questions: list[ET.Element], seeds: tuple[int, ...]
+) -> list[dict[int, dict[str, sp.Basic]]]:
+    """Per question, {deployed seed: {name: exact value}} that its rand() draws under STACK's seeding
+    (one Maxima for all: loading STACK's library is most of a run)."""
+    script = [
+        f'file_search_maxima: append(["{STACK}/###.{{mac,mc}}"], file_search_maxima)$',
+        f'file_search_lisp: append(["{STACK}/###.{{lisp}}"], file_search_lisp)$',
+        'load("stackmaxima.mac")$',
+        "display2d: false$",
+    ]
+    counts = []
+    for n, q in enumerate(questions):
+        variables = q.findtext("questionvariables/text").replace(";\n", "$\n").rstrip(";") + "$"
+        assigned = re.findall(r"^(\w+):", variables, re.M)
+        names = [a for a in assigned if not re.fullmatch(r"ta\d+", a)]
+        counts.append(len(names))
+        for seed in seeds:
+            script += [f"stack_randseed({seed})$", variables]
+            script += [f'print("D", {n}, {seed}, "{name}", string({name}))$' for name in names]
+            script.append(f"kill({', '.join(assigned)})$")
+    run = subprocess.run(
+        [stack_maxima(), "--very-quiet", "-"], input="\n".join(script) + "\n",
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    out: list[dict[int, dict[str, sp.Basic]]] = [{} for _ in questions]
+    for m in re.finditer(r"^D (\d+) (\d+) (\w+) (\S+)\s*$", run.stdout, re.M):
+        # Maxima's own print of a number it drew (a fraction, an angle in %pi), read by the test
+        out[int(m[1])].setdefault(int(m[2]), {})[m[3]] = sp.sympify(m[4].replace("%pi", "pi"), rational=True)
+    assert all(
+        len(drawn.get(seed, {})) == count for drawn, count in zip(out, counts, strict=True) for seed in seeds
+    ), run.stdout[-2000:] + run.stderr[-2000:]
+    return out
+
+
+def test_stack_grades_typed_answers_on_the_numbers_its_rand_draws():
+    """The question that draws its numbers: a class types the decimals its statement printed for their
+    deployed seed, and the same tree scores them (right 1; sign, factor, missing term 0 with feedback)."""
+    stack_maxima()
+    drawn = []
+    for template, seeds in SEEDS.items():
+        root = ET.fromstring(quiz([template], seeds, ["stack"]))
+        for q in root.findall("question[@type='stack']"):
+            family = re.fullmatch(rf"rplab-{template}-(.+)-drawn", q.findtext("idnumber"))
+            if family is not None:
+                drawn.append((template, family[1], q))
+    questions, answers, expected = [], [], []
+    for (template, family, q), numbers in zip(
+        drawn, drawn_numbers([q for *_, q in drawn], STACK_SEEDS), strict=True
+    ):
+        for seed, values in numbers.items():
+            seeded = copy.deepcopy(q)  # as STACK does: the deployed seed, then the question variables
+            text = seeded.find("questionvariables/text")
+            text.text = f"stack_randseed({seed});\n{text.text}"
+            rows = corpus_at(template, family, values)
+            questions.append(seeded)
+            answers.append([(i, typed) for i, _, typed, _ in rows])
+            expected += [(template, seed, i, label, typed, verdict) for i, label, typed, verdict in rows]
+    assert len(questions) == len(STACK_SEEDS) * sum(len(TEMPLATES[t].families) for t in SEEDS)
+    assert_graded(expected, run_prts(questions, answers), sentences())
 
 
 def test_the_corpus_mistakes_are_those_rplabs_checker_names():

@@ -45,18 +45,26 @@ def wrong_numbers(template: str, robot: str, name: str, values: dict, right: flo
 def corpus(template: str, seed: int) -> list[tuple[int, str, str, str]]:
     """(input, label, typed Maxima text, expected verdict: 'right' or the mistake's kind)."""
     v = variant(template, seed)
+    return corpus_at(template, v.robot, v.values)
+
+
+def corpus_at(template: str, robot: str, values: dict) -> list[tuple[int, str, str, str]]:
+    """The corpus of the family's questions on the numbers `values` (name -> exact value), wherever they
+    were drawn: by rplab's seed, or by STACK's rand() in the question itself."""
     rows = []
-    for i, q in enumerate(v.questions, start=1):
-        rows.append((i, "decimals", typed_with_decimals(template, v.robot, q.name, v.values), "right"))
-        if q.value is None:
-            rows.append((i, "fractions", maxima(q.expr), "right"))
-            rows.append((i, "rearranged", maxima(sp.expand(q.expr)), "right"))
-            for kind, wrong in classic_wrong(q.expr).items():
+    for i, a in enumerate(fam.answers(template, robot), start=1):
+        expr = a.expr.xreplace({s: values[s.name] for s in a.expr.free_symbols if s.name in values})
+        rows.append((i, "decimals", typed_with_decimals(template, robot, a.name, values), "right"))
+        if a.variables:
+            rows.append((i, "fractions", maxima(expr), "right"))
+            rows.append((i, "rearranged", maxima(sp.expand(expr)), "right"))
+            for kind, wrong in classic_wrong(expr).items():
                 rows.append((i, kind, maxima(wrong), kind))
         else:
-            rows.append((i, "four digits", f"{q.value:.4g}", "right"))
-            if q.value != 0:
-                rows.append((i, "sign", f"{-q.value:.6g}", "sign"))
-            for kind, wrong in wrong_numbers(template, v.robot, q.name, v.values, q.value).items():
+            value = float(sp.N(expr, 17))
+            rows.append((i, "four digits", f"{value:.4g}", "right"))
+            if value != 0:
+                rows.append((i, "sign", f"{-value:.6g}", "sign"))
+            for kind, wrong in wrong_numbers(template, robot, a.name, values, value).items():
                 rows.append((i, kind, f"{wrong:.6g}", OTHER))
     return rows
