@@ -1,9 +1,11 @@
 """The exported PrairieLearn server.py grades what students type (decimals, fractions, rearranged, any
 function rplab's checker reads) and names the classic mistakes; it keeps each element's weight.
 
-PrairieLearn itself (its element code, question server and infoQuestion.json schema) is not installable
-here (not on PyPI): these tests run the exported server.py on data dicts shaped as PrairieLearn's
-documented v3 contract, the element's part (pl-string-input's test answers) written from its source."""
+PrairieLearn itself is not installable here: its Python package (elements, question phases) is not on
+PyPI, and pl-e2e-test, the PyPI tool that runs question lifecycles through it, needs Python 3.13 and
+takes that package from PrairieLearn's Git repository. So these tests run the exported server.py on
+data dicts shaped as PrairieLearn's documented v3 contract, the element's part (pl-string-input's
+test answers) and the info schema's rules written from its source."""
 
 import importlib.util
 import json
