@@ -11,8 +11,9 @@ import re
 import subprocess
 import xml.etree.ElementTree as ET
 
-from app.variants import TEMPLATES, variant
+from app.variants import TEMPLATES, pl_server, variant
 from app.variants.diagnosis import OTHER, sentences
+from app.variants.formulas import formulas_question
 from app.variants.moodle import quiz
 from tests.conftest import program
 from tests.typed_answers import SEEDS, corpus
@@ -146,3 +147,23 @@ def test_each_parts_criterion_scores_right_numbers_1_and_classic_wrong_ones_0_wi
     assert {("decimals", "right"), ("four digits", "right"), ("sign", "sign")} <= labels
     assert {("factor", OTHER), ("missing_term", OTHER)} <= labels
     assert not wrong, f"{len(wrong)} of {len(cases)} graded wrongly:\n" + "\n".join(map(str, wrong))
+
+
+def test_an_answer_that_is_exactly_zero_is_zero_in_floating_point_too():
+    """Formulas computes in doubles, where cos(pi/2) is 6e-17: an answer rplab derives as exactly 0 must be
+    0 there, or the solution and "the correct answer is" show noise (-4.5e-15 N·m) as the right number."""
+    zeros = 0
+    for template in ("ex4", "ex5"):
+        for seed in range(1, 61):
+            v = variant(template, seed)
+            if not any(q.value == 0 for q in v.questions):
+                continue
+            env: dict[str, float] = {}
+            for name, expr in assignments(ET.fromstring(formulas_question(v))).items():
+                if not name.endswith("_shown"):  # sigfig() is a text function, not arithmetic
+                    env[name] = pl_server.evaluate(expr, env)  # IEEE doubles, as PHP's
+            for q in v.questions:
+                if q.value == 0:
+                    zeros += 1
+                    assert env[q.name] == 0.0, (template, seed, q.name, env[q.name])
+    assert zeros > 10

@@ -74,7 +74,9 @@ def global_variables(v: Variant) -> str:
     lines += [f"{name} = {_number(value)};" for name, value in v.values.items()]
     lines.append("# the answers, from rplab's derivation (the family's expressions)")
     derived = {a.name: a.expr for a in fam.answers(v.template, v.robot)}
-    lines += [f"{q.name} = {formulas(derived[q.name])};" for q in numbers(v)]
+    # An answer derived as exactly 0 is assigned 0: in doubles its formula can be 6e-17 (cos(pi/2)),
+    # which Formulas would print as the right answer and in the worked solution.
+    lines += [f"{q.name} = {formulas(derived[q.name]) if q.value != 0 else 0};" for q in numbers(v)]
     lines.append("# as the solution prints them: four significant digits, as the answers are asked")
     lines += [f"{q.name}_shown = sigfig({q.name}, {SHOWN_DIGITS});" for q in numbers(v)]
     return "\n".join(lines)
