@@ -5,6 +5,10 @@ VENV := .venv
 BIN := $(VENV)/bin
 HOST ?= 127.0.0.1
 PORT ?= 8000
+# Python may write its bytecode caches: with PYTHONDONTWRITEBYTECODE set (some images set it) every
+# server a test starts compiled the app again, and pytest rewrote ~330 modules' asserts (its own and
+# the plugins') at every collection: 80 s of collection became 25 s once the caches could be kept.
+unexport PYTHONDONTWRITEBYTECODE
 
 .PHONY: run classroom deps check test lint types format lock bench clean
 
@@ -47,8 +51,10 @@ types: $(VENV)/.installed-test
 # The fast tier while working: lint, types and the unit tests (no server process, no browser, none of
 # the files measured slow; tests/conftest.py sets those markers from each file).
 UNIT := not browser and not live and not slow
+# Two workers: the unit tier starts no server and no browser, so nothing in it can starve on two cores.
+CHECK_WORKERS ?= 2
 check: lint
-	$(BIN)/python -m pytest -q -m "$(UNIT)" $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadgroup)
+	$(BIN)/python -m pytest -q -m "$(UNIT)" $(if $(filter 0,$(CHECK_WORKERS)),,-n $(CHECK_WORKERS) --dist loadgroup)
 
 format: $(VENV)/.installed-test
 	$(BIN)/ruff format app tests bench
