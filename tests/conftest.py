@@ -235,6 +235,7 @@ SLOW_FILES = frozenset(
         "test_definiteness.py",  # 85 s: exact and sampled proofs of M > 0
         "test_robots_backend.py",  # 75 s: a six-joint robot derived to compare with Pinocchio
         "test_first_compile.py",  # 68 s: a fresh robot compiled while health is asked
+        "test_robots_extras_api.py",  # 30 s: the app's derivation and checker workers started cold
     }
 )
 

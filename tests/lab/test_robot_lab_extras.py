@@ -8,10 +8,10 @@ import numpy as np
 from app import robots
 from app.robots import share
 from app.robots.newton_euler import NewtonEuler
-from tests.test_robot_lab import matrix_readout
-from tests.test_robot_lab_exercises import last_position
-from tests.test_robot_lab_numeric import joint_state, vector_readout
-from tests.test_robots_friction import ROBOTS
+from tests.lab.test_robot_lab import matrix_readout
+from tests.lab.test_robot_lab_exercises import last_position
+from tests.lab.test_robot_lab_numeric import joint_state, vector_readout
+from tests.robots.test_robots_friction import ROBOTS
 from tests.viser_client import ViserClient
 
 

@@ -11,10 +11,8 @@ from copy import deepcopy
 import numpy as np
 import pytest
 import sympy as sp
-from fastapi.testclient import TestClient
 
 from app import robots
-from app.main import create_app
 from app.robots import DescriptionError, backend
 from app.robots.derivation import derive
 from app.robots.exercises.min_time import inverse_dynamics
@@ -22,9 +20,14 @@ from app.robots.exercises.motion import motion
 from app.robots.newton_euler import NewtonEuler, NewtonEulerRobot
 from app.robots.numeric import compile_model
 from app.robots.pinocchio_chain import PinocchioChain
-from app.settings import Settings
 from tests.robot_oracles import JacobianOracle
-from tests.test_robots_oracle import check_rank, check_regressor, mechanics, random_state, random_values
+from tests.robots.test_robots_oracle import (
+    check_rank,
+    check_regressor,
+    mechanics,
+    random_state,
+    random_values,
+)
 
 TOLERANCE = 1e-9
 
@@ -249,57 +252,6 @@ def test_a_robot_without_friction_is_unchanged(name):
     assert "friction" not in robots.preset(name)
 
 
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
-
-
-def test_the_api_derives_shows_and_checks_friction(client):
-    """/api/robots/model lists tau_f as a step and the friction's coefficients; /dynamics adds it to
-    tau; the robot's page shows the friction table and the step; the checker judges tau with sign()."""
-    data = ROBOTS["2R named"]
-    model = client.post("/api/robots/model", json={"robot": data})
-    assert model.status_code == 200, model.text
-    body = model.json()
-    steps = {st["key"]: st for st in body["steps"]}
-    assert steps["tau_f"]["text"] == "[dq1*fv1 + fc1*sign(dq1), dq2*fv2 + fc2*sign(dq2)]"
-    assert {"fv1", "fc1", "fv2", "fc2"} <= set(body["dynamic_parameters"])
-    assert body["units"]["fv1"] == "N m s/rad" and body["units"]["fc1"] == "N m"
-    q, dq, ddq = [0.3, -0.2], [0.5, -1.0], [0.1, 0.2]
-    with_f = client.post("/api/robots/dynamics", json={"robot": data, "q": q, "dq": dq, "ddq": ddq}).json()
-    without = client.post("/api/robots/dynamics", json={"robot": "2R", "q": q, "dq": dq, "ddq": ddq}).json()
-    np.testing.assert_allclose(
-        np.array(with_f["tau"]) - without["tau"], _friction(data, np.array(dq)), rtol=0, atol=1e-12
-    )
-    np.testing.assert_allclose(with_f["c"], without["c"], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(np.array(with_f["Y"]) @ with_f["coefficients"], with_f["tau"], atol=1e-10)
-    links = client.post("/api/robots/share", json={"robot": data}).json()
-    page = client.get(links["page"])
-    assert page.status_code == 200 and 'class="friction"' in page.text and 'data-step="tau_f"' in page.text
-    tau2 = next(st for st in body["steps"] if st["key"] == "tau")["text"].split(", ")[1].rstrip("]")
-    right = client.post("/api/check", json={"robot": data, "quantity": "tau2", "answer": tau2}).json()
-    assert right["correct"] is True, right
-    wrong = tau2.replace("fc2*sign(dq2)", "fc2")
-    verdict = client.post("/api/check", json={"robot": data, "quantity": "tau2", "answer": wrong}).json()
-    assert verdict["correct"] is False and "could not be evaluated" not in verdict["feedback"], verdict
-
-
-@pytest.mark.parametrize(
-    ("friction", "where"),
-    [
-        ([{"viscous": -1}, {}], ("friction", 0, "viscous")),
-        ([{"viscous": 1}], ("friction",)),
-        ([{"viscous": 1}, {"stiction": 1}], ("friction", 1, "stiction")),
-    ],
-)
-def test_bad_friction_is_a_422_naming_the_field(client, friction, where):
-    answer = client.post("/api/robots/model", json={"robot": with_friction("2R", friction)})
-    assert answer.status_code == 422, answer.text
-    loc = answer.json()["detail"][0]["loc"]
-    assert any(tuple(loc[i : i + len(where)]) == where for i in range(len(loc))), loc
-
-
 def test_torques_along_a_timed_path_carry_friction_at_its_own_speed():
     """tau(t) along q(t/T) is tau(q, q'/T, q''/T^2) with friction at those rates, not a 1/T^2 scaling."""
     d = robots.robot(ROBOTS["2R named"])
@@ -313,14 +265,6 @@ def test_torques_along_a_timed_path_carry_friction_at_its_own_speed():
         ROBOTS["2R named"], dq / T
     )
     np.testing.assert_allclose(out["tau"], expected, rtol=0, atol=TOLERANCE)
-
-
-def test_minimum_time_refuses_friction_naming_it(client):
-    """T* by time scaling assumes tau - g ~ 1/T^2: a robot with friction is a 422 naming robot.friction."""
-    body = {"robot": ROBOTS["2R named"], "q": ["s", "s"], "tau_max": [50, 50]}
-    answer = client.post("/api/robots/min-time", json=body)
-    assert answer.status_code == 422, answer.text
-    assert answer.json()["detail"][0]["loc"][-2:] == ["robot", "friction"], answer.json()
 
 
 def test_a_robot_of_numbers_only_takes_friction_too():

@@ -8,15 +8,12 @@ from copy import deepcopy
 import numpy as np
 import pytest
 import sympy as sp
-from fastapi.testclient import TestClient
 
 from app import robots
-from app.main import create_app
 from app.robots import DescriptionError
 from app.robots.newton_euler import NewtonEuler, NewtonEulerRobot
 from app.robots.pinocchio_chain import PinocchioChain
-from app.settings import Settings
-from tests.test_robots_oracle import check_mechanics, check_rank, check_regressor, random_state
+from tests.robots.test_robots_oracle import check_mechanics, check_rank, check_regressor, random_state
 
 TOLERANCE = 1e-9
 # a rotation with exact rational entries: 3-4-5 about z, then x0 = (3/5, 4/5, 0) in the world frame
@@ -197,29 +194,3 @@ def test_a_bad_base_names_the_field_and_the_rule(base, field, rule):
 def test_a_robot_without_a_base_is_unchanged(name):
     d = robots.robot(name)
     assert "base" not in d.source and d.base is None
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
-
-
-def test_the_api_gives_positions_in_the_world_frame(client):
-    data = ROBOTS["2R vertical"]
-    body = client.post("/api/robots/model", json={"robot": data}).json()
-    p_ee = next(st for st in body["steps"] if st["key"] == "p_ee")["text"]
-    assert "h0" in p_ee and "1/10" in p_ee, p_ee  # the base's lift and offset
-    q = [0.3, -0.2]
-    answer = client.post(
-        "/api/robots/dynamics", json={"robot": data, "q": q, "dq": [0, 0], "ddq": [0, 0]}
-    ).json()
-    d = robots.robot(data)
-    np.testing.assert_allclose(answer["tool_position"], NewtonEuler(d).tool_position(q), atol=1e-12)
-    bad = client.post(
-        "/api/robots/model", json={"robot": with_base("2R", {"rotation": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]})}
-    )
-    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][-2:] == ["base", "rotation"], bad.json()
-    links = client.post("/api/robots/share", json={"robot": data}).json()
-    page = client.get(links["page"])
-    assert page.status_code == 200 and 'class="base"' in page.text

@@ -5,8 +5,8 @@ import json
 
 import httpx
 
-from tests.test_accessibility_browser import grave_violations
-from tests.test_robots_friction import ROBOTS
+from tests.page.test_accessibility_browser import grave_violations
+from tests.robots.test_robots_friction import ROBOTS
 
 
 def test_friction_typed_as_json_reaches_the_page_and_a_refusal_is_shown(browser, live_server):

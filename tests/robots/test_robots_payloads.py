@@ -6,17 +6,14 @@ from copy import deepcopy
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 
 from app import robots
-from app.main import create_app
 from app.robots import DescriptionError
 from app.robots.derivation import derive
 from app.robots.newton_euler import NewtonEuler
 from app.robots.numeric import compile_model
 from app.robots.pinocchio_chain import PinocchioChain
-from app.settings import Settings
-from tests.test_robots_oracle import check_mechanics, check_rank, check_regressor, random_state
+from tests.robots.test_robots_oracle import check_mechanics, check_rank, check_regressor, random_state
 
 TOLERANCE = 1e-9
 
@@ -161,25 +158,3 @@ def test_a_negative_override_of_a_payload_names_the_value():
 def test_a_robot_without_payloads_is_unchanged(name):
     d = robots.robot(name)
     assert "payloads" not in d.source and d.payloads == ()
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(lab=False))) as c:
-        yield c
-
-
-def test_the_api_takes_payloads_and_the_page_shows_them(client):
-    data = ROBOTS["2R"]
-    body = client.post("/api/robots/model", json={"robot": data}).json()
-    assert "p_p1" in {st["key"] for st in body["steps"]} and "mp" in body["dynamic_parameters"]
-    q, dq, ddq = [0.3, -0.2], [0.5, -1.0], [0.1, 0.2]
-    answer = client.post("/api/robots/dynamics", json={"robot": data, "q": q, "dq": dq, "ddq": ddq}).json()
-    d = robots.robot(data)
-    np.testing.assert_allclose(answer["tau"], PinocchioChain(d).tau(q, dq, ddq), rtol=0, atol=1e-10)
-    links = client.post("/api/robots/share", json={"robot": data}).json()
-    page = client.get(links["page"])
-    assert page.status_code == 200 and 'class="payloads"' in page.text and 'data-step="p_p1"' in page.text
-    bad = client.post("/api/robots/model", json={"robot": with_payloads("2R", [{"link": 3, "mass": 1}])})
-    assert bad.status_code == 422, bad.text
-    assert bad.json()["detail"][0]["loc"][-3:] == ["payloads", 0, "link"], bad.json()

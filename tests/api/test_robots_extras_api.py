@@ -1,0 +1,105 @@
+"""The routes with a description's friction, payloads and base (FastAPI's TestClient, the app without
+its lab): /api/robots/model lists their steps, /dynamics adds them, the robot's page shows their
+tables, the checker reads tau with sign(), and each bad one is a 422 naming its field."""
+
+import numpy as np
+import pytest
+
+from app import robots
+from app.robots.newton_euler import NewtonEuler
+from app.robots.pinocchio_chain import PinocchioChain
+from tests.robots.test_robots_base import ROBOTS as BASES
+from tests.robots.test_robots_base import with_base
+from tests.robots.test_robots_friction import ROBOTS as FRICTIONS
+from tests.robots.test_robots_friction import _friction, with_friction
+from tests.robots.test_robots_payloads import ROBOTS as PAYLOADS
+from tests.robots.test_robots_payloads import with_payloads
+
+
+def test_the_api_gives_positions_in_the_world_frame(client):
+    data = BASES["2R vertical"]
+    body = client.post("/api/robots/model", json={"robot": data}).json()
+    p_ee = next(st for st in body["steps"] if st["key"] == "p_ee")["text"]
+    assert "h0" in p_ee and "1/10" in p_ee, p_ee  # the base's lift and offset
+    q = [0.3, -0.2]
+    answer = client.post(
+        "/api/robots/dynamics", json={"robot": data, "q": q, "dq": [0, 0], "ddq": [0, 0]}
+    ).json()
+    d = robots.robot(data)
+    np.testing.assert_allclose(answer["tool_position"], NewtonEuler(d).tool_position(q), atol=1e-12)
+    bad = client.post(
+        "/api/robots/model", json={"robot": with_base("2R", {"rotation": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]})}
+    )
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][-2:] == ["base", "rotation"], bad.json()
+    links = client.post("/api/robots/share", json={"robot": data}).json()
+    page = client.get(links["page"])
+    assert page.status_code == 200 and 'class="base"' in page.text
+
+
+def test_the_api_takes_payloads_and_the_page_shows_them(client):
+    data = PAYLOADS["2R"]
+    body = client.post("/api/robots/model", json={"robot": data}).json()
+    assert "p_p1" in {st["key"] for st in body["steps"]} and "mp" in body["dynamic_parameters"]
+    q, dq, ddq = [0.3, -0.2], [0.5, -1.0], [0.1, 0.2]
+    answer = client.post("/api/robots/dynamics", json={"robot": data, "q": q, "dq": dq, "ddq": ddq}).json()
+    d = robots.robot(data)
+    np.testing.assert_allclose(answer["tau"], PinocchioChain(d).tau(q, dq, ddq), rtol=0, atol=1e-10)
+    links = client.post("/api/robots/share", json={"robot": data}).json()
+    page = client.get(links["page"])
+    assert page.status_code == 200 and 'class="payloads"' in page.text and 'data-step="p_p1"' in page.text
+    bad = client.post("/api/robots/model", json={"robot": with_payloads("2R", [{"link": 3, "mass": 1}])})
+    assert bad.status_code == 422, bad.text
+    assert bad.json()["detail"][0]["loc"][-3:] == ["payloads", 0, "link"], bad.json()
+
+
+def test_the_api_derives_shows_and_checks_friction(client):
+    """/api/robots/model lists tau_f as a step and the friction's coefficients; /dynamics adds it to
+    tau; the robot's page shows the friction table and the step; the checker judges tau with sign()."""
+    data = FRICTIONS["2R named"]
+    model = client.post("/api/robots/model", json={"robot": data})
+    assert model.status_code == 200, model.text
+    body = model.json()
+    steps = {st["key"]: st for st in body["steps"]}
+    assert steps["tau_f"]["text"] == "[dq1*fv1 + fc1*sign(dq1), dq2*fv2 + fc2*sign(dq2)]"
+    assert {"fv1", "fc1", "fv2", "fc2"} <= set(body["dynamic_parameters"])
+    assert body["units"]["fv1"] == "N m s/rad" and body["units"]["fc1"] == "N m"
+    q, dq, ddq = [0.3, -0.2], [0.5, -1.0], [0.1, 0.2]
+    with_f = client.post("/api/robots/dynamics", json={"robot": data, "q": q, "dq": dq, "ddq": ddq}).json()
+    without = client.post("/api/robots/dynamics", json={"robot": "2R", "q": q, "dq": dq, "ddq": ddq}).json()
+    np.testing.assert_allclose(
+        np.array(with_f["tau"]) - without["tau"], _friction(data, np.array(dq)), rtol=0, atol=1e-12
+    )
+    np.testing.assert_allclose(with_f["c"], without["c"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array(with_f["Y"]) @ with_f["coefficients"], with_f["tau"], atol=1e-10)
+    links = client.post("/api/robots/share", json={"robot": data}).json()
+    page = client.get(links["page"])
+    assert page.status_code == 200 and 'class="friction"' in page.text and 'data-step="tau_f"' in page.text
+    tau2 = next(st for st in body["steps"] if st["key"] == "tau")["text"].split(", ")[1].rstrip("]")
+    right = client.post("/api/check", json={"robot": data, "quantity": "tau2", "answer": tau2}).json()
+    assert right["correct"] is True, right
+    wrong = tau2.replace("fc2*sign(dq2)", "fc2")
+    verdict = client.post("/api/check", json={"robot": data, "quantity": "tau2", "answer": wrong}).json()
+    assert verdict["correct"] is False and "could not be evaluated" not in verdict["feedback"], verdict
+
+
+@pytest.mark.parametrize(
+    ("friction", "where"),
+    [
+        ([{"viscous": -1}, {}], ("friction", 0, "viscous")),
+        ([{"viscous": 1}], ("friction",)),
+        ([{"viscous": 1}, {"stiction": 1}], ("friction", 1, "stiction")),
+    ],
+)
+def test_bad_friction_is_a_422_naming_the_field(client, friction, where):
+    answer = client.post("/api/robots/model", json={"robot": with_friction("2R", friction)})
+    assert answer.status_code == 422, answer.text
+    loc = answer.json()["detail"][0]["loc"]
+    assert any(tuple(loc[i : i + len(where)]) == where for i in range(len(loc))), loc
+
+
+def test_minimum_time_refuses_friction_naming_it(client):
+    """T* by time scaling assumes tau - g ~ 1/T^2: a robot with friction is a 422 naming robot.friction."""
+    body = {"robot": FRICTIONS["2R named"], "q": ["s", "s"], "tau_max": [50, 50]}
+    answer = client.post("/api/robots/min-time", json=body)
+    assert answer.status_code == 422, answer.text
+    assert answer.json()["detail"][0]["loc"][-2:] == ["robot", "friction"], answer.json()
