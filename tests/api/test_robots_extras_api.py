@@ -103,3 +103,24 @@ def test_minimum_time_refuses_friction_naming_it(client):
     answer = client.post("/api/robots/min-time", json=body)
     assert answer.status_code == 422, answer.text
     assert answer.json()["detail"][0]["loc"][-2:] == ["robot", "friction"], answer.json()
+
+
+def test_the_redundancy_torques_of_a_robot_with_friction_include_it(client):
+    """min-torque's tau at its ddq equals the dynamics route's M ddq + c + g + tau_f."""
+    data = with_friction(
+        "3R", [{"viscous": "fv1", "coulomb": 0.4}, {"viscous": 0.2}, {"coulomb": "fc3"}], fv1=0.3, fc3=0.5
+    )
+    q, dq = [0.2, 0.3, 0.4], [0.5, -0.2, 0.1]
+    task = {"task": "position", "components": ["x", "y"], "acceleration": [1.0, -0.5]}
+    body = {"robot": data, "q": q, "dq": dq, "tasks": [task], "scheme": "min-torque", "weight": "identity"}
+    out = client.post("/api/robots/redundancy", json=body)
+    assert out.status_code == 200, out.text
+    out = out.json()
+    dyn = client.post(
+        "/api/robots/dynamics", json={"robot": data, "q": q, "dq": dq, "ddq": out["ddq"]}
+    ).json()
+    np.testing.assert_allclose(out["tau"], dyn["tau"], atol=1e-9)
+    plain = client.post(
+        "/api/robots/dynamics", json={"robot": "3R", "q": q, "dq": dq, "ddq": out["ddq"]}
+    ).json()
+    assert not np.allclose(out["tau"], plain["tau"], atol=1e-3)  # the friction is there
