@@ -191,13 +191,15 @@ def test_one_stalled_frame_does_not_freeze_the_next_ones(browser, live_server):
             """() => new Promise((resolve) => {
               requestAnimationFrame(() => {
                 const start = performance.now();
-                while (performance.now() - start < 4000) {}  // one frame stalls for 4 s
+                while (performance.now() - start < 10000) {}  // one frame stalls for 10 s
                 const stalledEnd = performance.now();
                 requestAnimationFrame(() => resolve(performance.now() - stalledEnd));
               });
             })"""
         )
-        assert gap < 1500, f"{gap:.0f} ms from a stalled frame to the next one"  # 2000+ ms before
+        # Waiting half the stall again took 5000+ ms; the cap is 100 ms, and a loaded machine (load
+        # average 10) delayed the next frame by up to 2.3 s on its own, so the bound sits between.
+        assert gap < 4000, f"{gap:.0f} ms from a stalled frame to the next one"
     finally:
         page.close()
 
