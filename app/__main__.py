@@ -1,5 +1,5 @@
 """The `rplab` command line: `rplab serve [--host 127.0.0.1] [--port 8000] [--classroom] [--workers N]`,
-`rplab export moodle --template ex1 --seeds 1-200 -o quiz.xml`, `rplab export prairielearn -o questions/`."""
+`rplab export moodle --template ex1 --seeds 1-200 -o quiz.xml`, `rplab export prairielearn -o questions/`, `rplab exam check content/exams/2024-06-12`."""
 
 import argparse
 import os
@@ -119,6 +119,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "(default: $RPLAB_CACHE_MAX_MB, else 100 MB)",
     )
     add_export(sub)
+    exam = sub.add_parser("exam", help="exams as content: check a folder of content/exams/")
+    exam_sub = exam.add_subparsers(dest="exam_command", required=True)
+    exam_check = exam_sub.add_parser("check", help="name the file, line and field of every mistake")
+    exam_check.add_argument("folder", help="an exam folder, e.g. content/exams/2024-06-12")
     args = parser.parse_args(argv)
     if args.command == "serve":
         check_scale_out(parser, args)
@@ -216,6 +220,10 @@ def main(argv: list[str] | None = None) -> int:
         from app.variants.export import run
 
         return run(args)
+    if args.command == "exam":
+        from app.exams.check import run as check_exam
+
+        return check_exam(args.folder)
     return 2
 
 

@@ -1,0 +1,155 @@
+"""An exam exercise solved by the engine's exercise types: the numbers its page shows, each with its unit.
+
+One picklable job per exercise (run in the typed-motion worker processes by the pages, in-process
+under the same CPU budget by `rplab exam check`), so a lecturer's expression is parsed only where a
+job past its limit is stopped or killed.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app import robots
+from app.exams import types
+from app.robots.description import Description
+from app.robots.exercises import equilibria, optimal_velocity, typed
+from app.robots.field_error import FieldError
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of a solution: a name, its numbers and each number's unit."""
+
+    label: str
+    values: tuple[float, ...]
+    units: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Solution:
+    rows: tuple[Row, ...]
+    notes: tuple[str, ...] = field(default=())
+
+
+def position_units(d: Description) -> tuple[str, ...]:
+    return tuple("rad" if j.type == "R" else "m" for j in d.joints)
+
+
+def velocity_units(d: Description) -> tuple[str, ...]:
+    return tuple(u + "/s" for u in position_units(d))
+
+
+def force_units(d: Description) -> tuple[str, ...]:
+    return tuple("N m" if j.type == "R" else "N" for j in d.joints)
+
+
+def _floats(values) -> tuple[float, ...]:
+    return tuple(float(v) for v in np.asarray(values, dtype=float).ravel())
+
+
+def _length(name: str, values, n: int, what: str = "one per joint") -> None:
+    if values is not None and len(values) != n:
+        raise FieldError(name, f"must have {n} entries, {what}")
+
+
+def solve(kind: str, p: types.Parameters, d: Description) -> Solution:
+    """The exercise's answer by its engine type (FieldError, DescriptionError or Unsolvable if none)."""
+    if kind == "dynamic-model":
+        return _dynamic_model(p, d)
+    if kind == "momentum-integral":
+        assert isinstance(p, types.MomentumIntegral)
+        _length("q", p.q, d.n)
+        answer = typed.momentum_job(d, p.q, p.constants, p.T, 201)
+        units = tuple(f"{u} s" for u in _momentum_units(d))
+        return Solution((Row("h = ∫₀ᵀ M(q) q̇ dt", _floats(answer.result.h), units),))
+    if kind == "optimal-velocity":
+        assert isinstance(p, types.OptimalVelocity)
+        _length("q", p.q, d.n)
+        if not p.na < d.n:
+            raise FieldError("na", f"must be below the robot's {d.n} joints")
+        _length("c", p.c, p.na, "one per fixed momentum (na)")
+        try:
+            v = optimal_velocity.optimal_velocity(d, p.q, p.na, p.c)
+        except ValueError as error:
+            raise typed.Unsolvable(str(error)) from None
+        return Solution(
+            (
+                Row("q̇* = (M_aa⁻¹ c, 0)", _floats(v.dq_star), velocity_units(d)),
+                Row("p = M(q) q̇*", _floats(v.momentum), _momentum_units(d)),
+                Row("kinetic energy T = ½ q̇*ᵀ M q̇*", (float(v.kinetic_energy),), ("J",)),
+            )
+        )
+    if kind == "min-time":
+        assert isinstance(p, types.MinTime)
+        return _min_time(p, d)
+    if kind == "equilibria":
+        assert isinstance(p, types.Equilibria)
+        _length("q", p.q, d.n)
+        if max(p.free) > d.n or len(set(p.free)) != len(p.free):
+            raise FieldError("free", f"must be distinct joint numbers 1..{d.n}")
+        try:
+            found = equilibria.equilibria(d, p.q, p.free)
+            arbitrary = equilibria.arbitrary_joints(d, p.free)
+        except ValueError as error:
+            raise typed.Unsolvable(str(error)) from None
+        if not found and not arbitrary:
+            raise typed.Unsolvable("no configuration found where g vanishes for the free joints")
+        rows = [Row(f"equilibrium {k + 1}: q", _floats(q), position_units(d)) for k, q in enumerate(found)]
+        rows.append(Row("g(q) at the given q", _floats(equilibria.gravity(d, p.q)), force_units(d)))
+        notes = tuple(f"q{j} is arbitrary: g does not depend on it" for j in arbitrary)
+        return Solution(tuple(rows), notes)
+    raise ValueError(f"exam pages do not solve {kind!r}")
+
+
+def _momentum_units(d: Description) -> tuple[str, ...]:
+    return tuple("kg m²/s" if j.type == "R" else "kg m/s" for j in d.joints)
+
+
+def _dynamic_model(p: types.Parameters, d: Description) -> Solution:
+    """The model is shown as the engine's steps; here only the asked names are checked to exist."""
+    assert isinstance(p, types.DynamicModel)
+    n = d.n
+    known = {f"M{i}{j}" for i in range(1, n + 1) for j in range(1, n + 1)}
+    known |= {f"{k}{i}" for k in ("c", "g", "tau") for i in range(1, n + 1)}
+    known |= {f"J{a}{j}" for a in "xyz" for j in range(1, n + 1)}
+    for k, name in enumerate(p.asked):
+        if name not in known:
+            raise FieldError(
+                f"asked[{k}]",
+                f"{name!r} is not a quantity of this {n}-joint robot (M11, c1, g1, tau1, Jx1, ...)",
+            )
+    return Solution(())
+
+
+def _min_time(p: types.MinTime, d: Description) -> Solution:
+    if (p.q is None) == (p.profile is None):
+        raise FieldError("q", "give the path as q or as profile (one of the two)")
+    _length("tau_max", p.tau_max, d.n)
+    if p.profile is None:
+        _length("q", p.q, d.n)
+        answer = typed.min_time_job(d, p.q, p.constants, p.tau_max, None, 201)
+    else:
+        _length("profile.start", p.profile.start, d.n)
+        _length("profile.end", p.profile.end, d.n)
+        pr = p.profile
+        answer = typed.profile_min_time_job(d, pr.shape, pr.start, pr.end, pr.ramp, p.tau_max, None, 201)
+    result = answer.result
+    if result.T_star is None:
+        raise typed.Unsolvable(result.reason or "no duration keeps every torque within its bound")
+    units = force_units(d)
+    rows = [Row("minimum motion time T*", (float(result.T_star),), ("s",))]
+    for hit in result.saturating:
+        j = int(hit["joint"])
+        rows.append(
+            Row(
+                f"joint {j} saturates at t, with τ{j}",
+                (float(hit["t"]), float(hit["tau"])),
+                ("s", units[j - 1]),
+            )
+        )
+    return Solution(tuple(rows))
+
+
+def job(kind: str, p: types.Parameters, source: dict | str) -> Solution:
+    """solve() on a robot given as its spec (what crosses to a worker process)."""
+    return solve(kind, p, robots.robot(source))

@@ -1,0 +1,99 @@
+"""The exercise types an exam may name: the engine's (their parameters as their routes take them) and
+the course's types rplab does not solve yet (named, so a typo is told apart from a type still to come)."""
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, Strict
+
+from app.robots.exercises import profiles
+
+Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
+Positive = Annotated[float, Strict(), Field(gt=0, le=1e6, allow_inf_nan=False)]
+Expression = Annotated[str, Field(min_length=1, max_length=200)]
+Constants = Annotated[
+    dict[Annotated[str, Field(max_length=16)], Number], Field(default_factory=dict, max_length=16)
+]
+Joint = Annotated[int, Strict(), Field(ge=1, le=6)]
+
+
+class Parameters(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+
+class DynamicModel(Parameters):
+    """M(q), c, g by Lagrange; the quantities asked are checked by the robot checker."""
+
+    asked: list[Annotated[str, Field(max_length=8)]] = Field(
+        default_factory=list, max_length=64, description="checkable names: M11, c1, g2, tau1, Jx1, ..."
+    )
+
+
+class MomentumIntegral(Parameters):
+    """h = integral of p = M(q) dq along q(t) over [0, T]."""
+
+    q: list[Expression] = Field(max_length=6, description="q_i(t), one per joint [rad or m]")
+    constants: Constants
+    T: float = Field(ge=1e-3, le=1000, allow_inf_nan=False, description="duration [s]")
+
+
+class OptimalVelocity(Parameters):
+    """The kinetic-energy-optimal dq with the first na momenta fixed to c."""
+
+    q: list[Number] = Field(max_length=6)
+    na: int = Field(ge=1, le=5)
+    c: list[Number] = Field(max_length=5)
+
+
+class Profile(Parameters):
+    shape: Literal[profiles.SHAPES]  # type: ignore[valid-type]
+    start: list[Number] = Field(max_length=6)
+    end: list[Number] = Field(max_length=6)
+    ramp: float = Field(default=0.25, gt=0, le=0.5, allow_inf_nan=False)
+
+
+class MinTime(Parameters):
+    """The minimum motion time T* along a path q(s), s = t/T, under |tau_i| <= tau_max_i."""
+
+    q: list[Expression] | None = Field(default=None, max_length=6)
+    profile: Profile | None = None
+    constants: Constants
+    tau_max: list[Positive] = Field(max_length=6)
+
+
+class Equilibria(Parameters):
+    """Where g(q) vanishes for the free joints, the others held at q."""
+
+    q: list[Number] = Field(max_length=6)
+    free: list[Joint] = Field(min_length=1, max_length=6)
+
+
+class Redundancy(Parameters):
+    """Redundancy resolution at one instant: the body of its route, the robot left out."""
+
+    model_config = ConfigDict(extra="allow", strict=True)
+
+
+# name -> (its parameters, the route that solves it, whether exam pages show its solution)
+ENGINE: dict[str, tuple[type[Parameters], str, bool]] = {
+    "dynamic-model": (DynamicModel, "/api/robots/model", True),
+    "momentum-integral": (MomentumIntegral, "/api/robots/momentum-integral", True),
+    "optimal-velocity": (OptimalVelocity, "/api/robots/optimal-velocity", True),
+    "min-time": (MinTime, "/api/robots/min-time", True),
+    "equilibria": (Equilibria, "/api/robots/equilibria", True),
+    "redundancy": (Redundancy, "/api/robots/redundancy", False),
+}
+
+# The course's exercise types rplab does not solve yet: what each one is about.
+NOT_YET: dict[str, str] = {
+    "elastic-joints-pd": "PD regulation on the motor side of a robot with elastic joints",
+    "elastic-transmission": "a motor and a load coupled by a damped spring: model, regulation, inversion",
+    "fault-residual": "a residual from the generalized momentum that isolates an actuator fault",
+    "contact-force-control": "force or impedance control of a robot against a compliant surface",
+    "underactuated-equilibria": "forced equilibria and their stabilization when a joint has no actuator",
+    "moving-frames-kinetic-energy": "the kinetic energy by the recursive moving-frames algorithm",
+}
+
+
+def names() -> str:
+    """Every type an exam may name, for the mistake that names an unknown one."""
+    return f"rplab solves {', '.join(ENGINE)}; not yet solvable: {', '.join(NOT_YET)}"
