@@ -24,6 +24,7 @@ from app.lab.classroom.room import start_classroom
 from app.lab.classroom.routes import router as classroom_router
 from app.lab.routes import router as lab_router
 from app.page import router as page_router
+from app.page.exam_routes import router as exam_pages_router
 from app.page.robot_routes import router as robot_pages_router
 from app.page.variants import router as variants_page_router
 from app.settings import Settings
@@ -91,6 +92,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(page_router)
     app.include_router(variants_page_router)
     app.include_router(robot_pages_router)
+    app.include_router(exam_pages_router)
     app.include_router(redundancy_router)
     app.mount("/static", StaticAssets(directory=ROOT / "static"), name="static")
     app.add_middleware(HeadAsGet)  # outermost: HEAD gets every GET route's headers

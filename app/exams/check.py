@@ -7,7 +7,7 @@ under its CPU budget: a bad expression or an unsolvable request is found before 
 import re
 from pathlib import Path
 
-from app import robots
+from app import robots, workers
 from app.exams import format, solve
 from app.exams.format import EXAM_FILE, Exam, ExamInvalid, Mistake
 from app.exams.locate import toml_line
@@ -64,6 +64,7 @@ def solving_mistakes(exam: Exam, text: str) -> list[Mistake]:
 
 def mistakes(folder: Path) -> list[Mistake]:
     """Every mistake of the exam in `folder` (empty: its page renders and every solvable exercise solves)."""
+    workers.open_all()  # a check starts solves of its own, also after an app in this process stopped
     try:
         exam = format.read(folder)
     except ExamInvalid as error:

@@ -60,7 +60,7 @@ def solve(kind: str, p: types.Parameters, d: Description) -> Solution:
         assert isinstance(p, types.MomentumIntegral)
         _length("q", p.q, d.n)
         answer = typed.momentum_job(d, p.q, p.constants, p.T, 201)
-        units = tuple(f"{u} s" for u in _momentum_units(d))
+        units = tuple("kg m²" if j.type == "R" else "kg m" for j in d.joints)  # (kg m²/s or kg m/s) s
         return Solution((Row("h = ∫₀ᵀ M(q) q̇ dt", _floats(answer.result.h), units),))
     if kind == "optimal-velocity":
         assert isinstance(p, types.OptimalVelocity)

@@ -1,0 +1,267 @@
+"""Exam pages: /exams/ lists the exams of the content, /exams/<id>/ renders one through one pipeline.
+
+Every exercise shows its statement, its robot's figure (from the kinematics), its solution by the
+engine's type (steps and numbers, each number with its unit), answer boxes where the robot checker
+has quantities, its robot's lab and the API call of its type; a type rplab lacks says what it needs.
+"""
+
+from dataclasses import dataclass
+
+from app import robots
+from app.check import robot_quantities
+from app.exams import types
+from app.exams.format import Exam, Exercise, Mistake
+from app.exams.solve import Solution
+from app.page.examples import Example
+from app.page.mathdown import PlaceholderError, make_renderer
+from app.page.robot_pages import (
+    LAB_SHARED_URL,
+    LAB_URL,
+    _json_script,
+    _snippet,
+    alt_math,
+    esc,
+    formula,
+    head,
+)
+from app.robot_figure import robot_figure
+from app.robots import share
+from app.robots.derivation import RobotModel
+from app.site import site_bar
+
+SCRIPTS = ("/static/page.js", "/static/robot-page.js")
+
+
+@dataclass(frozen=True)
+class Solved:
+    """What the route found for one exercise: its robot, model (if derived), solution or why none."""
+
+    robot: robots.Description
+    model: RobotModel | None
+    solution: Solution | None
+    refused: str | None = None
+
+
+def _no_placeholders(kind: str, key: str, display: bool) -> str:  # noqa: ARG001
+    raise PlaceholderError(f"exam statements hold no placeholders: {{{{{kind}:{key}}}}}")
+
+
+render_markdown = make_renderer(_no_placeholders)
+
+
+def footer() -> str:
+    return (
+        '<footer><p><a href="/exams/">All exams</a> · <a href="/robots/">All robots</a> · '
+        '<a href="/">The exam page</a> · <a href="/docs">JSON API</a> · every solution computed by '
+        "rplab's engine from the robot's description.</p></footer></body></html>"
+    )
+
+
+def _number(value: float, unit: str) -> str:
+    return f'<span class="number" data-value="{value!r}">{value:.6g}</span> {esc(unit)}'
+
+
+def solution_table(solution: Solution, ident: str) -> str:
+    rows = "".join(
+        f"<tr><th scope='row'>{esc(row.label)}</th><td>"
+        + ", ".join(_number(v, u) for v, u in zip(row.values, row.units, strict=True))
+        + "</td></tr>"
+        for row in solution.rows
+    )
+    notes = "".join(f"<p class='note'>{esc(n)}</p>" for n in solution.notes)
+    return (
+        f'<div class="table-box"><table class="exam-solution" id="{ident}-numbers"><caption>The engine\'s '
+        "answer (SI units)</caption><thead><tr><th scope='col'>quantity</th><th scope='col'>value</th>"
+        f"</tr></thead><tbody>{rows}</tbody></table></div>{notes}"
+    )
+
+
+def _robot_spec(ex: Exercise) -> str | dict:
+    return ex.robot
+
+
+def _answer_forms(ex: Exercise, d: robots.Description, m: RobotModel, ident: str) -> str:
+    """Boxes for the asked quantities, judged by POST /api/check with this exercise's robot."""
+    assert isinstance(ex.parameters, types.DynamicModel)
+    if not ex.parameters.asked:
+        return ""
+    if isinstance(ex.robot, str):
+        attr, data = f'data-robot="{esc(ex.robot)}"', ""
+    else:
+        attr, data = f'data-robot-json="{ident}-robot"', _json_script(f"{ident}-robot", d.source)
+    table = robot_quantities(m)
+    uses = ", ".join([*(s.name for s in (*m.q, *m.dq, *m.ddq)), *d.values])
+    forms = []
+    for name in ex.parameters.asked:
+        symbol, meaning, _ = table[name]
+        box = f"{ident}-ans-{name}"
+        forms.append(
+            f'<form class="answer" {attr} data-quantity="{esc(name)}" novalidate>'
+            f'<label for="{box}">{alt_math(symbol, name)} <span class="meaning">{esc(meaning)}</span></label>'
+            f'<div class="answer-row"><input id="{box}" name="answer" type="text" autocomplete="off" '
+            f'autocapitalize="off" spellcheck="false" aria-describedby="{ident}-uses {box}-fb">'
+            '<button type="submit">Check</button></div>'
+            f'<output id="{box}-fb" class="feedback" aria-live="polite"></output></form>'
+        )
+    return (
+        f'<h4 id="{ident}-check-h">Check your answer</h4>'
+        f'<p class="uses" id="{ident}-uses">Type an expression in plain text; it may use: '
+        f"<code>{esc(uses)}</code></p>"
+        f'<div class="answers">{"".join(forms)}</div>{data}'
+        "<noscript><p>Checking answers needs JavaScript; the same checker answers "
+        "<code>POST /api/check</code>.</p></noscript>"
+    )
+
+
+def _api_body(ex: Exercise) -> dict:
+    body: dict = {"robot": _robot_spec(ex)}
+    if ex.parameters is not None and not isinstance(ex.parameters, types.DynamicModel):
+        body |= ex.parameters.model_dump(exclude_none=True, exclude_defaults=False)
+    return body
+
+
+def _lab_url(ex: Exercise, d: robots.Description) -> str:
+    if isinstance(ex.robot, str):
+        return f"{LAB_URL}{ex.robot}/"
+    return LAB_SHARED_URL + share.encode(d)
+
+
+def _solution_body(ex: Exercise, solved: Solved, ident: str) -> str:
+    if solved.refused is not None:
+        return f'<p class="error-message" role="alert">rplab could not solve this request: {esc(solved.refused)}</p>'
+    if ex.type == "dynamic-model" and solved.model is not None:
+        m = solved.model
+        shown = "".join(formula(m.steps[k], f"{ident}-{k}") for k in ("M", "c", "g"))
+        return (
+            "<p>τ = M(q) q̈ + c(q, q̇) + g(q), derived with sympy from the Lagrangian (every unit SI: "
+            "rad and m, N m and N). The whole derivation, Y and a minimal a are on the robot's page.</p>"
+            + shown
+        )
+    if ex.type == "dynamic-model":
+        return (
+            "<p>This robot is too large to derive symbolically on request; its M, c and g are computed "
+            "numerically by Newton–Euler in its lab and by <code>POST /api/robots/dynamics</code>.</p>"
+        )
+    if solved.solution is not None:
+        return solution_table(solved.solution, ident)
+    return (
+        f"<p>rplab solves this type at <code>{esc(types.ENGINE[ex.type][1])}</code>: send the call below. "
+        "Exam pages do not show this type's answer yet.</p>"
+    )
+
+
+def exercise_section(ex: Exercise, solved: Solved | None) -> str:
+    ident = f"ex-{ex.id}"
+    try:
+        statement = render_markdown(ex.statement)
+    except PlaceholderError as error:
+        statement = f'<p class="error-message" role="alert">{esc(error)}</p>'
+    errata = (
+        f'<aside class="errata" aria-label="Notes on the printed solution of exercise {esc(ex.id)}">'
+        "<h4>Notes on the printed solution</h4><ul>"
+        + "".join(f"<li>{esc(e)}</li>" for e in ex.errata)
+        + "</ul></aside>"
+        if ex.errata
+        else ""
+    )
+    heading = f'<h2 id="{ident}-h">Exercise {esc(ex.id)}: {esc(ex.title)}</h2>'
+    if not ex.solvable or solved is None:
+        about = types.NOT_YET.get(ex.type, "")
+        return (
+            f'<section class="exam-exercise" id="{ident}" aria-labelledby="{ident}-h">{heading}'
+            f'<div class="statement">{statement}</div>'
+            f'<p class="not-yet" role="note"><strong>Not yet solvable by rplab</strong> — needs '
+            f"<code>{esc(ex.type)}</code>: {esc(about)}.</p>{errata}</section>"
+        )
+    d, m = solved.robot, solved.model
+    figure = (
+        f'<figure class="robot-figure">{robot_figure(d, m, f"{ident}-fig")}<figcaption>{esc(d.name)} '
+        f"({esc(d.joint_types)}), drawn from its kinematics.</figcaption></figure>"
+    )
+    checks = ""
+    if ex.type == "dynamic-model" and m is not None and solved.refused is None:
+        checks = _answer_forms(ex, d, m, ident)
+    route = types.ENGINE[ex.type][1]
+    call = Example(0, "", route, _api_body(ex))
+    robot_link = (
+        f'<a href="/robots/{esc(ex.robot)}">the robot\'s page</a> · ' if isinstance(ex.robot, str) else ""
+    )
+    return (
+        f'<section class="exam-exercise" id="{ident}" aria-labelledby="{ident}-h">{heading}'
+        f'<div class="statement">{statement}</div>{figure}'
+        f'<details class="solution" id="{ident}-solution"><summary>Show the solution</summary>'
+        f'<div class="solution-body">{_solution_body(ex, solved, ident)}</div></details>'
+        f"{checks}"
+        f'<p class="lab-link">{robot_link}<a href="{esc(_lab_url(ex, d))}">Open this robot\'s 3D lab</a></p>'
+        f'<h4 id="{ident}-api-h">From code: <code>POST {esc(route)}</code></h4>'
+        f"{_snippet(f'{ident}-curl', 'curl', call.curl())}{errata}</section>"
+    )
+
+
+def exam_page(exam: Exam, solved: dict[str, Solved]) -> str:
+    """/exams/<id>/: the metadata, then each exercise through its type."""
+    sections = "".join(exercise_section(ex, solved.get(ex.id)) for ex in exam.exercises)
+    toc = "".join(
+        f'<li><a href="#ex-{esc(ex.id)}">Exercise {esc(ex.id)}: {esc(ex.title)}</a>'
+        + ("" if ex.solvable else " <span class='tag'>not yet solvable</span>")
+        + "</li>"
+        for ex in exam.exercises
+    )
+    return (
+        head(f"{exam.title} · rplab", scripts=SCRIPTS)
+        + '<a class="skip" href="#main">Skip to the exercises</a>'
+        + site_bar("/exams/")
+        + '<header class="site"><div class="site-inner">'
+        + '<nav class="crumbs" aria-label="Pages"><a href="/exams/">All exams</a> · '
+        + '<a href="/robots/">All robots</a></nav>'
+        + f"<h1>{esc(exam.title)} <span>{esc(exam.course)} · {exam.date.isoformat()} · "
+        + f"{len(exam.exercises)} exercises</span></h1></div></header>"
+        + '<main id="main"><div class="reading">'
+        + f'<nav class="exam-contents" aria-label="Exercises"><ol>{toc}</ol></nav>'
+        + sections
+        + "</div></main>"
+        + footer()
+    )
+
+
+def exams_index(exams: list[Exam], broken: dict[str, list[Mistake]]) -> str:
+    """/exams/: every exam of the content, newest first, and any folder that does not read."""
+    items = "".join(
+        f'<li><h2><a href="/exams/{esc(e.id)}/">{esc(e.title)}</a></h2>'
+        f"<p>{esc(e.course)} · {e.date.isoformat()} · {len(e.exercises)} exercises, "
+        f"{sum(x.solvable for x in e.exercises)} solvable by rplab</p></li>"
+        for e in sorted(exams, key=lambda e: e.date, reverse=True)
+    )
+    bad = "".join(
+        f"<li><code>{esc(name)}</code>: {len(found)} mistake(s); <code>rplab exam check</code> names them</li>"
+        for name, found in broken.items()
+    )
+    return (
+        head("Exams · rplab", scripts=("/static/page.js",))
+        + '<a class="skip" href="#main">Skip to the exams</a>'
+        + site_bar("/exams/")
+        + '<header class="site"><div class="site-inner">'
+        + '<nav class="crumbs" aria-label="Pages"><a href="/robots/">All robots</a></nav>'
+        + "<h1>Exams <span>each one a folder of content: statements, robot and exercise types, "
+        + "solved by rplab's engine</span></h1></div></header>"
+        + f'<main id="main"><ul class="exam-list">{items}</ul>'
+        + (
+            f'<section aria-labelledby="bad-h"><h2 id="bad-h">Folders with mistakes</h2><ul>{bad}</ul></section>'
+            if bad
+            else ""
+        )
+        + "</main>"
+        + footer()
+    )
+
+
+def error_page(title: str, lines: list[str], status_note: str = "") -> str:
+    return (
+        head(f"{title} · rplab", scripts=())
+        + site_bar("/exams/")
+        + f'<header class="site"><div class="site-inner"><h1>{esc(title)}</h1></div></header>'
+        + '<main id="main"><ul class="error-message" role="alert">'
+        + "".join(f"<li>{esc(line)}</li>" for line in lines)
+        + f"</ul>{esc(status_note)}<p><a href='/exams/'>All exams</a></p></main>"
+        + footer()
+    )

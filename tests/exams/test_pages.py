@@ -1,0 +1,152 @@
+"""The exam pages over the app: /exams/ lists the content's exams, each renders, its numbers are the
+engine's routes' answers to the page's own copyable calls, its answer boxes are judged by the checker,
+and a type rplab lacks says what it needs."""
+
+import html
+import json
+import re
+
+import pytest
+
+from app import robots
+from app.exams import format, types
+from app.exams.check import CONTENT, folders
+
+EXAMS = [f.name for f in folders(CONTENT)]
+
+
+def page(client, exam_id: str) -> str:
+    response = client.get(f"/exams/{exam_id}/")
+    assert response.status_code == 200, response.text[:500]
+    return response.text
+
+
+def section(text: str, ex_id: str) -> str:
+    found = re.search(rf'<section class="exam-exercise" id="ex-{re.escape(ex_id)}".*?</section>', text, re.S)
+    assert found, ex_id
+    return found.group(0)
+
+
+def copyable_call(block: str) -> tuple[str, dict]:
+    """The route and JSON body of the section's curl snippet, as a reader would copy them."""
+    code = html.unescape(
+        re.search(r'<code id="[^"]*-curl" class="origin">(.*?)</code>', block, re.S).group(1)
+    )
+    route = re.search(r"POST https?://[^/\s]+(/\S+)", code).group(1)
+    body = json.loads(re.search(r"-d '(.*)'", code, re.S).group(1))
+    return route, body
+
+
+def shown_numbers(block: str) -> list[float]:
+    return [float(v) for v in re.findall(r'<span class="number" data-value="([^"]+)"', block)]
+
+
+def test_the_index_lists_every_exam_of_the_content(client):
+    text = client.get("/exams/").text
+    assert len(EXAMS) >= 3
+    for name in EXAMS:
+        exam = format.read(CONTENT / name)
+        assert f'href="/exams/{name}/"' in text and html.escape(exam.title) in text
+
+
+@pytest.mark.parametrize("exam_id", EXAMS)
+def test_every_exam_renders_its_metadata_and_every_exercise(client, exam_id):
+    exam = format.read(CONTENT / exam_id)
+    text = page(client, exam_id)
+    assert html.escape(exam.title) in text and exam.date.isoformat() in text and exam.course in text
+    for ex in exam.exercises:
+        block = section(text, ex.id)
+        assert html.escape(ex.title) in block
+        if ex.solvable:
+            assert "<svg" in block and "Show the solution" in block and "lab" in block
+            assert copyable_call(block)[0] == types.ENGINE[ex.type][1]
+        else:
+            assert "Not yet solvable by rplab" in block and f"<code>{ex.type}</code>" in block
+
+
+def _numeric_exercises():
+    for name in EXAMS:
+        for ex in format.read(CONTENT / name).exercises:
+            if ex.type in ("momentum-integral", "optimal-velocity", "min-time", "equilibria"):
+                yield pytest.param(name, ex.id, ex.type, id=f"{name}-{ex.id}")
+
+
+# Per type, the route's answer the page shows: in the order of its table's numbers.
+def _route_numbers(kind: str, answer: dict) -> list[float]:
+    if kind == "momentum-integral":
+        return answer["h"]
+    if kind == "optimal-velocity":
+        return [*answer["dq_star"], *answer["momentum"], answer["kinetic_energy"]]
+    if kind == "min-time":
+        hits = [v for s in answer["saturating"] for v in (s["t"], s["tau"])]
+        return [answer["T_star"], *hits]
+    return [*(v for q in answer["equilibria"] for v in q), *answer["g"]]
+
+
+@pytest.mark.parametrize(("exam_id", "ex_id", "kind"), list(_numeric_exercises()))
+def test_a_solved_exercise_shows_the_routes_numbers_for_its_own_call(client, exam_id, ex_id, kind):
+    block = section(page(client, exam_id), ex_id)
+    route, body = copyable_call(block)
+    answer = client.post(route, json=body)
+    assert answer.status_code == 200, answer.text
+    assert shown_numbers(block) == pytest.approx(_route_numbers(kind, answer.json()), rel=1e-9, abs=1e-12)
+
+
+def test_the_seed_exam_points_at_the_general_types_with_its_preset():
+    exam = format.read(CONTENT / "2024-09-19")
+    assert exam.robot == robots.EXAM
+    assert [ex.type for ex in exam.exercises] == [
+        "dynamic-model",
+        "momentum-integral",
+        "optimal-velocity",
+        "contact-force-control",
+        "min-time",
+    ]
+
+
+@pytest.mark.parametrize("exam_id", EXAMS)
+def test_a_redundancy_exercise_gives_a_call_its_route_answers(client, exam_id):
+    text = page(client, exam_id)
+    for ex in format.read(CONTENT / exam_id).exercises:
+        if ex.type == "redundancy":
+            route, body = copyable_call(section(text, ex.id))
+            answer = client.post(route, json=body)
+            assert answer.status_code == 200, answer.text
+            assert answer.json().get("dq") or answer.json().get("ddq")
+
+
+def test_answer_boxes_of_a_dynamic_model_are_judged_by_the_robot_checker(client):
+    exam = format.read(CONTENT / "2024-07-08")
+    ex = next(e for e in exam.exercises if e.type == "dynamic-model")
+    block = section(page(client, "2024-07-08"), ex.id)
+    asked = re.findall(r'<form class="answer" data-robot="([^"]+)" data-quantity="([^"]+)"', block)
+    assert [q for _, q in asked] == ex.parameters.asked and {r for r, _ in asked} == {ex.robot}
+    m = robots.model(robots.robot(ex.robot))
+    right = client.post("/api/check", json={"robot": ex.robot, "quantity": "M11", "answer": str(m.M[0, 0])})
+    wrong = client.post("/api/check", json={"robot": ex.robot, "quantity": "M11", "answer": "m1"})
+    assert right.json()["correct"] is True and wrong.json()["correct"] is False
+
+
+def test_a_described_robots_boxes_carry_its_description(client):
+    exam = format.read(CONTENT / "2024-06-12")
+    ex = next(e for e in exam.exercises if e.type == "dynamic-model")
+    block = section(page(client, "2024-06-12"), ex.id)
+    ident = re.search(r'data-robot-json="([^"]+)"', block).group(1)
+    data = json.loads(
+        re.search(rf'<script type="application/json" id="{ident}">(.*?)</script>', block).group(1)
+    )
+    m = robots.model(robots.robot(data))
+    verdict = client.post("/api/check", json={"robot": data, "quantity": "M33", "answer": str(m.M[2, 2])})
+    assert verdict.json()["correct"] is True
+
+
+def test_numbers_on_the_page_carry_units(client):
+    for exam_id in EXAMS:
+        for value_and_unit in re.findall(r'data-value="[^"]+">[^<]+</span> ([^,<]*)', page(client, exam_id)):
+            assert value_and_unit.strip(), exam_id
+
+
+def test_an_unknown_exam_is_a_404_page(client):
+    response = client.get("/exams/no-such-exam/")
+    assert response.status_code == 404 and "No such exam" in response.text
+    assert client.get("/exams/../../etc/").status_code == 404
