@@ -228,6 +228,7 @@ SLOW_FILES = frozenset(
         "test_robots_exercises_numeric.py",  # 23 s
         "test_fair_derivation.py",  # 18 s
         "test_robot_pages.py",  # 16 s
+        "test_exam_pages.py",  # 35 s: each exam solved once in the workers, cold
     }
 )
 

@@ -44,6 +44,9 @@ class ExerciseIn(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
     id: Annotated[str, Field(pattern=ID_PATTERN)]
     title: Text
+    short: Annotated[str, Field(min_length=1, max_length=30)] | None = Field(
+        default=None, description="its name in the page's exercise bar (default: the title)"
+    )
     statement: Annotated[
         str, Field(pattern=r"^[A-Za-z0-9_.-]+\.md$", description="a Markdown file beside exam.toml")
     ]
@@ -68,6 +71,7 @@ class Exercise:
 
     id: str
     title: str
+    short: str  # its name in the page's exercise bar
     statement: str  # the Markdown text
     type: str
     robot: str | dict  # a preset name or a description
@@ -117,7 +121,11 @@ def read(folder: Path) -> Exam:
         statement = _statement(folder, ex.statement, (*where, "statement"), text, mistakes)
         own = robot if ex.robot is None else _robot(folder, ex.robot, (*where, "robot"), text, mistakes)
         parameters = _parameters(ex, where, text, mistakes)
-        exercises.append(Exercise(ex.id, ex.title, statement, ex.type, own, parameters, tuple(ex.errata)))
+        exercises.append(
+            Exercise(
+                ex.id, ex.title, ex.short or ex.title, statement, ex.type, own, parameters, tuple(ex.errata)
+            )
+        )
     if mistakes:
         raise ExamInvalid(mistakes)
     return Exam(folder.name, exam.course, exam.date, exam.title, robot, tuple(exercises), folder)

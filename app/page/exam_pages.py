@@ -104,7 +104,7 @@ def _answer_forms(ex: Exercise, d: robots.Description, m: RobotModel, ident: str
             f'<output id="{box}-fb" class="feedback" aria-live="polite"></output></form>'
         )
     return (
-        f'<h4 id="{ident}-check-h">Check your answer</h4>'
+        f'<h3 id="{ident}-check-h">Check your answer</h3>'
         f'<p class="uses" id="{ident}-uses">Type an expression in plain text; it may use: '
         f"<code>{esc(uses)}</code></p>"
         f'<div class="answers">{"".join(forms)}</div>{data}'
@@ -150,7 +150,7 @@ def _solution_body(ex: Exercise, solved: Solved, ident: str) -> str:
     )
 
 
-def exercise_section(ex: Exercise, solved: Solved | None) -> str:
+def exercise_section(ex: Exercise, solved: Solved | None, figure: bool = True) -> str:
     ident = f"ex-{ex.id}"
     try:
         statement = render_markdown(ex.statement)
@@ -158,26 +158,31 @@ def exercise_section(ex: Exercise, solved: Solved | None) -> str:
         statement = f'<p class="error-message" role="alert">{esc(error)}</p>'
     errata = (
         f'<aside class="errata" aria-label="Notes on the printed solution of exercise {esc(ex.id)}">'
-        "<h4>Notes on the printed solution</h4><ul>"
+        "<h3>Notes on the printed solution</h3><ul>"
         + "".join(f"<li>{esc(e)}</li>" for e in ex.errata)
         + "</ul></aside>"
         if ex.errata
         else ""
     )
     heading = f'<h2 id="{ident}-h">Exercise {esc(ex.id)}: {esc(ex.title)}</h2>'
+    drawing = ""
+    if solved is not None:
+        d, m = solved.robot, solved.model
+        drawing = (
+            f'<figure class="robot-figure">{robot_figure(d, m, f"{ident}-fig")}<figcaption>{esc(d.name)} '
+            f"({esc(d.joint_types)}), drawn from its kinematics.</figcaption></figure>"
+            if figure
+            else f'<p class="same-robot">The robot of the exercise above: {esc(d.name)}.</p>'
+        )
     if not ex.solvable or solved is None:
         about = types.NOT_YET.get(ex.type, "")
         return (
             f'<section class="exam-exercise" id="{ident}" aria-labelledby="{ident}-h">{heading}'
-            f'<div class="statement">{statement}</div>'
+            f'<div class="statement">{statement}</div>{drawing}'
             f'<p class="not-yet" role="note"><strong>Not yet solvable by rplab</strong> — needs '
             f"<code>{esc(ex.type)}</code>: {esc(about)}.</p>{errata}</section>"
         )
     d, m = solved.robot, solved.model
-    figure = (
-        f'<figure class="robot-figure">{robot_figure(d, m, f"{ident}-fig")}<figcaption>{esc(d.name)} '
-        f"({esc(d.joint_types)}), drawn from its kinematics.</figcaption></figure>"
-    )
     checks = ""
     if ex.type == "dynamic-model" and m is not None and solved.refused is None:
         checks = _answer_forms(ex, d, m, ident)
@@ -188,23 +193,29 @@ def exercise_section(ex: Exercise, solved: Solved | None) -> str:
     )
     return (
         f'<section class="exam-exercise" id="{ident}" aria-labelledby="{ident}-h">{heading}'
-        f'<div class="statement">{statement}</div>{figure}'
+        f'<div class="statement">{statement}</div>{drawing}'
         f'<details class="solution" id="{ident}-solution"><summary>Show the solution</summary>'
         f'<div class="solution-body">{_solution_body(ex, solved, ident)}</div></details>'
         f"{checks}"
         f'<p class="lab-link">{robot_link}<a href="{esc(_lab_url(ex, d))}">Open this robot\'s 3D lab</a></p>'
-        f'<h4 id="{ident}-api-h">From code: <code>POST {esc(route)}</code></h4>'
+        f'<h3 id="{ident}-api-h">From code: <code>POST {esc(route)}</code></h3>'
         f"{_snippet(f'{ident}-curl', 'curl', call.curl())}{errata}</section>"
     )
 
 
 def exam_page(exam: Exam, solved: dict[str, Solved]) -> str:
     """/exams/<id>/: the metadata, then each exercise through its type."""
-    sections = "".join(exercise_section(ex, solved.get(ex.id)) for ex in exam.exercises)
+    parts, drawn = [], None
+    for ex in exam.exercises:
+        got = solved.get(ex.id)
+        # a robot is drawn where it first appears, not again for each exercise on it
+        key = None if got is None else got.robot.key
+        parts.append(exercise_section(ex, got, figure=key != drawn))
+        drawn = key if key is not None else drawn
+    sections = "".join(parts)
     toc = "".join(
-        f'<li><a href="#ex-{esc(ex.id)}">Exercise {esc(ex.id)}: {esc(ex.title)}</a>'
-        + ("" if ex.solvable else " <span class='tag'>not yet solvable</span>")
-        + "</li>"
+        f'<li><a href="#ex-{esc(ex.id)}"><span class="navno">{esc(ex.id)}</span> '
+        f'<span class="navname">{esc(ex.short)}</span></a></li>'
         for ex in exam.exercises
     )
     return (
@@ -215,9 +226,9 @@ def exam_page(exam: Exam, solved: dict[str, Solved]) -> str:
         + '<nav class="crumbs" aria-label="Pages"><a href="/exams/">All exams</a> · '
         + '<a href="/robots/">All robots</a></nav>'
         + f"<h1>{esc(exam.title)} <span>{esc(exam.course)} · {exam.date.isoformat()} · "
-        + f"{len(exam.exercises)} exercises</span></h1></div></header>"
+        + f"{len(exam.exercises)} exercises</span></h1></div>"
+        + f'<nav aria-label="Exercises"><ol>{toc}</ol></nav></header>'
         + '<main id="main"><div class="reading">'
-        + f'<nav class="exam-contents" aria-label="Exercises"><ol>{toc}</ol></nav>'
         + sections
         + "</div></main>"
         + footer()

@@ -43,7 +43,7 @@ async def _solved(ex: format.Exercise, request: Request) -> Solved:
         m = await asyncio.to_thread(robots.model, d)
     except Intractable:
         pass
-    if not types.ENGINE[ex.type][2] or ex.type == "dynamic-model":
+    if not ex.solvable or not types.ENGINE[ex.type][2] or ex.type == "dynamic-model":
         return Solved(d, m, None)
     try:
         solution = await typed.pool().run(
@@ -94,7 +94,7 @@ async def exam(exam_id: str, request: Request) -> HTMLResponse:
         lines = [f"{exam_id}/{m}" for m in error.mistakes]
         return HTMLResponse(error_page("This exam folder has mistakes", lines), 422)
     try:
-        solved = {ex.id: await _solved(ex, request) for ex in found.exercises if ex.solvable}
+        solved = {ex.id: await _solved(ex, request) for ex in found.exercises}
     except Busy as error:
         return HTMLResponse(
             error_page("Busy deriving other robots", [str(error)]),

@@ -58,9 +58,11 @@ def test_every_exam_renders_its_metadata_and_every_exercise(client, exam_id):
         block = section(text, ex.id)
         assert html.escape(ex.title) in block
         if ex.solvable:
-            assert "<svg" in block and "Show the solution" in block and "lab" in block
+            assert ("<svg" in block or 'class="same-robot"' in block) and "Show the solution" in block
+            assert "Open this robot's 3D lab" in html.unescape(block)
             assert copyable_call(block)[0] == types.ENGINE[ex.type][1]
         else:
+            assert "<svg" in block or 'class="same-robot"' in block
             assert "Not yet solvable by rplab" in block and f"<code>{ex.type}</code>" in block
 
 

@@ -1,0 +1,53 @@
+"""An exam page in a real Chromium at projector and phone widths: axe-core finds no grave violation with
+its solutions open, nothing scrolls sideways, the keyboard opens a solution and reaches an answer
+box, the server's checker judges it, and every request stays on this server (offline)."""
+
+import pytest
+
+from tests.conftest import LiveServer
+from tests.page.test_accessibility_browser import grave_violations
+from tests.page.test_page_browser import assert_only_local, track_requests
+
+pytestmark = [pytest.mark.browser, pytest.mark.live]
+
+EXAM = "/exams/2024-09-19/"
+# M11 of the exam's RP robot, as the course writes it (not taken from the derivation)
+M11 = "I1 + I2 + m1*dc1^2 + m2*(l1^2 + q2^2)"
+
+
+@pytest.fixture(scope="module")
+def server():
+    s = LiveServer(lab=False)
+    yield s
+    s.stop()
+
+
+@pytest.mark.parametrize(("width", "height"), [(1280, 720), (390, 844)])
+def test_an_exam_page_is_accessible_fits_and_checks_answers(
+    browser, server, axe_source, artifacts, width, height
+):
+    page = browser.new_page(viewport={"width": width, "height": height})
+    urls = track_requests(page)
+    try:
+        page.goto(server.url + EXAM, timeout=120_000)
+        summary = page.locator("#ex-2-solution > summary")
+        summary.focus()
+        page.keyboard.press("Enter")
+        page.wait_for_function("() => document.querySelector('#ex-2-solution').open")
+        assert page.locator("#ex-2-numbers .number").count() >= 2
+        page.evaluate("document.querySelectorAll('details.solution').forEach(d => d.open = true)")
+        page.wait_for_function("() => [...document.querySelectorAll('details.solution')].every(d => d.open)")
+        assert page.evaluate("document.documentElement.scrollWidth") <= width, "sideways scroll"
+        assert grave_violations(page, axe_source) == []
+        box = page.locator("#ex-1-ans-M11")
+        for answer, mark in ((M11, "✓"), (M11.replace("I2 + ", ""), "✗")):
+            box.fill(answer)
+            box.press("Enter")
+            page.wait_for_function(
+                "mark => document.querySelector('#ex-1-ans-M11-fb').textContent.startsWith(mark)", arg=mark
+            )
+        assert "needs contact-force-control" in page.locator("#ex-4 .not-yet").inner_text()
+        page.screenshot(path=str(artifacts / f"exam_2024-09-19_{width}.png"), full_page=True)
+        assert_only_local(urls)
+    finally:
+        page.close()
