@@ -123,3 +123,22 @@ def test_a_bad_description_in_robot_json_is_named_by_its_file_and_line(exam_fold
 def test_several_mistakes_are_all_named(exam_folder):
     folder = exam_folder(HEAD.replace('"2R"', '"9R"') + MODEL.replace("ex1.md", "ex9.md"))
     assert {m.field for m in mistakes_of(folder)} == {"robot", "exercise[1].statement"}
+
+
+def test_the_authoring_guides_example_reads_and_checks_clean(tmp_path):
+    import re
+    from pathlib import Path
+
+    from app.exams import check
+
+    guide = (Path(__file__).resolve().parents[2] / "docs" / "authoring.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"`([\w.]+)`:\n\n```\w+\n(.*?)```", guide, re.S)
+    assert [name for name, _ in blocks] == ["exam.toml", "ex1.md", "ex2.md"]
+    folder = tmp_path / "2025-01-15"
+    folder.mkdir()
+    for name, text in blocks:
+        (folder / name).write_text(text, encoding="utf-8")
+    assert check.mistakes(folder) == []
+    exam = format.read(folder)
+    assert [ex.type for ex in exam.exercises] == ["dynamic-model", "min-time"]
+    assert exam.exercises[1].errata and exam.exercises[0].short == "Dynamic model"
