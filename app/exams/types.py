@@ -73,7 +73,8 @@ class Redundancy(Parameters):
     model_config = ConfigDict(extra="allow", strict=True)
 
 
-# name -> (its parameters, the route that solves it, whether exam pages show its solution)
+# name -> (its parameters, the route that solves it, whether the page solves it while rendering: the
+# others are asked of their route by the page when a student opens the solution)
 ENGINE: dict[str, tuple[type[Parameters], str, bool]] = {
     "dynamic-model": (DynamicModel, "/api/robots/model", True),
     "momentum-integral": (MomentumIntegral, "/api/robots/momentum-integral", True),

@@ -5,13 +5,14 @@ engine's type (steps and numbers, each number with its unit), answer boxes where
 has quantities, its robot's lab and the API call of its type; a type rplab lacks says what it needs.
 """
 
+import json
 from dataclasses import dataclass
 
 from app import robots
 from app.check import robot_quantities
 from app.exams import types
 from app.exams.format import Exam, Exercise, Mistake
-from app.exams.solve import Solution
+from app.exams.solve import Solution, force_units, position_units
 from app.page.examples import Example
 from app.page.mathdown import PlaceholderError, make_renderer
 from app.page.robot_pages import (
@@ -29,7 +30,7 @@ from app.robots import share
 from app.robots.derivation import RobotModel
 from app.site import site_bar
 
-SCRIPTS = ("/static/page.js", "/static/robot-page.js")
+SCRIPTS = ("/static/page.js", "/static/robot-page.js", "/static/exam-page.js")
 
 
 @dataclass(frozen=True)
@@ -144,9 +145,17 @@ def _solution_body(ex: Exercise, solved: Solved, ident: str) -> str:
         )
     if solved.solution is not None:
         return solution_table(solved.solution, ident)
+    route = types.ENGINE[ex.type][1]
+    d = solved.robot
+    velocity = [u + "/s" for u in position_units(d)]
+    units = {"dq": velocity, "ddq": [u + "²" for u in velocity], "tau": list(force_units(d))}
     return (
-        f"<p>rplab solves this type at <code>{esc(types.ENGINE[ex.type][1])}</code>: send the call below. "
-        "Exam pages do not show this type's answer yet.</p>"
+        f"<p>rplab solves this type at <code>{esc(route)}</code>; opening this solution sends it the "
+        "call shown below (SI units):</p>"
+        f'<div class="computed" id="{ident}-computed" aria-live="polite" data-route="{esc(route)}" '
+        f'data-body="{ident}-body" data-units="{esc(json.dumps(units))}"></div>'
+        f"{_json_script(f'{ident}-body', _api_body(ex))}"
+        "<noscript><p>Showing this answer needs JavaScript; the call below gives it.</p></noscript>"
     )
 
 

@@ -51,3 +51,27 @@ def test_an_exam_page_is_accessible_fits_and_checks_answers(
         assert_only_local(urls)
     finally:
         page.close()
+
+
+def test_a_redundancy_solution_is_the_routes_answer_to_the_exercises_own_call(browser, server):
+    import json
+
+    import httpx
+
+    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    urls = track_requests(page)
+    try:
+        page.goto(server.url + "/exams/2024-06-12/", timeout=120_000)
+        body = json.loads(page.locator("#ex-2a-body").text_content())
+        page.locator("#ex-2a-solution > summary").click()
+        page.wait_for_function("() => document.querySelectorAll('#ex-2a-computed .number').length >= 4")
+        shown = [
+            float(v)
+            for v in page.eval_on_selector_all("#ex-2a-computed .number", "s => s.map(x => x.dataset.value)")
+        ]
+        units = page.eval_on_selector_all("#ex-2a-computed li", "s => s.map(x => x.textContent)")
+        expected = httpx.post(server.url + "/api/robots/redundancy", json=body, timeout=60).json()["dq"]
+        assert shown == pytest.approx(expected, rel=1e-12) and all("rad/s" in u for u in units)
+        assert_only_local(urls)
+    finally:
+        page.close()
