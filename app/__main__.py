@@ -223,8 +223,44 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "exam":
         from app.exams.check import run as check_exam
 
-        return check_exam(args.folder)
+        return check_exam(args.folder, route_check)
     return 2
+
+
+def route_check(kind: str, body: dict) -> None:
+    """An exam exercise of a type its route solves (redundancy), sent to that route in this process:
+    its refusal, if any, as the field and rule the route names."""
+    import asyncio
+
+    from pydantic import ValidationError
+
+    from app.api.redundancy import RedundancyIn, redundancy
+    from app.errors import RequestError
+    from app.robots.exercises.typed import Unsolvable
+    from app.robots.field_error import FieldError
+
+    if kind != "redundancy":
+        raise ValueError(f"no route check for {kind!r}")
+    try:
+        request = RedundancyIn.model_validate(body)
+    except ValidationError as error:
+        first = error.errors()[0]
+        raise FieldError(_field(first["loc"]), first["msg"]) from None
+    try:
+        asyncio.run(redundancy(request))
+    except RequestError as error:
+        loc = tuple(p for p in error.loc if p != "body")
+        if error.kind in ("singular", "no_solution") or not loc:
+            raise Unsolvable(error.msg) from None
+        raise FieldError(_field(loc), error.msg) from None
+
+
+def _field(loc) -> str:
+    """A route's error location as a field path: ("tasks", 0, "target") -> tasks[0].target."""
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
 
 
 def serve(args: argparse.Namespace) -> int:

@@ -5,6 +5,7 @@ under its CPU budget: a bad expression or an unsolvable request is found before 
 """
 
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 from app import robots, workers
@@ -27,15 +28,27 @@ def _loc(field: str) -> tuple:
     return tuple(parts)
 
 
-def solving_mistakes(exam: Exam, text: str) -> list[Mistake]:
+# A type its route solves, not the page: (type, the exercise's API body) -> None, or FieldError /
+# Unsolvable naming what its route refuses (the command line passes the routes' own validation).
+RouteCheck = Callable[[str, dict], None]
+
+
+def solving_mistakes(exam: Exam, text: str, routes: RouteCheck | None = None) -> list[Mistake]:
     """Each solvable exercise solved as its page will: what stops it, named where it is written."""
     out = []
     for i, ex in enumerate(exam.exercises):
-        if not ex.solvable or not format.types.ENGINE[ex.type][2] or ex.parameters is None:
+        if not ex.solvable or ex.parameters is None:
+            continue
+        on_page = format.types.ENGINE[ex.type][2]
+        if not on_page and routes is None:
             continue
         where: tuple = ("exercise", i, "parameters")
         try:
-            within_budget(solve.job, (ex.type, ex.parameters, ex.robot), SOLVE_SECONDS, None)
+            if on_page:
+                within_budget(solve.job, (ex.type, ex.parameters, ex.robot), SOLVE_SECONDS, None)
+            else:
+                assert routes is not None
+                routes(ex.type, {"robot": ex.robot, **ex.parameters.model_dump(exclude_none=True)})
         except FieldError as error:
             loc = (*where, *_loc(error.field))
             out.append(
@@ -62,23 +75,23 @@ def solving_mistakes(exam: Exam, text: str) -> list[Mistake]:
     return out
 
 
-def mistakes(folder: Path) -> list[Mistake]:
+def mistakes(folder: Path, routes: RouteCheck | None = None) -> list[Mistake]:
     """Every mistake of the exam in `folder` (empty: its page renders and every solvable exercise solves)."""
     workers.open_all()  # a check starts solves of its own, also after an app in this process stopped
     try:
         exam = format.read(folder)
     except ExamInvalid as error:
         return error.mistakes
-    return solving_mistakes(exam, (folder / EXAM_FILE).read_text(encoding="utf-8"))
+    return solving_mistakes(exam, (folder / EXAM_FILE).read_text(encoding="utf-8"), routes)
 
 
-def run(folder: str) -> int:
+def run(folder: str, routes: RouteCheck | None = None) -> int:
     """The command: the mistakes on stdout, one a line, prefixed by the folder; 1 if any."""
     path = Path(folder)
     if not path.is_dir():
         print(f"{folder}: no such folder")
         return 1
-    found = mistakes(path)
+    found = mistakes(path, routes)
     for m in found:
         print(f"{path / m.file}:{m.line}: {m.field}: {m.rule}")
     if found:

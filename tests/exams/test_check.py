@@ -120,3 +120,32 @@ def test_the_command_on_a_missing_folder_exits_1(tmp_path, capsys):
 @pytest.mark.parametrize("name", ["2024-06-12", "2024-07-08", "2024-09-19"])
 def test_every_exam_of_the_content_checks_clean(name, capsys):
     assert main(["exam", "check", str(CONTENT / name)]) == 0, capsys.readouterr().out
+
+
+REDUNDANCY = """
+[[exercise]]
+id = "1"
+title = "Redundant"
+statement = "ex1.md"
+type = "redundancy"
+robot = "3R"
+
+[exercise.parameters]
+q = [0.3, 0.5, -0.4]
+tasks = [{ task = "position", components = ["x", "y"], velocity = [0.2, -0.1] }]
+scheme = "pseudoinverse"
+"""
+
+
+def test_a_redundancy_exercise_is_checked_by_its_route(exam_folder, capsys):
+    assert main(["exam", "check", str(exam_folder(HEAD + REDUNDANCY))]) == 0, capsys.readouterr().out
+    folder = exam_folder(HEAD + REDUNDANCY.replace('"pseudoinverse"', '"pseudo-inverse"'))
+    assert main(["exam", "check", str(folder)]) == 1
+    out = capsys.readouterr().out
+    assert f"exam.toml:{line_of(folder, 'scheme =')}: exercise[1].parameters.scheme: bad value:" in out
+    folder = exam_folder(HEAD + REDUNDANCY.replace("[0.3, 0.5, -0.4]", "[0.3, 0.5]"))
+    assert main(["exam", "check", str(folder)]) == 1
+    assert (
+        f"exam.toml:{line_of(folder, 'q = [')}: exercise[1].parameters.q: bad value:"
+        in capsys.readouterr().out
+    )
