@@ -102,8 +102,9 @@ def run(folder: str, routes: RouteCheck | None = None) -> int:
     return 0
 
 
-def folders(root: Path = CONTENT) -> list[Path]:
-    """The exam folders of the content, in date order of their names."""
+def folders(root: Path | None = None) -> list[Path]:
+    """The exam folders of the content (or of root), in the order of their names."""
+    root = CONTENT if root is None else root
     if not root.is_dir():
         return []
     return sorted(p for p in root.iterdir() if (p / EXAM_FILE).is_file())

@@ -152,3 +152,22 @@ def test_an_unknown_exam_is_a_404_page(client):
     response = client.get("/exams/no-such-exam/")
     assert response.status_code == 404 and "No such exam" in response.text
     assert client.get("/exams/../../etc/").status_code == 404
+
+
+def test_a_folder_with_mistakes_is_a_422_page_naming_them_and_listed_apart(client, tmp_path, monkeypatch):
+    from app.exams import check
+
+    for name in EXAMS:  # the real exams beside a broken one
+        (tmp_path / name).symlink_to(CONTENT / name)
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "exam.toml").write_text(
+        'course = "Robotics 2"\ndate = 2025-01-15\nrobot = "2R"\n', encoding="utf-8"
+    )
+    monkeypatch.setattr(check, "CONTENT", tmp_path)
+    response = client.get("/exams/broken/")
+    assert response.status_code == 422
+    assert "broken/exam.toml:1: title: a value is missing" in response.text
+    index = client.get("/exams/").text
+    assert "Folders with mistakes" in index and "<code>broken</code>" in index
+    assert all(f'href="/exams/{name}/"' in index for name in EXAMS)
