@@ -94,7 +94,9 @@ async def exam(exam_id: str, request: Request) -> HTMLResponse:
         lines = [f"{exam_id}/{m}" for m in error.mistakes]
         return HTMLResponse(error_page("This exam folder has mistakes", lines), 422)
     try:
-        solved = {ex.id: await _solved(ex, request) for ex in found.exercises}
+        # side by side: the typed-motion workers solve two at a time
+        answers = await asyncio.gather(*(_solved(ex, request) for ex in found.exercises))
+        solved = {ex.id: a for ex, a in zip(found.exercises, answers, strict=True)}
     except Busy as error:
         return HTMLResponse(
             error_page("Busy deriving other robots", [str(error)]),
