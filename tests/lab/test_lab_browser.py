@@ -115,8 +115,10 @@ def test_a_typed_value_reaches_its_readout_without_waiting_for_a_frame(browser, 
         box.press("Control+A")
         box.type("1.2")
         box.press("Enter")
+        # With no frame ever drawn again, a readout applied in a frame would never come: any deadline
+        # tells the two apart, so it is the server's time to answer on a loaded machine (10 s was not).
         page.wait_for_function(
-            "() => document.querySelector('#feasibility').innerText.includes('T = 1.2 s')", timeout=10000
+            "() => document.querySelector('#feasibility').innerText.includes('T = 1.2 s')", timeout=60000
         )
     finally:
         page.close()
