@@ -13,16 +13,26 @@ ROBOT_FIELDS = tuple(schemas.RobotIn.model_fields)
 TRAJECTORY_FIELDS = tuple(schemas.TrajectoryIn.model_fields)
 
 
+def robot_values(body: schemas.RobotIn) -> tuple[float, ...]:
+    """A request's robot parameters as numbers, in RobotIn's order (also an answer's key)."""
+    return tuple(map(body.__getattribute__, ROBOT_FIELDS))
+
+
+def trajectory_values(body: schemas.TrajectoryIn) -> tuple[float, ...]:
+    """A request's trajectory (1) as numbers, in TrajectoryIn's order (also an answer's key)."""
+    return tuple(map(body.__getattribute__, TRAJECTORY_FIELDS))
+
+
 def robot_from(body: schemas.RobotIn, where: str = "robot") -> Robot:
     """The Robot of a request; a refused parameter is reported at body.<where>.<field>."""
-    values = tuple(map(body.__getattribute__, ROBOT_FIELDS))
+    values = robot_values(body)
     with blame(where):
         return _robot(exact(*values), values)
 
 
 def trajectory_from(body: schemas.TrajectoryIn, where: str = "trajectory") -> Trajectory:
     """The trajectory (1) of a request."""
-    values = tuple(map(body.__getattribute__, TRAJECTORY_FIELDS))
+    values = trajectory_values(body)
     with blame(where):
         return _trajectory(exact(*values), values)
 

@@ -6,14 +6,16 @@ from fastapi import APIRouter
 
 from app import model, printed
 from app.api import schemas
-from app.api.convert import robot_from
+from app.api.convert import robot_from, robot_values
 from app.api.errors import blame
-from app.api.fastjson import FastJSONResponse, checked
+from app.api.fastjson import AnswerCache, FastJSONResponse, all_checked, exact
 from app.exercises import ex1
 from app.robot import DEFAULT_ROBOT
 from app.steps import latex, text
 
 router = APIRouter(tags=["exercise 1"])
+ANSWERS = AnswerCache(1024)  # of about three hundred bytes each
+TERMS = ("M", "c", "g", "tau", "Y", "coefficients")
 
 
 def formula(symbol: str, expr) -> schemas.Formula:
@@ -68,9 +70,16 @@ async def ex1_dynamics(body: schemas.DynamicsIn) -> FastJSONResponse:
     # Microseconds of compiled numerics, so on the event loop: a thread hop would cost more. The
     # answer goes out as orjson bytes (DynamicsOut is still its schema, checked by the API tests):
     # FastAPI's check of a returned model against the response model cost more than the physics.
+    # A state asked again (the page's default, a class on the same exercise) is answered from the
+    # bytes kept of its answer; q, dq and ddq are two numbers each (the schema), so the numbers in
+    # a row tell the questions apart.
+    key = exact(*robot_values(body.robot), *body.q, *body.dq, *body.ddq)
+    return ANSWERS.get(key, lambda: dynamics(body))
+
+
+def dynamics(body: schemas.DynamicsIn) -> dict:
+    """M, c, g, tau, Y, a at the request's state, checked finite (a 422 naming the result)."""
     robot = robot_from(body.robot)
     with blame():
         d = ex1.dynamics(robot, body.q, body.dq, body.ddq)
-    return FastJSONResponse(
-        {name: checked(name, getattr(d, name)) for name in ("M", "c", "g", "tau", "Y", "coefficients")}
-    )
+    return all_checked({name: getattr(d, name) for name in TERMS})

@@ -3,7 +3,7 @@
 from fastapi import APIRouter
 
 from app.api import schemas
-from app.api.convert import robot_from, trajectory_from
+from app.api.convert import robot_from, robot_values, trajectory_from, trajectory_values
 from app.api.errors import blame
 from app.api.fastjson import AnswerCache, FastJSONResponse, checked, exact
 from app.exercises import ex2
@@ -23,8 +23,11 @@ async def ex2_momentum_integral(body: schemas.MomentumIntegralIn) -> FastJSONRes
     """Ex. 2: h = integral of the generalized momentum over [0, T], closed form and by quadrature."""
     # Tens of microseconds of numpy: on the event loop, as a thread hop would cost several times
     # the work; orjson bytes with MomentumIntegralOut as their schema, as in ex1_dynamics.
-    robot, traj = robot_from(body.robot), trajectory_from(body.trajectory)
-    return ANSWERS.get(exact(*robot.values(), *traj.values()), lambda: momentum_integral(robot, traj))
+    # Keyed on the request's numbers: a repeat skips building (and checking) its robot and trajectory.
+    key = exact(*robot_values(body.robot), *trajectory_values(body.trajectory))
+    return ANSWERS.get(
+        key, lambda: momentum_integral(robot_from(body.robot), trajectory_from(body.trajectory))
+    )
 
 
 def momentum_integral(robot: Robot, traj: Trajectory) -> dict:

@@ -4,7 +4,7 @@ from fastapi import APIRouter
 from starlette.concurrency import run_in_threadpool
 
 from app.api import schemas
-from app.api.convert import robot_from, trajectory_from
+from app.api.convert import robot_from, robot_values, trajectory_from, trajectory_values
 from app.api.errors import blame, finite
 from app.api.fastjson import AnswerCache, FastJSONResponse, checked, exact
 from app.exercises import ex5
@@ -35,11 +35,17 @@ async def ex5_inverse_dynamics(body: schemas.InverseDynamicsIn) -> FastJSONRespo
 
 def inverse_dynamics_answer(body: schemas.InverseDynamicsIn) -> FastJSONResponse:
     """The JSON answer of POST /api/ex5/inverse-dynamics."""
-    robot, traj = robot_from(body.robot), trajectory_from(body.trajectory)
     if body.samples > INLINE_SAMPLES:  # a rare large answer: not worth keeping
-        return FastJSONResponse(inverse_dynamics(robot, traj, body.samples))
-    key = exact(body.samples, *robot.values(), *traj.values())
-    return ANSWERS.get(key, lambda: inverse_dynamics(robot, traj, body.samples))
+        return FastJSONResponse(inverse_dynamics_of(body))
+    # Keyed on the request's numbers: a repeat skips building (and checking) its robot and trajectory.
+    key = exact(body.samples, *robot_values(body.robot), *trajectory_values(body.trajectory))
+    return ANSWERS.get(key, lambda: inverse_dynamics_of(body))
+
+
+def inverse_dynamics_of(body: schemas.InverseDynamicsIn) -> dict:
+    """The answer's numbers for the request's robot, trajectory and samples."""
+    robot, traj = robot_from(body.robot), trajectory_from(body.trajectory)
+    return inverse_dynamics(robot, traj, body.samples)
 
 
 def inverse_dynamics(robot: Robot, traj: Trajectory, samples: int) -> dict:

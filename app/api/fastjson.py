@@ -60,3 +60,16 @@ def checked(name: str, values) -> np.ndarray:
     if not np.isfinite(array).all():  # the method: np.all's Python wrapper costs more on small arrays
         finite(name, array)  # raises the 422 that names the result
     return array
+
+
+def all_checked(named: dict[str, object]) -> dict[str, np.ndarray]:
+    """Each array as checked() gives it, the finiteness of all of them tested at once.
+
+    On a handful of tiny arrays (Ex. 1's terms) a check each cost more than the numerics; the
+    first one that is not finite, in order, is the one the 422 names, as with checked().
+    """
+    arrays = {name: np.ascontiguousarray(values, dtype=float) for name, values in named.items()}
+    if not np.isfinite(np.concatenate([array.ravel() for array in arrays.values()])).all():
+        for name, array in arrays.items():
+            checked(name, array)
+    return arrays
