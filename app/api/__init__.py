@@ -19,17 +19,16 @@ from app.api import (
     variants,
 )
 
+ROUTERS = (health, robot, ex1, ex2, ex3, ex4, ex5, robots, robot_exercises, share, check, variants)
+
 
 def install(app: FastAPI) -> None:
-    """Add every API router, the offline docs and the 422 error handlers to the app."""
+    """Add every API route, the offline docs and the 422 error handlers to the app."""
     errors.install_handlers(app)
-    app.include_router(health.router)
-    app.include_router(robot.router)
-    for exercise in (ex1, ex2, ex3, ex4, ex5):
-        app.include_router(exercise.router)
-    app.include_router(robots.router)
-    app.include_router(robot_exercises.router)
-    app.include_router(share.router)
-    app.include_router(check.router)
-    app.include_router(variants.router)
+    # The routes themselves, not the routers: FastAPI matches an included router as a router of
+    # its own (every router before it tried in turn, then the route matched again inside the one
+    # found), which cost a compute route's request more than its answer. These routers add nothing
+    # an include would (no prefix, dependencies or responses; their tags are on their routes).
+    for module in ROUTERS:
+        app.router.routes.extend(module.router.routes)
     docs.install_docs(app)
