@@ -269,7 +269,11 @@ class MinTimeIn(BaseModel):
                 ),
                 names=True,
             ),
-            "oneOf": [{"required": ["q"]}, {"required": ["profile"]}],
+            # One of the two, given (a null q is no path: the server asks for q or profile then).
+            "oneOf": [
+                {"required": ["q"], "properties": {"q": {"type": "array"}}},
+                {"required": ["profile"], "properties": {"profile": {"type": "object"}}},
+            ],
         },
     )
     robot: RobotSpec

@@ -68,6 +68,20 @@ CASES = [
         True,
         None,
     ),
+    # The path is q or a standard profile, one of the two; a null q is neither (the fuzzer sent it).
+    ("/api/robots/min-time", {"robot": "2R", "q": None, "tau_max": [50, 50]}, False, "q"),
+    ("/api/robots/min-time", {"robot": "2R", "tau_max": [50, 50]}, False, "q"),
+    (
+        "/api/robots/min-time",
+        {
+            "robot": "2R",
+            "q": None,
+            "profile": {"shape": "cubic", "start": [0, 0], "end": [1, 1]},
+            "tau_max": [50, 50],
+        },
+        True,
+        None,
+    ),
     (
         "/api/robots/momentum-integral",
         {"robot": "2R", "q": ["t", "0"], "T": 1, "constants": {"sin": 1}},
