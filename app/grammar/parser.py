@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 import sympy as sp
+from sympy.calculus.accumulationbounds import AccumBounds
 
 from app import symbols as s
 
@@ -64,6 +65,7 @@ MAX_ROOT_BITS = 128  # size of an exact number under a root or fractional power 
 # of exp(exp(20)) to find its angle). No exam answer needs either.
 MAX_GROWTH_NUMBER = 10_000  # |number| in a growing function's constant argument (exp(1e4): 4343 digits)
 
+UNDEFINED = "the answer is undefined (a division by zero, e.g. tan(pi/2))"
 SHORTHAND: dict[str, sp.Basic] = {"s1": sp.sin(s.q1), "c1": sp.cos(s.q1)}
 CONSTANTS: dict[str, sp.Basic] = {"pi": sp.pi, "e": sp.E}
 FUNCTIONS = {
@@ -577,7 +579,10 @@ def _built(build, operands: tuple[sp.Basic, ...], tok: Token, root: bool = False
             "max_number",
             f"a root of a number larger than {MAX_ROOT_BITS} bits (about 38 digits) is refused",
         )
-    result = build(*operands)
+    try:
+        result = build(*operands)
+    except TypeError:  # sympy comparing an undefined argument on construction: atan2(0, ln(0))
+        raise AnswerSyntaxError(tok.column, "undefined", UNDEFINED) from None
     _check_number_size(result, tok.column)
     _check_combined_exponents(result, tok.column)
     return result
@@ -706,10 +711,9 @@ def parse(text: str, names: Mapping[str, sp.Basic] | None = None) -> sp.Basic:
         raise AnswerSyntaxError(1, "type", "the answer must be a string")
     expr = _Parser(tokenize(text), vocabulary(names)).parse()
     check_growth(expr)
-    if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
-        raise AnswerSyntaxError(
-            1, "undefined", "the answer is undefined (a division by zero, e.g. tan(pi/2))"
-        )
+    # an AccumBounds is sympy's "somewhere in this interval", the value of a function at infinity: atan(ln(0))
+    if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo) or expr.atoms(AccumBounds):
+        raise AnswerSyntaxError(1, "undefined", UNDEFINED)
     return expr
 
 

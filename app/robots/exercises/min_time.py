@@ -40,6 +40,16 @@ def _torque_parts(description: Description, path: Motion, s: np.ndarray) -> tupl
     large to derive): at the path's q, q', q'' and at rest.
     """
     checkpoint()  # an admitted request's time limit (app.robots.exercises.budget)
+    f, values = robots.dynamics(description), description.values
+    q, dq, ddq = path.at(s)
+    g = f.g(q, values)
+    return f.tau(q, dq, ddq, values) - g, g
+
+
+def _refuse_unsmooth(path: Motion) -> None:
+    """A path whose position jumps, velocity jumps or that runs to a pole has no finite torque: refused by joint."""
+    path.refuse_jumps(0.0, 1.0)
+    path.refuse_unbounded(np.linspace(0.0, 1.0, GRID))
     kink = path.first_kink(0.0, 1.0)
     if kink is not None:
         joint, where = kink
@@ -48,16 +58,13 @@ def _torque_parts(description: Description, path: Motion, s: np.ndarray) -> tupl
             f"its velocity jumps at {path.variable} ≈ {where:.4g} (an abs() turning inside (0, 1)), so the "
             "acceleration and the torque there are impulsive and no finite bound holds: use a smooth path",
         )
-    f, values = robots.dynamics(description), description.values
-    q, dq, ddq = path.at(s)
-    g = f.g(q, values)
-    return f.tau(q, dq, ddq, values) - g, g
 
 
 def inverse_dynamics(description: Description, path: Motion, T: float, samples: int = 401) -> dict:
     """tau(t) along q(t/T) for t in [0, T]: M ddq + c + g at each sample (and q there)."""
     if not (np.isfinite(T) and 0 < T <= 1e4):
         raise FieldError("T", "the duration must be a number in (0, 10000] s")
+    _refuse_unsmooth(path)
     s = np.linspace(0.0, 1.0, samples)
     A, g = _torque_parts(description, path, s)
     return {"t": s * T, "tau": A / T**2 + g, "q": path.at(s)[0]}
@@ -75,6 +82,7 @@ def min_motion_time(description: Description, path: Motion, tau_max) -> MinimumT
     tau_max = np.asarray(tau_max, dtype=float)
     if tau_max.shape != (description.n,) or not np.all(np.isfinite(tau_max)) or np.any(tau_max <= 0):
         raise FieldError("tau_max", f"{description.n} positive finite bounds, one per joint [N m or N]")
+    _refuse_unsmooth(path)
     s = np.linspace(0.0, 1.0, GRID)
     A, g = _torque_parts(description, path, s)
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(g))):

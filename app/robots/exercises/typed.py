@@ -18,6 +18,8 @@ from app.robots.exercises.motion import compiled_motion, motion
 from app.robots.field_error import FieldError
 from app.workers import report, shared_pool
 
+LONGEST = 1e4  # s: the longest duration whose tau(t) is computed (inverse_dynamics' bound)
+
 
 def pool():
     """The worker processes of typed-motion solves, shared by the API's routes and the lab's folders."""
@@ -75,6 +77,14 @@ class MinTimeAnswer:
     series: dict | None  # t, tau, q
 
 
+def _series(d: Description, path, T: float | None, result: min_time.MinimumTime, samples: int) -> dict | None:
+    """tau(t) at the given duration, else at T* when it is one to play (positive, at most LONGEST s)."""
+    duration = T or result.T_star
+    if not duration or (T is None and duration > LONGEST):
+        return None
+    return _solving(min_time.inverse_dynamics, d, path, duration, samples)
+
+
 def min_time_job(
     d: Description,
     texts: list[str],
@@ -87,9 +97,7 @@ def min_time_job(
     """Ex. 5's type: the minimum T with |tau_i| <= tau_max_i along q(t/T), and tau(t) at T (or T*)."""
     path = motion(d, texts, "s", constants, field)
     result = _solving(min_time.min_motion_time, d, path, np.asarray(tau_max, dtype=float))
-    duration = T or result.T_star
-    series = _solving(min_time.inverse_dynamics, d, path, duration, samples) if duration else None
-    return MinTimeAnswer(result, series)
+    return MinTimeAnswer(result, _series(d, path, T, result, samples))
 
 
 def profile_min_time_job(
@@ -108,8 +116,6 @@ def profile_min_time_job(
         exprs = profiles.profile_path(shape, start, end, s, ramp)
     except ValueError as error:
         raise FieldError("profile", str(error)) from None
-    path = compiled_motion(d.n, "s", s, tuple(exprs), {}, exprs)
+    path = compiled_motion(d.n, "s", s, tuple(exprs), {}, exprs, "profile")
     result = _solving(min_time.min_motion_time, d, path, np.asarray(tau_max, dtype=float))
-    duration = T or result.T_star
-    series = _solving(min_time.inverse_dynamics, d, path, duration, samples) if duration else None
-    return MinTimeAnswer(result, series)
+    return MinTimeAnswer(result, _series(d, path, T, result, samples))
