@@ -335,3 +335,35 @@ def test_a_path_is_given_once(client_of_app):
         answer = client_of_app.post("/api/robots/min-time", json={**body, "tau_max": [50, 50]})
         assert answer.status_code == 422, answer.text[:300]
         assert answer.json()["detail"][0]["loc"][:2] in (["body", "q"], ["body", "profile"])
+
+
+@pytest.mark.parametrize(
+    ("robot", "free", "arbitrary"),
+    [
+        ("RRP-polar", [1, 2, 3], [1]),  # joint 1 turns about gravity's axis
+        ("horizontal 2R", [1, 2], [1, 2]),  # no gravity in the plane: every configuration
+        ("PR", [1, 2], [1]),  # a prismatic joint sliding across gravity
+    ],
+)
+def test_the_route_says_a_joint_gravity_ignores_is_arbitrary(client_of_app, robot, free, arbitrary):
+    """The route names the arbitrary joints, in words too, and lists no sampled values of them: every
+    configuration it lists holds them at the given q, and g stays 0 (Newton-Euler) wherever they move."""
+    source = robot
+    if robot == "horizontal 2R":
+        d = robots.robot("2R")
+        source = {**d.source, "parameters": {**d.values, "g0": 0.0}}
+    d = robots.robot(source)
+    q = [0.1] * d.n
+    answer = client_of_app.post("/api/robots/equilibria", json={"robot": source, "q": q, "free": free})
+    assert answer.status_code == 200, answer.text[:300]
+    out = answer.json()
+    assert out["arbitrary"] == arbitrary
+    assert out["note"].startswith(", ".join(f"q{i}" for i in arbitrary) + " arbitrary")
+    assert 1 <= len(out["equilibria"]) <= 4
+    ne = NewtonEuler(d)
+    for configuration in map(np.array, out["equilibria"]):
+        assert all(configuration[i - 1] == q[i - 1] for i in arbitrary)
+        for shift in (1.1, -2.7):
+            moved = configuration.copy()
+            moved[[i - 1 for i in arbitrary]] += shift
+            assert np.abs(ne.g(moved)[[i - 1 for i in free]]).max() < 1e-8

@@ -370,6 +370,9 @@ class EquilibriaOut(BaseModel):
         description="free joints (1-based) g(q) does not depend on: any value of theirs is an equilibrium "
         "too (the listed configurations hold them at the given q)",
     )
+    note: str | None = Field(
+        default=None, description='the arbitrary joints in words ("q1 arbitrary: ..."), if there are any'
+    )
 
 
 @router.post("/api/robots/equilibria", response_model=EquilibriaOut, summary="Where g(q) vanishes, any robot")
@@ -383,7 +386,19 @@ async def robot_equilibria(body: EquilibriaIn, request: Request) -> EquilibriaOu
         g=finite("g", equilibria.gravity(d, body.q)),
         equilibria=[finite("q", e) for e in found],
         arbitrary=arbitrary,
+        note=arbitrary_note(arbitrary, body.q, d.joint_types),
     )
+
+
+def arbitrary_note(arbitrary: list[int], q: list[float], joint_types: str) -> str | None:
+    """'q1 arbitrary' said once, instead of sampled values of a joint gravity does not see."""
+    if not arbitrary:
+        return None
+    names = ", ".join(f"q{i}" for i in arbitrary)
+    unit = {"R": "rad", "P": "m"}
+    held = ", ".join(f"q{i} = {q[i - 1]:g} {unit[joint_types[i - 1]]}" for i in arbitrary)
+    pronoun = "it" if len(arbitrary) == 1 else "them"
+    return f"{names} arbitrary: g(q) does not depend on {pronoun}; the equilibria listed hold {held} as given"
 
 
 class RegulationIn(BaseModel):
