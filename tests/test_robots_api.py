@@ -254,4 +254,42 @@ def test_each_special_case_rank_is_the_rank_of_the_robot_with_those_names_at_zer
     meanings = {c["name"]: c["meaning"] for c in cases}
     if name == "RPR":
         assert "balanced" in meanings["dc3"] and "balanced" not in meanings["dc2"]  # joint 2 is prismatic
-        assert meanings["dc2, dc3"].startswith("dc2 = dc3 = 0 together: r drops from 5 to 3")
+        assert "link 2's centre of mass at frame 2's origin, joint 2 being prismatic" in meanings["dc2"]
+        assert meanings["dc2, dc3"].startswith("dc2 = dc3 = 0 together (link 2's centre of mass at frame 2's")
+        assert "r drops from 5 to 3 (2 coefficients fewer)" in meanings["dc2, dc3"]
+
+
+def test_two_offsets_of_one_link_are_named_alone_and_balanced_together(client):
+    """Link 2 of a 2R with its centre of mass at (rcx2 - l2, rcy2) in frame 2: each offset at 0 alone
+    is that offset gone (its link still off its axis, not balanced); both at 0 put the centre on joint
+    2's axis (r drops by 2, flagged as a pair); each r is the robot written with those names 0."""
+    robot = robots.preset("2R")
+    robot["links"][1]["com"] = ["rcx2 - l2", "rcy2", 0]
+    robot["parameters"] = {**robot["parameters"], "rcx2": -0.2, "rcy2": 0.05}
+    del robot["parameters"]["dc2"]
+    body = client.post("/api/robots/model", json={"robot": robot})
+    assert body.status_code == 200, body.text[:300]
+    cases = {c["name"]: c for c in body.json()["special_cases"]}
+    r = body.json()["r"]
+    assert cases["rcy2"]["meaning"].startswith(
+        "rcy2 = 0 (link 2's centre of mass with no offset along y2, joint 2 being revolute)"
+    )
+    assert "balanced" not in cases["rcx2"]["meaning"] and "along x2" in cases["rcx2"]["meaning"]
+    pair = cases["rcx2, rcy2"]
+    assert pair["meaning"].startswith(
+        "rcx2 = rcy2 = 0 together (link 2's centre of mass on joint 2's axis: a balanced link)"
+    )
+    assert pair["r"] == r - 2 and cases["rcx2"]["r"] == cases["rcy2"]["r"] == r - 1
+    for case in (cases["rcx2"], cases["rcy2"], pair):
+        zeroed = copy.deepcopy(robot)
+        names = case["names"] or [case["name"]]
+        zeroed["links"][1]["com"] = [
+            "-l2" if "rcx2" in names else "rcx2 - l2",
+            0 if "rcy2" in names else "rcy2",
+            0,
+        ]
+        for name in names:
+            zeroed["parameters"].pop(name)
+        again = client.post("/api/robots/model", json={"robot": zeroed})
+        assert again.status_code == 200, again.text[:300]
+        assert again.json()["r"] == case["r"], case

@@ -14,6 +14,7 @@ import dataclasses
 import functools
 import math
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 import sympy as sp
@@ -331,8 +332,9 @@ def derive(description: Description) -> RobotModel:
         for name in description.dynamic_names
         if any(name in {s.name for e in lk.com for s in e.free_symbols} for lk in description.links)
     )
-    meanings = {name: com_meaning(description, name) for name in com_names}
-    par = minimal_parametrization(ring, tau, dynamic, description.gravity_names, com_names, meanings)
+    par = minimal_parametrization(
+        ring, tau, dynamic, description.gravity_names, com_names, partial(com_meaning, description)
+    )
     step("a", "Dynamic coefficients (a minimal set)", "a", Given(par.coefficients))
     step("Y", "Regressor matrix, extracted from tau", r"Y(q,\dot{q},\ddot{q})", par.shown_Y)
 
@@ -398,22 +400,28 @@ def christoffel_matrix(ring: TrigRing, M: Matrix, i: int) -> Matrix:
     return [[(dMi[r][k] + dMi[k][r] - dM[r][k]).quo_ground(2) for k in range(n)] for r in range(n)]
 
 
-def com_meaning(description: Description, name: str) -> str:
-    """What `name` = 0 does to the link whose centre of mass it places: on its joint's axis (a balanced
-    link, for a revolute joint), or one offset fewer."""
-    values = description.numeric_values()
-    symbol = description.symbols[name]
+def com_meaning(description: Description, names: tuple[str, ...]) -> str:
+    """What `names` = 0 make of each link whose centre of mass they place, by what is then zero: the
+    centre on its revolute joint's axis (a balanced link), at its frame's origin, or offsets fewer."""
+    symbols = {description.symbols[name] for name in names}
+    zeroed = {**description.numeric_values(), **dict.fromkeys(symbols, 0.0)}
+    said = []
     for i, (joint, link) in enumerate(zip(description.joints, description.links, strict=True), 1):
-        if not any(symbol in e.free_symbols for e in link.com):
+        gone = [k for k, e in enumerate(link.com) if symbols & e.free_symbols]
+        if not gone:
             continue
-        zeroed = {**values, symbol: 0.0}
-        com = [value_at(e, zeroed) for e in link.com]
+        com = np.array([value_at(e, zeroed) for e in link.com])
         alpha, a = value_at(joint.alpha, zeroed), value_at(joint.a, zeroed)
         # joint i's axis in frame i: through (-a, 0, 0) along (0, sin alpha, cos alpha)
-        offset = np.array(com) - np.array([-a, 0.0, 0.0])
+        offset = com - np.array([-a, 0.0, 0.0])
         axis = np.array([0.0, math.sin(alpha), math.cos(alpha)])
         off_axis = np.linalg.norm(offset - (offset @ axis) * axis)
+        along = " and ".join(f"{'xyz'[k]}{i}" for k in gone)
+        kind = "revolute" if joint.type == "R" else "prismatic"
         if joint.type == "R" and off_axis < 1e-9:
-            return f"{name} = 0 (link {i}'s centre of mass on joint {i}'s axis: a balanced link)"
-        return f"{name} = 0 (link {i}'s centre of mass with that offset gone)"
-    return f"{name} = 0"
+            said.append(f"link {i}'s centre of mass on joint {i}'s axis: a balanced link")
+        elif np.linalg.norm(com) < 1e-9:
+            said.append(f"link {i}'s centre of mass at frame {i}'s origin, joint {i} being {kind}")
+        else:
+            said.append(f"link {i}'s centre of mass with no offset along {along}, joint {i} being {kind}")
+    return "; ".join(said) or "a centre-of-mass offset gone"

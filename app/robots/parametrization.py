@@ -13,6 +13,7 @@ chosen ones with known coefficients; those combinations, times their
 monomials, are Y. r is the rank of that span: no smaller a can reproduce tau.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +28,7 @@ _TOLERANCE = 1e-9
 
 @dataclass(frozen=True)
 class SpecialCase:
-    """A value of one name that makes fewer coefficients identifiable (g0 = 0, a balanced link)."""
+    """A value of one name (or two) that makes fewer coefficients identifiable (g0 = 0, a centre of mass on an axis)."""
 
     name: str  # the name set to value (two names, comma-separated, for a pair)
     value: float
@@ -126,7 +127,10 @@ def special_cases(
     """The ranks when g0 = 0 (no gravity), one centre-of-mass name is 0, or two of them are at once
     (a pair listed when it loses more than each of its names alone); A is the forms at known_values,
     when made already."""
-    com_meanings = com_meanings or {}
+
+    def what(*names: str) -> str:
+        return com_meanings(names) if com_meanings else "a centre-of-mass offset gone"
+
     out = []
     for name in gravity_names:
         values = {s: (0.0 if s.name == name else v) for s, v in known_values.items()}
@@ -159,8 +163,7 @@ def special_cases(
     for name in com_names:
         alone[name] = rank = rank_without((name,))
         if rank < r:
-            meaning = com_meanings.get(name, f"{name} = 0")
-            out.append(SpecialCase(name, 0.0, rank, f"{meaning}: {_fewer(r, rank)}"))
+            out.append(SpecialCase(name, 0.0, rank, f"{name} = 0 ({what(name)}): {_fewer(r, rank)}"))
     for i, first in enumerate(com_names):
         for second in com_names[i + 1 :]:
             rank = rank_without((first, second))
@@ -170,7 +173,8 @@ def special_cases(
                         f"{first}, {second}",
                         0.0,
                         rank,
-                        f"{first} = {second} = 0 together: {_fewer(r, rank)}, more than each alone",
+                        f"{first} = {second} = 0 together ({what(first, second)}): "
+                        f"{_fewer(r, rank)}, more than each alone",
                         (first, second),
                     )
                 )
@@ -183,7 +187,7 @@ def minimal_parametrization(
     dynamic: tuple,
     gravity_names: tuple = (),
     com_names: tuple = (),
-    com_meanings: dict[str, str] | None = None,
+    com_meanings: Callable[[tuple[str, ...]], str] | None = None,
 ) -> Parametrization:
     """The minimal a and Y with Y a = tau, for tau's entries in canonical ring form."""
     n = len(tau)
