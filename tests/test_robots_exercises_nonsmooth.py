@@ -20,6 +20,7 @@ from app.robots.exercises import typed
 from app.robots.exercises.motion import motion
 from app.robots.field_error import FieldError
 from app.robots.newton_euler import NewtonEuler
+from app.robots.redundancy.simulate import reference
 from app.settings import Settings
 
 ROBOT = robots.robot("2R")
@@ -200,3 +201,11 @@ def test_an_undefined_part_is_refused_by_the_parser_naming_the_joint(text):
     with pytest.raises(FieldError) as undefined:
         motion(ROBOT, ["t", text], "t")
     assert undefined.value.field == "q[1]" and "undefined" in undefined.value.rule
+
+
+def test_a_task_trajectory_with_abs_of_a_logarithm_has_its_derivatives():
+    """The redundancy tasks' trajectories are differentiated by the same code, then compiled for math."""
+    r = reference(robots.robot("3R"), ["0.3", "abs(ln(t + 0.5))"], "tasks[0].trajectory")
+    t = 0.2  # ln(0.7) < 0
+    assert r.dr(t)[1] == pytest.approx(-1 / (t + 0.5), rel=1e-12)
+    assert r.ddr(t)[1] == pytest.approx(1 / (t + 0.5) ** 2, rel=1e-12)

@@ -200,15 +200,17 @@ class _RealSign(sp.Function):
         return 2 * sp.DiracDelta(self.args[0])
 
 
-# How the real abs and sign are evaluated: numpy's, a motion being real on its interval.
-NUMPY = [{"_RealAbs": np.abs, "_RealSign": np.sign}, "numpy"]
-
-
 def derivatives(exprs: Sequence[sp.Expr], x: sp.Symbol) -> tuple[list[sp.Expr], list[sp.Expr]]:
     """d/dx and d2/dx2 of each expression, abs() as a real function; the second keeps abs()'s Dirac impulses."""
     real = [e.replace(sp.Abs, _RealAbs) for e in exprs]
     first = [sp.diff(e, x) for e in real]
-    return first, [sp.diff(e, x) for e in first]
+    second = [sp.diff(e, x) for e in first]
+
+    # back to sympy's own functions, which every printer (numpy's, math's) knows
+    def sympys(part: list[sp.Expr]) -> list[sp.Expr]:
+        return [e.replace(_RealAbs, sp.Abs).replace(_RealSign, sp.sign) for e in part]
+
+    return sympys(first), sympys(second)
 
 
 def compiled_motion(
@@ -230,14 +232,14 @@ def compiled_motion(
     # Dirac impulse. Away from those points the impulse is zero, so the numbers drop it; the places
     # are kept, for the solvers that need a finite acceleration to refuse such a motion by name.
     kinks = tuple(
-        (i, sp.lambdify(x, delta.args[0], NUMPY), sp.lambdify(x, sp.expand(e).coeff(delta), NUMPY))
+        (i, sp.lambdify(x, delta.args[0], "numpy"), sp.lambdify(x, sp.expand(e).coeff(delta), "numpy"))
         for i, e in enumerate(second)
         for delta in e.atoms(sp.DiracDelta)
     )
     # atan2 is in the grammar too: it wraps by 2π where its y changes sign with x < 0 (or x with y = 0),
     # and sympy's derivative, smooth on both sides, does not see the jump; the solvers refuse it by name.
     cuts = tuple(
-        (i, sp.lambdify(x, part, NUMPY))
+        (i, sp.lambdify(x, part, "numpy"))
         for i, e in enumerate(exprs)
         for angle in e.atoms(sp.atan2)
         for part in angle.args
@@ -250,9 +252,9 @@ def compiled_motion(
         symbolic=symbolic,
         values=values,
         expressions=tuple(exprs),
-        q=_vector(sp.lambdify(x, exprs, NUMPY), n),
-        dq=_vector(sp.lambdify(x, first, NUMPY), n),
-        ddq=_vector(sp.lambdify(x, second, NUMPY), n),
+        q=_vector(sp.lambdify(x, exprs, "numpy"), n),
+        dq=_vector(sp.lambdify(x, first, "numpy"), n),
+        ddq=_vector(sp.lambdify(x, second, "numpy"), n),
         kinks=kinks,
         cuts=cuts,
     )
