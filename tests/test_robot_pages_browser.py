@@ -197,6 +197,9 @@ SIDEWAYS = """() => {
 }"""
 
 
+PAGE_RENDER_MS = 120_000  # the longest first render of a preset's page the test waits for
+
+
 @pytest.mark.parametrize(("width", "height"), [(1280, 720), (390, 844)])
 def test_no_formula_of_any_preset_scrolls_sideways(browser, server, width, height):
     """c, g, T, τ, Y, Ṁ − 2S and the coefficients a_k, 3R-spatial's among them: rows that fit."""
@@ -205,7 +208,8 @@ def test_no_formula_of_any_preset_scrolls_sideways(browser, server, width, heigh
     try:
         clipped = {}
         for name in PRESETS:
-            page.goto(server.url + f"/robots/{name}", wait_until="domcontentloaded")
+            # a page is rendered on its first request: the 4R's took 27 s on a loaded machine (load 13)
+            page.goto(server.url + f"/robots/{name}", wait_until="domcontentloaded", timeout=PAGE_RENDER_MS)
             page.locator("#step-glance-M").wait_for(state="attached")
             page.evaluate(SIDEWAYS)  # opens the derivation: the page's script measures it on toggle
             deadline = time.monotonic() + 10
