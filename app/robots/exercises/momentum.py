@@ -51,7 +51,7 @@ def momentum_integral(
     if not 3 <= samples <= MAX_SAMPLES:
         raise FieldError("samples", f"between 3 and {MAX_SAMPLES}")
     motion.refuse_jumps(0.0, T)
-    motion.refuse_unbounded(np.linspace(0.0, T, max(samples, 2001)), orders=2)  # p needs q and q'
+    motion.refuse_unbounded(np.linspace(0.0, T, max(samples, 2001)), 2, "[0, T]")  # p needs q and q'
     t = np.linspace(0.0, T, samples)
     p = momentum(description, motion, t)
     q = motion.at(t)[0]

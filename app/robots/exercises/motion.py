@@ -97,7 +97,7 @@ class Motion:
                 return int(joint), "q" + "'" * order, float(x[k]), float(values[k, joint])
         return None
 
-    def refuse_unbounded(self, x: np.ndarray, orders: int = 3) -> None:
+    def refuse_unbounded(self, x: np.ndarray, orders: int = 3, interval: str = "[0, 1]") -> None:
         """FieldError naming the joint whose motion (or velocity, or acceleration) is not finite and bounded at x."""
         found = self.first_unbounded(x, orders)
         if found is None:
@@ -106,9 +106,8 @@ class Motion:
         size = "not a real number" if np.isnan(value) else f"{value:.3g}"
         raise FieldError(
             f"q[{joint}]",
-            f"{which} must be finite and within ±{BOUND:g} on [{x[0]:g}, {x[-1]:g}]: it is {size} at "
-            f"{self.variable} ≈ {where:.4g} (a pole of tan, sec, csc or cot, ln or sqrt of 0 or less, or a "
-            "division by zero there?)",
+            f"{which} is not finite on {interval} (or leaves ±{BOUND:g}): it is {size} at {self.variable} ≈ "
+            f"{where:.4g} (a pole of tan, sec, csc or cot, ln or sqrt of 0 or less, or a division by zero there?)",
         )
 
     def refuse_jumps(self, lo: float, hi: float) -> None:
