@@ -243,19 +243,18 @@ def longest_line(text: str) -> int:
     return max((len(line) for line in text.splitlines()), default=0)
 
 
-def test_numpy_warnings_reach_the_log_as_short_rate_limited_lines(roomy) -> None:
-    """Motions singular at s = 1/2 make numpy warn in long generated functions."""
+def test_singular_motions_are_refused_by_joint_and_leave_the_log_short(roomy) -> None:
+    """Motions singular at s = 1/2 once made numpy warn in long generated functions, a line per request;
+    now the path is refused where it runs to the pole, before any torque is computed from it."""
     start = len(roomy.log())
     for i in range(12):
         terms = " + ".join(f"{k + i}*s^{k}" for k in range(2, 14))
         body = {"robot": "2R", "q": [f"1/(s - 1/2) + {terms}", f"s + {i}/7"], "tau_max": [60, 25]}
         r = httpx.post(roomy.url + "/api/robots/min-time", json=body, timeout=60)
         assert r.status_code == 422, r.text[:300]
-    deadline = time.monotonic() + 5
-    while "RuntimeWarning" not in roomy.log()[start:] and time.monotonic() < deadline:
-        time.sleep(0.1)  # poll: the warning may be written by a worker process
+        (error,) = r.json()["detail"]
+        assert error["loc"] == ["body", "q", 0] and "not finite" in error["msg"], error
     added = roomy.log()[start:]
-    assert "RuntimeWarning" in added  # the warnings are not silenced, only kept short
     assert len(added) < 3000, (len(added), added[:1500])
     assert longest_line(added) <= MAX_LINE + 40
     no_traceback(roomy)
