@@ -231,6 +231,7 @@ def route_check(kind: str, body: dict) -> None:
     """An exam exercise of a type its route solves (redundancy), sent to that route in this process:
     its refusal, if any, as the field and rule the route names."""
     import asyncio
+    from concurrent.futures import ThreadPoolExecutor
 
     from pydantic import ValidationError
 
@@ -247,7 +248,10 @@ def route_check(kind: str, body: dict) -> None:
         first = error.errors()[0]
         raise FieldError(_field(first["loc"]), first["msg"]) from None
     try:
-        asyncio.run(redundancy(request))
+        # In a thread of its own: the caller may be inside a running event loop (a test run, a notebook),
+        # where asyncio.run refuses to start.
+        with ThreadPoolExecutor(1) as thread:
+            thread.submit(asyncio.run, redundancy(request)).result()
     except RequestError as error:
         loc = tuple(p for p in error.loc if p != "body")
         if error.kind in ("singular", "no_solution") or not loc:

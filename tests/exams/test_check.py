@@ -1,6 +1,8 @@
 """`rplab exam check`: the solver's mistakes (bad expression, wrong size, unsolvable, too slow) by line
 and field, exit status 1 and no traceback; every exam of the content checks clean."""
 
+import asyncio
+
 import pytest
 
 from app.__main__ import main
@@ -149,3 +151,12 @@ def test_a_redundancy_exercise_is_checked_by_its_route(exam_folder, capsys):
         f"exam.toml:{line_of(folder, 'q = [')}: exercise[1].parameters.q: bad value:"
         in capsys.readouterr().out
     )
+
+
+def test_a_redundancy_exercise_is_checked_inside_a_running_event_loop(exam_folder, capsys):
+    """A notebook, or a test run after an async test, calls the check with an event loop running."""
+
+    async def inside() -> int:
+        return main(["exam", "check", str(exam_folder(HEAD + REDUNDANCY))])
+
+    assert asyncio.run(inside()) == 0, capsys.readouterr().out
