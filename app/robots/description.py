@@ -340,7 +340,12 @@ def rigid_bodies(d: Description, subs: dict[sp.Symbol, float]) -> list[tuple[flo
             ),
         ]
         mass = sum(m for m, _, _ in parts)
-        com = sum((m * np.array(c) for m, c, _ in parts), np.zeros(3)) / mass
+        # A massless link (an override the definiteness check then refuses) keeps its own centre.
+        com = (
+            sum((m * np.array(c) for m, c, _ in parts), np.zeros(3)) / mass
+            if mass
+            else np.array(parts[0][1], dtype=float)
+        )
         inertia = np.zeros((3, 3))
         for m, c, own in parts:
             r = np.array(c) - com
