@@ -2,6 +2,7 @@
 and field, exit status 1 and no traceback; every exam of the content checks clean."""
 
 import asyncio
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -159,4 +160,7 @@ def test_a_redundancy_exercise_is_checked_inside_a_running_event_loop(exam_folde
     async def inside() -> int:
         return main(["exam", "check", str(exam_folder(HEAD + REDUNDANCY))])
 
-    assert asyncio.run(inside()) == 0, capsys.readouterr().out
+    # The loop is started in a thread of its own: this thread may have one running already (left by
+    # an earlier test of the suite), where asyncio.run would refuse before the check is reached.
+    with ThreadPoolExecutor(1) as thread:
+        assert thread.submit(asyncio.run, inside()).result() == 0, capsys.readouterr().out
