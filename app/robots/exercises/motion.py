@@ -216,7 +216,8 @@ def compiled_motion(
     n: int, variable: str, x: sp.Symbol, symbolic: tuple, values: dict, exprs: list[sp.Expr], field: str = "q"
 ) -> Motion:
     """A Motion from expressions in x alone (`exprs`; `symbolic` before the values were put in)."""
-    exprs = [sp.sympify(e) for e in exprs]  # a constant joint's value may be a float
+    # A constant joint's value may be a number; nothing here is text, so nothing is parsed.
+    exprs = [sp.Float(e) if isinstance(e, int | float) else e for e in exprs]
     for i, e in enumerate(exprs):
         if e.has(sp.I) or e.free_symbols - {x}:
             raise FieldError(
