@@ -1,0 +1,9 @@
+"""Closed loops on any described robot: the course's control, interaction and collision families.
+
+- plant.py: the robot as a controller sees it at chosen parameter values (M, c, g, friction, the
+  Christoffel C(q, dq) v and C(q, dq)^T dq, the regressor where the robot is derived);
+- integrate.py: the one integrator of every closed loop (scipy's LSODA, bounded like the other
+  robot solves: an evaluation cap and the admitted job's time limit);
+- loop.py: a rigid robot, a control law and the torques the world applies, simulated;
+- laws.py: the control laws (regulation and trajectory tracking) as pure functions of the state.
+"""

@@ -1,0 +1,84 @@
+"""The one integrator of every closed loop: LSODA (it switches to an implicit method when the loop is
+stiff: a stiff wall, an elastic joint, a high observer gain), bounded like the other robot solves.
+
+An adaptive step follows the loop's fastest oscillation; a loop may use EVALUATIONS_PER_RADIAN
+evaluations per radian of it over its duration beside a floor (app.robots.exercises.equilibria
+measured LSODA at up to ~40 per radian on every preset). Past MAX_EVALUATIONS the simulation is
+refused before it starts, and the admitted job's time limit ends it cleanly while it runs.
+"""
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from app.robots.field_error import FieldError
+from app.workers import TimeLimit, checkpoint
+
+BASE_EVALUATIONS = 10_000
+EVALUATIONS_PER_RADIAN = 100
+MAX_EVALUATIONS = 1_000_000
+MAX_DURATION = 60.0
+TOO_STIFF = "the closed loop is too stiff to simulate in time: lower the gains or the duration"
+RTOL, ATOL = 1e-8, 1e-10
+
+
+@dataclass(frozen=True)
+class Samples:
+    """The state at the sampled instants: t (N,), x (N, size)."""
+
+    t: np.ndarray
+    x: np.ndarray
+
+
+def evaluation_cap(omega: float, duration: float) -> float:
+    """The evaluations a simulation of fastest oscillation omega [rad/s] over `duration` may use."""
+    return BASE_EVALUATIONS + EVALUATIONS_PER_RADIAN * omega * duration
+
+
+def integrate(
+    rhs: Callable[[float, np.ndarray], np.ndarray],
+    x0: np.ndarray,
+    duration: float,
+    samples: int,
+    omega: float,
+    field: str = "gains",
+    events: Sequence[Callable] = (),
+) -> Samples:
+    """x(t) of dx/dt = rhs(t, x) from x0 at `samples` instants of [0, duration]; a loop that cannot be
+    simulated within its budget is refused naming `field` (the gains, as a rule)."""
+    if not 0 < duration <= MAX_DURATION:
+        raise FieldError("T", f"in (0, {MAX_DURATION:g}] s")
+    cap = evaluation_cap(omega, duration)
+    if not cap <= MAX_EVALUATIONS:  # NaN too
+        raise FieldError(field, TOO_STIFF)
+    evaluations = 0
+
+    def bounded(t: float, x: np.ndarray) -> np.ndarray:
+        nonlocal evaluations
+        evaluations += 1
+        if evaluations > cap:
+            raise FieldError(field, TOO_STIFF)
+        checkpoint()  # an admitted request's time limit (app.robots.exercises.budget)
+        return rhs(t, x)
+
+    t = np.linspace(0.0, duration, samples)
+    try:
+        sol = solve_ivp(
+            bounded,
+            (0.0, duration),
+            np.asarray(x0, dtype=float),
+            t_eval=t,
+            rtol=RTOL,
+            atol=ATOL,
+            method="LSODA",
+            events=list(events) or None,
+        )
+    except TimeLimit as stopped:
+        raise FieldError(field, f"{stopped}: too long a simulation; shorten T or lower the gains") from None
+    if not sol.success:
+        raise FieldError(field, f"the simulation failed: {sol.message}")
+    if not np.all(np.isfinite(sol.y)):
+        raise FieldError(field, "the closed loop diverged: no finite state at every sample")
+    return Samples(sol.t, sol.y.T)

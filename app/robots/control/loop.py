@@ -1,0 +1,63 @@
+"""A rigid robot closed by a control law, with the torques the world applies: simulated over [0, T].
+
+    M(q) ddq + c(q, dq) + g(q) + tau_f(dq) = tau + tau_ext,    tau = law(t, q, dq, z),  dz/dt = law.rate
+
+The robot is the true plant (its own values); the law holds its own model. tau_ext(t, q, dq) is a
+disturbance, a contact force mapped by J^T, or a push on a link.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.robots.control.integrate import integrate
+from app.robots.control.laws import Law
+from app.robots.control.plant import Plant
+
+External = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """The closed loop's samples: t (N,), q, dq, tau, tau_ext (N, n), z (N, states)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    z: np.ndarray
+    tau: np.ndarray
+    tau_ext: np.ndarray
+
+
+def simulate(
+    robot: Plant,
+    law: Law,
+    q0,
+    dq0,
+    T: float,
+    samples: int,
+    external: External | None = None,
+    omega: float = 0.0,
+) -> Trajectory:
+    """The closed loop from (q0, dq0) over [0, T], sampled at `samples` instants; `omega` adds the
+    world's own fastest rate (a stiff wall's) to the law's for the integrator's budget."""
+    n = robot.n
+    q0, dq0 = np.asarray(q0, dtype=float), np.zeros(n) if dq0 is None else np.asarray(dq0, dtype=float)
+    zeros = np.zeros(n)
+
+    def pushed(t, q, dq):
+        return zeros if external is None else external(t, q, dq)
+
+    def rhs(t, x):
+        q, dq, z = x[:n], x[n : 2 * n], x[2 * n :]
+        tau = law.torque(t, q, dq, z)
+        ddq = robot.acceleration(q, dq, tau + pushed(t, q, dq))
+        dz = law.rate(t, q, dq, z) if law.rate is not None else z[:0]
+        return np.concatenate([dq, ddq, dz])
+
+    s = integrate(rhs, np.concatenate([q0, dq0, law.z0]), T, samples, law.omega + omega)
+    q, dq, z = s.x[:, :n], s.x[:, n : 2 * n], s.x[:, 2 * n :]
+    tau = np.array([law.torque(t, *x) for t, x in zip(s.t, zip(q, dq, z, strict=True), strict=True)])
+    tau_ext = np.array([pushed(t, a, b) for t, a, b in zip(s.t, q, dq, strict=True)])
+    return Trajectory(s.t, q, dq, z, tau, tau_ext.reshape(len(s.t), n))
