@@ -7,18 +7,32 @@ from pydantic import BaseModel, Field, model_validator
 
 from app import check as checker
 from app.api.robots import MAX_MODEL_JOINTS, RobotSpec, description_of, per_robot
+from app.check import control_law as laws
 from app.services.models import Intractable, client_of, intractable, model_of
 
 router = APIRouter(tags=["check"])
+MAX_LAW_JOINTS = laws.MAX_JOINTS
 
 
 class CheckRequest(BaseModel):
-    """One answer to judge: about an exercise of the exam, or about any robot's M, c, g, tau."""
+    """One answer to judge: about an exercise of the exam, any robot's M, c, g, tau, or a control law."""
 
     exercise: int | None = Field(default=None, ge=1, le=5, description="exercise number of the exam, 1..5")
     robot: RobotSpec | None = Field(
         default=None,
         description="instead of exercise: a robot (preset name or description); quantities M11..Mnn, c1.., g1.., tau1.., and Jx1..Jzn (the tool position's Jacobian)",
+    )
+    law: str | None = Field(
+        default=None,
+        max_length=40,
+        description="instead of exercise or robot: a control law of the course (GET /api/check/laws); "
+        "quantity 'tau', the answer its torque in matrix and vector names (M*(ddq_d + Kd*de + Kp*e) + c + g)",
+    )
+    n: int | None = Field(
+        default=None,
+        ge=1,
+        le=MAX_LAW_JOINTS,
+        description="with law: the number of joints of the random instances (default: 2, 3 and 4)",
     )
     quantity: str = Field(max_length=40, description="a name listed by GET /api/check/quantities")
     answer: str = Field(
@@ -30,8 +44,10 @@ class CheckRequest(BaseModel):
 
     @model_validator(mode="after")
     def exercise_or_robot(self) -> "CheckRequest":
-        if (self.exercise is None) == (self.robot is None):
-            raise ValueError("give either exercise (1..5) or robot, not both")
+        if sum(x is not None for x in (self.exercise, self.robot, self.law)) != 1:
+            raise ValueError("give one of exercise (1..5), robot or law")
+        if self.n is not None and self.law is None:
+            raise ValueError("n is the size of a control law's instances: give it with law only")
         return self
 
 
@@ -40,7 +56,9 @@ def _state_the_rules(schema: dict) -> None:
     schema["examples"] = [
         {"exercise": 1, "quantity": "M11", "answer": "I1 + I2 + m1*dc1^2 + m2*(l1^2 + q2^2)"},
         {"robot": "2R", "quantity": "M22", "answer": "I2 + m2*dc2^2"},
+        {"law": "computed-torque", "n": 3, "quantity": "tau", "answer": "M*(ddq_d + Kd*de + Kp*e) + c + g"},
     ]
+    no_law = {"law": {"type": "null"}, "n": {"type": "null"}}
     exam = [
         {
             "required": ["exercise"],
@@ -48,6 +66,7 @@ def _state_the_rules(schema: dict) -> None:
                 "exercise": {"const": n},
                 "quantity": {"enum": checker.names_of(n)},
                 "robot": {"type": "null"},
+                **no_law,
             },
         }
         for n in range(1, 6)
@@ -55,11 +74,24 @@ def _state_the_rules(schema: dict) -> None:
     robot = [
         {**branch, "required": ["robot"]}
         for branch in per_robot(
-            lambda n, _: {"exercise": {"type": "null"}, "quantity": {"enum": robot_quantity_names(n)}},
+            lambda n, _: {
+                "exercise": {"type": "null"},
+                "quantity": {"enum": robot_quantity_names(n)},
+                **no_law,
+            },
             MAX_MODEL_JOINTS,
         )
     ]
-    schema["anyOf"] = [*exam, *robot]
+    law = {
+        "required": ["law"],
+        "properties": {
+            "exercise": {"type": "null"},
+            "robot": {"type": "null"},
+            "law": {"enum": list(laws.LAWS)},
+            "quantity": {"enum": ["tau"]},
+        },
+    }
+    schema["anyOf"] = [*exam, *robot, law]
 
 
 def robot_quantity_names(n: int) -> list[str]:
@@ -74,6 +106,8 @@ class CheckResponse(BaseModel):
 
     exercise: int | None = Field(default=None, description="the exercise, for a check about the exam")
     robot: str | None = Field(default=None, description="the robot's name, for a check about a robot")
+    law: str | None = Field(default=None, description="the control law, for a check of a typed law")
+    n: int | None = Field(default=None, description="with law: the instances' number of joints, if fixed")
     quantity: str
     correct: bool
     feedback: str = Field(
@@ -90,13 +124,31 @@ class CheckResponse(BaseModel):
     mistakes: list[str] = Field(
         description="kinds of mistake: sign, factor, missing_term, extra_term, term_coefficient, units, "
         "printed_solution, other_quantity, rounding, zero, not_zero, undefined, domain (equal only on part "
-        "of the domain), not_confirmed (no difference found, none proved either: not counted as correct), wrong"
+        "of the domain), not_confirmed (no difference found, none proved either: not counted as correct), wrong; "
+        "for a control law also missing_feedforward, matrix_side (x*M for M*x), damping_on_dq (Kd*dq for "
+        "Kd*de), gains_outside_M, other_law, feedforward_at_q, c_for_C_dq_r, shape (a product or sum "
+        "of no meaning, or not a vector of n)"
     )
     checks: dict[str, Any] = Field(description="what each test found (numeric points, symbolic stage)")
     units: dict[str, str | None] | None = None
     factor: str | None = None
     term_depends_on: list[str] | None = None
     difference_depends_on: list[str] | None = None
+
+
+class LawInfo(BaseModel):
+    """One control law the checker judges."""
+
+    name: str
+    title: str
+    set_point: bool = Field(description="regulation: q_d constant, so dq_d = ddq_d = 0 in its instances")
+
+
+class LawsResponse(BaseModel):
+    laws: list[LawInfo]
+    matrices: dict[str, str] = Field(description="matrix names and their meaning")
+    vectors: dict[str, str] = Field(description="vector names and their meaning")
+    reading: list[str] = Field(description="how the grammar reads a typed law")
 
 
 class QuantityInfo(BaseModel):
@@ -142,6 +194,12 @@ def check_grammar() -> dict[str, Any]:
     return checker.grammar()
 
 
+@router.get("/api/check/laws", response_model=LawsResponse)
+def check_laws() -> dict:
+    """The control laws a typed torque is judged against, the matrix and vector names, how products read."""
+    return laws.catalogue()
+
+
 @router.post(
     "/api/check",
     response_model=CheckResponse,
@@ -156,6 +214,15 @@ def check_grammar() -> dict[str, Any]:
 async def check_answer(body: CheckRequest, request: Request) -> dict:
     """Judge a typed answer against the solver's expression, with feedback that names the mistake."""
     try:
+        if body.law is not None:
+            if body.quantity != "tau":
+                raise _unprocessable(
+                    "quantity",
+                    "unknown_quantity",
+                    "a control law's quantity is its torque, 'tau'",
+                    allowed=["tau"],
+                )
+            return await checker.check_law_async(body.law, body.n, body.answer)
         if body.robot is not None:
             d = await description_of(body.robot)
             try:
@@ -164,6 +231,8 @@ async def check_answer(body: CheckRequest, request: Request) -> dict:
                 raise intractable(error) from error
             return await checker.check_robot_async(d, m, body.quantity, body.answer)
         return await checker.check_async(body.exercise, body.quantity, body.answer)
+    except laws.UnknownLaw as exc:
+        raise _unprocessable("law", "unknown_law", str(exc), allowed=exc.names) from None
     except checker.UnknownQuantity as exc:
         raise _unprocessable("quantity", "unknown_quantity", str(exc), allowed=exc.names) from None
     except checker.AnswerSyntaxError as exc:

@@ -17,6 +17,7 @@ from functools import cache
 
 import sympy as sp
 
+from app.check.control_law import LAWS, UnknownLaw, judge_law
 from app.check.feedback import Context
 from app.check.pool import BUDGET, CheckerBusy, pool, read_and_judge, warm_in_background
 from app.grammar.dimensions import unit_of
@@ -36,6 +37,7 @@ from app.printed import differences, printed_forms
 from app.quantities import quantities
 from app.robots.units import dimensions_of
 from app.steps import text
+from app.workers import TimeLimit
 
 __all__ = [
     "AnswerSyntaxError",
@@ -44,6 +46,7 @@ __all__ = [
     "catalogue",
     "check",
     "check_async",
+    "check_law_async",
     "grammar",
     "parse",
     "syntax",
@@ -304,3 +307,19 @@ def submit_robot(description, model, quantity: str, answer: str) -> concurrent.f
     header = {"exercise": None, "robot": description.name, "quantity": quantity}
     key = ("robot", description.key, description.name, quantity, answer)
     return _submit(key, header, answer, expected, context, robot_vocabulary(description, model))
+
+
+async def check_law_async(law: str, n: int | None, answer: str) -> dict:
+    """A typed control law judged against the course's `law` (control_law.py), read in the checking pool.
+
+    Raises UnknownLaw and AnswerSyntaxError (a 422 each) or CheckerBusy (503).
+    """
+    if law not in LAWS:
+        raise UnknownLaw(law)
+    try:
+        found = await pool().run(judge_law, law, answer, n, time_limit=BUDGET)
+    except TimeLimit:
+        raise AnswerSyntaxError(
+            1, "time_limit", f"reading this answer took longer than {BUDGET:g} s; write it more simply"
+        ) from None
+    return {"exercise": None, "law": law, "n": n, "quantity": "tau", **found}

@@ -708,9 +708,15 @@ def parse(text: str, names: Mapping[str, sp.Basic] | None = None) -> sp.Basic:
     `names` maps the allowed names to sympy values (any robot's l3, m4, q3, ...); it replaces the
     exam's symbols and shorthand, while pi, e and the functions stay.
     """
+    return parse_exactly(text, vocabulary(names))
+
+
+def parse_exactly(text: str, names: Mapping[str, sp.Basic]) -> sp.Basic:
+    """`parse` with exactly the names given, constants included: a vocabulary where e is not Euler's
+    number (a control law's tracking error) adds no pi and no e of its own."""
     if not isinstance(text, str):
         raise AnswerSyntaxError(1, "type", "the answer must be a string")
-    expr = _Parser(tokenize(text), vocabulary(names)).parse()
+    expr = _Parser(tokenize(text), dict(names)).parse()
     check_growth(expr)
     # an AccumBounds is sympy's "somewhere in this interval", the value of a function at infinity: atan(ln(0))
     if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo) or expr.atoms(AccumBounds):

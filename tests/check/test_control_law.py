@@ -1,0 +1,223 @@
+"""Typed control laws judged against the course's laws: right forms, the usual mistakes, rewritings,
+the reading of products as matrix products, and the table against the engine's laws."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from app import robots
+from app.check import control_law
+from app.check.control_law import LAWS, judge_law, torque
+from app.check.matrices import ShapeError, evaluate
+from app.grammar.parser import AnswerSyntaxError, plain
+from app.robots.control.laws import Reference, computed_torque, gain_matrix, pd_gravity
+from app.robots.control.plant import plant
+
+# Each law as a student may write it, expanded with the names' definitions (not the table's text).
+WRITTEN = {
+    "computed-torque": "M*ddq_d + M*Kd*(dq_d - dq) + M*Kp*(q_d - q) + C*dq + g",
+    "pd-gravity": "-Kd*dq + Kp*(q_d - q) + g",
+    "pd-constant-gravity": "g_d + Kp*q_d - Kp*q - Kd*dq",
+    "pd-feedforward": "Kd*(dq_d - dq) + Kp*(q_d - q) + M_d*ddq_d + c_d + g_d",
+    "passivity": "M*(ddq_d + Lambda*(dq_d - dq)) + C*(dq_d + Lambda*e) + g + Kd*(de + Lambda*e)",
+    "adaptive": "Kd*(dq_d + Lambda*(q_d - q) - dq) + Y*a_hat",
+}
+
+# The usual mistakes, typed as a student makes them: (law, answer, the mistake named, what its sentence says).
+MISTAKES = [
+    ("computed-torque", "M*(Kd*de + Kp*e) + c + g", "missing_feedforward", "feedforward is missing"),
+    ("computed-torque", "M*(ddq_d + Kd*de - Kp*e) + c + g", "sign", "position error"),
+    ("computed-torque", "M*(ddq_d - Kd*de + Kp*e) + c + g", "sign", "velocity error"),
+    ("computed-torque", "M*(ddq_d + Kd*de + Kp*e) + g", "missing_term", "Coriolis"),
+    ("computed-torque", "M*(ddq_d + Kd*de + Kp*e) + c", "missing_term", "gravity term g"),
+    ("computed-torque", "(ddq_d + Kd*de + Kp*e)*M + c + g", "matrix_side", "M is on the wrong side"),
+    ("computed-torque", "M*(ddq_d - Kd*dq + Kp*e) + c + g", "damping_on_dq", "Kd multiplies dq"),
+    ("computed-torque", "M*ddq_d + Kd*de + Kp*e + c + g", "gains_outside_M", "inside M*(...)"),
+    ("pd-gravity", "Kp*e + Kd*dq + g", "sign", "damping"),
+    ("pd-gravity", "Kp*(q - q_d) - Kd*dq + g", "sign", "position error"),
+    ("pd-gravity", "Kp*e - Kd*dq", "missing_term", "gravity compensation g is missing"),
+    ("pd-gravity", "Kp*e - Kd*dq + g_d", "other_law", "constant compensation of another law"),
+    ("pd-constant-gravity", "Kp*e - Kd*dq + g", "other_law", "g(q) at the current q"),
+    ("pd-constant-gravity", "Kp*e - Kd*dq", "missing_term", "g_d = g(q_d) is missing"),
+    ("pd-feedforward", "c_d + g_d + Kp*e + Kd*de", "missing_feedforward", "feedforward is missing"),
+    ("pd-feedforward", "M_d*ddq_d + c_d + g_d + Kp*e - Kd*dq", "damping_on_dq", "Kd multiplies dq"),
+    ("pd-feedforward", "ddq_d*M_d + c_d + g_d + Kp*e + Kd*de", "matrix_side", "M_d is on the wrong side"),
+    ("passivity", "C*dq_r + g + Kd*s", "missing_feedforward", "M*ddq_r is missing"),
+    ("passivity", "M*ddq_r + c + g + Kd*s", "c_for_C_dq_r", "C*dq_r"),
+    ("passivity", "M*ddq_r + C*dq_r + Kd*s", "missing_term", "gravity term g"),
+    ("passivity", "M*ddq_r + dq_r*C + g + Kd*s", "matrix_side", "C is on the wrong side"),
+    ("adaptive", "Y*a_hat - Kd*s", "sign", "Kd*s"),
+    ("adaptive", "a_hat*Y + Kd*s", "matrix_side", "Y is on the wrong side"),
+]
+
+
+@pytest.mark.parametrize("law", list(LAWS))
+def test_each_law_written_out_with_the_definitions_is_right(law):
+    verdict = judge_law(law, WRITTEN[law])
+    assert verdict["correct"], verdict
+    assert verdict["checks"]["numeric"]["sizes"] == [2, 3, 4]
+
+
+@pytest.mark.parametrize("law", list(LAWS))
+def test_another_law_is_not_taken_for_this_one(law):
+    for other in LAWS:
+        if other != law:
+            assert not judge_law(law, WRITTEN[other])["correct"], other
+
+
+@pytest.mark.parametrize(("law", "answer", "kind", "said"), MISTAKES)
+def test_each_usual_mistake_gets_its_sentence(law, answer, kind, said):
+    verdict = judge_law(law, answer)
+    assert not verdict["correct"]
+    assert verdict["mistakes"] == [kind], verdict
+    assert said in verdict["feedback"]
+
+
+def test_two_mistakes_at_once_are_both_named():
+    verdict = judge_law("computed-torque", "M*(Kd*de + Kp*e) + g")
+    assert sorted(verdict["mistakes"]) == ["missing_feedforward", "missing_term"]
+    assert "feedforward" in verdict["feedback"] and "Coriolis" in verdict["feedback"]
+
+
+@pytest.mark.parametrize("law", list(LAWS))
+def test_every_mistake_of_the_table_is_reachable(law):
+    """No mistake is shadowed by another that gives the same torque (each sentence can be said)."""
+    reference = control_law.read(LAWS[law].torque)
+    for mistake in LAWS[law].mistakes:
+        variant = control_law._variant(reference, (mistake,))
+        verdict = judge_law(law, plain(variant))
+        assert verdict["mistakes"] == [mistake.kind] and mistake.sentence == verdict["feedback"], mistake
+
+
+def test_products_are_matrix_products_in_the_order_typed():
+    assert not judge_law("computed-torque", "M*(ddq_d + Kd*de) + Kp*M*e + c + g")["correct"]
+    assert judge_law("computed-torque", "M*(ddq_d + Kd*de) + M*Kp*e + c + g")["correct"]
+    with pytest.raises(ShapeError, match="wrong side|left"):
+        evaluate(control_law.read("e*M"), control_law.instances(False, 2)[0])
+
+
+def test_a_wrong_answer_no_mistake_explains_is_wrong():
+    verdict = judge_law("computed-torque", "M*(ddq_d + Kd*de + 2*Kp*e) + c + g")
+    assert not verdict["correct"] and verdict["mistakes"] == ["wrong"]
+
+
+@pytest.mark.parametrize(
+    ("answer", "said"),
+    [
+        ("3", "a number"),
+        ("M", "a matrix"),
+        ("e*e", "no power"),
+        ("M + e", "different shapes"),
+        ("sin(q)", "numbers only"),
+    ],
+)
+def test_an_answer_without_a_torque_vector_says_why(answer, said):
+    verdict = judge_law("pd-gravity", answer)
+    assert verdict["mistakes"] == ["shape"] and said in verdict["feedback"]
+
+
+def test_unknown_names_and_laws_are_refused():
+    with pytest.raises(AnswerSyntaxError) as caught:
+        judge_law("pd-gravity", "Kp*e - Kd*dq + gravity")
+    assert caught.value.rule == "unknown_name" and "g_d" in caught.value.allowed
+    with pytest.raises(control_law.UnknownLaw):
+        judge_law("bang-bang", "Kp*e")
+
+
+def test_a_fixed_n_gives_instances_of_that_size():
+    verdict = judge_law("passivity", WRITTEN["passivity"], n=5)
+    assert verdict["correct"] and verdict["checks"]["numeric"]["sizes"] == [5]
+
+
+# -- random equivalent rewritings: reorder, distribute, expand the definitions, scale and unscale ----
+
+# Each law as a sum of (left factors, vector) terms; a left factor list multiplies from the left.
+TERMS = {
+    "computed-torque": [(["M"], "ddq_d"), (["M", "Kd"], "de"), (["M", "Kp"], "e"), ([], "c"), ([], "g")],
+    "pd-gravity": [(["Kp"], "e"), (["-Kd"], "dq"), ([], "g")],
+    "pd-constant-gravity": [(["Kp"], "e"), (["-Kd"], "dq"), ([], "g_d")],
+    "pd-feedforward": [(["M_d"], "ddq_d"), ([], "c_d"), ([], "g_d"), (["Kp"], "e"), (["Kd"], "de")],
+    "passivity": [(["M"], "ddq_r"), (["C"], "dq_r"), ([], "g"), (["Kd"], "s")],
+    "adaptive": [(["Y"], "a_hat"), (["Kd"], "s")],
+}
+DEFINITIONS = {
+    "e": "(q_d - q)",
+    "de": "(dq_d - dq)",
+    "c": "C*dq",
+    "dq_r": "(dq_d + Lambda*e)",
+    "ddq_r": "(ddq_d + Lambda*de)",
+    "s": "(dq_r - dq)",
+}
+
+
+@st.composite
+def rewriting(draw, law: str) -> str:
+    terms = [(list(factors), vector) for factors, vector in TERMS[law]]
+    written = []
+    for factors, vector in terms:
+        if vector in DEFINITIONS and draw(st.booleans()):
+            vector = DEFINITIONS[vector]
+        if draw(st.booleans()):
+            k = draw(st.integers(2, 5))
+            factors = [f"{k}", *factors, f"1/{k}"] if not factors or draw(st.booleans()) else factors
+        written.append("*".join([*factors, vector]).replace("*1/", "/"))
+    order = draw(st.permutations(range(len(written))))
+    written = [written[i] for i in order]
+    inside = [w[2:] for w in written if w.startswith("M*")]
+    if law == "computed-torque" and inside and draw(st.booleans()):  # M taken out of its terms again
+        written = [w for w in written if not w.startswith("M*")] + [f"M*({' + '.join(inside)})"]
+    return " + ".join(written).replace("+ -", "- ")
+
+
+@pytest.mark.parametrize("law", list(LAWS))
+@settings(max_examples=25, deadline=None)
+@given(data=st.data())
+def test_random_equivalent_rewritings_are_right(law, data):
+    answer = data.draw(rewriting(law))
+    verdict = judge_law(law, answer)
+    assert verdict["correct"], (answer, verdict)
+
+
+# -- the table against the engine: the same numbers, the same torque ---------------------------------
+
+
+def _coriolis_matrix(p, q, dq) -> np.ndarray:
+    """C(q, dq) column by column, C e_j, from the plant's polarization."""
+    return np.column_stack([p.coriolis(q, dq, unit) for unit in np.eye(p.n)])
+
+
+@pytest.mark.parametrize("preset", ["2R", "3R"])
+def test_the_table_and_the_engine_give_the_same_torque(preset):
+    d = robots.robot(preset)
+    assert not d.friction  # the engine's n(q, dq) is c + g here, as the table's laws have it
+    p = plant(d)
+    rng = np.random.default_rng(7)
+    n = p.n
+    for _ in range(5):
+        q, dq, q_d, dq_d, ddq_d = (rng.normal(size=n) for _ in range(5))
+        A, B = rng.normal(size=(n, n)), rng.normal(size=(n, n))
+        Kp, Kd = gain_matrix(A @ A.T + np.eye(n), n, "Kp"), gain_matrix(B @ B.T + np.eye(n), n, "Kd")
+        values = control_law.consistent(
+            {
+                "q": q,
+                "dq": dq,
+                "q_d": q_d,
+                "dq_d": dq_d,
+                "ddq_d": ddq_d,
+                "M": p.M(q),
+                "C": _coriolis_matrix(p, q, dq),
+                "g": p.g(q),
+                "Kp": Kp,
+                "Kd": Kd,
+                "Lambda": np.eye(n),
+            }
+        )
+        assert np.allclose(values["c"], p.c(q, dq), rtol=1e-7, atol=1e-9)  # the polarization's C holds
+        tracking = Reference(lambda _t, a=q_d: a, lambda _t, a=dq_d: a, lambda _t, a=ddq_d: a)
+        engine = computed_torque(p, tracking, Kp, Kd).torque(0.0, q, dq, np.zeros(0))
+        assert np.allclose(torque("computed-torque", values), engine, rtol=1e-9, atol=1e-9)
+        regulation = control_law.consistent({**values, "dq_d": np.zeros(n), "ddq_d": np.zeros(n)})
+        held = Reference(lambda _t, a=q_d: a, lambda _t: np.zeros(n), lambda _t: np.zeros(n))
+        engine = pd_gravity(p, held, Kp, Kd, q).torque(0.0, q, dq, np.zeros(0))
+        assert np.allclose(torque("pd-gravity", regulation), engine, rtol=1e-9, atol=1e-9)
