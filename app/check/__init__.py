@@ -309,6 +309,9 @@ def submit_robot(description, model, quantity: str, answer: str) -> concurrent.f
     return _submit(key, header, answer, expected, context, robot_vocabulary(description, model))
 
 
+_laws_judged: OrderedDict[tuple, dict] = OrderedDict()  # verdicts on typed laws, CACHE_SIZE at most
+
+
 async def check_law_async(law: str, n: int | None, answer: str) -> dict:
     """A typed control law judged against the course's `law` (control_law.py), read in the checking pool.
 
@@ -316,10 +319,21 @@ async def check_law_async(law: str, n: int | None, answer: str) -> dict:
     """
     if law not in LAWS:
         raise UnknownLaw(law)
+    key = (law, n, answer)
+    with _verdicts_lock:
+        known = _laws_judged.get(key)
+        if known is not None:
+            _laws_judged.move_to_end(key)
+            return known
     try:
         found = await pool().run(judge_law, law, answer, n, time_limit=BUDGET)
     except TimeLimit:
         raise AnswerSyntaxError(
             1, "time_limit", f"reading this answer took longer than {BUDGET:g} s; write it more simply"
         ) from None
-    return {"exercise": None, "law": law, "n": n, "quantity": "tau", **found}
+    verdict = {"exercise": None, "law": law, "n": n, "quantity": "tau", **found}
+    with _verdicts_lock:
+        _laws_judged[key] = verdict
+        while len(_laws_judged) > CACHE_SIZE:
+            _laws_judged.popitem(last=False)
+    return verdict

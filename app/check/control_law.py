@@ -402,24 +402,17 @@ def judge_law(law: str, answer: str, n: int | None = None) -> dict:
         checks["numeric"].update(found)
         return {**verdict, "correct": correct, "mistakes": mistakes, "feedback": feedback, "checks": checks}
 
+    misplaced: list[str] = []  # matrices typed right of a vector: the answer is judged as if on their side
     try:
         values = _values(expr, samples)
     except ShapeError as error:
-        if error.left_of:
-            try:
-                agree, _ = _agree(_values(expr, samples, lenient=True), expected)
-            except ShapeError:
-                agree = 0
-            if agree == len(samples):
-                matrix = error.left_of[0]
-                return said(
-                    False,
-                    ["matrix_side"],
-                    f"{matrix} is on the wrong side: it multiplies the vector from the left, {matrix}*(...), "
-                    f"not (...)*{matrix}. With that fixed, the law is right.",
-                    agree=0,
-                )
-        return said(False, ["shape"], f"This law has no value: {error}.", agree=0)
+        try:
+            values = _values(expr, samples, lenient=True) if error.left_of else []
+        except ShapeError:
+            values = []
+        if not values:
+            return said(False, ["shape"], f"This law has no value: {error}.", agree=0)
+        misplaced = error.left_of
     wrong_shape = next((v for v, s in zip(values, samples, strict=True) if v.shape != s["q"].shape), None)
     if wrong_shape is not None:
         return said(
@@ -428,17 +421,32 @@ def judge_law(law: str, answer: str, n: int | None = None) -> dict:
             f"Your answer is {_kind(wrong_shape)}: the torque is a vector of n entries, one per joint.",
             agree=0,
         )
+    side = (
+        [
+            f"{misplaced[0]} is on the wrong side: it multiplies the vector from the left, {misplaced[0]}*(...), "
+            f"not (...)*{misplaced[0]}."
+        ]
+        if misplaced
+        else []
+    )
+    kinds = ["matrix_side"] if misplaced else []
     agree, worst = _agree(values, expected)
     if agree == len(samples):
+        if misplaced:
+            return said(
+                False, kinds, f"{side[0]} With that fixed, the law is right.", agree=0, max_difference=worst
+            )
         return said(True, [], f"Correct: this is the {course.title} law.", agree=agree, max_difference=worst)
+    if misplaced:
+        agree = 0  # the answer as typed has no value on any instance
     for count in (1, 2):
         for mistakes in combinations(course.mistakes, count):
             try:
                 if _agree(values, _values(_variant(reference, mistakes), samples))[0] == len(samples):
                     return said(
                         False,
-                        [m.kind for m in mistakes],
-                        " ".join(m.sentence for m in mistakes),
+                        kinds + [m.kind for m in mistakes],
+                        " ".join(side + [m.sentence for m in mistakes]),
                         agree=agree,
                         max_difference=worst,
                     )
@@ -446,9 +454,14 @@ def judge_law(law: str, answer: str, n: int | None = None) -> dict:
                 continue
     return said(
         False,
-        ["wrong"],
-        f"Not the {course.title} law: your torque differs from it on {len(samples) - agree} of "
-        f"{len(samples)} random instances, and none of the usual mistakes explains the difference.",
+        [*kinds, "wrong"],
+        " ".join(
+            side
+            + [
+                f"Not the {course.title} law: your torque differs from it on {len(samples) - agree} of "
+                f"{len(samples)} random instances, and none of the usual mistakes explains the difference."
+            ]
+        ),
         agree=agree,
         max_difference=worst,
     )

@@ -80,6 +80,12 @@ def test_two_mistakes_at_once_are_both_named():
     assert "feedforward" in verdict["feedback"] and "Coriolis" in verdict["feedback"]
 
 
+def test_a_matrix_on_the_wrong_side_and_another_mistake_are_both_named():
+    verdict = judge_law("computed-torque", "(Kd*de + Kp*e)*M + c + g")
+    assert verdict["mistakes"] == ["matrix_side", "missing_feedforward"], verdict
+    assert "M is on the wrong side" in verdict["feedback"] and "feedforward" in verdict["feedback"]
+
+
 @pytest.mark.parametrize("law", list(LAWS))
 def test_every_mistake_of_the_table_is_reachable(law):
     """No mistake is shadowed by another that gives the same torque (each sentence can be said)."""
