@@ -9,6 +9,7 @@ law's usual mistakes (the law with one or two substitutions) on the same instanc
 matches is named in a sentence.
 """
 
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from itertools import combinations
@@ -265,6 +266,27 @@ LAWS: dict[str, CourseLaw] = {
 }
 
 
+# The names as the page shows them; the ASCII sentence keeps the names as typed.
+SHOWN = {
+    "q_d": "q_d",
+    "dq": "q̇",
+    "dq_d": "q̇_d",
+    "ddq_d": "q̈_d",
+    "de": "ė",
+    "dq_r": "q̇_r",
+    "ddq_r": "q̈_r",
+    "Kp": "K_P",
+    "Kd": "K_D",
+    "Lambda": "Λ",
+    "a_hat": "â",
+}
+
+
+def shown(sentence: str) -> str:
+    """The sentence with the names as the page shows them (ddq_d as q̈_d, Lambda as Λ)."""
+    return re.sub(r"[A-Za-z_][A-Za-z0-9_]*", lambda m: SHOWN.get(m.group(), m.group()), sentence)
+
+
 class UnknownLaw(ValueError):
     """The law is not one of the course's laws."""
 
@@ -400,7 +422,14 @@ def judge_law(law: str, answer: str, n: int | None = None) -> dict:
 
     def said(correct: bool, mistakes: list[str], feedback: str, **found) -> dict:
         checks["numeric"].update(found)
-        return {**verdict, "correct": correct, "mistakes": mistakes, "feedback": feedback, "checks": checks}
+        return {
+            **verdict,
+            "correct": correct,
+            "mistakes": mistakes,
+            "feedback": shown(feedback),
+            "feedback_ascii": feedback,
+            "checks": checks,
+        }
 
     misplaced: list[str] = []  # matrices typed right of a vector: the answer is judged as if on their side
     try:

@@ -71,19 +71,27 @@ def test_each_usual_mistake_gets_its_sentence(law, answer, kind, said):
     verdict = judge_law(law, answer)
     assert not verdict["correct"]
     assert verdict["mistakes"] == [kind], verdict
-    assert said in verdict["feedback"]
+    assert said in verdict["feedback_ascii"]
+
+
+def test_the_feedback_shows_the_names_as_the_page_does():
+    verdict = judge_law("passivity", "M*ddq_r + c + g + Kd*s")
+    assert "C*q̇_r" in verdict["feedback"] and "Λ*e" in verdict["feedback"]
+    assert "C*dq_r" in verdict["feedback_ascii"] and "Lambda*e" in verdict["feedback_ascii"]
 
 
 def test_two_mistakes_at_once_are_both_named():
     verdict = judge_law("computed-torque", "M*(Kd*de + Kp*e) + g")
     assert sorted(verdict["mistakes"]) == ["missing_feedforward", "missing_term"]
-    assert "feedforward" in verdict["feedback"] and "Coriolis" in verdict["feedback"]
+    assert "feedforward" in verdict["feedback_ascii"] and "Coriolis" in verdict["feedback_ascii"]
 
 
 def test_a_matrix_on_the_wrong_side_and_another_mistake_are_both_named():
     verdict = judge_law("computed-torque", "(Kd*de + Kp*e)*M + c + g")
     assert verdict["mistakes"] == ["matrix_side", "missing_feedforward"], verdict
-    assert "M is on the wrong side" in verdict["feedback"] and "feedforward" in verdict["feedback"]
+    assert (
+        "M is on the wrong side" in verdict["feedback_ascii"] and "feedforward" in verdict["feedback_ascii"]
+    )
 
 
 @pytest.mark.parametrize("law", list(LAWS))
@@ -93,7 +101,9 @@ def test_every_mistake_of_the_table_is_reachable(law):
     for mistake in LAWS[law].mistakes:
         variant = control_law._variant(reference, (mistake,))
         verdict = judge_law(law, plain(variant))
-        assert verdict["mistakes"] == [mistake.kind] and mistake.sentence == verdict["feedback"], mistake
+        assert verdict["mistakes"] == [mistake.kind] and mistake.sentence == verdict["feedback_ascii"], (
+            mistake
+        )
 
 
 def test_products_are_matrix_products_in_the_order_typed():
@@ -120,7 +130,7 @@ def test_a_wrong_answer_no_mistake_explains_is_wrong():
 )
 def test_an_answer_without_a_torque_vector_says_why(answer, said):
     verdict = judge_law("pd-gravity", answer)
-    assert verdict["mistakes"] == ["shape"] and said in verdict["feedback"]
+    assert verdict["mistakes"] == ["shape"] and said in verdict["feedback_ascii"]
 
 
 def test_unknown_names_and_laws_are_refused():
