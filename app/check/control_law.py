@@ -12,6 +12,7 @@ matches is named in a sentence.
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cache
 from itertools import combinations
 
 import numpy as np
@@ -407,6 +408,25 @@ def _agree(answer: list[np.ndarray], expected: list[np.ndarray]) -> tuple[int, f
     return agree, worst
 
 
+@cache
+def _judged_against(
+    law: str, n: int | None
+) -> tuple[list[dict[str, np.ndarray]], list[np.ndarray], list[tuple[tuple[Mistake, ...], list[np.ndarray]]]]:
+    """The instances, the law's torques on them, and each mistake's (one or two at once): computed once
+    per worker process, as every answer to the law is judged on the same instances."""
+    course = LAWS[law]
+    samples = instances(course.regulation, n)
+    reference = read(course.torque)
+    variants = []
+    for count in (1, 2):
+        for mistakes in combinations(course.mistakes, count):
+            try:
+                variants.append((mistakes, _values(_variant(reference, mistakes), samples)))
+            except ShapeError:  # two substitutions that leave no torque: no answer can match them
+                continue
+    return samples, _values(reference, samples), variants
+
+
 def judge_law(law: str, answer: str, n: int | None = None) -> dict:
     """Read a typed law and judge it against the course's `law`: the verdict the route answers.
 
@@ -414,9 +434,7 @@ def judge_law(law: str, answer: str, n: int | None = None) -> dict:
     """
     course = _law(law)
     expr = read(answer)
-    samples = instances(course.regulation, n)
-    reference = read(course.torque)
-    expected = _values(reference, samples)
+    samples, expected, variants = _judged_against(law, n)
     verdict = {"answer_read_as": plain(expr), "decided_by": "numeric"}
     checks: dict = {"numeric": {"instances": len(samples), "sizes": sorted({len(v["q"]) for v in samples})}}
 
@@ -468,19 +486,15 @@ def judge_law(law: str, answer: str, n: int | None = None) -> dict:
         return said(True, [], f"Correct: this is the {course.title} law.", agree=agree, max_difference=worst)
     if misplaced:
         agree = 0  # the answer as typed has no value on any instance
-    for count in (1, 2):
-        for mistakes in combinations(course.mistakes, count):
-            try:
-                if _agree(values, _values(_variant(reference, mistakes), samples))[0] == len(samples):
-                    return said(
-                        False,
-                        kinds + [m.kind for m in mistakes],
-                        " ".join(side + [m.sentence for m in mistakes]),
-                        agree=agree,
-                        max_difference=worst,
-                    )
-            except ShapeError:
-                continue
+    for mistakes, torques in variants:
+        if _agree(values, torques)[0] == len(samples):
+            return said(
+                False,
+                kinds + [m.kind for m in mistakes],
+                " ".join(side + [m.sentence for m in mistakes]),
+                agree=agree,
+                max_difference=worst,
+            )
     return said(
         False,
         [*kinds, "wrong"],

@@ -237,3 +237,34 @@ def test_the_table_and_the_engine_give_the_same_torque(preset):
         held = Reference(lambda _t, a=q_d: a, lambda _t: np.zeros(n), lambda _t: np.zeros(n))
         engine = pd_gravity(p, held, Kp, Kd, q).torque(0.0, q, dq, np.zeros(0))
         assert np.allclose(torque("pd-gravity", regulation), engine, rtol=1e-9, atol=1e-9)
+
+
+TOKENS = [
+    *control_law.NAMES,
+    "pi",
+    "2",
+    "0",
+    "1e9",
+    "0.5",
+    "+",
+    "-",
+    "*",
+    "/",
+    "^",
+    "^-1",
+    "(",
+    ")",
+    "sin(",
+    "sqrt(",
+]
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.sampled_from(TOKENS), min_size=1, max_size=30))
+def test_any_text_of_the_grammar_is_a_verdict_or_a_syntax_error(tokens):
+    """Never another exception (a 500): a product, power or function of no meaning is a 'shape' verdict."""
+    try:
+        verdict = judge_law("computed-torque", " ".join(tokens))
+    except AnswerSyntaxError:
+        return
+    assert isinstance(verdict["correct"], bool) and verdict["feedback"]
