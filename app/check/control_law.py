@@ -439,7 +439,8 @@ def judge_law(law: str, answer: str, n: int | None = None) -> dict:
     checks: dict = {"numeric": {"instances": len(samples), "sizes": sorted({len(v["q"]) for v in samples})}}
 
     def said(correct: bool, mistakes: list[str], feedback: str, **found) -> dict:
-        checks["numeric"].update(found)
+        # a torque that overflows on some instance has no finite difference to report (and JSON has no inf)
+        checks["numeric"].update({k: v for k, v in found.items() if np.isfinite(v)})
         return {
             **verdict,
             "correct": correct,

@@ -99,6 +99,7 @@ def test_a_hostile_law_never_hangs_the_server(client):
         "M^-1^-1^-1*e",
         "1/(M - M)*e",
         "e/0",
+        "M^64*M^64*M^64*M^64*Kp^64*Kp^64*Kd^64*Kd^64*e",  # overflows to inf: no difference to report
         "sqrt(-1)*e",
     ]
     for text in answers:
