@@ -34,7 +34,9 @@ class CheckRequest(BaseModel):
         le=MAX_LAW_JOINTS,
         description="with law: the number of joints of the random instances (default: 2, 3 and 4)",
     )
-    quantity: str = Field(max_length=40, description="a name listed by GET /api/check/quantities")
+    quantity: str = Field(
+        max_length=40, description="a name listed by GET /api/check/quantities (with law: tau, the torque)"
+    )
     answer: str = Field(
         description=f"the expression in the checker's ASCII syntax (at most {checker.MAX_LENGTH} characters)",
         json_schema_extra={"maxLength": checker.MAX_LENGTH},
