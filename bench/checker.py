@@ -1,6 +1,7 @@
 """The answer checker: parse() of hostile text in milliseconds, and a judgement's cost."""
 
-from app.check import context, parse
+from app.check import context, control_law, parse
+from app.check.control_law import judge_law
 from app.check.judge import judge
 from app.grammar.parser import AnswerSyntaxError
 from app.quantities import quantities
@@ -48,7 +49,42 @@ def run(quick: bool = False) -> list[dict]:
                 seconds <= 1.0,
             )
         )
+
+    # A typed control law: its instances and mistakes' torques are computed once per judging process
+    # (the first answer to a law pays them); a wrong law no mistake explains tries every variant.
+    def cold() -> None:
+        control_law._judged_against.cache_clear()
+        judge_law(*LAWS_TYPED[0])
+
+    seconds = median_seconds(cold, repeat=max(3, repeat // 4))
+    rows.append(
+        figure(
+            "checker: judge a law, first answer to it",
+            seconds * 1e3,
+            "ms",
+            "<= 1000 ms budget",
+            seconds <= 1.0,
+        )
+    )
+    for law, answer in LAWS_TYPED:
+        seconds = median_seconds(lambda a=answer, x=law: judge_law(x, a), repeat=repeat)
+        rows.append(
+            figure(
+                f"checker: judge law {law} = {answer[:28]}",
+                seconds * 1e3,
+                "ms",
+                "<= 1000 ms budget",
+                seconds <= 1.0,
+            )
+        )
     return rows
+
+
+LAWS_TYPED = [  # (law, answer)
+    ("computed-torque", "M*ddq_d + M*Kd*(dq_d - dq) + M*Kp*(q_d - q) + C*dq + g"),
+    ("computed-torque", "M*(ddq_d + Kd*de + 2*Kp*e) + c + g"),
+    ("passivity", "(ddq_d + Lambda*de)*M + C*dq_r + g + Kd*s"),
+]
 
 
 if __name__ == "__main__":
