@@ -45,7 +45,7 @@ class CheckRequest(BaseModel):
     model_config = {"json_schema_extra": lambda schema, _cls: _state_the_rules(schema)}
 
     @model_validator(mode="after")
-    def exercise_or_robot(self) -> "CheckRequest":
+    def one_subject(self) -> "CheckRequest":
         if sum(x is not None for x in (self.exercise, self.robot, self.law)) != 1:
             raise ValueError("give one of exercise (1..5), robot or law")
         if self.n is not None and self.law is None:
