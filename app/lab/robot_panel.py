@@ -10,11 +10,9 @@ Viser runs sync callbacks concurrently on a pool: a moved control only marks the
 worker at a time recomputes from the controls' latest values (as app.lab.session does).
 """
 
-import contextlib
 import logging
 import math
 import threading
-from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +21,7 @@ import viser
 from app import robots
 from app.lab.controls import Player, Slider, all_finite, fit_panel, fmt, fmt_vector
 from app.lab.panels import Chart, Motion, escape
+from app.lab.recompute import Coalesced
 from app.lab.robot_exercises import ExerciseTypes
 from app.lab.robot_regulation import SERIES_COLORS
 from app.lab.robot_scene import RobotDrawing
@@ -119,16 +118,14 @@ class State:
     tool_path: np.ndarray
 
 
-class RobotLab:
+class RobotLab(Coalesced):
     """The robot lab of one connected tab."""
 
     def __init__(self, client: viser.ClientHandle, path: str | None):
         self.client, self.path = client, path
         self.lock = threading.RLock()
         self.closed = False
-        self._work_lock = threading.Lock()
-        self._dirty = self._working = False
-        self._suspended = 0
+        Coalesced.__init__(self)
         self.state: State | None = None
         self.player: Player | None = None
         self.drawing: RobotDrawing | None = None
@@ -287,31 +284,6 @@ class RobotLab:
             self.show(t, force=True)
 
     # -- recomputation, coalesced (latest value wins)
-    @contextlib.contextmanager
-    def suspended(self) -> Iterator[None]:
-        """Controls changed inside this block only mark the tab dirty; the caller recomputes after."""
-        with self._work_lock:
-            self._suspended += 1
-        try:
-            yield
-        finally:
-            with self._work_lock:
-                self._suspended -= 1
-
-    def request_recompute(self) -> None:
-        with self._work_lock:
-            self._dirty = True
-            if self._working or self._suspended:
-                return
-            self._working = True
-        while True:
-            with self._work_lock:
-                if not self._dirty or self.closed:
-                    self._working = False
-                    return
-                self._dirty = False
-            self._recompute_once()
-
     def _recompute_once(self) -> None:
         try:
             state = self.compute()

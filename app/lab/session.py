@@ -6,10 +6,8 @@ recomputation running becomes the tab's single worker and recomputes until the t
 always from the sliders' latest values. So the latest value wins and no backlog builds up.
 """
 
-import contextlib
 import logging
 import threading
-from collections.abc import Iterator
 
 import viser
 
@@ -22,6 +20,7 @@ from app.lab.panels.ex2 import Ex2Panel
 from app.lab.panels.ex3 import Ex3Panel
 from app.lab.panels.ex4 import Ex4Panel
 from app.lab.panels.ex5 import Ex5Panel
+from app.lab.recompute import Coalesced
 from app.robot import DEFAULT_ROBOT
 
 log = logging.getLogger("rplab.lab")
@@ -30,7 +29,7 @@ PANELS: dict[int, type[Panel]] = {1: Ex1Panel, 2: Ex2Panel, 3: Ex3Panel, 4: Ex4P
 EXPECTED_ERRORS = (NoSolutionError, ParameterError)
 
 
-class Session:
+class Session(Coalesced):
     """The lab of one connected client, showing one exercise at a time."""
 
     def __init__(self, client: viser.ClientHandle, exercises: tuple[int, ...]):
@@ -38,10 +37,7 @@ class Session:
         self.exercises = exercises
         self.lock = threading.RLock()
         self.closed = False
-        self._work_lock = threading.Lock()  # guards the two flags below only
-        self._dirty = False
-        self._working = False
-        self._suspended = 0
+        Coalesced.__init__(self)
         self.panel: Panel | None = None
         self.player: Player | None = None
         self._folder = None
@@ -125,32 +121,6 @@ class Session:
             self.panel.show(t)
 
     # -- recomputation, coalesced
-    @contextlib.contextmanager
-    def suspended(self) -> Iterator[None]:
-        """Controls changed inside this block only mark the tab dirty; the caller recomputes after."""
-        with self._work_lock:
-            self._suspended += 1
-        try:
-            yield
-        finally:
-            with self._work_lock:
-                self._suspended -= 1
-
-    def request_recompute(self) -> None:
-        """Mark the tab dirty; become its worker unless one is running (latest value wins)."""
-        with self._work_lock:
-            self._dirty = True
-            if self._working or self._suspended:
-                return
-            self._working = True
-        while True:
-            with self._work_lock:
-                if not self._dirty or self.closed:
-                    self._working = False
-                    return
-                self._dirty = False
-            self._recompute_once()
-
     def _recompute_once(self) -> None:
         panel = self.panel
         if panel is None:
