@@ -146,6 +146,17 @@ def _seeds(spec: str) -> list[int]:
     return seeds
 
 
+# the seeds of an export: a few ranges and numbers, bounded in length and in count
+Seeds = Annotated[
+    str,
+    Query(
+        max_length=200,
+        pattern=SEEDS_PATTERN,
+        description=f"e.g. 1-200 or 1,5,9-12 (at most {MAX_API_SEEDS} seeds in all)",
+    ),
+]
+
+
 @router.get(
     "/api/export/moodle",
     response_class=Response,
@@ -154,14 +165,7 @@ def _seeds(spec: str) -> list[int]:
 def export_moodle(
     request: Request,
     template: Annotated[TemplateId, Query(description="the exercise type")],
-    seeds: Annotated[
-        str,
-        Query(
-            max_length=200,
-            pattern=SEEDS_PATTERN,
-            description=f"e.g. 1-200 or 1,5,9-12 (at most {MAX_API_SEEDS} seeds in all)",
-        ),
-    ] = "1-20",
+    seeds: Seeds = "1-20",
     qtype: Annotated[
         list[Literal["stack", "formulas"]],
         Query(
@@ -187,14 +191,7 @@ def export_moodle(
 def export_prairielearn(
     request: Request,
     template: Annotated[TemplateId, Query(description="the exercise type")],
-    seeds: Annotated[
-        str,
-        Query(
-            max_length=200,
-            pattern=SEEDS_PATTERN,
-            description=f"e.g. 1-200 or 1,5,9-12 (at most {MAX_API_SEEDS} seeds in all)",
-        ),
-    ] = "1-20",
+    seeds: Seeds = "1-20",
 ) -> Response:
     """PrairieLearn question folders as a zip (fixed timestamps: same input, same bytes)."""
     import io
