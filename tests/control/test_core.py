@@ -73,3 +73,20 @@ def test_christoffel_coriolis_matrix_makes_dM_minus_2C_skew():
     assert np.allclose(N, -N.T, atol=1e-6)
     assert np.allclose(C @ dq, p.c(q, dq), atol=1e-10)
     assert np.allclose(p.coriolis_transposed(q, dq), C.T @ dq, atol=1e-6)
+
+
+def test_the_plant_takes_the_robots_friction_smoothed_as_the_engines_loops_do():
+    d = robots.robot(
+        {
+            **robots.preset("2R"),
+            "friction": [{"viscous": 0.5, "coulomb": 0.2}, {"viscous": 0.1, "coulomb": 0.05}],
+        }
+    )
+    p = plant(d)
+    q, dq = np.array([0.3, -0.2]), np.array([0.7, -0.4])
+    f = robots.dynamics(d)
+    exact = f.tau(q, dq, np.zeros(2), d.values) - f.c(q, dq, d.values) - f.g(q, d.values)
+    assert np.allclose(p.friction(dq), exact, atol=1e-12)  # far from a stop, tanh is sign
+    assert np.allclose(p.friction(np.zeros(2)), 0.0)
+    slow = np.array([1e-4, -2e-4])  # a joint stopping: Coulomb's sign fades through tanh
+    assert np.allclose(p.friction(slow), [0.5e-4 + 0.2 * np.tanh(0.1), -0.2e-4 - 0.05 * np.tanh(0.2)])

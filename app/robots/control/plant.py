@@ -11,8 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from app import robots
-from app.robots.description import Description
+from app.robots.description import STOPPING_RATE, Description
 from app.robots.field_error import FieldError
+from app.robots.newton_euler import friction_coefficients
 
 SINGULAR = "M(q) is singular here: every joint must move some mass or inertia"
 STEP = 1e-6  # of the central difference of M along dq, relative to |q| + 1 (error ~1e-11 relative)
@@ -66,13 +67,11 @@ def plant(description: Description, values: dict[str, float] | None = None) -> P
     n = description.n
     zeros = np.zeros(n)
 
+    viscous, coulomb = friction_coefficients(description, description.numeric_values(values))
+
     def friction(dq: np.ndarray) -> np.ndarray:
-        # tau(q, dq, 0) - c - g does not depend on q: the friction laws are of dq alone
-        return (
-            np.asarray(f.tau(zeros, dq, zeros, at))
-            - np.asarray(f.c(zeros, dq, at))
-            - np.asarray(f.g(zeros, at))
-        )
+        # sign(dq) smoothed as every simulated loop of the engine takes it (app.robots.numeric.smoothed)
+        return viscous * dq + coulomb * np.tanh(dq / STOPPING_RATE)
 
     return Plant(
         n=n,
