@@ -97,12 +97,31 @@ def test_bad_friction_is_a_422_naming_the_field(client, friction, where):
     assert any(tuple(loc[i : i + len(where)]) == where for i in range(len(loc))), loc
 
 
-def test_minimum_time_refuses_friction_naming_it(client):
-    """T* by time scaling assumes tau - g ~ 1/T^2: a robot with friction is a 422 naming robot.friction."""
-    body = {"robot": FRICTIONS["2R named"], "q": ["s", "s"], "tau_max": [50, 50]}
+def test_minimum_time_takes_friction(client):
+    """T* with friction (viscous ~ 1/T, Coulomb unscaled): the route's T* keeps every torque within its
+    bound by the dynamics route's own tau, and a slightly shorter T breaks one."""
+    data = FRICTIONS["2R named"]
+    body = {"robot": data, "q": ["pi*s^2*(3 - 2*s)", "s"], "tau_max": [50, 50]}
     answer = client.post("/api/robots/min-time", json=body)
-    assert answer.status_code == 422, answer.text
-    assert answer.json()["detail"][0]["loc"][-2:] == ["robot", "friction"], answer.json()
+    assert answer.status_code == 200, answer.text
+    T = answer.json()["T_star"]
+    s = np.linspace(0, 1, 401)
+
+    def worst(T: float) -> float:
+        out = []
+        for x in s:
+            q = [np.pi * x**2 * (3 - 2 * x), x]
+            dq = [np.pi * 6 * x * (1 - x) / T, 1 / T]
+            ddq = [np.pi * 6 * (1 - 2 * x) / T**2, 0.0]
+            out.append(
+                client.post(
+                    "/api/robots/dynamics", json={"robot": data, "q": q, "dq": dq, "ddq": ddq}
+                ).json()["tau"]
+            )
+        return float(np.max(np.abs(out)) / 50)
+
+    assert worst(T) <= 1 + 1e-6
+    assert worst(T * 0.99) > 1
 
 
 def test_the_redundancy_torques_of_a_robot_with_friction_include_it(client):
