@@ -4,7 +4,7 @@ A law is typed in the checker's grammar with matrix and vector names (`M*(ddq_d 
 + g`); every product is a matrix product, in the order typed (matrices.py). Both the answer and the
 law it names are evaluated on random instances (M symmetric positive definite, C any matrix, gains
 symmetric positive definite, vectors of n = 2..4 entries, the names' relations e = q_d - q ... held):
-equal on every instance within a relative 1e-8 is right. A wrong answer is tried against each of the
+equal on every instance within a relative 1e-10 is right. A wrong answer is tried against each of the
 law's usual mistakes (the law with one or two substitutions) on the same instances, and a mistake that
 matches is named in a sentence.
 """
@@ -51,7 +51,7 @@ NAMES = {**MATRICES, **VECTORS}
 MAX_JOINTS = 6  # n a request may fix
 SIZES = (2, 3, 4)  # n of the instances when the request does not fix it
 INSTANCES = 6  # per size
-TOLERANCE = 1e-8  # relative to the expected torque's largest entry (plus 1)
+TOLERANCE = 1e-10  # relative to the expected torque's largest entry (plus 1); float error here is ~1e-14
 
 
 @dataclass(frozen=True)

@@ -113,6 +113,12 @@ def test_products_are_matrix_products_in_the_order_typed():
         evaluate(control_law.read("e*M"), control_law.instances(False, 2)[0])
 
 
+def test_a_small_extra_term_is_not_lost_in_the_tolerance():
+    """Float error on these instances is ~1e-15 relative: a term 1e-8 the size of e is a difference."""
+    verdict = judge_law("computed-torque", "M*(ddq_d + Kd*de + Kp*e) + c + g + 1e-8*e")
+    assert not verdict["correct"]
+
+
 def test_a_wrong_answer_no_mistake_explains_is_wrong():
     verdict = judge_law("computed-torque", "M*(ddq_d + Kd*de + 2*Kp*e) + c + g")
     assert not verdict["correct"] and verdict["mistakes"] == ["wrong"]
