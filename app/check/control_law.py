@@ -411,9 +411,15 @@ def _agree(answer: list[np.ndarray], expected: list[np.ndarray]) -> tuple[int, f
 @cache
 def _judged_against(
     law: str, n: int | None
-) -> tuple[list[dict[str, np.ndarray]], list[np.ndarray], list[tuple[tuple[Mistake, ...], list[np.ndarray]]]]:
-    """The instances, the law's torques on them, and each mistake's (one or two at once): computed once
-    per worker process, as every answer to the law is judged on the same instances."""
+) -> tuple[
+    list[dict[str, np.ndarray]],
+    list[np.ndarray],
+    list[tuple[tuple[Mistake, ...], list[np.ndarray]]],
+    list[tuple[sp.Basic, list[np.ndarray]]],
+]:
+    """The instances, the law's torques on them, each mistake's (one or two at once) and each term's of
+    the expanded law: computed once per worker process, as every answer to the law is judged on the
+    same instances."""
     course = LAWS[law]
     samples = instances(course.regulation, n)
     reference = read(course.torque)
@@ -424,7 +430,34 @@ def _judged_against(
                 variants.append((mistakes, _values(_variant(reference, mistakes), samples)))
             except ShapeError:  # two substitutions that leave no torque: no answer can match them
                 continue
-    return samples, _values(reference, samples), variants
+    terms = [(term, _values(term, samples)) for term in sp.Add.make_args(sp.expand(reference))]
+    return samples, _values(reference, samples), variants, terms
+
+
+def _one_term_off(
+    values: list[np.ndarray], expected: list[np.ndarray], terms: list[tuple[sp.Basic, list[np.ndarray]]]
+) -> tuple[str, str] | None:
+    """(kind, sentence) when the answer is the law with one of its terms' coefficients changed."""
+    difference = np.concatenate([a - b for a, b in zip(values, expected, strict=True)])
+    if not np.all(np.isfinite(difference)):
+        return None
+    scale = 1.0 + max(float(np.max(np.abs(b))) for b in expected)
+    for term, torques in terms:
+        column = np.concatenate(torques)
+        if not column @ column:
+            continue
+        k = float(column @ difference) / float(column @ column)
+        if np.max(np.abs(difference - k * column)) > TOLERANCE * scale:
+            continue
+        factor = 1.0 + k
+        shown_term = plain(term)
+        if abs(factor) <= TOLERANCE:
+            return "missing_term", f"The term {shown_term} of the law is missing."
+        if abs(factor + 1.0) <= TOLERANCE:
+            return "sign", f"The term {shown_term} has the wrong sign."
+        ratio = sp.nsimplify(factor, rational=True, tolerance=1e-9)
+        return "term_coefficient", f"The term {shown_term} is multiplied by {ratio}: the law has it once."
+    return None
 
 
 def judge_law(law: str, answer: str, n: int | None = None) -> dict:
@@ -434,7 +467,7 @@ def judge_law(law: str, answer: str, n: int | None = None) -> dict:
     """
     course = _law(law)
     expr = read(answer)
-    samples, expected, variants = _judged_against(law, n)
+    samples, expected, variants, terms = _judged_against(law, n)
     verdict = {"answer_read_as": plain(expr), "decided_by": "numeric"}
     checks: dict = {"numeric": {"instances": len(samples), "sizes": sorted({len(v["q"]) for v in samples})}}
 
@@ -496,6 +529,9 @@ def judge_law(law: str, answer: str, n: int | None = None) -> dict:
                 agree=agree,
                 max_difference=worst,
             )
+    off = _one_term_off(values, expected, terms)
+    if off is not None:
+        return said(False, [*kinds, off[0]], " ".join([*side, off[1]]), agree=agree, max_difference=worst)
     return said(
         False,
         [*kinds, "wrong"],

@@ -119,8 +119,32 @@ def test_a_small_extra_term_is_not_lost_in_the_tolerance():
     assert not verdict["correct"]
 
 
+@pytest.mark.parametrize(
+    ("law", "answer", "kind", "said"),
+    [
+        (
+            "computed-torque",
+            "M*(ddq_d + Kd*de + 2*Kp*e) + c + g",
+            "term_coefficient",
+            "M*Kp*e is multiplied by 2",
+        ),
+        (
+            "computed-torque",
+            "M*(ddq_d + Kd*de/3) + M*Kp*e + c + g",
+            "term_coefficient",
+            "M*Kd*de is multiplied by 1/3",
+        ),
+        ("passivity", "M*ddq_r + C*dq_r - g + Kd*s", "sign", "g has the wrong sign"),
+        ("adaptive", "Y*a_hat + 3*Kd*s", "term_coefficient", "Kd*s is multiplied by 3"),
+    ],
+)
+def test_one_term_of_the_law_off_by_a_factor_is_named(law, answer, kind, said):
+    verdict = judge_law(law, answer)
+    assert verdict["mistakes"] == [kind] and said in verdict["feedback_ascii"], verdict
+
+
 def test_a_wrong_answer_no_mistake_explains_is_wrong():
-    verdict = judge_law("computed-torque", "M*(ddq_d + Kd*de + 2*Kp*e) + c + g")
+    verdict = judge_law("computed-torque", "M*(ddq_d + Kd*de + Kp*e) + c + g + Kp*e")
     assert not verdict["correct"] and verdict["mistakes"] == ["wrong"]
 
 
