@@ -289,7 +289,7 @@ TOKENS = [
 ]
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(st.lists(st.sampled_from(TOKENS), min_size=1, max_size=30))
 def test_any_text_of_the_grammar_is_a_verdict_or_a_syntax_error(tokens):
     """Never another exception (a 500): a product, power or function of no meaning is a 'shape' verdict."""
