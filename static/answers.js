@@ -11,8 +11,12 @@ function describeError(status, body) {
   return `The checker answered HTTP ${status}.`;
 }
 
-// What the answer is about: an exercise of the exam, a preset robot, or a robot described on the page.
+// What the answer is about: an exercise of the exam, a preset robot, a robot described on the page, or
+// a redundancy problem (the body of its route, in a JSON script on the page).
 function subject(form) {
+  if (form.dataset.redundancyJson) {
+    return { redundancy: JSON.parse(document.getElementById(form.dataset.redundancyJson).textContent) };
+  }
   if (form.dataset.robot) return { robot: form.dataset.robot };
   if (form.dataset.robotJson) {
     return { robot: JSON.parse(document.getElementById(form.dataset.robotJson).textContent) };

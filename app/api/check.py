@@ -6,7 +6,11 @@ from fastapi import APIRouter, HTTPException, Request
 from pydantic import BaseModel, Field, model_validator
 
 from app import check as checker
+from app.api.redundancy import RedundancyIn, solution
 from app.api.robots import MAX_MODEL_JOINTS, RobotSpec, description_of, per_robot
+from app.check import commands
+from app.errors import RequestError
+from app.robots.redundancy.mistakes import checkable
 from app.services.models import Intractable, client_of, intractable, model_of
 
 router = APIRouter(tags=["check"])
@@ -20,6 +24,12 @@ class CheckRequest(BaseModel):
         default=None,
         description="instead of exercise: a robot (preset name or description); quantities M11..Mnn, c1.., g1.., tau1.., and Jx1..Jzn (the tool position's Jacobian)",
     )
+    redundancy: RedundancyIn | None = Field(
+        default=None,
+        description="instead of exercise or robot: one instant of redundancy resolution (the body of POST "
+        "/api/robots/redundancy); quantities dq1..dqn (ddq1.., tau1.. at acceleration level), scale (SNS), "
+        "H (an objective); the answer is a number (or a constant expression: sqrt(2)/2)",
+    )
     quantity: str = Field(max_length=40, description="a name listed by GET /api/check/quantities")
     answer: str = Field(
         description=f"the expression in the checker's ASCII syntax (at most {checker.MAX_LENGTH} characters)",
@@ -30,8 +40,8 @@ class CheckRequest(BaseModel):
 
     @model_validator(mode="after")
     def exercise_or_robot(self) -> "CheckRequest":
-        if (self.exercise is None) == (self.robot is None):
-            raise ValueError("give either exercise (1..5) or robot, not both")
+        if sum(x is not None for x in (self.exercise, self.robot, self.redundancy)) != 1:
+            raise ValueError("give one of exercise (1..5), robot or redundancy")
         return self
 
 
@@ -40,6 +50,16 @@ def _state_the_rules(schema: dict) -> None:
     schema["examples"] = [
         {"exercise": 1, "quantity": "M11", "answer": "I1 + I2 + m1*dc1^2 + m2*(l1^2 + q2^2)"},
         {"robot": "2R", "quantity": "M22", "answer": "I2 + m2*dc2^2"},
+        {
+            "redundancy": {
+                "robot": "3R",
+                "q": [0.3, 0.5, -0.4],
+                "tasks": [{"task": "position", "components": ["x", "y"], "velocity": [0.2, -0.1]}],
+                "scheme": "pseudoinverse",
+            },
+            "quantity": "dq1",
+            "answer": "0.1234",
+        },
     ]
     exam = [
         {
@@ -59,7 +79,18 @@ def _state_the_rules(schema: dict) -> None:
             MAX_MODEL_JOINTS,
         )
     ]
-    schema["anyOf"] = [*exam, *robot]
+    command = {
+        "required": ["redundancy"],
+        "properties": {
+            "exercise": {"type": "null"},
+            "robot": {"type": "null"},
+            "quantity": {"pattern": COMMAND_NAMES},
+        },
+    }
+    schema["anyOf"] = [*exam, *robot, command]
+
+
+COMMAND_NAMES = r"^((dq|ddq|tau)[1-6]|scale|H)$"  # app.robots.redundancy.mistakes.checkable
 
 
 def robot_quantity_names(n: int) -> list[str]:
@@ -156,6 +187,8 @@ def check_grammar() -> dict[str, Any]:
 async def check_answer(body: CheckRequest, request: Request) -> dict:
     """Judge a typed answer against the solver's expression, with feedback that names the mistake."""
     try:
+        if body.redundancy is not None:
+            return await _check_command(body.redundancy, body.quantity, body.answer)
         if body.robot is not None:
             d = await description_of(body.robot)
             try:
@@ -175,3 +208,31 @@ async def check_answer(body: CheckRequest, request: Request) -> dict:
         raise HTTPException(
             status_code=503, detail=str(exc), headers={"Retry-After": str(exc.retry_after)}
         ) from None
+
+
+async def _check_command(problem: RedundancyIn, quantity: str, answer: str) -> dict:
+    """A number typed for one quantity of a redundancy solution, judged by app.check.commands."""
+    try:
+        d, scheme, out = await solution(problem)
+    except RequestError as error:  # the problem's own refusal, located inside the redundancy field
+        raise RequestError(
+            ("body", "redundancy", *error.loc[1:]), error.msg, error.kind, error.value
+        ) from None
+    table = checkable(scheme, out, d.joint_types)
+    if quantity not in table:
+        raise checker.UnknownQuantity(f"{d.name} under {scheme.name}", quantity, list(table))
+    meaning, unit, expected, mistakes = table[quantity]
+    read = await commands.read_async(answer)
+    family = quantity.rstrip("0123456789")
+    scale = max(
+        (abs(v[2]) for k, v in table.items() if k.rstrip("0123456789") == family), default=abs(expected)
+    )
+    verdict = commands.judge_component(read["value"], expected, scale, quantity, unit, mistakes)
+    return {
+        "robot": d.name,
+        "quantity": quantity,
+        "decided_by": "numeric",
+        "answer_read_as": read["answer_read_as"],
+        **verdict,
+        "feedback_ascii": verdict["feedback"],
+    }

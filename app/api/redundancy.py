@@ -445,6 +445,16 @@ def _prepare(body, d: robots.Description):
 )
 async def redundancy(body: RedundancyIn) -> dict:
     """The scheme's dq (or ddq, tau) for the tasks at (q, dq), with J, J#, projectors, H and the SNS set."""
+    d, _scheme, out = await solution(body)
+    answer = _json(out)
+    answer["method"] = "numeric"
+    if body.steps:
+        answer["steps"] = await _steps(d, _prepare(body, d)[2])
+    return answer
+
+
+async def solution(body: RedundancyIn) -> tuple[robots.Description, Scheme, dict]:
+    """The robot, the validated scheme and the engine's solution of one instant (numpy arrays)."""
     d = await description_of(body.robot)
     q = _length("q", body.q, d.n)
     dq = _length("dq", body.dq, d.n)
@@ -462,11 +472,7 @@ async def redundancy(body: RedundancyIn) -> dict:
     ]
     dynamics = await _dynamics(d, values, body.values) if _needs_dynamics(scheme) else None
     out = await SOLVING.run(_solve, solve, c, goals, scheme, q, dq, dynamics, time_limit=SOLVE_SECONDS)
-    answer = _json(out)
-    answer["method"] = "numeric"
-    if body.steps:
-        answer["steps"] = await _steps(d, tasks)
-    return answer
+    return d, scheme, out
 
 
 async def _steps(d: robots.Description, tasks: list[Task]) -> list[dict] | None:

@@ -28,6 +28,7 @@ from app.page.robot_pages import (
 from app.robot_figure import robot_figure
 from app.robots import share
 from app.robots.derivation import RobotModel
+from app.robots.redundancy.solve import ACCELERATION_SCHEMES
 from app.site import site_bar
 
 SCRIPTS = ("/static/page.js", "/static/robot-page.js", "/static/exam-page.js")
@@ -114,6 +115,38 @@ def _answer_forms(ex: Exercise, d: robots.Description, m: RobotModel, ident: str
     )
 
 
+def _command_forms(ex: Exercise, d: robots.Description, ident: str) -> str:
+    """Boxes for the command's components, judged by POST /api/check with this exercise's body."""
+    scheme = ex.parameters.model_dump().get("scheme") if ex.parameters is not None else None
+    if scheme == "min-torque":
+        key, tex, units = "tau", r"\tau", {"R": "N m", "P": "N"}
+    elif scheme in ACCELERATION_SCHEMES:
+        key, tex, units = "ddq", r"\ddot{q}", {"R": "rad/s²", "P": "m/s²"}
+    else:
+        key, tex, units = "dq", r"\dot{q}", {"R": "rad/s", "P": "m/s"}
+    forms = []
+    for i, joint in enumerate(d.joint_types, start=1):
+        name, box = f"{key}{i}", f"{ident}-ans-{key}{i}"
+        forms.append(
+            f'<form class="answer" data-redundancy-json="{ident}-body" data-quantity="{name}" novalidate>'
+            f'<label for="{box}">{alt_math(f"{tex}_{{{i}}}", name)} <span class="meaning">joint {i} '
+            f"[{esc(units[joint])}]</span></label>"
+            f'<div class="answer-row"><input id="{box}" name="answer" type="text" inputmode="decimal" '
+            f'autocomplete="off" autocapitalize="off" spellcheck="false" aria-describedby="{ident}-uses {box}-fb">'
+            '<button type="submit">Check</button></div>'
+            f'<output id="{box}-fb" class="feedback" aria-live="polite"></output></form>'
+        )
+    return (
+        f'<h3 id="{ident}-check-h">Check your answer</h3>'
+        f'<p class="uses" id="{ident}-uses">Type each component as a number (four decimals are enough) or '
+        "a constant expression such as <code>-sqrt(2)/4</code>; a wrong one is told which usual mistake "
+        "it matches.</p>"
+        f'<div class="answers">{"".join(forms)}</div>'
+        "<noscript><p>Checking answers needs JavaScript; the same checker answers "
+        "<code>POST /api/check</code>.</p></noscript>"
+    )
+
+
 def _api_body(ex: Exercise) -> dict:
     body: dict = {"robot": _robot_spec(ex)}
     if ex.parameters is not None and not isinstance(ex.parameters, types.DynamicModel):
@@ -195,6 +228,8 @@ def exercise_section(ex: Exercise, solved: Solved | None, figure: bool = True) -
     checks = ""
     if ex.type == "dynamic-model" and m is not None and solved.refused is None:
         checks = _answer_forms(ex, d, m, ident)
+    elif ex.type == "redundancy" and solved.refused is None:
+        checks = _command_forms(ex, d, ident)
     route = types.ENGINE[ex.type][1]
     call = Example(0, "", route, _api_body(ex))
     robot_link = (

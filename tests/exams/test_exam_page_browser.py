@@ -53,7 +53,7 @@ def test_an_exam_page_is_accessible_fits_and_checks_answers(
         page.close()
 
 
-def test_a_redundancy_solution_is_the_routes_answer_to_the_exercises_own_call(browser, server):
+def test_a_redundancy_solution_is_the_routes_answer_to_the_exercises_own_call(browser, server, axe_source):
     import json
 
     import httpx
@@ -72,6 +72,20 @@ def test_a_redundancy_solution_is_the_routes_answer_to_the_exercises_own_call(br
         units = page.eval_on_selector_all("#ex-2a-computed li", "s => s.map(x => x.textContent)")
         expected = httpx.post(server.url + "/api/robots/redundancy", json=body, timeout=60).json()["dq"]
         assert shown == pytest.approx(expected, rel=1e-12) and all("rad/s" in u for u in units)
+        # the command typed as a student writes it (four decimals) is right; a wrong component is not
+        for i, value in enumerate(expected, start=1):
+            box = page.locator(f"#ex-2a-ans-dq{i}")
+            box.fill(f"{value:.4f}")
+            box.press("Enter")
+            page.wait_for_function(
+                "id => document.getElementById(id).textContent.startsWith('✓')", arg=f"ex-2a-ans-dq{i}-fb"
+            )
+        page.locator("#ex-2a-ans-dq2").fill(f"{expected[1] + 0.5:.4f}")
+        page.locator("#ex-2a-ans-dq2").press("Enter")
+        page.wait_for_function(
+            "() => document.getElementById('ex-2a-ans-dq2-fb').textContent.startsWith('✗')"
+        )
+        assert grave_violations(page, axe_source) == []
         assert_only_local(urls)
     finally:
         page.close()
