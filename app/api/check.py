@@ -1,5 +1,6 @@
 """POST /api/check and GET /api/check/quantities: a thin adapter over app.check."""
 
+import math
 from typing import Any
 
 from fastapi import APIRouter, HTTPException, Request
@@ -222,6 +223,11 @@ async def _check_command(problem: RedundancyIn, quantity: str, answer: str) -> d
     if quantity not in table:
         raise checker.UnknownQuantity(f"{d.name} under {scheme.name}", quantity, list(table))
     meaning, unit, expected, mistakes = table[quantity]
+    if not math.isfinite(expected):
+        raise RequestError(
+            ("body", "redundancy"), f"{quantity} has no finite value for these numbers", "no_solution"
+        )
+    mistakes = {k: v for k, v in mistakes.items() if math.isfinite(v[1])}
     read = await commands.read_async(answer)
     family = quantity.rstrip("0123456789")
     scale = max(
