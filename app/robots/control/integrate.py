@@ -7,6 +7,7 @@ measured LSODA at up to ~40 per radian on every preset). Past MAX_EVALUATIONS th
 refused before it starts, and the admitted job's time limit ends it cleanly while it runs.
 """
 
+import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -45,9 +46,13 @@ def integrate(
     omega: float,
     field: str = "gains",
     events: Sequence[Callable] = (),
+    breaks: Sequence[float] = (),
 ) -> Samples:
     """x(t) of dx/dt = rhs(t, x) from x0 at `samples` instants of [0, duration]; a loop that cannot be
-    simulated within its budget is refused naming `field` (the gains, as a rule)."""
+    simulated within its budget is refused naming `field` (the gains, as a rule).
+
+    `breaks` are instants where rhs jumps (a push starts or ends): the integration restarts there, as
+    an adaptive step taken across a jump could miss a short push whole or smear its edge."""
     if not 0 < duration <= MAX_DURATION:
         raise FieldError("T", f"in (0, {MAX_DURATION:g}] s")
     cap = evaluation_cap(omega, duration)
@@ -64,21 +69,31 @@ def integrate(
         return rhs(t, x)
 
     t = np.linspace(0.0, duration, samples)
-    try:
-        sol = solve_ivp(
-            bounded,
-            (0.0, duration),
-            np.asarray(x0, dtype=float),
-            t_eval=t,
-            rtol=RTOL,
-            atol=ATOL,
-            method="LSODA",
-            events=list(events) or None,
-        )
-    except TimeLimit as stopped:
-        raise FieldError(field, f"{stopped}: too long a simulation; shorten T or lower the gains") from None
-    if not sol.success:
-        raise FieldError(field, f"the simulation failed: {sol.message}")
-    if not np.all(np.isfinite(sol.y)):
-        raise FieldError(field, "the closed loop diverged: no finite state at every sample")
-    return Samples(sol.t, sol.y.T)
+    edges = [0.0, *sorted({float(b) for b in breaks if 0.0 < b < duration}), duration]
+    x, pieces = np.asarray(x0, dtype=float), []
+    for k, (a, b) in enumerate(itertools.pairwise(edges)):
+        last = k == len(edges) - 2
+        inside = t[(t >= a) & ((t <= b) if last else (t < b))]
+        at = np.union1d(inside, [a, b])  # the piece's ends too: its start state and the next one's
+        try:
+            sol = solve_ivp(
+                bounded,
+                (a, b),
+                x,
+                t_eval=at,
+                rtol=RTOL,
+                atol=ATOL,
+                method="LSODA",
+                events=list(events) or None,
+            )
+        except TimeLimit as stopped:
+            raise FieldError(
+                field, f"{stopped}: too long a simulation; shorten T or lower the gains"
+            ) from None
+        if not sol.success:
+            raise FieldError(field, f"the simulation failed: {sol.message}")
+        if not np.all(np.isfinite(sol.y)):
+            raise FieldError(field, "the closed loop diverged: no finite state at every sample")
+        x = sol.y[:, -1]
+        pieces.append(sol.y[:, np.isin(at, inside)])
+    return Samples(t, np.concatenate(pieces, axis=1).T)

@@ -3,11 +3,13 @@
     M(q) ddq + c(q, dq) + g(q) + tau_f(dq) = tau + tau_ext,    tau = law(t, q, dq, z),  dz/dt = law.rate
 
 The robot is the true plant (its own values); the law holds its own model. tau_ext(t, q, dq) is a
-disturbance, a contact force mapped by J^T, or a push on a link.
+disturbance, a contact force mapped by J^T, or a push on a link. An observer (a collision residual)
+integrates states of its own alongside, fed what a real one would read or compute: q, dq, the commanded
+tau; the world's tau_ext too, which a test or a chart compares it with.
 """
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -16,6 +18,16 @@ from app.robots.control.laws import Law
 from app.robots.control.plant import Plant
 
 External = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Observer:
+    """States w integrated with the loop: dw/dt = rate(t, q, dq, tau, tau_ext, w); omega [1/s] its
+    fastest rate (an observer gain), for the integrator's budget."""
+
+    w0: np.ndarray
+    rate: Callable[[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+    omega: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -28,6 +40,7 @@ class Trajectory:
     z: np.ndarray
     tau: np.ndarray
     tau_ext: np.ndarray
+    w: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (N, observer states)
 
 
 def simulate(
@@ -39,9 +52,12 @@ def simulate(
     samples: int,
     external: External | None = None,
     omega: float = 0.0,
+    observer: Observer | None = None,
+    breaks: Sequence[float] = (),
 ) -> Trajectory:
     """The closed loop from (q0, dq0) over [0, T], sampled at `samples` instants; `omega` adds the
-    world's own fastest rate (a stiff wall's) to the law's for the integrator's budget."""
+    world's own fastest rate (a stiff wall's) to the law's for the integrator's budget; `breaks` are
+    the instants where `external` jumps (a push's start and end)."""
     n = robot.n
     q0, dq0 = np.asarray(q0, dtype=float), np.zeros(n) if dq0 is None else np.asarray(dq0, dtype=float)
     zeros = np.zeros(n)
@@ -49,15 +65,21 @@ def simulate(
     def pushed(t, q, dq):
         return zeros if external is None else external(t, q, dq)
 
-    def rhs(t, x):
-        q, dq, z = x[:n], x[n : 2 * n], x[2 * n :]
-        tau = law.torque(t, q, dq, z)
-        ddq = robot.acceleration(q, dq, tau + pushed(t, q, dq))
-        dz = law.rate(t, q, dq, z) if law.rate is not None else z[:0]
-        return np.concatenate([dq, ddq, dz])
+    w0 = np.zeros(0) if observer is None else np.asarray(observer.w0, dtype=float)
+    zs = 2 * n + len(law.z0)  # where the observer's states start in x
 
-    s = integrate(rhs, np.concatenate([q0, dq0, law.z0]), T, samples, law.omega + omega)
-    q, dq, z = s.x[:, :n], s.x[:, n : 2 * n], s.x[:, 2 * n :]
+    def rhs(t, x):
+        q, dq, z, w = x[:n], x[n : 2 * n], x[2 * n : zs], x[zs:]
+        tau = law.torque(t, q, dq, z)
+        world = pushed(t, q, dq)
+        ddq = robot.acceleration(q, dq, tau + world)
+        dz = law.rate(t, q, dq, z) if law.rate is not None else z[:0]
+        dw = observer.rate(t, q, dq, tau, world, w) if observer is not None else w
+        return np.concatenate([dq, ddq, dz, dw])
+
+    fastest = law.omega + omega + (observer.omega if observer is not None else 0.0)
+    s = integrate(rhs, np.concatenate([q0, dq0, law.z0, w0]), T, samples, fastest, breaks=breaks)
+    q, dq, z, w = s.x[:, :n], s.x[:, n : 2 * n], s.x[:, 2 * n : zs], s.x[:, zs:]
     tau = np.array([law.torque(t, *x) for t, x in zip(s.t, zip(q, dq, z, strict=True), strict=True)])
     tau_ext = np.array([pushed(t, a, b) for t, a, b in zip(s.t, q, dq, strict=True)])
-    return Trajectory(s.t, q, dq, z, tau, tau_ext.reshape(len(s.t), n))
+    return Trajectory(s.t, q, dq, z, tau, tau_ext.reshape(len(s.t), n), w)
