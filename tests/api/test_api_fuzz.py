@@ -246,6 +246,43 @@ def redundancy_request(body: dict) -> dict:
     return body
 
 
+def collision_request(body: dict) -> dict:
+    """A push's link, a fault's joint and their start must fit the robot and T, one of them at a time;
+    a model override is the robot's own values' business (valid_robot renames only `values`); the
+    budget depends on the gains and the inertia together. A positive case keeps the gains moderate
+    and runs 0.3 s at 31 samples (a cost, not a rule)."""
+    n = len(body["q0"])
+    body["T"], body["samples"] = 0.3, 31
+    body["model_values"] = None
+    body["q0"] = [max(-3.0, min(3.0, v)) for v in body["q0"]]
+    body["dq0"] = None
+    body["K_O"] = [min(k, 50.0) for k in body.get("K_O") or [20.0] * n]
+    body["k_E"] = min(body.get("k_E", 20.0), 50.0)
+    controller = body.get("controller") or {}
+    for name, limit in (("Kp", 100.0), ("Kd", 20.0)):
+        if isinstance(controller.get(name), list):
+            controller[name] = [min(v, limit) for v in controller[name]]
+    for name in ("Kp", "Kd", "q_d", "amplitude"):  # a list ought to have n entries: the schema says so
+        if isinstance(controller.get(name), list) and len(controller[name]) != n:
+            controller[name] = None
+    if controller.get("law", "pd-gravity") == "pd-gravity":
+        controller["amplitude"] = None
+    controller["frequency"] = min(controller.get("frequency", 1.0), 5.0)
+    for name in ("q_d", "amplitude"):
+        if isinstance(controller.get(name), list):
+            controller[name] = [max(-1.0, min(1.0, v)) for v in controller[name]]
+    body["controller"] = controller
+    if isinstance(body.get("force"), dict):
+        body["fault"] = None
+        body["force"] |= {"link": min(body["force"]["link"], n), "t0": min(body["force"]["t0"], 0.1)}
+    if isinstance(body.get("fault"), dict):
+        body["fault"] |= {
+            "joint": min(body["fault"]["joint"], n),
+            "t0": min(body["fault"].get("t0", 0.0), 0.1),
+        }
+    return body
+
+
 def chain(*repairs):
     def repair(body: dict) -> dict:
         for step in repairs:
@@ -270,6 +307,7 @@ BODY_REPAIRS = {
     "/api/robots/min-time": chain(valid_robot, motion_in("s"), reachable_bounds),
     "/api/robots/redundancy": chain(valid_robot, redundancy_request),
     "/api/robots/redundancy/simulate": chain(valid_robot, redundancy_request),
+    "/api/robots/collision/simulate": chain(valid_robot, collision_request),
 }
 
 
