@@ -11,6 +11,8 @@ import numpy as np
 
 from app import robots
 from app.exams import types
+from app.robots.control import collision
+from app.robots.control.residual import Fault
 from app.robots.description import Description
 from app.robots.exercises import equilibria, optimal_velocity, typed
 from app.robots.field_error import FieldError
@@ -98,6 +100,9 @@ def solve(kind: str, p: types.Parameters, d: Description) -> Solution:
         rows.append(Row("g(q) at the given q", _floats(equilibria.gravity(d, p.q)), force_units(d)))
         notes = tuple(f"q{j} is arbitrary: g does not depend on it" for j in arbitrary)
         return Solution(tuple(rows), notes)
+    if kind == "fault-residual":
+        assert isinstance(p, types.FaultResidual)
+        return _fault_residual(p, d)
     raise ValueError(f"exam pages do not solve {kind!r}")
 
 
@@ -119,6 +124,77 @@ def _dynamic_model(p: types.Parameters, d: Description) -> Solution:
                 f"{name!r} is not a quantity of this {n}-joint robot (M11, c1, g1, tau1, Jx1, ...)",
             )
     return Solution(())
+
+
+def _fault_residual(p: types.FaultResidual, d: Description) -> Solution:
+    """The fault's residual simulated (PD + gravity holding q0, an exact model): r_j estimates u_f."""
+    _length("q0", p.q0, d.n)
+    _length("K_O", p.K_O, d.n)
+    j = p.fault.joint
+    if j > d.n:
+        raise FieldError("fault.joint", f"must be a joint 1..{d.n}")
+    if not p.fault.t0 < p.T:
+        raise FieldError("fault.t0", f"must be before T = {p.T:g} s")
+    out = collision.collision(
+        d,
+        None,
+        None,
+        p.q0,
+        None,
+        p.T,
+        p.samples,
+        collision.default_controller("pd-gravity", d.n),
+        p.K_O,
+        20.0,
+        np.full(d.n, abs(p.fault.value) / 2 or 1.0),
+        1.0,
+        fault=Fault(j, p.fault.value, p.fault.t0),
+    )
+    k, u, t0 = p.K_O[j - 1], p.fault.value, p.fault.t0
+    lost = -out.r[:, j - 1]  # r -> tau_ext = -u_f e_j: the fault's residual is its opposite
+    at = [t0 + m / k for m in (1, 2, 3) if t0 + m / k <= p.T] + [p.T]
+    sampled = tuple(float(np.interp(t, out.t, lost)) for t in at)
+    unit = force_units(d)[j - 1]
+    others = [i for i in range(d.n) if i != j - 1]
+    rows = [
+        Row(f"times t [s] (t₀ + 1/k{j}, ...)", tuple(at), ("s",) * len(at)),
+        Row(f"r{j}(t) simulated at those t", sampled, (unit,) * len(at)),
+        Row(
+            f"r{j}(t) = u_f (1 − e^(−k{j} (t − t₀))) at those t",
+            tuple(float(u * (1 - np.exp(-k * (t - t0)))) for t in at),
+            (unit,) * len(at),
+        ),
+        Row(f"steady state r{j},ss (ṙ{j} = 0: r{j} = u_f)", (u,), (unit,)),
+        Row(
+            f"largest |r{j}(t) − u_f (1 − e^(−k{j} (t − t₀)))| over [0, T]",
+            (_gap(out.t, lost, u, k, t0),),
+            (unit,),
+        ),
+    ]
+    if others:
+        units = tuple(force_units(d)[i] for i in others)
+        rows.append(
+            Row(
+                "largest |r_i| of the other joints (the fault is isolated on its joint)",
+                tuple(float(np.abs(out.r[:, i]).max()) for i in others),
+                units,
+            )
+        )
+    notes = (
+        f"r = K_O (p − p(0) − ∫ (τ + Cᵀ(q, q̇) q̇ − g(q) + r) ds), p = M(q) q̇, with the commanded τ: the "
+        f"robot moves under τ − u_f e{j}, so ṙ = K_O (−u_f e{j} − r) and the exam's r{j} is −r{j} here.",
+        f"first detection (|r{j}| = |u_f|/2): t = {_half(out.detection.first[j - 1])}",
+    )
+    return Solution(tuple(rows), notes)
+
+
+def _gap(t: np.ndarray, lost: np.ndarray, u: float, k: float, t0: float) -> float:
+    expected = np.where(t >= t0, u * (1 - np.exp(-k * (t - t0))), 0.0)
+    return float(np.abs(lost - expected).max())
+
+
+def _half(t: float | None) -> str:
+    return "never within T" if t is None else f"{t:.4g} s"
 
 
 def _min_time(p: types.MinTime, d: Description) -> Solution:

@@ -67,6 +67,24 @@ class Equilibria(Parameters):
     free: list[Joint] = Field(min_length=1, max_length=6)
 
 
+class FaultIn(Parameters):
+    joint: Joint
+    value: Number = Field(description="the torque or force lost from the commanded one [N m or N]")
+    t0: float = Field(default=0.0, ge=0, le=60, allow_inf_nan=False, description="when it starts [s]")
+
+
+class FaultResidual(Parameters):
+    """The momentum residual of an actuator fault: the body of its route, the robot left out."""
+
+    q0: list[Number] = Field(max_length=6, description="q(0), at rest [rad or m]")
+    T: float = Field(gt=0, le=20, allow_inf_nan=False, description="duration [s]")
+    samples: int = Field(default=201, ge=2, le=4001)
+    K_O: list[Annotated[float, Strict(), Field(gt=0, le=1000, allow_inf_nan=False)]] = Field(
+        max_length=6, description="the residual's diagonal gain [1/s]"
+    )
+    fault: FaultIn
+
+
 class Redundancy(Parameters):
     """Redundancy resolution at one instant: the body of its route, the robot left out."""
 
@@ -82,13 +100,13 @@ ENGINE: dict[str, tuple[type[Parameters], str, bool]] = {
     "min-time": (MinTime, "/api/robots/min-time", True),
     "equilibria": (Equilibria, "/api/robots/equilibria", True),
     "redundancy": (Redundancy, "/api/robots/redundancy", False),
+    "fault-residual": (FaultResidual, "/api/robots/collision/simulate", True),
 }
 
 # The course's exercise types rplab does not solve yet: what each one is about.
 NOT_YET: dict[str, str] = {
     "elastic-joints-pd": "PD regulation on the motor side of a robot with elastic joints",
     "elastic-transmission": "a motor and a load coupled by a damped spring: model, regulation, inversion",
-    "fault-residual": "a residual from the generalized momentum that isolates an actuator fault",
     "contact-force-control": "force or impedance control of a robot against a compliant surface",
     "underactuated-equilibria": "forced equilibria and their stabilization when a joint has no actuator",
     "moving-frames-kinetic-energy": "the kinetic energy by the recursive moving-frames algorithm",

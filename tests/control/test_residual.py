@@ -2,11 +2,15 @@
 of a first-order filter, a separate RK4 on the sampled external torque, the power balance by
 quadrature, and finite-difference Jacobians of the chain's forward kinematics."""
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
 
 from app import robots
+from app.exams import format, solve
 from app.robots.control.laws import Reference, computed_torque, constant_reference, gain_matrix, pd_gravity
 from app.robots.control.loop import simulate
 from app.robots.control.plant import plant
@@ -14,22 +18,10 @@ from app.robots.control.residual import Fault, Push, detect, first_crossing, res
 from app.robots.field_error import FieldError
 from app.robots.redundancy.kinematics import chain
 
-# The PR robot of the June 12, 2024 exam (Ex. 4): q1 slides along gravity, q2 swings the arm, with
-# U = -m1 g0 q1 - m2 g0 (q1 - dc2 s2); the exam prints M12 = -m2 dc2 c2, g = g0 (-(m1 + m2), m2 dc2 c2).
-EXAM_PR = {
-    "name": "PR robot of the June 12, 2024 exam",
-    "joints": [
-        {"type": "P", "alpha": "-pi/2", "a": 0, "d": 0, "theta": 0},
-        {"type": "R", "alpha": 0, "a": "l2", "d": 0, "theta": 0},
-    ],
-    "links": [
-        {"mass": "m1", "com": [0, 0, 0]},
-        {"mass": "m2", "com": ["dc2 - l2", 0, 0], "inertia": {"zz": "Ic2"}},
-    ],
-    "gravity": [0, 0, "g0"],
-    "tool": [0, 0, 0],
-    "parameters": {"l2": 0.5, "dc2": 0.25, "m1": 4, "m2": 2, "Ic2": 0.04, "g0": 9.81},
-}
+EXAM = Path(__file__).resolve().parents[2] / "content" / "exams" / "2024-06-12"
+# The PR robot of the June 12, 2024 exam (Ex. 4) as the exam folder describes it; the test below holds
+# it to the printed model (q1 slides along gravity, U = -m1 g0 q1 - m2 g0 (q1 - dc2 s2)).
+EXAM_PR = json.loads((EXAM / "pr.json").read_text(encoding="utf-8"))
 
 
 def _sine(n):
@@ -266,6 +258,19 @@ def test_the_exams_fault_residual_rises_to_the_lost_force():
     assert np.allclose(r1, 2 * (1 - np.exp(-k1 * out.t)), atol=1e-6)
     assert abs(r1[-1] - 2.0) < 2 * np.exp(-k1 * 2.0) + 1e-6
     assert np.abs(r[:, 1]).max() < 1e-6  # a fault of actuator 1 is isolated: r2 stays at zero
+
+
+def test_the_exam_pages_solution_is_the_printed_one():
+    """The exam folder's Ex. 4 solved as its page shows it: r1(t) = 2 (1 - exp(-k1 t)), r1,ss = 2 N."""
+    exam = format.read(EXAM)
+    ex = next(e for e in exam.exercises if e.id == "4")
+    rows = {row.label: row.values for row in solve.job(ex.type, ex.parameters, ex.robot).rows}
+    k1 = ex.parameters.K_O[0]
+    times = next(v for label, v in rows.items() if label.startswith("times"))
+    simulated = next(v for label, v in rows.items() if label.endswith("simulated at those t"))
+    assert np.allclose(simulated, [2 * (1 - np.exp(-k1 * t)) for t in times], atol=1e-6)
+    assert next(v for label, v in rows.items() if label.startswith("steady state")) == (2.0,)
+    assert max(next(v for label, v in rows.items() if label.startswith("largest |r_i|"))) < 1e-6
 
 
 def test_first_crossing_interpolates_between_samples():
