@@ -239,6 +239,7 @@ SLOW_FILES = frozenset(
         "test_exam_pages.py",  # 35 s: each exam solved once in the workers, cold
         "test_recorded_responses.py",  # 23 s: every seed-exam route, the checker's workers cold
         "test_redundancy_answers.py",  # 24 s: redundancy solves and the checker's workers, cold
+        "test_residual.py",  # 17 s: closed loops with residuals on five robots, each model compiled
     }
 )
 

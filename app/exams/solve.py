@@ -157,7 +157,7 @@ def _fault_residual(p: types.FaultResidual, d: Description) -> Solution:
     unit = force_units(d)[j - 1]
     others = [i for i in range(d.n) if i != j - 1]
     rows = [
-        Row(f"times t [s] (t₀ + 1/k{j}, ...)", tuple(at), ("s",) * len(at)),
+        Row(f"at t = t₀ + 1/k{j}, 2/k{j}, 3/k{j} (within T) and T", tuple(at), ("s",) * len(at)),
         Row(f"r{j}(t) simulated at those t", sampled, (unit,) * len(at)),
         Row(
             f"r{j}(t) = u_f (1 − e^(−k{j} (t − t₀))) at those t",

@@ -5,9 +5,11 @@ import numpy as np
 import pytest
 
 from app import robots
+from app.exams import format
+from app.page.exam_pages import _api_body
 from app.robots.redundancy.kinematics import chain
 
-from .test_residual import EXAM_PR
+from .test_residual import EXAM, EXAM_PR
 
 PATH = "/api/robots/collision/simulate"
 Q3 = [0.4, 0.6, -0.5]
@@ -127,3 +129,14 @@ def test_the_exams_fault_on_the_first_actuator(client):
 def test_bad_requests_name_the_field(client, change, loc):
     out = post(client, {**BODY, **change}, status=422)
     assert any(e["loc"][: len(loc)] == loc for e in out["detail"]), out
+
+
+def test_the_exam_pages_call_is_answered(client):
+    """The call the June 12, 2024 page shows for Ex. 4 (its robot and parameters) is a valid body."""
+    exam = format.read(EXAM)
+    body = _api_body(next(e for e in exam.exercises if e.id == "4"))
+    out = post(client, body)
+    t, r = np.array(out["t"]), np.array(out["r"])
+    k1 = body["K_O"][0]
+    assert np.allclose(-r[:, 0], 2 * (1 - np.exp(-k1 * t)), atol=1e-6)
+    assert out["isolation"]["detected"] == [1]

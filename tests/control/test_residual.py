@@ -266,7 +266,7 @@ def test_the_exam_pages_solution_is_the_printed_one():
     ex = next(e for e in exam.exercises if e.id == "4")
     rows = {row.label: row.values for row in solve.job(ex.type, ex.parameters, ex.robot).rows}
     k1 = ex.parameters.K_O[0]
-    times = next(v for label, v in rows.items() if label.startswith("times"))
+    times = next(v for label, v in rows.items() if label.startswith("at t = "))
     simulated = next(v for label, v in rows.items() if label.endswith("simulated at those t"))
     assert np.allclose(simulated, [2 * (1 - np.exp(-k1 * t)) for t in times], atol=1e-6)
     assert next(v for label, v in rows.items() if label.startswith("steady state")) == (2.0,)
