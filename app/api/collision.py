@@ -225,10 +225,12 @@ def _world(body: CollisionIn, n: int) -> tuple[Push | None, Fault | None]:
     return push, fault
 
 
-def _verdict(detected: list[int], at_least: int | None, n: int) -> str:
+def _verdict(detected: list[int], at_least: int | None, n: int, fault: bool) -> str:
     if at_least is None:
-        return "no residual crossed its threshold: no collision detected"
+        return "no residual crossed its threshold: nothing detected"
     joints = ", ".join(str(j) for j in detected)
+    if fault:  # an actuator's lost torque enters its own joint's momentum only
+        return f"detected on joints {joints}: a fault of the actuator(s) of joint(s) {joints}"
     beyond = f"link {at_least}" if at_least == n else f"link {at_least} or beyond (links {at_least}..{n})"
     return f"detected on joints {joints}: the contact is on {beyond}"
 
@@ -322,6 +324,6 @@ async def collision_simulate(body: CollisionIn) -> dict:
             "detected": detected,
             "link_at_least": found.link_at_least,
             "visible": None if out.visible is None else list(out.visible),
-            "verdict": _verdict(detected, found.link_at_least, n),
+            "verdict": _verdict(detected, found.link_at_least, n, fault is not None),
         },
     }

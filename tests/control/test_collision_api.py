@@ -97,6 +97,7 @@ def test_the_exams_fault_on_the_first_actuator(client):
     # |r1| = 1 where 2 (1 - exp(-5 t)) = 1: t = ln 2 / 5
     assert out["detection"]["first"][0] == pytest.approx(np.log(2) / 5, abs=2e-3)
     assert out["isolation"]["detected"] == [1]
+    assert "actuator(s) of joint(s) 1" in out["isolation"]["verdict"]
 
 
 @pytest.mark.parametrize(
