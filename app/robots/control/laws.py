@@ -63,6 +63,18 @@ def pd_gravity(model: Plant, reference: Reference, Kp: np.ndarray, Kd: np.ndarra
     return Law(torque, pd_frequency(model, Kp, [np.asarray(q0, dtype=float), reference.q(0.0)]))
 
 
+def pd_constant_gravity(model: Plant, q_d, Kp: np.ndarray, Kd: np.ndarray, q0) -> Law:
+    """tau = Kp (q_d - q) - Kd dq + g(q_d): regulation to q_d when Kp's smallest eigenvalue exceeds the
+    bound alpha of the gravity Hessian (|dg/dq| <= alpha); weaker gains may settle elsewhere."""
+    q_d = np.asarray(q_d, dtype=float)
+    g_d = model.g(q_d)
+
+    def torque(_t, q, dq, _z):
+        return Kp @ (q_d - q) - Kd @ dq + g_d
+
+    return Law(torque, pd_frequency(model, Kp, [np.asarray(q0, dtype=float), q_d]))
+
+
 def computed_torque(model: Plant, reference: Reference, Kp: np.ndarray, Kd: np.ndarray) -> Law:
     """tau = M(q) (ddq_d + Kd de + Kp e) + n(q, dq), e = q_d - q: with an exact model, ddot e + Kd de + Kp e = 0."""
 

@@ -1,0 +1,100 @@
+"""Slotine-Li adaptive control with the robot's own minimal parametrization Y(q, dq, ddq) a = tau.
+
+The law needs the regressor at (q, dq, v, a): Y_r a = M(q) a + C(q, dq) v + g(q). It follows from the
+engine's Y by linearity: Y(q, 0, a) a = M a + g, and the velocity terms are a quadratic form in dq
+whose bilinear form C(q, dq) v is symmetric, so by polarization
+    Y_r = Y(q, 0, a) + (Y(q, dq + v, 0) - Y(q, dq - v, 0)) / 4
+(the gravity columns cancel in the difference). Friction is no quadratic form (and its viscous term
+is odd in dq), so a robot with friction is refused rather than adapted wrongly.
+"""
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from app.robots.control.laws import Law, Reference
+from app.robots.control.plant import Plant
+from app.robots.control.tracking import Sliding, inertia_rate
+from app.robots.field_error import FieldError
+
+NO_REGRESSOR = (
+    "adaptive control needs the robot's regressor Y, and this robot is beyond the symbolic derivation "
+    "(its numbers come from Newton-Euler): choose another law"
+)
+FRICTION = (
+    "adaptive control with this robot's regressor assumes no friction (tau_f is not a quadratic form "
+    "in dq, so the Slotine-Li regressor cannot be polarized from Y): remove the friction or choose another law"
+)
+
+
+@dataclass(frozen=True)
+class Regressor:
+    """The engine's Y and a of one robot, at the values the controller believes (its known quantities)."""
+
+    Y: Any  # the compiled model: Y(q, dq, ddq, values), coefficients(values)
+    values: dict[str, float]
+
+    def slotine_li(self, q: np.ndarray, dq: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Y_r(q, dq, v, a) (n x r) with Y_r a = M(q) a + C(q, dq) v + g(q), by polarization."""
+        zero = np.zeros_like(dq)
+        Q = np.stack([q, q, q])
+        Ys = self.Y.Y(Q, np.stack([zero, dq + v, dq - v]), np.stack([a, zero, zero]), self.values)
+        return Ys[0] + (Ys[1] - Ys[2]) / 4.0
+
+    def coefficients(self, values: dict[str, float]) -> np.ndarray:
+        """a at the given values (r,)."""
+        return np.asarray(self.Y.coefficients(values), dtype=float)
+
+
+def regressor(f, description, values: dict[str, float]) -> Regressor:
+    """The robot's regressor, or a refusal naming why adaptive control cannot use it."""
+    if not hasattr(f, "Y"):
+        raise FieldError("controller.law", NO_REGRESSOR)
+    if description.friction:
+        raise FieldError("robot", FRICTION)
+    return Regressor(f, values)
+
+
+def adaptive(
+    model: Plant,
+    Y: Regressor,
+    reference: Reference,
+    Lambda: np.ndarray,
+    Kd: np.ndarray,
+    Gamma: np.ndarray,
+    a0: np.ndarray,
+    q0,
+) -> Law:
+    """Slotine-Li adaptive: tau = Y_r(q, dq, dq_r, ddq_r) a_hat + Kd s, d a_hat/dt = Gamma^-1 Y_r^T s;
+    V = s^T M s / 2 + a_tilde^T Gamma a_tilde / 2 never increases (dV/dt = -s^T Kd s), so s -> 0."""
+    sliding = Sliding(reference, Lambda)
+    Gamma_inv = np.linalg.inv(Gamma)
+
+    def parts(t, q, dq):
+        dq_r, ddq_r, s = sliding.at(t, q, dq)
+        return Y.slotine_li(q, dq, dq_r, ddq_r), s
+
+    def torque(t, q, dq, a_hat):
+        Yr, s = parts(t, q, dq)
+        return Yr @ a_hat + Kd @ s
+
+    def rate(t, q, dq, _a_hat):
+        Yr, s = parts(t, q, dq)
+        return Gamma_inv @ (Yr.T @ s)
+
+    at = [np.asarray(q0, dtype=float), reference.q(0.0)]
+    lam = float(np.abs(np.linalg.eigvals(Lambda)).max())
+    adapt = float(np.sqrt(np.abs(np.linalg.eigvalsh(Gamma_inv)).max()))
+    return Law(torque, inertia_rate(model, Kd, at) + lam + adapt, z0=np.asarray(a0, dtype=float), rate=rate)
+
+
+def lyapunov(
+    robot: Plant, reference: Reference, Lambda: np.ndarray, t: float, q, dq, a_tilde=None, Gamma=None
+) -> float:
+    """V = s^T M(q) s / 2 (+ a_tilde^T Gamma a_tilde / 2 for the adaptive law), M the true robot's."""
+    _, _, s = Sliding(reference, Lambda).at(t, np.asarray(q, dtype=float), np.asarray(dq, dtype=float))
+    V = 0.5 * float(s @ robot.M(np.asarray(q, dtype=float)) @ s)
+    if a_tilde is not None:
+        V += 0.5 * float(a_tilde @ Gamma @ a_tilde)
+    return V
