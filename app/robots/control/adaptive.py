@@ -8,11 +8,15 @@ whose bilinear form C(q, dq) v is symmetric, so by polarization
 is odd in dq), so a robot with friction is refused rather than adapted wrongly.
 """
 
+import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from app import robots
+from app.robots import straight_line
 from app.robots.control.laws import Law, Reference
 from app.robots.control.plant import Plant
 from app.robots.control.tracking import Sliding, inertia_rate
@@ -32,19 +36,46 @@ FRICTION = (
 class Regressor:
     """The engine's Y and a of one robot, at the values the controller believes (its known quantities)."""
 
-    Y: Any  # the compiled model: Y(q, dq, ddq, values), coefficients(values)
+    f: Any  # the compiled model: coefficients(values)
+    one: Callable  # Y(q, dq, ddq, values) of one state on floats
     values: dict[str, float]
 
     def slotine_li(self, q: np.ndarray, dq: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Y_r(q, dq, v, a) (n x r) with Y_r a = M(q) a + C(q, dq) v + g(q), by polarization."""
-        zero = np.zeros_like(dq)
-        Q = np.stack([q, q, q])
-        Ys = self.Y.Y(Q, np.stack([zero, dq + v, dq - v]), np.stack([a, zero, zero]), self.values)
-        return Ys[0] + (Ys[1] - Ys[2]) / 4.0
+        q_, zero = q.tolist(), [0.0] * len(q)
+        at_rest = self.one(q_, zero, a.tolist(), self.values)
+        plus = self.one(q_, (dq + v).tolist(), zero, self.values)
+        minus = self.one(q_, (dq - v).tolist(), zero, self.values)
+        return at_rest + (plus - minus) / 4.0
 
     def coefficients(self, values: dict[str, float]) -> np.ndarray:
         """a at the given values (r,)."""
-        return np.asarray(self.Y.coefficients(values), dtype=float)
+        return np.asarray(self.f.coefficients(values), dtype=float)
+
+
+_one_state: dict[str, Callable] = {}
+_lock = threading.Lock()
+
+
+def one_state_Y(description: robots.Description) -> Callable:
+    """The engine's Y printed as straight-line code on floats (the vectorized Y costs ~0.4 ms a state,
+    which an integrator calling it thousands of times cannot afford); once per robot and process."""
+    key = description.key
+    with _lock:
+        if key in _one_state:
+            return _one_state[key]
+    m = robots.model(description)
+    size = m.n * m.r
+    tail = [
+        f"out = _empty({size})",
+        *(f"out[{k}] = e_{k}" for k in range(size)),
+        f"return out.reshape({m.n}, {m.r})",
+    ]
+    compiled = straight_line.code("Y", [m.q, m.dq, m.ddq, m.parameters], list(m.Y), tail)
+    function = straight_line.loaded("Y", compiled, [p.name for p in m.parameters])
+    with _lock:
+        _one_state[key] = function
+    return function
 
 
 def regressor(f, description, values: dict[str, float]) -> Regressor:
@@ -53,7 +84,7 @@ def regressor(f, description, values: dict[str, float]) -> Regressor:
         raise FieldError("controller.law", NO_REGRESSOR)
     if description.friction:
         raise FieldError("robot", FRICTION)
-    return Regressor(f, values)
+    return Regressor(f, one_state_Y(description), values)
 
 
 def adaptive(
@@ -71,9 +102,14 @@ def adaptive(
     sliding = Sliding(reference, Lambda)
     Gamma_inv = np.linalg.inv(Gamma)
 
+    last: list = [None, None]  # the loop asks the torque, then the rate, of one state: computed once
+
     def parts(t, q, dq):
-        dq_r, ddq_r, s = sliding.at(t, q, dq)
-        return Y.slotine_li(q, dq, dq_r, ddq_r), s
+        key = (t, q.tobytes(), dq.tobytes())
+        if last[0] != key:
+            dq_r, ddq_r, s = sliding.at(t, q, dq)
+            last[:] = key, (Y.slotine_li(q, dq, dq_r, ddq_r), s)
+        return last[1]
 
     def torque(t, q, dq, a_hat):
         Yr, s = parts(t, q, dq)
