@@ -19,7 +19,7 @@ from app import robots
 from app.robots import straight_line
 from app.robots.control.laws import Law, Reference
 from app.robots.control.plant import Plant
-from app.robots.control.tracking import Sliding, inertia_rate
+from app.robots.control.tracking import Sliding, sliding_frequency
 from app.robots.field_error import FieldError
 
 NO_REGRESSOR = (
@@ -120,9 +120,9 @@ def adaptive(
         return Gamma_inv @ (Yr.T @ s)
 
     at = [np.asarray(q0, dtype=float), reference.q(0.0)]
-    lam = float(np.abs(np.linalg.eigvals(Lambda)).max())
-    adapt = float(np.sqrt(np.abs(np.linalg.eigvalsh(Gamma_inv)).max()))
-    return Law(torque, inertia_rate(model, Kd, at) + lam + adapt, z0=np.asarray(a0, dtype=float), rate=rate)
+    adapt = float(np.sqrt(np.abs(np.linalg.eigvalsh(Gamma_inv)).max()))  # the estimates' own rate scale
+    omega = sliding_frequency(model, Lambda, Kd, at) + adapt
+    return Law(torque, omega, z0=np.asarray(a0, dtype=float), rate=rate)
 
 
 def lyapunov(

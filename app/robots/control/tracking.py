@@ -16,6 +16,17 @@ SINGULAR_TASK = "the task Jacobian is singular along the motion: choose a refere
 CONDITION_LIMIT = 1e8  # J's condition number past which J^-1 amplifies the error beyond any use
 
 
+def sliding_frequency(model: Plant, Lambda: np.ndarray, Kd: np.ndarray, at: list[np.ndarray]) -> float:
+    """The integrator's budget rate of a loop closed on s = de + Lambda e [rad/s].
+
+    Such a loop does not oscillate: M ds = -Kd s decays at the eigenvalues of M^-1 Kd and e follows
+    s through de = -Lambda e + s, so its fast modes are stiff decays LSODA's implicit method steps over
+    in a few evaluations; the square root of the decay rate keeps a budget that grows with the gain
+    without counting a decay as an oscillation (a robot of tiny inertia has a decay of 1e5 / s)."""
+    lam = float(np.abs(np.linalg.eigvals(Lambda)).max())
+    return lam + float(np.sqrt(inertia_rate(model, Kd, at)))
+
+
 def inertia_rate(model: Plant, K: np.ndarray, at: list[np.ndarray]) -> float:
     """The largest |eigenvalue| of M^-1 K at the configurations: the rate of M ds = -K s [1/s]."""
     try:
@@ -33,8 +44,7 @@ def pd_feedforward(model: Plant, reference: Reference, Kp: np.ndarray, Kd: np.nd
         feedforward = model.M(q_d) @ reference.ddq(t) + model.bias(q_d, dq_d)
         return feedforward + Kp @ (q_d - q) + Kd @ (dq_d - dq)
 
-    at = [np.asarray(q0, dtype=float), reference.q(0.0)]
-    return Law(torque, pd_frequency(model, Kp, at) + inertia_rate(model, Kd, at))
+    return Law(torque, pd_frequency(model, Kp, [np.asarray(q0, dtype=float), reference.q(0.0)]))
 
 
 @dataclass(frozen=True)
@@ -60,9 +70,7 @@ def passivity(model: Plant, reference: Reference, Lambda: np.ndarray, Kd: np.nda
         dq_r, ddq_r, s = sliding.at(t, q, dq)
         return model.M(q) @ ddq_r + model.coriolis(q, dq, dq_r) + model.g(q) + model.friction(dq) + Kd @ s
 
-    at = [np.asarray(q0, dtype=float), reference.q(0.0)]
-    lam = float(np.abs(np.linalg.eigvals(Lambda)).max())
-    return Law(torque, inertia_rate(model, Kd, at) + lam)
+    return Law(torque, sliding_frequency(model, Lambda, Kd, [np.asarray(q0, dtype=float), reference.q(0.0)]))
 
 
 @dataclass(frozen=True)
