@@ -219,6 +219,7 @@ SLOW_FILES = frozenset(
         "test_robots_oracle.py",  # Kane and energy oracles on every preset and drawn robots: ~290 s
         "test_tracking.py",  # closed loops on drawn robots (each derived): 29 s
         "test_adaptive.py",  # the regressor on drawn robots (each derived), 40 s of adaptation: 20 s
+        "test_control_api.py",  # every law and refusal through the route, extreme bodies to their budget: 56 s
         "test_robots_exercises.py",  # 54 s
         "test_schema_rules.py",  # 51 s
         "test_redundancy_api.py",  # 48 s
