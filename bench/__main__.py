@@ -12,6 +12,7 @@ from bench import (
     api_load,
     checker,
     classroom,
+    control,
     crowd,
     evaluation,
     lab_cost,
@@ -41,6 +42,7 @@ FIGURES = [
     lab_latency,
     checker,
     redundancy,
+    control,
 ]
 
 

@@ -2,16 +2,14 @@
 simulated (thin route: the engine's app.robots.control.experiment does the work)."""
 
 import contextlib
-from dataclasses import replace
 from typing import Annotated, Literal
 
 import numpy as np
-import sympy as sp
 from fastapi import APIRouter
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
 from app import robots
-from app.api.errors import finite
+from app.api.fastjson import FastJSONResponse, checked
 from app.api.robot_exercises import KILL_MARGIN
 from app.api.robots import (
     DescriptionNumber,
@@ -25,16 +23,15 @@ from app.api.robots import (
 from app.api.schemas import Count
 from app.errors import RequestError
 from app.robots.control import experiment
-from app.robots.control.laws import Reference, constant_reference, gain_matrix
-from app.robots.control.tracking import TaskReference
+from app.robots.control.laws import gain_matrix
 from app.robots.exercises import typed as typed_jobs
-from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
+from app.robots.exercises.budget import SOLVE_SECONDS
 from app.robots.field_error import FieldError
 from app.robots.redundancy import simulate as expressions
 from app.robots.redundancy.kinematics import chain
 from app.services import descriptions
 from app.services.models import Intractable, model_of
-from app.workers import TimeLimit, within_budget
+from app.workers import TimeLimit, shared_pool, within_budget
 
 router = APIRouter(tags=["robots: control"])
 
@@ -214,54 +211,9 @@ async def _parsed(d: robots.Description, requests: dict) -> dict:
     return {key: e for key, (e, _) in zip(requests, answers, strict=True)}
 
 
-def _joint_reference(parts) -> Reference:
-    r = expressions.compiled(parts)
-    return Reference(
-        lambda t: np.array(r.r(t), dtype=float),
-        lambda t: np.array(r.dr(t), dtype=float),
-        lambda t: np.array(r.ddr(t), dtype=float),
-    )
-
-
-def _task_reference(parts) -> TaskReference:
-    r = _joint_reference(parts)
-    return TaskReference(r.q, r.dq, r.ddq)
-
-
-def _run(d, values, model_values, x: experiment.Experiment, typed: dict, disturbance) -> dict:
-    """Compile the typed parts here (the solve's thread), then run the experiment; refusals as 422s."""
-    try:
-        if "q" in typed:
-            x = _with(x, reference=_joint_reference(typed["q"]))
-        if "x" in typed:
-            x = _with(x, task_reference=_task_reference(typed["x"]))
-        if disturbance is not None:
-            x = _with(x, disturbance=_disturbance(disturbance, typed.get("disturbance")))
-        out = experiment.run(d, values, model_values, x)
-    except FieldError as error:
-        field = "controller" if error.field == "gains" else error.field
-        raise _fail(_loc(field), error.rule, "control_error") from error
-    except np.linalg.LinAlgError as error:
-        raise _fail(("controller",), f"singular along the motion: {error}", "singular") from error
-    except (ArithmeticError, ValueError, TypeError) as error:  # an expression's domain, an overflow
-        raise _fail(
-            ("reference",), f"no finite simulation for these inputs: {error}", "no_solution"
-        ) from error
-    return {k: finite(k, v) if isinstance(v, np.ndarray) else v for k, v in out.items()}
-
-
-def _with(x: experiment.Experiment, **changes) -> experiment.Experiment:
-    return replace(x, **changes)
-
-
-def _disturbance(given: list, typed) -> object:
-    """tau_d(t): the constants as given, the expressions compiled (their derivatives unused)."""
-    if typed is None:
-        constant = np.asarray(given, dtype=float)
-        return lambda _t: constant
-    values = tuple(sp.Float(v) if not isinstance(v, str) else e for v, e in zip(given, typed[0], strict=True))
-    f = expressions.compiled((values, typed[1], typed[2])).r
-    return lambda t: np.array(f(t), dtype=float)
+def control_pool():
+    """The worker processes of closed-loop simulations: a crowd of them never holds the server's GIL."""
+    return shared_pool("control", size=2, queue=16)
 
 
 async def _model_values(d: robots.Description, values: dict | None, model_values: dict | None) -> None:
@@ -280,10 +232,12 @@ async def _model_values(d: robots.Description, values: dict | None, model_values
 @router.post(
     "/api/robots/control/simulate",
     response_model=ControlSimulateOut,
-    response_model_exclude_none=True,
+    responses={
+        503: {"description": "every simulation worker is busy and the queue is full; see Retry-After"}
+    },
     summary="A control law closing the loop on any robot",
 )
-async def control_simulate(body: ControlSimulateIn) -> dict:
+async def control_simulate(body: ControlSimulateIn) -> FastJSONResponse:
     """t, q, dq, tau, e = q_d - q and de under the law, with its Lyapunov function, the adaptive estimates
     and the closed-loop error dynamics, over [0, T] (a model error and a disturbance if given)."""
     d = await description_of(body.robot)
@@ -293,7 +247,7 @@ async def control_simulate(body: ControlSimulateIn) -> dict:
     dq0 = None if body.dq0 is None else _length(body.dq0, n, ("dq0",))
     ref = body.reference
     requests: dict = {}
-    reference = None
+    q_d = x_d = None
     cartesian = law in experiment.CARTESIAN
     if cartesian:
         if (ref.x is None) == (ref.x_d is None):
@@ -306,7 +260,7 @@ async def control_simulate(body: ControlSimulateIn) -> dict:
         _count(ref.q, n, ("reference", "q"))
         requests["q"] = (list(ref.q), "reference.q")
     else:
-        reference = constant_reference(_length(ref.q_d, n, ("reference", "q_d")))
+        q_d = tuple(_length(ref.q_d, n, ("reference", "q_d")).tolist())
     if body.disturbance is not None:
         _count(body.disturbance, n, ("disturbance",))
         if any(isinstance(v, str) for v in body.disturbance):
@@ -319,7 +273,7 @@ async def control_simulate(body: ControlSimulateIn) -> dict:
     with contextlib.suppress(Intractable):
         await model_of(at, loc=values_loc(d, body.values))
     await _model_values(d, body.values, body.model_values)
-    c = components = task_reference = None
+    c = components = None
     if cartesian:
         c = chain(d, body.values)
         components = _components(c, body.controller.components, n)
@@ -332,8 +286,7 @@ async def control_simulate(body: ControlSimulateIn) -> dict:
             _count(ref.x, m, ("reference", "x"))
             requests["x"] = (list(ref.x), "reference.x")
         else:
-            xd = _length(ref.x_d, m, ("reference", "x_d"))
-            task_reference = TaskReference(lambda _t: xd, lambda _t: 0 * xd, lambda _t: 0 * xd)
+            x_d = tuple(_length(ref.x_d, m, ("reference", "x_d")).tolist())
     K = body.controller
     size = m if cartesian else n
     gains = experiment.Gains(
@@ -344,16 +297,32 @@ async def control_simulate(body: ControlSimulateIn) -> dict:
     )
     typed = await _parsed(d, requests)
     x = experiment.Experiment(
-        law=law,
-        gains=gains,
-        q0=q0,
-        dq0=dq0,
-        T=body.T,
-        samples=body.samples,
-        reference=reference,
-        task_reference=task_reference,
-        components=components or (),
+        law=law, gains=gains, q0=q0, dq0=dq0, T=body.T, samples=body.samples, components=components or ()
     )
-    return await SOLVING.run(
-        _run, d, body.values, body.model_values, x, typed, body.disturbance, time_limit=SOLVE_SECONDS
+    given = body.disturbance
+    request = experiment.Request(
+        x,
+        q=typed.get("q"),
+        q_d=q_d,
+        x=typed.get("x"),
+        x_d=x_d,
+        disturbance=None if given is None else tuple(None if isinstance(v, str) else v for v in given),
+        typed_disturbance=typed.get("disturbance"),
     )
+    try:
+        out = await control_pool().run(
+            within_budget,
+            experiment.job,
+            (d, body.values, body.model_values, request),
+            SOLVE_SECONDS,
+            None,
+            time_limit=SOLVE_SECONDS + KILL_MARGIN,
+        )
+    except FieldError as error:
+        field = "controller" if error.field == "gains" else error.field
+        raise _fail(_loc(field), error.rule, "control_error") from error
+    except TimeLimit as stopped:
+        raise _fail(
+            ("T",), f"{stopped}: too long a simulation; shorten T or lower the gains", "time_limit"
+        ) from None
+    return FastJSONResponse({k: checked(k, v) if isinstance(v, np.ndarray) else v for k, v in out.items()})

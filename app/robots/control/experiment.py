@@ -13,7 +13,9 @@ from app.robots.control import laws, tracking
 from app.robots.control.loop import simulate
 from app.robots.control.plant import plant
 from app.robots.field_error import FieldError
+from app.robots.redundancy import simulate as typed
 from app.robots.redundancy.kinematics import chain
+from app.workers import report
 
 LAWS = (
     "pd-gravity",
@@ -240,3 +242,65 @@ def run(
     answer["error_dynamics"] = {"text": dyn.text, "latex": dyn.latex, "holds": dyn.holds, "note": dyn.note}
     answer["model_error"] = wrong
     return answer
+
+
+@dataclass(frozen=True)
+class Request:
+    """An experiment as plain data (it crosses to a worker process): the references as parsed
+    expressions (app.robots.redundancy.simulate's) or constants, the disturbance's entries likewise."""
+
+    experiment: Experiment  # without its references and disturbance
+    q: typed.Expressions | None = None
+    q_d: tuple[float, ...] | None = None
+    x: typed.Expressions | None = None
+    x_d: tuple[float, ...] | None = None
+    disturbance: tuple | None = None  # per joint a number, or None where `typed_disturbance` has it
+    typed_disturbance: typed.Expressions | None = None
+
+
+def _joint(parts: typed.Expressions) -> laws.Reference:
+    r = typed.compiled(parts)
+    return laws.Reference(
+        lambda t: np.array(r.r(t), dtype=float),
+        lambda t: np.array(r.dr(t), dtype=float),
+        lambda t: np.array(r.ddr(t), dtype=float),
+    )
+
+
+def _disturbance(given: tuple, parsed: typed.Expressions | None) -> Callable[[float], np.ndarray]:
+    """tau_d(t): the constants as given, the expressions compiled (their derivatives unused)."""
+    if parsed is None:
+        constant = np.asarray(given, dtype=float)
+        return lambda _t: constant
+    import sympy as sp
+
+    values = tuple(e if v is None else sp.Float(v) for v, e in zip(given, parsed[0], strict=True))
+    f = typed.compiled((values, parsed[1], parsed[2])).r
+    return lambda t: np.array(f(t), dtype=float)
+
+
+def job(description: robots.Description, values: dict | None, model_values: dict | None, r: Request) -> dict:
+    """run() of a Request, in a worker process (its CPU never the server's); a refusal is a FieldError."""
+    report(None)
+    changes: dict = {}
+    if r.q is not None:
+        changes["reference"] = _joint(r.q)
+    elif r.q_d is not None:
+        changes["reference"] = laws.constant_reference(r.q_d)
+    if r.x is not None:
+        ref = _joint(r.x)
+        changes["task_reference"] = tracking.TaskReference(ref.q, ref.dq, ref.ddq)
+    elif r.x_d is not None:
+        x_d = np.asarray(r.x_d, dtype=float)
+        zero = np.zeros_like(x_d)
+        changes["task_reference"] = tracking.TaskReference(lambda _t: x_d, lambda _t: zero, lambda _t: zero)
+    if r.disturbance is not None:
+        changes["disturbance"] = _disturbance(r.disturbance, r.typed_disturbance)
+    try:
+        return run(description, values, model_values, replace(r.experiment, **changes))
+    except FieldError:
+        raise
+    except np.linalg.LinAlgError as error:
+        raise FieldError("controller", f"singular along the motion: {error}") from None
+    except (ArithmeticError, ValueError, TypeError) as error:  # an expression's domain, an overflow
+        raise FieldError("reference", f"no finite simulation for these inputs: {error}") from None
