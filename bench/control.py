@@ -74,8 +74,8 @@ BODY = {
 }
 
 
-def under_load(seconds: float) -> dict:
-    """/api/health latencies [ms] while CLIENTS threads post simulations to a real server."""
+def under_load(seconds: float, clients: int = CLIENTS) -> dict:
+    """/api/health latencies [ms] while `clients` threads post simulations to a real server."""
     port = _free_port()
     server = subprocess.Popen(
         [sys.executable, "-m", "app", "serve", "--port", str(port), "--no-lab"],
@@ -103,11 +103,13 @@ def under_load(seconds: float) -> dict:
             with httpx.Client(timeout=60) as c:
                 while not stopping.is_set():
                     q0 = [float(v) for v in rng.uniform(-0.5, 0.5, 2)]  # new numbers each request
-                    code = c.post(f"{base}/api/robots/control/simulate", json={**BODY, "q0": q0}).status_code
+                    r = c.post(f"{base}/api/robots/control/simulate", json={**BODY, "q0": q0})
                     with lock:
-                        codes[code] = codes.get(code, 0) + 1
+                        codes[r.status_code] = codes.get(r.status_code, 0) + 1
+                    if r.status_code == 503:  # as the lab's page does: wait as the server asks
+                        stopping.wait(float(r.headers.get("Retry-After", "1")))
 
-        threads = [threading.Thread(target=client, args=(k,), daemon=True) for k in range(CLIENTS)]
+        threads = [threading.Thread(target=client, args=(k,), daemon=True) for k in range(clients)]
         for th in threads:
             th.start()
         with httpx.Client(timeout=30) as c:
@@ -147,6 +149,7 @@ def run(quick: bool = False) -> list[dict]:
                 closed_form_gap_rad=gap,
             )
         )
+    idle = under_load(3.0 if quick else 5.0, clients=0)  # the same polls with no load: the machine's own
     load = under_load(5.0 if quick else 15.0)
     rows.append(
         figure(
@@ -157,6 +160,7 @@ def run(quick: bool = False) -> list[dict]:
             load["p99"] <= HEALTH_TARGET_MS,
             polls=load["polls"],
             codes=load["codes"],
+            idle_p99_ms=idle["p99"],
         )
     )
     return rows

@@ -2,6 +2,7 @@
 simulated (thin route: the engine's app.robots.control.experiment does the work)."""
 
 import contextlib
+import json
 from typing import Annotated, Literal
 
 import numpy as np
@@ -190,10 +191,23 @@ def _components(c, given: list[str] | None, n: int) -> tuple[str, ...]:
     )
 
 
+_parses = descriptions.Remembered(256)  # a class posts the same few references over and over
+
+
 async def _parsed(d: robots.Description, requests: dict) -> dict:
-    """The typed expressions parsed and differentiated in a worker process; 422 naming the field."""
+    """The typed expressions parsed and differentiated in a worker process (remembered: a repeat
+    costs no worker job); 422 naming the field."""
     if not requests:
         return {}
+    key = json.dumps([d.key, sorted(requests.items())])
+    known = _parses.get(key)
+    if known is None:
+        known = await _parse(d, requests)
+        _parses.put(key, known)
+    return known
+
+
+async def _parse(d: robots.Description, requests: dict) -> dict:
     try:
         answers = await typed_jobs.pool().run(
             within_budget,
