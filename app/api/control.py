@@ -18,6 +18,9 @@ from app.api.robots import (
     RobotSpec,
     _loc,
     description_of,
+    entries,
+    overrides,
+    per_robot,
     values_loc,
     values_of,
 )
@@ -101,8 +104,30 @@ EXAMPLE = {
 }
 
 
+def _optional(schema: dict) -> dict:
+    return {"anyOf": [schema, {"type": "null"}]}
+
+
+def sized(n: int, names: list[str] | None) -> dict:
+    """The fields with one entry per joint, for a robot of n joints (JSON Schema)."""
+    joints = {"type": "array", **entries(n)}
+    model = overrides(names).get("values")
+    return {
+        "q0": entries(n),
+        "dq0": _optional(joints),
+        "disturbance": _optional(joints),
+        "reference": {"properties": {"q": _optional(joints), "q_d": _optional(joints)}},
+        **overrides(names),
+        **({"model_values": model} if model is not None else {}),
+    }
+
+
 class ControlSimulateIn(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": [EXAMPLE]})
+    model_config = ConfigDict(
+        extra="forbid",
+        strict=True,
+        json_schema_extra={"examples": [EXAMPLE], "anyOf": per_robot(sized, names=True)},
+    )
     robot: RobotSpec
     values: dict[ParameterName, DescriptionNumber] | None = Field(
         default=None, max_length=64, description="the robot's own parameter values (overrides)"
@@ -114,7 +139,7 @@ class ControlSimulateIn(BaseModel):
     )
     q0: Vector = Field(description="q(0) [rad or m]")
     dq0: Vector | None = Field(default=None, description="dq(0) (default 0) [rad/s or m/s]")
-    T: float = Field(gt=0, le=60, allow_inf_nan=False, description="duration [s]")
+    T: float = Field(ge=1e-3, le=60, allow_inf_nan=False, description="duration (at least 1 ms) [s]")
     samples: Count = Field(default=301, ge=2, le=MAX_SAMPLES, description="output samples over [0, T]")
     controller: ControllerIn
     reference: ReferenceIn

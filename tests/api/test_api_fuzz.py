@@ -246,6 +246,40 @@ def redundancy_request(body: dict) -> dict:
     return body
 
 
+def control_request(body: dict) -> dict:
+    """Gains symmetric positive definite of the law's sizes (the estimates' r is the robot's own, a
+    Cartesian task square and reachable: the robot's kinematics decide), a reference and a disturbance
+    in the grammar, a physical model, a loop that stays within its budget (a torque of 1e5 N m flings a
+    robot of kilograms): no JSON Schema states these. A positive case gets diagonal gains of 10, the
+    Cartesian law becomes computed torque, a model 10 % heavier, states and disturbances within 3 rad
+    and 10 N m; a run is cut to 0.2 s."""
+    n = len(body["q0"])
+    controller = body["controller"]
+    law = "computed-torque" if controller["law"] == "computed-torque-cartesian" else controller["law"]
+    body["controller"] = {"law": law, "Kp": [10.0] * n, "Kd": [10.0] * n, "Lambda": [10.0] * n}
+    regulation = law in ("pd-gravity", "pd-constant-gravity")
+    body["reference"] = (
+        {"q_d": [max(-3.0, min(3.0, v)) for v in (body["reference"].get("q_d") or [0.0] * n)]}
+        if regulation
+        else {"q": [pick(MOTIONS, i).format(x="t") for i in range(n)]}
+    )
+    body["q0"] = [max(-3.0, min(3.0, v)) for v in body["q0"]]
+    if body.get("dq0") is not None:
+        body["dq0"] = [max(-3.0, min(3.0, v)) for v in body["dq0"]]
+    if body.get("disturbance") is not None:
+        body["disturbance"] = [
+            max(-10.0, min(10.0, v)) if isinstance(v, float | int) else "sin(t)" for v in body["disturbance"]
+        ]
+    robot = body["robot"]
+    values = (robots.preset(robot) if isinstance(robot, str) else robot)["parameters"]
+    body["values"] = None
+    if body.get("model_values"):
+        body["model_values"] = {k: 1.1 * values[k] for k in list(body["model_values"])[:1] if k in values}
+    body["T"] = min(body["T"], 0.2)
+    body["samples"] = min(body.get("samples", 301), 201)
+    return body
+
+
 def chain(*repairs):
     def repair(body: dict) -> dict:
         for step in repairs:
@@ -270,6 +304,7 @@ BODY_REPAIRS = {
     "/api/robots/min-time": chain(valid_robot, motion_in("s"), reachable_bounds),
     "/api/robots/redundancy": chain(valid_robot, redundancy_request),
     "/api/robots/redundancy/simulate": chain(valid_robot, redundancy_request),
+    "/api/robots/control/simulate": chain(valid_robot, control_request),
 }
 
 
