@@ -220,3 +220,34 @@ def test_an_extreme_but_valid_body_is_never_a_500(client, changes):
     assert r.status_code in (200, 422), r.text
     if r.status_code == 422:
         assert r.json()["detail"][0]["msg"]
+
+
+def test_a_robot_beyond_the_derivation_is_controlled_on_newton_eulers_numbers(client):
+    r = _post(client, robot=NE_ONLY, samples=31)
+    assert r.status_code == 200, r.text
+    out = r.json()
+    # computed torque with an exact (Newton-Euler) model: ddot e + Kd de + Kp e = 0 with a double pole
+    # at -5, so from e(0) = (-0.1, 0.2), de(0) = (0.5, 0.3) the error at 3 s is (1 + 15) e^-15 e(0) +
+    # 3 e^-15 de(0) ~ 1e-6: below 1e-4 unless the loop is not the linear one
+    assert np.abs(out["e"][-1]).max() < 1e-4
+
+
+def test_the_cartesian_law_takes_the_plane_s_axes_and_refuses_a_robot_of_more_joints(client):
+    ok = _post(
+        client,
+        q0=[0.3, 0.8],
+        controller={"law": "computed-torque-cartesian", "Kp": [25, 25], "Kd": [10, 10]},
+        reference={"x_d": [0.6, 0.3]},
+        samples=11,
+    )
+    assert ok.status_code == 200, ok.text
+    assert np.allclose(ok.json()["x"][-1], [0.6, 0.3], atol=1e-3)
+    refused = _post(
+        client,
+        robot="4R",
+        q0=[0.1, 0.2, 0.3, 0.4],
+        dq0=None,
+        controller={"law": "computed-torque-cartesian", "Kp": [1] * 4, "Kd": [1] * 4},
+        reference={"x_d": [0.5, 0.5]},
+    )
+    assert "square task" in _refused(refused, ["body", "controller", "law"])
