@@ -23,6 +23,14 @@ def schema_accepts(openapi: dict, path: str, body: dict) -> bool:
 
 
 STATE = {"q": [0.1, 0.2, 0.3], "dq": [0.0, 0.0, 0.0], "ddq": [0.0, 0.0, 0.0]}
+CONTROL = {
+    "robot": "2R",
+    "q0": [0.1, -0.2],
+    "T": 0.5,
+    "controller": {"law": "pd-gravity", "Kp": [25, 25], "Kd": [10, 10]},
+    "reference": {"q_d": [0.3, 0.1]},
+    "samples": 11,
+}
 CASES = [
     # (route, body, accepted, the field a refusal names)
     ("/api/robots/dynamics", {"robot": "3R", **STATE}, True, None),
@@ -98,6 +106,13 @@ CASES = [
     ("/api/check", {"robot": "2R", "quantity": "M22", "answer": "I2 + m2*dc2^2"}, True, None),
     ("/api/check", {"robot": "2R", "quantity": "M33", "answer": "0"}, False, "quantity"),
     ("/api/check", {"robot": "3R", "quantity": "tau3", "answer": "0"}, True, None),
+    ("/api/robots/control/simulate", {**CONTROL}, True, None),
+    ("/api/robots/control/simulate", {**CONTROL, "q0": [0.1]}, False, "q0"),
+    ("/api/robots/control/simulate", {**CONTROL, "disturbance": [1, 2, 3]}, False, "disturbance"),
+    ("/api/robots/control/simulate", {**CONTROL, "reference": {"q_d": [0.1]}}, False, "reference"),
+    ("/api/robots/control/simulate", {**CONTROL, "model_values": {"m3": 2.0}}, False, "model_values"),
+    ("/api/robots/control/simulate", {**CONTROL, "model_values": {"m2": 2.0}}, True, None),
+    ("/api/robots/control/simulate", {**CONTROL, "T": 1e-300}, False, "T"),
 ]
 
 
