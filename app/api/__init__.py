@@ -5,6 +5,7 @@ from fastapi import FastAPI
 from app.api import (
     check,
     collision,
+    control,
     docs,
     errors,
     ex1,
@@ -34,6 +35,7 @@ ROUTERS = (
     check,
     variants,
     collision,
+    control,
 )
 
 
