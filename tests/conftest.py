@@ -217,6 +217,9 @@ SLOW_FILES = frozenset(
     {
         "test_api_fuzz.py",  # schemathesis: ~40 s to generate its cases at collection, minutes to run
         "test_robots_oracle.py",  # Kane and energy oracles on every preset and drawn robots: ~290 s
+        "test_tracking.py",  # closed loops on drawn robots (each derived): 29 s
+        "test_adaptive.py",  # the regressor on drawn robots (each derived), 40 s of adaptation: 20 s
+        "test_control_api.py",  # every law and refusal through the route, extreme bodies to their budget: 56 s
         "test_robots_exercises.py",  # 54 s
         "test_schema_rules.py",  # 51 s
         "test_redundancy_api.py",  # 48 s
@@ -239,6 +242,7 @@ SLOW_FILES = frozenset(
         "test_exam_pages.py",  # 35 s: each exam solved once in the workers, cold
         "test_recorded_responses.py",  # 23 s: every seed-exam route, the checker's workers cold
         "test_redundancy_answers.py",  # 24 s: redundancy solves and the checker's workers, cold
+        "test_residual.py",  # 17 s: closed loops with residuals on five robots, each model compiled
     }
 )
 
