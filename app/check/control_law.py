@@ -115,8 +115,8 @@ _FEEDFORWARD = Mistake(
     "driven by it and tracking fails.",
 )
 
-# The course's laws, as app/robots/control/laws.py implements them (a test evaluates both on the
-# same numbers); each mistake is the law with a substitution, tried on the same instances.
+# The course's laws, as app/robots/control (laws, tracking, adaptive) implements them (a test evaluates
+# both on the same numbers); each mistake is the law with a substitution, tried on the same instances.
 LAWS: dict[str, CourseLaw] = {
     law.name: law
     for law in (

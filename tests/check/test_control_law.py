@@ -11,8 +11,10 @@ from app.check import control_law
 from app.check.control_law import LAWS, judge_law, torque
 from app.check.matrices import ShapeError, evaluate
 from app.grammar.parser import AnswerSyntaxError, plain
-from app.robots.control.laws import Reference, computed_torque, gain_matrix, pd_gravity
+from app.robots.control.adaptive import adaptive, regressor
+from app.robots.control.laws import Reference, computed_torque, gain_matrix, pd_constant_gravity, pd_gravity
 from app.robots.control.plant import plant
+from app.robots.control.tracking import passivity, pd_feedforward
 
 # Each law as a student may write it, expanded with the names' definitions (not the table's text).
 WRITTEN = {
@@ -233,17 +235,24 @@ def _coriolis_matrix(p, q, dq) -> np.ndarray:
     return np.column_stack([p.coriolis(q, dq, unit) for unit in np.eye(p.n)])
 
 
+def _same(law: str, values: dict, engine: np.ndarray) -> None:
+    assert np.allclose(torque(law, values), engine, rtol=1e-9, atol=1e-9), law
+
+
 @pytest.mark.parametrize("preset", ["2R", "3R"])
 def test_the_table_and_the_engine_give_the_same_torque(preset):
+    """Each law of the table and app.robots.control's law of that name, on one robot's numbers."""
     d = robots.robot(preset)
     assert not d.friction  # the engine's n(q, dq) is c + g here, as the table's laws have it
     p = plant(d)
+    Y = regressor(robots.dynamics(d), d, p.values)
+    a = Y.coefficients(p.values)
     rng = np.random.default_rng(7)
     n = p.n
+    none = np.zeros(0)
     for _ in range(5):
         q, dq, q_d, dq_d, ddq_d = (rng.normal(size=n) for _ in range(5))
-        A, B = rng.normal(size=(n, n)), rng.normal(size=(n, n))
-        Kp, Kd = gain_matrix(A @ A.T + np.eye(n), n, "Kp"), gain_matrix(B @ B.T + np.eye(n), n, "Kd")
+        Kp, Kd, Lambda = (gain_matrix(A @ A.T + np.eye(n), n, "K") for A in rng.normal(size=(3, n, n)))
         values = control_law.consistent(
             {
                 "q": q,
@@ -254,19 +263,29 @@ def test_the_table_and_the_engine_give_the_same_torque(preset):
                 "M": p.M(q),
                 "C": _coriolis_matrix(p, q, dq),
                 "g": p.g(q),
+                "M_d": p.M(q_d),
+                "c_d": p.c(q_d, dq_d),
+                "g_d": p.g(q_d),
                 "Kp": Kp,
                 "Kd": Kd,
-                "Lambda": np.eye(n),
+                "Lambda": Lambda,
             }
         )
         assert np.allclose(values["c"], p.c(q, dq), rtol=1e-7, atol=1e-9)  # the polarization's C holds
-        tracking = Reference(lambda _t, a=q_d: a, lambda _t, a=dq_d: a, lambda _t, a=ddq_d: a)
-        engine = computed_torque(p, tracking, Kp, Kd).torque(0.0, q, dq, np.zeros(0))
-        assert np.allclose(torque("computed-torque", values), engine, rtol=1e-9, atol=1e-9)
-        regulation = control_law.consistent({**values, "dq_d": np.zeros(n), "ddq_d": np.zeros(n)})
-        held = Reference(lambda _t, a=q_d: a, lambda _t: np.zeros(n), lambda _t: np.zeros(n))
-        engine = pd_gravity(p, held, Kp, Kd, q).torque(0.0, q, dq, np.zeros(0))
-        assert np.allclose(torque("pd-gravity", regulation), engine, rtol=1e-9, atol=1e-9)
+        tracking = Reference(lambda _t, x=q_d: x, lambda _t, x=dq_d: x, lambda _t, x=ddq_d: x)
+        _same("computed-torque", values, computed_torque(p, tracking, Kp, Kd).torque(0.0, q, dq, none))
+        _same("pd-feedforward", values, pd_feedforward(p, tracking, Kp, Kd, q).torque(0.0, q, dq, none))
+        _same("passivity", values, passivity(p, tracking, Lambda, Kd, q).torque(0.0, q, dq, none))
+        law = adaptive(p, Y, tracking, Lambda, Kd, np.eye(len(a)), a, q)
+        # with the true coefficients a, Y_r a is the model's M ddq_r + C dq_r + g: adaptive is passivity
+        _same("passivity", values, law.torque(0.0, q, dq, a))
+        a_hat = rng.normal(size=len(a))
+        Yr = Y.slotine_li(q, dq, values["dq_r"], values["ddq_r"])
+        _same("adaptive", {**values, "Y": Yr, "a_hat": a_hat}, law.torque(0.0, q, dq, a_hat))
+        held = control_law.consistent({**values, "dq_d": np.zeros(n), "ddq_d": np.zeros(n)})
+        at_rest = Reference(lambda _t, x=q_d: x, lambda _t: np.zeros(n), lambda _t: np.zeros(n))
+        _same("pd-gravity", held, pd_gravity(p, at_rest, Kp, Kd, q).torque(0.0, q, dq, none))
+        _same("pd-constant-gravity", held, pd_constant_gravity(p, q_d, Kp, Kd, q).torque(0.0, q, dq, none))
 
 
 TOKENS = [
