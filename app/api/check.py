@@ -164,7 +164,8 @@ class CheckResponse(BaseModel):
         "printed_solution, other_quantity, rounding, zero, not_zero, undefined, domain (equal only on part "
         "of the domain), not_confirmed (no difference found, none proved either: not counted as correct), wrong; "
         "for a control law also missing_feedforward, matrix_side (x*M for M*x), damping_on_dq (Kd*dq for "
-        "Kd*de), gains_outside_M, other_law, feedforward_at_q, c_for_C_dq_r, shape (a product or sum "
+        "Kd*de), gains_outside_M, other_law, feedforward_at_q, c_for_C_dq_r, missing_inverse (J^-1), "
+        "matrix_order (J^-1*M for M*J^-1), shape (a product or sum "
         "of no meaning, or not a vector of n)"
     )
     checks: dict[str, Any] = Field(description="what each test found (numeric points, symbolic stage)")

@@ -29,6 +29,8 @@ MATRICES = {
     "Lambda": "the passivity law's gain in dq_r = dq_d + Lambda*e",
     "M_d": "inertia matrix along the reference, M(q_d)",
     "Y": "regressor Y(q, dq, dq_r, ddq_r), n x p (Y*a is M*ddq_r + C*dq_r + g)",
+    "J": "the task's Jacobian (square: one task component per joint)",
+    "dJ": "its time derivative, dJ/dt (dJ*dq is the task acceleration's velocity term)",
 }
 VECTORS = {
     "q": "joint positions",
@@ -46,6 +48,12 @@ VECTORS = {
     "ddq_r": "reference acceleration ddq_d + Lambda*de",
     "s": "sliding variable dq_r - dq = de + Lambda*e",
     "a_hat": "estimate of the dynamic coefficients a (p entries)",
+    "x": "the task's position (the tool's coordinates)",
+    "x_d": "desired task position",
+    "dx_d": "desired task velocity",
+    "ddx_d": "desired task acceleration",
+    "e_x": "task position error x_d - x",
+    "de_x": "task velocity error dx_d - J*dq",
 }
 NAMES = {**MATRICES, **VECTORS}
 MAX_JOINTS = 6  # n a request may fix
@@ -137,6 +145,52 @@ LAWS: dict[str, CourseLaw] = {
                     {"Kp": "M^-1*Kp", "Kd": "M^-1*Kd"},
                     "Kp*e and Kd*de belong inside M*(...): the law commands the acceleration "
                     "ddq_d + Kd*de + Kp*e through M; outside it the error dynamics are not linear.",
+                ),
+            ),
+        ),
+        CourseLaw(
+            "computed-torque-cartesian",
+            "computed torque in the task space",
+            "M*J^-1*(ddx_d + Kd*de_x + Kp*e_x - dJ*dq) + c + g",
+            regulation=False,
+            mistakes=(
+                Mistake(
+                    "missing_feedforward",
+                    {"ddx_d": "0"},
+                    "The feedforward is missing: the desired task acceleration ddx_d must enter the law.",
+                ),
+                Mistake(
+                    "missing_term",
+                    {"dJ": "0"},
+                    "The term -dJ*dq is missing: the task acceleration is J*ddq + dJ*dq, so J^-1 maps "
+                    "(ddx - dJ*dq) to ddq.",
+                ),
+                Mistake(
+                    "sign",
+                    {"dJ": "-dJ"},
+                    "Wrong sign on dJ*dq: ddq = J^-1*(ddx - dJ*dq), since ddx = J*ddq + dJ*dq.",
+                ),
+                Mistake(
+                    "sign",
+                    {"e_x": "-e_x"},
+                    "Wrong sign on the task position error: with e_x = x_d - x the law has +Kp*e_x.",
+                ),
+                Mistake(
+                    "sign",
+                    {"de_x": "-de_x"},
+                    "Wrong sign on the task velocity error: +Kd*de_x with de_x = dx_d - J*dq.",
+                ),
+                _MISSING_C,
+                _MISSING_G,
+                Mistake(
+                    "missing_inverse",
+                    {"J": "1"},
+                    "J^-1 is missing: the task-space acceleration is mapped to the joints by J^-1 before M.",
+                ),
+                Mistake(
+                    "matrix_order",
+                    {"M*J^-1": "J^-1*M"},
+                    "M and J^-1 are in the wrong order: ddq = J^-1*(...) comes first, then M*ddq, so M*J^-1*(...).",
                 ),
             ),
         ),
@@ -303,7 +357,8 @@ READING = [
     "a sum adds terms of the same shape; M^-1 is the inverse, M^k a matrix power; functions (sin, ...) "
     "apply to numbers only",
     "the names keep their definitions: e = q_d - q, de = dq_d - dq, c = C*dq, dq_r = dq_d + Lambda*e, "
-    "ddq_r = ddq_d + Lambda*de, s = dq_r - dq: an answer may use either side",
+    "ddq_r = ddq_d + Lambda*de, s = dq_r - dq, e_x = x_d - x, de_x = dx_d - J*dq: an answer may use "
+    "either side",
     "e is the position error (not Euler's number); pi is the constant",
 ]
 
@@ -339,6 +394,9 @@ def consistent(values: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     v["ddq_r"] = v["ddq_d"] + v["Lambda"] @ v["de"]
     v["s"] = v["dq_r"] - v["dq"]
     v.setdefault("c", v["C"] @ v["dq"])
+    if "J" in v:  # a task: its errors as the Cartesian law defines them
+        v["e_x"] = v["x_d"] - v["x"]
+        v["de_x"] = v["dx_d"] - v["J"] @ v["dq"]
     return v
 
 
@@ -352,9 +410,11 @@ def instance(rng: np.random.Generator, n: int, regulation: bool) -> dict[str, np
     p = n + 2  # coefficients in Y*a
     primary = {name: _positive_definite(rng, n) for name in ("M", "M_d", "Kp", "Kd", "Lambda")}
     primary["C"] = rng.normal(size=(n, n))
+    primary["J"] = rng.normal(size=(n, n)) + n * np.eye(n)  # regular, as the law needs
+    primary["dJ"] = rng.normal(size=(n, n))
     primary["Y"] = rng.normal(size=(n, p))
     primary["a_hat"] = rng.normal(size=p)
-    for name in ("q", "dq", "q_d", "dq_d", "ddq_d", "g", "g_d", "c_d"):
+    for name in ("q", "dq", "q_d", "dq_d", "ddq_d", "g", "g_d", "c_d", "x", "x_d", "dx_d", "ddx_d"):
         primary[name] = rng.normal(size=n)
     if regulation:
         primary["dq_d"] = primary["ddq_d"] = np.zeros(n)

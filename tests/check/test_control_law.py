@@ -14,11 +14,20 @@ from app.grammar.parser import AnswerSyntaxError, plain
 from app.robots.control.adaptive import adaptive, regressor
 from app.robots.control.laws import Reference, computed_torque, gain_matrix, pd_constant_gravity, pd_gravity
 from app.robots.control.plant import plant
-from app.robots.control.tracking import passivity, pd_feedforward
+from app.robots.control.tracking import (
+    TaskReference,
+    cartesian_task,
+    computed_torque_cartesian,
+    passivity,
+    pd_feedforward,
+)
+from app.robots.redundancy.kinematics import chain
+from app.robots.redundancy.tasks import evaluate as evaluate_task
 
 # Each law as a student may write it, expanded with the names' definitions (not the table's text).
 WRITTEN = {
     "computed-torque": "M*ddq_d + M*Kd*(dq_d - dq) + M*Kp*(q_d - q) + C*dq + g",
+    "computed-torque-cartesian": "M*J^-1*(ddx_d + Kd*(dx_d - J*dq) + Kp*(x_d - x)) - M*J^-1*dJ*dq + C*dq + g",
     "pd-gravity": "-Kd*dq + Kp*(q_d - q) + g",
     "pd-constant-gravity": "g_d + Kp*q_d - Kp*q - Kd*dq",
     "pd-feedforward": "Kd*(dq_d - dq) + Kp*(q_d - q) + M_d*ddq_d + c_d + g_d",
@@ -36,6 +45,30 @@ MISTAKES = [
     ("computed-torque", "(ddq_d + Kd*de + Kp*e)*M + c + g", "matrix_side", "M is on the wrong side"),
     ("computed-torque", "M*(ddq_d - Kd*dq + Kp*e) + c + g", "damping_on_dq", "Kd multiplies dq"),
     ("computed-torque", "M*ddq_d + Kd*de + Kp*e + c + g", "gains_outside_M", "inside M*(...)"),
+    (
+        "computed-torque-cartesian",
+        "M*J^-1*(ddx_d + Kd*de_x + Kp*e_x) + c + g",
+        "missing_term",
+        "-dJ*dq is missing",
+    ),
+    (
+        "computed-torque-cartesian",
+        "J^-1*M*(ddx_d + Kd*de_x + Kp*e_x - dJ*dq) + c + g",
+        "matrix_order",
+        "wrong order",
+    ),
+    (
+        "computed-torque-cartesian",
+        "M*(ddx_d + Kd*de_x + Kp*e_x - dJ*dq) + c + g",
+        "missing_inverse",
+        "J^-1 is missing",
+    ),
+    (
+        "computed-torque-cartesian",
+        "M*J^-1*(Kd*de_x + Kp*e_x - dJ*dq) + c + g",
+        "missing_feedforward",
+        "ddx_d",
+    ),
     ("pd-gravity", "Kp*e + Kd*dq + g", "sign", "damping"),
     ("pd-gravity", "Kp*(q - q_d) - Kd*dq + g", "sign", "position error"),
     ("pd-gravity", "Kp*e - Kd*dq", "missing_term", "gravity compensation g is missing"),
@@ -183,6 +216,14 @@ def test_a_fixed_n_gives_instances_of_that_size():
 # Each law as a sum of (left factors, vector) terms; a left factor list multiplies from the left.
 TERMS = {
     "computed-torque": [(["M"], "ddq_d"), (["M", "Kd"], "de"), (["M", "Kp"], "e"), ([], "c"), ([], "g")],
+    "computed-torque-cartesian": [
+        (["M", "J^-1"], "ddx_d"),
+        (["M", "J^-1", "Kd"], "de_x"),
+        (["M", "J^-1", "Kp"], "e_x"),
+        (["-M", "J^-1", "dJ"], "dq"),
+        ([], "c"),
+        ([], "g"),
+    ],
     "pd-gravity": [(["Kp"], "e"), (["-Kd"], "dq"), ([], "g")],
     "pd-constant-gravity": [(["Kp"], "e"), (["-Kd"], "dq"), ([], "g_d")],
     "pd-feedforward": [(["M_d"], "ddq_d"), ([], "c_d"), ([], "g_d"), (["Kp"], "e"), (["Kd"], "de")],
@@ -196,6 +237,8 @@ DEFINITIONS = {
     "dq_r": "(dq_d + Lambda*e)",
     "ddq_r": "(ddq_d + Lambda*de)",
     "s": "(dq_r - dq)",
+    "e_x": "(x_d - x)",
+    "de_x": "(dx_d - J*dq)",
 }
 
 
@@ -286,6 +329,36 @@ def test_the_table_and_the_engine_give_the_same_torque(preset):
         at_rest = Reference(lambda _t, x=q_d: x, lambda _t: np.zeros(n), lambda _t: np.zeros(n))
         _same("pd-gravity", held, pd_gravity(p, at_rest, Kp, Kd, q).torque(0.0, q, dq, none))
         _same("pd-constant-gravity", held, pd_constant_gravity(p, q_d, Kp, Kd, q).torque(0.0, q, dq, none))
+
+
+@pytest.mark.parametrize(("preset", "components"), [("2R", ("x", "y")), ("3R-spatial", ("x", "y", "z"))])
+def test_the_cartesian_law_of_the_table_and_the_engine_give_the_same_torque(preset, components):
+    d = robots.robot(preset)
+    p, c = plant(d), chain(d)
+    task = cartesian_task(c, components)
+    rng = np.random.default_rng(11)
+    n = p.n
+    for _ in range(5):
+        q, dq = rng.normal(size=n), rng.normal(size=n)
+        x_d, dx_d, ddx_d = (rng.normal(size=n) for _ in range(3))
+        Kp, Kd = (gain_matrix(A @ A.T + np.eye(n), n, "K") for A in rng.normal(size=(2, n, n)))
+        state = evaluate_task(c, task, q, dq)
+        # the law reads dJ only through dJ*dq: a matrix with that product stands in for dJ/dt
+        dJ = np.outer(state.dJdq, dq) / (dq @ dq)
+        values = {
+            "q": q,
+            "dq": dq,
+            "q_d": q,
+            "dq_d": dq,
+            "ddq_d": dq,
+            "M": p.M(q),
+            "C": _coriolis_matrix(p, q, dq),
+        }
+        values |= {"g": p.g(q), "Lambda": np.eye(n), "J": state.J, "dJ": dJ, "x": state.value}
+        values |= {"x_d": x_d, "dx_d": dx_d, "ddx_d": ddx_d, "Kp": Kp, "Kd": Kd}
+        reference = TaskReference(lambda _t, a=x_d: a, lambda _t, a=dx_d: a, lambda _t, a=ddx_d: a)
+        engine = computed_torque_cartesian(p, c, task, reference, Kp, Kd).torque(0.0, q, dq, np.zeros(0))
+        _same("computed-torque-cartesian", control_law.consistent(values), engine)
 
 
 TOKENS = [
