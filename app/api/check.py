@@ -84,6 +84,7 @@ def _state_the_rules(schema: dict) -> None:
         {"law": "computed-torque", "n": 3, "quantity": "tau", "answer": "M*(ddq_d + Kd*de + Kp*e) + c + g"},
     ]
     no_law = {"law": {"type": "null"}, "n": {"type": "null"}}
+    alone = {**no_law, "redundancy": {"type": "null"}}  # an exercise or a robot is the only subject
     exam = [
         {
             "required": ["exercise"],
@@ -91,7 +92,7 @@ def _state_the_rules(schema: dict) -> None:
                 "exercise": {"const": n},
                 "quantity": {"enum": checker.names_of(n)},
                 "robot": {"type": "null"},
-                **no_law,
+                **alone,
             },
         }
         for n in range(1, 6)
@@ -102,7 +103,7 @@ def _state_the_rules(schema: dict) -> None:
             lambda n, _: {
                 "exercise": {"type": "null"},
                 "quantity": {"enum": robot_quantity_names(n)},
-                **no_law,
+                **alone,
             },
             MAX_MODEL_JOINTS,
         )
@@ -110,6 +111,7 @@ def _state_the_rules(schema: dict) -> None:
     command = {
         "required": ["redundancy"],
         "properties": {
+            "redundancy": {"type": "object"},  # given, not null: a null one is no subject
             "exercise": {"type": "null"},
             "robot": {"type": "null"},
             "quantity": {"pattern": COMMAND_NAMES},
