@@ -29,6 +29,7 @@ from app import robots
 from app.api.schemas import DEFAULT_GAINS, DEFAULT_ROBOT, DEFAULT_TASK
 from app.exercises import ex4
 from app.main import create_app
+from app.robots.redundancy.solve import ACCELERATION_SCHEMES
 from app.settings import Settings
 from app.variants import variant
 from app.warmup import warm_up
@@ -317,6 +318,18 @@ def control_request(body: dict) -> dict:
     return body
 
 
+def redundancy_check(body: dict) -> dict:
+    """A redundancy problem to check is a valid redundancy request (its own repairs), and which quantities
+    it has depends on its scheme's level: a positive case asks for dq1 (ddq1 at acceleration level)."""
+    if isinstance(body.get("redundancy"), dict):
+        problem = chain(valid_robot, redundancy_request)(body["redundancy"])
+        problem.pop("T", None)
+        problem.pop("rate", None)
+        level = "ddq1" if problem.get("scheme") in ACCELERATION_SCHEMES else "dq1"
+        body["redundancy"], body["quantity"] = problem, level
+    return body
+
+
 def chain(*repairs):
     def repair(body: dict) -> dict:
         for step in repairs:
@@ -330,7 +343,7 @@ BODY_REPAIRS = {
     "/api/ex3/optimal-velocity/general": spd,
     "/api/ex4/control-torque": regular_and_finite,
     SIMULATION: from_rest_point,
-    "/api/check": chain(valid_robot, answer),
+    "/api/check": chain(valid_robot, redundancy_check, answer),
     "/api/robots/model": valid_robot,
     "/api/robots/share": valid_robot,
     "/api/robots/dynamics": valid_robot,
