@@ -23,6 +23,7 @@ import viser
 from app import robots
 from app.lab.controls import Player, Slider, all_finite, fit_panel, fmt, fmt_vector
 from app.lab.panels import Chart, Motion, escape
+from app.lab.robot_control import Control
 from app.lab.robot_exercises import ExerciseTypes
 from app.lab.robot_regulation import SERIES_COLORS
 from app.lab.robot_scene import RobotDrawing
@@ -133,6 +134,7 @@ class RobotLab:
         self.player: Player | None = None
         self.drawing: RobotDrawing | None = None
         self.exercises: ExerciseTypes | None = None
+        self.control: Control | None = None
         self._ticks = 0
         self._was_playing: dict[int, bool] = {}  # each player's state at the last tick (0: the lab's motion)
 
@@ -233,6 +235,7 @@ class RobotLab:
                 label = f"{name} ({units.pretty(unit)})" if unit else name
                 self.params[name] = slider(label, *parameter_range(value, unit), value)
         self.exercises = ExerciseTypes(self, gui)  # the solvers take either numeric model
+        self.control = Control(self, gui)
         with gui.add_folder("View", expand_by_default=False):
             self.frames_box = gui.add_checkbox("joint frames", initial_value=True)
             self.frames_box.on_update(lambda _e: self._show_frames())
@@ -459,12 +462,19 @@ class RobotLab:
         )
 
     # -- animation
+    def _folders(self) -> list:
+        """The folders that play a motion of their own on the robot."""
+        return [f for f in (self.exercises, self.control) if f is not None]
+
+    def _playbacks(self) -> list:
+        return [p for f in self._folders() for p in f.playbacks]
+
     def _exercise_playing(self) -> bool:
-        return self.exercises is not None and any(p.playing for p in self.exercises.playbacks)
+        return any(p.playing for p in self._playbacks())
 
     def _one_player_at_a_time(self) -> None:
         """The player started since the last tick pauses the others: they all pose the same robot."""
-        players = [self.player, *(p.player for p in (self.exercises.playbacks if self.exercises else ()))]
+        players = [self.player, *(p.player for p in self._playbacks())]
         playing = [p.playing for p in players]
         if sum(playing) > 1:
             started = [i for i, now in enumerate(playing) if now and not self._was_playing.get(i, False)]
@@ -484,8 +494,8 @@ class RobotLab:
             self._one_player_at_a_time()
             if self.player.advance(dt):
                 self.show(self.player.t)
-            if self.exercises is not None:
-                self.exercises.tick(dt)
+            for folder in self._folders():
+                folder.tick(dt)
         finally:
             self.lock.release()
 
@@ -494,8 +504,8 @@ class RobotLab:
             self.closed = True
             self.player = None
             self.drawing = None
-            if self.exercises is not None:
-                self.exercises.stop()  # their solves end at their next step, unseen
+            for folder in self._folders():
+                folder.stop()  # their solves end at their next step, unseen
 
 
 def _matrix(rows, unit_rows, element_id: str) -> str:

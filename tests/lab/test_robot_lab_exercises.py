@@ -57,12 +57,12 @@ def played_on_the_robot(c: ViserClient, d, time_label: str, t, q, title: str) ->
     """The folder's motion plays on the robot: scrubbed, the robot stands at q there and the chart marks t;
     started, it pauses the lab's own motion (one player at a time)."""
     players = [(u, label) for u, label in buttons(c) if label in ("Play", "Pause")]
+    # a player's scrubber is made right after its button (whatever its label: λ for the self-motion)
+    entries = list(c.gui.items())
     scrubbers = [
-        e["props"]["label"]
-        for e in list(c.gui.values())
-        if e["type"] == "GuiSliderMessage" and e["props"]["label"].startswith(("t (", "t, "))
+        entries[k + 1][1]["props"]["label"] for k, (u, e) in enumerate(entries[:-1]) if u in dict(players)
     ]
-    mine = scrubbers.index(time_label)  # players are made in the order of their scrubbers
+    mine = scrubbers.index(time_label)
     assert [label for _, label in players][mine] == "Pause"  # it plays once computed
     c.send({"type": "GuiUpdateMessage", "uuid": players[mine][0], "updates": {"value": True}})  # pause
     c.wait_until(

@@ -1,0 +1,367 @@
+"""Closed-loop control on the lab's robot: a law, its gains and a reference, simulated and played.
+
+The folder reads the law (a row of LAWS: how its Law is built from the gains), K_P and K_D per joint,
+the reference (the set point q_d = the joint sliders' q, or q_d(t) = q + A sin(ω t) about it), the
+robot's start q(0) = q_d(0) − e(0) at rest, a model error (a factor on one mass of the controller's
+model) and T; the closed loop is simulated by the engine (app.robots.control.loop.simulate) on the
+robot at the lab's parameter values. e(t) and τ(t) are charted and the motion is played on the robot
+(app.lab.robot_playback). Nothing here computes physics: the plant, the laws and the integrator are
+the engine's.
+
+A stiff loop takes seconds of CPU, so the simulation runs as robot_regulation's does: admitted with a
+time limit, the newest request winning (app.lab.latest_solve); a loop the engine refuses (too stiff,
+diverged) is its message in the panel.
+"""
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import viser
+
+from app import robots
+from app.lab.controls import all_finite, fmt, fmt_vector
+from app.lab.latest_solve import LatestSolve, note
+from app.lab.panels import Motion
+from app.lab.robot_playback import Playback
+from app.robots import units
+from app.robots.control.laws import (
+    Law,
+    Reference,
+    computed_torque,
+    constant_reference,
+    gain_matrix,
+    pd_gravity,
+)
+from app.robots.control.loop import simulate
+from app.robots.control.plant import Plant, plant
+from app.robots.exercises import typed
+from app.robots.field_error import FieldError
+
+SERIES_COLORS = ("#1f6fd1", "#e07b00", "#2a9d55", "#a23fb0", "#c83737", "#4b4bc8")
+BOUND_COLOR = "#888888"
+GAIN_MIN, GAIN_MAX = 0.1, 1e4
+LONGEST = 20.0  # s, the folder's longest closed loop
+FRAMES_PER_SECOND = 30  # samples per simulated second, so the played motion is smooth at 1x
+FEWEST, MOST = 201, 601  # samples of a closed loop (the charts' points)
+SET_POINT, SINE = "set point: q_d = the joint sliders' q", "sine: q_d(t) = q + A sin(ω t)"
+NO_MASS = "(no mass parameter)"
+
+Build = Callable[[Plant, Reference, np.ndarray, np.ndarray, np.ndarray], Law]
+
+
+@dataclass(frozen=True)
+class LawRow:
+    """A law of the folder: its formula, its gains' units by joint type and defaults, its Law."""
+
+    formula: str
+    units: Callable[[str], tuple[str, str]]  # joint type -> (K_P's unit, K_D's unit)
+    Kp: float
+    Kd: float
+    build: Build  # (the controller's model, q_d(t), K_P, K_D, q(0)) -> Law
+
+
+def pd_units(kind: str) -> tuple[str, str]:
+    """A PD law's gains are torques per error: N m/rad, N m s/rad (N/m, N s/m for a prismatic joint)."""
+    return ("N m/rad", "N m s/rad") if kind == "R" else ("N/m", "N s/m")
+
+
+def linear_units(_kind: str) -> tuple[str, str]:
+    """A linearizing law's gains are the error dynamics' coefficients: 1/s², 1/s whatever the joint."""
+    return ("1/s²", "1/s")
+
+
+# A law that lands in the engine is one row here.
+LAWS: dict[str, LawRow] = {
+    "PD + gravity compensation": LawRow(
+        "τ = K<sub>P</sub> (q<sub>d</sub> − q) − K<sub>D</sub> q̇ + g(q)",
+        pd_units,
+        100.0,
+        20.0,
+        lambda model, ref, Kp, Kd, q0: pd_gravity(model, ref, Kp, Kd, q0),
+    ),
+    "computed torque": LawRow(
+        "τ = M(q) (q̈<sub>d</sub> + K<sub>D</sub> ė + K<sub>P</sub> e) + c(q, q̇) + g(q), e = q<sub>d</sub> − q",
+        linear_units,
+        25.0,
+        10.0,
+        lambda model, ref, Kp, Kd, _q0: computed_torque(model, ref, Kp, Kd),
+    ),
+}
+
+
+def samples_for(T: float) -> int:
+    """The closed loop's samples over [0, T]: FRAMES_PER_SECOND of them per second, within bounds."""
+    return int(min(max(FEWEST, math.ceil(FRAMES_PER_SECOND * T) + 1), MOST))
+
+
+def sine_reference(center: np.ndarray, amplitude: float, omega: float) -> Reference:
+    """q_d(t) = center + A sin(ω t) on every joint, with its two derivatives."""
+    center = np.asarray(center, dtype=float)
+    ones = np.ones_like(center)
+    return Reference(
+        lambda t: center + amplitude * math.sin(omega * t) * ones,
+        lambda t: amplitude * omega * math.cos(omega * t) * ones,
+        lambda t: -amplitude * omega**2 * math.sin(omega * t) * ones,
+    )
+
+
+@dataclass(frozen=True)
+class Request:
+    """One press of "simulate": the robot, the law and its inputs as they were then."""
+
+    d: robots.Description
+    law: str
+    Kp: np.ndarray
+    Kd: np.ndarray
+    center: np.ndarray  # the joint sliders' q: the set point, or the sine's middle
+    sine: bool
+    amplitude: float
+    omega: float
+    e0: float
+    mass: str | None
+    factor: float
+    T: float
+    bound: float  # |τi| drawn on the chart; 0: none
+
+    def reference(self) -> Reference:
+        if self.sine:
+            return sine_reference(self.center, self.amplitude, self.omega)
+        return constant_reference(self.center)
+
+    def model_values(self) -> dict[str, float]:
+        """The controller's own parameter values: the robot's, one mass scaled by the factor."""
+        if self.mass is None:
+            return {}
+        return {self.mass: self.factor * self.d.values[self.mass]}
+
+
+@dataclass(frozen=True)
+class Closed:
+    """The simulated closed loop: t (N,), q, e = q_d − q and τ (N, n)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    e: np.ndarray
+    tau: np.ndarray
+
+
+def simulated(r: Request) -> Closed:
+    """The engine's closed loop for the request (in an admitted job), refused if it left the finite numbers."""
+    n = r.d.n
+    Kp, Kd = gain_matrix(r.Kp, n, "Kp"), gain_matrix(r.Kd, n, "Kd")
+    reference = r.reference()
+    q0 = reference.q(0.0) - r.e0
+    law = LAWS[r.law].build(plant(r.d, r.model_values()), reference, Kp, Kd, q0)
+    out = simulate(plant(r.d), law, q0, None, r.T, samples_for(r.T))
+    e = np.array([reference.q(t) for t in out.t]) - out.q
+    if not all_finite(out.t, out.q, e, out.tau):
+        raise FieldError("gains", "the simulation left the finite numbers (gains too large?)")
+    return Closed(out.t, out.q, e, out.tau)
+
+
+def masses(d: robots.Description) -> list[str]:
+    """The robot's mass parameters (a model error scales one of them)."""
+    return [name for name in d.dynamic_names if d.units.get(name) == "kg"]
+
+
+class Control:
+    """The Control folder of one tab: law, gains, reference, model error, simulate, charts, player."""
+
+    def __init__(self, lab, gui: viser.GuiApi):
+        self.lab = lab
+        self.kinds = kinds = lab.kinds
+        n = len(kinds)
+        self.result: Closed | None = None
+        self.solves = LatestSolve(lab, simulated, self._answered, self._progress, self._refused)
+        joint = [units.joint_unit(k) for k in kinds]
+        self.force = [units.force_unit(k) for k in kinds]
+        either = self._either_unit()
+        row = next(iter(LAWS.values()))
+        self.inputs: list[tuple[object, object]] = []  # (handle, default): what reset restores
+        with gui.add_folder("Control", expand_by_default=False):
+            gui.add_html(
+                "<div style='font-size:0.85em'>The closed loop M(q) q̈ + c + g = τ of the robot at the "
+                "lab's parameter values, from rest at q(0) = q<sub>d</sub>(0) − e(0), under the law below "
+                "(its model may hold a wrong mass); simulated by the engine's integrator.</div>"
+            )
+            self.law = self._keep(gui.add_dropdown("law", tuple(LAWS), initial_value=next(iter(LAWS))))
+            self.formula = gui.add_html(self._formula(row))
+            self.Kp = [
+                self._keep(gui.add_slider(self._gain_label("Kp", i, row), GAIN_MIN, GAIN_MAX, 0.1, row.Kp))
+                for i in range(n)
+            ]
+            self.Kd = [
+                self._keep(gui.add_slider(self._gain_label("Kd", i, row), GAIN_MIN, GAIN_MAX, 0.1, row.Kd))
+                for i in range(n)
+            ]
+            self.law.on_update(lambda _e: self._law_chosen())
+            self.reference = self._keep(
+                gui.add_dropdown("reference", (SET_POINT, SINE), initial_value=SET_POINT)
+            )
+            self.amplitude = self._keep(gui.add_slider(f"A, sine amplitude ({either})", 0.0, 1.5, 0.01, 0.3))
+            self.omega = self._keep(gui.add_slider("ω, sine frequency (rad/s)", 0.1, 20.0, 0.1, 2.0))
+            self.e0 = self._keep(gui.add_slider(f"e(0), each joint ({either})", -1.0, 1.0, 0.01, 0.2))
+            names = masses(lab.d) or [NO_MASS]
+            self.mass = self._keep(gui.add_dropdown("model error on", tuple(names), initial_value=names[-1]))
+            self.factor = self._keep(gui.add_slider("factor on that mass in the model", 0.2, 5.0, 0.01, 1.0))
+            self.T = self._keep(gui.add_slider("T, closed loop (s)", 0.1, LONGEST, 0.1, 5.0))
+            self.bound = self._keep(
+                gui.add_number(
+                    f"τ bound drawn, |τi| ({' or '.join(sorted(set(self.force)))}; 0: none)",
+                    initial_value=0.0,
+                    min=0.0,
+                    max=1e6,
+                    step=0.1,
+                )
+            )
+            gui.add_button("simulate the closed loop").on_click(lambda _e: self.simulate())
+            gui.add_button("reset the control folder").on_click(lambda _e: self.reset())
+            self.out = gui.add_html("")
+            self.playback = Playback(lab, gui, "t, control (s)", self._readout)
+            self.e_chart = self.playback.chart(
+                "e(t) = q_d(t) − q(t), the tracking error",
+                [(f"e{i + 1} ({joint[i]})", _color(i)) for i in range(n)],
+            )
+            self.tau_chart = self.playback.chart(
+                "τ(t) of the law (dashed: ±the τ bound)",
+                [(f"τ{i + 1} ({self.force[i]})", _color(i)) for i in range(n)]
+                + [("+bound", BOUND_COLOR), ("−bound", BOUND_COLOR)],
+                dashed=(n, n + 1),
+            )
+        self.playbacks = [self.playback]
+
+    def _keep(self, handle):
+        self.inputs.append((handle, handle.value))
+        return handle
+
+    def _either_unit(self) -> str:
+        kinds = set(self.kinds)
+        return "rad" if kinds == {"R"} else "m" if kinds == {"P"} else "rad or m"
+
+    def _gain_label(self, gain: str, i: int, row: LawRow) -> str:
+        unit = row.units(self.kinds[i])[0 if gain == "Kp" else 1]
+        return f"{gain},{i + 1} ({unit})"
+
+    @staticmethod
+    def _formula(row: LawRow) -> str:
+        return f"<div style='font-size:0.85em'>{row.formula}</div>"
+
+    def _law_chosen(self) -> None:
+        """The gains' units follow the law, and so do their defaults (1/s² is not N m/rad)."""
+        row = LAWS.get(self.law.value)
+        if row is None:  # no option of the list (a crafted message)
+            return
+        with self.lab.lock:
+            self.formula.content = self._formula(row)
+            for i, (p, d) in enumerate(zip(self.Kp, self.Kd, strict=True)):
+                p.label, d.label = self._gain_label("Kp", i, row), self._gain_label("Kd", i, row)
+                p.value, d.value = row.Kp, row.Kd
+
+    # -- inputs
+    @staticmethod
+    def _number(handle, field: str) -> float:
+        """A control's value, refused (naming the field) if a client sent one out of its range."""
+        try:
+            value = float(handle.value)
+        except (TypeError, ValueError):
+            raise FieldError(field, "a number") from None
+        if not (math.isfinite(value) and handle.min <= value <= handle.max):
+            raise FieldError(field, f"a number in [{handle.min:g}, {handle.max:g}]")
+        return value
+
+    def _request(self) -> Request:
+        if self.law.value not in LAWS:
+            raise FieldError("law", f"one of {', '.join(LAWS)}")
+        if self.reference.value not in (SET_POINT, SINE):
+            raise FieldError("reference", "the set point or the sine")
+        values = {name: s.read() for name, s in self.lab.params.items()}
+        d = typed.robot_at(self.lab.d.source, values)  # validated again: a value may break a rule
+        mass = self.mass.value if self.mass.value in masses(d) else None
+        return Request(
+            d=d,
+            law=self.law.value,
+            Kp=np.array([self._number(h, f"Kp[{i}]") for i, h in enumerate(self.Kp)]),
+            Kd=np.array([self._number(h, f"Kd[{i}]") for i, h in enumerate(self.Kd)]),
+            center=np.array([s.read() for s in self.lab.q]),
+            sine=self.reference.value == SINE,
+            amplitude=self._number(self.amplitude, "A"),
+            omega=self._number(self.omega, "ω"),
+            e0=self._number(self.e0, "e(0)"),
+            mass=mass,
+            factor=self._number(self.factor, "factor"),
+            T=self._number(self.T, "T"),
+            bound=self._number(self.bound, "τ bound"),
+        )
+
+    def simulate(self) -> None:
+        """Ask for a simulation of the inputs as they are now; it supersedes any older request."""
+        self.solves.request(self._request)
+
+    def stop(self) -> int:
+        """Supersede every request so far (stopping the admitted simulation)."""
+        return self.solves.stop()
+
+    def reset(self) -> None:
+        """The folder's inputs back to their defaults, no answer shown, any simulation stopped."""
+        self.stop()
+        with self.lab.lock:
+            if self.lab.closed:
+                return
+            for handle, default in self.inputs:
+                if handle.value != default:
+                    handle.value = default
+            self._refused("")
+
+    # -- under the tab's lock, for the newest request only
+    def _refused(self, text: str) -> None:
+        self.result = None
+        self.playback.clear()
+        self.out.content = text
+
+    def _progress(self, text: str) -> None:
+        self.out.content = text
+
+    def _answered(self, request: Request, r: Closed) -> None:
+        """Chart the answer and play it from t = 0."""
+        self.result = r
+        ones = np.ones(len(r.t))
+        bound = request.bound if request.bound > 0 else np.nan
+        self.e_chart.set_data(r.t, list(r.e.T), 0.0)
+        self.tau_chart.set_data(r.t, [*r.tau.T, bound * ones, -bound * ones], 0.0)
+        self.playback.load(Motion(r.t, r.q))
+        self.out.content = self._summary(request, r)
+
+    def _summary(self, request: Request, r: Closed) -> str:
+        joint = [units.joint_unit(k) for k in self.kinds]
+        largest = np.abs(r.tau).max(axis=0)
+        final = float(np.linalg.norm(r.e[-1]))
+        over = request.bound > 0 and float(largest.max()) > request.bound
+        model = (
+            f"; the model's {request.mass} is {fmt(request.factor)} × the robot's"
+            if request.mass is not None and request.factor != 1.0
+            else "; the model is exact"
+        )
+        text = (
+            f"|e(T)| = <span id='control-error'>{fmt(final, self._either_unit())}</span> at T = "
+            f"{fmt(r.t[-1], 's')} (from {fmt(float(np.linalg.norm(r.e[0])), self._either_unit())}); "
+            f"e(T) = {fmt_vector(r.e[-1], joint)}<br>"
+            f"max |τi| = <span id='control-max-tau'>{fmt_vector(largest, self.force)}</span>{model}"
+        )
+        if over:
+            text += f"<br>⚠ the torques leave the bound {fmt(request.bound)}"
+        return note(text, warn=over)
+
+    def _readout(self, k: int) -> str:
+        joint = [units.joint_unit(kind) for kind in self.kinds]
+        r = self.result
+        return f"e = {fmt_vector(r.e[k], joint)}, τ = {fmt_vector(r.tau[k], self.force)}"
+
+    def tick(self, dt: float) -> None:
+        """Advance the played closed loop (under the tab's lock)."""
+        self.playback.tick(dt)
+
+
+def _color(i: int) -> str:
+    return SERIES_COLORS[i % len(SERIES_COLORS)]
