@@ -14,7 +14,7 @@ diverged) is its message in the panel.
 """
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -147,15 +147,32 @@ class Closed:
     tau: np.ndarray
 
 
-def simulated(r: Request) -> Closed:
-    """The engine's closed loop for the request (in an admitted job), refused if it left the finite numbers."""
+@dataclass(frozen=True)
+class Loop:
+    """What the engine simulates for a request: the robot, the controller's model, its law, q_d(t), q(0)."""
+
+    robot: Plant
+    model: Plant
+    law: Law
+    reference: Reference
+    q0: np.ndarray
+
+
+def closed_loop(r: Request) -> Loop:
+    """The request's robot, model and law, built from the engine's pieces (in an admitted job)."""
     n = r.d.n
     Kp, Kd = gain_matrix(r.Kp, n, "Kp"), gain_matrix(r.Kd, n, "Kd")
     reference = r.reference()
     q0 = reference.q(0.0) - r.e0
-    law = LAWS[r.law].build(plant(r.d, r.model_values()), reference, Kp, Kd, q0)
-    out = simulate(plant(r.d), law, q0, None, r.T, samples_for(r.T))
-    e = np.array([reference.q(t) for t in out.t]) - out.q
+    model = plant(r.d, r.model_values())
+    return Loop(plant(r.d), model, LAWS[r.law].build(model, reference, Kp, Kd, q0), reference, q0)
+
+
+def simulated(r: Request) -> Closed:
+    """The engine's closed loop for the request (in an admitted job), refused if it left the finite numbers."""
+    loop = closed_loop(r)
+    out = simulate(loop.robot, loop.law, loop.q0, None, r.T, samples_for(r.T))
+    e = np.array([loop.reference.q(t) for t in out.t]) - out.q
     if not all_finite(out.t, out.q, e, out.tau):
         raise FieldError("gains", "the simulation left the finite numbers (gains too large?)")
     return Closed(out.t, out.q, e, out.tau)
@@ -167,9 +184,10 @@ def masses(d: robots.Description) -> list[str]:
 
 
 class Control:
-    """The Control folder of one tab: law, gains, reference, model error, simulate, charts, player."""
+    """The Control folder of one tab: law, gains, reference, model error, simulate, charts, player;
+    its sub-folders (a push on a link, a wall) are each made by `subfolders`' (control, lab, gui)."""
 
-    def __init__(self, lab, gui: viser.GuiApi):
+    def __init__(self, lab, gui: viser.GuiApi, subfolders: Sequence[Callable] = ()):
         self.lab = lab
         self.kinds = kinds = lab.kinds
         n = len(kinds)
@@ -186,28 +204,28 @@ class Control:
                 "lab's parameter values, from rest at q(0) = q<sub>d</sub>(0) − e(0), under the law below "
                 "(its model may hold a wrong mass); simulated by the engine's integrator.</div>"
             )
-            self.law = self._keep(gui.add_dropdown("law", tuple(LAWS), initial_value=next(iter(LAWS))))
+            self.law = self.keep(gui.add_dropdown("law", tuple(LAWS), initial_value=next(iter(LAWS))))
             self.formula = gui.add_html(self._formula(row))
             self.Kp = [
-                self._keep(gui.add_slider(self._gain_label("Kp", i, row), GAIN_MIN, GAIN_MAX, 0.1, row.Kp))
+                self.keep(gui.add_slider(self._gain_label("Kp", i, row), GAIN_MIN, GAIN_MAX, 0.1, row.Kp))
                 for i in range(n)
             ]
             self.Kd = [
-                self._keep(gui.add_slider(self._gain_label("Kd", i, row), GAIN_MIN, GAIN_MAX, 0.1, row.Kd))
+                self.keep(gui.add_slider(self._gain_label("Kd", i, row), GAIN_MIN, GAIN_MAX, 0.1, row.Kd))
                 for i in range(n)
             ]
             self.law.on_update(lambda _e: self._law_chosen())
-            self.reference = self._keep(
+            self.reference = self.keep(
                 gui.add_dropdown("reference", (SET_POINT, SINE), initial_value=SET_POINT)
             )
-            self.amplitude = self._keep(gui.add_slider(f"A, sine amplitude ({either})", 0.0, 1.5, 0.01, 0.3))
-            self.omega = self._keep(gui.add_slider("ω, sine frequency (rad/s)", 0.1, 20.0, 0.1, 2.0))
-            self.e0 = self._keep(gui.add_slider(f"e(0), each joint ({either})", -1.0, 1.0, 0.01, 0.2))
+            self.amplitude = self.keep(gui.add_slider(f"A, sine amplitude ({either})", 0.0, 1.5, 0.01, 0.3))
+            self.omega = self.keep(gui.add_slider("ω, sine frequency (rad/s)", 0.1, 20.0, 0.1, 2.0))
+            self.e0 = self.keep(gui.add_slider(f"e(0), each joint ({either})", -1.0, 1.0, 0.01, 0.2))
             names = masses(lab.d) or [NO_MASS]
-            self.mass = self._keep(gui.add_dropdown("model error on", tuple(names), initial_value=names[-1]))
-            self.factor = self._keep(gui.add_slider("factor on that mass in the model", 0.2, 5.0, 0.01, 1.0))
-            self.T = self._keep(gui.add_slider("T, closed loop (s)", 0.1, LONGEST, 0.1, 5.0))
-            self.bound = self._keep(
+            self.mass = self.keep(gui.add_dropdown("model error on", tuple(names), initial_value=names[-1]))
+            self.factor = self.keep(gui.add_slider("factor on that mass in the model", 0.2, 5.0, 0.01, 1.0))
+            self.T = self.keep(gui.add_slider("T, closed loop (s)", 0.1, LONGEST, 0.1, 5.0))
+            self.bound = self.keep(
                 gui.add_number(
                     f"τ bound drawn, |τi| ({' or '.join(sorted(set(self.force)))}; 0: none)",
                     initial_value=0.0,
@@ -230,9 +248,11 @@ class Control:
                 + [("+bound", BOUND_COLOR), ("−bound", BOUND_COLOR)],
                 dashed=(n, n + 1),
             )
-        self.playbacks = [self.playback]
+            self.subfolders = [make(self, lab, gui) for make in subfolders]
+        self.playbacks = [self.playback, *(p for f in self.subfolders for p in f.playbacks)]
 
-    def _keep(self, handle):
+    def keep(self, handle):
+        """A control of the folder (or a sub-folder): reset restores the value it has now."""
         self.inputs.append((handle, handle.value))
         return handle
 
@@ -261,7 +281,7 @@ class Control:
 
     # -- inputs
     @staticmethod
-    def _number(handle, field: str) -> float:
+    def number(handle, field: str) -> float:
         """A control's value, refused (naming the field) if a client sent one out of its range."""
         try:
             value = float(handle.value)
@@ -271,7 +291,8 @@ class Control:
             raise FieldError(field, f"a number in [{handle.min:g}, {handle.max:g}]")
         return value
 
-    def _request(self) -> Request:
+    def request(self) -> Request:
+        """The loop of the inputs as they are now (refused naming the field of a bad one)."""
         if self.law.value not in LAWS:
             raise FieldError("law", f"one of {', '.join(LAWS)}")
         if self.reference.value not in (SET_POINT, SINE):
@@ -282,26 +303,28 @@ class Control:
         return Request(
             d=d,
             law=self.law.value,
-            Kp=np.array([self._number(h, f"Kp[{i}]") for i, h in enumerate(self.Kp)]),
-            Kd=np.array([self._number(h, f"Kd[{i}]") for i, h in enumerate(self.Kd)]),
+            Kp=np.array([self.number(h, f"Kp[{i}]") for i, h in enumerate(self.Kp)]),
+            Kd=np.array([self.number(h, f"Kd[{i}]") for i, h in enumerate(self.Kd)]),
             center=np.array([s.read() for s in self.lab.q]),
             sine=self.reference.value == SINE,
-            amplitude=self._number(self.amplitude, "A"),
-            omega=self._number(self.omega, "ω"),
-            e0=self._number(self.e0, "e(0)"),
+            amplitude=self.number(self.amplitude, "A"),
+            omega=self.number(self.omega, "ω"),
+            e0=self.number(self.e0, "e(0)"),
             mass=mass,
-            factor=self._number(self.factor, "factor"),
-            T=self._number(self.T, "T"),
-            bound=self._number(self.bound, "τ bound"),
+            factor=self.number(self.factor, "factor"),
+            T=self.number(self.T, "T"),
+            bound=self.number(self.bound, "τ bound"),
         )
 
     def simulate(self) -> None:
         """Ask for a simulation of the inputs as they are now; it supersedes any older request."""
-        self.solves.request(self._request)
+        self.solves.request(self.request)
 
-    def stop(self) -> int:
-        """Supersede every request so far (stopping the admitted simulation)."""
-        return self.solves.stop()
+    def stop(self) -> None:
+        """Supersede every request so far (stopping the admitted simulations)."""
+        self.solves.stop()
+        for folder in self.subfolders:
+            folder.stop()
 
     def reset(self) -> None:
         """The folder's inputs back to their defaults, no answer shown, any simulation stopped."""
@@ -313,6 +336,8 @@ class Control:
                 if handle.value != default:
                     handle.value = default
             self._refused("")
+            for folder in self.subfolders:
+                folder.clear()
 
     # -- under the tab's lock, for the newest request only
     def _refused(self, text: str) -> None:
@@ -359,8 +384,9 @@ class Control:
         return f"e = {fmt_vector(r.e[k], joint)}, τ = {fmt_vector(r.tau[k], self.force)}"
 
     def tick(self, dt: float) -> None:
-        """Advance the played closed loop (under the tab's lock)."""
-        self.playback.tick(dt)
+        """Advance the played closed loops (under the tab's lock; one plays at a time)."""
+        for playback in self.playbacks:
+            playback.tick(dt)
 
 
 def _color(i: int) -> str:
