@@ -23,6 +23,7 @@ class Playback:
         self.lab, self.gui, self.readout = lab, gui, readout
         self.charts: list[Chart] = []
         self.motion: Motion | None = None
+        self.on_show: Callable[[int], None] | None = None  # what else follows the played sample (an arrow)
         self._ticks = 0
         self.player = Player(gui, lab.lock, self._seek, time_label=time_label)
         self.player.toggle()  # paused: nothing to play before the first answer
@@ -72,6 +73,8 @@ class Playback:
             return
         k = self.motion.index(t)
         self.lab.drawing.set_pose(self.motion.q[k])
+        if self.on_show is not None:
+            self.on_show(k)
         self._ticks += 1
         if force or self._ticks % READOUT_EVERY == 0:
             self.now.content = (
