@@ -32,10 +32,12 @@ from app.robots.control.laws import (
     computed_torque,
     constant_reference,
     gain_matrix,
+    pd_constant_gravity,
     pd_gravity,
 )
 from app.robots.control.loop import simulate
 from app.robots.control.plant import Plant, plant
+from app.robots.control.tracking import passivity, pd_feedforward
 from app.robots.exercises import typed
 from app.robots.field_error import FieldError
 
@@ -56,15 +58,22 @@ class LawRow:
     """A law of the folder: its formula, its gains' units by joint type and defaults, its Law."""
 
     formula: str
-    units: Callable[[str], tuple[str, str]]  # joint type -> (K_P's unit, K_D's unit)
+    units: Callable[[str], tuple[str, str]]  # joint type -> (the first gain's unit, the second's)
     Kp: float
     Kd: float
-    build: Build  # (the controller's model, q_d(t), K_P, K_D, q(0)) -> Law
+    build: Build  # (the controller's model, q_d(t), first gain, second gain, q(0)) -> Law
+    gains: tuple[str, str] = ("Kp", "Kd")  # the gains' names (Slotine-Li's first is Λ)
+    set_point: bool = False  # a regulator: q_d constant, no sine
 
 
 def pd_units(kind: str) -> tuple[str, str]:
     """A PD law's gains are torques per error: N m/rad, N m s/rad (N/m, N s/m for a prismatic joint)."""
     return ("N m/rad", "N m s/rad") if kind == "R" else ("N/m", "N s/m")
+
+
+def sliding_units(kind: str) -> tuple[str, str]:
+    """Slotine-Li's Λ is a rate (1/s) and its K_D a damping (N m s/rad, N s/m for a prismatic joint)."""
+    return ("1/s", pd_units(kind)[1])
 
 
 def linear_units(_kind: str) -> tuple[str, str]:
@@ -80,6 +89,32 @@ LAWS: dict[str, LawRow] = {
         100.0,
         20.0,
         lambda model, ref, Kp, Kd, q0: pd_gravity(model, ref, Kp, Kd, q0),
+    ),
+    "PD + constant gravity compensation g(q_d)": LawRow(
+        "τ = K<sub>P</sub> (q<sub>d</sub> − q) − K<sub>D</sub> q̇ + g(q<sub>d</sub>): to q<sub>d</sub> "
+        "when K<sub>P</sub> exceeds the bound α of ∂g/∂q",
+        pd_units,
+        100.0,
+        20.0,
+        lambda model, ref, Kp, Kd, q0: pd_constant_gravity(model, ref.q(0.0), Kp, Kd, q0),
+        set_point=True,
+    ),
+    "PD + feedforward": LawRow(
+        "τ = M(q<sub>d</sub>) q̈<sub>d</sub> + c(q<sub>d</sub>, q̇<sub>d</sub>) + g(q<sub>d</sub>) + "
+        "K<sub>P</sub> e + K<sub>D</sub> ė",
+        pd_units,
+        100.0,
+        20.0,
+        pd_feedforward,
+    ),
+    "passivity (Slotine–Li)": LawRow(
+        "τ = M q̈<sub>r</sub> + C(q, q̇) q̇<sub>r</sub> + g + K<sub>D</sub> s, q̇<sub>r</sub> = q̇<sub>d</sub> + Λ e, "
+        "s = ė + Λ e",
+        sliding_units,
+        5.0,
+        20.0,
+        passivity,
+        gains=("Λ", "Kd"),
     ),
     "computed torque": LawRow(
         "τ = M(q) (q̈<sub>d</sub> + K<sub>D</sub> ė + K<sub>P</sub> e) + c(q, q̇) + g(q), e = q<sub>d</sub> − q",
@@ -261,23 +296,32 @@ class Control:
         return "rad" if kinds == {"R"} else "m" if kinds == {"P"} else "rad or m"
 
     def _gain_label(self, gain: str, i: int, row: LawRow) -> str:
-        unit = row.units(self.kinds[i])[0 if gain == "Kp" else 1]
-        return f"{gain},{i + 1} ({unit})"
+        which = 0 if gain == "Kp" else 1
+        return f"{row.gains[which]},{i + 1} ({row.units(self.kinds[i])[which]})"
 
     @staticmethod
     def _formula(row: LawRow) -> str:
         return f"<div style='font-size:0.85em'>{row.formula}</div>"
 
     def _law_chosen(self) -> None:
-        """The gains' units follow the law, and so do their defaults (1/s² is not N m/rad)."""
+        """The gains' names and units follow the law; where they change, so do the values (20 N m s/rad
+        is not 20 1/s): the law's defaults. The labels go last, so a label in its new units says the
+        values before it are the new law's."""
         row = LAWS.get(self.law.value)
         if row is None:  # no option of the list (a crafted message)
             return
         with self.lab.lock:
             self.formula.content = self._formula(row)
-            for i, (p, d) in enumerate(zip(self.Kp, self.Kd, strict=True)):
-                p.label, d.label = self._gain_label("Kp", i, row), self._gain_label("Kd", i, row)
-                p.value, d.value = row.Kp, row.Kd
+            labels = [
+                (self._gain_label("Kp", i, row), self._gain_label("Kd", i, row)) for i in range(len(self.Kp))
+            ]
+            for (p, d), (p_label, d_label) in zip(zip(self.Kp, self.Kd, strict=True), labels, strict=True):
+                if p.label != p_label:
+                    p.value = row.Kp
+                if d.label != d_label:
+                    d.value = row.Kd
+            for (p, d), (p_label, d_label) in zip(zip(self.Kp, self.Kd, strict=True), labels, strict=True):
+                p.label, d.label = p_label, d_label
 
     # -- inputs
     @staticmethod
@@ -297,6 +341,8 @@ class Control:
             raise FieldError("law", f"one of {', '.join(LAWS)}")
         if self.reference.value not in (SET_POINT, SINE):
             raise FieldError("reference", "the set point or the sine")
+        if LAWS[self.law.value].set_point and self.reference.value == SINE:
+            raise FieldError("reference", f"{self.law.value} regulates to a set point: choose the set point")
         values = {name: s.read() for name, s in self.lab.params.items()}
         d = typed.robot_at(self.lab.d.source, values)  # validated again: a value may break a rule
         mass = self.mass.value if self.mass.value in masses(d) else None

@@ -15,9 +15,17 @@ import pytest
 from app import robots
 from app.lab.controls import fmt
 from app.lab.robot_control import sine_reference
-from app.robots.control.laws import Reference, computed_torque, constant_reference, gain_matrix, pd_gravity
+from app.robots.control.laws import (
+    Reference,
+    computed_torque,
+    constant_reference,
+    gain_matrix,
+    pd_constant_gravity,
+    pd_gravity,
+)
 from app.robots.control.loop import simulate
 from app.robots.control.plant import plant
+from app.robots.control.tracking import passivity, pd_feedforward
 from tests.lab.test_robot_lab_exercises import SETTLE, labels, played_on_the_robot, series
 from tests.viser_client import ViserClient
 
@@ -44,7 +52,20 @@ CASES = [
     # robot, law, the sine or the set point, the mass the model gets wrong and by what factor
     ("3R", "computed torque", True, "m3", 1.6),
     ("PRP", "PD + gravity compensation", False, "m2", 1.0),
+    ("2R", "passivity (Slotine–Li)", True, "m2", 0.7),
+    ("3R", "PD + feedforward", True, "m1", 1.0),
+    ("PRP", "PD + constant gravity compensation g(q_d)", False, "m3", 1.3),
 ]
+# each law as the engine builds it: (model, q_d(t), first gain, second gain, q(0)) -> Law
+ENGINE = {
+    "computed torque": lambda model, ref, Kp, Kd, _q0: computed_torque(model, ref, Kp, Kd),
+    "PD + gravity compensation": pd_gravity,
+    "passivity (Slotine–Li)": passivity,
+    "PD + feedforward": pd_feedforward,
+    "PD + constant gravity compensation g(q_d)": lambda m, ref, Kp, Kd, q0: pd_constant_gravity(
+        m, ref.q(0.0), Kp, Kd, q0
+    ),
+}
 
 
 @pytest.mark.parametrize(("name", "law", "sine", "mass", "factor"), CASES)
@@ -54,11 +75,20 @@ def test_the_folder_charts_the_engines_closed_loop(live_server, name, law, sine,
     with ViserClient(f"{live_server.url}/lab/robot/{name}/", timeout=60) as c:
         c.wait_for_gui(SIMULATE)
         c.set_value("law", law)
-        kp_unit = "1/s²" if law == "computed torque" else ("N m/rad" if d.joint_types[0] == "R" else "N/m")
-        c.wait_until(lambda: labels(c, "Kp,1") == [f"Kp,1 ({kp_unit})"])  # the units follow the law
+        first = "Λ" if law.startswith("passivity") else "Kp"
+        kp_unit = {"computed torque": "1/s²", "passivity (Slotine–Li)": "1/s"}.get(
+            law, "N m/rad" if d.joint_types[0] == "R" else "N/m"
+        )
+        kd_unit = (
+            "1/s" if law == "computed torque" else ("N m s/rad" if d.joint_types[-1] == "R" else "N s/m")
+        )
+        # the units follow the law; the last gain's label is sent after every gain's new value
+        c.wait_until(lambda: labels(c, f"{first},1") == [f"{first},1 ({kp_unit})"])
+        c.wait_until(lambda: labels(c, f"Kd,{n} ") == [f"Kd,{n} ({kd_unit})"])
+        time.sleep(SETTLE)  # a switch between laws of the same units moves no gain, yet its callback runs
         Kp, Kd = np.linspace(20.0, 40.0, n), np.linspace(9.0, 14.0, n)
         for i in range(n):
-            c.set_value(labels(c, f"Kp,{i + 1} ")[0], float(Kp[i]))
+            c.set_value(labels(c, f"{first},{i + 1} ")[0], float(Kp[i]))
             c.set_value(labels(c, f"Kd,{i + 1} ")[0], float(Kd[i]))
         if sine:
             c.set_value("reference", "sine: q_d(t) = q + A sin(ω t)")
@@ -91,10 +121,7 @@ def test_the_folder_charts_the_engines_closed_loop(live_server, name, law, sine,
         robot = plant(d)
         model = plant(d, {mass: factor * d.values[mass]})
         K_P, K_D = gain_matrix(Kp, n, "Kp"), gain_matrix(Kd, n, "Kd")
-        if law == "computed torque":
-            control = computed_torque(model, ref, K_P, K_D)
-        else:
-            control = pd_gravity(model, ref, K_P, K_D, q0)
+        control = ENGINE[law](model, ref, K_P, K_D, q0)
         samples = len(e_data[0])
         out = simulate(robot, control, q0, None, T, samples)
         e = np.array([ref.q(t) for t in out.t]) - out.q
@@ -109,7 +136,7 @@ def test_the_folder_charts_the_engines_closed_loop(live_server, name, law, sine,
         np.testing.assert_allclose(e_data[1 : n + 1][0][0], e0, atol=1e-12)  # it starts at e(0)
         assert np.ptp(out.q, axis=0).max() > 0.05  # the robot moves: not a chart of a robot at rest
         # the readouts: |e(T)| and max |τi|, as the engine's numbers say
-        unit = {"RRR": "rad", "PRP": "rad or m"}[d.joint_types]
+        unit = "rad" if set(d.joint_types) == {"R"} else "rad or m"
         assert fmt(float(np.linalg.norm(e[-1])), unit) in c.text_containing("control-error")
         largest = np.abs(out.tau).max(axis=0)
         assert all(fmt(v) in c.text_containing("control-max-tau") for v in largest)
@@ -138,6 +165,16 @@ def test_a_loop_too_stiff_is_the_engines_message_and_the_folder_works_on(live_se
         time.sleep(SETTLE)
         c.click(SIMULATE)
         c.wait_until(lambda: "⚠ Kd[0]: a number in" in c.text_containing("Kd[0]"))
+        # a regulator asked to track a sine names the reference
+        c.set_value("Kd,1 (1/s)", 10.0)
+        c.set_value("law", "PD + constant gravity compensation g(q_d)")
+        c.wait_until(lambda: c.value("Kd,1 (N m s/rad)") == 20.0)
+        c.set_value("reference", "sine: q_d(t) = q + A sin(ω t)")
+        time.sleep(SETTLE)
+        c.click(SIMULATE)
+        c.wait_until(lambda: "⚠ reference: PD + constant gravity" in c.text_containing("⚠ reference"))
+        c.set_value("law", "computed torque")
+        c.wait_until(lambda: c.value("Kd,1 (1/s)") == 10.0)
         # a gain the loop can take: simulated and charted, with the bound drawn
         c.set_value("Kd,1 (1/s)", 10.0)
         c.set_value(labels(c, "τ bound drawn")[0], 50.0)
