@@ -13,13 +13,28 @@ from app.api import (
     ex5,
     exam_robot,
     health,
+    interaction,
     robot_exercises,
     robots,
     share,
     variants,
 )
 
-ROUTERS = (health, exam_robot, ex1, ex2, ex3, ex4, ex5, robots, robot_exercises, share, check, variants)
+ROUTERS = (
+    health,
+    exam_robot,
+    ex1,
+    ex2,
+    ex3,
+    ex4,
+    ex5,
+    robots,
+    robot_exercises,
+    share,
+    check,
+    variants,
+    interaction,
+)
 
 
 def install(app: FastAPI) -> None:

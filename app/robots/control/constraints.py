@@ -45,7 +45,7 @@ def tangents_of(normal: np.ndarray) -> np.ndarray:
     """An orthonormal basis of the directions normal to `normal`: in the plane, n turned by -90 degrees
     (the floor n = (0, 1) has t = (1, 0)); in space t1 from the axis least aligned with n, t2 = n x t1."""
     if normal.shape == (2,):
-        return np.array([[normal[1]], [-normal[0]]])
+        return np.array([[normal[1]], [-normal[0]]]) + 0.0  # + 0.0: no -0 shown
     axis = np.eye(3)[int(np.argmin(np.abs(normal)))]
     t1 = axis - (axis @ normal) * normal
     t1 /= np.linalg.norm(t1)
