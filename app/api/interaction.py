@@ -99,7 +99,12 @@ class AdmittanceIn(TargetFields):
 class HybridIn(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
     law: Literal["hybrid"]
-    F_n: Number = Field(description="the force the tool presses on the surface with [N]")
+    F_n: float = Field(
+        gt=0,
+        le=1e6,
+        allow_inf_nan=False,
+        description="the force the tool presses on the surface with [N] (> 0: a surface pushes, never pulls)",
+    )
     v_t: Annotated[list[Number], Field(max_length=2)] | None = Field(
         default=None, description="the velocity along each tangent of the surface [m/s] (default 0)"
     )

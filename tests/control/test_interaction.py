@@ -14,6 +14,7 @@ from app.robots.control.laws import gain_matrix
 from app.robots.control.loop import simulate
 from app.robots.control.plant import plant
 from app.robots.field_error import FieldError
+from tests.rk4_closed_loop import simulate_rk4
 
 # Square robots (as many tool components as joints) at configurations away from their singularities.
 STARTS = {
@@ -201,6 +202,27 @@ def test_the_seed_ex4_closed_loop_is_reproduced_on_the_engine():
     assert np.allclose(out.q, theirs.q, atol=1e-6)
     pushes = [np.linalg.norm(sensor(q, dq)) for q, dq in zip(out.q, out.dq, strict=True)]
     assert np.allclose(pushes, theirs.contact_force, atol=1e-3)
+
+
+def test_the_seed_ex4_with_a_wrong_model_agrees_with_a_fixed_step_rk4():
+    """A second integrator (RK4 at 1 ms on ex4's own compiled law and plant) against LSODA on the
+    engine's plant, the controller believing m2 = 4.5 kg where the robot has 3 kg."""
+    gains, task, wall, target, environment = _seed_instance()
+    d = robots.robot("rp-2024-09-19")
+    p, space = plant(d), I.tool_space(d)
+    model = plant(d, {"m2": 4.5})
+    q0 = np.array(ex4.inverse_kinematics(Robot(), task.xE - 0.05, task.yE + 0.05))
+    sensor, _ = I.contact(space, environment)
+    law = I.impedance_law(model, space, target, sensor, environment, q0)
+    out, _ = _run(p, space, law, environment, q0, 1.0, 11)
+    theirs = simulate_rk4(
+        Robot(), gains, task, wall, q0, [0.0, 0.0], duration=1.0, dt=1e-3, belief=Robot(m2=4.5)
+    )
+    assert np.allclose(out.q, theirs.q[::100], atol=1e-6)
+    exact, _ = _run(
+        p, space, I.impedance_law(p, space, target, sensor, environment, q0), environment, q0, 1.0, 11
+    )
+    assert np.abs(out.q - exact.q).max() > 1e-4  # the model error shows
 
 
 # -- hybrid force/velocity ----------------------------------------------------------------------------------

@@ -75,6 +75,19 @@ def test_the_seed_ex4_instance_over_the_route(client):
     assert out["normal_force"][-1] == pytest.approx(20.0, abs=1e-3)
 
 
+def test_a_described_robot_is_simulated_like_the_preset_it_describes(client):
+    """The seed's RP robot typed as a description with other masses: its answer equals the preset's
+    at the same values (given as overrides), so the route reads the description, not a preset's name."""
+    described = robots.preset("rp-2024-09-19") | {"name": "my RP"}
+    described["parameters"] = described["parameters"] | {"m1": 4.0, "m2": 2.5}
+    mine = post(client, _with(EXAMPLE, robot=described, T=1.0, samples=11))
+    preset = post(client, _with(EXAMPLE, values={"m1": 4.0, "m2": 2.5}, T=1.0, samples=11))
+    default = post(client, _with(EXAMPLE, T=1.0, samples=11))
+    assert np.allclose(mine["q"], preset["q"], atol=1e-9)
+    assert np.allclose(mine["tau"], preset["tau"], atol=1e-6)
+    assert np.abs(np.array(mine["tau"]) - np.array(default["tau"])).max() > 1e-2
+
+
 def test_admittance_answers_its_reference(client):
     body = _with(
         EXAMPLE,
@@ -144,6 +157,7 @@ def test_bad_input_is_a_422_naming_the_field(client, changes, loc, words):
     ("changes", "loc", "words"),
     [
         ({"surface": None}, ["body", "surface"], "surface"),
+        ({"controller__F_n": -1}, ["body", "controller", "hybrid", "F_n"], ""),
         ({"surface": {"point": [0, 0], "normal": [0, 1]}}, ["body", "q0"], "off the surface"),
         ({"dq0": [0.5, 0]}, ["body", "dq0"], "normal"),
         ({"controller__v_t": [0.1, 0.2]}, ["body", "controller", "v_t"], "1 entries"),

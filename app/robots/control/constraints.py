@@ -9,7 +9,8 @@ an orthonormal basis of its tangent directions. The task frame (T, n) splits the
                                           with F_n), T^T x' = v_t (the velocity along the surface)
 
 The constrained dynamics: M ddq + n(q, dq) = tau + A^T f with A = n^T J, and f the multiplier that
-keeps A ddq + A-dot dq = 0 (with Baumgarte's terms against drift).
+keeps A ddq + A-dot dq = 0 (with Baumgarte's terms against drift). The contact is held as a bilateral
+constraint: a law with a wrong model may ask the surface to pull (f < 0), which the answer shows.
 """
 
 from dataclasses import dataclass
