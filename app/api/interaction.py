@@ -37,12 +37,11 @@ Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
 Gain = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e7, le=1e7)]
 Vector = Annotated[list[Number], Field(min_length=1, max_length=6)]
 Position = Annotated[list[Number], Field(min_length=2, max_length=3)]
+Diagonal = Annotated[list[Gain], Field(min_length=1, max_length=3)]
 Matrix = Annotated[
-    list[Gain] | list[Annotated[list[Gain], Field(max_length=3)]],
+    Diagonal | Annotated[list[Diagonal], Field(min_length=1, max_length=3)],
     Field(
-        min_length=1,
-        max_length=3,
-        description="a diagonal (one entry per tool component) or a full symmetric positive definite matrix",
+        description="a diagonal (one entry per tool component) or a full symmetric positive definite matrix"
     ),
 ]
 # The fields of the controller: the solver's refusals of them are located inside `controller`.
@@ -148,7 +147,8 @@ class InteractionIn(BaseModel):
     )
     q0: Vector = Field(description="q(0) [rad or m]")
     dq0: Vector | None = Field(default=None, description="dq(0) [rad/s or m/s] (default 0)")
-    T: float = Field(gt=0, le=60, allow_inf_nan=False, description="duration [s]")
+    # at least 1 ms: a subnormal T makes the sample instants collapse (not sorted to the integrator)
+    T: float = Field(ge=1e-3, le=60, allow_inf_nan=False, description="duration [s]")
     samples: Count = Field(default=201, ge=2, le=2001)
     controller: Controller
     environment: CompliantWallIn | None = Field(

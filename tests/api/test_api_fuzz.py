@@ -246,6 +246,34 @@ def redundancy_request(body: dict) -> dict:
     return body
 
 
+def interaction_request(body: dict) -> dict:
+    """The robot square (as many tool components as joints) and regular at q0, each vector one entry per
+    tool component, each gain matrix positive definite, a hybrid's start on its surface, a loop within
+    its budget: no JSON Schema compares those with the robot and each other. A positive case takes the
+    seed's RP robot at its values and the generated law with valid targets; the run is cut to 0.2 s."""
+    body |= {"robot": "rp-2024-09-19", "values": None, "model_values": None, "q0": [0.1, 0.5], "dq0": None}
+    body["T"], body["samples"] = min(body["T"], 0.2), min(body.get("samples", 201), 21)
+    controller = body["controller"]
+    if controller["law"] == "hybrid":
+        controller |= {"v_t": [0.1], "K_v": [5.0]}
+        body["surface"] = {"normal": [0.0, 1.0]}
+        return body
+    controller |= {"M_d": [2.0, 2.0], "D_d": [60.0, 60.0], "K_d": [500.0, 500.0], "x_d": [0.65, -0.3]}
+    controller |= (
+        {"F_d": None, "KP": [400.0, 400.0], "KD": [40.0, 40.0]}
+        if controller["law"] == "admittance"
+        else {"F_d": None}
+    )
+    wall = body.get("environment") or {}
+    body["environment"] = {
+        "point": [0.6, 0.0],
+        "normal": [-1.0, 0.0],
+        "stiffness": min(wall.get("stiffness", 2000.0), 1e4),
+        "damping": min(wall.get("damping", 0.0), 100.0),
+    }
+    return body
+
+
 def chain(*repairs):
     def repair(body: dict) -> dict:
         for step in repairs:
@@ -270,6 +298,7 @@ BODY_REPAIRS = {
     "/api/robots/min-time": chain(valid_robot, motion_in("s"), reachable_bounds),
     "/api/robots/redundancy": chain(valid_robot, redundancy_request),
     "/api/robots/redundancy/simulate": chain(valid_robot, redundancy_request),
+    "/api/robots/interaction/simulate": interaction_request,
 }
 
 
