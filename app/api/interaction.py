@@ -1,5 +1,6 @@
 """Interaction control on any square robot, simulated: impedance, admittance, hybrid force/velocity (a thin route)."""
 
+import asyncio
 import contextlib
 from typing import Annotated, Literal
 
@@ -393,5 +394,7 @@ async def interaction_simulate(body: InteractionIn) -> dict:
     await _checked(d, body.values, "values")
     if body.model_values:
         await _checked(d, body.model_values, "model_values")
+    # compiled (once per robot) off the loop and outside the admitted job's CPU-time limit, as redundancy's
+    await asyncio.to_thread(robots.dynamics, d)
     out = await SOLVING.run(_solve, _run, d, body, q0, dq0, time_limit=SOLVE_SECONDS)
     return _json("result", out)
