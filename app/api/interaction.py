@@ -17,7 +17,10 @@ from app.api.robots import (
     RobotSpec,
     _loc,
     description_of,
+    entries,
     formula,
+    overrides,
+    per_robot,
     values_loc,
     values_of,
 )
@@ -137,9 +140,23 @@ HYBRID_EXAMPLE = {
 }
 
 
+def sized(n: int, names: list[str] | None) -> dict:
+    """The fields with one entry per joint, and a preset's parameter names, for a robot of n joints."""
+    joints = {"type": "array", **entries(n)}
+    named = overrides(names)
+    return {
+        "q0": joints,
+        "dq0": {"anyOf": [joints, {"type": "null"}]},
+        **named,
+        **({"model_values": named["values"]} if named else {}),
+    }
+
+
 class InteractionIn(BaseModel):
     model_config = ConfigDict(
-        extra="forbid", strict=True, json_schema_extra={"examples": [EXAMPLE, HYBRID_EXAMPLE]}
+        extra="forbid",
+        strict=True,
+        json_schema_extra={"examples": [EXAMPLE, HYBRID_EXAMPLE], "anyOf": per_robot(sized, names=True)},
     )
     robot: RobotSpec
     values: dict[ParameterName, DescriptionNumber] | None = Field(default=None, max_length=64)
