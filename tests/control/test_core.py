@@ -90,3 +90,13 @@ def test_the_plant_takes_the_robots_friction_smoothed_as_the_engines_loops_do():
     assert np.allclose(p.friction(np.zeros(2)), 0.0)
     slow = np.array([1e-4, -2e-4])  # a joint stopping: Coulomb's sign fades through tanh
     assert np.allclose(p.friction(slow), [0.5e-4 + 0.2 * np.tanh(0.1), -0.2e-4 - 0.05 * np.tanh(0.2)])
+
+
+@pytest.mark.parametrize("T", [5e-324, 1e-4, 0.0, 61.0, float("nan")])
+def test_a_duration_outside_the_integrators_range_is_refused_naming_T(T):
+    from app.robots.control.integrate import integrate
+    from app.robots.field_error import FieldError
+
+    with pytest.raises(FieldError) as refused:
+        integrate(lambda _t, x: -x, np.ones(2), T, 11, 1.0)
+    assert refused.value.field == "T"

@@ -21,7 +21,11 @@ BASE_EVALUATIONS = 10_000
 EVALUATIONS_PER_RADIAN = 100
 MAX_EVALUATIONS = 1_000_000
 MAX_DURATION = 60.0
-TOO_STIFF = "the closed loop is too stiff to simulate in time: lower the gains or the duration"
+TOO_STIFF = (
+    "the closed loop is too stiff or too fast to simulate in time: lower the gains or the duration, "
+    "or slow the reference down"
+)
+MIN_DURATION = 1e-3  # s: a shorter (or subnormal) T leaves scipy no sorted sample times
 RTOL, ATOL = 1e-8, 1e-10
 
 
@@ -53,8 +57,8 @@ def integrate(
 
     `breaks` are instants where rhs jumps (a push starts or ends): the integration restarts there, as
     an adaptive step taken across a jump could miss a short push whole or smear its edge."""
-    if not 0 < duration <= MAX_DURATION:
-        raise FieldError("T", f"in (0, {MAX_DURATION:g}] s")
+    if not MIN_DURATION <= duration <= MAX_DURATION:
+        raise FieldError("T", f"in [{MIN_DURATION:g}, {MAX_DURATION:g}] s")
     cap = evaluation_cap(omega, duration)
     if not cap <= MAX_EVALUATIONS:  # NaN too
         raise FieldError(field, TOO_STIFF)
