@@ -81,7 +81,7 @@ def pushed(r: PushRequest) -> Pushed:
         raise FieldError("gains", "the simulation left the finite numbers (gains too large?)")
     at = np.array([point(c, q, r.link, offset).p for q in out.q])
     on = np.array([push.on(t) for t in out.t])
-    detection = detect(out.t, res, sigma, [r.threshold] * n, np.inf)
+    detection = detect(out.t, res, sigma, [r.threshold] * n, np.inf, push.breaks)
     return Pushed(out.t, out.q, res, out.tau_ext, at, r.force, on, detection)
 
 

@@ -280,6 +280,15 @@ def test_first_crossing_interpolates_between_samples():
     assert first_crossing(t, np.array([0.0, 0.5, 0.9]), 1.0) is None
 
 
+def test_a_crossing_is_never_placed_before_the_force_starts():
+    """r holds its value until a push starts inside a sample interval: interpolated from the start."""
+    t = np.array([0.0, 1.0, 2.0])
+    x = np.array([0.0, 0.0, 2.0])
+    assert first_crossing(t, x, 1.0) == pytest.approx(1.5)  # from the sample: before a start at 1.8
+    assert first_crossing(t, x, 1.0, starts=(1.8,)) == pytest.approx(1.9)
+    assert first_crossing(t, x, 1.0, starts=(0.5, 2.5)) == pytest.approx(1.5)  # no start inside
+
+
 def test_gains_are_checked():
     p = plant(robots.robot("2R"))
     with pytest.raises(FieldError, match="must be > 0"):

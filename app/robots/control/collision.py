@@ -133,7 +133,7 @@ def collision(
         breaks=breaks,
     )
     r, sigma = res.of(out)
-    found = detect(out.t, r, sigma, thresholds, energy_threshold)
+    found = detect(out.t, r, sigma, thresholds, energy_threshold, breaks)
     seen = None
     if push is not None:  # where the push starts, not at t = 0: the robot may have moved by then
         seen = visible(c, out.q[int(np.searchsorted(out.t, push.t0).clip(0, len(out.t) - 1))], push)

@@ -148,8 +148,12 @@ class Detection:
         return max(self.detected, default=None)
 
 
-def first_crossing(t: np.ndarray, x: np.ndarray, threshold: float) -> float | None:
-    """The first instant |x| reaches `threshold`, linearly interpolated between samples (None: never)."""
+def first_crossing(t: np.ndarray, x: np.ndarray, threshold: float, starts=()) -> float | None:
+    """The first instant |x| reaches `threshold`, linearly interpolated between samples (None: never).
+
+    `starts` are the instants a force starts acting: x keeps its value up to one, so a crossing in a
+    sample interval holding a start is interpolated from the start, never before it.
+    """
     above = np.abs(x) >= threshold
     if not above.any():
         return None
@@ -157,15 +161,18 @@ def first_crossing(t: np.ndarray, x: np.ndarray, threshold: float) -> float | No
     if k == 0:
         return float(t[0])
     a, b = float(x[k - 1]), float(x[k])
+    left = max([float(t[k - 1]), *(s for s in starts if t[k - 1] < s < t[k])])
     target = np.copysign(threshold, b)  # the side it crosses on (a sign change may cross -threshold)
-    return float(t[k - 1] + (target - a) / (b - a) * (t[k] - t[k - 1]))
+    return float(left + (target - a) / (b - a) * (t[k] - left))
 
 
-def detect(t: np.ndarray, r: np.ndarray, sigma: np.ndarray, thresholds, energy_threshold: float) -> Detection:
-    """Detection by thresholds on each |r_j| and on |sigma|."""
-    first = tuple(first_crossing(t, r[:, j], float(h)) for j, h in enumerate(thresholds))
+def detect(
+    t: np.ndarray, r: np.ndarray, sigma: np.ndarray, thresholds, energy_threshold: float, starts=()
+) -> Detection:
+    """Detection by thresholds on each |r_j| and on |sigma| (`starts`: when forces start, `first_crossing`)."""
+    first = tuple(first_crossing(t, r[:, j], float(h), starts) for j, h in enumerate(thresholds))
     found = [f for f in first if f is not None]
-    return Detection(first, first_crossing(t, sigma, energy_threshold), min(found, default=None))
+    return Detection(first, first_crossing(t, sigma, energy_threshold, starts), min(found, default=None))
 
 
 def visible(c: Chain, q: np.ndarray, push: Push, tolerance: float = 1e-9) -> tuple[int, ...]:
