@@ -15,6 +15,7 @@ from app.api import (
     ex5,
     exam_robot,
     health,
+    interaction,
     robot_exercises,
     robots,
     share,
@@ -36,6 +37,7 @@ ROUTERS = (
     variants,
     collision,
     control,
+    interaction,
 )
 
 
