@@ -237,6 +237,8 @@ SLOW_FILES = frozenset(
         "test_first_compile.py",  # 68 s: a fresh robot compiled while health is asked
         "test_robots_extras_api.py",  # 30 s: the app's derivation and checker workers started cold
         "test_exam_pages.py",  # 35 s: each exam solved once in the workers, cold
+        "test_regulation.py",  # 25 s: closed loops sampled finely enough to integrate V' against V
+        "test_elastic.py",  # 36 s: elastic-joint loops to rest on four presets
     }
 )
 

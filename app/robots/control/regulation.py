@@ -35,7 +35,9 @@ from app.workers import checkpoint
 STARTS = 48  # root searches for the equilibria, beside q_d itself
 SAME = 1e-6  # two equilibria closer than this [rad or m] are one
 SETTLED = 1e-6  # a steady state: |dq| below this at the end of an iteration [rad/s or m/s]
-GAUSS = np.polynomial.legendre.leggauss(24)  # U(q) - U(q_d) = the line integral of g, to ~1e-15
+GAUSS = np.polynomial.legendre.leggauss(
+    16
+)  # U(q) - U(q_d), the line integral of g: error < 1e-12 J for segments up to 2 pi
 
 V_TEXT = "V = ½ q̇ᵀ M(q) q̇ + ½ eᵀ γKp e + U(q) − U(q_d) + eᵀ u,   e = q_d − q"
 V_LATEX = (
