@@ -239,6 +239,7 @@ SLOW_FILES = frozenset(
         "test_exam_pages.py",  # 35 s: each exam solved once in the workers, cold
         "test_regulation.py",  # 25 s: closed loops sampled finely enough to integrate V' against V
         "test_elastic.py",  # 36 s: elastic-joint loops to rest on four presets
+        "test_regulation_api.py",  # 39 s: the routes, the 2R derived cold in the workers
     }
 )
 

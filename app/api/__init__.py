@@ -4,6 +4,7 @@ from fastapi import FastAPI
 
 from app.api import (
     check,
+    control_regulation,
     docs,
     errors,
     ex1,
@@ -19,7 +20,21 @@ from app.api import (
     variants,
 )
 
-ROUTERS = (health, exam_robot, ex1, ex2, ex3, ex4, ex5, robots, robot_exercises, share, check, variants)
+ROUTERS = (
+    health,
+    exam_robot,
+    ex1,
+    ex2,
+    ex3,
+    ex4,
+    ex5,
+    robots,
+    robot_exercises,
+    share,
+    check,
+    variants,
+    control_regulation,
+)
 
 
 def install(app: FastAPI) -> None:
