@@ -374,7 +374,7 @@ def transmission_job(body: TransmissionIn) -> dict:
     tau_d, coefficients = transmission.inverse_dynamics(system)
     limit = transmission.load_feedback_limit(system)
     return {
-        "model": {"motor": str(motor) + " = tau", "load": str(load) + " = 0"},
+        "model": {"motor": transmission.shown(motor) + " = τ", "load": transmission.shown(load) + " = 0"},
         "tau_d": r.tau_d,
         "theta_d": r.theta_d,
         "hessian": finite("hessian", r.hessian),

@@ -11,6 +11,9 @@ import numpy as np
 
 from app import robots
 from app.exams import types
+from app.robots.control import elastic, transmission
+from app.robots.control.gravity_bound import gravity_bound
+from app.robots.control.plant import plant
 from app.robots.description import Description
 from app.robots.exercises import equilibria, optimal_velocity, typed
 from app.robots.field_error import FieldError
@@ -98,6 +101,12 @@ def solve(kind: str, p: types.Parameters, d: Description) -> Solution:
         rows.append(Row("g(q) at the given q", _floats(equilibria.gravity(d, p.q)), force_units(d)))
         notes = tuple(f"q{j} is arbitrary: g does not depend on it" for j in arbitrary)
         return Solution(tuple(rows), notes)
+    if kind == "elastic-joints-pd":
+        assert isinstance(p, types.ElasticJointsPD)
+        return _elastic_joints(p, d)
+    if kind == "elastic-transmission":
+        assert isinstance(p, types.ElasticTransmission)
+        return _elastic_transmission(p)
     raise ValueError(f"exam pages do not solve {kind!r}")
 
 
@@ -153,3 +162,90 @@ def _min_time(p: types.MinTime, d: Description) -> Solution:
 def job(kind: str, p: types.Parameters, source: dict | str) -> Solution:
     """solve() on a robot given as its spec (what crosses to a worker process)."""
     return solve(kind, p, robots.robot(source))
+
+
+def _elastic_joints(p: types.ElasticJointsPD, d: Description) -> Solution:
+    """The loop's rest states, the condition, and a simulation from the given start with V(t)."""
+    n = d.n
+    for name in ("K", "B", "Kp", "Kd", "q_d", "q0", "theta0", "dq0", "dtheta0"):
+        _length(name, getattr(p, name), n)
+    robot = plant(d) if p.gravity else elastic.weightless(plant(d))
+    alpha = gravity_bound(d).alpha if p.gravity else 0.0
+    s = elastic.setup(robot, *(np.diag(getattr(p, name)) for name in ("K", "B", "Kp", "Kd")), p.q_d)
+    rest = elastic.equilibria(robot, s)
+    start = [
+        np.zeros(n) if getattr(p, k) is None else np.asarray(getattr(p, k))
+        for k in ("q0", "theta0", "dq0", "dtheta0")
+    ]
+    m = elastic.simulate(robot, s, *start, p.T, p.samples)
+    units, stiffness = position_units(d), tuple("N m/rad" if j.type == "R" else "N/m" for j in d.joints)
+    rows = [
+        Row("θ_d = q_d + K⁻¹ g(q_d)" if p.gravity else "θ_d (= q_d: no gravity)", _floats(s.theta_d), units),
+        Row("rest states found (q, θ) (multi-start root search)", (float(len(rest)),), ("",)),
+        *(Row(f"rest state {k + 1}: q", _floats(r.q), units) for k, r in enumerate(rest)),
+        Row("λ_min([[K, −K], [−K, K + K_P]]) and α", (s.condition(), alpha), (stiffness[0], stiffness[0])),
+        Row("q(T) − θ_d" if not p.gravity else "q(T) − q_d", _floats(m.q[-1] - s.q_d), units),
+        Row("θ(T) − θ_d", _floats(m.theta[-1] - s.theta_d), units),
+        Row(
+            "|q̇(T)|, |θ̇(T)|",
+            (float(np.linalg.norm(m.dq[-1])), float(np.linalg.norm(m.dtheta[-1]))),
+            ("rad/s", "rad/s"),
+        ),
+        Row("V(0), V(T)", (float(m.V[0]), float(m.V[-1])), ("J", "J")),
+        Row(
+            "largest increase of V between samples (≤ 0: V non-increasing)",
+            (float(np.diff(m.V).max()),),
+            ("J",),
+        ),
+    ]
+    notes = (
+        f"{elastic.V_TEXT}.",
+        f"{elastic.VDOT_TEXT}: V̇ = 0 only where θ̇ = 0; there θ̈ = 0 gives K(θ − q) = K_P(θ_d − θ) constant, "
+        "so q is constant, q̈ = 0 gives K(q − θ) = 0, so q = θ = θ_d: by LaSalle's principle the equilibrium "
+        "is globally asymptotically stable, and it is the only one.",
+        f"Simulated over T = {p.T:g} s from the start given (LSODA, the one integrator of the closed loops).",
+    )
+    return Solution(tuple(rows), notes)
+
+
+def _elastic_transmission(p: types.ElasticTransmission) -> Solution:
+    """The model by Lagrange, the regulation's numbers, its simulation and the inverse dynamics (D = 0)."""
+    system = transmission.Transmission(p.B, p.M, p.K, p.D, p.F_theta, p.F_q, p.g0)
+    motor, load = transmission.model(system)
+    r = transmission.regulate(system, p.Kp, p.q_d, p.x0, p.T, p.samples)
+    _, c = transmission.inverse_dynamics(system)
+    limit = transmission.load_feedback_limit(system)
+    rows = [
+        Row("τ_d = −M g0, θ_d = q_d − M g0 / K", (r.tau_d, r.theta_d), ("N", "m")),
+        Row(
+            "eigenvalues of the potential's Hessian [[K + K_P, −K], [−K, K]]",
+            _floats(np.linalg.eigvalsh(r.hessian)),
+            ("N/m", "N/m"),
+        ),
+        Row("largest real part of the closed loop's poles", (float(r.poles.real.max()),), ("1/s",)),
+        Row("θ(T), q(T)", (float(r.theta[-1]), float(r.q[-1])), ("m", "m")),
+        Row("V(0), V(T)", (float(r.V[0]), float(r.V[-1])), ("J", "J")),
+        Row(
+            "largest increase of V between samples (≤ 0: V non-increasing)",
+            (float(np.diff(r.V).max()),),
+            ("J",),
+        ),
+        Row(
+            "τ_d(t) (D = 0): coefficients of q̇_d, q̈_d, q_d⁽³⁾, q_d⁽⁴⁾",
+            tuple(c),
+            ("N s/m", "kg", "kg s", "kg s²"),
+        ),
+    ]
+    if np.isfinite(limit):
+        rows.append(
+            Row("largest K_P of τ = −M g0 + K_P (q_d − q) (feedback on q) still stable", (limit,), ("N/m",))
+        )
+    notes = (
+        f"Model (Lagrange with Rayleigh dissipation): {transmission.shown(motor)} = τ and "
+        f"{transmission.shown(load)} = 0.",
+        "V = ½Bθ̇² + ½Mq̇² + ½K(θ − q)² − M g0 q + ½K_P(θ_d − θ)² − M g0(θ_d − θ), less its value at (θ_d, q_d): "
+        "V̇ = −D(θ̇ − q̇)² − F_θ θ̇² − F_q q̇² ≤ 0, and LaSalle's principle gives global asymptotic stability "
+        "for every K_P > 0.",
+        "The exam is symbolic: these numbers are the instance written in the exam's parameters.",
+    )
+    return Solution(tuple(rows), notes)

@@ -73,6 +73,44 @@ class Redundancy(Parameters):
     model_config = ConfigDict(extra="allow", strict=True)
 
 
+Diagonal = Annotated[list[Positive], Field(min_length=1, max_length=6)]
+Vector = Annotated[list[Number], Field(max_length=6)]
+
+
+class ElasticJointsPD(Parameters):
+    """Motor-side PD of a robot with elastic joints (the body of its route, the robot left out)."""
+
+    K: Diagonal = Field(description="the joints' stiffness, diagonal [N m/rad or N/m]")
+    B: Diagonal = Field(description="the motors' inertia, diagonal [kg m² or kg]")
+    Kp: Diagonal = Field(description="the diagonal of K_P")
+    Kd: Diagonal = Field(description="the diagonal of K_D")
+    q_d: Vector = Field(description="the links' set point [rad or m]; without gravity theta_d = q_d")
+    q0: Vector | None = None
+    theta0: Vector | None = None
+    dq0: Vector | None = None
+    dtheta0: Vector | None = None
+    gravity: bool = Field(default=False, description="the exercise's robot moves without gravity")
+    T: float = Field(default=20.0, gt=0, le=60, allow_inf_nan=False, description="duration [s]")
+    samples: int = Field(default=401, ge=3, le=2001)
+
+
+class ElasticTransmission(Parameters):
+    """Two masses B and M, a pulley and a damped spring under gravity (the body of its route)."""
+
+    B: Positive
+    M: Positive
+    K: Positive
+    D: float = Field(default=0.0, ge=0, le=1e6, allow_inf_nan=False)
+    F_theta: Positive
+    F_q: Positive
+    g0: float = Field(default=9.81, ge=0, le=100, allow_inf_nan=False)
+    Kp: Positive
+    q_d: Number
+    x0: list[Number] = Field(default=[0.0, 0.0, 0.0, 0.0], min_length=4, max_length=4)
+    T: float = Field(default=20.0, gt=0, le=60, allow_inf_nan=False)
+    samples: int = Field(default=201, ge=3, le=2001)
+
+
 # name -> (its parameters, the route that solves it, whether the page solves it while rendering: the
 # others are asked of their route by the page when a student opens the solution)
 ENGINE: dict[str, tuple[type[Parameters], str, bool]] = {
@@ -82,12 +120,12 @@ ENGINE: dict[str, tuple[type[Parameters], str, bool]] = {
     "min-time": (MinTime, "/api/robots/min-time", True),
     "equilibria": (Equilibria, "/api/robots/equilibria", True),
     "redundancy": (Redundancy, "/api/robots/redundancy", False),
+    "elastic-joints-pd": (ElasticJointsPD, "/api/robots/control/elastic", True),
+    "elastic-transmission": (ElasticTransmission, "/api/robots/control/elastic-transmission", True),
 }
 
 # The course's exercise types rplab does not solve yet: what each one is about.
 NOT_YET: dict[str, str] = {
-    "elastic-joints-pd": "PD regulation on the motor side of a robot with elastic joints",
-    "elastic-transmission": "a motor and a load coupled by a damped spring: model, regulation, inversion",
     "fault-residual": "a residual from the generalized momentum that isolates an actuator fault",
     "contact-force-control": "force or impedance control of a robot against a compliant surface",
     "underactuated-equilibria": "forced equilibria and their stabilization when a joint has no actuator",

@@ -27,9 +27,9 @@ def test_a_small_exam_is_read_with_its_metadata_robot_and_typed_parameters(exam_
         + """
 [[exercise]]
 id = "2"
-title = "Elastic"
+title = "Moving frames"
 statement = "ex2.md"
-type = "elastic-joints-pd"
+type = "moving-frames-kinetic-energy"
 errata = ["the printed solution drops a sign"]
 """
     )

@@ -59,6 +59,17 @@ def model(system: Transmission) -> tuple[sp.Expr, sp.Expr]:
     return equation(theta), equation(q)
 
 
+def shown(expr: sp.Expr) -> str:
+    """An equation's side as the course writes it: theta, q and their dots in place of sympy's functions."""
+    theta, q = sp.Function("theta")(t), sp.Function("q")(t)
+    marks = {0: "", 1: "\u0307", 2: "\u0308", 3: "⁽³⁾", 4: "⁽⁴⁾"}
+    replaced = expr
+    for k in (4, 3, 2, 1, 0):  # the highest derivatives first: each contains the lower ones
+        for x, name in ((theta, "θ"), (q, "q")):
+            replaced = replaced.subs(x.diff(t, k) if k else x, sp.Symbol(name + marks[k]))
+    return sp.sstr(replaced).replace("F_theta", "F_θ").replace("**", "^")
+
+
 def inverse_dynamics(system: Transmission) -> tuple[sp.Expr, list[float]]:
     """tau_d(t) for a smooth q_d(t) when D = 0, and its coefficients on q_d, dq_d, ..., q_d'''' (the
     constant term is tau_d's offset, the coefficient list is c_1..c_4 at the system's values)."""
