@@ -181,16 +181,15 @@ def _elastic_joints(p: types.ElasticJointsPD, d: Description) -> Solution:
     units, stiffness = position_units(d), tuple("N m/rad" if j.type == "R" else "N/m" for j in d.joints)
     rows = [
         Row("θ_d = q_d + K⁻¹ g(q_d)" if p.gravity else "θ_d (= q_d: no gravity)", _floats(s.theta_d), units),
-        Row("rest states found (q, θ) (multi-start root search)", (float(len(rest)),), ("",)),
-        *(Row(f"rest state {k + 1}: q", _floats(r.q), units) for k, r in enumerate(rest)),
+        *(
+            Row(f"rest state {k + 1} of {len(rest)} found: q", _floats(r.q), units)
+            for k, r in enumerate(rest)
+        ),
         Row("λ_min([[K, −K], [−K, K + K_P]]) and α", (s.condition(), alpha), (stiffness[0], stiffness[0])),
         Row("q(T) − θ_d" if not p.gravity else "q(T) − q_d", _floats(m.q[-1] - s.q_d), units),
         Row("θ(T) − θ_d", _floats(m.theta[-1] - s.theta_d), units),
-        Row(
-            "|q̇(T)|, |θ̇(T)|",
-            (float(np.linalg.norm(m.dq[-1])), float(np.linalg.norm(m.dtheta[-1]))),
-            ("rad/s", "rad/s"),
-        ),
+        Row("q̇(T)", _floats(m.dq[-1]), velocity_units(d)),
+        Row("θ̇(T)", _floats(m.dtheta[-1]), velocity_units(d)),
         Row("V(0), V(T)", (float(m.V[0]), float(m.V[-1])), ("J", "J")),
         Row(
             "largest increase of V between samples (≤ 0: V non-increasing)",

@@ -34,8 +34,10 @@ def test_june_2024_ex3_theta_d_is_the_only_equilibrium_and_attracts():
     out = solve.job(ex.type, p, ex.robot)
     theta_d = np.array(p.q_d)
     assert np.allclose(_row(out, "θ_d").values, theta_d)
-    assert _row(out, "rest states found").values == (1.0,)
+    # the multi-start search finds one rest state: theta_d
+    assert [r.label for r in out.rows if r.label.startswith("rest state")] == ["rest state 1 of 1 found: q"]
     assert np.allclose(_row(out, "rest state 1").values, theta_d, atol=1e-9)
+    assert np.abs(_row(out, "q̇(T)").values).max() < 1e-3 and np.abs(_row(out, "θ̇(T)").values).max() < 1e-3
     assert np.abs(_row(out, "q(T)").values).max() < 1e-4
     assert np.abs(_row(out, "θ(T)").values).max() < 1e-4
     assert _row(out, "largest increase of V").values[0] <= 1e-9
