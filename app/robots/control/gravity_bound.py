@@ -35,7 +35,7 @@ from app.workers import checkpoint
 
 TOLERANCE = 1e-3  # a box is split while its bound exceeds the best found value by this, relative
 NORM_MARGIN = 1e-9  # the midpoint's floating-point 2-norm, widened (its rounding error is ~1e-15)
-MAX_BOXES = 60_000
+MAX_BOXES = 30_000  # a few seconds at most: past it the bound so far is returned, its gap stated
 GRID = 4096  # configurations sampled when the bound cannot be proven
 FD_STEP = 1e-6
 TURN = (-math.pi, math.pi)
@@ -99,10 +99,17 @@ def _symbolic_gradient(d: Description) -> tuple[sp.Matrix, tuple[sp.Symbol, ...]
 def _branch_and_bound(d, G: sp.Matrix, q, used: list[int], box) -> GravityBound | None:
     """The proven bound by interval enclosures of dg/dq's entries on boxes; None if not polynomial."""
     n = d.n
-    numeric = sp.lambdify([q], G, "numpy")
+    entry = [sp.lambdify([q], e, "numpy") for e in G]
+
+    def values_at(points: np.ndarray) -> np.ndarray:
+        """dg/dq at each of the points (N, n), vectorized entry by entry (N, n, n)."""
+        columns = tuple(points.T)
+        return np.stack(
+            [np.broadcast_to(np.asarray(f(columns), dtype=float), len(points)) for f in entry], -1
+        ).reshape(-1, n, n)
 
     def value(point: np.ndarray) -> np.ndarray:
-        return np.asarray(numeric(point), dtype=float).reshape(n, n)
+        return values_at(point[None, :])[0]
 
     if not used:  # dg/dq is constant
         a = float(np.linalg.norm(value(np.zeros(n)), 2))
@@ -147,11 +154,11 @@ def _branch_and_bound(d, G: sp.Matrix, q, used: list[int], box) -> GravityBound 
         low = np.stack([b[0] for b in bounds], -1).reshape(-1, n, n)
         high = np.stack([b[1] for b in bounds], -1).reshape(-1, n, n)
         mids = at((lo + hi) / 2)
-        values = np.array([value(p) for p in mids])
+        values = values_at(mids)
         norms = np.linalg.norm(values, 2, axis=(1, 2))
         k = int(np.argmax(norms))
         if norms[k] > best:
-            best, best_at = float(norms[k]), mids[k]
+            best, best_at = _climbed(value, mids[k], used, box)
         magnitude = np.maximum(np.abs(low), np.abs(high))
         radius = np.maximum(np.abs(low - values), np.abs(high - values))
         upper = np.minimum(
@@ -189,6 +196,24 @@ def _branch_and_bound(d, G: sp.Matrix, q, used: list[int], box) -> GravityBound 
         f"proven upper bound (sympy's dg/dq bounded by interval arithmetic on {boxes} boxes covering the "
         f"joint space; within {100 * TOLERANCE:g}% of the largest value found)",
     )
+
+
+def _climbed(value, start: np.ndarray, used: list[int], box) -> tuple[float, np.ndarray]:
+    """A local maximum of ||dg/dq|| from a box's midpoint (within the ranges): a larger lower bound
+    lets the branch and bound drop more boxes."""
+    x0 = start[used]
+
+    def negative(x):
+        point = start.copy()
+        point[used] = x
+        return -float(np.linalg.norm(value(point), 2))
+
+    bounds = [box[i] for i in used]
+    result = minimize(negative, x0, bounds=bounds, method="L-BFGS-B")
+    point = start.copy()
+    point[used] = result.x
+    found, at_start = -float(result.fun), -negative(x0)
+    return (found, point) if found > at_start else (at_start, start)
 
 
 def _variables(lo: np.ndarray, hi: np.ndarray, kinds: list[str]) -> list[intervals.Interval]:
