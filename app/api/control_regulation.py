@@ -16,6 +16,9 @@ from app.api.robots import (
     RobotSpec,
     _loc,
     description_of,
+    entries,
+    overrides,
+    per_robot,
     values_loc,
     values_of,
 )
@@ -36,7 +39,7 @@ Positive = Annotated[float, Strict(), Field(gt=0, le=1e7, allow_inf_nan=False)]
 Vector = Annotated[list[Number], Field(max_length=6)]
 Diagonal = Annotated[list[Positive], Field(min_length=1, max_length=6)]
 Gain = Annotated[
-    list[Number] | list[Annotated[list[Number], Field(max_length=6)]],
+    list[Positive] | list[Annotated[list[Number], Field(max_length=6)]],
     Field(
         max_length=6, description="its diagonal [n], or the whole symmetric positive definite matrix [n][n]"
     ),
@@ -68,6 +71,32 @@ ELASTIC_STATEMENT = (
 )
 
 
+def _optional(schema: dict) -> dict:
+    return {"anyOf": [schema, {"type": "null"}]}
+
+
+def _gain_schema(n: int) -> dict:
+    """A gain of an n-joint robot: its diagonal (n entries > 0) or an n x n matrix (JSON Schema; that
+    the matrix is symmetric positive definite no schema states)."""
+    row = {"type": "array", **entries(n)}
+    return {"anyOf": [{"type": "array", **entries(n)}, {"type": "array", "items": row, **entries(n)}]}
+
+
+def _sized(vectors: tuple[str, ...], optional: tuple[str, ...]):
+    """The fields with one entry per joint, for a robot of n joints (JSON Schema)."""
+
+    def sized(n: int, names: list[str] | None) -> dict:
+        joints = {"type": "array", **entries(n)}
+        return (
+            dict.fromkeys(vectors, joints)
+            | {k: _optional(joints) for k in optional}
+            | {"Kp": _gain_schema(n), "Kd": _gain_schema(n), "ranges": _optional(joints)}
+            | overrides(names)
+        )
+
+    return sized
+
+
 class Strict_(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
 
@@ -79,7 +108,8 @@ class RegulationIn(Strict_):
         json_schema_extra={
             "examples": [
                 {"robot": "2R", "law": "pd-constant-gravity", "q_d": [0.3, 0.5], "Kp": [60, 60], "Kd": [8, 8]}
-            ]
+            ],
+            "anyOf": per_robot(_sized(("q_d",), ("q0", "dq0")), names=True),
         },
     )
     robot: RobotSpec
@@ -96,7 +126,7 @@ class RegulationIn(Strict_):
     gamma: float = Field(default=2.0, gt=0, le=100, allow_inf_nan=False, description="iterative-gravity: γ")
     iterations: Count = Field(default=6, ge=1, le=20, description="iterative-gravity: how many")
     T: float = Field(
-        default=10.0, gt=0, le=60, allow_inf_nan=False, description="duration [s] (of each iteration)"
+        default=10.0, ge=1e-3, le=60, allow_inf_nan=False, description="duration [s] (of each iteration)"
     )
     samples: Count = Field(default=201, ge=2, le=2001, description="per simulation (per iteration)")
     ranges: Ranges | None = None
@@ -117,7 +147,8 @@ class ElasticIn(Strict_):
                     "q_d": [0.3, 0.5],
                     "T": 10,
                 }
-            ]
+            ],
+            "anyOf": per_robot(_sized(("q_d", "K", "B"), ("q0", "theta0", "dq0", "dtheta0")), names=True),
         },
     )
     robot: RobotSpec
@@ -132,7 +163,7 @@ class ElasticIn(Strict_):
     dq0: Vector | None = None
     dtheta0: Vector | None = None
     gravity: bool = Field(default=True, description="false: the robot moves without gravity (g = 0)")
-    T: float = Field(default=10.0, gt=0, le=60, allow_inf_nan=False, description="duration [s]")
+    T: float = Field(default=10.0, ge=1e-3, le=60, allow_inf_nan=False, description="duration [s]")
     samples: Count = Field(default=201, ge=2, le=2001)
     ranges: Ranges | None = None
 
@@ -165,7 +196,7 @@ class TransmissionIn(Strict_):
     x0: Annotated[list[Number], Field(min_length=4, max_length=4)] = Field(
         default=[0.0, 0.0, 0.0, 0.0], description="(θ, q, θ̇, q̇) at t = 0 [m, m/s]"
     )
-    T: float = Field(default=20.0, gt=0, le=60, allow_inf_nan=False, description="duration [s]")
+    T: float = Field(default=20.0, ge=1e-3, le=60, allow_inf_nan=False, description="duration [s]")
     samples: Count = Field(default=201, ge=2, le=2001)
 
 
@@ -381,7 +412,7 @@ def transmission_job(body: TransmissionIn) -> dict:
         "hessian_eigenvalues": finite("hessian", np.linalg.eigvalsh(r.hessian)),
         "poles": {"real": finite("poles", r.poles.real), "imag": finite("poles", r.poles.imag)},
         "inverse_dynamics": {
-            "text": str(tau_d),
+            "text": transmission.shown(tau_d) + " (D = 0)",
             "coefficients": coefficients,
             "note": "τ_d = c1 q̇_d + c2 q̈_d + c3 q_d⁽³⁾ + c4 q_d⁽⁴⁾ − M g0, with D = 0",
         },
@@ -406,4 +437,6 @@ def transmission_job(body: TransmissionIn) -> dict:
 )
 async def control_transmission(body: TransmissionIn) -> dict:
     """The model's equations, the equilibrium (tau_d, theta_d), the closed loop's poles and V(t), tau_d(t)."""
+    if body.robot is not None:  # not read, but a robot given must be one (422 naming its field otherwise)
+        await description_of(body.robot)
     return await SOLVING.run(_solve, transmission_job, body, time_limit=SOLVE_SECONDS)

@@ -90,7 +90,7 @@ class ElasticJointsPD(Parameters):
     dq0: Vector | None = None
     dtheta0: Vector | None = None
     gravity: bool = Field(default=False, description="the exercise's robot moves without gravity")
-    T: float = Field(default=20.0, gt=0, le=60, allow_inf_nan=False, description="duration [s]")
+    T: float = Field(default=20.0, ge=1e-3, le=60, allow_inf_nan=False, description="duration [s]")
     samples: int = Field(default=401, ge=3, le=2001)
 
 
@@ -107,7 +107,7 @@ class ElasticTransmission(Parameters):
     Kp: Positive
     q_d: Number
     x0: list[Number] = Field(default=[0.0, 0.0, 0.0, 0.0], min_length=4, max_length=4)
-    T: float = Field(default=20.0, gt=0, le=60, allow_inf_nan=False)
+    T: float = Field(default=20.0, ge=1e-3, le=60, allow_inf_nan=False)
     samples: int = Field(default=201, ge=3, le=2001)
 
 

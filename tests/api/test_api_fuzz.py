@@ -246,6 +246,54 @@ def redundancy_request(body: dict) -> dict:
     return body
 
 
+def _clamped(values, low: float, high: float):
+    return [max(low, min(high, v)) for v in values] if isinstance(values, list) else values
+
+
+def closed_regulation_loop(body: dict) -> dict:
+    """A regulation or elastic loop within its budget depends on the gains, inertias and distances
+    together, and a gain matrix's definiteness no schema states: a positive case has diagonal gains
+    (Kp <= 100, Kd <= 20; K in [10, 1000], B >= 0.01), positions within 3 of 0 and a run of at most
+    1 s (3 iterations); every range ordered, a sliding joint's given (g may depend on its d)."""
+    kinds = robots.robot(body["robot"]).joint_types
+    n = len(kinds)
+    for name, limit in (("Kp", 100.0), ("Kd", 20.0)):
+        body[name] = (
+            [0.5 * limit] * n if isinstance(body[name][0], list) else _clamped(body[name], 1e-3, limit)
+        )
+    for name, low, high in (("K", 10.0, 1000.0), ("B", 0.01, 100.0)):
+        if name in body:
+            body[name] = _clamped(body[name], low, high)
+    for name in ("q_d", "q0", "dq0", "theta0", "dtheta0"):
+        body[name] = _clamped(body.get(name), -3.0, 3.0)
+    body["T"] = min(body.get("T", 10.0), 1.0)
+    if "law" in body:
+        body["iterations"] = min(body.get("iterations", 6), 3)
+    ranges = body.get("ranges") or [None] * n
+    body["ranges"] = [
+        [min(r), max(r) if max(r) > min(r) else min(r) + 1.0] if r else ([0.0, 1.0] if kind == "P" else None)
+        for r, kind in zip(ranges, kinds, strict=True)
+    ]
+    if "K" not in body:
+        body.pop("theta0", None), body.pop("dtheta0", None)
+    return body
+
+
+def stable_transmission(body: dict) -> dict:
+    """The two masses within the loop's budget: masses >= 0.1 kg, K, Kp <= 1000 N/m, dissipation <= 100
+    N s/m, x0 within 3 of 0, a run of at most 2 s."""
+    for name in ("B", "M"):
+        body[name] = max(body[name], 0.1)
+    for name in ("K", "Kp"):
+        body[name] = min(body[name], 1000.0)
+    for name in ("D", "F_theta", "F_q"):
+        if name in body:
+            body[name] = min(body[name], 100.0)
+    body["x0"] = _clamped(body.get("x0", [0.0] * 4), -3.0, 3.0)
+    body["T"] = min(body.get("T", 20.0), 2.0)
+    return body
+
+
 def chain(*repairs):
     def repair(body: dict) -> dict:
         for step in repairs:
@@ -270,6 +318,9 @@ BODY_REPAIRS = {
     "/api/robots/min-time": chain(valid_robot, motion_in("s"), reachable_bounds),
     "/api/robots/redundancy": chain(valid_robot, redundancy_request),
     "/api/robots/redundancy/simulate": chain(valid_robot, redundancy_request),
+    "/api/robots/control/regulation": chain(valid_robot, closed_regulation_loop),
+    "/api/robots/control/elastic": chain(valid_robot, closed_regulation_loop),
+    "/api/robots/control/elastic-transmission": chain(valid_robot, stable_transmission),
 }
 
 

@@ -36,6 +36,8 @@ from app.workers import checkpoint
 TOLERANCE = 1e-3  # a box is split while its bound exceeds the best found value by this, relative
 NORM_MARGIN = 1e-9  # the midpoint's floating-point 2-norm, widened (its rounding error is ~1e-15)
 MAX_BOXES = 30_000  # a few seconds at most: past it the bound so far is returned, its gap stated
+MAX_TERM_BOXES = 5_000_000  # and boxes times the entries' terms (a 4R's entries have ~100 terms each)
+MAX_PROVEN_JOINTS = 4  # boxes multiply by 2^k per halving in k joints: beyond, dg/dq is sampled
 GRID = 4096  # configurations sampled when the bound cannot be proven
 FD_STEP = 1e-6
 TURN = (-math.pi, math.pi)
@@ -65,9 +67,10 @@ def gravity_bound(d: Description, ranges: list[tuple[float, float] | None] | Non
                     f"dg/dq depends on the sliding joint q{i + 1}, unbounded over every d: give its range "
                     "[lo, hi] in m",
                 )
-        proven = _branch_and_bound(d, G, q, used, box)
-        if proven is not None:
-            return proven
+        if len(used) <= MAX_PROVEN_JOINTS:
+            proven = _branch_and_bound(d, G, q, used, box)
+            if proven is not None:
+                return proven
     return _sampled(d, box)
 
 
@@ -143,6 +146,7 @@ def _branch_and_bound(d, G: sp.Matrix, q, used: list[int], box) -> GravityBound 
         full[:, used] = points
         return full
 
+    terms = sum(len(e.exponents) for e in enclosures)
     best, best_at = -1.0, np.zeros(n)
     settled = 0.0  # the largest bound of the boxes no longer split
     boxes = 0
@@ -169,7 +173,7 @@ def _branch_and_bound(d, G: sp.Matrix, q, used: list[int], box) -> GravityBound 
         if (~split).any():
             settled = max(settled, float(upper[~split].max()))
         lo, hi = lo[split], hi[split]
-        if boxes + 2 * len(lo) > MAX_BOXES:
+        if boxes + 2 * len(lo) > MAX_BOXES or (boxes + 2 * len(lo)) * terms > MAX_TERM_BOXES:
             if len(lo):
                 settled = max(settled, float(upper[split].max()))
                 return GravityBound(
