@@ -184,7 +184,7 @@ class TransmissionIn(Strict_):
     )
     B: Positive = Field(description="the motor mass [kg]")
     M: Positive = Field(description="the load mass [kg]")
-    K: Positive = Field(description="the spring's stiffness [N/m]")
+    K: float = Field(ge=1e-6, le=1e7, allow_inf_nan=False, description="the spring's stiffness [N/m]")
     D: float = Field(
         default=0.0, ge=0, le=1e6, allow_inf_nan=False, description="the spring's damping [N s/m]"
     )
@@ -400,7 +400,7 @@ async def control_elastic(body: ElasticIn) -> dict:
 def transmission_job(body: TransmissionIn) -> dict:
     """The two-mass transmission: its model, the regulation and its proof's numbers, the inverse dynamics."""
     system = transmission.Transmission(body.B, body.M, body.K, body.D, body.F_theta, body.F_q, body.g0)
-    motor, load = transmission.model(system)
+    motor, load = transmission.model()
     r = transmission.regulate(system, body.Kp, body.q_d, body.x0, body.T, body.samples)
     tau_d, coefficients = transmission.inverse_dynamics(system)
     limit = transmission.load_feedback_limit(system)

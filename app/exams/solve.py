@@ -210,7 +210,7 @@ def _elastic_joints(p: types.ElasticJointsPD, d: Description) -> Solution:
 def _elastic_transmission(p: types.ElasticTransmission) -> Solution:
     """The model by Lagrange, the regulation's numbers, its simulation and the inverse dynamics (D = 0)."""
     system = transmission.Transmission(p.B, p.M, p.K, p.D, p.F_theta, p.F_q, p.g0)
-    motor, load = transmission.model(system)
+    motor, load = transmission.model()
     r = transmission.regulate(system, p.Kp, p.q_d, p.x0, p.T, p.samples)
     _, c = transmission.inverse_dynamics(system)
     limit = transmission.load_feedback_limit(system)

@@ -99,7 +99,7 @@ class ElasticTransmission(Parameters):
 
     B: Positive
     M: Positive
-    K: Positive
+    K: float = Field(ge=1e-6, le=1e6, allow_inf_nan=False)
     D: float = Field(default=0.0, ge=0, le=1e6, allow_inf_nan=False)
     F_theta: Positive
     F_q: Positive

@@ -280,12 +280,12 @@ def closed_regulation_loop(body: dict) -> dict:
 
 
 def stable_transmission(body: dict) -> dict:
-    """The two masses within the loop's budget: masses >= 0.1 kg, K, Kp <= 1000 N/m, dissipation <= 100
+    """The two masses within the loop's budget: masses >= 0.1 kg, K in [1, 1000] N/m, Kp <= 1000 N/m, dissipation <= 100
     N s/m, x0 within 3 of 0, a run of at most 2 s."""
     for name in ("B", "M"):
         body[name] = max(body[name], 0.1)
-    for name in ("K", "Kp"):
-        body[name] = min(body[name], 1000.0)
+    body["K"] = max(1.0, min(body["K"], 1000.0))  # a soft spring puts theta_d metres away: a longer run
+    body["Kp"] = min(body["Kp"], 1000.0)
     for name in ("D", "F_theta", "F_q"):
         if name in body:
             body[name] = min(body[name], 100.0)

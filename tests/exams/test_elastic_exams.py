@@ -54,9 +54,8 @@ def _printed_system():
 
 
 def test_july_2024_ex3_the_derived_model_is_the_printed_one():
-    system = tr.Transmission(1.0, 2.0, 100.0, 0.5, 2.0, 1.0, 9.81)
     _, printed_motor, printed_load = _printed_system()
-    motor, load = tr.model(system)
+    motor, load = tr.model()
     assert sp.expand(motor - printed_motor) == 0 and sp.expand(load - printed_load) == 0
 
 

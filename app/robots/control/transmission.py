@@ -15,6 +15,7 @@ make (theta_d, q_d) globally asymptotically stable for every Kp > 0 (the potenti
 q_d(t) is derived by solving the load's equation for theta and substituting it in the motor's.
 """
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,10 +44,11 @@ class Transmission:
         return {s: getattr(self, name) for name, s in self.symbols().items()}
 
 
-def model(system: Transmission) -> tuple[sp.Expr, sp.Expr]:
-    """The two equations of motion (motor's = tau, load's = 0) as expressions in theta(t), q(t), tau(t),
-    by Lagrange with Rayleigh dissipation."""
-    s = system.symbols()
+@functools.cache
+def model() -> tuple[sp.Expr, sp.Expr]:
+    """The two equations of motion (motor's = tau, load's = 0) as expressions in theta(t), q(t), by
+    Lagrange with Rayleigh dissipation: symbolic in the system's names, so derived once per process."""
+    s = {name: sp.Symbol(name, positive=True) for name in NAMES}
     theta, q = sp.Function("theta")(t), sp.Function("q")(t)
     dtheta, dq = theta.diff(t), q.diff(t)
     L = s["B"] * dtheta**2 / 2 + s["M"] * dq**2 / 2 - (s["K"] * (q - theta) ** 2 / 2 - s["M"] * s["g0"] * q)
@@ -74,7 +76,7 @@ def inverse_dynamics(system: Transmission) -> tuple[sp.Expr, list[float]]:
     """tau_d(t) for a smooth q_d(t) when D = 0, and its coefficients on q_d, dq_d, ..., q_d'''' (the
     constant term is tau_d's offset, the coefficient list is c_1..c_4 at the system's values)."""
     s = system.symbols()
-    motor, load = (e.xreplace({s["D"]: 0}) for e in model(system))
+    motor, load = (e.xreplace({s["D"]: 0}) for e in model())
     theta, q = sp.Function("theta")(t), sp.Function("q")(t)
     # the load's equation is linear in theta: theta_d(t) in q_d and its derivatives
     theta_d = sp.solve(sp.Eq(load, 0), theta)[0]
@@ -107,9 +109,21 @@ class Regulation:
 def closed_loop(system: Transmission, feedback) -> tuple[np.ndarray, np.ndarray]:
     """x' = A x + b for x = (theta, q, dtheta, dq) under tau = feedback(theta, q) (sympy, affine): the
     model's equations solved for the accelerations, at the system's values."""
+    x, tau, solved = _accelerations()
+    rate = [e.xreplace({tau: feedback(x[0], x[1])}) for e in solved]
+    f = sp.Matrix([x[2], x[3], *rate]).xreplace(system.values())
+    A = np.array(f.jacobian(x).tolist(), dtype=float)
+    b = np.array(f.xreplace(dict.fromkeys(x, 0)).tolist(), dtype=float).ravel()
+    return A, b
+
+
+@functools.cache
+def _accelerations() -> tuple[tuple[sp.Symbol, ...], sp.Symbol, tuple[sp.Expr, sp.Expr]]:
+    """The model's equations solved for (ddtheta, ddq) in the state and a symbolic input tau, once."""
     theta, q = sp.Function("theta")(t), sp.Function("q")(t)
     x = sp.symbols("theta q dtheta dq")
     a = sp.symbols("ddtheta ddq")
+    tau = sp.Symbol("tau")
     state = {
         theta.diff(t, 2): a[0],
         q.diff(t, 2): a[1],
@@ -118,13 +132,9 @@ def closed_loop(system: Transmission, feedback) -> tuple[np.ndarray, np.ndarray]
         theta: x[0],
         q: x[1],
     }
-    motor, load = (e.subs(state) for e in model(system))
-    tau = feedback(x[0], x[1])
+    motor, load = (e.subs(state) for e in model())
     solved = sp.solve([motor - tau, load], a, dict=True)[0]
-    f = sp.Matrix([x[2], x[3], solved[a[0]], solved[a[1]]]).xreplace(system.values())
-    A = np.array(f.jacobian(x).tolist(), dtype=float)
-    b = np.array(f.xreplace(dict.fromkeys(x, 0)).tolist(), dtype=float).ravel()
-    return A, b
+    return x, tau, (solved[a[0]], solved[a[1]])
 
 
 def regulate(system: Transmission, Kp: float, q_d: float, x0, T: float, samples: int) -> Regulation:
