@@ -168,6 +168,11 @@ class ElasticIn(Strict_):
     ranges: Ranges | None = None
 
 
+Mass = Annotated[float, Strict(), Field(ge=1e-3, le=1e4, allow_inf_nan=False)]
+Stiffness = Annotated[float, Strict(), Field(ge=1e-3, le=1e5, allow_inf_nan=False)]
+Friction = Annotated[float, Strict(), Field(ge=1e-6, le=1e4, allow_inf_nan=False)]
+
+
 class TransmissionIn(Strict_):
     """The two masses, their spring and dissipation, the gain and the goal (not a robot of the catalogue)."""
 
@@ -191,7 +196,7 @@ class TransmissionIn(Strict_):
     F_theta: Positive = Field(description="the motor mass's viscous friction [N s/m]")
     F_q: Positive = Field(description="the load mass's viscous friction [N s/m]")
     g0: float = Field(default=9.81, ge=0, le=100, allow_inf_nan=False, description="gravity along q [m/s²]")
-    Kp: Positive = Field(description="τ = −M g0 + Kp (θ_d − θ) [N/m]")
+    Kp: Stiffness = Field(description="τ = −M g0 + Kp (θ_d − θ) [N/m]")
     q_d: Number = Field(description="the load's goal height [m]")
     x0: Annotated[list[Number], Field(min_length=4, max_length=4)] = Field(
         default=[0.0, 0.0, 0.0, 0.0], description="(θ, q, θ̇, q̇) at t = 0 [m, m/s]"

@@ -97,14 +97,14 @@ class ElasticJointsPD(Parameters):
 class ElasticTransmission(Parameters):
     """Two masses B and M, a pulley and a damped spring under gravity (the body of its route)."""
 
-    B: Positive
-    M: Positive
-    K: float = Field(ge=1e-6, le=1e6, allow_inf_nan=False)
-    D: float = Field(default=0.0, ge=0, le=1e6, allow_inf_nan=False)
-    F_theta: Positive
-    F_q: Positive
+    B: float = Field(ge=1e-3, le=1e4, allow_inf_nan=False)
+    M: float = Field(ge=1e-3, le=1e4, allow_inf_nan=False)
+    K: float = Field(ge=1e-3, le=1e5, allow_inf_nan=False)
+    D: float = Field(default=0.0, ge=0, le=1e4, allow_inf_nan=False)
+    F_theta: float = Field(ge=1e-6, le=1e4, allow_inf_nan=False)
+    F_q: float = Field(ge=1e-6, le=1e4, allow_inf_nan=False)
     g0: float = Field(default=9.81, ge=0, le=100, allow_inf_nan=False)
-    Kp: Positive
+    Kp: float = Field(ge=1e-3, le=1e5, allow_inf_nan=False)
     q_d: Number
     x0: list[Number] = Field(default=[0.0, 0.0, 0.0, 0.0], min_length=4, max_length=4)
     T: float = Field(default=20.0, ge=1e-3, le=60, allow_inf_nan=False)
