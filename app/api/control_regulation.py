@@ -187,14 +187,16 @@ class TransmissionIn(Strict_):
         default=None,
         description="not read: the system is two masses; accepted so an exam's call may carry it",
     )
-    B: Positive = Field(description="the motor mass [kg]")
-    M: Positive = Field(description="the load mass [kg]")
-    K: float = Field(ge=1e-6, le=1e7, allow_inf_nan=False, description="the spring's stiffness [N/m]")
+    # physical ranges (no denormal mass: K / B stays finite); a mix too stiff for the loop's budget is
+    # refused naming Kp
+    B: Mass = Field(description="the motor mass [kg]")
+    M: Mass = Field(description="the load mass [kg]")
+    K: Stiffness = Field(description="the spring's stiffness [N/m]")
     D: float = Field(
-        default=0.0, ge=0, le=1e6, allow_inf_nan=False, description="the spring's damping [N s/m]"
+        default=0.0, ge=0, le=1e4, allow_inf_nan=False, description="the spring's damping [N s/m]"
     )
-    F_theta: Positive = Field(description="the motor mass's viscous friction [N s/m]")
-    F_q: Positive = Field(description="the load mass's viscous friction [N s/m]")
+    F_theta: Friction = Field(description="the motor mass's viscous friction [N s/m]")
+    F_q: Friction = Field(description="the load mass's viscous friction [N s/m]")
     g0: float = Field(default=9.81, ge=0, le=100, allow_inf_nan=False, description="gravity along q [m/s²]")
     Kp: Stiffness = Field(description="τ = −M g0 + Kp (θ_d − θ) [N/m]")
     q_d: Number = Field(description="the load's goal height [m]")
