@@ -244,6 +244,9 @@ SLOW_FILES = frozenset(
         "test_recorded_responses.py",  # 23 s: every seed-exam route, the checker's workers cold
         "test_redundancy_answers.py",  # 24 s: redundancy solves and the checker's workers, cold
         "test_residual.py",  # 17 s: closed loops with residuals on five robots, each model compiled
+        "test_regulation.py",  # 25 s: closed loops sampled finely enough to integrate V' against V
+        "test_elastic.py",  # 36 s: elastic-joint loops to rest on four presets
+        "test_regulation_api.py",  # 39 s: the routes, the 2R derived cold in the workers
     }
 )
 

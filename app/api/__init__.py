@@ -6,6 +6,7 @@ from app.api import (
     check,
     collision,
     control,
+    control_regulation,
     docs,
     errors,
     ex1,
@@ -38,6 +39,7 @@ ROUTERS = (
     collision,
     control,
     interaction,
+    control_regulation,
 )
 
 
