@@ -124,7 +124,7 @@ class CollisionIn(BaseModel):
     )
     q0: Vector = Field(description="q(0) [rad or m]")
     dq0: Vector | None = Field(default=None, description="dq(0) (default at rest) [rad/s or m/s]")
-    T: float = Field(gt=0, le=20, allow_inf_nan=False, description="duration [s]")
+    T: float = Field(ge=1e-3, le=20, allow_inf_nan=False, description="duration (at least 1 ms) [s]")
     samples: Count = Field(default=501, ge=2, le=4001)
     controller: ControllerIn = Field(default_factory=ControllerIn)
     K_O: list[ObserverGain] | None = Field(

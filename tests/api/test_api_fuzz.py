@@ -366,8 +366,11 @@ def closed_regulation_loop(body: dict) -> dict:
     """A regulation or elastic loop within its budget depends on the gains, inertias and distances
     together, and a gain matrix's definiteness no schema states: a positive case has diagonal gains
     (Kp <= 100, Kd <= 20; K in [10, 1000], B >= 0.01), positions within 3 of 0 and a run of at most
-    1 s (3 iterations); every range ordered, a sliding joint's given (g may depend on its d)."""
+    1 s (3 iterations); every range ordered, a sliding joint's given (g may depend on its d); the
+    robot at its own values (overrides that leave M(q) singular somewhere are the description's
+    refusal, which no schema states: I1 = 5.6e5 beside dc2 = 8.6e5 did)."""
     kinds = robots.robot(body["robot"]).joint_types
+    body["values"] = None
     n = len(kinds)
     for name, limit in (("Kp", 100.0), ("Kd", 20.0)):
         body[name] = (
