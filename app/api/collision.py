@@ -21,7 +21,7 @@ from app.api.robots import (
     values_loc,
     values_of,
 )
-from app.api.schemas import Count
+from app.api.schemas import Count, JointNumber
 from app.errors import RequestError
 from app.robots.control.collision import LAWS, Controller, collision, default_controller
 from app.robots.control.residual import Fault, Push
@@ -38,7 +38,7 @@ ObserverGain = Annotated[float, Strict(), Field(gt=0, le=1000, allow_inf_nan=Fal
 Threshold = Annotated[float, Strict(), Field(gt=0, le=1e6, allow_inf_nan=False)]
 Time = Annotated[float, Strict(), Field(ge=0, le=60, allow_inf_nan=False)]
 Vector = Annotated[list[Number], Field(max_length=6)]
-Link = Annotated[Count, Field(ge=1, le=6)]
+Link = JointNumber
 
 
 class ControllerIn(BaseModel):

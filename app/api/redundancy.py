@@ -23,7 +23,7 @@ from app.api.robots import (
     values_loc,
     values_of,
 )
-from app.api.schemas import Count
+from app.api.schemas import Count, JointNumber
 from app.errors import RequestError
 from app.robots.exercises import typed as typed_jobs
 from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
@@ -69,11 +69,11 @@ class RedundancyTaskIn(BaseModel):
         max_length=3,
         description="position/point: of x, y, z (frame 0); orientation: phi or of x, y, z",
     )
-    link: Count | None = Field(default=None, ge=1, le=6, description="point: the frame (1..n) it is fixed to")
+    link: JointNumber | None = Field(default=None, description="point: the frame (1..n) it is fixed to")
     offset: list[Number] = Field(
         default=[0.0, 0.0, 0.0], min_length=3, max_length=3, description="point: in frame link [m]"
     )
-    joint: Count | None = Field(default=None, ge=1, le=6, description="joint: its number (1-based)")
+    joint: JointNumber | None = Field(default=None, description="joint: its number (1-based)")
     target: list[Number] | None = Field(
         default=None, min_length=2, max_length=2, description="pointing: the target in the plane [m]"
     )
@@ -134,7 +134,7 @@ class RedundancySchemeFields(BaseModel):
     obstacle: list[Number] | None = Field(
         default=None, min_length=3, max_length=3, description="obstacle: a point in frame 0 [m]"
     )
-    basic: list[Annotated[Count, Field(ge=1, le=6)]] | None = Field(
+    basic: list[JointNumber] | None = Field(
         default=None,
         max_length=6,
         description="reduced-gradient: the joints that solve the task (default: best conditioned)",

@@ -17,7 +17,7 @@ from app.api.robots import (
     entries,
     per_robot,
 )
-from app.api.schemas import Count
+from app.api.schemas import Count, JointNumber
 from app.errors import RequestError
 from app.robots.exercises import equilibria, momentum, optimal_velocity, profiles, typed
 from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
@@ -361,7 +361,7 @@ class EquilibriaIn(BaseModel):
     )
     robot: RobotSpec
     q: list[Number] = Field(max_length=6, description="configuration; the joints not in free stay here")
-    free: list[Annotated[Count, Field(ge=1, le=6)]] = Field(
+    free: list[JointNumber] = Field(
         min_length=1, max_length=6, description="distinct joints (1-based), at most n"
     )
 

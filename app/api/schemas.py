@@ -60,6 +60,9 @@ def _whole_number(value: object) -> object:
 
 
 Count = Annotated[int, BeforeValidator(_whole_number)]
+# A joint or frame number, 1..6. The bounds stand before the validator: after it, pydantic writes them
+# into the schema as "ge"/"le", which JSON Schema does not know (a fuzzer then sends link = -9e12).
+JointNumber = Annotated[int, Field(ge=1, le=6), BeforeValidator(_whole_number)]
 
 
 def vector(description: str, unit: str, length: int = 2, default=...) -> object:
