@@ -121,6 +121,28 @@ def _one_variable(d: Description, M: sp.Matrix, i: int, q: sp.Symbol) -> str | N
     return None
 
 
+def in_sines_and_cosines(
+    d: Description, M: sp.Matrix, q: tuple[sp.Symbol, ...], joints: list[int]
+) -> tuple[list[sp.Symbol], sp.Matrix] | None:
+    """M's entries rewritten in the given joints' sines s_i, cosines c_i (revolute) and d x_i
+    (sliding), with those generators; None where an entry is not a polynomial in them."""
+    gens: list[sp.Symbol] = []
+    replace: dict = {}
+    for i in joints:
+        if d.joint_types[i] == "R":
+            s, c = sp.Symbol(f"s{i}"), sp.Symbol(f"c{i}")
+            gens += [s, c]
+            replace |= {sp.sin(q[i]): s, sp.cos(q[i]): c}
+        else:
+            x = sp.Symbol(f"x{i}")
+            gens.append(x)
+            replace[q[i]] = x
+    entries = M.applyfunc(lambda e: sp.expand(sp.expand_trig(e)).xreplace(replace))
+    if any(s in e.free_symbols for e in entries for s in q):
+        return None
+    return gens, entries
+
+
 def _boxes(d: Description, M: sp.Matrix, joints: list[int], q: tuple[sp.Symbol, ...]) -> Verdict | str:
     """The decision by branch and bound over the joint space, or why it was not reached.
 
@@ -135,20 +157,10 @@ def _boxes(d: Description, M: sp.Matrix, joints: list[int], q: tuple[sp.Symbol, 
     """
     n = M.shape[0]
     kinds = [d.joint_types[i] for i in joints]
-    gens: list[sp.Symbol] = []
-    replace: dict = {}
-    for i, kind in zip(joints, kinds, strict=True):
-        if kind == "R":
-            s, c = sp.Symbol(f"s{i}"), sp.Symbol(f"c{i}")
-            gens += [s, c]
-            replace |= {sp.sin(q[i]): s, sp.cos(q[i]): c}
-        else:
-            x = sp.Symbol(f"x{i}")
-            gens.append(x)
-            replace[q[i]] = x
-    entries = M.applyfunc(lambda e: sp.expand(sp.expand_trig(e)).xreplace(replace))
-    if any(s in e.free_symbols for e in entries for s in q):
+    written = in_sines_and_cosines(d, M, q, joints)
+    if written is None:
         return "its entries are not polynomials in the joints' sines, cosines and d"
+    gens, entries = written
     try:
         polys = [[sp.Poly(e, *gens, domain="QQ") for e in row] for row in entries.tolist()]
     except (sp.PolynomialError, sp.polys.polyerrors.CoercionFailed):

@@ -29,6 +29,7 @@ from scipy.optimize import minimize
 from app import robots
 from app.robots import intervals
 from app.robots.control.plant import Plant, plant
+from app.robots.definiteness import in_sines_and_cosines
 from app.robots.description import Description, _exact
 from app.robots.field_error import FieldError
 from app.workers import checkpoint
@@ -118,20 +119,10 @@ def _branch_and_bound(d, G: sp.Matrix, q, used: list[int], box) -> GravityBound 
         a = float(np.linalg.norm(value(np.zeros(n)), 2))
         return GravityBound(a * (1 + NORM_MARGIN), a, (0.0,) * n, True, "exact (dg/dq does not depend on q)")
     kinds = [d.joint_types[i] for i in used]
-    gens: list[sp.Symbol] = []
-    replace: dict = {}
-    for i, kind in zip(used, kinds, strict=True):
-        if kind == "R":
-            s, c = sp.Symbol(f"s{i}"), sp.Symbol(f"c{i}")
-            gens += [s, c]
-            replace |= {sp.sin(q[i]): s, sp.cos(q[i]): c}
-        else:
-            x = sp.Symbol(f"x{i}")
-            gens.append(x)
-            replace[q[i]] = x
-    entries = G.applyfunc(lambda e: sp.expand(sp.expand_trig(e)).xreplace(replace))
-    if any(s in e.free_symbols for e in entries for s in q):
+    written = in_sines_and_cosines(d, G, q, used)
+    if written is None:
         return None
+    gens, entries = written
     try:
         enclosures = [intervals.Enclosure(sp.Poly(e, *gens, domain="QQ")) for e in entries]
     except (sp.PolynomialError, sp.polys.polyerrors.CoercionFailed):
