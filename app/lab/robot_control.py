@@ -1,12 +1,14 @@
 """Closed-loop control on the lab's robot: a law, its gains and a reference, simulated and played.
 
 The folder reads the law (a row of LAWS: how its Law is built from the gains), K_P and K_D per joint,
-the reference (the set point q_d = the joint sliders' q, or q_d(t) = q + A sin(ω t) about it), the
-robot's start q(0) = q_d(0) − e(0) at rest, a model error (a factor on one mass of the controller's
-model) and T; the closed loop is simulated by the engine (app.robots.control.loop.simulate) on the
-robot at the lab's parameter values. e(t) and τ(t) are charted and the motion is played on the robot
-(app.lab.robot_playback). Nothing here computes physics: the plant, the laws and the integrator are
-the engine's.
+the reference (the set point q_d = the joint sliders' q, q_d(t) = q + A sin(ω t) about it, or a sum of
+two sines per joint at frequencies of its own, persistently exciting), the robot's start
+q(0) = q_d(0) − e(0) at rest, a model error (a factor on one mass of the controller's model) and T; the
+closed loop is simulated by the engine (app.robots.control.loop.simulate) on the robot at the lab's
+parameter values. e(t) and τ(t) are charted and the motion is played on the robot
+(app.lab.robot_playback); under the adaptive law, so are its estimates â(t) of the robot's minimal
+coefficients a against the true a, which only an exciting reference drives to a. Nothing here
+computes physics: the plant, the laws, the regressor and the integrator are the engine's.
 
 A stiff loop takes seconds of CPU, so the simulation runs as robot_regulation's does: admitted with a
 time limit, the newest request winning (app.lab.latest_solve); a loop the engine refuses (too stiff,
@@ -16,8 +18,10 @@ diverged) is its message in the panel.
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from html import escape
 
 import numpy as np
+import sympy as sp
 import viser
 
 from app import robots
@@ -26,6 +30,7 @@ from app.lab.latest_solve import LatestSolve, note
 from app.lab.panels import Motion
 from app.lab.robot_playback import Playback
 from app.robots import units
+from app.robots.control import adaptive as adaptive_law
 from app.robots.control.laws import (
     Law,
     Reference,
@@ -48,7 +53,14 @@ LONGEST = 20.0  # s, the folder's longest closed loop
 FRAMES_PER_SECOND = 30  # samples per simulated second, so the played motion is smooth at 1x
 FEWEST, MOST = 201, 601  # samples of a closed loop (the charts' points)
 SET_POINT, SINE = "set point: q_d = the joint sliders' q", "sine: q_d(t) = q + A sin(ω t)"
+EXCITING = "exciting: q_d(t) = q + A/2 (sin ω₁ t + sin ω₂ t), ω's per joint"
+REFERENCES = (SET_POINT, SINE, EXCITING)
+# ω_i1 / ω, ω_i2 / ω per joint: no two equal and none a multiple of another, so that along the motion
+# the regressor's columns stay independent (persistent excitation) rather than repeat one rhythm
+EXCITING_RATIOS = ((1.0, 2.7), (1.7, 3.9), (1.3, 3.1), (2.1, 4.6), (1.5, 3.4), (2.4, 5.3))
+ADAPTIVE = "adaptive (Slotine–Li)"
 NO_MASS = "(no mass parameter)"
+ESTIMATES_CHART = "â(t), the adaptive law's estimates of a (dashed: the true a)"
 
 Build = Callable[[Plant, Reference, np.ndarray, np.ndarray, np.ndarray], Law]
 
@@ -64,6 +76,7 @@ class LawRow:
     build: Build  # (the controller's model, q_d(t), first gain, second gain, q(0)) -> Law
     gains: tuple[str, str] = ("Kp", "Kd")  # the gains' names (Slotine-Li's first is Λ)
     set_point: bool = False  # a regulator: q_d constant, no sine
+    adapts: bool = False  # the law estimates a (its build is closed_loop's: it needs the regressor)
 
 
 def pd_units(kind: str) -> tuple[str, str]:
@@ -123,6 +136,16 @@ LAWS: dict[str, LawRow] = {
         10.0,
         lambda model, ref, Kp, Kd, _q0: computed_torque(model, ref, Kp, Kd),
     ),
+    ADAPTIVE: LawRow(
+        "τ = Y<sub>r</sub>(q, q̇, q̇<sub>r</sub>, q̈<sub>r</sub>) â + K<sub>D</sub> s, "
+        "dâ/dt = Γ<sup>−1</sup> Y<sub>r</sub>ᵀ s, s = ė + Λ e; â(0) = a of the controller's model",
+        sliding_units,
+        5.0,
+        20.0,
+        passivity,  # not called: closed_loop builds the adaptive law from the regressor
+        gains=("Λ", "Kd"),
+        adapts=True,
+    ),
 }
 
 
@@ -142,6 +165,22 @@ def sine_reference(center: np.ndarray, amplitude: float, omega: float) -> Refere
     )
 
 
+def exciting_reference(center: np.ndarray, amplitude: float, omega: float) -> Reference:
+    """q_d,i(t) = center_i + A/2 (sin ω_i1 t + sin ω_i2 t), ω_ik = ω × EXCITING_RATIOS[i], with its derivatives."""
+    center = np.asarray(center, dtype=float)
+    w = omega * np.array([EXCITING_RATIOS[i % len(EXCITING_RATIOS)] for i in range(len(center))])
+    half = amplitude / 2
+
+    def terms(t: float, power: int, f) -> np.ndarray:
+        return half * (w[:, 0] ** power * f(w[:, 0] * t) + w[:, 1] ** power * f(w[:, 1] * t))
+
+    return Reference(
+        lambda t: center + terms(t, 0, np.sin),
+        lambda t: terms(t, 1, np.cos),
+        lambda t: -terms(t, 2, np.sin),
+    )
+
+
 @dataclass(frozen=True)
 class Request:
     """One press of "simulate": the robot, the law and its inputs as they were then."""
@@ -151,7 +190,7 @@ class Request:
     Kp: np.ndarray
     Kd: np.ndarray
     center: np.ndarray  # the joint sliders' q: the set point, or the sine's middle
-    sine: bool
+    reference_kind: str  # one of REFERENCES
     amplitude: float
     omega: float
     e0: float
@@ -159,10 +198,13 @@ class Request:
     factor: float
     T: float
     bound: float  # |τi| drawn on the chart; 0: none
+    gamma: float = 1.0  # the adaptive law's Γ⁻¹ = γ I
 
     def reference(self) -> Reference:
-        if self.sine:
+        if self.reference_kind == SINE:
             return sine_reference(self.center, self.amplitude, self.omega)
+        if self.reference_kind == EXCITING:
+            return exciting_reference(self.center, self.amplitude, self.omega)
         return constant_reference(self.center)
 
     def model_values(self) -> dict[str, float]:
@@ -174,12 +216,14 @@ class Request:
 
 @dataclass(frozen=True)
 class Closed:
-    """The simulated closed loop: t (N,), q, e = q_d − q and τ (N, n)."""
+    """The simulated closed loop: t (N,), q, e = q_d − q and τ (N, n); the adaptive law's â (N, r), a (r,)."""
 
     t: np.ndarray
     q: np.ndarray
     e: np.ndarray
     tau: np.ndarray
+    a_hat: np.ndarray | None = None
+    a: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -191,6 +235,7 @@ class Loop:
     law: Law
     reference: Reference
     q0: np.ndarray
+    a: np.ndarray | None = None  # the adaptive law: the robot's true coefficients
 
 
 def closed_loop(r: Request) -> Loop:
@@ -199,8 +244,15 @@ def closed_loop(r: Request) -> Loop:
     Kp, Kd = gain_matrix(r.Kp, n, "Kp"), gain_matrix(r.Kd, n, "Kd")
     reference = r.reference()
     q0 = reference.q(0.0) - r.e0
-    model = plant(r.d, r.model_values())
-    return Loop(plant(r.d), model, LAWS[r.law].build(model, reference, Kp, Kd, q0), reference, q0)
+    robot, model = plant(r.d), plant(r.d, r.model_values())
+    row = LAWS[r.law]
+    if not row.adapts:
+        return Loop(robot, model, row.build(model, reference, Kp, Kd, q0), reference, q0)
+    Y = adaptive_law.regressor(robots.dynamics(r.d), r.d, model.values)
+    a, a0 = Y.coefficients(robot.values), Y.coefficients(model.values)
+    Gamma = np.eye(len(a)) / r.gamma
+    law = adaptive_law.adaptive(model, Y, reference, Kp, Kd, Gamma, a0, q0)
+    return Loop(robot, model, law, reference, q0, a)
 
 
 def simulated(r: Request) -> Closed:
@@ -208,9 +260,10 @@ def simulated(r: Request) -> Closed:
     loop = closed_loop(r)
     out = simulate(loop.robot, loop.law, loop.q0, None, r.T, samples_for(r.T))
     e = np.array([loop.reference.q(t) for t in out.t]) - out.q
-    if not all_finite(out.t, out.q, e, out.tau):
+    a_hat = out.z if loop.a is not None else None
+    if not all_finite(out.t, out.q, e, out.tau, *(x for x in (a_hat,) if x is not None)):
         raise FieldError("gains", "the simulation left the finite numbers (gains too large?)")
-    return Closed(out.t, out.q, e, out.tau)
+    return Closed(out.t, out.q, e, out.tau, a_hat, loop.a)
 
 
 def masses(d: robots.Description) -> list[str]:
@@ -250,11 +303,13 @@ class Control:
                 for i in range(n)
             ]
             self.law.on_update(lambda _e: self._law_chosen())
-            self.reference = self.keep(
-                gui.add_dropdown("reference", (SET_POINT, SINE), initial_value=SET_POINT)
-            )
+            self.reference = self.keep(gui.add_dropdown("reference", REFERENCES, initial_value=SET_POINT))
             self.amplitude = self.keep(gui.add_slider(f"A, sine amplitude ({either})", 0.0, 1.5, 0.01, 0.3))
             self.omega = self.keep(gui.add_slider("ω, sine frequency (rad/s)", 0.1, 20.0, 0.1, 2.0))
+            # Γ⁻¹ = γ I: dâ_k/dt = γ (Y_rᵀ s)_k, and Y_rᵀ s is a power per unit of a_k
+            self.gamma = self.keep(
+                gui.add_slider("γ, adaptive law's rate: Γ⁻¹ = γ I ([a_k]²/J)", 0.01, 100.0, 0.01, 1.0)
+            )
             self.e0 = self.keep(gui.add_slider(f"e(0), each joint ({either})", -1.0, 1.0, 0.01, 0.2))
             names = masses(lab.d) or [NO_MASS]
             self.mass = self.keep(gui.add_dropdown("model error on", tuple(names), initial_value=names[-1]))
@@ -283,8 +338,38 @@ class Control:
                 + [("+bound", BOUND_COLOR), ("−bound", BOUND_COLOR)],
                 dashed=(n, n + 1),
             )
+            self.a_chart, self.a_names = self._estimates_chart(gui)
             self.subfolders = [make(self, lab, gui) for make in subfolders]
         self.playbacks = [self.playback, *(p for f in self.subfolders for p in f.playbacks)]
+
+    def _estimates_chart(self, gui: viser.GuiApi):
+        """The chart of â(t) against the true a (dashed) and the names of a's entries; none for a robot
+        without the symbolic regressor (the adaptive law is refused there)."""
+        m = self.lab.m
+        if m is None:
+            return None, None
+        r = len(m.coefficients)
+        units_a = self.lab.units_a
+        label = lambda name, k: f"{name}{k + 1} ({units_a[k]})" if units_a[k] else f"{name}{k + 1}"  # noqa: E731
+        chart = self.playback.chart(
+            ESTIMATES_CHART,
+            [(label("â", k), _color(k)) for k in range(r)] + [(label("a", k), _color(k)) for k in range(r)],
+            dashed=tuple(range(r, 2 * r)),
+        )
+        entries = "<br>".join(
+            f"a<sub>{k + 1}</sub> = {escape(sp.sstr(c))}" + (f" ({units_a[k]})" if units_a[k] else "")
+            for k, c in enumerate(m.coefficients)
+        )
+        names = gui.add_html(
+            f"<div style='font-size:0.85em'>The robot's minimal coefficients:<br>{entries}</div>"
+        )
+        names.visible = chart.handle.visible = False
+        return chart, names
+
+    def _show_estimates(self, shown: bool) -> None:
+        for handle in (self.a_chart and self.a_chart.handle, self.a_names):
+            if handle is not None and handle.visible != shown:
+                handle.visible = shown
 
     def keep(self, handle):
         """A control of the folder (or a sub-folder): reset restores the value it has now."""
@@ -339,9 +424,9 @@ class Control:
         """The loop of the inputs as they are now (refused naming the field of a bad one)."""
         if self.law.value not in LAWS:
             raise FieldError("law", f"one of {', '.join(LAWS)}")
-        if self.reference.value not in (SET_POINT, SINE):
-            raise FieldError("reference", "the set point or the sine")
-        if LAWS[self.law.value].set_point and self.reference.value == SINE:
+        if self.reference.value not in REFERENCES:
+            raise FieldError("reference", "the set point, the sine or the exciting sines")
+        if LAWS[self.law.value].set_point and self.reference.value != SET_POINT:
             raise FieldError("reference", f"{self.law.value} regulates to a set point: choose the set point")
         values = {name: s.read() for name, s in self.lab.params.items()}
         d = typed.robot_at(self.lab.d.source, values)  # validated again: a value may break a rule
@@ -352,7 +437,7 @@ class Control:
             Kp=np.array([self.number(h, f"Kp[{i}]") for i, h in enumerate(self.Kp)]),
             Kd=np.array([self.number(h, f"Kd[{i}]") for i, h in enumerate(self.Kd)]),
             center=np.array([s.read() for s in self.lab.q]),
-            sine=self.reference.value == SINE,
+            reference_kind=self.reference.value,
             amplitude=self.number(self.amplitude, "A"),
             omega=self.number(self.omega, "ω"),
             e0=self.number(self.e0, "e(0)"),
@@ -360,6 +445,7 @@ class Control:
             factor=self.number(self.factor, "factor"),
             T=self.number(self.T, "T"),
             bound=self.number(self.bound, "τ bound"),
+            gamma=self.number(self.gamma, "γ"),
         )
 
     def simulate(self) -> None:
@@ -389,6 +475,7 @@ class Control:
     def _refused(self, text: str) -> None:
         self.result = None
         self.playback.clear()
+        self._show_estimates(False)
         self.out.content = text
 
     def _progress(self, text: str) -> None:
@@ -401,7 +488,11 @@ class Control:
         bound = request.bound if request.bound > 0 else np.nan
         self.e_chart.set_data(r.t, list(r.e.T), 0.0)
         self.tau_chart.set_data(r.t, [*r.tau.T, bound * ones, -bound * ones], 0.0)
+        adaptive = r.a_hat is not None and r.a is not None and self.a_chart is not None
+        if r.a_hat is not None and r.a is not None and self.a_chart is not None:
+            self.a_chart.set_data(r.t, [*r.a_hat.T, *(a * ones for a in r.a)], 0.0)
         self.playback.load(Motion(r.t, r.q))
+        self._show_estimates(adaptive)
         self.out.content = self._summary(request, r)
 
     def _summary(self, request: Request, r: Closed) -> str:
@@ -420,6 +511,12 @@ class Control:
             f"e(T) = {fmt_vector(r.e[-1], joint)}<br>"
             f"max |τi| = <span id='control-max-tau'>{fmt_vector(largest, self.force)}</span>{model}"
         )
+        if r.a_hat is not None and r.a is not None:
+            start, end = relative_error(r.a_hat[0], r.a), relative_error(r.a_hat[-1], r.a)
+            text += (
+                f"<br>max<sub>k</sub> |â<sub>k</sub> − a<sub>k</sub>| / |a<sub>k</sub>|: "
+                f"{fmt(100 * start)} % at t = 0, <span id='control-estimates'>{fmt(100 * end)} %</span> at T"
+            )
         if over:
             text += f"<br>⚠ the torques leave the bound {fmt(request.bound)}"
         return note(text, warn=over)
@@ -433,6 +530,11 @@ class Control:
         """Advance the played closed loops (under the tab's lock; one plays at a time)."""
         for playback in self.playbacks:
             playback.tick(dt)
+
+
+def relative_error(a_hat: np.ndarray, a: np.ndarray) -> float:
+    """The estimates' largest error relative to each true coefficient (a's entries have many units)."""
+    return float(np.max(np.abs(a_hat - a) / np.maximum(np.abs(a), 1e-12)))
 
 
 def _color(i: int) -> str:

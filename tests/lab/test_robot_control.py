@@ -8,6 +8,7 @@ the same robot, law, reference and model error, built from the engine's own piec
 
 import math
 import time
+from html import escape
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ import pytest
 from app import robots
 from app.lab.controls import fmt
 from app.lab.robot_control import sine_reference
+from app.robots import units
 from app.robots.control.laws import (
     Reference,
     computed_torque,
@@ -26,7 +28,7 @@ from app.robots.control.laws import (
 from app.robots.control.loop import simulate
 from app.robots.control.plant import plant
 from app.robots.control.tracking import passivity, pd_feedforward
-from tests.lab.test_robot_lab_exercises import SETTLE, labels, played_on_the_robot, series
+from tests.lab.test_robot_lab_exercises import SETTLE, chart, labels, played_on_the_robot, series
 from tests.viser_client import ViserClient
 
 E_CHART = "e(t) = q_d(t) − q(t), the tracking error"
@@ -190,4 +192,96 @@ def test_a_loop_too_stiff_is_the_engines_message_and_the_folder_works_on(live_se
         c.wait_until(lambda: c.value("law") == "PD + gravity compensation")
         c.wait_until(lambda: c.value("T, closed loop (s)") == 5.0)
         assert c.value("Kd,1 (N m s/rad)") == 20.0
+    assert "Traceback" not in live_server.log()
+
+
+A_CHART = "â(t), the adaptive law's estimates of a (dashed: the true a)"
+EXCITING = "exciting: q_d(t) = q + A/2 (sin ω₁ t + sin ω₂ t), ω's per joint"
+SET_POINT = "set point: q_d = the joint sliders' q"
+
+
+def largest_relative(a_hat: np.ndarray, a: np.ndarray) -> float:
+    return float(np.max(np.abs(a_hat - a) / np.abs(a)))
+
+
+def fresh(now: list | None, before: list | None) -> list | None:
+    """The chart's series once they differ from what it showed before (a new answer)."""
+    if now is None or (before is not None and np.array_equal(now[1], before[1])):
+        return None
+    return now
+
+
+def two_sines(q_d: np.ndarray, amplitude: float, omega: float) -> Reference:
+    """The folder's exciting reference on a 2-joint robot, written out: its frequencies are
+    ω (1, 2.7) on joint 1 and ω (1.7, 3.9) on joint 2."""
+    w = omega * np.array([(1.0, 2.7), (1.7, 3.9)])
+    h = amplitude / 2
+    return Reference(
+        lambda t: q_d + h * (np.sin(w[:, 0] * t) + np.sin(w[:, 1] * t)),
+        lambda t: h * (w[:, 0] * np.cos(w[:, 0] * t) + w[:, 1] * np.cos(w[:, 1] * t)),
+        lambda t: -h * (w[:, 0] ** 2 * np.sin(w[:, 0] * t) + w[:, 1] ** 2 * np.sin(w[:, 1] * t)),
+    )
+
+
+def test_the_adaptive_estimates_reach_a_under_an_exciting_reference_and_stall_at_a_set_point(live_server):
+    """â(t) charted is the engine's Slotine-Li adaptive loop (its regressor, a from the robot's values,
+    â(0) from the model's wrong m2); the sum of sines drives â to a, the set point leaves it short."""
+    from app.robots.control import adaptive as adaptive_law
+
+    d = robots.robot("2R")
+    n, T, amplitude, omega, gamma, factor = d.n, 10.0, 1.5, 1.0, 2.0, 1.5
+    with ViserClient(f"{live_server.url}/lab/robot/2R/", timeout=60) as c:
+        c.wait_for_gui(SIMULATE)
+        c.set_value("law", "adaptive (Slotine–Li)")
+        c.wait_until(lambda: labels(c, "Λ,1") == ["Λ,1 (1/s)"])
+        c.set_value(labels(c, "e(0), each joint")[0], 0.0)
+        c.set_value(labels(c, "A, sine amplitude")[0], amplitude)
+        c.set_value("ω, sine frequency (rad/s)", omega)
+        c.set_value(labels(c, "γ, adaptive law's rate")[0], gamma)
+        c.set_value("model error on", "m2")
+        c.set_value("factor on that mass in the model", factor)
+        c.set_value("T, closed loop (s)", T)
+        q_d = joint_values(c, d)
+        robot, model = plant(d), plant(d, {"m2": factor * d.values["m2"]})
+        Y = adaptive_law.regressor(robots.dynamics(d), d, model.values)
+        a, a0 = Y.coefficients(robot.values), Y.coefficients(model.values)
+        r = len(a)
+        # the names and units of a's entries label the chart
+        unit = units.coefficient_units(d, robots.model(d).coefficients)
+        names = [s["label"] for s in chart(c, A_CHART)["series"]][1 : 2 * r + 1]
+        assert names == [f"â{k} ({unit[k - 1]})" for k in range(1, r + 1)] + [
+            f"a{k} ({unit[k - 1]})" for k in range(1, r + 1)
+        ]
+        assert all(unit)  # every entry of a has its unit
+        legend = c.text_containing("minimal coefficients")
+        assert all(escape(str(e)) in legend for e in robots.model(d).coefficients)
+        errors = {}
+        for kind in (EXCITING, SET_POINT):
+            c.set_value("reference", kind)
+            time.sleep(SETTLE)
+            previous = series(c, A_CHART)
+            c.click(SIMULATE)
+            data = c.wait_until(lambda previous=previous: fresh(series(c, A_CHART), previous), timeout=120)
+            ref = two_sines(q_d, amplitude, omega) if kind == EXCITING else constant_reference(q_d)
+            law = adaptive_law.adaptive(
+                model, Y, ref, 5.0 * np.eye(n), 20.0 * np.eye(n), np.eye(r) / gamma, a0, ref.q(0.0)
+            )
+            out = simulate(robot, law, ref.q(0.0), None, T, len(data[0]))
+            np.testing.assert_allclose(data[0], out.t)
+            np.testing.assert_allclose(np.array(data[1 : r + 1]).T, out.z, rtol=1e-6, atol=1e-8)
+            np.testing.assert_allclose(np.array(data[r + 1 : 2 * r + 1]).T, np.tile(a, (len(out.t), 1)))
+            np.testing.assert_allclose(out.z[0], a0)  # the estimates start at the model's values
+            errors[kind] = (largest_relative(out.z[0], a), largest_relative(out.z[-1], a))
+            percent = f"<span id='control-estimates'>{fmt(100 * errors[kind][1])} %</span>"
+            c.wait_until(lambda percent=percent: c.text_containing(percent))
+        start, end = errors[EXCITING]
+        assert end < 0.25 * start  # persistently exciting: â tends to a
+        start, end = errors[SET_POINT]
+        assert end > 0.6 * start  # a set point excites too little: â stalls short of a
+        # another law: the estimates' chart goes
+        c.set_value("law", "computed torque")
+        c.wait_until(lambda: labels(c, "Kp,1") == ["Kp,1 (1/s²)"])
+        time.sleep(SETTLE)
+        c.click(SIMULATE)
+        c.wait_until(lambda: series(c, A_CHART) is None, timeout=120)
     assert "Traceback" not in live_server.log()
