@@ -132,6 +132,7 @@ class Collision:
             )
         self.playback.on_show = self._arrow_at
         self.arrow = None
+        self.drawn_at: np.ndarray | None = None  # the q the arrow was drawn for
         self.playbacks = [self.playback]
 
     # -- inputs
@@ -152,6 +153,16 @@ class Collision:
 
     def stop(self) -> None:
         self.solves.stop()
+
+    def after_tick(self) -> None:
+        """The arrow goes once the robot stands elsewhere than where it was drawn (another folder's
+        motion, the lab's own, a slider): a push drawn on a robot it does not act on would mislead.
+        Played or scrubbed again, this folder's motion draws it back."""
+        drawing = self.lab.drawing
+        if self.drawn_at is None or drawing is None:
+            return
+        if drawing.pose is None or not np.array_equal(drawing.pose, self.drawn_at):
+            self._hide_arrow()
 
     def clear(self) -> None:
         """No answer shown (the Control folder was reset)."""
@@ -198,6 +209,7 @@ class Collision:
         if not r.on[k]:
             self._hide_arrow()
             return
+        self.drawn_at = np.array(r.q[k], dtype=float)
         force = r.force
         length = 0.35 * self.lab.reach
         tail = r.at[k] - length * force / max(np.linalg.norm(force), 1e-12)
@@ -216,6 +228,7 @@ class Collision:
             self.arrow.visible = True
 
     def _hide_arrow(self) -> None:
+        self.drawn_at = None
         if self.arrow is not None and self.arrow.visible:
             self.arrow.visible = False
 

@@ -99,6 +99,7 @@ class ContactFolder:
         self.control, self.lab = control, lab
         self.result: Contact | None = None
         self.wall = None
+        self.posed: np.ndarray | None = None  # the q the wall was last shown with
         self.playbacks: list[Playback] = []
         self.solves = LatestSolve(lab, contacted, self._answered, self._progress, self._refused)
         with gui.add_folder("Contact: the tool against a wall", expand_by_default=False):
@@ -136,6 +137,7 @@ class ContactFolder:
                 dashed=(1,),
             )
             self.playbacks.append(self.playback)
+            self.playback.on_show = self._wall_at
 
     def _request(self) -> ContactRequest:
         number = self.control.number
@@ -159,6 +161,24 @@ class ContactFolder:
     def stop(self) -> None:
         self.solves.stop()
 
+    def after_tick(self) -> None:
+        """The wall goes once the robot stands elsewhere than this folder's motion put it (another
+        folder's motion, the lab's own, a slider); played or scrubbed again, the motion shows it back."""
+        drawing = self.lab.drawing
+        if self.wall is None or not self.wall.visible or self.posed is None or drawing is None:
+            return
+        if drawing.pose is None or not np.array_equal(drawing.pose, self.posed):
+            self.wall.visible = False
+            self.posed = None
+
+    def _wall_at(self, k: int) -> None:
+        """The played sample k poses the robot against the wall: the wall is shown."""
+        if self.result is None or self.wall is None:
+            return
+        self.posed = np.array(self.result.q[k], dtype=float)
+        if not self.wall.visible:
+            self.wall.visible = True
+
     def clear(self) -> None:
         if self.playbacks:
             self._refused("")
@@ -179,8 +199,8 @@ class ContactFolder:
         self.result = r
         s = r.steady
         self.f_chart.set_data(r.t, [r.f, s.normal_force * np.ones(len(r.t))], 0.0)
-        self.playback.load(Motion(r.t, r.q))
         self._draw_wall(r)
+        self.playback.load(Motion(r.t, r.q))
         rest = (
             f"at rest f = <span id='contact-steady'>{fmt(s.normal_force, 'N')}</span>, "
             f"penetration {fmt(s.penetration, 'm')} (k_n = {fmt(s.k_n, 'N/m')}, δ₀ = {fmt(s.delta_0, 'm')})"

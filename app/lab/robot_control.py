@@ -530,6 +530,8 @@ class Control:
         """Advance the played closed loops (under the tab's lock; one plays at a time)."""
         for playback in self.playbacks:
             playback.tick(dt)
+        for folder in self.subfolders:
+            folder.after_tick()
 
 
 def relative_error(a_hat: np.ndarray, a: np.ndarray) -> float:

@@ -89,6 +89,7 @@ class RobotDrawing:
         self.width = 0.045 * self.reach
         self.frames_visible = True
         self._sent: list = [None] * (self.d.n + 1)
+        self.pose: np.ndarray | None = None  # the q it stands at: what a marker drawn for one q checks
         # The gravity vector's entries are description expressions: compiled once, never substituted.
         names = [description.symbols[k] for k in description.values]
         self._gravity_of = sp.lambdify(names, list(description.gravity), modules="numpy")
@@ -150,6 +151,7 @@ class RobotDrawing:
         add.add_icosphere(f"/robot/f{n}/tool", 0.8 * w, COLORS["tool"], position=tuple(tool_local))
         self._gravity_arrow(values)
         self._sent = [None] * (n + 1)
+        self.pose = None
 
     def _joint_housing(self, i: int, T: np.ndarray, kind: str) -> None:
         """Joint i on the body before it (frame i-1, axis z_{i-1}): a cylinder, or a guide over its range."""
@@ -220,7 +222,8 @@ class RobotDrawing:
     # -- per tick
     def set_pose(self, q) -> None:
         """Pose frames 1..n at T_0^i(q); a frame whose transform did not change is not resent."""
-        T = self.f.frames(np.asarray(q, dtype=float), self.values)
+        self.pose = np.array(q, dtype=float)
+        T = self.f.frames(self.pose, self.values)
         for i in range(1, self.d.n + 1):
             key = T[i].tobytes()
             if self._sent[i] == key:

@@ -113,4 +113,16 @@ def test_the_residual_follows_the_push_and_the_arrow_is_drawn_where_it_acts(live
         # after the push: no arrow
         c.set_value("t, collision (s)", t0 + duration + 0.3)
         c.wait_until(lambda: not arrow(c)[1])
+
+        # another folder's motion takes the robot: the arrow goes, and comes back with this motion
+        c.set_value("t, collision (s)", inside)
+        c.wait_until(lambda: arrow(c)[1])
+        before = {u for u, label in buttons(c) if label == "Pause"}
+        c.click("simulate the closed loop")
+        c.wait_until(lambda: not arrow(c)[1], timeout=120)
+        other = c.wait_until(lambda: [u for u, label in buttons(c) if label == "Pause" and u not in before])
+        c.send({"type": "GuiUpdateMessage", "uuid": other[0], "updates": {"value": True}})  # pause it
+        c.wait_until(lambda: [label for u, label in buttons(c) if u == other[0]] == ["Play"])
+        c.set_value("t, collision (s)", inside - 0.05)
+        c.wait_until(lambda: (a := arrow(c))[1] and np.allclose(a[0][1], at, atol=0.5))
     assert "Traceback" not in live_server.log()
