@@ -25,6 +25,7 @@ from app.lab.recompute import Coalesced
 from app.lab.robot_collision import Collision
 from app.lab.robot_contact import ContactFolder
 from app.lab.robot_control import Control
+from app.lab.robot_elastic import ElasticFolder
 from app.lab.robot_exercises import ExerciseTypes
 from app.lab.robot_regulation import SERIES_COLORS
 from app.lab.robot_scene import RobotDrawing
@@ -234,7 +235,7 @@ class RobotLab(Coalesced):
                 label = f"{name} ({units.pretty(unit)})" if unit else name
                 self.params[name] = slider(label, *parameter_range(value, unit), value)
         self.exercises = ExerciseTypes(self, gui)  # the solvers take either numeric model
-        self.control = Control(self, gui, subfolders=(Collision, ContactFolder))
+        self.control = Control(self, gui, subfolders=(Collision, ContactFolder, ElasticFolder))
         with gui.add_folder("View", expand_by_default=False):
             self.frames_box = gui.add_checkbox("joint frames", initial_value=True)
             self.frames_box.on_update(lambda _e: self._show_frames())
