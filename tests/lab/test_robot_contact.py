@@ -16,7 +16,7 @@ from app.lab.controls import fmt
 from app.robots.control import interaction as I
 from app.robots.control.loop import simulate
 from app.robots.control.plant import plant
-from tests.lab.test_robot_lab_exercises import SETTLE, series
+from tests.lab.test_robot_lab_exercises import SETTLE, buttons, series
 from tests.viser_client import ViserClient
 
 F_CHART = "f(t), the wall's normal force (dashed: steady state)"
@@ -26,6 +26,12 @@ def last(c: ViserClient, kind: str, name: str) -> dict | None:
     """The last message of this type about the scene node `name`."""
     with c._cond:
         return next((m for m in reversed(c.messages) if m["type"] == kind and m.get("name") == name), None)
+
+
+def wall_shown(c: ViserClient) -> bool | None:
+    """Whether the wall was last sent shown (None: never hidden nor shown since it was drawn)."""
+    shown = last(c, "SetSceneNodeVisibilityMessage", "/robot/wall")
+    return None if shown is None else bool(shown["visible"])
 
 
 def test_the_tool_presses_on_the_wall_as_the_engine_says(live_server):
@@ -77,6 +83,16 @@ def test_the_tool_presses_on_the_wall_as_the_engine_says(live_server):
         np.testing.assert_allclose(R[:2, 2], -inward, atol=1e-6)
         at = c.wait_until(lambda: last(c, "SetPositionMessage", "/robot/wall"))
         np.testing.assert_allclose(np.asarray(at["position"])[:2], w.point, atol=1e-6)
+        # the lab's own motion takes the robot: the wall goes; scrubbed, the contact shows it again
+        players = [u for u, label in buttons(c) if label in ("Play", "Pause")]
+        lab_player, contact_player = players[0], players[-1]
+        c.send({"type": "GuiUpdateMessage", "uuid": lab_player, "updates": {"value": True}})
+        c.wait_until(lambda: [label for u, label in buttons(c) if u == contact_player] == ["Play"])
+        c.wait_until(lambda: wall_shown(c) is False)
+        c.send({"type": "GuiUpdateMessage", "uuid": lab_player, "updates": {"value": True}})  # pause it
+        c.wait_until(lambda: [label for u, label in buttons(c) if u == lab_player] == ["Play"])
+        c.set_value("t, contact (s)", T / 2)
+        c.wait_until(lambda: wall_shown(c) is True)
     # a robot whose tool has fewer components than joints: no contact, and why
     with ViserClient(f"{live_server.url}/lab/robot/3R/", timeout=60) as c:
         said = c.wait_until(lambda: c.text_containing("No contact here"))
