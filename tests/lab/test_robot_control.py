@@ -15,7 +15,7 @@ import pytest
 
 from app import robots
 from app.lab.controls import fmt
-from app.lab.robot_control import sine_reference
+from app.lab.robot_control import exciting_reference, sine_reference
 from app.robots import units
 from app.robots.control.laws import (
     Reference,
@@ -44,6 +44,18 @@ def test_the_sine_reference_has_its_derivatives():
         np.testing.assert_allclose(ref.dq(t), (ref.q(t + h) - ref.q(t - h)) / (2 * h), atol=1e-8)
         np.testing.assert_allclose(ref.ddq(t), (ref.dq(t + h) - ref.dq(t - h)) / (2 * h), atol=1e-7)
     np.testing.assert_allclose(ref.q(0.0), [0.1, -0.4])
+
+
+def test_the_exciting_reference_has_its_derivatives_and_a_rhythm_per_joint():
+    """q̇_d and q̈_d of the sum of sines are its derivatives (central differences); no two joints move alike."""
+    ref = exciting_reference(np.array([0.1, -0.4, 0.2]), 0.8, 1.3)
+    h = 1e-5
+    for t in np.linspace(0.0, 4.0, 9):
+        np.testing.assert_allclose(ref.dq(t), (ref.q(t + h) - ref.q(t - h)) / (2 * h), atol=1e-8)
+        np.testing.assert_allclose(ref.ddq(t), (ref.dq(t + h) - ref.dq(t - h)) / (2 * h), atol=1e-7)
+    np.testing.assert_allclose(ref.q(0.0), [0.1, -0.4, 0.2])
+    swings = np.array([ref.q(t) for t in np.linspace(0.0, 20.0, 2001)]) - ref.q(0.0)
+    assert np.abs(np.corrcoef(swings.T) - np.eye(3)).max() < 0.9  # each joint its own motion
 
 
 def joint_values(c: ViserClient, d) -> np.ndarray:
