@@ -5,8 +5,8 @@ gains K_P, K_D (one value on every joint, diagonal matrices), whether the robot 
 and takes q_d from the joint sliders, the start q(0) = θ(0) = q_d − e(0) at rest and T from the Control
 folder. The engine (app.robots.control.elastic) gives the motors' set point θ_d = q_d + K⁻¹ g(q_d),
 Tomei's condition λ_min([[K, −K], [−K, K + K_P]]) > α with α the bound on ‖∂g/∂q‖
-(app.robots.control.gravity_bound), the rest states and the simulated link and motor motion; the
-links' q(t) move the robot. Nothing here computes physics.
+(app.robots.control.gravity_bound), the rest states, the simulated link and motor motion and the
+Lyapunov function V along it; the links' q(t) move the robot. Nothing here computes physics.
 """
 
 from dataclasses import dataclass
@@ -29,6 +29,7 @@ from app.robots.field_error import FieldError
 
 POSITIONS_CHART = "q(t), the links, and θ(t), the motors (dashed)"
 TORQUES_CHART = "u(t), the motors' torques"
+ENERGY_CHART = "V(t), the loop's Lyapunov function: never increasing (V̇ = −θ̇ᵀ K_D θ̇)"
 
 
 def either(units_by_joint: list[str]) -> str:
@@ -158,6 +159,7 @@ class ElasticFolder:
             self.torques_chart = self.playback.chart(
                 TORQUES_CHART, [(f"u{i + 1} ({self.force[i]})", _color(i)) for i in range(n)]
             )
+            self.energy_chart = self.playback.chart(ENERGY_CHART, [("V (J)", _color(0))])
         self.playbacks = [self.playback]
 
     # -- inputs
@@ -204,6 +206,7 @@ class ElasticFolder:
         m = r.motion
         self.positions_chart.set_data(m.t, [*m.q.T, *m.theta.T], 0.0)
         self.torques_chart.set_data(m.t, list(m.u.T), 0.0)
+        self.energy_chart.set_data(m.t, [m.V], 0.0)
         self.playback.load(Motion(m.t, m.q))
         self.out.content = self._summary(request, r)
 

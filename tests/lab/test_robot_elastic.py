@@ -20,6 +20,7 @@ from tests.viser_client import ViserClient
 
 POSITIONS = "q(t), the links, and θ(t), the motors (dashed)"
 TORQUES = "u(t), the motors' torques"
+ENERGY = "V(t), the loop's Lyapunov function: never increasing (V̇ = −θ̇ᵀ K_D θ̇)"
 SIMULATE = "simulate the elastic joints"
 
 
@@ -38,6 +39,7 @@ def test_the_elastic_joints_are_the_engines_loop_and_its_condition(live_server):
         c.click(SIMULATE)
         positions = c.wait_until(lambda: series(c, POSITIONS), timeout=120)
         torques = c.wait_until(lambda: series(c, TORQUES))
+        energy = c.wait_until(lambda: series(c, ENERGY))
 
         q_d = np.array([c.value(f"q{i} (rad)") for i in range(1, n + 1)])
         p = plant(d)
@@ -48,6 +50,9 @@ def test_the_elastic_joints_are_the_engines_loop_and_its_condition(live_server):
         np.testing.assert_allclose(np.array(positions[1 : n + 1]).T, m.q, rtol=1e-6, atol=1e-8)
         np.testing.assert_allclose(np.array(positions[n + 1 : 2 * n + 1]).T, m.theta, rtol=1e-6, atol=1e-8)
         np.testing.assert_allclose(np.array(torques[1 : n + 1]).T, m.u, rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(energy[1], m.V, rtol=1e-6, atol=1e-9)
+        # V never increases along the samples: V̇ = −θ̇ᵀ K_D θ̇ ≤ 0
+        assert np.all(np.diff(m.V) <= 1e-9 * max(1.0, float(np.abs(m.V).max())))
         assert np.ptp(m.q, axis=0).max() > 0.05  # the links move: not a chart of a robot at rest
         # the readout: θ_d = q_d + K⁻¹ g(q_d), λ_min of the stiffness against α, the verdict
         alpha = gravity_bound(d).alpha
