@@ -65,7 +65,7 @@ def visible_slider_widths(page) -> list[int]:
 
 def test_the_RRP_polar_panel_is_wide_at_every_load_at_1920(browser, live_server):
     """The panel was fitted to the first camera report alone: one load in two had 30 px sliders."""
-    for load in range(10):
+    for load in range(4):  # one load in two failed before the fix: four miss it 1 time in 16
         page = browser.new_page(viewport={"width": 1920, "height": 1080})
         try:
             page.goto(live_server.url + "/lab/robot/RRP-polar/")

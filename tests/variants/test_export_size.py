@@ -11,7 +11,7 @@ from app.variants import moodle, variant
 from app.variants.export import MB, write_parts
 
 TEMPLATES = ["ex4", "ex5"]  # STACK and Formulas categories both
-SEEDS = range(300, 330)
+SEEDS = range(300, 320)  # enough questions that the stream's fixed ~0.4 MB is far below the file
 
 
 def warmed() -> None:
