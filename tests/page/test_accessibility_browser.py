@@ -81,7 +81,16 @@ def test_keyboard_reaches_every_answer_box_without_a_stop_per_formula(browser, l
 
 
 def test_every_lab_page_has_no_grave_violation(browser, live_server, axe_source):
-    for path in LABS + tuple(robots_pages(live_server)):
+    assert_no_grave_violation(browser, live_server, axe_source, LABS)
+
+
+def test_every_robot_page_has_no_grave_violation(browser, live_server, axe_source):
+    """The workbench's pages apart from the labs: each its own time budget on a loaded machine."""
+    assert_no_grave_violation(browser, live_server, axe_source, robots_pages(live_server))
+
+
+def assert_no_grave_violation(browser, live_server, axe_source, paths) -> None:
+    for path in paths:
         page = browser.new_page(viewport={"width": 1280, "height": 720})
         try:
             page.goto(live_server.url + path)
