@@ -36,12 +36,15 @@ import os
 
 import numpy as np
 
+from app.robots.crba import BATCH_FROM
 from app.robots.newton_euler import NewtonEulerRobot
 from app.robots.numeric import CompiledRobot
 from app.robots.pinocchio_chain import threads_to_use
 
 PINOCCHIO_JOINTS = 5  # from this many joints, tau, c and the loop by Pinocchio
-CRBA_LOOP_BELOW = 400  # states: a derived robot's smaller batch's M by crba looped, a larger one's compiled
+# states: a smaller batch's M by crba looped; a larger one's compiled if the robot is derived, else by
+# composite rigid bodies printed with its numbers (app.robots.crba)
+CRBA_LOOP_BELOW = BATCH_FROM
 
 
 def states(q) -> int:
@@ -97,6 +100,8 @@ def source(f, quantity: str, q) -> str:
             return "Pinocchio rnea"
         threads = threads_to_use(os.cpu_count() or 1)
         return f"Pinocchio rneaInParallel, {threads} thread{'s' if threads > 1 else ''}"
-    if quantity == "M" and (beyond or isinstance(f, Routed) and M_by_crba(q)):
+    if quantity == "M" and (beyond or isinstance(f, Routed)) and M_by_crba(q):
         return "Pinocchio crba" if states(q) == 0 else "Pinocchio crba looped"
+    if quantity == "M" and beyond:
+        return "rplab composite rigid bodies, printed numpy"
     return "compiled"

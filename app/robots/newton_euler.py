@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.robots.crba import BATCH_FROM, composite_inertia
 from app.robots.description import Description, rigid_bodies, value_at
 from app.robots.pinocchio_chain import PinocchioChain
 
@@ -246,6 +247,19 @@ class NewtonEuler:
         M = np.where(np.triu(np.ones((n, n), dtype=bool))[..., None], upper, upper.transpose(1, 0, 2))
         return M.transpose(2, 0, 1).reshape(*shape, n)
 
+    @functools.cached_property
+    def composite(self):
+        """M of a batch (N, n) by composite rigid bodies printed with these numbers (app.robots.crba)."""
+        return composite_inertia(
+            self.rows,
+            self.types,
+            self.mass,
+            self.com,
+            self.inertia,
+            self.base_rotation,
+            self.base_translation,
+        )
+
     def tool_position(self, q) -> np.ndarray:
         shape, k = self._states(q)
         out = k.origins[-1] + _apply(k.axes[-1], self.tool[:, None])
@@ -302,7 +316,12 @@ class NewtonEulerRobot:
         return self.dynamics(values).closed_loop(x, kp, kd, qd)
 
     def M(self, q, values: dict[str, float]) -> np.ndarray:
-        return self.dynamics(values).M(q)
+        """Pinocchio's crba, state by state; a batch of BATCH_FROM states or more by composite rigid
+        bodies printed with the robot's numbers (app.robots.crba: faster than crba looped from there)."""
+        q = np.asarray(q, dtype=float)
+        if q.ndim < 2 or q.size < BATCH_FROM * self.n:
+            return self.dynamics(values).M(q)
+        return self.chain(values).composite(q.reshape(-1, self.n)).reshape(*q.shape, self.n)
 
     def c(self, q, dq, values: dict[str, float]) -> np.ndarray:
         return self.dynamics(values).c(q, dq)

@@ -1,0 +1,272 @@
+"""M(q) of many states by composite rigid bodies, printed as straight-line numpy with the robot's numbers
+folded in.
+
+Why: a batch's M of a robot beyond the symbolic derivation was Pinocchio's crba called state by state
+(it has no batch crba), whose Python call costs more than its arithmetic; a vectorized numpy chain over
+arrays of every link and state multiplies as many zeros as numbers. A DH chain's constants are mostly
+0 and ±1 (α a multiple of π/2, a or d zero, centres of mass on an axis, diagonal inertias), so the
+algorithm is traced once per robot and values on numbers where they are known, each product by 0
+dropped and by 1 taken as it is, and what is left (an operation on one row of every state each) is
+printed as one Python function: a batch then costs one numpy call per remaining operation.
+
+The algorithm, in frame 0: link l's spatial inertia about the origin (m_l, m_l p_l, R_l I_l R_l^T +
+m_l (|p_l|^2 1 - p_l p_l^T)), summed over l >= j into joint j's composite; joint j's unit twist
+(omega_j, v_j) = (z_{j-1}, o_{j-1} x z_{j-1}) if revolute, (0, z_{j-1}) if prismatic; the composite's
+momentum moved by it (h_j x v_j + I_j omega_j, m_j v_j - h_j x omega_j); and M_ij, i <= j, joint i's
+twist applied to that momentum.
+"""
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+Value = float | str  # a number known at the values, or the name of a row of every state's values
+Vector = tuple[Value, Value, Value]
+
+BATCH_FROM = 500  # states: below, Pinocchio's crba looped is the faster M (app.robots.backend)
+
+# states per pass of the program: its rows of a larger batch outgrow the caches (3000 states at once cost
+# 1.8x per state what 1000 do)
+CHUNK = 1024
+
+_EXACT = 1e-15  # cos(pi/2) is 6e-17 in floating point: such a constant is the 0 (or the ±1) it stands for
+
+
+def _exact(x: float) -> float:
+    for whole in (0.0, 1.0, -1.0):
+        if abs(x - whole) < _EXACT:
+            return whole
+    return x
+
+
+class _Trace:
+    """The straight-line program of the operations on rows; operations on known numbers are done here."""
+
+    def __init__(self) -> None:
+        self.ops: list[tuple[str, str, Value, Value | None]] = []  # (row, operator, left, right)
+
+    def _row(self, operator: str, a: Value, b: Value | None = None) -> str:
+        name = f"r{len(self.ops)}"
+        self.ops.append((name, operator, a, b))
+        return name
+
+    def add(self, a: Value, b: Value) -> Value:
+        if isinstance(a, float) and isinstance(b, float):
+            return a + b
+        if isinstance(a, float) and a == 0.0:
+            return b
+        if isinstance(b, float) and b == 0.0:
+            return a
+        return self._row("+", a, b)
+
+    def neg(self, a: Value) -> Value:
+        return -a if isinstance(a, float) else self._row("-", a)
+
+    def sub(self, a: Value, b: Value) -> Value:
+        if isinstance(b, float):
+            return self.add(a, -b)
+        if isinstance(a, float) and a == 0.0:
+            return self.neg(b)
+        return self._row("-", a, b)
+
+    def mul(self, a: Value, b: Value) -> Value:
+        if isinstance(a, float) and isinstance(b, float):
+            return a * b
+        if isinstance(a, float):
+            a, b = b, a
+        if isinstance(b, float):
+            if b == 0.0:
+                return 0.0
+            if b == 1.0:
+                return a
+            if b == -1.0:
+                return self.neg(a)
+        return self._row("*", a, b)
+
+    def printed(self, results: Sequence[Value]) -> list[str]:
+        """The program's lines, each row in a name freed after its last use (so numpy reuses its memory:
+        a thousand rows of a thousand states kept alive at once outgrow the caches), then `results` as
+        r_0, r_1, ... of the results' order."""
+        last: dict[str, int] = {}
+        for k, (_, _, a, b) in enumerate(self.ops):
+            for x in (a, b):
+                if isinstance(x, str):
+                    last[x] = k
+        keep = {x for x in results if isinstance(x, str)}
+        free: list[str] = []
+        slot: dict[str, str] = {}
+        lines = []
+
+        def text(x: Value | None) -> str:
+            return repr(x) if isinstance(x, float) else slot.get(str(x), str(x))
+
+        for k, (name, operator, a, b) in enumerate(self.ops):
+            operands = f"{operator}{text(a)}" if b is None else f"{text(a)} {operator} {text(b)}"
+            for x in (a, b):  # operands dead after this line give their names back
+                if isinstance(x, str) and x in slot and last[x] == k and x not in keep:
+                    free.append(slot[x])
+            slot[name] = free.pop() if free else f"t{len(slot)}"
+            lines.append(f"    {slot[name]} = {operands}")
+        lines += [f"    r_{k} = {text(x)}" for k, x in enumerate(results)]
+        return lines
+
+    def total(self, terms: Sequence[Value]) -> Value:
+        out: Value = 0.0
+        for t in terms:
+            out = self.add(out, t)
+        return out
+
+    def dot(self, u: Sequence[Value], v: Sequence[Value]) -> Value:
+        return self.total([self.mul(a, b) for a, b in zip(u, v, strict=True)])
+
+    def scale(self, k: Value, u: Vector) -> Vector:
+        return (self.mul(k, u[0]), self.mul(k, u[1]), self.mul(k, u[2]))
+
+    def plus(self, u: Vector, v: Vector) -> Vector:
+        return (self.add(u[0], v[0]), self.add(u[1], v[1]), self.add(u[2], v[2]))
+
+    def minus(self, u: Vector, v: Vector) -> Vector:
+        return (self.sub(u[0], v[0]), self.sub(u[1], v[1]), self.sub(u[2], v[2]))
+
+    def cross(self, u: Vector, v: Vector) -> Vector:
+        return (
+            self.sub(self.mul(u[1], v[2]), self.mul(u[2], v[1])),
+            self.sub(self.mul(u[2], v[0]), self.mul(u[0], v[2])),
+            self.sub(self.mul(u[0], v[1]), self.mul(u[1], v[0])),
+        )
+
+
+def _vector(x: np.ndarray) -> Vector:
+    return (_exact(float(x[0])), _exact(float(x[1])), _exact(float(x[2])))
+
+
+def _rotated_inertia(t: _Trace, local: np.ndarray, axes: tuple[Vector, Vector, Vector]) -> dict:
+    """The entries (r, c), r <= c, of R I R^T, R's columns the axes: with I's principal axes v_k and
+    moments l_k, R I R^T = sum_k l_k u_k u_k^T for u_k = R v_k, and as the u_k are orthonormal,
+    = l_b 1 + sum_{k != b} (l_k - l_b) u_k u_k^T: the costliest axis b drops out."""
+    diagonal = not np.any(local - np.diag(np.diag(local)))
+    moments, principal = (np.diag(local), np.eye(3)) if diagonal else np.linalg.eigh(local)
+    u = []
+    for k in range(3):
+        v = _vector(principal[:, k])
+        u.append(t.plus(t.scale(v[0], axes[0]), t.plus(t.scale(v[1], axes[1]), t.scale(v[2], axes[2]))))
+    b = max(range(3), key=lambda k: sum(isinstance(c, str) for c in u[k]))
+    w = {k: t.scale(float(moments[k] - moments[b]), u[k]) for k in range(3) if k != b}
+    out = {}
+    for r in range(3):
+        for col in range(r, 3):
+            entry: Value = float(moments[b]) if r == col else 0.0
+            for k, wk in w.items():
+                entry = t.add(entry, t.mul(wk[r], u[k][col]))
+            out[r, col] = entry
+    return out
+
+
+def composite_inertia(
+    rows: Sequence[tuple[float, float, float, float]],
+    types: Sequence[str],
+    mass: np.ndarray,
+    com: Sequence[np.ndarray],
+    inertia: np.ndarray,
+    base_rotation: np.ndarray,
+    base_translation: np.ndarray,
+) -> Callable[[np.ndarray], np.ndarray]:
+    """M of states q (N, n) as (N, n, n), for the DH rows (theta, d, a, alpha), joint types, each link's
+    mass, centre of mass and inertia about it (its frame's axes), and frame 0 in the world's."""
+    n = len(rows)
+    t = _Trace()
+    x, y, z = (_vector(base_rotation[:, k]) for k in range(3))
+    o = _vector(base_translation)
+    revolute = [k for k in range(n) if types[k] == "R"]
+    axes: list[Vector] = []  # z_{i-1}, joint i's axis
+    points: list[Vector] = []  # o_{i-1}, a point on it
+    links: list[tuple[Vector, Vector, Vector, Vector]] = []  # x_i, y_i, z_i, o_i
+    for i, (theta, d, a, alpha) in enumerate(rows):
+        if types[i] == "R":
+            c: Value = f"c{i}"
+            s: Value = f"s{i}"
+            offset: Value = _exact(d)
+        else:
+            c, s, offset = _exact(math.cos(theta)), _exact(math.sin(theta)), t.add(_exact(d), f"q{i}")
+        ca, sa = _exact(math.cos(alpha)), _exact(math.sin(alpha))
+        axes.append(z)
+        points.append(o)
+        o = t.plus(o, t.scale(offset, z))  # A_i = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)
+        turned = t.minus(t.scale(c, y), t.scale(s, x))
+        x = t.plus(t.scale(c, x), t.scale(s, y))
+        y, z = t.plus(t.scale(ca, turned), t.scale(sa, z)), t.minus(t.scale(ca, z), t.scale(sa, turned))
+        o = t.plus(o, t.scale(_exact(a), x))
+        links.append((x, y, z, o))
+    # each link's spatial inertia about the origin: m, h = m p, and the 6 entries of its rotational inertia
+    spatial = []
+    for i, (x, y, z, o) in enumerate(links):
+        m, local = float(mass[i]), inertia[i]
+        cx, cy, cz = _vector(com[i])
+        p = t.plus(o, t.plus(t.scale(cx, x), t.plus(t.scale(cy, y), t.scale(cz, z))))
+        h = t.scale(m, p)
+        own = _rotated_inertia(t, local, (x, y, z))
+        squares = [t.mul(h[k], p[k]) for k in range(3)]
+        rotational = {}
+        for r in range(3):
+            for col in range(r, 3):
+                if r == col:  # + m (|p|^2 - p_r^2): the other two squares
+                    shifted = t.add(squares[(r + 1) % 3], squares[(r + 2) % 3])
+                    rotational[r, col] = t.add(own[r, col], shifted)
+                else:  # - m p_r p_col
+                    rotational[r, col] = t.sub(own[r, col], t.mul(h[r], p[col]))
+        spatial.append((m, h, rotational))
+    # composites, from the last link in
+    composites: list = [None] * n
+    m_c: float = 0.0
+    h_c: Vector = (0.0, 0.0, 0.0)
+    I_c: dict = {(r, col): 0.0 for r in range(3) for col in range(r, 3)}
+    for j in range(n - 1, -1, -1):
+        m, h, rotational = spatial[j]
+        m_c, h_c = m_c + m, t.plus(h_c, h)
+        I_c = {key: t.add(I_c[key], rotational[key]) for key in I_c}
+        composites[j] = (m_c, h_c, I_c)
+    twists = []
+    for j in range(n):
+        if types[j] == "R":
+            twists.append((axes[j], t.cross(points[j], axes[j])))
+        else:
+            twists.append(((0.0, 0.0, 0.0), axes[j]))
+    entries: dict[tuple[int, int], Value] = {}
+    for j in range(n):
+        m_c, h_c, I_c = composites[j]
+        omega, v = twists[j]
+        full = [[I_c[min(r, col), max(r, col)] for col in range(3)] for r in range(3)]
+        Iw: Vector = (t.dot(full[0], omega), t.dot(full[1], omega), t.dot(full[2], omega))
+        angular = t.plus(t.cross(h_c, v), Iw)
+        linear = t.minus(t.scale(m_c, v), t.cross(h_c, omega))
+        for i in range(j + 1):
+            entries[i, j] = t.add(t.dot(twists[i][0], angular), t.dot(twists[i][1], linear))
+    body = [f"    c{i}, s{i}, q{i} = cos[{i}], sin[{i}], q[{i}]" for i in range(n)]
+    out = []
+    for k, (i, j) in enumerate(entries):
+        out.append(f"    out[{i}, {j}] = r_{k}")
+        if i != j:
+            out.append(f"    out[{j}, {i}] = r_{k}")
+    source = "\n".join(["def M(cos, sin, q, out):", *body, *t.printed(list(entries.values())), *out])
+    namespace: dict = {}
+    exec(compile(source, "<composite rigid bodies>", "exec"), namespace)  # noqa: S102 - printed from numbers
+    program = namespace["M"]
+    theta0 = np.array([rows[k][0] for k in range(n)])[:, None]
+    turning = np.array(revolute, dtype=int)
+
+    def M(q: np.ndarray) -> np.ndarray:
+        """(N, n, n) of states (N, n)."""
+        out = np.empty((len(q), n, n))
+        for start in range(0, len(q), CHUNK):
+            qT = np.ascontiguousarray(q[start : start + CHUNK].T)
+            angle = qT[turning] + theta0[turning]
+            cos, sin = np.zeros_like(qT), np.zeros_like(qT)
+            cos[turning], sin[turning] = np.cos(angle), np.sin(angle)
+            rows = np.empty((n, n, len(qT[0])))
+            program(cos, sin, qT, rows)
+            out[start : start + CHUNK] = rows.transpose(2, 0, 1)
+        return out
+
+    M.operations = len(t.ops)  # type: ignore[attr-defined]
+    return M
