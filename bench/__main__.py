@@ -1,4 +1,5 @@
-"""`python -m bench [--quick]`: run every benchmark, print a table, write a JSON report."""
+"""`python -m bench [--quick] [--only MODULE ...]`: run every benchmark (or the named modules'
+figures), print a table, write a JSON report."""
 
 import argparse
 import json
@@ -72,15 +73,29 @@ def table(rows: list[dict]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(prog="python -m bench")
     parser.add_argument("--quick", action="store_true", help="fewer repeats and smaller loads")
-    parser.add_argument("--json", type=Path, default=Path("bench/results/latest.json"), help="report path")
+    parser.add_argument(
+        "--json", type=Path, help="report path (bench/results/latest.json; with --only, only-MODULE....json)"
+    )
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        metavar="MODULE",
+        choices=[m.__name__.removeprefix("bench.") for m in FIGURES],
+        help="run only these figures' modules (e.g. robots for figure 7)",
+    )
     args = parser.parse_args()
+    modules = [m for m in FIGURES if args.only is None or m.__name__.removeprefix("bench.") in args.only]
+    # a partial run leaves the whole run's report alone: the next whole run compares itself with that one
+    args.json = args.json or Path(
+        "bench/results", "only-" + "-".join(args.only) + ".json" if args.only else "latest.json"
+    )
     rows: list[dict] = []
     args.json.parent.mkdir(parents=True, exist_ok=True)
     # After every module into a partial report, so a later figure that hangs or is interrupted loses
     # nothing measured so far; the report itself is replaced at the end only, as figures compare
     # themselves with the previous run's (bench.startup reads it while this run goes on).
     partial = args.json.with_name(args.json.stem + ".partial.json")
-    for module in FIGURES:
+    for module in modules:
         rows.extend(figures_of(module, args.quick))
         report = {
             "when": time.strftime("%Y-%m-%d %H:%M:%S"),

@@ -189,21 +189,28 @@ def _rows_of(pin, label: str, d, rng, repeat: int, one_state_target: bool, deriv
             load_average=os.getloadavg()[0],
         )
     )
+    mine, loop = medians["M"], medians["crba looped"]
     rows.append(
         figure(
             f"7. M x {STATES}, {label} ({backend.source(f, 'M', q)})",
-            times["M"] * 1e3,
+            mine * 1e3,
             "ms",
-            "<= 1x pinocchio crba looped (it has no batch crba)",
-            times["M"] <= times["crba looped"],
-            baseline="pinocchio crba looped",
-            baseline_value=times["crba looped"] * 1e3,
-            ratio=times["crba looped"] / times["M"],
-            median_ms=medians["M"] * 1e3,
-            crba_looped_median_ms=medians["crba looped"] * 1e3,
+            "<= 1x pinocchio crba looped (it has no batch crba), medians",
+            mine <= loop,
+            baseline="pinocchio crba looped, median",
+            baseline_value=loop * 1e3,
+            ratio=loop / mine,
+            best_round_ms=times["M"] * 1e3,
+            crba_looped_best_ms=times["crba looped"] * 1e3,
+            max_difference=float(np.abs(_upper_mirrored(M_out) - f.M(q, values)).max()),
         )
     )
     return rows
+
+
+def _upper_mirrored(M: np.ndarray) -> np.ndarray:
+    """crba's M: its upper triangle, mirrored."""
+    return np.triu(M) + np.swapaxes(np.triu(M, 1), -1, -2)
 
 
 def simulation_rows(quick: bool) -> list[dict]:

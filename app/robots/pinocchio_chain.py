@@ -133,7 +133,10 @@ class PinocchioChain:
             with self.lock:
                 return self.pin.rnea(self.model, self.data, *one) + self.friction(one[1])
         shape, (q, dq, ddq) = self._batch(q, dq, ddq)
-        return (self._parallel(self.pool, q, dq, ddq) + self.friction(dq)).reshape(shape)
+        out = self._parallel(self.pool, q, dq, ddq)
+        if self.viscous is not None:  # without friction, no copy of a batch's torques plus 0
+            out += self.friction(dq)
+        return out.reshape(shape)
 
     def c(self, q, dq) -> np.ndarray:
         one = self._one(q, dq)
