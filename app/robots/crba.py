@@ -1,13 +1,15 @@
-"""M(q) of many states by composite rigid bodies, printed as straight-line numpy with the robot's numbers
-folded in.
+"""M(q) of many states by composite rigid bodies, printed as straight-line numpy with the robot's 0s and
+±1s folded in.
 
 Why: a batch's M of a robot beyond the symbolic derivation was Pinocchio's crba called state by state
 (it has no batch crba), whose Python call costs more than its arithmetic; a vectorized numpy chain over
-arrays of every link and state multiplies as many zeros as numbers. A DH chain's constants are mostly
-0 and ±1 (α a multiple of π/2, a or d zero, centres of mass on an axis, diagonal inertias), so the
-algorithm is traced once per robot and values on numbers where they are known, each product by 0
-dropped and by 1 taken as it is, and what is left (an operation on one row of every state each) is
-printed as one Python function: a batch then costs one numpy call per remaining operation.
+arrays of every link and state multiplies as many zeros as numbers. A DH chain's numbers are mostly 0
+and ±1 (α a multiple of π/2, a or d zero, centres of mass on an axis, diagonal inertias), so the
+algorithm is traced once per pattern of them: each product by 0 dropped, by 1 taken as it is, and what
+is left printed as two Python functions: one of the other numbers alone (run once per parameter
+values, on floats), and one of the states, one numpy call per operation on a row of every state. A
+batch then costs those calls; a slider moved to other values, where no number becomes a 0 or a ±1,
+reuses both.
 
 The algorithm, in frame 0: link l's spatial inertia about the origin (m_l, m_l p_l, R_l I_l R_l^T +
 m_l (|p_l|^2 1 - p_l p_l^T)), summed over l >= j into joint j's composite; joint j's unit twist
@@ -17,12 +19,11 @@ twist applied to that momentum.
 """
 
 import math
+import threading
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 
 import numpy as np
-
-Value = float | str  # a number known at the values, or the name of a row of every state's values
-Vector = tuple[Value, Value, Value]
 
 BATCH_FROM = 500  # states: below, Pinocchio's crba looped is the faster M (app.robots.backend)
 
@@ -30,26 +31,50 @@ BATCH_FROM = 500  # states: below, Pinocchio's crba looped is the faster M (app.
 # 1.8x per state what 1000 do)
 CHUNK = 1024
 
-_EXACT = 1e-15  # cos(pi/2) is 6e-17 in floating point: such a constant is the 0 (or the ±1) it stands for
+_EXACT = 1e-15  # cos(pi/2) is 6e-17 in floating point: such a number is the 0 (or the ±1) it stands for
 
 
-def _exact(x: float) -> float:
+class Known(str):
+    """The name of a number known once the parameter values are: computed by the numbers' function."""
+
+
+Value = float | str  # an exact 0 or ±1 (or a number made of them), a Known, or the name of a row of states
+Vector = tuple[Value, Value, Value]
+
+
+def _exact(x: float) -> float | None:
     for whole in (0.0, 1.0, -1.0):
         if abs(x - whole) < _EXACT:
             return whole
-    return x
+    return None
 
 
 class _Trace:
-    """The straight-line program of the operations on rows; operations on known numbers are done here."""
+    """The two straight-line programs: operations on Known numbers, and operations on rows of states;
+    operations on exact numbers are done here."""
 
-    def __init__(self) -> None:
+    def __init__(self, numbers: Sequence[float]) -> None:
+        self.pattern = tuple(_exact(x) for x in numbers)
+        self.known: list[str] = []  # the numbers' function's lines
         self.ops: list[tuple[str, str, Value, Value | None]] = []  # (row, operator, left, right)
 
-    def _row(self, operator: str, a: Value, b: Value | None = None) -> str:
-        name = f"r{len(self.ops)}"
-        self.ops.append((name, operator, a, b))
-        return name
+    def number(self, k: int) -> Value:
+        """The k-th number: an exact 0 or ±1 as itself, any other as the Known it is in the program."""
+        whole = self.pattern[k]
+        return Known(f"n[{k}]") if whole is None else whole
+
+    def _result(self, operator: str, a: Value, b: Value | None = None) -> str:
+        if all(isinstance(x, float | Known) for x in (a, b) if x is not None):
+            known = Known(f"k{len(self.known)}")
+            left = repr(a) if isinstance(a, float) else a
+            right = "" if b is None else repr(b) if isinstance(b, float) else b
+            self.known.append(
+                f"    {known} = {operator}{left}" if b is None else f"    {known} = {left} {operator} {right}"
+            )
+            return known
+        row = f"r{len(self.ops)}"
+        self.ops.append((row, operator, a, b))
+        return row
 
     def add(self, a: Value, b: Value) -> Value:
         if isinstance(a, float) and isinstance(b, float):
@@ -58,17 +83,17 @@ class _Trace:
             return b
         if isinstance(b, float) and b == 0.0:
             return a
-        return self._row("+", a, b)
+        return self._result("+", a, b)
 
     def neg(self, a: Value) -> Value:
-        return -a if isinstance(a, float) else self._row("-", a)
+        return -a if isinstance(a, float) else self._result("-", a)
 
     def sub(self, a: Value, b: Value) -> Value:
         if isinstance(b, float):
             return self.add(a, -b)
         if isinstance(a, float) and a == 0.0:
             return self.neg(b)
-        return self._row("-", a, b)
+        return self._result("-", a, b)
 
     def mul(self, a: Value, b: Value) -> Value:
         if isinstance(a, float) and isinstance(b, float):
@@ -82,34 +107,7 @@ class _Trace:
                 return a
             if b == -1.0:
                 return self.neg(a)
-        return self._row("*", a, b)
-
-    def printed(self, results: Sequence[Value]) -> list[str]:
-        """The program's lines, each row in a name freed after its last use (so numpy reuses its memory:
-        a thousand rows of a thousand states kept alive at once outgrow the caches), then `results` as
-        r_0, r_1, ... of the results' order."""
-        last: dict[str, int] = {}
-        for k, (_, _, a, b) in enumerate(self.ops):
-            for x in (a, b):
-                if isinstance(x, str):
-                    last[x] = k
-        keep = {x for x in results if isinstance(x, str)}
-        free: list[str] = []
-        slot: dict[str, str] = {}
-        lines = []
-
-        def text(x: Value | None) -> str:
-            return repr(x) if isinstance(x, float) else slot.get(str(x), str(x))
-
-        for k, (name, operator, a, b) in enumerate(self.ops):
-            operands = f"{operator}{text(a)}" if b is None else f"{text(a)} {operator} {text(b)}"
-            for x in (a, b):  # operands dead after this line give their names back
-                if isinstance(x, str) and x in slot and last[x] == k and x not in keep:
-                    free.append(slot[x])
-            slot[name] = free.pop() if free else f"t{len(slot)}"
-            lines.append(f"    {slot[name]} = {operands}")
-        lines += [f"    r_{k} = {text(x)}" for k, x in enumerate(results)]
-        return lines
+        return self._result("*", a, b)
 
     def total(self, terms: Sequence[Value]) -> Value:
         out: Value = 0.0
@@ -136,76 +134,125 @@ class _Trace:
             self.sub(self.mul(u[0], v[1]), self.mul(u[1], v[0])),
         )
 
+    def printed(self, results: Sequence[Value]) -> list[str]:
+        """The rows' program, each row in a name freed after its last use (so numpy reuses its memory:
+        a thousand rows of a thousand states kept alive at once outgrow the caches), then `results` as
+        r_0, r_1, ... of the results' order."""
+        last: dict[str, int] = {}
+        for k, (_, _, a, b) in enumerate(self.ops):
+            for x in (a, b):
+                if isinstance(x, str):
+                    last[x] = k
+        keep = {x for x in results if isinstance(x, str)}
+        free: list[str] = []
+        slot: dict[str, str] = {}
+        lines = []
 
-def _vector(x: np.ndarray) -> Vector:
-    return (_exact(float(x[0])), _exact(float(x[1])), _exact(float(x[2])))
+        def text(x: Value | None) -> str:
+            return repr(x) if isinstance(x, float) else slot.get(str(x), str(x))
+
+        for k, (name, operator, a, b) in enumerate(self.ops):
+            operands = f"{operator}{text(a)}" if b is None else f"{text(a)} {operator} {text(b)}"
+            for x in (a, b):  # operands dead after this line give their names back
+                if isinstance(x, str) and x in slot and last[x] == k and x not in keep:
+                    free.append(slot[x])
+            slot[name] = free.pop() if free else f"t{len(slot)}"
+            lines.append(f"    {slot[name]} = {operands}")
+        lines += [f"    r_{k} = {text(x)}" for k, x in enumerate(results)]
+        return lines
 
 
-def _rotated_inertia(t: _Trace, local: np.ndarray, axes: tuple[Vector, Vector, Vector]) -> dict:
-    """The entries (r, c), r <= c, of R I R^T, R's columns the axes: with I's principal axes v_k and
-    moments l_k, R I R^T = sum_k l_k u_k u_k^T for u_k = R v_k, and as the u_k are orthonormal,
-    = l_b 1 + sum_{k != b} (l_k - l_b) u_k u_k^T: the costliest axis b drops out."""
-    diagonal = not np.any(local - np.diag(np.diag(local)))
-    moments, principal = (np.diag(local), np.eye(3)) if diagonal else np.linalg.eigh(local)
+# The numbers, in this order: per joint cos alpha, sin alpha, cos theta, sin theta, d, a (6 each); frame
+# 0's rotation by rows (9) and origin (3); per link its mass, centre of mass (3), principal moments of
+# inertia (3) and their axes, by rows of the matrix whose columns they are (9).
+JOINT, BASE, LINK = 6, 12, 16
+
+
+def numbers(
+    rows: Sequence[tuple[float, float, float, float]],
+    mass: np.ndarray,
+    com: Sequence[np.ndarray],
+    inertia: np.ndarray,
+    base_rotation: np.ndarray,
+    base_translation: np.ndarray,
+) -> list[float]:
+    """The numbers the programs take, for the DH rows (theta, d, a, alpha), each link's mass, centre of
+    mass and inertia about it (its frame's axes), and frame 0 in the world's."""
+    out = []
+    for theta, d, a, alpha in rows:
+        out += [math.cos(alpha), math.sin(alpha), math.cos(theta), math.sin(theta), d, a]
+    out += [
+        *np.asarray(base_rotation, dtype=float).ravel().tolist(),
+        *np.asarray(base_translation, dtype=float),
+    ]
+    for m, c, local in zip(mass, com, inertia, strict=True):
+        if np.any(local - np.diag(np.diag(local))):
+            moments, principal = np.linalg.eigh(local)
+        else:  # its own axes: an eigensolver's would be 1s and 0s only up to rounding
+            moments, principal = np.diag(local), np.eye(3)
+        out += [m, *c, *moments, *principal.ravel()]
+    return [float(x) for x in out]
+
+
+def _rotated_inertia(t: _Trace, at: int, axes: tuple[Vector, Vector, Vector]) -> dict:
+    """The entries (r, c), r <= c, of R I R^T, R's columns the axes, I's moments and principal axes the
+    numbers from `at`: with I's principal axes v_k and moments l_k, R I R^T = sum_k l_k u_k u_k^T for
+    u_k = R v_k, and as the u_k are orthonormal, = l_b 1 + sum_{k != b} (l_k - l_b) u_k u_k^T: the
+    costliest axis b drops out."""
+    moments = [t.number(at + k) for k in range(3)]
     u = []
     for k in range(3):
-        v = _vector(principal[:, k])
+        v = [t.number(at + 3 + row * 3 + k) for row in range(3)]
         u.append(t.plus(t.scale(v[0], axes[0]), t.plus(t.scale(v[1], axes[1]), t.scale(v[2], axes[2]))))
-    b = max(range(3), key=lambda k: sum(isinstance(c, str) for c in u[k]))
-    w = {k: t.scale(float(moments[k] - moments[b]), u[k]) for k in range(3) if k != b}
+    b = max(range(3), key=lambda k: sum(isinstance(c, str) and not isinstance(c, Known) for c in u[k]))
+    w = {k: t.scale(t.sub(moments[k], moments[b]), u[k]) for k in range(3) if k != b}
     out = {}
     for r in range(3):
         for col in range(r, 3):
-            entry: Value = float(moments[b]) if r == col else 0.0
+            entry: Value = moments[b] if r == col else 0.0
             for k, wk in w.items():
                 entry = t.add(entry, t.mul(wk[r], u[k][col]))
             out[r, col] = entry
     return out
 
 
-def composite_inertia(
-    rows: Sequence[tuple[float, float, float, float]],
-    types: Sequence[str],
-    mass: np.ndarray,
-    com: Sequence[np.ndarray],
-    inertia: np.ndarray,
-    base_rotation: np.ndarray,
-    base_translation: np.ndarray,
-) -> Callable[[np.ndarray], np.ndarray]:
-    """M of states q (N, n) as (N, n, n), for the DH rows (theta, d, a, alpha), joint types, each link's
-    mass, centre of mass and inertia about it (its frame's axes), and frame 0 in the world's."""
-    n = len(rows)
-    t = _Trace()
-    x, y, z = (_vector(base_rotation[:, k]) for k in range(3))
-    o = _vector(base_translation)
-    revolute = [k for k in range(n) if types[k] == "R"]
+def _programs(types: str, given: Sequence[float]) -> tuple[Callable, Callable]:
+    """(the numbers' function, the states' function) of robots of these joint types whose numbers have
+    the 0s and ±1s of `given`."""
+    n = len(types)
+    t = _Trace(given)
+    base = n * JOINT
+    R0 = [[t.number(base + 3 * r + col) for col in range(3)] for r in range(3)]
+    x, y, z = ((R0[0][k], R0[1][k], R0[2][k]) for k in range(3))
+    o: Vector = (t.number(base + 9), t.number(base + 10), t.number(base + 11))
     axes: list[Vector] = []  # z_{i-1}, joint i's axis
     points: list[Vector] = []  # o_{i-1}, a point on it
     links: list[tuple[Vector, Vector, Vector, Vector]] = []  # x_i, y_i, z_i, o_i
-    for i, (theta, d, a, alpha) in enumerate(rows):
+    for i in range(n):
+        ca, sa, ct, st, d, a = (t.number(i * JOINT + k) for k in range(JOINT))
         if types[i] == "R":
             c: Value = f"c{i}"
             s: Value = f"s{i}"
-            offset: Value = _exact(d)
+            offset = d
         else:
-            c, s, offset = _exact(math.cos(theta)), _exact(math.sin(theta)), t.add(_exact(d), f"q{i}")
-        ca, sa = _exact(math.cos(alpha)), _exact(math.sin(alpha))
+            c, s, offset = ct, st, t.add(d, f"q{i}")
         axes.append(z)
         points.append(o)
         o = t.plus(o, t.scale(offset, z))  # A_i = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)
         turned = t.minus(t.scale(c, y), t.scale(s, x))
         x = t.plus(t.scale(c, x), t.scale(s, y))
         y, z = t.plus(t.scale(ca, turned), t.scale(sa, z)), t.minus(t.scale(ca, z), t.scale(sa, turned))
-        o = t.plus(o, t.scale(_exact(a), x))
+        o = t.plus(o, t.scale(a, x))
         links.append((x, y, z, o))
     # each link's spatial inertia about the origin: m, h = m p, and the 6 entries of its rotational inertia
     spatial = []
     for i, (x, y, z, o) in enumerate(links):
-        m, local = float(mass[i]), inertia[i]
-        cx, cy, cz = _vector(com[i])
+        at = base + BASE + i * LINK
+        m = t.number(at)
+        cx, cy, cz = (t.number(at + 1 + k) for k in range(3))
         p = t.plus(o, t.plus(t.scale(cx, x), t.plus(t.scale(cy, y), t.scale(cz, z))))
         h = t.scale(m, p)
-        own = _rotated_inertia(t, local, (x, y, z))
+        own = _rotated_inertia(t, at + 4, (x, y, z))
         squares = [t.mul(h[k], p[k]) for k in range(3)]
         rotational = {}
         for r in range(3):
@@ -218,12 +265,12 @@ def composite_inertia(
         spatial.append((m, h, rotational))
     # composites, from the last link in
     composites: list = [None] * n
-    m_c: float = 0.0
+    m_c: Value = 0.0
     h_c: Vector = (0.0, 0.0, 0.0)
     I_c: dict = {(r, col): 0.0 for r in range(3) for col in range(r, 3)}
     for j in range(n - 1, -1, -1):
         m, h, rotational = spatial[j]
-        m_c, h_c = m_c + m, t.plus(h_c, h)
+        m_c, h_c = t.add(m_c, m), t.plus(h_c, h)
         I_c = {key: t.add(I_c[key], rotational[key]) for key in I_c}
         composites[j] = (m_c, h_c, I_c)
     twists = []
@@ -242,31 +289,65 @@ def composite_inertia(
         linear = t.minus(t.scale(m_c, v), t.cross(h_c, omega))
         for i in range(j + 1):
             entries[i, j] = t.add(t.dot(twists[i][0], angular), t.dot(twists[i][1], linear))
+    names = [f"k{k}" for k in range(len(t.known))]
+    known_source = ["def known(n):", *t.known, f"    return ({''.join(f'{k}, ' for k in names)})"]
     body = [f"    c{i}, s{i}, q{i} = cos[{i}], sin[{i}], q[{i}]" for i in range(n)]
+    if names:
+        body.append(f"    {', '.join(names)}, = known")
     out = []
     for k, (i, j) in enumerate(entries):
         out.append(f"    out[{i}, {j}] = r_{k}")
         if i != j:
             out.append(f"    out[{j}, {i}] = r_{k}")
-    source = "\n".join(["def M(cos, sin, q, out):", *body, *t.printed(list(entries.values())), *out])
+    rows_source = ["def M(cos, sin, q, n, known, out):", *body, *t.printed(list(entries.values())), *out]
     namespace: dict = {}
-    exec(compile(source, "<composite rigid bodies>", "exec"), namespace)  # noqa: S102 - printed from numbers
+    # printed from the trace alone: operators, names and the exact numbers 0, ±1 and their sums
+    exec(compile("\n".join(known_source + rows_source), "<composite rigid bodies>", "exec"), namespace)  # noqa: S102
     program = namespace["M"]
-    theta0 = np.array([rows[k][0] for k in range(n)])[:, None]
-    turning = np.array(revolute, dtype=int)
+    program.operations = len(t.ops)
+    return namespace["known"], program
+
+
+_PROGRAMS: OrderedDict[tuple, tuple[Callable, Callable]] = OrderedDict()
+_LOCK = threading.Lock()
+KEPT = 32  # patterns of 0s and ±1s whose programs are kept (one robot's sliders keep one)
+
+
+def composite_inertia(
+    types: str, given: Sequence[float], theta: Sequence[float]
+) -> Callable[[np.ndarray], np.ndarray]:
+    """M of states q (N, n) as (N, n, n), for joints of these types, their numbers (`numbers`) and the
+    joints' DH theta (a revolute joint's offset)."""
+    key = (types, _Trace(given).pattern)
+    with _LOCK:
+        found = _PROGRAMS.get(key)
+        if found is not None:
+            _PROGRAMS.move_to_end(key)
+    if found is None:
+        found = _programs(types, given)
+        with _LOCK:
+            _PROGRAMS[key] = found
+            while len(_PROGRAMS) > KEPT:
+                _PROGRAMS.popitem(last=False)
+    known, program = found
+    fixed = list(given)
+    constants = known(fixed)
+    n = len(types)
+    turning = np.array([k for k in range(n) if types[k] == "R"], dtype=int)
+    theta0 = np.array(theta, dtype=float)[turning, None]
 
     def M(q: np.ndarray) -> np.ndarray:
         """(N, n, n) of states (N, n)."""
         out = np.empty((len(q), n, n))
         for start in range(0, len(q), CHUNK):
             qT = np.ascontiguousarray(q[start : start + CHUNK].T)
-            angle = qT[turning] + theta0[turning]
+            angle = qT[turning] + theta0
             cos, sin = np.zeros_like(qT), np.zeros_like(qT)
             cos[turning], sin[turning] = np.cos(angle), np.sin(angle)
             rows = np.empty((n, n, len(qT[0])))
-            program(cos, sin, qT, rows)
+            program(cos, sin, qT, fixed, constants, rows)
             out[start : start + CHUNK] = rows.transpose(2, 0, 1)
         return out
 
-    M.operations = len(t.ops)  # type: ignore[attr-defined]
+    M.operations = program.operations  # type: ignore[attr-defined]
     return M

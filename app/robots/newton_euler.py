@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.robots.crba import BATCH_FROM, composite_inertia
+from app.robots.crba import BATCH_FROM, composite_inertia, numbers
 from app.robots.description import Description, rigid_bodies, value_at
 from app.robots.pinocchio_chain import PinocchioChain
 
@@ -249,16 +249,11 @@ class NewtonEuler:
 
     @functools.cached_property
     def composite(self):
-        """M of a batch (N, n) by composite rigid bodies printed with these numbers (app.robots.crba)."""
-        return composite_inertia(
-            self.rows,
-            self.types,
-            self.mass,
-            self.com,
-            self.inertia,
-            self.base_rotation,
-            self.base_translation,
+        """M of a batch (N, n) by composite rigid bodies printed for this robot (app.robots.crba)."""
+        given = numbers(
+            self.rows, self.mass, self.com, self.inertia, self.base_rotation, self.base_translation
         )
+        return composite_inertia(self.types, given, [theta for theta, _, _, _ in self.rows])
 
     def tool_position(self, q) -> np.ndarray:
         shape, k = self._states(q)

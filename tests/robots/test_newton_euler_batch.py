@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 from app import robots
-from app.robots import backend
+from app.robots import backend, crba
 from app.robots.crba import BATCH_FROM, CHUNK
 from app.robots.newton_euler import NewtonEuler, NewtonEulerRobot
 from app.robots.pinocchio_chain import pinocchio_model
@@ -42,8 +42,10 @@ def random_robot(seed: int, types: str, structured: list[bool]) -> dict:
             com = rng.uniform(-0.2, 0.2, 3).tolist()
         joints.append({"type": kind, "alpha": alpha, "a": a, "d": d, "theta": theta})
         links.append({"mass": round(rng.uniform(0.5, 5.0), 2), "com": com, "inertia": _inertia(rng, plain)})
+    links[1]["mass"], joints[2]["a"] = "m2", "l3"  # named: other values, the same program
     return {
         "name": f"random {types}",
+        "parameters": {"m2": links[0]["mass"], "l3": 0.25},
         "joints": joints,
         "links": links,
         "gravity": rng.uniform(-5, 5, 3).tolist(),
@@ -113,3 +115,17 @@ def test_a_batch_of_tau_equals_the_numpy_chain_and_rnea(robot):
     np.testing.assert_allclose(got, numpy_chain.tau(q, dq, ddq), rtol=0, atol=TOLERANCE)
     rnea = np.array([pin.rnea(model, data, *x) for x in zip(q, dq, ddq, strict=True)])
     np.testing.assert_allclose(got, rnea, rtol=0, atol=TOLERANCE)
+
+
+def test_other_values_reuse_the_program_with_their_numbers(robot):
+    """A slider moved (a mass, a length: no number becoming a 0 or a ±1) keeps the printed program and
+    gives the new values' M."""
+    d, engine, _, _, _ = robot
+    q, _, _ = _states(d, BATCH_FROM, 14)
+    engine.M(q, d.values)
+    programs = dict(crba._PROGRAMS)
+    other = d.values | {"m2": 2.9, "l3": 0.41}
+    got = engine.M(q, other)
+    assert dict(crba._PROGRAMS).keys() == programs.keys()
+    np.testing.assert_allclose(got, NewtonEuler(d, other).M(q), rtol=0, atol=TOLERANCE)
+    assert np.abs(got - engine.M(q, d.values)).max() > 1e-3  # the values do change M
