@@ -1,6 +1,7 @@
-"""Which code computes each numeric quantity of a robot: the compiled derivation or Pinocchio
-(app.robots.pinocchio_chain), chosen by measurement; our numpy Newton-Euler and composite rigid
-bodies (app.robots.newton_euler) were measured too, and lost.
+"""Which code computes each numeric quantity of a robot: the compiled derivation, Pinocchio
+(app.robots.pinocchio_chain) or our composite rigid bodies printed for the robot (app.robots.crba),
+chosen by measurement; our vectorized numpy Newton-Euler and composite rigid bodies
+(app.robots.newton_euler) were measured too, and lost.
 
 Measured on this 2-core machine on 2026-12-20 (fastest of interleaved rounds unless said), the
 PUMA-like 6R:
@@ -21,8 +22,14 @@ PUMA-like 6R:
   looped 1.37 ms (it has no batch crba; its WORLD convention no faster), our numpy composite rigid
   bodies 2.6 ms (its kinematics alone 2.7 ms: arrays of every link and state outgrow the caches);
   at 300 states 0.37 ms, 0.40 ms; at 100 0.29 ms, 0.13 ms and 0.30 ms; at 10 0.26 ms, 0.014 ms.
-  So M is crba's, looped, below CRBA_LOOP_BELOW states, and from there the compiled M where the
-  robot is derived; a robot beyond the derivation takes crba's at every size.
+  Composite rigid bodies printed as straight-line numpy with the robot's 0s and ±1s folded in
+  (app.robots.crba; 783 operations on rows of states for this 6R), measured 2026-12-21 under a
+  load average of 8-10 with crba looped interleaved: 0.90-1.06 ms per 1000 states against crba's
+  1.56-1.70 ms (fastest rounds; medians 1.15-1.33 ms against 1.9-8.3 ms), 0.68 ms against 0.43 ms
+  at 300 states, 0.5-0.6 ms against 0.15 ms at 100 (the program's calls cost the same whatever
+  the states). So M is crba's, looped, below CRBA_LOOP_BELOW states, and from there the compiled
+  M where the robot is derived (as fast as the printed program within the load's noise), the
+  printed program's otherwise.
 - g: the compiled g (1.8 us at one state, 0.31 ms at 1000) as fast as Pinocchio's, so it stays.
 
 Pinocchio 4.1's batch calls are rneaInParallel and abaInParallel (and collisions'): a batch's g is

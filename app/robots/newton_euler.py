@@ -2,8 +2,9 @@
 
 For robots beyond a symbolic derivation (DH angles that are not multiples of pi/2, or too costly):
 their kinematics, the checks of a description and POST /api/robots/dynamics; their M, c, g, tau for
-the lab and the solvers are Pinocchio's (app.robots.pinocchio_chain, measured faster:
-app.robots.backend), and these stay its independent route. tau(q, dq, ddq) by the recursive Newton-Euler algorithm, M(q) by
+the lab and the solvers are Pinocchio's, a large batch's M composite rigid bodies printed for the robot
+(app.robots.pinocchio_chain, app.robots.crba; measured faster: app.robots.backend), and these stay
+their independent route. tau(q, dq, ddq) by the recursive Newton-Euler algorithm, M(q) by
 composite rigid bodies (each joint's twist applied to the momentum of the links beyond it), g and c
 as tau with no motion and with no gravity. Numbers only: there is no Y a for these robots.
 
@@ -268,9 +269,9 @@ class NewtonEuler:
 
 class NewtonEulerRobot:
     """The compiled model's interface (M, c, g, tau, tool, frames, coms) for a robot beyond the symbolic
-    derivation, at any values: the dynamics by Pinocchio (app.robots.pinocchio_chain; app.robots.backend
-    says why), the kinematics the lab draws by our numpy chain; no regressor (Y a needs the symbolic
-    model).
+    derivation, at any values: the dynamics by Pinocchio (app.robots.pinocchio_chain) but a large batch's
+    M (app.robots.crba; app.robots.backend says why), the kinematics the lab draws by our numpy chain; no
+    regressor (Y a needs the symbolic model).
     """
 
     CHAINS = 8  # parameter settings kept (a slider moved back and forth reuses them)
