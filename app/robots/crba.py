@@ -49,6 +49,15 @@ def _exact(x: float) -> float | None:
     return None
 
 
+class Negated(str):
+    """A row's negation, not computed: the operations using it subtract instead of add (or the reverse),
+    and a product of it is negated in turn, so that -x costs nothing until a result is one."""
+
+    @property
+    def row(self) -> str:
+        return str(self)
+
+
 class _Trace:
     """The two straight-line programs: operations on Known numbers, and operations on rows of states;
     operations on exact numbers are done here."""
@@ -83,16 +92,28 @@ class _Trace:
             return b
         if isinstance(b, float) and b == 0.0:
             return a
+        if isinstance(a, Negated):
+            return self.neg(self.add(a.row, b.row)) if isinstance(b, Negated) else self.sub(b, a.row)
+        if isinstance(b, Negated):
+            return self.sub(a, b.row)
         return self._result("+", a, b)
 
     def neg(self, a: Value) -> Value:
-        return -a if isinstance(a, float) else self._result("-", a)
+        if isinstance(a, float):
+            return -a
+        if isinstance(a, Negated):
+            return a.row
+        return self._result("-", a) if isinstance(a, Known) else Negated(a)
 
     def sub(self, a: Value, b: Value) -> Value:
         if isinstance(b, float):
             return self.add(a, -b)
         if isinstance(a, float) and a == 0.0:
             return self.neg(b)
+        if isinstance(b, Negated):
+            return self.add(a, b.row)
+        if isinstance(a, Negated):
+            return self.neg(self.add(a.row, b))
         return self._result("-", a, b)
 
     def mul(self, a: Value, b: Value) -> Value:
@@ -107,7 +128,16 @@ class _Trace:
                 return a
             if b == -1.0:
                 return self.neg(a)
+        if isinstance(a, Negated) or isinstance(b, Negated):  # -x y = -(x y), and (-x)(-y) = x y
+            product = self.mul(
+                self.neg(a) if isinstance(a, Negated) else a, self.neg(b) if isinstance(b, Negated) else b
+            )
+            return product if isinstance(a, Negated) and isinstance(b, Negated) else self.neg(product)
         return self._result("*", a, b)
+
+    def value(self, a: Value) -> Value:
+        """a as a row, a Known or a number: a negation still owed is done here."""
+        return self._result("-", a.row) if isinstance(a, Negated) else a
 
     def total(self, terms: Sequence[Value]) -> Value:
         out: Value = 0.0
@@ -299,7 +329,12 @@ def _programs(types: str, given: Sequence[float]) -> tuple[Callable, Callable]:
         out.append(f"    out[{i}, {j}] = r_{k}")
         if i != j:
             out.append(f"    out[{j}, {i}] = r_{k}")
-    rows_source = ["def M(cos, sin, q, n, known, out):", *body, *t.printed(list(entries.values())), *out]
+    rows_source = [
+        "def M(cos, sin, q, n, known, out):",
+        *body,
+        *t.printed([t.value(e) for e in entries.values()]),
+        *out,
+    ]
     namespace: dict = {}
     # printed from the trace alone: operators, names and the exact numbers 0, ±1 and their sums
     exec(compile("\n".join(known_source + rows_source), "<composite rigid bodies>", "exec"), namespace)  # noqa: S102

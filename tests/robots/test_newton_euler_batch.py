@@ -129,3 +129,25 @@ def test_other_values_reuse_the_program_with_their_numbers(robot):
     assert dict(crba._PROGRAMS).keys() == programs.keys()
     np.testing.assert_allclose(got, NewtonEuler(d, other).M(q), rtol=0, atol=TOLERANCE)
     assert np.abs(got - engine.M(q, d.values)).max() > 1e-3  # the values do change M
+
+
+def test_the_traces_folding_is_arithmetic():
+    """Random chains of +, -, * and negation on rows, known numbers and exact 0s and ±1s, printed and
+    run, equal the same arithmetic on floats (the folding of 0s, 1s and negations changes no value)."""
+    rng = np.random.default_rng(15)
+    rows = {"c0": 0.3, "s0": -1.7, "q0": 2.2}
+    for _ in range(200):
+        t = crba._Trace([0.7, 1.3])
+        pool = [*rows.items(), (t.number(0), 0.7), (t.number(1), 1.3), (1.0, 1.0), (-1.0, -1.0), (0.0, 0.0)]
+        for _ in range(8):
+            (a, x), (b, y) = (pool[k] for k in rng.integers(len(pool), size=2))
+            op = rng.choice(["add", "sub", "mul", "neg"])
+            expected = {"add": x + y, "sub": x - y, "mul": x * y, "neg": -x}[op]
+            pool.append((t.neg(a) if op == "neg" else getattr(t, op)(a, b), expected))
+        lines = t.printed([t.value(v) for v, _ in pool])
+        results = ", ".join(f"r_{k}" for k in range(len(pool)))
+        source = "\n".join(["def f(c0, s0, q0, n):", *t.known, *lines, f"    return [{results}]"])
+        namespace: dict = {}
+        exec(source, namespace)  # noqa: S102 - the trace's own program
+        got = namespace["f"](*rows.values(), [0.7, 1.3])
+        np.testing.assert_allclose(got, [v for _, v in pool], rtol=1e-12, atol=1e-12, err_msg=source)
