@@ -23,13 +23,15 @@ PUMA-like 6R:
   bodies 2.6 ms (its kinematics alone 2.7 ms: arrays of every link and state outgrow the caches);
   at 300 states 0.37 ms, 0.40 ms; at 100 0.29 ms, 0.13 ms and 0.30 ms; at 10 0.26 ms, 0.014 ms.
   Composite rigid bodies printed as straight-line numpy with the robot's 0s and ±1s folded in
-  (app.robots.crba; 783 operations on rows of states for this 6R), measured 2026-12-21 under a
+  (app.robots.crba; 748 operations on rows of states for this 6R), measured 2026-12-21 under a
   load average of 8-10 with crba looped interleaved: 0.90-1.06 ms per 1000 states against crba's
   1.56-1.70 ms (fastest rounds; medians 1.15-1.33 ms against 1.9-8.3 ms), 0.68 ms against 0.43 ms
   at 300 states, 0.5-0.6 ms against 0.15 ms at 100 (the program's calls cost the same whatever
-  the states). So M is crba's, looped, below CRBA_LOOP_BELOW states, and from there the compiled
-  M where the robot is derived (as fast as the printed program within the load's noise), the
-  printed program's otherwise.
+  the states; a robot with fewer 0s and ±1s has more: 1065 and 1376 operations for random 6-joint
+  robots, tying crba at 1000 states). So M is crba's, looped, below CRBA_LOOP_BELOW states, and
+  from there the compiled M where the robot is derived (as fast as the printed program within the
+  load's noise), else the printed program's from a batch of as many states as it has operations
+  (crba.worth_printing), crba's below.
 - g: the compiled g (1.8 us at one state, 0.31 ms at 1000) as fast as Pinocchio's, so it stays.
 
 Pinocchio 4.1's batch calls are rneaInParallel and abaInParallel (and collisions'): a batch's g is
@@ -50,7 +52,7 @@ from app.robots.pinocchio_chain import threads_to_use
 
 PINOCCHIO_JOINTS = 5  # from this many joints, tau, c and the loop by Pinocchio
 # states: a smaller batch's M by crba looped; a larger one's compiled if the robot is derived, else by
-# composite rigid bodies printed with its numbers (app.robots.crba)
+# composite rigid bodies printed for it (app.robots.crba) if the batch is large enough for its program
 CRBA_LOOP_BELOW = BATCH_FROM
 
 
@@ -98,8 +100,9 @@ def routed(compiled: CompiledRobot, numeric: NewtonEulerRobot) -> "CompiledRobot
     return compiled if compiled.n < PINOCCHIO_JOINTS else Routed(compiled, numeric)
 
 
-def source(f, quantity: str, q) -> str:
-    """Which code computes `quantity` (tau, c, g, M) of the states q for the numeric model f, in words."""
+def source(f, quantity: str, q, values: dict[str, float] | None = None) -> str:
+    """Which code computes `quantity` (tau, c, g, M) of the states q for the numeric model f at the
+    values (its robot's own if None), in words."""
     beyond = isinstance(f, NewtonEulerRobot)
     pinocchio = beyond or isinstance(f, Routed)
     if quantity in ("tau", "c") and pinocchio or quantity == "g" and beyond:
@@ -107,8 +110,8 @@ def source(f, quantity: str, q) -> str:
             return "Pinocchio rnea"
         threads = threads_to_use(os.cpu_count() or 1)
         return f"Pinocchio rneaInParallel, {threads} thread{'s' if threads > 1 else ''}"
-    if quantity == "M" and (beyond or isinstance(f, Routed)) and M_by_crba(q):
-        return "Pinocchio crba" if states(q) == 0 else "Pinocchio crba looped"
-    if quantity == "M" and beyond:
+    if quantity == "M" and beyond and f.printed_M(q, f.description.values if values is None else values):
         return "rplab composite rigid bodies, printed numpy"
+    if quantity == "M" and (beyond or isinstance(f, Routed) and M_by_crba(q)):
+        return "Pinocchio crba" if states(q) == 0 else "Pinocchio crba looped"
     return "compiled"

@@ -27,6 +27,14 @@ import numpy as np
 
 BATCH_FROM = 500  # states: below, Pinocchio's crba looped is the faster M (app.robots.backend)
 
+
+def worth_printing(states: int, M: Callable) -> bool:
+    """Whether the printed program M is a batch of `states` states' faster M than crba looped: its
+    calls cost the same whatever the states, so it pays from a batch as large as its operations are
+    many (measured crossings: 450 states for 748 operations, about 1000 for 1065 and 1376)."""
+    return states >= max(BATCH_FROM, M.operations)  # type: ignore[attr-defined]
+
+
 # states per pass of the program: its rows of a larger batch outgrow the caches (3000 states at once cost
 # 1.8x per state what 1000 do)
 CHUNK = 1024

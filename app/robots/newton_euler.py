@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.robots.crba import BATCH_FROM, composite_inertia, numbers
+from app.robots.crba import BATCH_FROM, composite_inertia, numbers, worth_printing
 from app.robots.description import Description, rigid_bodies, value_at
 from app.robots.pinocchio_chain import PinocchioChain
 
@@ -311,11 +311,16 @@ class NewtonEulerRobot:
         """[dq, ddq] of M ddq + c + g = KP (q_d - q) - KD dq + g(q)."""
         return self.dynamics(values).closed_loop(x, kp, kd, qd)
 
+    def printed_M(self, q, values: dict[str, float]) -> bool:
+        """Whether M of the states q (..., n) is the printed program's (app.robots.crba), else crba's."""
+        count = int(np.prod(np.shape(q)[:-1])) if np.ndim(q) > 1 else 0
+        return count >= BATCH_FROM and worth_printing(count, self.chain(values).composite)
+
     def M(self, q, values: dict[str, float]) -> np.ndarray:
-        """Pinocchio's crba, state by state; a batch of BATCH_FROM states or more by composite rigid
-        bodies printed with the robot's numbers (app.robots.crba: faster than crba looped from there)."""
+        """Pinocchio's crba, state by state; a batch large enough by composite rigid bodies printed for
+        the robot (app.robots.crba: faster than crba looped from there)."""
         q = np.asarray(q, dtype=float)
-        if q.ndim < 2 or q.size < BATCH_FROM * self.n:
+        if not self.printed_M(q, values):
             return self.dynamics(values).M(q)
         return self.chain(values).composite(q.reshape(-1, self.n)).reshape(*q.shape, self.n)
 

@@ -88,10 +88,16 @@ def _pinocchio_M(model, data, q) -> np.ndarray:
     return upper + np.swapaxes(np.triu(out, 1), -1, -2)
 
 
+def _printed(engine, d) -> int:
+    """A batch the printed program computes: more states than a pass takes (two passes), and than
+    it has operations (crba.worth_printing)."""
+    return max(CHUNK + 3, engine.chain(d.values).composite.operations)
+
+
 def test_a_batch_of_M_equals_the_numpy_chain_and_crba(robot):
-    """M of more states than a pass of the program takes (two passes), through the engine's route."""
+    """M of a batch large enough for the printed program, through the engine's route."""
     d, engine, numpy_chain, model, data = robot
-    q, _, _ = _states(d, CHUNK + 3, 11)
+    q, _, _ = _states(d, _printed(engine, d), 11)
     assert backend.source(engine, "M", q) == "rplab composite rigid bodies, printed numpy"
     got = engine.M(q, d.values)
     assert got.shape == (len(q), d.n, d.n)
@@ -101,10 +107,12 @@ def test_a_batch_of_M_equals_the_numpy_chain_and_crba(robot):
 
 def test_a_batch_of_M_keeps_the_states_axes(robot):
     d, engine, numpy_chain, _, _ = robot
-    q, _, _ = _states(d, 2 * BATCH_FROM, 12)
-    q = q.reshape(2, BATCH_FROM, d.n)
+    half = (_printed(engine, d) + 1) // 2
+    q, _, _ = _states(d, 2 * half, 12)
+    q = q.reshape(2, half, d.n)
+    assert backend.source(engine, "M", q) == "rplab composite rigid bodies, printed numpy"
     got = engine.M(q, d.values)
-    assert got.shape == (2, BATCH_FROM, d.n, d.n)
+    assert got.shape == (2, half, d.n, d.n)
     np.testing.assert_allclose(got, numpy_chain.M(q), rtol=0, atol=TOLERANCE)
 
 
@@ -121,7 +129,7 @@ def test_other_values_reuse_the_program_with_their_numbers(robot):
     """A slider moved (a mass, a length: no number becoming a 0 or a ±1) keeps the printed program and
     gives the new values' M."""
     d, engine, _, _, _ = robot
-    q, _, _ = _states(d, BATCH_FROM, 14)
+    q, _, _ = _states(d, _printed(engine, d), 14)
     engine.M(q, d.values)
     programs = dict(crba._PROGRAMS)
     other = d.values | {"m2": 2.9, "l3": 0.41}
@@ -151,3 +159,17 @@ def test_the_traces_folding_is_arithmetic():
         exec(source, namespace)  # noqa: S102 - the trace's own program
         got = namespace["f"](*rows.values(), [0.7, 1.3])
         np.testing.assert_allclose(got, [v for _, v in pool], rtol=1e-12, atol=1e-12, err_msg=source)
+
+
+def test_a_batch_smaller_than_the_program_is_crbas(robot):
+    """Below BATCH_FROM states, or fewer states than the program has operations, M is crba's."""
+    d, engine, _, _, _ = robot
+    operations = engine.chain(d.values).composite.operations
+    for count in (BATCH_FROM - 1, operations - 1):
+        q, _, _ = _states(d, count, 16)
+        expected = (
+            "rplab composite rigid bodies, printed numpy"
+            if count >= max(BATCH_FROM, operations)
+            else "Pinocchio crba looped"
+        )
+        assert backend.source(engine, "M", q) == expected
