@@ -93,7 +93,7 @@ def torque_rows(quick: bool) -> list[dict]:
     rng = np.random.default_rng(1)
     return [
         *_rows_of(pin, "3R", robots.robot("3R"), rng, repeat, one_state_target=True),
-        *_rows_of(pin, "PUMA-like 6R", robots.robot(puma_like()), rng, repeat, one_state_target=False),
+        *_rows_of(pin, "PUMA-like 6R first request", robots.robot(puma_like()), rng, repeat, False),
         *_rows_of(pin, "PUMA-like 6R derived", robots.robot(puma_like()), rng, repeat, False, derived=True),
     ]
 
@@ -106,6 +106,8 @@ def _rows_of(pin, label: str, d, rng, repeat: int, one_state_target: bool, deriv
     if derived:
         robots.model(d)  # as the model route does, in this process
         f = backend.routed(robots.compiled(d), NewtonEulerRobot(d))  # robots.dynamics of a stored model
+    elif robots.heavy(d):  # what its first request gets, whether or not a model of it is stored by now
+        f = NewtonEulerRobot(d)
     else:
         f = robots.dynamics(d)
     ours = one_state_target and not isinstance(f, NewtonEulerRobot)
