@@ -55,6 +55,24 @@ def test_a_figure_compares_with_the_previous_run_not_with_this_runs_first_figure
     assert [r["figure"] for r in json.loads(report.read_text())["figures"]] == ["first figure", "5. start-up"]
 
 
+def test_only_runs_the_named_figures(tmp_path, monkeypatch):
+    ran = []
+
+    def named(name: str):
+        def run(quick: bool = False):  # noqa: ARG001 - a figure's signature
+            ran.append(name)
+            return [figure(f"{name} figure", 1.0, "ms", "<= 2 ms", True)]
+
+        return _module(name, run)
+
+    monkeypatch.setattr(bench, "FIGURES", [named("first"), named("robots"), named("last")])
+    report = tmp_path / "report.json"
+    monkeypatch.setattr(sys, "argv", ["bench", "--only", "robots", "--json", str(report)])
+    bench.main()
+    assert ran == ["robots"]
+    assert [r["figure"] for r in json.loads(report.read_text())["figures"]] == ["robots figure"]
+
+
 STUBBORN = """
 import os, signal, subprocess, sys, time
 signal.signal(signal.SIGTERM, signal.SIG_IGN)
