@@ -93,7 +93,7 @@ def torque_rows(quick: bool) -> list[dict]:
     rng = np.random.default_rng(1)
     return [
         *_rows_of(pin, "3R", robots.robot("3R"), rng, repeat, one_state_target=True),
-        *_rows_of(pin, "PUMA-like 6R", robots.robot(puma_like()), rng, repeat, one_state_target=False),
+        *_rows_of(pin, "PUMA-like 6R first request", robots.robot(puma_like()), rng, repeat, False),
         *_rows_of(pin, "PUMA-like 6R derived", robots.robot(puma_like()), rng, repeat, False, derived=True),
     ]
 
@@ -106,6 +106,8 @@ def _rows_of(pin, label: str, d, rng, repeat: int, one_state_target: bool, deriv
     if derived:
         robots.model(d)  # as the model route does, in this process
         f = backend.routed(robots.compiled(d), NewtonEulerRobot(d))  # robots.dynamics of a stored model
+    elif robots.heavy(d):  # what its first request gets, whether or not a model of it is stored by now
+        f = NewtonEulerRobot(d)
     else:
         f = robots.dynamics(d)
     ours = one_state_target and not isinstance(f, NewtonEulerRobot)
@@ -189,21 +191,28 @@ def _rows_of(pin, label: str, d, rng, repeat: int, one_state_target: bool, deriv
             load_average=os.getloadavg()[0],
         )
     )
+    mine, loop = medians["M"], medians["crba looped"]
     rows.append(
         figure(
             f"7. M x {STATES}, {label} ({backend.source(f, 'M', q)})",
-            times["M"] * 1e3,
+            mine * 1e3,
             "ms",
-            "<= 1x pinocchio crba looped (it has no batch crba)",
-            times["M"] <= times["crba looped"],
-            baseline="pinocchio crba looped",
-            baseline_value=times["crba looped"] * 1e3,
-            ratio=times["crba looped"] / times["M"],
-            median_ms=medians["M"] * 1e3,
-            crba_looped_median_ms=medians["crba looped"] * 1e3,
+            "<= 1x pinocchio crba looped (it has no batch crba), medians",
+            mine <= loop,
+            baseline="pinocchio crba looped, median",
+            baseline_value=loop * 1e3,
+            ratio=loop / mine,
+            best_round_ms=times["M"] * 1e3,
+            crba_looped_best_ms=times["crba looped"] * 1e3,
+            max_difference=float(np.abs(_upper_mirrored(M_out) - f.M(q, values)).max()),
         )
     )
     return rows
+
+
+def _upper_mirrored(M: np.ndarray) -> np.ndarray:
+    """crba's M: its upper triangle, mirrored."""
+    return np.triu(M) + np.swapaxes(np.triu(M, 1), -1, -2)
 
 
 def simulation_rows(quick: bool) -> list[dict]:

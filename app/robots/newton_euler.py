@@ -2,8 +2,9 @@
 
 For robots beyond a symbolic derivation (DH angles that are not multiples of pi/2, or too costly):
 their kinematics, the checks of a description and POST /api/robots/dynamics; their M, c, g, tau for
-the lab and the solvers are Pinocchio's (app.robots.pinocchio_chain, measured faster:
-app.robots.backend), and these stay its independent route. tau(q, dq, ddq) by the recursive Newton-Euler algorithm, M(q) by
+the lab and the solvers are Pinocchio's, a large batch's M composite rigid bodies printed for the robot
+(app.robots.pinocchio_chain, app.robots.crba; measured faster: app.robots.backend), and these stay
+their independent route. tau(q, dq, ddq) by the recursive Newton-Euler algorithm, M(q) by
 composite rigid bodies (each joint's twist applied to the momentum of the links beyond it), g and c
 as tau with no motion and with no gravity. Numbers only: there is no Y a for these robots.
 
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.robots.crba import BATCH_FROM, composite_inertia, numbers, worth_printing
 from app.robots.description import Description, rigid_bodies, value_at
 from app.robots.pinocchio_chain import PinocchioChain
 
@@ -246,6 +248,14 @@ class NewtonEuler:
         M = np.where(np.triu(np.ones((n, n), dtype=bool))[..., None], upper, upper.transpose(1, 0, 2))
         return M.transpose(2, 0, 1).reshape(*shape, n)
 
+    @functools.cached_property
+    def composite(self):
+        """M of a batch (N, n) by composite rigid bodies printed for this robot (app.robots.crba)."""
+        given = numbers(
+            self.rows, self.mass, self.com, self.inertia, self.base_rotation, self.base_translation
+        )
+        return composite_inertia(self.types, given, [theta for theta, _, _, _ in self.rows])
+
     def tool_position(self, q) -> np.ndarray:
         shape, k = self._states(q)
         out = k.origins[-1] + _apply(k.axes[-1], self.tool[:, None])
@@ -259,9 +269,9 @@ class NewtonEuler:
 
 class NewtonEulerRobot:
     """The compiled model's interface (M, c, g, tau, tool, frames, coms) for a robot beyond the symbolic
-    derivation, at any values: the dynamics by Pinocchio (app.robots.pinocchio_chain; app.robots.backend
-    says why), the kinematics the lab draws by our numpy chain; no regressor (Y a needs the symbolic
-    model).
+    derivation, at any values: the dynamics by Pinocchio (app.robots.pinocchio_chain) but a large batch's
+    M (app.robots.crba; app.robots.backend says why), the kinematics the lab draws by our numpy chain; no
+    regressor (Y a needs the symbolic model).
     """
 
     CHAINS = 8  # parameter settings kept (a slider moved back and forth reuses them)
@@ -301,8 +311,18 @@ class NewtonEulerRobot:
         """[dq, ddq] of M ddq + c + g = KP (q_d - q) - KD dq + g(q)."""
         return self.dynamics(values).closed_loop(x, kp, kd, qd)
 
+    def printed_M(self, q, values: dict[str, float]) -> bool:
+        """Whether M of the states q (..., n) is the printed program's (app.robots.crba), else crba's."""
+        count = int(np.prod(np.shape(q)[:-1])) if np.ndim(q) > 1 else 0
+        return count >= BATCH_FROM and worth_printing(count, self.chain(values).composite)
+
     def M(self, q, values: dict[str, float]) -> np.ndarray:
-        return self.dynamics(values).M(q)
+        """Pinocchio's crba, state by state; a batch large enough by composite rigid bodies printed for
+        the robot (app.robots.crba: faster than crba looped from there)."""
+        q = np.asarray(q, dtype=float)
+        if not self.printed_M(q, values):
+            return self.dynamics(values).M(q)
+        return self.chain(values).composite(q.reshape(-1, self.n)).reshape(*q.shape, self.n)
 
     def c(self, q, dq, values: dict[str, float]) -> np.ndarray:
         return self.dynamics(values).c(q, dq)
