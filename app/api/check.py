@@ -7,6 +7,8 @@ from fastapi import APIRouter, HTTPException, Request
 from pydantic import BaseModel, Field, model_validator
 
 from app import check as checker
+from app.api.check_condition import QUANTITY_NAMES as CONDITION_NAMES
+from app.api.check_condition import ConditionIn, check_condition
 from app.api.redundancy import RedundancyIn, solution
 from app.api.robots import MAX_MODEL_JOINTS, RobotSpec, description_of, per_robot
 from app.check import commands
@@ -21,7 +23,7 @@ MAX_LAW_JOINTS = laws.MAX_JOINTS
 
 class CheckRequest(BaseModel):
     """One answer to judge: about an exercise of the exam, any robot's M, c, g, tau, a redundancy
-    solution's numbers, or a control law."""
+    solution's numbers, a control law, or a gain condition."""
 
     exercise: int | None = Field(default=None, ge=1, le=5, description="exercise number of the exam, 1..5")
     robot: RobotSpec | None = Field(
@@ -41,6 +43,16 @@ class CheckRequest(BaseModel):
         "/api/check/laws); quantity 'tau', the answer its torque in matrix and vector names "
         "(M*(ddq_d + Kd*de + Kp*e) + c + g)",
     )
+    condition: ConditionIn | None = Field(
+        default=None,
+        description="instead of the others: a gain condition of regulation under gravity on a robot; "
+        "quantities alpha (the smallest bound on ‖∂g/∂q (q)‖₂, its maximum over q), alpha_bound (any bound), "
+        "Kp_min (the threshold λ_min(Kp) must exceed; elastic joints: the smallest kp of Kp = kp I), K_min "
+        "(elastic joints: what λ_min(K) must exceed for some Kp to meet the condition), Kp_min1.. (elastic "
+        "joints, a diagonal Kp: joint i's smallest entry). The answer is a number or an expression in the "
+        "robot's parameter names (and alpha, K1.. for a threshold), or an inequality: 'lambda_min(Kp) > alpha', "
+        "'Kp > 41.6', 'Kp1 > alpha*(2*K1 - alpha)/(K1 - alpha)'",
+    )
     n: int | None = Field(
         default=None,
         ge=1,
@@ -48,7 +60,9 @@ class CheckRequest(BaseModel):
         description="with law: the number of joints of the random instances (default: 2, 3 and 4)",
     )
     quantity: str = Field(
-        max_length=40, description="a name listed by GET /api/check/quantities (with law: tau, the torque)"
+        max_length=40,
+        description="a name listed by GET /api/check/quantities (with law: tau, the torque; with condition: "
+        "alpha, alpha_bound, Kp_min, K_min, Kp_min1..)",
     )
     answer: str = Field(
         description=f"the expression in the checker's ASCII syntax (at most {checker.MAX_LENGTH} characters)",
@@ -59,8 +73,9 @@ class CheckRequest(BaseModel):
 
     @model_validator(mode="after")
     def one_subject(self) -> "CheckRequest":
-        if sum(x is not None for x in (self.exercise, self.robot, self.redundancy, self.law)) != 1:
-            raise ValueError("give one of exercise (1..5), robot, redundancy or law")
+        subjects = (self.exercise, self.robot, self.redundancy, self.law, self.condition)
+        if sum(x is not None for x in subjects) != 1:
+            raise ValueError("give one of exercise (1..5), robot, redundancy, law or condition")
         if self.n is not None and self.law is None:
             raise ValueError("n is the size of a control law's instances: give it with law only")
         return self
@@ -82,8 +97,13 @@ def _state_the_rules(schema: dict) -> None:
             "answer": "0.1234",
         },
         {"law": "computed-torque", "n": 3, "quantity": "tau", "answer": "M*(ddq_d + Kd*de + Kp*e) + c + g"},
+        {
+            "condition": {"kind": "pd-constant-gravity", "robot": "2R"},
+            "quantity": "Kp_min",
+            "answer": "lambda_min(Kp) > alpha",
+        },
     ]
-    no_law = {"law": {"type": "null"}, "n": {"type": "null"}}
+    no_law = {"law": {"type": "null"}, "n": {"type": "null"}, "condition": {"type": "null"}}
     alone = {**no_law, "redundancy": {"type": "null"}}  # an exercise or a robot is the only subject
     exam = [
         {
@@ -126,9 +146,22 @@ def _state_the_rules(schema: dict) -> None:
             "redundancy": {"type": "null"},
             "law": {"enum": list(laws.LAWS)},
             "quantity": {"enum": ["tau"]},
+            "condition": {"type": "null"},
         },
     }
-    schema["anyOf"] = [*exam, *robot, command, law]
+    condition = {
+        "required": ["condition"],
+        "properties": {
+            "condition": {"type": "object"},
+            "exercise": {"type": "null"},
+            "robot": {"type": "null"},
+            "redundancy": {"type": "null"},
+            "law": {"type": "null"},
+            "n": {"type": "null"},
+            "quantity": {"pattern": CONDITION_NAMES},
+        },
+    }
+    schema["anyOf"] = [*exam, *robot, command, law, condition]
 
 
 COMMAND_NAMES = r"^((dq|ddq|tau)[1-6]|scale|H)$"  # app.robots.redundancy.mistakes.checkable
@@ -147,6 +180,7 @@ class CheckResponse(BaseModel):
     exercise: int | None = Field(default=None, description="the exercise, for a check about the exam")
     robot: str | None = Field(default=None, description="the robot's name, for a check about a robot")
     law: str | None = Field(default=None, description="the control law, for a check of a typed law")
+    condition: str | None = Field(default=None, description="the gain condition's kind, for a check of one")
     n: int | None = Field(default=None, description="with law: the instances' number of joints, if fixed")
     quantity: str
     correct: bool
@@ -168,7 +202,11 @@ class CheckResponse(BaseModel):
         "for a control law also missing_feedforward, matrix_side (x*M for M*x), damping_on_dq (Kd*dq for "
         "Kd*de), gains_outside_M, other_law, feedforward_at_q, c_for_C_dq_r, missing_inverse (J^-1), "
         "matrix_order (J^-1*M for M*J^-1), shape (a product or sum "
-        "of no meaning, or not a vector of n)"
+        "of no meaning, or not a vector of n); for a gain condition also not_a_bound (alpha below ‖∂g/∂q‖₂ "
+        "somewhere), not_smallest (a bound or a sufficient gain, larger than the condition's), not_sufficient, "
+        "inequality_direction, not_strict (≥ for >: right, noted), frobenius_norm, other_norm, "
+        "entrywise_bound, entrywise_sum, one_configuration (‖∂g/∂q‖₂ at q = 0 or q_d), missing_K (the rigid "
+        "condition for elastic joints), alpha_on_one_block, other_joint"
     )
     checks: dict[str, Any] = Field(description="what each test found (numeric points, symbolic stage)")
     units: dict[str, str | None] | None = None
@@ -255,6 +293,8 @@ def check_laws() -> dict:
 async def check_answer(body: CheckRequest, request: Request) -> dict:
     """Judge a typed answer against the solver's expression, with feedback that names the mistake."""
     try:
+        if body.condition is not None:
+            return await check_condition(body.condition, body.quantity, body.answer)
         if body.law is not None:
             if body.quantity != "tau":
                 raise _unprocessable(

@@ -10,6 +10,7 @@ compared with the same component of each mistaken command the engine lists
 
 import asyncio
 import math
+from collections.abc import Callable
 
 import sympy as sp
 
@@ -31,10 +32,11 @@ def read_value(answer: str) -> dict:
     return {"answer_read_as": plain(expr), "value": value.real}
 
 
-async def read_async(answer: str) -> dict:
-    """`read_value` in the checking pool, within the answer budget (a 422 for a bad text, 503 if busy)."""
+async def read_async(answer: str, read: Callable[..., dict] = read_value, *args) -> dict:
+    """`read(answer, *args)` (default `read_value`) in the checking pool, within the answer budget (a 422
+    for a bad text, 503 if busy)."""
     try:
-        future = pool().submit(read_value, answer, time_limit=BUDGET)
+        future = pool().submit(read, answer, *args, time_limit=BUDGET)
     except Busy as busy:
         raise CheckerBusy(str(busy), busy.retry_after) from None
     outcome = await asyncio.wrap_future(future)
