@@ -17,7 +17,6 @@ from app.api.robots import (
     _loc,
     description_of,
     entries,
-    overrides,
     per_robot,
     values_loc,
     values_of,
@@ -33,9 +32,12 @@ WHERE = ("body", "condition")
 QUANTITY_NAMES = r"^(alpha|alpha_bound|K_min|Kp_min[1-6]?)$"  # gain_condition.quantities
 
 
-def _sized(n: int, names: list[str] | None) -> dict:
+def _sized(n: int, _names: list[str] | None) -> dict:
+    """One entry per joint (JSON Schema). A preset's own parameter names are left unstated: with them
+    the schema of /api/check grows past what a generator can canonicalize; a wrong name is refused
+    naming condition.values."""
     joints = {"anyOf": [{"type": "array", **entries(n)}, {"type": "null"}]}
-    return {"q_d": joints, "K": joints, "ranges": joints} | overrides(names)
+    return {"q_d": joints, "K": joints, "ranges": joints}
 
 
 class ConditionIn(BaseModel):
@@ -49,7 +51,7 @@ class ConditionIn(BaseModel):
                 {"kind": "pd-constant-gravity", "robot": "2R", "q_d": [0.3, 0.5]},
                 {"kind": "elastic-joints-pd", "robot": "2R", "K": [500, 500]},
             ],
-            "anyOf": per_robot(_sized, names=True),
+            "anyOf": per_robot(_sized),
         },
     )
     kind: Literal["pd-constant-gravity", "elastic-joints-pd"] = Field(

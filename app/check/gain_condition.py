@@ -474,7 +474,7 @@ def judge(quantity: str, f: Facts, q: Asked, read: dict) -> dict:
     return verdict(
         False,
         [*mistakes, *_threshold_kinds(named, value, expected)],
-        [*said, _threshold_sentence(q, named, value, expected)],
+        [*said, _threshold_sentence(q, named, value, expected, f.proven)],
     )
 
 
@@ -499,7 +499,7 @@ def _threshold_kinds(named: str | None, value: float, expected: float) -> list[s
     return [named]
 
 
-def _threshold_sentence(q: Asked, named: str | None, value: float, expected: float) -> str:
+def _threshold_sentence(q: Asked, named: str | None, value: float, expected: float, proven: bool) -> str:
     if named is not None and named.startswith("factor"):
         ratio = sp.nsimplify(float(named.split()[1]), rational=True)
         return f"A factor is off: your threshold is {ratio} times the smallest one the condition allows."
@@ -525,6 +525,11 @@ def _threshold_sentence(q: Asked, named: str | None, value: float, expected: flo
         )
     if named == "other_quantity":
         return "This is the threshold of Kp; the one on K is what K must exceed for any Kp to meet the condition."
+    if value > expected and not proven:
+        return (
+            f"Larger than the threshold from the largest ||dg/dq||_2 found; the engine could not prove alpha for "
+            f"this robot, so {q.shown_gain} at this value is not proven sufficient either."
+        )
     if value > expected:
         return f"Sufficient, but not the smallest: {q.shown_gain} may be lower and still meet the condition."
     return f"Not sufficient: with {q.shown_gain} at this value the condition does not hold."

@@ -27,6 +27,7 @@ from hypothesis import HealthCheck, seed, settings
 
 from app import robots
 from app.api.schemas import DEFAULT_GAINS, DEFAULT_ROBOT, DEFAULT_TASK
+from app.check import gain_condition
 from app.exercises import ex4
 from app.main import create_app
 from app.robots.redundancy.solve import ACCELERATION_SCHEMES
@@ -333,6 +334,27 @@ def redundancy_check(body: dict) -> dict:
     return body
 
 
+def gain_condition_check(body: dict) -> dict:
+    """A gain condition to check: its robot a valid one at its own values, a sliding joint's range given (g
+    may depend on its d), elastic joints' K far above these robots' alpha (K <= alpha leaves no Kp to
+    meet the condition, a refusal no schema states) and a quantity the kind has for the robot's joints."""
+    condition = body.get("condition")
+    if isinstance(condition, dict):
+        condition = valid_robot(condition)
+        kinds = robots.robot(condition["robot"]).joint_types
+        condition["values"] = None
+        condition["ranges"] = [None if kind == "R" else [0.0, 1.0] for kind in kinds]
+        condition["q_d"] = _clamped(condition.get("q_d"), -3.0, 3.0)
+        if condition["kind"] == "elastic-joints-pd":
+            condition["K"] = [1e6] * len(kinds)
+        else:
+            condition["K"], condition["gravity"] = None, True
+        if body["quantity"] not in gain_condition.quantities(condition["kind"], len(kinds)):
+            body["quantity"] = "alpha"
+        body["condition"] = condition
+    return body
+
+
 def interaction_request(body: dict) -> dict:
     """The robot square (as many tool components as joints) and regular at q0, each vector one entry per
     tool component, each gain matrix positive definite, a hybrid's start on its surface, a loop within
@@ -425,7 +447,7 @@ BODY_REPAIRS = {
     "/api/ex3/optimal-velocity/general": spd,
     "/api/ex4/control-torque": regular_and_finite,
     SIMULATION: from_rest_point,
-    "/api/check": chain(valid_robot, redundancy_check, answer),
+    "/api/check": chain(valid_robot, redundancy_check, gain_condition_check, answer),
     "/api/robots/model": valid_robot,
     "/api/robots/share": valid_robot,
     "/api/robots/dynamics": valid_robot,

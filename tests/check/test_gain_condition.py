@@ -3,6 +3,7 @@
 differences of the engine's g), the elastic joints' thresholds against the closed form of the 2 x 2
 determinant, and the usual mistakes recomputed here; on two presets and a described robot."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -248,3 +249,57 @@ def test_a_condition_is_the_only_subject(client):
         },
     )
     assert both.status_code == 422
+
+
+@pytest.mark.parametrize(
+    ("body", "accepted"),
+    [
+        (
+            {
+                "condition": {"kind": "pd-constant-gravity", "robot": "PR"},
+                "quantity": "Kp_min",
+                "answer": "1",
+            },
+            True,
+        ),
+        (
+            {"condition": {"kind": "pd-constant-gravity", "robot": "PR"}, "quantity": "M11", "answer": "1"},
+            False,
+        ),
+        (
+            {
+                "condition": {"kind": "elastic-joints-pd", "robot": "PR", "K": [1e3]},
+                "quantity": "Kp_min",
+                "answer": "1",
+            },
+            False,
+        ),
+        (
+            {
+                "condition": {"kind": "pd-constant-gravity", "robot": "PR"},
+                "law": "pd-gravity",
+                "quantity": "tau",
+                "answer": "1",
+            },
+            False,
+        ),
+    ],
+)
+def test_the_schema_states_what_the_route_enforces(client, body, accepted):
+    from tests.api.test_schema_rules import schema_accepts
+
+    response = client.post("/api/check", json=body)
+    assert (response.status_code == 200) is accepted, response.text
+    assert schema_accepts(client.get("/openapi.json").json(), "/api/check", body) is accepted
+
+
+def test_a_bound_the_engine_could_not_prove_is_not_confirmed(known):
+    d, f, (largest, _at) = known["2R"]
+    sampled = dataclasses.replace(f, alpha=f.found, proven=False, method="sampled")
+    above = judged("pd-constant-gravity", "alpha_bound", d, sampled, repr(1.05 * largest))
+    assert not above["correct"] and above["mistakes"] == ["not_confirmed"], above
+    assert judged("pd-constant-gravity", "alpha", d, sampled, f"{largest:.5g}")["correct"]
+    assert (
+        "not proven"
+        in judged("pd-constant-gravity", "Kp_min", d, sampled, repr(1.05 * largest))["feedback_ascii"]
+    )
