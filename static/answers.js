@@ -12,10 +12,13 @@ function describeError(status, body) {
 }
 
 // What the answer is about: an exercise of the exam, a preset robot, a robot described on the page, or
-// a redundancy problem (the body of its route, in a JSON script on the page).
+// a redundancy problem (the body of its route, in a JSON script on the page) or a gain condition (same).
 function subject(form) {
   if (form.dataset.redundancyJson) {
     return { redundancy: JSON.parse(document.getElementById(form.dataset.redundancyJson).textContent) };
+  }
+  if (form.dataset.conditionJson) {
+    return { condition: JSON.parse(document.getElementById(form.dataset.conditionJson).textContent) };
   }
   if (form.dataset.robot) return { robot: form.dataset.robot };
   if (form.dataset.robotJson) {

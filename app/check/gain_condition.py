@@ -69,6 +69,7 @@ _facts_lock = threading.Lock()
 
 
 def facts_key(values_key: str, ranges, q_d, gravity: bool) -> tuple:
+    """What a robot's facts depend on: its shape and values, the ranges, q_d and gravity."""
     return (
         values_key,
         None if ranges is None else tuple(ranges),
@@ -78,6 +79,7 @@ def facts_key(values_key: str, ranges, q_d, gravity: bool) -> tuple:
 
 
 def remembered(key: tuple) -> Facts | None:
+    """The facts computed for `key` before, if still kept."""
     with _facts_lock:
         known = _facts.get(key)
         if known is not None:
@@ -86,6 +88,7 @@ def remembered(key: tuple) -> Facts | None:
 
 
 def remember(key: tuple, found: Facts) -> Facts:
+    """Keep the facts for `key` (the CACHE_SIZE most recent)."""
     with _facts_lock:
         _facts[key] = found
         while len(_facts) > CACHE_SIZE:

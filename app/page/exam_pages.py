@@ -147,6 +147,33 @@ def _command_forms(ex: Exercise, d: robots.Description, ident: str) -> str:
     )
 
 
+def _condition_forms(ex: Exercise, ident: str) -> str:
+    """A box for the gain condition of motor-side PD on elastic joints, judged by POST /api/check."""
+    body = _api_body(ex)
+    condition = {
+        "kind": "elastic-joints-pd",
+        **{k: body[k] for k in ("robot", "values", "K", "gravity", "ranges") if body.get(k) is not None},
+    }
+    box = f"{ident}-ans-Kp_min"
+    return (
+        f'<h3 id="{ident}-check-h">Check your answer</h3>'
+        f'<p class="uses" id="{ident}-uses">For which gains does the proof hold? Type the condition on a '
+        "gain K<sub>P</sub> = k<sub>P</sub> I as an inequality, e.g. <code>Kp &gt; 2*alpha</code> "
+        "(<code>alpha</code> bounds ‖∂g/∂q‖, <code>K1</code>.. are the stiffnesses, in N m/rad).</p>"
+        f'<div class="answers"><form class="answer" data-condition-json="{ident}-condition" '
+        'data-quantity="Kp_min" novalidate>'
+        f'<label for="{box}">{alt_math("k_P", "kp")} <span class="meaning">the smallest gain of '
+        "K<sub>P</sub> = k<sub>P</sub> I the condition allows [N m/rad]</span></label>"
+        f'<div class="answer-row"><input id="{box}" name="answer" type="text" autocomplete="off" '
+        f'autocapitalize="off" spellcheck="false" aria-describedby="{ident}-uses {box}-fb">'
+        '<button type="submit">Check</button></div>'
+        f'<output id="{box}-fb" class="feedback" aria-live="polite"></output></form></div>'
+        f"{_json_script(f'{ident}-condition', condition)}"
+        "<noscript><p>Checking answers needs JavaScript; the same checker answers "
+        "<code>POST /api/check</code>.</p></noscript>"
+    )
+
+
 def _api_body(ex: Exercise) -> dict:
     body: dict = {"robot": _robot_spec(ex)}
     if ex.parameters is not None and not isinstance(ex.parameters, types.DynamicModel):
@@ -230,6 +257,8 @@ def exercise_section(ex: Exercise, solved: Solved | None, figure: bool = True) -
         checks = _answer_forms(ex, d, m, ident)
     elif ex.type == "redundancy" and solved.refused is None:
         checks = _command_forms(ex, d, ident)
+    elif ex.type == "elastic-joints-pd" and solved.refused is None:
+        checks = _condition_forms(ex, ident)
     route = types.ENGINE[ex.type][1]
     call = Example(0, "", route, _api_body(ex))
     robot_link = (

@@ -303,3 +303,23 @@ def test_a_bound_the_engine_could_not_prove_is_not_confirmed(known):
         "not proven"
         in judged("pd-constant-gravity", "Kp_min", d, sampled, repr(1.05 * largest))["feedback_ascii"]
     )
+
+
+def test_the_exam_pages_elastic_joints_box_asks_the_route_this_condition(client):
+    import json
+    import re
+    from pathlib import Path
+
+    from app.exams.format import read
+    from app.page.exam_pages import _condition_forms
+
+    exam = read(Path(__file__).parents[2] / "content" / "exams" / "2024-06-12")
+    section = _condition_forms(next(ex for ex in exam.exercises if ex.id == "3"), "ex-3")
+    form = re.search(r'data-condition-json="(ex-3-condition)" data-quantity="(\w+)"', section)
+    assert form is not None
+    script = re.search(r'<script type="application/json" id="ex-3-condition">(.*?)</script>', section)
+    condition = json.loads(script.group(1))
+    assert condition["kind"] == "elastic-joints-pd" and condition["gravity"] is False  # the exam's Ex. 3
+    quantity = form.group(2)
+    assert post(client, condition, quantity, "Kp > 0").json()["correct"]  # without gravity: every Kp > 0
+    assert not post(client, condition, quantity, "Kp > 10").json()["correct"]

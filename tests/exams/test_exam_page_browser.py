@@ -85,6 +85,13 @@ def test_a_redundancy_solution_is_the_routes_answer_to_the_exercises_own_call(br
         page.wait_for_function(
             "() => document.getElementById('ex-2a-ans-dq2-fb').textContent.startsWith('✗')"
         )
+        # Ex. 3's gain condition (elastic joints, no gravity): every kp > 0 meets it, kp > 10 is not the smallest
+        for answer, mark in (("Kp > 0", "✓"), ("Kp > 10", "✗")):
+            page.locator("#ex-3-ans-Kp_min").fill(answer)
+            page.locator("#ex-3-ans-Kp_min").press("Enter")
+            page.wait_for_function(
+                "mark => document.getElementById('ex-3-ans-Kp_min-fb').textContent.startsWith(mark)", arg=mark
+            )
         assert grave_violations(page, axe_source) == []
         assert_only_local(urls)
     finally:
