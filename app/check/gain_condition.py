@@ -142,6 +142,7 @@ def _usual_bounds(
 
     def largest(f: Callable[[np.ndarray], float], sampled: np.ndarray) -> float:
         """max f over the box: the best sampled point, then a local maximization from it."""
+        checkpoint()
         k = int(np.argmax(sampled))
         result = minimize(lambda x: -f(x), points[k], bounds=bounds, method="L-BFGS-B")
         return max(float(sampled[k]), -float(result.fun))
