@@ -91,6 +91,15 @@ def test_momentum_on_any_grammar_motion_is_a_number_or_a_refusal_naming_its_join
         assert np.all(np.isfinite(values))
 
 
+@pytest.mark.parametrize("text", ["(-1)^(1/3)", "t*(-1)^(1/3)"])
+def test_a_constant_sympy_keeps_as_a_complex_root_is_refused_as_not_real(text):
+    """(-1)^(1/3) is sympy's principal root, 1/2 + i sqrt(3)/2: it compiled to a complex number that
+    no float could hold (a 500)."""
+    with pytest.raises(FieldError) as refused:
+        typed.momentum_job(ROBOT, [text, "0.3*t"], {}, 1.0, 21)
+    assert refused.value.field == "q[0]" and "not a real number" in refused.value.rule
+
+
 def test_abs_of_a_function_sympy_cannot_tell_is_real_has_its_derivative():
     """d|ln(s + 1/2)|/ds is sign(ln(s + 1/2)) / (s + 1/2): sympy's Abs kept re() and im() parts, whose
     unevaluated derivatives could not be compiled (a 500 on both routes)."""

@@ -128,9 +128,18 @@ class Motion:
         return self.q(x), self.dq(x), self.ddq(x)
 
 
+def _real(value) -> np.ndarray:
+    """A value as real numbers: a complex one (sympy keeps (-1)^(1/3) as the principal, complex root)
+    is NaN where it is not real, which the refusals then name."""
+    value = np.asarray(value)
+    if np.iscomplexobj(value):
+        return np.where(value.imag == 0, value.real, np.nan)
+    return value.astype(float)
+
+
 def _vector(fn: Callable, n: int) -> Callable[[np.ndarray], np.ndarray]:
     def evaluate(x: np.ndarray) -> np.ndarray:
-        out = [np.broadcast_to(np.asarray(e, dtype=float), x.shape) for e in fn(x)]
+        out = [np.broadcast_to(_real(e), x.shape) for e in fn(x)]
         return np.stack(out, axis=-1) if n else np.zeros((*x.shape, 0))
 
     return evaluate
