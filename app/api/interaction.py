@@ -283,16 +283,10 @@ def _run(d: robots.Description, body: InteractionIn, q0: np.ndarray, dq0: np.nda
         m,
         c.force if isinstance(c, ImpedanceIn) else "measured",
     )
-    sensor, external = control.contact(space, wall)
-    if isinstance(c, AdmittanceIn):
-        KP, KD = _matrix(c.KP, m, "KP"), _matrix(c.KD, m, "KD")
-        law = control.admittance_law(model, model_space, target, KP, KD, sensor, wall, q0, dq0)
-    else:
-        law = control.impedance_law(model, model_space, target, sensor, wall, q0)
-    out = simulate(
-        robot, law, q0, dq0, body.T, body.samples, external, control.world_omega(robot, space, wall, q0)
+    inner = (_matrix(c.KP, m, "KP"), _matrix(c.KD, m, "KD")) if isinstance(c, AdmittanceIn) else None
+    out, forces = control.simulate_contact(
+        robot, model, space, model_space, target, wall, q0, dq0, body.T, body.samples, inner
     )
-    forces = np.array([sensor(q, dq) for q, dq in zip(out.q, out.dq, strict=True)])
     ss = control.steady_state(target, wall)
     answer = _trajectory(out, space, forces, forces @ wall.normal)
     answer["steady_state"] = {

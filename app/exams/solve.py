@@ -8,10 +8,12 @@ job past its limit is stopped or killed.
 from dataclasses import dataclass, field
 
 import numpy as np
+import sympy as sp
 
 from app import robots
 from app.exams import types
 from app.robots.control import collision, elastic, transmission
+from app.robots.control import interaction as contact
 from app.robots.control.gravity_bound import gravity_bound
 from app.robots.control.plant import plant
 from app.robots.control.residual import Fault
@@ -111,6 +113,9 @@ def solve(kind: str, p: types.Parameters, d: Description) -> Solution:
     if kind == "elastic-transmission":
         assert isinstance(p, types.ElasticTransmission)
         return _elastic_transmission(p)
+    if kind == "contact-force-control":
+        assert isinstance(p, types.ContactForceControl)
+        return _contact_force_control(p, d)
     raise ValueError(f"exam pages do not solve {kind!r}")
 
 
@@ -323,3 +328,66 @@ def _elastic_transmission(p: types.ElasticTransmission) -> Solution:
         "The exam is symbolic: these numbers are the instance written in the exam's parameters.",
     )
     return Solution(tuple(rows), notes)
+
+
+def _text(expr: sp.Basic) -> str:
+    return sp.sstr(expr).replace("*", " ")
+
+
+def _contact_force_control(p: types.ContactForceControl, d: Description) -> Solution:
+    """The law and its rest point from the target solved by sympy, the numbers from the engine's
+    steady state, checked by a simulation of the robot against the wall by the one integrator."""
+    space = contact.tool_space(d)
+    m = space.m
+    _length("q0", p.q0, d.n)
+    _length("dq0", p.dq0, d.n)
+    w = p.wall
+    for name, value in (("x_E", p.x_E), ("wall.point", w.point), ("wall.normal", w.normal)):
+        _length(name, value, m, f"one per tool component ({', '.join(space.names)})")
+    wall = contact.wall(w.point, w.normal, w.stiffness, w.damping, m, "wall")
+    target = contact.contact_target(w.normal, p.M_d, p.D_d, p.K_d, p.F_d, p.K_P, p.K_D, p.x_E, m)
+    robot = plant(d)
+    q0 = np.asarray(p.q0, dtype=float)
+    dq0 = None if p.dq0 is None else np.asarray(p.dq0, dtype=float)
+    out, forces = contact.simulate_contact(robot, robot, space, space, target, wall, q0, dq0, p.T, p.samples)
+    ss = contact.steady_state(target, wall)
+    law = contact.contact_law()
+    n = wall.normal
+    # the wall's coordinate along -n: the set point's depth past the wall's plane
+    on_wall = {contact.XW: contact.XE} if abs(wall.penetration(np.asarray(p.x_E))) < 1e-12 else {}
+    wall_force = sp.factor(law.wall_force.subs(on_wall))
+    metres, newtons = ("m",) * m, ("N",) * m
+    xs = np.array([space.position(q) for q in out.q])
+    rows = (
+        Row(
+            f"rest point x̄ of the tool (x̄ = {_text(law.x_rest)}, ȳ = {_text(law.y_rest)})",
+            _floats(ss.x),
+            metres,
+        ),
+        Row("tool at T (simulated): x(T)", _floats(xs[-1]), metres),
+        Row("joints at T (simulated): q(T)", _floats(out.q[-1]), position_units(d)),
+        Row(
+            f"penetration into the wall at rest ({_text(law.x_rest - contact.XW)})", (ss.penetration,), ("m",)
+        ),
+        Row(f"the target's force at rest K_d (x̄ − x_E) = {_text(law.target_force)}", (p.F_d,), ("N",)),
+        Row(f"the wall's force at rest K_e (x̄ − x_w) = {_text(wall_force)}", (ss.normal_force,), ("N",)),
+        Row("the wall's force at rest, as a vector", _floats(ss.force), newtons),
+        Row("the wall's force at T (simulated)", (float(forces[-1] @ n),), ("N",)),
+        Row("largest |τᵢ| over [0, T]", _floats(np.abs(out.tau).max(axis=0)), force_units(d)),
+    )
+    notes = [
+        f"{contact.LAW_TEXT}.",
+        f"The acceleration command, the target dynamics solved for it (x along −n, into the wall; y along "
+        f"the wall): a_x = {_text(law.a_x)}, a_y = {_text(law.a_y)}.",
+        "Along the normal the law feeds the desired F_d back in place of the measured force: the force "
+        "reached at rest is the wall's, K_e times the penetration, not F_d.",
+    ]
+    notes.append(
+        f"K_d (x̄ − x_E) = {_text(law.target_force)} is the target's force, not the contact force: the wall "
+        f"pushes back with {_text(wall_force)} = {ss.normal_force:.6g} N here (K_e = {w.stiffness:g} N/m, "
+        f"K_d = {p.K_d:g} N/m), F_d only when the two are equal."
+    )
+    notes.append(
+        f"Simulated over T = {p.T:g} s from q0 with the exact model (LSODA, the one integrator of the closed loops)."
+    )
+    return Solution(rows, tuple(notes))

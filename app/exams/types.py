@@ -3,8 +3,10 @@ the course's types rplab does not solve yet (named, so a typo is told apart from
 
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
+from app.robots.control.interaction import contact_target
 from app.robots.exercises import profiles
 
 Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
@@ -18,6 +20,10 @@ Joint = Annotated[int, Strict(), Field(ge=1, le=6)]
 
 class Parameters(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
+
+    def body(self) -> dict:
+        """The JSON body of the type's route, the robot left out."""
+        return self.model_dump(exclude_none=True)
 
 
 class DynamicModel(Parameters):
@@ -129,6 +135,61 @@ class ElasticTransmission(Parameters):
     samples: int = Field(default=201, ge=3, le=2001)
 
 
+Point = Annotated[list[Number], Field(min_length=2, max_length=3)]
+
+
+class CompliantWall(Parameters):
+    """A compliant plane: it pushes the tool out along `normal` with Ke delta + De delta-dot, never pulls."""
+
+    point: Point = Field(description="a point of the wall, one entry per tool component [m]")
+    normal: Point = Field(description="its normal, out of the wall toward the robot")
+    stiffness: Positive = Field(description="K_e [N/m]")
+    damping: float = Field(default=0.0, ge=0, le=1e5, allow_inf_nan=False, description="D_e [N s/m]")
+
+
+class ContactForceControl(Parameters):
+    """A 1-D contact task against a compliant wall: the target impedance along its normal with the
+    desired force F_d in place of the measured one, a position loop along it (the seed's Ex. 4)."""
+
+    wall: CompliantWall
+    M_d: Positive = Field(description="the target's inertia along the normal [kg]")
+    D_d: Positive = Field(description="its damping [N s/m]")
+    K_d: Positive = Field(description="its stiffness [N/m]")
+    F_d: Positive = Field(description="the force to apply to the wall [N]")
+    K_P: Positive = Field(description="the position loop's stiffness along the wall [1/s²]")
+    K_D: Positive = Field(description="its damping [1/s]")
+    x_E: Point = Field(description="the set point of the tool (the contact point) [m]")
+    q0: Vector = Field(description="q(0) [rad or m]")
+    dq0: Vector | None = Field(default=None, description="dq(0) [rad/s or m/s] (default 0)")
+    T: float = Field(default=2.0, ge=1e-3, le=60, allow_inf_nan=False, description="duration [s]")
+    samples: int = Field(default=201, ge=2, le=2001)
+
+    def body(self) -> dict:
+        """The interaction route's body: the target's matrices n nᵀ (M_d, D_d, K_d) + (I − n nᵀ) (1, K_D,
+        K_P) and the force −F_d n, built by the engine, as a reader posts them."""
+        m = len(self.x_E)
+        target = contact_target(
+            self.wall.normal, self.M_d, self.D_d, self.K_d, self.F_d, self.K_P, self.K_D, self.x_E, m
+        )
+        controller = {
+            "law": "impedance",
+            "force": target.force,
+            **{k: _diagonal_or_full(getattr(target, k)) for k in ("M_d", "D_d", "K_d")},
+            "x_d": list(self.x_E),
+            "F_d": [float(v) + 0.0 for v in target.F_d],  # + 0.0: no -0.0 in the call shown
+        }
+        out = {"q0": self.q0, "T": self.T, "samples": self.samples, "controller": controller}
+        return out | ({} if self.dq0 is None else {"dq0": self.dq0}) | {"environment": self.wall.body()}
+
+
+def _diagonal_or_full(matrix) -> list:
+    """A matrix as the route takes it: its diagonal if it has nothing else, else its rows."""
+    rows = np.asarray(matrix, dtype=float)
+    if np.count_nonzero(rows - np.diag(np.diag(rows))) == 0:
+        return [float(v) + 0.0 for v in np.diag(rows)]
+    return [[float(v) + 0.0 for v in row] for row in rows]
+
+
 # name -> (its parameters, the route that solves it, whether the page solves it while rendering: the
 # others are asked of their route by the page when a student opens the solution)
 ENGINE: dict[str, tuple[type[Parameters], str, bool]] = {
@@ -141,11 +202,11 @@ ENGINE: dict[str, tuple[type[Parameters], str, bool]] = {
     "fault-residual": (FaultResidual, "/api/robots/collision/simulate", True),
     "elastic-joints-pd": (ElasticJointsPD, "/api/robots/control/elastic", True),
     "elastic-transmission": (ElasticTransmission, "/api/robots/control/elastic-transmission", True),
+    "contact-force-control": (ContactForceControl, "/api/robots/interaction/simulate", True),
 }
 
 # The course's exercise types rplab does not solve yet: what each one is about.
 NOT_YET: dict[str, str] = {
-    "contact-force-control": "force or impedance control of a robot against a compliant surface",
     "underactuated-equilibria": "forced equilibria and their stabilization when a joint has no actuator",
     "moving-frames-kinetic-energy": "the kinetic energy by the recursive moving-frames algorithm",
 }

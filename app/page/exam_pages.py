@@ -150,7 +150,7 @@ def _command_forms(ex: Exercise, d: robots.Description, ident: str) -> str:
 def _api_body(ex: Exercise) -> dict:
     body: dict = {"robot": _robot_spec(ex)}
     if ex.parameters is not None and not isinstance(ex.parameters, types.DynamicModel):
-        body |= ex.parameters.model_dump(exclude_none=True, exclude_defaults=False)
+        body |= ex.parameters.body()
     return body
 
 
@@ -176,6 +176,9 @@ def _solution_body(ex: Exercise, solved: Solved, ident: str) -> str:
             "<p>This robot is too large to derive symbolically on request; its M, c and g are computed "
             "numerically by Newton–Euler in its lab and by <code>POST /api/robots/dynamics</code>.</p>"
         )
+    if solved.solution is not None and ex.type == "contact-force-control" and solved.model is not None:
+        # the law needs J(q) (and its derivative): the robot's own, as its derivation gives it
+        return formula(solved.model.steps["J"], f"{ident}-J") + solution_table(solved.solution, ident)
     if solved.solution is not None:
         return solution_table(solved.solution, ident)
     route = types.ENGINE[ex.type][1]

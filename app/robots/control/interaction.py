@@ -24,6 +24,7 @@ import numpy as np
 import sympy as sp
 
 from app.robots.control.laws import Law, gain_matrix
+from app.robots.control.loop import Trajectory, simulate
 from app.robots.control.plant import Plant
 from app.robots.description import Description
 from app.robots.field_error import FieldError
@@ -355,3 +356,80 @@ def rest_point(target: Impedance, environment: Wall) -> np.ndarray:
     N = environment.stiffness * np.outer(environment.normal, environment.normal)
     A = target.K_d + beta * N
     return np.linalg.solve(A, target.K_d @ target.x_d + target.F_d + beta * N @ environment.point)
+
+
+def contact_target(normal, M_d, D_d, K_d, F_d, K_P, K_D, x_E, m: int) -> Impedance:
+    """A 1-D contact task as a target of force "desired": M_d, D_d, K_d and the force F_d > 0 to apply to
+    the wall (along -n) on the wall's normal n; a unit-mass position loop K_D, K_P along the wall."""
+    n = unit(normal, m, "environment.normal")
+    P = np.outer(n, n)
+    free = np.eye(m) - P
+    return impedance(M_d * P + free, D_d * P + K_D * free, K_d * P + K_P * free, x_E, -F_d * n, m, "desired")
+
+
+def simulate_contact(
+    robot: Plant,
+    model: Plant,
+    space: ToolSpace,
+    model_space: ToolSpace,
+    target: Impedance,
+    environment: Wall,
+    q0,
+    dq0,
+    T: float,
+    samples: int,
+    inner: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[Trajectory, np.ndarray]:
+    """The robot against the wall under the impedance law of `target` (the admittance law when the inner
+    loop's (KP, KD) are given), the controller on `model`: the samples and the wall's force at each."""
+    sensor, external = contact(space, environment)
+    if inner is None:
+        law = impedance_law(model, model_space, target, sensor, environment, q0)
+    else:
+        law = admittance_law(model, model_space, target, *inner, sensor, environment, q0, dq0)
+    omega = world_omega(robot, space, environment, np.asarray(q0, dtype=float))
+    out = simulate(robot, law, q0, dq0, T, samples, external, omega)
+    return out, np.array([sensor(q, dq) for q, dq in zip(out.q, out.dq, strict=True)])
+
+
+@dataclass(frozen=True)
+class ContactLaw:
+    """The 1-D contact task in closed form, x along -n (into the wall), y along the wall: the acceleration
+    command (a_x, a_y), the rest point, the target's force K_d (x - x_E) and the wall's K_e (x - x_w) there."""
+
+    a_x: sp.Expr
+    a_y: sp.Expr
+    x_rest: sp.Expr
+    y_rest: sp.Expr
+    target_force: sp.Expr
+    wall_force: sp.Expr
+
+
+X, Y, DX, DY, AX, AY = sp.symbols("x y ẋ ẏ a_x a_y", real=True)
+MD, DD, KDD, FD, KPP, KDP, XE, YE, XW = sp.symbols("M_d D_d K_d F_d K_P K_D x_E y_E x_w", real=True)
+
+
+@cache
+def contact_law() -> ContactLaw:
+    """The target dynamics solved by sympy for the accelerations, then at rest (velocities and
+    accelerations zero) for the position: nothing of the law or its equilibrium is written by hand."""
+    along_n = MD * AX + DD * DX + KDD * (X - XE) - FD
+    along_wall = AY + KDP * DY + KPP * (Y - YE)
+    a = sp.solve([along_n, along_wall], [AX, AY], dict=True)[0]
+    at_rest = {AX: 0, AY: 0, DX: 0, DY: 0}
+    rest = sp.solve([along_n.subs(at_rest), along_wall.subs(at_rest)], [X, Y], dict=True)[0]
+    return ContactLaw(
+        sp.collect(sp.expand(a[AX]), 1 / MD),
+        sp.expand(a[AY]),
+        sp.expand(rest[X]),
+        rest[Y],
+        sp.simplify(KDD * (rest[X] - XE)),
+        sp.factor(KE * (rest[X] - XW)),
+    )
+
+
+LAW_TEXT = (
+    "τ = M(q) J⁻¹(q) (a − J̇(q) q̇) + c(q, q̇) + g(q) − Jᵀ(q) F, with F the force measured at the tool: "
+    "in the model M q̈ + c + g = τ + Jᵀ F it gives the tool's acceleration p̈ = J q̈ + J̇ q̇ = a (exact "
+    "linearization and decoupling), out of the singularities det J = 0"
+)
