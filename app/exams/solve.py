@@ -17,6 +17,7 @@ from app.robots.control import interaction as contact
 from app.robots.control.gravity_bound import gravity_bound
 from app.robots.control.plant import plant
 from app.robots.control.residual import Fault
+from app.robots.derivation import Intractable
 from app.robots.description import Description
 from app.robots.exercises import equilibria, optimal_velocity, typed
 from app.robots.field_error import FieldError
@@ -377,6 +378,7 @@ def _contact_force_control(p: types.ContactForceControl, d: Description) -> Solu
     )
     notes = [
         f"{contact.LAW_TEXT}.",
+        *_jacobian_rate(d, m),
         f"The acceleration command, the target dynamics solved for it (x along −n, into the wall; y along "
         f"the wall): a_x = {_text(law.a_x)}, a_y = {_text(law.a_y)}.",
         "Along the normal the law feeds the desired F_d back in place of the measured force: the force "
@@ -391,3 +393,20 @@ def _contact_force_control(p: types.ContactForceControl, d: Description) -> Solu
         f"Simulated over T = {p.T:g} s from q0 with the exact model (LSODA, the one integrator of the closed loops)."
     )
     return Solution(rows, tuple(notes))
+
+
+def _jacobian_rate(d: Description, m: int) -> tuple[str, ...]:
+    """J-dot(q, dq) = sum_i dJ/dq_i dq_i from the robot's symbolic J, the law's one term not in the
+    model; none for a robot too large to derive symbolically."""
+    try:
+        model = robots.model(d)
+    except Intractable:
+        return ()
+    J = sp.Matrix(model["J"])
+    if J.shape != (m, d.n):
+        return ()
+    rate = sum((J.diff(q) * dq for q, dq in zip(model.q, model.dq, strict=True)), sp.zeros(m, d.n))
+    rows = "; ".join(
+        ", ".join(sp.sstr(sp.collect(sp.expand(e), model.dq)) for e in rate.row(i)) for i in range(m)
+    )
+    return (f"J̇(q, q̇) = Σᵢ ∂J/∂qᵢ q̇ᵢ, by rows: [{rows}].",)

@@ -46,7 +46,10 @@ def test_an_exam_page_is_accessible_fits_and_checks_answers(
             page.wait_for_function(
                 "mark => document.querySelector('#ex-1-ans-M11-fb').textContent.startsWith(mark)", arg=mark
             )
-        assert "needs contact-force-control" in page.locator("#ex-4 .not-yet").inner_text()
+        # Ex. 4 solved: J(q), the rest point x̄ = x_E + F_d/K_d [m] and the wall's force K_e F_d/K_d [N]
+        assert page.locator("#ex-4 .not-yet").count() == 0 and page.locator("#step-ex-4-J").is_visible()
+        ex4 = page.locator("#ex-4-numbers").inner_text()
+        assert "x̄ = F_d/K_d + x_E" in ex4 and "0.61 m" in ex4 and "= F_d K_e/K_d" in ex4 and "20 N" in ex4
         page.screenshot(path=str(artifacts / f"exam_2024-09-19_{width}.png"), full_page=True)
         assert_only_local(urls)
     finally:

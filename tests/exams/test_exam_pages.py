@@ -171,3 +171,19 @@ def test_a_folder_with_mistakes_is_a_422_page_naming_them_and_listed_apart(clien
     index = client.get("/exams/").text
     assert "Folders with mistakes" in index and "<code>broken</code>" in index
     assert all(f'href="/exams/{name}/"' in index for name in EXAMS)
+
+
+def test_the_seed_ex4_is_solved_and_its_call_is_answered_with_the_pages_rest_point_and_force(client):
+    block = section(page(client, "2024-09-19"), "4")
+    assert "Not yet solvable" not in block and 'id="step-ex-4-J"' in block  # J(q) of the robot's derivation
+    route, body = copyable_call(block)
+    assert route == "/api/robots/interaction/simulate"
+    answer = client.post(route, json=body)
+    assert answer.status_code == 200, answer.text
+    out, shown = answer.json(), shown_numbers(block)
+    ss = out["steady_state"]
+    # the table's order: x̄ (2), x(T) (2), q(T) (2), depth, the target's force, the wall's force, ...
+    assert shown[:2] == pytest.approx(ss["x"], rel=1e-12)
+    assert shown[6] == pytest.approx(ss["penetration"], rel=1e-12)
+    assert shown[8] == pytest.approx(ss["normal_force"], rel=1e-12)
+    assert shown[2:6] == pytest.approx([*out["x"][-1], *out["q"][-1]], abs=1e-6)
