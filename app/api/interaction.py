@@ -217,6 +217,12 @@ class InteractionOut(BaseModel):
     normal_force: list[float] = Field(description="its magnitude along the normal [N]")
     x_r: list[list[float]] | None = Field(default=None, description="admittance: the reference [m]")
     steady_state: InteractionSteadyStateOut = Field(description="the solver's prediction (exact model)")
+    acceleration: list[FormulaOut] | None = Field(
+        default=None,
+        description="impedance, force measured or desired: the tool's acceleration a the law imposes, per "
+        "component, in the tool's position (x, y, z), velocity (dx, ...) and measured force (Fx, ...); the "
+        "torque is tau = M J^-1 (a - J-dot dq) + c + g - J^T F",
+    )
     hybrid: HybridOut | None = None
 
 
@@ -301,6 +307,9 @@ def _run(d: robots.Description, body: InteractionIn, q0: np.ndarray, dq0: np.nda
     }
     if isinstance(c, AdmittanceIn):
         answer["x_r"] = out.z[:, :m]
+    elif target.force != "none":
+        command = control.acceleration_command(target, space.names)
+        answer["acceleration"] = [formula(e).model_dump() for e in command]
     return answer
 
 

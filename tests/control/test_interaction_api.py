@@ -5,6 +5,7 @@ import copy
 
 import numpy as np
 import pytest
+import sympy as sp
 
 from app import robots
 from app.api.interaction import EXAMPLE, HYBRID_EXAMPLE
@@ -30,8 +31,25 @@ def _with(body: dict, **changes) -> dict:
     return out
 
 
+def assert_the_tool_accelerates_as_answered(out: dict) -> None:
+    """The answer's acceleration command a(x, dx, F) at its samples against the tool's acceleration by
+    second differences of its sampled x: the exact linearization makes them one."""
+    names = out["components"]
+    scope = {k: sp.Symbol(k) for c in names for k in (c, f"d{c}", f"F{c}")}
+    a = [sp.lambdify(list(scope.values()), sp.sympify(f["text"], locals=scope)) for f in out["acceleration"]]
+    t, x, F = (np.array(out[k]) for k in ("t", "x", "contact_force"))
+    dt = t[1] - t[0]
+    for i in range(5, len(t) - 1, 10):
+        dx, ddx = (x[i + 1] - x[i - 1]) / (2 * dt), (x[i + 1] - 2 * x[i] + x[i - 1]) / dt**2
+        args = [v for j in range(len(names)) for v in (x[i, j], dx[j], F[i, j])]
+        # second differences err by ~(w dt)^2 / 12: 4 % for the wall's w = 35 rad/s at 20 ms; a missing or
+        # wrong-signed term is off by its whole size (F / M_d = 10 m/s^2 at rest against the wall)
+        assert [f(*args) for f in a] == pytest.approx(list(ddx), rel=0.1, abs=0.2), t[i]
+
+
 def test_impedance_ends_where_its_answer_predicts(client):
     out = post(client, EXAMPLE)
+    assert_the_tool_accelerates_as_answered(out)
     n, k = 2, EXAMPLE["samples"]
     assert np.shape(out["q"]) == (k, n) and np.shape(out["tau"]) == (k, n) and len(out["t"]) == k
     ss = out["steady_state"]
@@ -69,6 +87,12 @@ def test_the_seed_ex4_instance_over_the_route(client):
         T=3.0,
     )
     out = post(client, body)
+    assert_the_tool_accelerates_as_answered(out)
+    # eqs. (7)-(8) at these numbers: a_x = (Kd (xE - x) - Dd dx + Fd) / Md, a_y = KP (yE - y) - KD dy
+    assert [f["text"] for f in out["acceleration"]] == [
+        "-30.0*dx - 250.0*x + 152.5",
+        "-20.0*dy - 100.0*y - 30.0",
+    ]
     ss = out["steady_state"]
     assert ss["x"] == pytest.approx([0.6 + 5 / 500, -0.3], abs=1e-12)
     assert ss["normal_force"] == pytest.approx(2000 * 5 / 500, rel=1e-12)  # Ke Fd / Kd
