@@ -355,8 +355,9 @@ def _contact_force_control(p: types.ContactForceControl, d: Description) -> Solu
     law = contact.contact_law()
     n = wall.normal
     # the wall's coordinate along -n: the set point's depth past the wall's plane
-    on_wall = {contact.XW: contact.XE} if abs(wall.penetration(np.asarray(p.x_E))) < 1e-12 else {}
-    wall_force = sp.factor(law.wall_force.subs(on_wall))
+    # x_w: the wall's plane along -n; the set point on it (the seed's contact point) makes it x_E
+    plane = contact.XE if abs(wall.penetration(np.asarray(p.x_E))) < 1e-12 else contact.XW
+    wall_force = sp.factor(law.wall_force.subs(contact.XW, plane))
     metres, newtons = ("m",) * m, ("N",) * m
     xs = np.array([space.position(q) for q in out.q])
     rows = (
@@ -368,10 +369,12 @@ def _contact_force_control(p: types.ContactForceControl, d: Description) -> Solu
         Row("tool at T (simulated): x(T)", _floats(xs[-1]), metres),
         Row("joints at T (simulated): q(T)", _floats(out.q[-1]), position_units(d)),
         Row(
-            f"penetration into the wall at rest ({_text(law.x_rest - contact.XW)})", (ss.penetration,), ("m",)
+            f"penetration into the wall at rest x̄ − {plane} = {_text(sp.expand(law.x_rest - plane))}",
+            (ss.penetration,),
+            ("m",),
         ),
         Row(f"the target's force at rest K_d (x̄ − x_E) = {_text(law.target_force)}", (p.F_d,), ("N",)),
-        Row(f"the wall's force at rest K_e (x̄ − x_w) = {_text(wall_force)}", (ss.normal_force,), ("N",)),
+        Row(f"the wall's force at rest K_e (x̄ − {plane}) = {_text(wall_force)}", (ss.normal_force,), ("N",)),
         Row("the wall's force at rest, as a vector", _floats(ss.force), newtons),
         Row("the wall's force at T (simulated)", (float(forces[-1] @ n),), ("N",)),
         Row("largest |τᵢ| over [0, T]", _floats(np.abs(out.tau).max(axis=0)), force_units(d)),
