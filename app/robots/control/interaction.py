@@ -430,21 +430,18 @@ def contact_law() -> ContactLaw:
 
 def acceleration_command(target: Impedance, names: tuple[str, ...]) -> sp.Matrix:
     """The tool's acceleration a the linearizing law imposes: the target's dynamics at these numbers,
-    M_d a + D_d x' + K_d (x - x_d) = F_d (+ F measured), solved by sympy for a (x, x', F per component)."""
+    M_d a + D_d x' + K_d (x - x_d) = F_d (+ F measured), solved by sympy for a (x, dx, F per component)."""
     x = sp.Matrix(sp.symbols(list(names), real=True))
     dx = sp.Matrix(sp.symbols([f"d{c}" for c in names], real=True))
     force = sp.Matrix(sp.symbols([f"F{c}" for c in names], real=True))
-    a = sp.Matrix(sp.symbols([f"a{c}" for c in names], real=True))
 
     def numbers(matrix: np.ndarray) -> sp.Matrix:
         return sp.Matrix(matrix.tolist())
 
     pushed = numbers(target.F_d) + (force if target.force == "measured" else sp.zeros(len(names), 1))
-    dynamics = (
-        numbers(target.M_d) * a + numbers(target.D_d) * dx + numbers(target.K_d) * (x - numbers(target.x_d))
-    )
-    solved = sp.solve(list(dynamics - pushed), list(a), dict=True)[0]
-    return sp.Matrix([sp.expand(solved[c]) for c in a])
+    # linear in a with M_d positive definite: one LU solve, never an empty solution set
+    rest = pushed - numbers(target.D_d) * dx - numbers(target.K_d) * (x - numbers(target.x_d))
+    return numbers(target.M_d).LUsolve(rest).applyfunc(sp.expand)
 
 
 LAW_TEXT = (
