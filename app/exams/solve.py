@@ -354,7 +354,6 @@ def _contact_force_control(p: types.ContactForceControl, d: Description) -> Solu
     ss = contact.steady_state(target, wall)
     law = contact.contact_law()
     n = wall.normal
-    # the wall's coordinate along -n: the set point's depth past the wall's plane
     # x_w: the wall's plane along -n; the set point on it (the seed's contact point) makes it x_E
     plane = contact.XE if abs(wall.penetration(np.asarray(p.x_E))) < 1e-12 else contact.XW
     wall_force = sp.factor(law.wall_force.subs(contact.XW, plane))
@@ -386,15 +385,11 @@ def _contact_force_control(p: types.ContactForceControl, d: Description) -> Solu
         f"the wall): a_x = {_text(law.a_x)}, a_y = {_text(law.a_y)}.",
         "Along the normal the law feeds the desired F_d back in place of the measured force: the force "
         "reached at rest is the wall's, K_e times the penetration, not F_d.",
-    ]
-    notes.append(
         f"K_d (x̄ − x_E) = {_text(law.target_force)} is the target's force, not the contact force: the wall "
         f"pushes back with {_text(wall_force)} = {ss.normal_force:.6g} N here (K_e = {w.stiffness:g} N/m, "
-        f"K_d = {p.K_d:g} N/m), F_d only when the two are equal."
-    )
-    notes.append(
-        f"Simulated over T = {p.T:g} s from q0 with the exact model (LSODA, the one integrator of the closed loops)."
-    )
+        f"K_d = {p.K_d:g} N/m), F_d only when the two are equal.",
+        f"Simulated over T = {p.T:g} s from q0 with the exact model (LSODA, the one integrator of the closed loops).",
+    ]
     return Solution(rows, tuple(notes))
 
 
