@@ -458,6 +458,8 @@ async def solution(body: RedundancyIn) -> tuple[robots.Description, Scheme, dict
     d = await description_of(body.robot)
     q = _length("q", body.q, d.n)
     dq = _length("dq", body.dq, d.n)
+    if body.values:  # checked as the description's own (a negative inertia is not a robot's), every scheme
+        await values_of(d, body.values)
     values, c, tasks, scheme = _prepare(body, d)
     goals = [
         Goal(
@@ -568,6 +570,8 @@ async def redundancy_simulate(body: RedundancySimulateIn) -> dict:
         else:
             starts.append(t)
     body = body.model_copy(update={"tasks": starts})
+    if body.values:  # as at one instant: checked as the description's own, every scheme
+        await values_of(d, body.values)
     values, c, tasks, scheme = _prepare(body, d)
     tracked = []  # (task, its reference's expressions or None): compiled in the solve's thread
     for i, (task, t) in enumerate(zip(tasks, body.tasks, strict=True)):

@@ -155,6 +155,15 @@ def test_constant_compensation_can_settle_elsewhere_when_the_condition_fails():
     assert np.diff(loop.V).max() <= 1e-9 * abs(loop.V[0])
 
 
+def test_a_gain_near_zero_leaves_the_free_arm_s_own_rest_states():
+    """gamma = 1e-308 made the starts' ball infinite (sin(inf): a math domain error, a 422 the fuzzer
+    found for a schema-valid body); with no stiffness the rest states are where g(q) = u."""
+    p = plant(robots.robot("2R"))
+    u = np.zeros(2)
+    rest = reg.equilibria(p, np.eye(2) * 1e-308, u, np.array([0.3, 0.5]))
+    assert rest and all(np.abs(p.g(e.q)).max() < 1e-6 for e in rest)
+
+
 def test_iterative_learning_converges_to_the_gravity_at_the_set_point():
     d = robots.robot("2R")
     p = plant(d)

@@ -288,3 +288,22 @@ def test_redundancy_overrides_are_checked_where_the_scheme_weighs_by_m():
         assert r.status_code == 422, r.text
         (error,) = r.json()["detail"]
         assert error["loc"] == ["body", "values", "m3"] and "must be > 0" in error["msg"], error
+
+
+def test_redundancy_overrides_are_checked_whatever_the_scheme():
+    """A kinematic scheme reads no M, but the robot's chain is built with its links: I1 = -1 reached
+    Pinocchio, which refused the inertia with an exception (a 500 on SNS)."""
+    body = {
+        "robot": "4R",
+        "q": [0.0, 0.0, 0.0, 0.0],
+        "tasks": [{"task": "joint", "joint": 1, "velocity": [0.1]}],
+        "scheme": "pseudoinverse",
+        "values": {"I1": -1.0},
+    }
+    with TestClient(create_app(Settings(lab=False))) as client:
+        for scheme in ("pseudoinverse", "sns"):
+            extra = {"limits": {"dq_min": [-2.0] * 4, "dq_max": [2.0] * 4}} if scheme == "sns" else {}
+            r = client.post("/api/robots/redundancy", json={**body, "scheme": scheme, **extra})
+            assert r.status_code == 422, r.text
+            (error,) = r.json()["detail"]
+            assert error["loc"] == ["body", "values", "I1"] and "positive semidefinite" in error["msg"], error

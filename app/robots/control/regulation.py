@@ -118,6 +118,9 @@ def simulate(
     return Loop(s.t, q, dq, tau, V, Vdot)
 
 
+START_RADIUS = 100.0  # [rad or m]
+
+
 def equilibria(
     p: Plant, Kp: np.ndarray, u: np.ndarray, q_d: np.ndarray, starts: int = STARTS
 ) -> list[Equilibrium]:
@@ -129,7 +132,11 @@ def equilibria(
     n = p.n
     rng = np.random.default_rng(7)
     largest = max(float(np.linalg.norm(p.g(x))) for x in rng.uniform(-np.pi, np.pi, (64, n)))
-    radius = (float(np.linalg.norm(u)) + 1.2 * largest) / float(np.linalg.eigvalsh(Kp).min())
+    # A gain near zero puts that ball at infinity (and sin(inf) has no value): the starts stay within
+    # START_RADIUS, where angles have long repeated and a sliding joint is far past any robot's stroke.
+    radius = min(
+        (float(np.linalg.norm(u)) + 1.2 * largest) / float(np.linalg.eigvalsh(Kp).min()), START_RADIUS
+    )
     points = [q_d] + list(q_d + radius * rng.uniform(-1, 1, (starts, n)))
     scale = 1.0 + float(np.abs(Kp).max()) + largest
 
