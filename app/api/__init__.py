@@ -20,6 +20,7 @@ from app.api import (
     robot_exercises,
     robots,
     share,
+    underactuated,
     variants,
 )
 
@@ -40,6 +41,7 @@ ROUTERS = (
     control,
     interaction,
     control_regulation,
+    underactuated,
 )
 
 

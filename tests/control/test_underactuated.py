@@ -128,3 +128,58 @@ def test_without_gravity_the_linear_model_is_not_controllable_and_is_refused():
     assert lin.rank() < 4
     with pytest.raises(FieldError, match="not controllable"):
         ua.placed_gain(lin, [-1.0, -2.0, -3.0, -4.0])
+
+
+ROUTE = "/api/robots/control/underactuated"
+
+
+def test_the_route_answers_the_pendubot_families_and_a_converging_loop(client):
+    r = client.post(ROUTE, json={"robot": "2R", "q_bar": [0.3, 1.2], "T": 8.0, "samples": 5})
+    assert r.status_code == 200, r.text
+    out = r.json()
+    assert sorted(f["q_u"][0]["text"] for f in out["families"]) == ["q2 = -q1 + pi/2", "q2 = -q1 - pi/2"]
+    assert "<math" in out["families"][0]["tau_bar"][0]["mathml"]
+    q_bar = np.array(out["equilibrium"]["q"])
+    g = plant(robots.robot("2R")).g(q_bar)
+    assert abs(g[1]) < 1e-9 and np.isclose(out["equilibrium"]["tau_bar"][0], g[0])
+    assert out["rank"] == 4 and out["controllable"]
+    A, B, K = (np.array(out[k]) for k in ("A", "B", "K"))
+    closed = np.linalg.eigvals(A - B @ K)
+    assert np.allclose(np.sort(closed.real), np.sort(out["closed_loop_poles"]["real"]))
+    error = out["simulation"]["error"]
+    assert error[-1] < 2e-2 * error[0]
+
+
+def test_the_route_places_the_poles_asked(client):
+    poles = [-2.0, -3.0, -4.0, -5.0]
+    r = client.post(ROUTE, json={"robot": "2R", "q_bar": [0.3, 1.2], "poles": poles, "perturbation": 0.01})
+    assert r.status_code == 200, r.text
+    assert np.allclose(sorted(r.json()["closed_loop_poles"]["real"]), sorted(poles), atol=1e-6)
+
+
+def test_the_route_says_an_uncontrollable_model_is_so(client):
+    spec = robots.presets.preset("2R")
+    spec["gravity"] = [0, 0, 0]
+    r = client.post(ROUTE, json={"robot": spec, "q_bar": [0.3, 1.2]})
+    assert r.status_code == 200, r.text
+    out = r.json()
+    assert out["rank"] < 4 and not out["controllable"] and out["K"] is None
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"q_bar": [0.3]}, ("body", "q_bar")),
+        ({"unactuated": [1, 2]}, ("body", "unactuated")),
+        ({"unactuated": [3]}, ("body", "unactuated")),
+        ({"tau_bar": [1.0, 2.0]}, ("body", "tau_bar")),
+        ({"poles": [-1.0, -1.0, -2.0, -2.0]}, ("body", "poles")),
+        ({"poles": [-1.0, -2.0]}, ("body", "poles")),
+        ({"Q": [1.0]}, ("body", "Q")),
+        ({"poles": [1.0, -1.0, -2.0, -3.0]}, ("body", "poles", 0)),
+    ],
+)
+def test_bad_input_is_a_422_naming_the_field(client, change, field):
+    r = client.post(ROUTE, json={"robot": "2R", "q_bar": [0.3, 1.2]} | change)
+    assert r.status_code == 422, r.text
+    assert tuple(r.json()["detail"][0]["loc"]) == field

@@ -26,6 +26,7 @@ from scipy.signal import place_poles
 
 from app import robots
 from app.robots.control.laws import Law
+from app.robots.control.loop import Trajectory, simulate
 from app.robots.control.plant import Plant
 from app.robots.description import Description
 from app.robots.field_error import FieldError
@@ -76,8 +77,17 @@ def families(description: Description, unactuated: list[int]) -> list[Family]:
         if set(s) != set(unknowns) or any(v.free_symbols & set(unknowns) for v in s.values()):
             continue  # a partial or implicit solution: not a family in closed form
         tau = tuple(sp.simplify(g[j - 1].subs(s)) for j in actuated)
-        out.append(Family(tuple(s[u] for u in unknowns), tau))
+        out.append(Family(tuple(_within_a_turn(s[u], model.q) for u in unknowns), tau))
     return out
+
+
+def _within_a_turn(expr: sp.Expr, q) -> sp.Expr:
+    """-q1 + 3 pi/2 shown as -q1 - pi/2: the constant term of a family taken into (-pi, pi]."""
+    constant = expr.subs(dict.fromkeys(q, 0))
+    if constant.is_number and constant.free_symbols == set() and constant.has(sp.pi):
+        turns = sp.floor((sp.pi - constant) / (2 * sp.pi))
+        return sp.expand(expr + 2 * sp.pi * turns)
+    return expr
 
 
 def family_member(description: Description, family: Family, unactuated: list[int], q_a) -> np.ndarray:
@@ -228,3 +238,60 @@ def stabilizing_law(lin: Linearization, K: np.ndarray, unactuated: list[int]) ->
         return S @ (lin.tau_bar - K @ np.concatenate([q - lin.q_bar, dq]))
 
     return Law(torque, float(np.abs(poles).max()))
+
+
+DEFAULT_WEIGHT = 100.0  # LQR's state weight Q = 100 I against R = I: gains that hold a 0.05 rad push
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """One forced equilibrium, its linear model, the feedback designed on it and the nonlinear loop."""
+
+    unactuated: list[int]
+    families: list[Family]
+    linearization: Linearization
+    rank: int
+    open_loop: np.ndarray  # eig(A)
+    K: np.ndarray | None  # None when the linear model is not controllable
+    closed_loop: np.ndarray | None  # eig(A - B K)
+    trajectory: Trajectory | None
+    q0: np.ndarray
+
+
+def analyse(
+    description: Description,
+    p: Plant,
+    unactuated: list[int] | None,
+    q_bar,
+    tau_bar=None,
+    poles=None,
+    Q=None,
+    R=None,
+    perturbation: float = 0.05,
+    T: float = 8.0,
+    samples: int = 81,
+) -> Analysis:
+    """The equilibrium near q_bar (for tau_bar if given), A, B, the Kalman rank, K (poles placed if
+    given, else LQR) and the nonlinear loop from q_bar + perturbation on every joint."""
+    n = p.n
+    joints = unactuated_joints(n, unactuated)
+    m = n - len(joints)
+    if len(q_bar) != n:
+        raise FieldError("q_bar", f"must have {n} entries, one per joint")
+    if tau_bar is not None and len(tau_bar) != m:
+        raise FieldError("tau_bar", f"must have {m} entries, one per actuated joint")
+    q = equilibrium(p, description.joint_types, joints, q_bar, tau_bar)
+    lin = linearize(description, p, joints, q)
+    rank = lin.rank()
+    q0 = q + perturbation
+    found = families(description, joints)
+    if rank < 2 * n:
+        return Analysis(joints, found, lin, rank, np.linalg.eigvals(lin.A), None, None, None, q0)
+    if poles is not None:
+        K = placed_gain(lin, poles)
+    else:
+        Q = np.full(2 * n, DEFAULT_WEIGHT) if Q is None else Q
+        K = lqr_gain(lin, Q, np.ones(m) if R is None else R)
+    out = simulate(p, stabilizing_law(lin, K, joints), q0, None, T, samples)
+    closed = np.linalg.eigvals(lin.A - lin.B @ K)
+    return Analysis(joints, found, lin, rank, np.linalg.eigvals(lin.A), K, closed, out, q0)
