@@ -12,7 +12,7 @@ import sympy as sp
 
 from app import robots
 from app.exams import types
-from app.robots.control import collision, elastic, transmission
+from app.robots.control import collision, elastic, transmission, underactuated
 from app.robots.control import interaction as contact
 from app.robots.control.gravity_bound import gravity_bound
 from app.robots.control.plant import plant
@@ -117,6 +117,9 @@ def solve(kind: str, p: types.Parameters, d: Description) -> Solution:
     if kind == "contact-force-control":
         assert isinstance(p, types.ContactForceControl)
         return _contact_force_control(p, d)
+    if kind == "underactuated-equilibria":
+        assert isinstance(p, types.UnderactuatedEquilibria)
+        return _underactuated(p, d)
     raise ValueError(f"exam pages do not solve {kind!r}")
 
 
@@ -408,3 +411,65 @@ def _jacobian_rate(d: Description, m: int) -> tuple[str, ...]:
         ", ".join(sp.sstr(sp.collect(sp.expand(e), model.dq)) for e in rate.row(i)) for i in range(m)
     )
     return (f"J̇(q, q̇) = Σᵢ ∂J/∂qᵢ q̇ᵢ, by rows: [{rows}].",)
+
+
+def _underactuated(p: types.UnderactuatedEquilibria, d: Description) -> Solution:
+    """The families of forced equilibria, the one chosen, its linear model, K and the nonlinear loop."""
+    a = underactuated.analyse(
+        d, plant(d), p.unactuated, p.q_bar, p.tau_bar, p.poles, None, None, p.perturbation, p.T, p.samples
+    )
+    lin, n = a.linearization, d.n
+    actuated = underactuated.actuated_joints(n, a.unactuated)
+    q = robots.model(d).q
+    torque = tuple(force_units(d)[j - 1] for j in actuated)
+    rows = [
+        Row("forced equilibrium q̄", _floats(lin.q_bar), position_units(d)),
+        Row("τ̄ = g_a(q̄) (g_u(q̄) = 0)", _floats(lin.tau_bar), torque),
+        Row("eigenvalues of A (real parts)", _floats(a.open_loop.real), ("1/s",) * 2 * n),
+    ]
+    if a.K is not None and a.closed_loop is not None and a.trajectory is not None:
+        s = a.trajectory
+        pos = position_units(d)
+        rows += [
+            *(
+                Row(
+                    f"K row {i + 1} (Δτ{j} = −K Δx): on Δq, then on Δq̇",
+                    _floats(a.K[i]),
+                    tuple(f"{torque[i]}/{u}" for u in pos) + tuple(f"{torque[i]} s/{u}" for u in pos),
+                )
+                for i, j in enumerate(actuated)
+            ),
+            Row("closed-loop poles eig(A − BK) (real parts)", _floats(a.closed_loop.real), ("1/s",) * 2 * n),
+            Row("q(0) − q̄ of the nonlinear loop", _floats(s.q[0] - lin.q_bar), pos),
+            Row("q(T) − q̄", _floats(s.q[-1] - lin.q_bar), pos),
+            Row("q̇(T)", _floats(s.dq[-1]), velocity_units(d)),
+        ]
+    families = [
+        "; ".join(
+            [f"{q[j - 1]} = {e}" for j, e in zip(a.unactuated, f.q_u, strict=True)]
+            + [f"τ{j} = {t}" for j, t in zip(actuated, f.tau_bar, strict=True)]
+        )
+        for f in a.families
+    ]
+    notes = [
+        "Forced equilibria (q̄, 0): g_u(q̄) = 0 for the unactuated joints, held by τ̄ = g_a(q̄); solved by sympy: "
+        + (
+            " or ".join(families)
+            if families
+            else "no closed form found (the equilibrium is solved numerically)"
+        )
+        + ".",
+        "Linear model about (q̄, 0): M(q̄) Δq̈ + G Δq = S Δτ, G = ∂g/∂q(q̄); x = (Δq, Δq̇), "
+        "A = [[0, I], [−M⁻¹G, 0]], B = [0; M⁻¹S].",
+        f"Kalman rank of [B, AB, …, A^{2 * n - 1} B]: {a.rank} of {2 * n}"
+        + (" (controllable)." if a.rank == 2 * n else " (not controllable)."),
+    ]
+    if a.K is None:
+        notes.append("The linear model is not controllable here: no state feedback places its poles.")
+    else:
+        how = "placed at the poles given" if p.poles is not None else "by LQR (Q = 100 I, R = I)"
+        notes.append(
+            f"τ = τ̄ − K (x − x̄), K {how}: locally asymptotically stable (Lyapunov's indirect method); simulated "
+            f"from q̄ + {p.perturbation:g} (rad or m) on every joint over T = {p.T:g} s (LSODA, the one integrator)."
+        )
+    return Solution(tuple(rows), tuple(notes))

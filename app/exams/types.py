@@ -118,6 +118,23 @@ class ElasticJointsPD(Parameters):
     samples: int = Field(default=401, ge=3, le=2001)
 
 
+class UnderactuatedEquilibria(Parameters):
+    """Forced equilibria of a robot with unactuated joints and a state feedback on the linear model
+    (the body of its route, the robot left out)."""
+
+    unactuated: list[Joint] | None = Field(
+        default=None, max_length=5, description="the joints without an actuator (default: the last)"
+    )
+    q_bar: Vector = Field(description="the actuated joints' values, the unactuated ones a guess [rad or m]")
+    tau_bar: Vector | None = Field(default=None, description="a constant torque, one per actuated joint")
+    poles: list[Annotated[float, Strict(), Field(lt=0, ge=-1e3, allow_inf_nan=False)]] | None = Field(
+        default=None, max_length=12, description="the closed loop's real poles [1/s]; default: LQR"
+    )
+    perturbation: float = Field(default=0.05, ge=-0.5, le=0.5, allow_inf_nan=False, description="[rad or m]")
+    T: float = Field(default=8.0, ge=1e-3, le=60, allow_inf_nan=False, description="duration [s]")
+    samples: int = Field(default=81, ge=2, le=2001)
+
+
 class ElasticTransmission(Parameters):
     """Two masses B and M, a pulley and a damped spring under gravity (the body of its route)."""
 
@@ -203,11 +220,11 @@ ENGINE: dict[str, tuple[type[Parameters], str, bool]] = {
     "elastic-joints-pd": (ElasticJointsPD, "/api/robots/control/elastic", True),
     "elastic-transmission": (ElasticTransmission, "/api/robots/control/elastic-transmission", True),
     "contact-force-control": (ContactForceControl, "/api/robots/interaction/simulate", True),
+    "underactuated-equilibria": (UnderactuatedEquilibria, "/api/robots/control/underactuated", True),
 }
 
 # The course's exercise types rplab does not solve yet: what each one is about.
 NOT_YET: dict[str, str] = {
-    "underactuated-equilibria": "forced equilibria and their stabilization when a joint has no actuator",
     "moving-frames-kinetic-energy": "the kinetic energy by the recursive moving-frames algorithm",
 }
 
