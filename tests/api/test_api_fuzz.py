@@ -434,6 +434,33 @@ def stable_transmission(body: dict) -> dict:
     return body
 
 
+def pendubot(body: dict) -> dict:
+    """An underactuated robot with forced equilibria and a controllable linear model (whether g_u(q) = 0
+    has a root, the rank and the basin of the linear design are the physics'): the 2R with joint 2
+    unactuated at q_bar = (0.3, 1.2) rad (a push of -0.05 rad on both joints leaves that basin: a 422
+    naming the perturbation); LQR weights in [0.01, 1000] and distinct poles in [-20, -0.5] 1/s kept; a
+    push of 0 to 0.05 rad watched for at most 1 s."""
+    out = {"robot": "2R", "unactuated": [2], "q_bar": [0.3, 1.2]}
+    poles = body.get("poles") or []
+    if (
+        len(poles) == 4
+        and all(-20 <= p <= -0.5 for p in poles)
+        and all(b - a > 0.1 for a, b in zip(sorted(poles), sorted(poles)[1:], strict=False))
+    ):
+        out["poles"] = poles
+    weights = [*(body.get("Q") or []), *(body.get("R") or [])]
+    if (
+        len(body.get("Q") or []) == 4
+        and len(body.get("R") or []) == 1
+        and all(1e-2 <= w <= 1e3 for w in weights)
+    ):
+        out |= {"Q": body["Q"], "R": body["R"]}
+    out["perturbation"] = min(abs(body.get("perturbation", 0.05)), 0.05)
+    out["T"] = min(body.get("T", 1.0), 1.0)
+    out["samples"] = min(body.get("samples", 11), 51)
+    return out
+
+
 def chain(*repairs):
     def repair(body: dict) -> dict:
         for step in repairs:
@@ -464,6 +491,7 @@ BODY_REPAIRS = {
     "/api/robots/control/regulation": chain(valid_robot, closed_regulation_loop),
     "/api/robots/control/elastic": chain(valid_robot, closed_regulation_loop),
     "/api/robots/control/elastic-transmission": chain(valid_robot, stable_transmission),
+    "/api/robots/control/underactuated": pendubot,
 }
 
 

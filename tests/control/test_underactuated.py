@@ -183,3 +183,9 @@ def test_bad_input_is_a_422_naming_the_field(client, change, field):
     r = client.post(ROUTE, json={"robot": "2R", "q_bar": [0.3, 1.2]} | change)
     assert r.status_code == 422, r.text
     assert tuple(r.json()["detail"][0]["loc"]) == field
+
+
+def test_a_push_out_of_the_basin_is_a_422_naming_the_perturbation(client):
+    r = client.post(ROUTE, json={"robot": "2R", "q_bar": [0.3, 1.2], "perturbation": -0.05})
+    assert r.status_code == 422, r.text
+    assert tuple(r.json()["detail"][0]["loc"]) == ("body", "perturbation")

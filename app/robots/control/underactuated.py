@@ -240,6 +240,10 @@ def stabilizing_law(lin: Linearization, K: np.ndarray, unactuated: list[int]) ->
     return Law(torque, float(np.abs(poles).max()))
 
 
+LEFT_BASIN = (
+    "the nonlinear loop leaves the equilibrium from this push (outside the region where the linear "
+    "model holds): a smaller perturbation, other poles or a shorter T"
+)
 DEFAULT_WEIGHT = 100.0  # LQR's state weight Q = 100 I against R = I: gains that hold a 0.05 rad push
 
 
@@ -292,6 +296,9 @@ def analyse(
     else:
         Q = np.full(2 * n, DEFAULT_WEIGHT) if Q is None else Q
         K = lqr_gain(lin, Q, np.ones(m) if R is None else R)
-    out = simulate(p, stabilizing_law(lin, K, joints), q0, None, T, samples)
+    try:
+        out = simulate(p, stabilizing_law(lin, K, joints), q0, None, T, samples)
+    except FieldError as error:  # the integrator's budget names the gains of the laws it usually runs
+        raise FieldError("perturbation", f"{LEFT_BASIN} ({error.rule})") from None
     closed = np.linalg.eigvals(lin.A - lin.B @ K)
     return Analysis(joints, found, lin, rank, np.linalg.eigvals(lin.A), K, closed, out, q0)
