@@ -247,6 +247,8 @@ SLOW_FILES = frozenset(
         "test_regulation.py",  # 25 s: closed loops sampled finely enough to integrate V' against V
         "test_elastic.py",  # 36 s: elastic-joint loops to rest on four presets
         "test_regulation_api.py",  # 39 s: the routes, the 2R derived cold in the workers
+        "test_underactuated.py",  # 19 s: the route's first call derives the 2R cold in its worker
+        "test_gain_condition.py",  # 15-34 s in a fresh process: the checker's judging workers start cold
     }
 )
 

@@ -229,8 +229,11 @@ def redundancy_request(body: dict) -> dict:
     JSON Schema compares those with the robot. A positive case moves joint 1, the scheme's parameters made
     valid, the rest as generated; a simulation is cut to 0.2 s at 100 Hz (a cost, not a rule). Whether
     J M^-1 W^-1 M^-1 J^T is invertible in floating point depends on q and the robot together (a
-    prismatic joint 900 km out makes M^-1 vanish): a positive case keeps q within 3 of 0."""
+    prismatic joint 900 km out makes M^-1 vanish): a positive case keeps q within 3 of 0. Overrides are
+    checked as the description's own (a physical inertia, M(q) positive definite), which no schema
+    states: a positive case keeps the robot's values."""
     body["q"] = [max(-3.0, min(3.0, v)) for v in body["q"]]
+    body["values"] = None
     n = len(body["q"])
     simulate = "T" in body
     task = {"task": "joint", "joint": 1}
