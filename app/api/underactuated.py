@@ -10,7 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field, Strict
 from app import robots, steps
 from app.api.control_regulation import Out, _robot, _solve
 from app.api.errors import finite
-from app.api.robots import DescriptionNumber, ParameterName, RobotSpec
+from app.api.robots import DescriptionNumber, ParameterName, RobotSpec, entries, per_robot
 from app.robots.control import underactuated
 from app.robots.control.plant import plant
 from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
@@ -23,11 +23,20 @@ Pole = Annotated[float, Strict(), Field(lt=0, ge=-1e3, allow_inf_nan=False)]
 Joint = Annotated[int, Strict(), Field(ge=1, le=6)]
 
 
+def sized(n: int, _names: list[str] | None) -> dict:
+    """The fields whose length the robot's n joints fix (JSON Schema): q_bar n, the state's 2n."""
+    states = {"anyOf": [{"type": "array", **entries(2 * n)}, {"type": "null"}]}
+    return {"q_bar": entries(n), "poles": states, "Q": states}
+
+
 class UnderactuatedIn(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
         strict=True,
-        json_schema_extra={"examples": [{"robot": "2R", "unactuated": [2], "q_bar": [0.3, 1.2]}]},
+        json_schema_extra={
+            "examples": [{"robot": "2R", "unactuated": [2], "q_bar": [0.3, 1.2]}],
+            "anyOf": per_robot(sized),
+        },
     )
     robot: RobotSpec
     values: dict[ParameterName, DescriptionNumber] | None = Field(default=None, max_length=64)
