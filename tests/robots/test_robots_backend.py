@@ -12,7 +12,7 @@ import pytest
 from app import robots
 from app.robots import backend, derivation
 from app.robots.newton_euler import NewtonEulerRobot
-from app.robots.numeric import compile_model
+from app.robots.numeric import CompiledRobot, compile_model
 from app.robots.pinocchio_chain import PinocchioChain, threads_to_use
 from bench.pinocchio_robot import puma_like
 
@@ -184,6 +184,8 @@ def test_routed_six_joints_equal_the_compiled_model(derived_puma):
 
 
 def test_small_robots_stay_compiled():
-    """Below PINOCCHIO_JOINTS joints the derived robot's numbers are the compiled model's own."""
+    """Below PINOCCHIO_JOINTS joints the derived robot's numbers are the compiled model's own, not
+    routed. (By type, not identity: each memory keeps its last 64 robots, so after a long run the
+    compiled one may have been compiled again since the numbers' memory kept its first.)"""
     d = robots.robot("4R")
-    assert robots.dynamics(d) is robots.compiled(d)
+    assert type(robots.dynamics(d)) is CompiledRobot
