@@ -3,6 +3,8 @@
 Each test opens one lab page; Chromium animating WebGL takes both cores of this machine.
 """
 
+import time
+
 import pytest
 
 from tests.conftest import LiveServer
@@ -196,5 +198,88 @@ def test_a_lab_loaded_again_comes_back_paused_at_its_time(browser, live_server):
         page.locator('[role="slider"][aria-label="t (s)"][aria-valuenow="0.6"]').wait_for(timeout=WAIT_MS)
         page.locator("button", has_text="Play").wait_for(timeout=WAIT_MS)
         assert motion(page) == ("Play", "0.6")
+    finally:
+        page.close()
+
+
+# The lab's panel (docked beside the view, or the phone's bottom sheet) as [x, y, width, height].
+# Docked, the region Viser docks it in; on a phone, the outermost sheet around the first slider.
+PANEL_BOX = """() => {
+  let panel = document.querySelector('[data-dock-region]');
+  for (let e = document.querySelector('#root [role="slider"]'); !panel && e; e = e.parentElement) {
+    if (e.classList.contains('mantine-Paper-root') && !e.parentElement.closest('.mantine-Paper-root')) panel = e;
+  }
+  const b = panel.getBoundingClientRect();
+  return [b.x, b.y, b.width, b.height];
+}"""
+ROBOT_PIXELS = 300  # a drawn arm covers thousands of pixels; the grid and the labels are grey
+BAND = 8  # px of the view along the panel's edge: an arm running under the panel crosses it
+
+
+def drawn_in_the_view(png: bytes, panel: list[float]) -> tuple[int, int]:
+    """Coloured (robot) pixels in the view outside the panel, and those in the band along its edge.
+
+    The robot's links, joints, frames and trace are saturated colours; the floor grid, the
+    gravity arrow and the text are grey, so saturation tells the arm from the rest of the scene.
+    """
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+    coloured = rgb.max(axis=2) - rgb.min(axis=2) > 80
+    x, y, w, h = (round(v) for v in panel)
+    height, width = coloured.shape
+    under = np.zeros_like(coloured)
+    under[y : y + h, x : x + w] = True
+    band = np.zeros_like(coloured)
+    if y > BAND:  # a bottom sheet: the band above it
+        band[y - BAND : y, x : x + w] = True
+    if x > BAND:  # docked at the right: the band to its left
+        band[max(y, 0) : y + h, x - BAND : x] = True
+    return int((coloured & ~under).sum()), int((coloured & band).sum())
+
+
+@pytest.mark.parametrize(
+    ("path", "q1", "width", "height"),
+    [
+        ("/lab/robot/3R/", "-1.4", 390, 844),
+        ("/lab/robot/3R/", "-1.4", 1280, 720),
+        ("/lab/ex1/", None, 390, 844),
+    ],
+)
+def test_the_camera_frames_the_arm_in_the_part_of_the_view_the_panel_leaves(
+    browser, live_server, artifacts, path, q1, width, height
+):
+    """The whole arm is drawn where it can be seen: beside the docked panel, above the phone's sheet.
+
+    The robot lab frames every pose the arm can take, so the 3R turned to hang down (q1 = -1.4 rad,
+    typed after the camera is placed) must stay clear of the panel too; centred on the whole view,
+    the phone's sheet covers its lower links.
+
+    Polled (not slept on): the scene arrives after the panel and the camera moves to frame it, so
+    the verdict is the first screenshot with the arm drawn and nothing coloured along the panel's
+    edge, within a deadline; the last screenshot's figures are in the failure.
+    """
+    page = browser.new_page(viewport={"width": width, "height": height})
+    try:
+        page.goto(live_server.url + path)
+        page.locator("#root [role='slider'][aria-label]").first.wait_for(timeout=WAIT_MS)
+        close_software_webgl_toast(page)
+        if q1 is not None:
+            type_into(page, "q1 (rad)", q1)
+        deadline = time.monotonic() + WAIT_MS / 1000
+        seen = (0, 0)
+        while time.monotonic() < deadline:
+            png = page.screenshot()
+            seen = drawn_in_the_view(png, page.evaluate(PANEL_BOX))
+            if seen[0] > ROBOT_PIXELS and seen[1] == 0:
+                break
+            page.wait_for_timeout(250)  # the next frame's chance, inside a deadline
+        (artifacts / f"lab_framed_{path.strip('/').replace('/', '_')}_{width}.png").write_bytes(png)
+        visible, along_the_edge = seen
+        assert visible > ROBOT_PIXELS, f"the arm is not drawn in the view ({visible} coloured pixels)"
+        assert along_the_edge == 0, f"{along_the_edge} coloured pixels run under the panel's edge"
     finally:
         page.close()
