@@ -110,7 +110,7 @@ def underactuated_job(d: robots.Description, body: UnderactuatedIn) -> dict:
     }
     if a.K is not None and a.closed_loop is not None and a.trajectory is not None:
         s = a.trajectory
-        error = np.linalg.norm(np.hstack([s.q - lin.q_bar, s.dq]), axis=1)
+        error = underactuated.distance_from_equilibrium(lin.q_bar, s)
         out |= {
             "K": finite("K", a.K),
             "closed_loop_poles": _complex(a.closed_loop),

@@ -189,3 +189,20 @@ def test_a_push_out_of_the_basin_is_a_422_naming_the_perturbation(client):
     r = client.post(ROUTE, json={"robot": "2R", "q_bar": [0.3, 1.2], "perturbation": -0.05})
     assert r.status_code == 422, r.text
     assert tuple(r.json()["detail"][0]["loc"]) == ("body", "perturbation")
+
+
+def test_the_distance_from_the_equilibrium_starts_at_the_push_and_decays():
+    """The nonlinear loop from q_bar + 0.02 on both joints, at rest: the distance from (q_bar, 0) is
+    0.02 sqrt(2) at t = 0 (the state's norm taken entry by entry here) and decays under LQR."""
+    d = robots.robot("2R")
+    a = ua.analyse(d, plant(d), [2], [0.3, 1.2], perturbation=0.02, T=6.0, samples=7)
+    assert a.trajectory is not None
+    distance = ua.distance_from_equilibrium(a.linearization.q_bar, a.trajectory)
+    assert distance[0] == pytest.approx(0.02 * np.sqrt(2), rel=1e-12)
+    for k in range(len(distance)):
+        q, dq = a.trajectory.q[k], a.trajectory.dq[k]
+        by_entry = sum((x - b) ** 2 for x, b in zip(q, a.linearization.q_bar, strict=True)) + sum(
+            v**2 for v in dq
+        )
+        assert distance[k] == pytest.approx(by_entry**0.5, rel=1e-12)
+    assert distance[-1] < 0.05 * distance[0]

@@ -240,6 +240,11 @@ def stabilizing_law(lin: Linearization, K: np.ndarray, unactuated: list[int]) ->
     return Law(torque, float(np.abs(poles).max()))
 
 
+def distance_from_equilibrium(q_bar: np.ndarray, trajectory: Trajectory) -> np.ndarray:
+    """||(q - q_bar, dq)||_2 at each sample [SI, mixed]: the state's distance from the equilibrium (q_bar, 0)."""
+    return np.linalg.norm(np.hstack([trajectory.q - q_bar, trajectory.dq]), axis=1)
+
+
 LEFT_BASIN = (
     "the nonlinear loop leaves the equilibrium from this push (outside the region where the linear "
     "model holds): a smaller perturbation, other poles or a shorter T"
