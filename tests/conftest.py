@@ -224,6 +224,7 @@ SLOW_FILES = frozenset(
         "test_schema_rules.py",  # 51 s
         "test_redundancy_api.py",  # 48 s
         "test_interaction.py",  # 48 s: closed loops simulated against walls and surfaces
+        "test_interaction_redundant.py",  # 30-45 s: a spatial 4R derived cold, redundant loops against walls
         "test_variants.py",  # 42 s
         "test_robots_newton_euler.py",  # 41 s
         "test_redundancy_kinematics.py",  # 31 s

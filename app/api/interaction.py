@@ -1,4 +1,4 @@
-"""Interaction control on any square robot, simulated: impedance, admittance, hybrid force/velocity (a thin route)."""
+"""Interaction control on any robot, simulated: impedance, admittance, hybrid force/velocity (a thin route)."""
 
 import asyncio
 import contextlib
@@ -40,7 +40,7 @@ router = APIRouter(tags=["robots: control"])
 Number = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
 Gain = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e7, le=1e7)]
 Vector = Annotated[list[Number], Field(min_length=1, max_length=6)]
-Position = Annotated[list[Number], Field(min_length=2, max_length=3)]
+Position = Annotated[list[Number], Field(min_length=1, max_length=3)]
 Diagonal = Annotated[list[Gain], Field(min_length=1, max_length=3)]
 Matrix = Annotated[
     Diagonal | Annotated[list[Diagonal], Field(min_length=1, max_length=3)],
@@ -48,8 +48,18 @@ Matrix = Annotated[
         description="a diagonal (one entry per tool component) or a full symmetric positive definite matrix"
     ),
 ]
+JointDiagonal = Annotated[list[Gain], Field(min_length=1, max_length=6)]
+JointMatrix = Annotated[
+    JointDiagonal | Annotated[list[JointDiagonal], Field(min_length=1, max_length=6)], Field()
+]
+K_N_TEXT = (
+    "the self-motion's damping K_N [N m s/rad or N s/m]: a diagonal (one entry per joint) or a full "
+    f"symmetric positive semidefinite matrix; default {control.NULL_DAMPING:g} I; no effect on a square "
+    "task (no self-motion)"
+)
+Component = Literal["x", "y", "z"]
 # The fields of the controller: the solver's refusals of them are located inside `controller`.
-CONTROLLER_FIELDS = {"M_d", "D_d", "K_d", "x_d", "F_d", "KP", "KD", "force", "F_n", "v_t", "K_v"}
+CONTROLLER_FIELDS = {"M_d", "D_d", "K_d", "x_d", "F_d", "KP", "KD", "force", "F_n", "v_t", "K_v", "K_N"}
 
 
 class CompliantWallIn(BaseModel):
@@ -81,6 +91,7 @@ class TargetFields(BaseModel):
     F_d: Position | None = Field(
         default=None, description="a constant force the target adds, pushing the tool [N] (default 0)"
     )
+    K_N: JointMatrix | None = Field(default=None, description=K_N_TEXT)
 
 
 class ImpedanceIn(TargetFields):
@@ -112,6 +123,7 @@ class HybridIn(BaseModel):
         default=None, description="the velocity along each tangent of the surface [m/s] (default 0)"
     )
     K_v: Matrix = Field(description="the velocity loop's gain, one per tangent [1/s]")
+    K_N: JointMatrix | None = Field(default=None, description=K_N_TEXT)
 
 
 Controller = Annotated[ImpedanceIn | AdmittanceIn | HybridIn, Field(discriminator="law")]
@@ -138,6 +150,22 @@ HYBRID_EXAMPLE = {
     "controller": {"law": "hybrid", "F_n": 15, "v_t": [0.1], "K_v": [5]},
     "surface": {"normal": [0, 1]},
 }
+REDUNDANT_EXAMPLE = {
+    "robot": "3R",
+    "task": ["x", "y"],
+    "q0": [0.3, 1.2, -0.9],
+    "T": 1.0,
+    "samples": 101,
+    "controller": {
+        "law": "impedance",
+        "M_d": [2, 2],
+        "D_d": [60, 60],
+        "K_d": [500, 500],
+        "x_d": [0.81, 0.7],
+        "K_N": [5, 5, 5],
+    },
+    "environment": {"point": [0.78, 0], "normal": [-1, 0], "stiffness": 2000, "damping": 20},
+}
 
 
 def sized(n: int, names: list[str] | None) -> dict:
@@ -156,9 +184,18 @@ class InteractionIn(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
         strict=True,
-        json_schema_extra={"examples": [EXAMPLE, HYBRID_EXAMPLE], "anyOf": per_robot(sized, names=True)},
+        json_schema_extra={
+            "examples": [EXAMPLE, HYBRID_EXAMPLE, REDUNDANT_EXAMPLE],
+            "anyOf": per_robot(sized, names=True),
+        },
     )
     robot: RobotSpec
+    task: Annotated[list[Component], Field(min_length=1, max_length=3)] | None = Field(
+        default=None,
+        description="the tool's position components the law controls, in the order of x_d, the gains and the "
+        "wall's point; default: all it moves (x, y of a planar robot, x, y, z), which must be as many as its "
+        "joints. Fewer components than joints leave a self-motion, damped by the controller's K_N",
+    )
     values: dict[ParameterName, DescriptionNumber] | None = Field(default=None, max_length=64)
     model_values: dict[ParameterName, DescriptionNumber] | None = Field(
         default=None, max_length=64, description="the controller's own parameter values (a model error)"
@@ -221,9 +258,16 @@ class InteractionOut(BaseModel):
         default=None,
         description="impedance, force measured or desired: the tool's acceleration a the law imposes, per "
         "component, in the tool's position (x, y, z), velocity (dx, ...) and measured force (Fx, ...); the "
-        "torque is tau = M J^-1 (a - J-dot dq) + c + g - J^T F",
+        "torque is tau = M J^-1 (a - J-dot dq) + c + g - J^T F (a task of fewer components than joints: "
+        "tau = J^T Lambda (a - J-dot dq) + c + g - J^T F + (I - J^T J^{#M T}) (-K_N dq - c), "
+        "Lambda = (J M^-1 J^T)^-1)",
     )
     hybrid: HybridOut | None = None
+    self_motion_energy: list[float] | None = Field(
+        default=None,
+        description="a task of fewer components than joints: the self-motion's kinetic energy "
+        "1/2 dq_N^T M dq_N at each sample [J], dq_N = (I - J^{#M} J) dq",
+    )
 
 
 def _fail(loc: tuple, rule: str, kind: str = "value_error") -> RequestError:
@@ -267,15 +311,39 @@ def _matrix(value, m: int, name: str) -> np.ndarray:
     return gain_matrix(rows, m, name)
 
 
+def _null(value, n: int) -> np.ndarray:
+    try:
+        rows = None if value is None else np.asarray(value, dtype=float)
+    except ValueError:  # ragged rows
+        raise FieldError("K_N", f"must be a diagonal of {n} entries or a {n} x {n} matrix") from None
+    return control.null_damping(rows, n)
+
+
 def _run(d: robots.Description, body: InteractionIn, q0: np.ndarray, dq0: np.ndarray) -> dict:
     """The closed loop and what the answer shows, in the admitted job's thread."""
-    space = control.tool_space(d, body.values)
-    model_space = control.tool_space(d, body.model_values) if body.model_values else space
+    space = control.tool_space(d, body.values, body.task)
+    model_space = control.tool_space(d, body.model_values, body.task) if body.model_values else space
     robot = plant(d, body.values)
     model = plant(d, body.model_values) if body.model_values else robot
-    m, c = space.m, body.controller
-    if isinstance(c, HybridIn):
-        return _hybrid(body, c, space, model_space, robot, model, q0, dq0)
+    c = body.controller
+    K_N = _null(c.K_N, d.n)
+    answer = (
+        _hybrid(body, c, space, model_space, robot, model, q0, dq0, K_N)
+        if isinstance(c, HybridIn)
+        else _contact(body, c, space, model_space, robot, model, q0, dq0, K_N)
+    )
+    if not space.square:
+        answer["self_motion_energy"] = np.array(
+            [
+                control.self_motion_energy(robot, space, q, dq)
+                for q, dq in zip(answer["q"], answer["dq"], strict=True)
+            ]
+        )
+    return answer
+
+
+def _contact(body, c, space, model_space, robot, model, q0, dq0, K_N) -> dict:
+    m = space.m
     if body.environment is None:
         raise FieldError("environment", f"the {c.law} law needs the compliant wall it touches")
     e = body.environment
@@ -291,7 +359,7 @@ def _run(d: robots.Description, body: InteractionIn, q0: np.ndarray, dq0: np.nda
     )
     inner = (_matrix(c.KP, m, "KP"), _matrix(c.KD, m, "KD")) if isinstance(c, AdmittanceIn) else None
     out, forces = control.simulate_contact(
-        robot, model, space, model_space, target, wall, q0, dq0, body.T, body.samples, inner
+        robot, model, space, model_space, target, wall, q0, dq0, body.T, body.samples, inner, K_N
     )
     ss = control.steady_state(target, wall)
     answer = _trajectory(out, space, forces, forces @ wall.normal)
@@ -327,7 +395,7 @@ def _trajectory(out, space: control.ToolSpace, forces: np.ndarray, normal: np.nd
     }
 
 
-def _hybrid(body, c: HybridIn, space, model_space, robot, model, q0, dq0) -> dict:
+def _hybrid(body, c: HybridIn, space, model_space, robot, model, q0, dq0, K_N) -> dict:
     if body.surface is None:
         raise FieldError("surface", "the hybrid law needs the rigid surface the tool slides on")
     m = space.m
@@ -335,7 +403,7 @@ def _hybrid(body, c: HybridIn, space, model_space, robot, model, q0, dq0) -> dic
     s = hybrid_control.surface(point, body.surface.normal, m)
     task = hybrid_control.hybrid(c.F_n, c.v_t, _matrix(c.K_v, m - 1, "K_v"), m)
     hybrid_control.start_on(space, s, q0, dq0)
-    law = hybrid_control.hybrid_law(model, model_space, s, task)
+    law = hybrid_control.hybrid_law(model, model_space, s, task, K_N, q0)
     out = simulate(
         robot, law, q0, dq0, body.T, body.samples, hybrid_control.constraint_torque(robot, space, s, law)
     )

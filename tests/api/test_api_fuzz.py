@@ -364,8 +364,10 @@ def interaction_request(body: dict) -> dict:
     its budget: no JSON Schema compares those with the robot and each other. A positive case takes the
     seed's RP robot at its values and the generated law with valid targets; the run is cut to 0.2 s."""
     body |= {"robot": "rp-2024-09-19", "values": None, "model_values": None, "q0": [0.1, 0.5], "dq0": None}
+    body |= {"task": None}  # the square default: a task names components in the robot's plane
     body["T"], body["samples"] = min(body["T"], 0.2), min(body.get("samples", 201), 21)
     controller = body["controller"]
+    controller["K_N"] = None  # one entry per joint, which no schema ties to the robot
     if controller["law"] == "hybrid":
         controller |= {"v_t": [0.1], "K_v": [5.0]}
         body["surface"] = {"normal": [0.0, 1.0]}

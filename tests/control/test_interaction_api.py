@@ -8,7 +8,7 @@ import pytest
 import sympy as sp
 
 from app import robots
-from app.api.interaction import EXAMPLE, HYBRID_EXAMPLE
+from app.api.interaction import EXAMPLE, HYBRID_EXAMPLE, REDUNDANT_EXAMPLE
 from app.robots.redundancy.kinematics import chain
 
 PATH = "/api/robots/interaction/simulate"
@@ -191,3 +191,58 @@ def test_bad_input_is_a_422_naming_the_field(client, changes, loc, words):
 def test_bad_hybrid_input_is_a_422_naming_the_field(client, changes, loc, words):
     detail = post(client, _with(HYBRID_EXAMPLE, **changes), 422)["detail"]
     assert any(d["loc"][: len(loc)] == loc and words in d["msg"] for d in detail), detail
+
+
+# -- a task of fewer components than joints ------------------------------------------------------------
+
+
+def test_a_redundant_robot_obeys_its_impedance_and_damps_its_self_motion(client):
+    out = post(client, REDUNDANT_EXAMPLE)
+    assert_the_tool_accelerates_as_answered(out)
+    assert np.shape(out["q"]) == (REDUNDANT_EXAMPLE["samples"], 3) and out["components"] == ["x", "y"]
+    ss = out["steady_state"]
+    # K_d = 500 I against Ke = 2000 N/m, x_d 3 cm into the wall: f = 500 * 2000 / 2500 * 0.03 = 12 N
+    assert ss["in_contact"] and ss["normal_force"] == pytest.approx(500 * 2000 / 2500 * 0.03, rel=1e-12)
+    assert out["normal_force"][-1] == pytest.approx(ss["normal_force"], abs=1e-2)
+    # the tool by the robot's own forward kinematics of the answer's q
+    c = chain(robots.robot("3R"))
+    assert np.allclose(c.tool_position(out["q"][-1])[:2], out["x"][-1], atol=1e-12)
+    energy = out["self_motion_energy"]
+    assert len(energy) == len(out["t"]) and energy[-1] < 1e-6  # the arm comes to rest in its null space
+
+
+def test_the_default_task_answers_no_self_motion(client):
+    assert post(client, _with(EXAMPLE, T=0.2, samples=3))["self_motion_energy"] is None
+
+
+def test_hybrid_on_a_redundant_robot_meets_its_set_points(client):
+    body = _with(HYBRID_EXAMPLE, robot="3R", task=["x", "y"], q0=[0.3, 1.2, -0.9], T=1.0, samples=21)
+    out = post(client, body)
+    assert np.allclose(out["normal_force"], 15.0, atol=1e-5)
+    t = np.array(out["t"])
+    assert np.allclose(np.array(out["hybrid"]["v_t"])[:, 0], 0.1 * (1 - np.exp(-5 * t)), atol=1e-6)
+    assert out["hybrid"]["max_drift"] < 1e-7
+
+
+@pytest.mark.parametrize(
+    ("changes", "loc", "words"),
+    [
+        ({"task": ["x", "z"]}, ["body", "task"], "x, y"),
+        ({"task": ["x", "x"]}, ["body", "task"], "distinct"),
+        ({"task": ["w"]}, ["body", "task"], ""),
+        ({"q0": [0.3, 0.0, 0.0]}, ["body", "q0"], "J J^T"),
+        ({"controller__K_N": [5, -5, 5]}, ["body", "controller", "K_N"], "semidefinite"),
+        ({"controller__K_N": [5, 5]}, ["body", "controller", "K_N"], "3 entries"),
+        ({"controller__x_d": [0.6]}, ["body", "controller", "x_d"], "2 entries"),
+        ({"task": None}, ["body", "robot"], "square"),
+    ],
+)
+def test_bad_redundant_input_is_a_422_naming_the_field(client, changes, loc, words):
+    detail = post(client, _with(REDUNDANT_EXAMPLE, **changes), 422)["detail"]
+    assert any(d["loc"][: len(loc)] == loc and words in d["msg"] for d in detail), detail
+
+
+def test_a_hybrid_task_of_one_component_is_refused_naming_the_task(client):
+    body = _with(HYBRID_EXAMPLE, task=["x"], surface={"normal": [1]})
+    detail = post(client, body, 422)["detail"]
+    assert any(d["loc"][:2] == ["body", "task"] for d in detail), detail

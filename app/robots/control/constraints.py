@@ -17,7 +17,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.robots.control.interaction import ToolSpace, linearizing_torque, unit, vector
+from app.robots.control.interaction import (
+    ToolSpace,
+    linearizing_torque,
+    null_damping,
+    null_rate,
+    unit,
+    vector,
+)
 from app.robots.control.laws import Law, gain_matrix
 from app.robots.control.plant import Plant
 from app.robots.field_error import FieldError
@@ -54,7 +61,9 @@ def tangents_of(normal: np.ndarray) -> np.ndarray:
 
 
 def surface(point, normal, m: int, field: str = "surface") -> Surface:
-    """A checked surface in the task's m components."""
+    """A checked surface in the task's m components (2 or 3: a direction to press along, one to slide)."""
+    if m < 2:
+        raise FieldError("task", "the hybrid law needs a surface to slide along: a task of 2 or 3 components")
     n = unit(normal, m, f"{field}.normal")
     return Surface(vector(point, m, f"{field}.point"), n, tangents_of(n))
 
@@ -146,21 +155,29 @@ def hybrid(F_n: float, v_t, K_v, m: int) -> Hybrid:
     return Hybrid(float(F_n), v, gain_matrix(K_v, k, "K_v"))
 
 
-def hybrid_law(model: Plant, space: ToolSpace, s: Surface, task: Hybrid) -> Law:
+def hybrid_law(
+    model: Plant, space: ToolSpace, s: Surface, task: Hybrid, K_N: np.ndarray | None = None, q0=None
+) -> Law:
     """tau = M J^-1 (T a_v - J-dot dq) + n - J^T n F_n, a_v = K_v (v_t - T^T x').
 
     On the surface (n^T x'' = 0 for a flat one) the constrained dynamics then give the multiplier
     f = F_n exactly (exact model: n^T T = 0 removes a_v from n^T x'') and x'' = T a_v, so the tangent
-    velocity obeys v' = K_v (v_t - v): it reaches v_t exponentially.
+    velocity obeys v' = K_v (v_t - v): it reaches v_t exponentially. On a task of fewer components than
+    joints J^-1 is the dynamically consistent inverse and K_N damps the self-motion (linearizing_torque):
+    the null-space torque (I - J^T J^{#M T}) tau_0 has no component along A^T = J^T n, so the
+    multiplier is still F_n.
     """
     T, n = s.tangents, s.normal
+    K = null_damping(K_N, model.n)
+    rate = 0.0 if q0 is None else null_rate(model, space, K, np.asarray(q0, dtype=float))
 
     def torque(_t, q, dq, _z):
-        _, J = space.jacobian(q)
+        motion = space.motion(q, dq)
+        J = motion[1]
         a_v = task.K_v @ (task.v_t - T.T @ (J @ dq))
-        return linearizing_torque(model, space, q, dq, T @ a_v, task.F_n * n)
+        return linearizing_torque(model, space, q, dq, T @ a_v, task.F_n * n, K, motion)
 
-    return Law(torque, float(np.abs(np.linalg.eigvalsh(task.K_v)).max()) + 2 * BAUMGARTE)
+    return Law(torque, float(np.abs(np.linalg.eigvalsh(task.K_v)).max()) + 2 * BAUMGARTE + rate)
 
 
 def multiplier(

@@ -1,8 +1,12 @@
 """Interaction with a compliant environment on any robot: impedance and admittance control of the tool point.
 
-The task space is the tool point's position in the square case (as many components as joints: x, y in
-the plane of a 2-joint planar robot, x, y, z for a 3-joint spatial one), so J is square and the laws
-can invert it. The environment is a compliant plane: it pushes the tool back along its normal with
+The task space is some of the tool point's position components: by default all of them (x, y in the
+plane of a planar robot, x, y, z for a spatial one), which needs the square case (as many components as
+joints) so that J is square and the laws can invert it. A task of m < n components (a planar 3R with
+x, y; a spatial 4-6 joint robot with x, y, z; a single contact direction) leaves the robot redundant:
+the laws then go through the dynamically consistent inverse J^{#M} = M^-1 J^T Lambda,
+Lambda = (J M^-1 J^T)^-1 (the task's inertia), and damp the self-motion in the null space (see
+linearizing_torque). The environment is a compliant plane: it pushes the tool back along its normal with
 Ke times the penetration (+ De times its rate), never pulls, and the world applies tau_ext = J^T F.
 
 The target dynamics of every law, with e = x - x_d and F the force on the tool:
@@ -15,7 +19,7 @@ The target dynamics of every law, with e = x - x_d and F the force on the tool:
                                   inner computed-torque position loop tracks
 """
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cache
 from typing import Literal
@@ -33,7 +37,15 @@ from app.robots.redundancy.kinematics import Chain, chain, point
 Sensing = Literal["measured", "desired", "none"]
 SENSING: tuple[Sensing, ...] = ("measured", "desired", "none")
 SINGULAR_J = "the tool's Jacobian is singular here (det J = 0): the law needs J^-1"
+SINGULAR_JJT = (
+    "the task's Jacobian loses rank here (J J^T singular): the task's components cannot all move, the "
+    "law needs (J M^-1 J^T)^-1"
+)
 AXES = "xyz"
+# K_N's default [N m s/rad or N s/m per joint]: the self-motion of the course's table-top arms (joint
+# inertias ~0.1-1 kg m^2) then decays in ~0.1-0.2 s, slower than the contact, so the budget stays the task's
+NULL_DAMPING = 5.0
+RANK = 1e-9  # sigma_min / sigma_max of J below this: singular
 
 
 @dataclass(frozen=True)
@@ -67,19 +79,43 @@ class ToolSpace:
         ax = list(self.axes)
         return pm.p[ax], pm.Jv[ax], pm.dJv[ax] @ dq
 
+    @property
+    def square(self) -> bool:
+        """As many task components as joints: J is square, no self-motion."""
+        return self.m == self.chain.n
 
-def tool_space(description: Description, values: dict[str, float] | None = None) -> ToolSpace:
-    """The robot's tool position as a square task: refused (naming the robot) if it is not square."""
+
+def position_task(description: Description, values: dict[str, float] | None = None) -> tuple[str, ...]:
+    """All the tool's position components the robot moves: x, y (its plane) for a planar robot, else x, y, z."""
     c = chain(description, values)
-    axes = c.plane if c.plane is not None else (0, 1, 2)
-    if len(axes) != c.n:
-        names = ", ".join(AXES[a] for a in axes)
-        raise FieldError(
-            "robot",
-            f"interaction control here is for the square case: the tool's {len(axes)} position "
-            f"components ({names}) need {len(axes)} joints, this robot has {c.n}",
-        )
-    return ToolSpace(c, tuple(axes))
+    return tuple(AXES[a] for a in (c.plane if c.plane is not None else (0, 1, 2)))
+
+
+def tool_space(
+    description: Description, values: dict[str, float] | None = None, task: Sequence[str] | None = None
+) -> ToolSpace:
+    """The task: the tool position's components named in `task` (x, y, z; at most one per joint, in the
+    plane of a planar robot), or by default all of them, which must then be square (refused naming
+    the robot otherwise, as the course's square laws are)."""
+    c = chain(description, values)
+    plane = c.plane if c.plane is not None else (0, 1, 2)
+    if task is None:
+        if len(plane) != c.n:
+            names = ", ".join(AXES[a] for a in plane)
+            raise FieldError(
+                "robot",
+                f"interaction control here is for the square case: the tool's {len(plane)} position "
+                f"components ({names}) need {len(plane)} joints, this robot has {c.n}; or name the task's "
+                f"components (task: at most {c.n} of {names})",
+            )
+        return ToolSpace(c, tuple(plane))
+    axes = tuple(AXES.find(str(a)) for a in task)
+    moved = ", ".join(AXES[a] for a in plane)
+    if not axes or len(set(axes)) != len(axes) or any(a not in plane for a in axes):
+        raise FieldError("task", f"must be distinct components among those the tool moves along: {moved}")
+    if len(axes) > c.n:
+        raise FieldError("task", f"at most {c.n} components: one per joint at most")
+    return ToolSpace(c, axes)
 
 
 def unit(value, m: int, field: str) -> np.ndarray:
@@ -219,10 +255,103 @@ def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
         raise FieldError("q0", SINGULAR_J) from None
 
 
-def linearizing_torque(model: Plant, space: ToolSpace, q, dq, a: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """tau = M J^-1 (a - J-dot dq) + n(q, dq) - J^T F: with an exact model, the tool's acceleration is a."""
-    _, J, dJdq = space.motion(q, dq)
-    return model.M(q) @ _solve(J, a - dJdq) + model.bias(q, dq) - J.T @ F
+def null_damping(value, n: int, field: str = "K_N") -> np.ndarray:
+    """K_N, the self-motion's damping: NULL_DAMPING I by default, else a diagonal [n] or n x n matrix,
+    symmetric positive semidefinite (0 leaves the self-motion free) [N m s/rad or N s/m]."""
+    if value is None:
+        return NULL_DAMPING * np.eye(n)
+    K = np.asarray(value, dtype=float)
+    if K.shape == (n,):
+        K = np.diag(K)
+    if K.shape != (n, n):
+        raise FieldError(field, f"must be a diagonal of {n} entries or a {n} x {n} matrix, one per joint")
+    if not np.all(np.isfinite(K)):
+        raise FieldError(field, "must be finite")
+    if not np.allclose(K, K.T, rtol=0, atol=1e-12 * (1 + np.abs(K).max())):
+        raise FieldError(field, "must be symmetric")
+    if np.linalg.eigvalsh(K).min() < -1e-12 * (1 + np.abs(K).max()):
+        raise FieldError(field, "must be positive semidefinite")
+    return K
+
+
+def _task_inertia_solve(M: np.ndarray, J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """M^-1 J^T and J M^-1 J^T (= Lambda^-1), refused where J loses rank."""
+    s = np.linalg.svd(J, compute_uv=False)
+    if not s.min() > RANK * max(float(s.max()), 1e-300):
+        raise FieldError("q0", SINGULAR_JJT)
+    try:
+        MinvJT = np.linalg.solve(M, J.T)
+    except np.linalg.LinAlgError:
+        raise FieldError("q0", "M(q) is singular here: every joint must move some mass or inertia") from None
+    return MinvJT, J @ MinvJT
+
+
+def null_projection(M: np.ndarray, J: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(I - J^T J^{#M T}) v = v - J^T Lambda J M^-1 v: the torque's part that moves no task component
+    (J M^-1 of it is 0), J^{#M} = M^-1 J^T Lambda the dynamically consistent inverse."""
+    MinvJT, W = _task_inertia_solve(M, J)
+    return v - J.T @ np.linalg.solve(W, MinvJT.T @ v)
+
+
+def self_motion(model: Plant, space: ToolSpace, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """dq_N = (I - J^{#M} J) dq: the joints' motion that leaves the task still (0 on a square task)."""
+    if space.square:
+        return np.zeros_like(np.asarray(dq, dtype=float))
+    _, J = space.jacobian(q)
+    MinvJT, W = _task_inertia_solve(model.M(q), J)
+    return dq - MinvJT @ np.linalg.solve(W, J @ dq)
+
+
+def self_motion_energy(model: Plant, space: ToolSpace, q: np.ndarray, dq: np.ndarray) -> float:
+    """1/2 dq_N^T M dq_N [J]: the kinetic energy of the self-motion (the rest, 1/2 x'^T Lambda x', is
+    the task's: the two are M-orthogonal)."""
+    v = self_motion(model, space, q, dq)
+    return float(0.5 * v @ model.M(q) @ v)
+
+
+def null_rate(model: Plant, space: ToolSpace, K_N: np.ndarray, q0: np.ndarray) -> float:
+    """The self-motion's damping rate at q0 [1/s], max |eig(M^-1 K_N)|, for the integrator's budget."""
+    if space.square:
+        return 0.0
+    try:
+        return float(np.abs(np.linalg.eigvals(np.linalg.solve(model.M(q0), K_N))).max())
+    except np.linalg.LinAlgError:
+        raise FieldError("q0", "M(q) is singular here: every joint must move some mass or inertia") from None
+
+
+def linearizing_torque(
+    model: Plant,
+    space: ToolSpace,
+    q,
+    dq,
+    a: np.ndarray,
+    F: np.ndarray,
+    K_N: np.ndarray | None = None,
+    motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    """tau = M J^-1 (a - J-dot dq) + n(q, dq) - J^T F: with an exact model, the tool's acceleration is a.
+    `motion`, the task's (x, J, J-dot dq) at (q, dq) where the caller has it already.
+
+    On a task of m < n components J^-1 becomes J^{#M} = M^-1 J^T Lambda, so M J^{#M} = J^T Lambda:
+
+        tau = J^T Lambda (a - J-dot dq) + n(q, dq) - J^T F + (I - J^T J^{#M T}) (tau_0 - c(q, dq)),
+        tau_0 = -K_N dq
+
+    The null-space torque moves no task component (J M^-1 (I - J^T J^{#M T}) = 0), so x'' = a still.
+    The self-motion keeps its Coriolis torque (only the task's part of c is cancelled, as in Khatib's
+    operational-space law): with the task at rest (J dq = 0) the kinetic energy then obeys
+    d/dt (1/2 dq^T M dq) = -dq^T K_N dq + 1/2 dq^T (M-dot - 2C) dq = -dq^T K_N dq <= 0, so the
+    redundant arm does not drift. K_N defaults to NULL_DAMPING I.
+    """
+    _, J, dJdq = space.motion(q, dq) if motion is None else motion
+    if space.square:
+        return model.M(q) @ _solve(J, a - dJdq) + model.bias(q, dq) - J.T @ F
+    M = model.M(q)
+    MinvJT, W = _task_inertia_solve(M, J)
+    K = null_damping(None, len(dq)) if K_N is None else K_N
+    null = -(K @ dq) - model.c(q, dq)
+    projected = null - J.T @ np.linalg.solve(W, MinvJT.T @ null)
+    return J.T @ (np.linalg.solve(W, a - dJdq) - F) + model.bias(q, dq) + projected
 
 
 def _rates(inverse_inertia: np.ndarray, K: np.ndarray, D: np.ndarray) -> float:
@@ -234,33 +363,47 @@ def _rates(inverse_inertia: np.ndarray, K: np.ndarray, D: np.ndarray) -> float:
 
 
 def impedance_law(
-    model: Plant, space: ToolSpace, target: Impedance, sensor: Sensor, environment: Wall, q0
+    model: Plant,
+    space: ToolSpace,
+    target: Impedance,
+    sensor: Sensor,
+    environment: Wall,
+    q0,
+    K_N: np.ndarray | None = None,
 ) -> Law:
-    """The impedance law of `target` (module docstring) on the controller's model, reading the sensor."""
+    """The impedance law of `target` (module docstring) on the controller's model, reading the sensor;
+    on a task of fewer components than joints the self-motion is damped by K_N (linearizing_torque)."""
     K_wall = environment.stiffness * np.outer(environment.normal, environment.normal)
     D_wall = environment.damping * np.outer(environment.normal, environment.normal)
     q0 = np.asarray(q0, dtype=float)
+    K = null_damping(K_N, model.n)
+    self_motion_rate = null_rate(model, space, K, q0)
     if target.force == "none":
 
         def free(_t, q, dq, _z):
             x, J = space.jacobian(q)
-            return J.T @ (target.F_d + target.K_d @ (target.x_d - x) - target.D_d @ (J @ dq)) + model.g(q)
+            tau = J.T @ (target.F_d + target.K_d @ (target.x_d - x) - target.D_d @ (J @ dq)) + model.g(q)
+            if space.square:
+                return tau
+            # no model cancels c here, so -K_N dq alone, projected, dissipates the self-motion's energy
+            return tau + null_projection(model.M(q), J, -(K @ dq))
 
         W = inverse_task_inertia(model, space, q0)
-        return Law(free, _rates(W, target.K_d + K_wall, target.D_d + D_wall))
+        return Law(free, _rates(W, target.K_d + K_wall, target.D_d + D_wall) + self_motion_rate)
 
     W = np.linalg.inv(target.M_d)
 
     def sensed(_t, q, dq, _z):
-        x, J, _ = space.motion(q, dq)
+        motion = space.motion(q, dq)
+        x, J, _ = motion
         F = sensor(q, dq)
         pushed = target.F_d + (F if target.force == "measured" else 0.0)
         a = W @ (pushed - target.D_d @ (J @ dq) - target.K_d @ (x - target.x_d))
-        return linearizing_torque(model, space, q, dq, a, F)
+        return linearizing_torque(model, space, q, dq, a, F, K, motion)
 
     if target.force == "measured":
-        return Law(sensed, _rates(W, target.K_d + K_wall, target.D_d + D_wall))
-    return Law(sensed, _rates(W, target.K_d, target.D_d))
+        return Law(sensed, _rates(W, target.K_d + K_wall, target.D_d + D_wall) + self_motion_rate)
+    return Law(sensed, _rates(W, target.K_d, target.D_d) + self_motion_rate)
 
 
 def admittance_law(
@@ -273,11 +416,14 @@ def admittance_law(
     environment: Wall,
     q0,
     dq0,
+    K_N: np.ndarray | None = None,
 ) -> Law:
     """Admittance: M_d x_r'' + D_d x_r' + K_d (x_r - x_d) = F + F_d turns the measured force into a
     reference x_r (the law's states z = (x_r, x_r')); an inner computed torque in task space,
-    a = x_r'' + KD (x_r' - x') + KP (x_r - x), tracks it. It starts where the tool is, at its velocity."""
+    a = x_r'' + KD (x_r' - x') + KP (x_r - x), tracks it. It starts where the tool is, at its velocity;
+    a redundant robot's self-motion is damped by K_N (linearizing_torque)."""
     m = space.m
+    K = null_damping(K_N, model.n)
     W = np.linalg.inv(target.M_d)
     q0 = np.asarray(q0, dtype=float)
     dq0 = np.zeros_like(q0) if dq0 is None else np.asarray(dq0, dtype=float)
@@ -289,10 +435,11 @@ def admittance_law(
         return W @ (F + target.F_d - target.D_d @ dx_r - target.K_d @ (x_r - target.x_d)), F
 
     def torque(_t, q, dq, z):
-        x, J, _ = space.motion(q, dq)
+        motion = space.motion(q, dq)
+        x, J, _ = motion
         ddx_r, F = reference_acceleration(q, dq, z)
         a = ddx_r + KD @ (z[m:] - J @ dq) + KP @ (z[:m] - x)
-        return linearizing_torque(model, space, q, dq, a, F)
+        return linearizing_torque(model, space, q, dq, a, F, K, motion)
 
     def rate(_t, q, dq, z):
         return np.concatenate([z[m:], reference_acceleration(q, dq, z)[0]])
@@ -300,6 +447,7 @@ def admittance_law(
     K_wall = environment.stiffness * np.outer(environment.normal, environment.normal)
     D_wall = environment.damping * np.outer(environment.normal, environment.normal)
     omega = _rates(W, target.K_d + K_wall, target.D_d + D_wall) + _rates(np.eye(m), KP, KD)
+    omega += null_rate(model, space, K, q0)
     return Law(torque, omega, np.concatenate([x0, J0 @ dq0]), rate)
 
 
@@ -379,14 +527,15 @@ def simulate_contact(
     T: float,
     samples: int,
     inner: tuple[np.ndarray, np.ndarray] | None = None,
+    K_N: np.ndarray | None = None,
 ) -> tuple[Trajectory, np.ndarray]:
     """The robot against the wall under the impedance law of `target` (the admittance law when the inner
     loop's (KP, KD) are given), the controller on `model`: the samples and the wall's force at each."""
     sensor, external = contact(space, environment)
     if inner is None:
-        law = impedance_law(model, model_space, target, sensor, environment, q0)
+        law = impedance_law(model, model_space, target, sensor, environment, q0, K_N)
     else:
-        law = admittance_law(model, model_space, target, *inner, sensor, environment, q0, dq0)
+        law = admittance_law(model, model_space, target, *inner, sensor, environment, q0, dq0, K_N)
     omega = world_omega(robot, space, environment, np.asarray(q0, dtype=float))
     out = simulate(robot, law, q0, dq0, T, samples, external, omega)
     return out, np.array([sensor(q, dq) for q, dq in zip(out.q, out.dq, strict=True)])
@@ -448,4 +597,9 @@ LAW_TEXT = (
     "τ = M(q) J⁻¹(q) (a − J̇(q) q̇) + c(q, q̇) + g(q) − Jᵀ(q) F, with F the force measured at the tool: "
     "in the model M q̈ + c + g = τ + Jᵀ F it gives the tool's acceleration p̈ = J q̈ + J̇ q̇ = a (exact "
     "linearization and decoupling), out of the singularities det J = 0"
+)
+REDUNDANT_LAW_TEXT = (
+    "τ = Jᵀ Λ (a − J̇ q̇) + c + g − Jᵀ F + (I − Jᵀ J^{#M}ᵀ)(−K_N q̇ − c), Λ = (J M⁻¹ Jᵀ)⁻¹, "
+    "J^{#M} = M⁻¹ Jᵀ Λ: the tool's acceleration is a, and the self-motion's kinetic energy decreases as "
+    "q̇ᵀ K_N q̇, out of the singularities where J J^T loses rank"
 )
