@@ -29,7 +29,7 @@ from app.robots.field_error import FieldError
 from app.services.models import Intractable, model_of
 
 WHERE = ("body", "condition")
-QUANTITY_NAMES = r"^(alpha|alpha_bound|K_min|Kp_min[1-6]?)$"  # gain_condition.quantities
+QUANTITY_NAMES = r"^(alpha|alpha_bound|K_min|Kp_min[1-6]?|gamma_min)$"  # gain_condition.quantities
 
 
 def _sized(n: int, _names: list[str] | None) -> dict:
@@ -37,7 +37,7 @@ def _sized(n: int, _names: list[str] | None) -> dict:
     the schema of /api/check grows past what a generator can canonicalize; a wrong name is refused
     naming condition.values."""
     joints = {"anyOf": [{"type": "array", **entries(n)}, {"type": "null"}]}
-    return {"q_d": joints, "K": joints, "ranges": joints}
+    return {"q_d": joints, "K": joints, "Kp": joints, "ranges": joints}
 
 
 class ConditionIn(BaseModel):
@@ -50,14 +50,17 @@ class ConditionIn(BaseModel):
             "examples": [
                 {"kind": "pd-constant-gravity", "robot": "2R", "q_d": [0.3, 0.5]},
                 {"kind": "elastic-joints-pd", "robot": "2R", "K": [500, 500]},
+                {"kind": "pd-iterative-gravity", "robot": "2R", "gamma": 2, "Kp": [150, 150]},
             ],
             "anyOf": per_robot(_sized),
         },
     )
-    kind: Literal["pd-constant-gravity", "elastic-joints-pd"] = Field(
+    kind: Literal["pd-constant-gravity", "elastic-joints-pd", "pd-iterative-gravity"] = Field(
         description="pd-constant-gravity: τ = Kp (q_d − q) − Kd q̇ + g(q_d), condition λ_min(Kp) > α; "
-        "elastic-joints-pd: u = Kp (θ_d − θ) − Kd θ̇ + g(q_d), condition λ_min([[K, −K], [−K, K + Kp]]) > α "
-        "(α bounds ‖∂g/∂q (q)‖₂ at every q)"
+        "elastic-joints-pd: u = Kp (θ_d − θ) − Kd θ̇ + g(q_d), condition λ_min([[K, −K], [−K, K + Kp]]) > α; "
+        "pd-iterative-gravity: τ = γ Kp (q_d − q) − Kd q̇ + u_(i−1), u_i = g(q_i) learned at each steady "
+        "state, the course's conditions (a) λ_min(Kp) > α and (b) γ ≥ 2 (the contraction proof's "
+        "γ λ_min(Kp) > 2α is named when typed) (α bounds ‖∂g/∂q (q)‖₂ at every q)"
     )
     robot: RobotSpec
     values: dict[ParameterName, DescriptionNumber] | None = Field(
@@ -71,6 +74,19 @@ class ConditionIn(BaseModel):
     K: Diagonal | None = Field(
         default=None,
         description="elastic-joints-pd (required): the joints' stiffness, diagonal [N m/rad or N/m]",
+    )
+    gamma: float | None = Field(
+        default=None,
+        gt=0,
+        le=1e3,
+        allow_inf_nan=False,
+        description="pd-iterative-gravity: the learning scheme's γ, where known (its Kp condition's proof form "
+        "2α/γ is then named, and γ < 2 noted)",
+    )
+    Kp: Diagonal | None = Field(
+        default=None,
+        description="pd-iterative-gravity: the gain Kp, diagonal [N m/rad or N/m], where known (γ's proof form "
+        "2α/λ_min(Kp) is then named)",
     )
     gravity: bool = Field(
         default=True, description="elastic-joints-pd: false for a robot without gravity (α = 0, any Kp > 0)"
@@ -118,13 +134,17 @@ async def check_condition(body: ConditionIn, quantity: str, answer: str) -> dict
     """The verdict on `answer` typed for `quantity` of the condition (app.check.gain_condition)."""
     d = await _robot(body)
     n = d.n
-    for name in ("q_d", "K", "ranges"):
+    for name in ("q_d", "K", "Kp", "ranges"):
         _length(name, getattr(body, name), n)
+    if body.kind != "pd-iterative-gravity":
+        for name in ("gamma", "Kp"):
+            if getattr(body, name) is not None:
+                raise RequestError((*WHERE, name), f"{name} is for pd-iterative-gravity only", "value_error")
     if body.kind == "elastic-joints-pd" and body.K is None:
         raise RequestError(
             (*WHERE, "K"), "the joints' stiffness is required for elastic-joints-pd", "missing"
         )
-    if body.kind == "pd-constant-gravity":
+    if body.kind != "elastic-joints-pd":
         if body.K is not None:
             raise RequestError(
                 (*WHERE, "K"), "the joints' stiffness is for elastic-joints-pd only", "value_error"
@@ -132,7 +152,7 @@ async def check_condition(body: ConditionIn, quantity: str, answer: str) -> dict
         if not body.gravity:
             raise RequestError(
                 (*WHERE, "gravity"),
-                "pd-constant-gravity compensates gravity: it needs gravity",
+                f"{body.kind} compensates gravity: it needs gravity",
                 "value_error",
             )
     names = conditions.quantities(body.kind, n)
@@ -145,7 +165,8 @@ async def check_condition(body: ConditionIn, quantity: str, answer: str) -> dict
         found = await SOLVING.run(_facts, d, ranges, body.q_d, body.gravity, time_limit=SOLVE_SECONDS)
         conditions.remember(key, found)
     K = None if body.K is None else np.asarray(body.K, dtype=float)
-    asked = conditions.asked(body.kind, quantity, found, K)
+    lam = None if body.Kp is None else float(min(body.Kp))  # a diagonal's smallest eigenvalue
+    asked = conditions.asked(body.kind, quantity, found, K, body.gamma, lam)
     if not math.isfinite(asked.threshold(found.found)):
         raise RequestError(
             (*WHERE, "K"),
@@ -158,6 +179,10 @@ async def check_condition(body: ConditionIn, quantity: str, answer: str) -> dict
         values.setdefault("alpha", found.found)  # a parameter of that name keeps it
         if K is not None:
             values |= {f"K{i + 1}": float(k) for i, k in enumerate(K) if f"K{i + 1}" not in values}
+        if body.gamma is not None:
+            values.setdefault("gamma", body.gamma)
+        if lam is not None:
+            values |= {conditions.LAMBDA_NAME: lam} | ({} if "kp" in values else {"kp": lam})
     pattern = f"(?:{asked.gain})|{quantity}"
     read = await commands.read_async(answer, conditions.read_answer, pattern, values, inequality)
     verdict = conditions.judge(quantity, found, asked, read)

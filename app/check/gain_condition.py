@@ -5,11 +5,17 @@ The course's two conditions compare gains with alpha, a bound on the gravity ter
 
 * PD with constant gravity compensation at q_d (app.robots.control.regulation): lambda_min(Kp) > alpha;
 * motor-side PD of elastic joints (app.robots.control.elastic, Tomei's condition):
-  lambda_min([[K, -K], [-K, K + Kp]]) > alpha, which some Kp meets only if lambda_min(K) > alpha.
+  lambda_min([[K, -K], [-K, K + Kp]]) > alpha, which some Kp meets only if lambda_min(K) > alpha;
+* PD with iterative gravity learning (app.robots.control.regulation, De Luca and Panzieri): the course
+  states (a) lambda_min(Kp) > alpha and (b) gamma >= 2, while the contraction proof needs
+  gamma lambda_min(Kp) > 2 alpha (the ratio alpha / (gamma lambda_min(Kp) - alpha) below 1), which (a)
+  and (b) together ensure. Answers are judged by the course's statement; one in the proof's form (a
+  threshold 2 alpha / gamma on Kp, 2 alpha / lambda_min(Kp) on gamma, given the other gain) is named so.
 
 Quantities: alpha (the smallest bound, max_q ||dg/dq||_2), alpha_bound (any bound), Kp_min (the smallest
 lambda_min(Kp); for elastic joints the smallest kp of Kp = kp I), Kp_min1.. (elastic joints, a diagonal
-Kp: joint i's smallest entry) and K_min (elastic joints: the stiffness some Kp needs). Every threshold
+Kp: joint i's smallest entry), K_min (elastic joints: the stiffness some Kp needs) and gamma_min
+(iterative learning: the smallest gamma, 2). Every threshold
 comes from the engine's own condition (the elastic one by root finding on its eigenvalue), never from a
 formula typed here. A value is right within the checker's rounding tolerance of the interval the engine
 can tell (the largest ||dg/dq|| found, up to the proven bound); a wrong one is compared with the usual
@@ -36,7 +42,8 @@ from app.robots.control.plant import Plant, plant
 from app.robots.description import Description
 from app.workers import checkpoint
 
-KINDS = ("pd-constant-gravity", "elastic-joints-pd")
+KINDS = ("pd-constant-gravity", "elastic-joints-pd", "pd-iterative-gravity")
+GAMMA = 2.0  # the course's condition (b) on the learning scheme's gain: gamma >= 2
 GRID = 512  # configurations where the usual wrong bounds are sampled before their local maximization
 WITNESSES = 64  # configurations kept, by ||dg/dq||, to show one that breaks a bound too small
 FACTORS = tuple(sorted({p / q for p in range(1, 5) for q in range(1, 5) if p != q}))  # 1/4 .. 4, not 1
@@ -224,10 +231,15 @@ class Asked:
     shown_gain: str
     threshold: Callable[[float], float]
     usual: dict[str, float]
+    strict: bool = True  # the condition is gain > threshold (else >=, equality allowed)
+    caveat: tuple[str, str] | None = None  # (kind, sentence) added to a right answer
 
 
 GAIN_KP = r"(lambda_min|λ_min|λmin)\s*\(\s*(Kp|K_P|KP)\s*\)|Kp|K_P|KP|kp"
 GAIN_K = r"(lambda_min|λ_min|λmin)\s*\(\s*K\s*\)|K|k"
+GAIN_GAMMA = r"gamma"
+LAMBDA_KP = r"(lambda_min|λ_min|λmin)\s*\(\s*(Kp|K_P|KP)\s*\)"
+LAMBDA_NAME = "lambda_Kp"  # lambda_min(Kp) typed in a value, read as this name
 
 
 def quantities(kind: str, n: int) -> list[str]:
@@ -235,12 +247,64 @@ def quantities(kind: str, n: int) -> list[str]:
     names = ["alpha", "alpha_bound", "Kp_min"]
     if kind == "elastic-joints-pd":
         names += ["K_min"] + [f"Kp_min{i + 1}" for i in range(n)]
+    if kind == "pd-iterative-gravity":
+        names += ["gamma_min"]
     return names
 
 
-def asked(kind: str, quantity: str, f: Facts, K: np.ndarray | None) -> Asked:
-    """The quantity of the condition (a name from `quantities`)."""
+def proof_ratio(alpha: float, gamma: float, lam: float) -> float:
+    """The learning scheme's contraction bound alpha / (gamma lambda_min(Kp) - alpha) (inf: none proven)."""
+    return alpha / (gamma * lam - alpha) if gamma * lam > alpha else math.inf
+
+
+def learning(quantity: str, f: Facts, gamma: float | None, lam: float | None) -> Asked:
+    """Kp_min or gamma_min of the iterative learning scheme: the course's threshold, the proof's form named
+    when the other gain is given (gamma for Kp's, lambda_min(Kp) for gamma's)."""
     a = f.found
+    if quantity == "Kp_min":
+        usual = {"proof_without_gamma": 2 * a}
+        caveat = None
+        if gamma is not None:
+            usual = {"proof_condition": 2 * a / gamma} | usual
+            if gamma < GAMMA:
+                caveat = (
+                    "gamma_below_2",
+                    f"With gamma = {gamma:g} < 2 the course's condition (b) fails, so (a) alone does not make "
+                    f"the iteration contract: the proof's gamma lambda_min(Kp) > 2 alpha asks lambda_min(Kp) > "
+                    f"{2 * a / gamma:.4g}.",
+                )
+        usual |= {f"factor {r:g}": r * a for r in FACTORS}
+        usual |= {f"bound {name}": v for name, v in f.usual.items()}
+        meaning = "the threshold lambda_min(Kp) must exceed (condition (a))"
+        return Asked(quantity, meaning, GAIN_KP, "lambda_min(Kp)", lambda x: x, usual, caveat=caveat)
+    usual = {}
+    caveat = None
+    if lam is not None:
+        usual = {"proof_condition": 2 * a / lam, "ratio_positive": a / lam}
+        if not lam > a:
+            caveat = (
+                "Kp_not_above_alpha",
+                f"Here lambda_min(Kp) = {lam:.4g} is not above alpha = {a:.4g}: condition (a) fails, so gamma >= 2 "
+                "alone is not the course's condition.",
+            )
+    usual |= {f"factor {r:g}": r * GAMMA for r in FACTORS}
+    meaning = "the smallest gamma of the learning scheme (condition (b))"
+    return Asked(quantity, meaning, GAIN_GAMMA, "gamma", lambda _x: GAMMA, usual, strict=False, caveat=caveat)
+
+
+def asked(
+    kind: str,
+    quantity: str,
+    f: Facts,
+    K: np.ndarray | None,
+    gamma: float | None = None,
+    lam: float | None = None,
+) -> Asked:
+    """The quantity of the condition (a name from `quantities`); gamma and lam = lambda_min(Kp), the
+    iterative scheme's gains where given."""
+    a = f.found
+    if kind == "pd-iterative-gravity" and quantity in ("Kp_min", "gamma_min"):
+        return learning(quantity, f, gamma, lam)
     if quantity in ("alpha", "alpha_bound"):
         meaning = (
             "the smallest bound alpha, max over q of ||dg/dq (q)||_2"
@@ -297,7 +361,7 @@ def read_answer(answer: str, gain: str, names: dict[str, float], inequality: boo
     """
     if not isinstance(answer, str):
         raise AnswerSyntaxError(1, "type", "the answer must be a string")
-    text = answer.replace("α", "alpha")
+    text = answer.replace("α", "alpha").replace("γ", "gamma")
     found = [(m.start(), m.group()) for m in re.finditer(r">=|<=|≥|≤|>|<|=", text)]
     relation, side = None, text
     if len(found) > 1:
@@ -323,8 +387,10 @@ def read_answer(answer: str, gain: str, names: dict[str, float], inequality: boo
         if relation == "=":
             relation = None
     symbols = {name: sp.Symbol(name) for name in names}
-    expr = parse(side, names=symbols)
     column = text.find(side) + 1
+    if LAMBDA_NAME in names:
+        side = re.sub(LAMBDA_KP, LAMBDA_NAME, side)
+    expr = parse(side, names=symbols)
     value = complex(expr.evalf(30, subs={symbols[k]: sp.Float(v, 30) for k, v in names.items()}))
     if abs(value.imag) > 1e-12 * max(1.0, abs(value.real)) or not math.isfinite(value.real):
         raise AnswerSyntaxError(column, "not_real", "the answer must be a finite real number")
@@ -388,9 +454,13 @@ def judge(quantity: str, f: Facts, q: Asked, read: dict) -> dict:
     said: list[str] = []
     if relation in ("<", "<="):
         mistakes.append("inequality_direction")
+        why = (
+            "the learning's correction must outweigh gravity's change between iterations"
+            if quantity == "gamma_min"
+            else "so that gravity's loss of stiffness (at most alpha) is dominated"
+        )
         said.append(
-            f"The inequality points the wrong way: the condition asks {q.shown_gain} above the threshold, "
-            "so that gravity's loss of stiffness (at most alpha) is dominated."
+            f"The inequality points the wrong way: the condition asks {q.shown_gain} above the threshold, {why}."
         )
     threshold_word = "alpha" if quantity.startswith("alpha") else "the threshold"
 
@@ -412,9 +482,15 @@ def judge(quantity: str, f: Facts, q: Asked, read: dict) -> dict:
     if right_value and not mistakes:
         if quantity.startswith("alpha"):
             text = f"Right: alpha = max ||dg/dq||_2 = {_number(value, unit)} ({how})."
+        elif not q.strict:
+            text = f"Right: the course's condition is {q.shown_gain} >= {expected:g}."
+            if relation == ">":
+                text += f" Equality is allowed: {q.shown_gain} = {expected:g} meets it."
         else:
             text = f"Right: the condition holds for {q.shown_gain} > {_number(expected, unit)}."
-        if relation == ">=":
+        if q.caveat is not None:
+            return verdict(True, [q.caveat[0]], [text, q.caveat[1]])
+        if relation == ">=" and q.strict:
             return verdict(
                 True,
                 ["not_strict"],
@@ -427,10 +503,11 @@ def judge(quantity: str, f: Facts, q: Asked, read: dict) -> dict:
     if right_value:
         return verdict(False, mistakes, [*said, f"With it reversed, {threshold_word} is right."])
     if value < 0:
+        why = "it scales Kp's correction" if quantity == "gamma_min" else "it bounds a norm"
         return verdict(
             False,
             [*mistakes, "sign"],
-            [*said, f"{threshold_word.capitalize()} is not negative: it bounds a norm."],
+            [*said, f"{threshold_word.capitalize()} is not negative: {why}."],
         )
     named = _named(q, value)
     if quantity.startswith("alpha") and value > hi:
@@ -503,6 +580,12 @@ def _threshold_kinds(named: str | None, value: float, expected: float) -> list[s
     return [named]
 
 
+PROOF = (
+    "the contraction proof's gamma lambda_min(Kp) > 2 alpha (the ratio alpha / (gamma lambda_min(Kp) - alpha) "
+    "below 1)"
+)
+
+
 def _threshold_sentence(q: Asked, named: str | None, value: float, expected: float, proven: bool) -> str:
     if named is not None and named.startswith("factor"):
         ratio = sp.nsimplify(float(named.split()[1]), rational=True)
@@ -526,6 +609,20 @@ def _threshold_sentence(q: Asked, named: str | None, value: float, expected: flo
             "a gain kp I must meet every joint's, the largest."
             if q.name == "Kp_min"
             else "this joint's differs."
+        )
+    if named == "proof_condition":
+        course = "lambda_min(Kp) > alpha (with gamma >= 2)" if q.name == "Kp_min" else "gamma >= 2"
+        return f"Right by the proof: this is {PROOF}; the course states {course}."
+    if named == "proof_without_gamma":
+        return (
+            f"This is {PROOF} with gamma = 1, stronger than it must be: the course states lambda_min(Kp) > alpha "
+            "together with gamma >= 2."
+        )
+    if named == "ratio_positive":
+        return (
+            "gamma lambda_min(Kp) > alpha only makes the ratio alpha / (gamma lambda_min(Kp) - alpha) positive; the "
+            "iteration contracts when it is below 1, gamma lambda_min(Kp) > 2 alpha, which the course's gamma >= 2 "
+            "ensures with lambda_min(Kp) > alpha."
         )
     if named == "other_quantity":
         return "This is the threshold of Kp; the one on K is what K must exceed for any Kp to meet the condition."

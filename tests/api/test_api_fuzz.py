@@ -352,6 +352,10 @@ def gain_condition_check(body: dict) -> dict:
             condition["K"] = [1e6] * len(kinds)
         else:
             condition["K"], condition["gravity"] = None, True
+        if condition["kind"] != "pd-iterative-gravity":
+            condition["gamma"], condition["Kp"] = None, None
+        elif isinstance(condition.get("Kp"), list):
+            condition["Kp"] = [100.0] * len(kinds)
         if body["quantity"] not in gain_condition.quantities(condition["kind"], len(kinds)):
             body["quantity"] = "alpha"
         body["condition"] = condition

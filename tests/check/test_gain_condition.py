@@ -12,7 +12,7 @@ from scipy.optimize import minimize
 
 from app import robots
 from app.check import gain_condition as gc
-from app.robots.control import elastic
+from app.robots.control import elastic, regulation
 from app.robots.control.plant import plant
 
 DESCRIBED = {
@@ -323,3 +323,124 @@ def test_the_exam_pages_elastic_joints_box_asks_the_route_this_condition(client)
     quantity = form.group(2)
     assert post(client, condition, quantity, "Kp > 0").json()["correct"]  # without gravity: every Kp > 0
     assert not post(client, condition, quantity, "Kp > 10").json()["correct"]
+
+
+# ------------------------------------------------------------------ iterative gravity learning
+
+ITERATIVE = "pd-iterative-gravity"
+
+
+def judged_learning(quantity, d, f, answer, gamma=None, lam=None) -> dict:
+    """The verdict on `answer` for the learning scheme, gamma and lambda_min(Kp) = lam where given."""
+    q = gc.asked(ITERATIVE, quantity, f, None, gamma, lam)
+    names = {s.name: float(v) for s, v in d.numeric_values().items()} | {"alpha": f.found}
+    if gamma is not None:
+        names["gamma"] = gamma
+    if lam is not None:
+        names |= {gc.LAMBDA_NAME: lam, "kp": lam}
+    read = gc.read_answer(answer, f"(?:{q.gain})|{quantity}", names, True)
+    return gc.judge(quantity, f, q, read)
+
+
+def test_the_learning_conditions_are_judged_by_the_course_and_the_proof_is_named(known):
+    d, f, (largest, _at) = known["2R"]
+    assert gc.quantities(ITERATIVE, 2) == ["alpha", "alpha_bound", "Kp_min", "gamma_min"]
+    for answer in ("gamma >= 2", "2", "γ ≥ 2", "gamma > 2", "2 <= gamma"):
+        verdict = judged_learning("gamma_min", d, f, answer)
+        assert verdict["correct"] and verdict["mistakes"] == [], (answer, verdict)
+    assert judged_learning("gamma_min", d, f, "gamma > 1")["mistakes"] == ["factor"]
+    assert judged_learning("gamma_min", d, f, "gamma < 2")["mistakes"] == ["inequality_direction"]
+    above = judged_learning("gamma_min", d, f, "gamma >= 2.5")
+    assert not above["correct"] and above["mistakes"] == ["not_smallest"], above
+    assert judged_learning("Kp_min", d, f, "lambda_min(Kp) > alpha")["correct"]
+    assert judged_learning("Kp_min", d, f, f"Kp > {largest:.5g}")["correct"]
+    # the proof's gamma lambda_min(Kp) > 2 alpha, typed for gamma (Kp known) or for Kp (gamma known)
+    lam = 1.5 * largest
+    proof = judged_learning("gamma_min", d, f, "gamma > 2*alpha/lambda_min(Kp)", lam=lam)
+    assert not proof["correct"] and proof["mistakes"] == ["proof_condition"], proof
+    assert (
+        "Right by the proof" in proof["feedback_ascii"]
+        and "the course states gamma >= 2" in proof["feedback_ascii"]
+    )
+    assert judged_learning("gamma_min", d, f, "gamma > alpha/kp", lam=lam)["mistakes"] == ["ratio_positive"]
+    proof = judged_learning("Kp_min", d, f, "Kp > 2*alpha/gamma", gamma=4.0)
+    assert proof["mistakes"] == ["proof_condition"] and "lambda_min(Kp) > alpha" in proof["feedback_ascii"]
+    assert judged_learning("Kp_min", d, f, "Kp > 2*alpha")["mistakes"] == ["proof_without_gamma"]
+    # the course's (a) with its (b) broken, and (b) with (a) broken: right, and said so
+    low_gamma = judged_learning("Kp_min", d, f, "lambda_min(Kp) > alpha", gamma=1.5)
+    assert low_gamma["correct"] and low_gamma["mistakes"] == ["gamma_below_2"], low_gamma
+    low_kp = judged_learning("gamma_min", d, f, "gamma >= 2", lam=0.8 * largest)
+    assert low_kp["correct"] and low_kp["mistakes"] == ["Kp_not_above_alpha"], low_kp
+
+
+def test_the_learning_contracts_where_the_conditions_hold_and_not_where_they_fail(known):
+    """The engine's simulated iterations (regulation.iterative_learning) on the 2R near the upright
+    arm, where gravity's gradient destabilizes: with the checker's conditions met (gamma = 2,
+    lambda_min(Kp) = 1.5 alpha) the errors shrink at least by the proof's ratio alpha / (gamma lambda -
+    alpha) < 1 each iteration; with gamma = 1 (the course's (b) broken, the ratio 2) they grow."""
+    d, f, _ = known["2R"]
+    alpha, lam = f.found, 1.5 * f.found
+    p = plant(d)
+    q_d = np.array([np.pi / 2 - 0.3, 0.2])
+    Kp, Kd = lam * np.eye(2), 15.0 * np.eye(2)
+
+    def errors(gamma: float, iterations: int) -> np.ndarray:
+        # each iteration's rest state is the engine's (polished from the loop's end by root finding)
+        run = regulation.iterative_learning(p, Kp, Kd, gamma, q_d, q_d, iterations, 3.0, 7, alpha)
+        return np.array([i.error for i in run.iterations])
+
+    def course_holds(gamma: float) -> bool:
+        kp = gc.asked(ITERATIVE, "Kp_min", f, None, gamma, lam).threshold(alpha)
+        g = gc.asked(ITERATIVE, "gamma_min", f, None, gamma, lam).threshold(alpha)
+        return lam > kp and gamma >= g
+
+    assert course_holds(2.0) and not course_holds(1.0)
+    bound = alpha / (2.0 * lam - alpha)
+    held = errors(2.0, 4)
+    assert bound < 1 and np.all(held[1:] <= bound * held[:-1] * (1 + 1e-6)), held
+    assert held[-1] < 0.15 * held[0]  # three contractions by <= 0.5 (0.47 measured)
+    failed = errors(1.0, 3)
+    assert alpha / (1.0 * lam - alpha) > 1
+    assert np.all(failed[1:] > failed[:-1]), failed  # not contracting: each iteration further off
+
+
+def test_the_route_judges_the_learning_conditions(client, known):
+    _d, _f, (largest, _at) = known["2R"]
+    condition = {"kind": ITERATIVE, "robot": "2R", "gamma": 4, "Kp": [1.5 * largest, 2 * largest]}
+    assert post(client, condition, "gamma_min", "gamma >= 2").json()["correct"]
+    proof = post(client, condition, "Kp_min", "lambda_min(Kp) > 2*alpha/gamma").json()
+    assert proof["mistakes"] == ["proof_condition"] and proof["condition"] == ITERATIVE, proof
+    proof = post(client, condition, "gamma_min", "γ > 2*α/λ_min(Kp)").json()
+    assert proof["mistakes"] == ["proof_condition"], proof
+    assert post(client, {"kind": ITERATIVE, "robot": "2R"}, "Kp_min", "Kp > alpha").json()["correct"]
+
+
+@pytest.mark.parametrize(
+    ("condition", "quantity", "field"),
+    [
+        ({"kind": "pd-constant-gravity", "robot": "2R", "gamma": 2}, "Kp_min", "gamma"),
+        ({"kind": "elastic-joints-pd", "robot": "2R", "K": [500, 500], "Kp": [1, 1]}, "Kp_min", "Kp"),
+        ({"kind": ITERATIVE, "robot": "2R", "Kp": [100.0]}, "gamma_min", "Kp"),
+        ({"kind": ITERATIVE, "robot": "2R", "K": [100.0, 100.0]}, "gamma_min", "K"),
+        ({"kind": ITERATIVE, "robot": "2R", "gravity": False}, "gamma_min", "gravity"),
+        ({"kind": ITERATIVE, "robot": "2R", "gamma": -1}, "gamma_min", "gamma"),
+        ({"kind": "pd-constant-gravity", "robot": "2R"}, "gamma_min", "quantity"),
+    ],
+)
+def test_a_bad_learning_condition_is_a_422_naming_the_field(client, condition, quantity, field):
+    response = post(client, condition, quantity, "2")
+    assert response.status_code == 422, response.text
+    assert field in response.json()["detail"][0]["loc"], response.text
+
+
+def test_the_schema_states_the_learning_condition(client):
+    from tests.api.test_schema_rules import schema_accepts
+
+    schema = client.get("/openapi.json").json()
+    body = {
+        "condition": {"kind": ITERATIVE, "robot": "2R", "gamma": 2},
+        "quantity": "gamma_min",
+        "answer": "2",
+    }
+    assert schema_accepts(schema, "/api/check", body)
+    assert not schema_accepts(schema, "/api/check", body | {"quantity": "gamma"})
