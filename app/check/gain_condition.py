@@ -552,8 +552,10 @@ def judge(quantity: str, f: Facts, q: Asked, read: dict) -> dict:
             kinds,
             [*said, f"Not a bound: at q = {_point(where)}, ||dg/dq||_2 = {_number(norm, unit)}.{what}"],
         )
+    # The app follows the mathematics where it and the course's statement differ: the contraction
+    # proof's condition is sufficient, so it is right, and the feedback says what the course states.
     return verdict(
-        False,
+        named == "proof_condition" and not mistakes,
         [*mistakes, *_threshold_kinds(named, value, expected)],
         [*said, _threshold_sentence(q, named, value, expected, f.proven)],
     )

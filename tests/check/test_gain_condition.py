@@ -357,14 +357,16 @@ def test_the_learning_conditions_are_judged_by_the_course_and_the_proof_is_named
     # the proof's gamma lambda_min(Kp) > 2 alpha, typed for gamma (Kp known) or for Kp (gamma known)
     lam = 1.5 * largest
     proof = judged_learning("gamma_min", d, f, "gamma > 2*alpha/lambda_min(Kp)", lam=lam)
-    assert not proof["correct"] and proof["mistakes"] == ["proof_condition"], proof
+    # sufficient by the mathematics, so right, with the course's own statement beside it
+    assert proof["correct"] and proof["mistakes"] == ["proof_condition"], proof
     assert (
         "Right by the proof" in proof["feedback_ascii"]
         and "the course states gamma >= 2" in proof["feedback_ascii"]
     )
     assert judged_learning("gamma_min", d, f, "gamma > alpha/kp", lam=lam)["mistakes"] == ["ratio_positive"]
     proof = judged_learning("Kp_min", d, f, "Kp > 2*alpha/gamma", gamma=4.0)
-    assert proof["mistakes"] == ["proof_condition"] and "lambda_min(Kp) > alpha" in proof["feedback_ascii"]
+    assert proof["correct"] and proof["mistakes"] == ["proof_condition"]
+    assert "lambda_min(Kp) > alpha" in proof["feedback_ascii"]
     assert judged_learning("Kp_min", d, f, "Kp > 2*alpha")["mistakes"] == ["proof_without_gamma"]
     # the course's (a) with its (b) broken, and (b) with (a) broken: right, and said so
     low_gamma = judged_learning("Kp_min", d, f, "lambda_min(Kp) > alpha", gamma=1.5)
