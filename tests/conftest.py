@@ -241,7 +241,6 @@ SLOW_FILES = frozenset(
         "test_first_compile.py",  # 68 s: a fresh robot compiled while health is asked
         "test_robots_extras_api.py",  # 30 s: the app's derivation and checker workers started cold
         "test_exam_pages.py",  # 35 s: each exam solved once in the workers, cold
-        "test_recorded_responses.py",  # 23 s: every seed-exam route, the checker's workers cold
         "test_redundancy_answers.py",  # 24 s: redundancy solves and the checker's workers, cold
         "test_residual.py",  # 17 s: closed loops with residuals on five robots, each model compiled
         "test_regulation.py",  # 25 s: closed loops sampled finely enough to integrate V' against V

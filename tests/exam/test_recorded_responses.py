@@ -1,32 +1,32 @@
-"""The seed exam's routes answer what they answered when recorded (tests/exam/exam_requests.py).
+"""The seed exam's routes answer what they answered when recorded (tests/exam/record_responses.py).
 
-Numbers are compared to 1e-9 relative: a user reads at most 6 significant digits, and moving a
-computation to another code path (another lambdify, another summation order) changes the last bits.
-Everything else (keys, strings, statuses, 422 texts) must be equal to the letter.
+Statuses, keys, strings, ints, booleans and 422 texts must be equal to the letter; a float must be
+within 1e-12 relative (+ 1e-15 absolute, for results that are zero up to rounding) of the recorded
+one: moving a computation to another code path (another compiled function, another summation order)
+may change its last bits, about 1e-16 relative per operation, and nothing a user reads.
 """
 
 import json
 import math
 
-import pytest
+from tests.exam.record_responses import RECORDED, REQUESTS, ask
 
-from tests.exam.exam_requests import RECORDED, REQUESTS, ask
-
-ANSWERS = json.loads(RECORDED.read_text())
+ANSWERS = json.loads(RECORDED.read_text())["answers"]
+RELATIVE, ABSOLUTE = 1e-12, 1e-15
 
 
 def same(now, then, where: str = "") -> list[str]:
-    """The places where `now` differs from `then` (numbers to 1e-9 relative)."""
-    if isinstance(then, bool) or isinstance(now, bool):
-        return [] if now is then else [f"{where}: {now!r} != {then!r}"]
-    if isinstance(then, int | float) and isinstance(now, int | float):
-        ok = math.isclose(now, then, rel_tol=1e-9, abs_tol=1e-12)
+    """The places where `now` differs from `then` (floats to RELATIVE + ABSOLUTE, the rest exactly)."""
+    if type(now) is not type(then):
+        return [f"{where}: {now!r} ({type(now).__name__}) != {then!r} ({type(then).__name__})"]
+    if isinstance(then, float):
+        ok = math.isclose(now, then, rel_tol=RELATIVE, abs_tol=ABSOLUTE)
         return [] if ok else [f"{where}: {now!r} != {then!r}"]
-    if isinstance(then, dict) and isinstance(now, dict):
+    if isinstance(then, dict):
         if set(now) != set(then):
             return [f"{where}: keys {sorted(set(now) ^ set(then))} differ"]
         return [d for k in then for d in same(now[k], then[k], f"{where}.{k}")]
-    if isinstance(then, list) and isinstance(now, list):
+    if isinstance(then, list):
         if len(now) != len(then):
             return [f"{where}: length {len(now)} != {len(then)}"]
         return [
@@ -39,17 +39,19 @@ def test_every_request_is_recorded():
     assert [a["request"] for a in ANSWERS] == [list(r) for r in REQUESTS]
 
 
-@pytest.mark.parametrize(
-    ("method", "path", "body"), REQUESTS, ids=[f"{i}-{r[1]}" for i, r in enumerate(REQUESTS)]
-)
-def test_the_route_answers_as_recorded(client, method, path, body):
-    then = next(a for a in ANSWERS if a["request"] == [method, path, body])
-    now = ask(client, method, path, body)
-    differences = same(now, {"status": then["status"], "body": then["body"]})
-    assert not differences, "\n".join(differences[:10])
+def test_the_routes_answer_as_recorded(client):
+    differences = []
+    for (method, path, body), then in zip(REQUESTS, ANSWERS, strict=True):
+        now = ask(client, method, path, body)
+        found = same(now, {"status": then["status"], "body": then["body"]})
+        differences += [f"{method} {path} {json.dumps(body)[:60]}{d}" for d in found[:3]]
+    assert not differences, "\n".join(differences[:20])
 
 
-def test_the_comparison_sees_a_changed_number_and_a_changed_text():
-    assert same({"a": [1.0, "x"]}, {"a": [1.0 + 1e-6, "x"]})
+def test_the_comparison_sees_a_changed_number_a_changed_text_and_a_changed_type():
+    assert same({"a": [1.0, "x"]}, {"a": [1.0 + 1e-11, "x"]})
     assert same({"a": [1.0, "x"]}, {"a": [1.0, "y"]})
+    assert same({"a": [1]}, {"a": [1.0]})
+    assert same({"a": [0.0]}, {"a": [1e-14]})
     assert not same({"a": [1.0, "x"]}, {"a": [1.0 + 1e-13, "x"]})
+    assert not same({"a": [0.0]}, {"a": [1e-16]})
