@@ -12,9 +12,9 @@ from functools import cache
 
 import numpy as np
 
-from app import model, numeric
+from app import model
 from app import symbols as s
-from app.exercises import ex2, ex4
+from app.exercises import closed_form, ex2, ex4
 from app.robot import DEFAULT_ROBOT, Robot
 from app.trajectory import DEFAULT_TRAJECTORY, Trajectory
 
@@ -53,7 +53,7 @@ DIRECTIONS = 24
 def _points():
     """The model's position functions compiled once: link 1's CoM, joint 2, link 2's CoM, end-effector."""
     return {
-        name: numeric.compile_vector(numeric.ARGS, fn(s.q))
+        name: closed_form.compile_vector(closed_form.ARGS, fn(s.q))
         for name, fn in (
             ("com1", model.link1_com),
             ("joint2", model.joint2_position),

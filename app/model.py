@@ -5,7 +5,7 @@ König energies, M, Christoffel matrices, c, S, dM/dt - 2S, U, g, tau, a, Y) are
 the engine's, unchanged. This module adds what the exam's other exercises ask
 of this robot: the balanced case dc1 = 0 (Exercise 1b), and the end-effector
 Jacobian's determinant and time derivative (Exercise 4). ``derivation()`` runs
-once per process; ``app.numeric`` compiles its results to numpy functions.
+once per process; the engine compiles the model (app.exercises.rp) and the exam its own steps.
 """
 
 from dataclasses import dataclass

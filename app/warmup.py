@@ -28,11 +28,10 @@ def warm_up() -> float:
     start = time.perf_counter()
     # Imported here, not above: app.starting imports this module before the port is bound, and these
     # import sympy and derive nothing until called.
-    from app import numeric
-    from app.exercises import ex1, ex2, ex3, ex4, ex5
+    from app.exercises import ex1, ex2, ex3, ex4, ex5, rp
     from app.quantities import quantities
 
-    for module in (numeric, ex1, ex2, ex3, ex4, ex5):
+    for module in (rp, ex1, ex2, ex3, ex4, ex5):
         module.warm()
     quantities()
     return time.perf_counter() - start

@@ -4,8 +4,7 @@ import math
 
 import numpy as np
 
-from app import numeric
-from app.exercises import ex4
+from app.exercises import ex4, rp
 from app.robot import Robot
 from bench.timing import figure, median_seconds
 
@@ -21,12 +20,12 @@ def plain_rk4(
 
     def f(x):
         q, dq = x[:2], x[2:]
-        p = numeric.end_effector(robot, q)
-        v = numeric.jacobian(robot, q) @ dq
+        p = rp.end_effector(robot, q)
+        v = rp.jacobian(robot, q) @ dq
         pen = p[0] - task.xE
         Fx = -max(0.0, wall.stiffness * pen + wall.damping * v[0]) if pen > 0 else 0.0
         tau, _ = ex4.control_torque(robot, gains, task, q, dq, (Fx, 0.0))
-        return np.concatenate([dq, numeric.joint_acceleration(robot, q, dq, tau, (Fx, 0.0))])
+        return np.concatenate([dq, rp.joint_acceleration(robot, q, dq, tau, (Fx, 0.0))])
 
     x = np.array([*q0, *dq0], dtype=float)
     for _ in range(int(round(duration / dt))):

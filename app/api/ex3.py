@@ -3,11 +3,10 @@
 import numpy as np
 from fastapi import APIRouter
 
-from app import numeric
 from app.api import schemas
 from app.api.convert import robot_from
 from app.api.errors import blame, finite
-from app.exercises import ex3
+from app.exercises import ex3, rp
 from app.robots.exercises.optimal_velocity import (
     check_inertia,
     optimal_velocity_general,
@@ -28,7 +27,7 @@ def ex3_optimal_velocity(body: schemas.OptimalVelocityIn) -> schemas.OptimalVelo
     with blame():
         dq_star = ex3.optimal_velocity(robot, body.q, body.c)
         momentum = ex3.momentum(robot, body.q, dq_star)
-        energy = numeric.kinetic_energy(robot, body.q, dq_star)
+        energy = rp.kinetic_energy(robot, body.q, dq_star)
     return schemas.OptimalVelocityOut(
         dq_star=finite("dq_star", dq_star),
         momentum=finite("momentum", momentum),

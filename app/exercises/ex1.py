@@ -1,13 +1,12 @@
 """Exercise 1: the dynamic model M(q) ddq + c + g = tau and its linear parametrization Y a."""
 
 from dataclasses import dataclass
-from functools import cache
 
 import numpy as np
 
-from app import model, numeric
+from app import model
+from app.exercises import rp
 from app.robot import Robot
-from app.symbols import ROBOT_SYMBOLS
 
 
 @dataclass(frozen=True)
@@ -23,40 +22,28 @@ class Dynamics:
 
 
 def dynamics(robot: Robot, q, dq, ddq) -> Dynamics:
-    """Ex. 1a-b: M(q), c(q, dq), g(q), tau = M ddq + c + g, Y and a at one state."""
+    """Ex. 1a-b: M(q), c(q, dq), g(q), tau = M ddq + c + g, Y and a at one state (the engine's model)."""
+    f, v = rp.engine(), rp.values(robot)
+    q, dq, ddq = (np.asarray(x, dtype=float) for x in (q, dq, ddq))
     return Dynamics(
-        M=numeric.inertia(robot, q),
-        c=numeric.coriolis(robot, q, dq),
-        g=numeric.gravity(robot, q),
-        tau=numeric.torque(robot, q, dq, ddq),
-        Y=numeric.regressor(robot, q, dq, ddq),
-        coefficients=numeric.coefficients(robot),
+        M=f.M(q, v),
+        c=f.c(q, dq, v),
+        g=f.g(q, v),
+        tau=f.tau(q, dq, ddq, v),
+        Y=f.Y(q, dq, ddq, v),
+        coefficients=f.coefficients(v),
     )
-
-
-@cache
-def _balanced_regressor():
-    return numeric.compile_expr(numeric.ARGS, model.balanced_parametrization()[1])
 
 
 def balanced_regressor(robot: Robot, q, dq, ddq) -> np.ndarray:
     """Ex. 1b with dc1 = 0: the 2x2 regressor of the two remaining coefficients."""
-    return np.asarray(_balanced_regressor()(*q, *dq, *ddq, *robot.values()), dtype=float)
-
-
-@cache
-def _regressor_vectors():
-    # Both regressors flattened, compiled for arrays of states (one call for many samples).
-    return (
-        numeric.compile_vector(numeric.ARGS, model.regressor().reshape(6, 1)),
-        numeric.compile_vector(numeric.ARGS, model.balanced_parametrization()[1].reshape(4, 1)),
-    )
+    q, dq, ddq = (np.asarray(x, dtype=float) for x in (q, dq, ddq))
+    return rp.balanced().Y(q, dq, ddq, rp.values(robot))
 
 
 def warm() -> None:
-    """Compile both regressors (for one state and for many), once per process."""
-    _balanced_regressor()
-    _regressor_vectors()
+    """Derive and compile the exam's robot and its balanced case, once per process."""
+    rp.warm()
 
 
 def stacked_regressor(robot: Robot, samples: int = 40, seed: int = 0, balanced: bool = False) -> np.ndarray:
@@ -64,10 +51,8 @@ def stacked_regressor(robot: Robot, samples: int = 40, seed: int = 0, balanced: 
     rng = np.random.default_rng(seed)
     q = rng.uniform(-3, 3, (2, samples))
     dq, ddq = rng.uniform(-2, 2, (2, samples)), rng.uniform(-2, 2, (2, samples))
-    fn = _regressor_vectors()[1 if balanced else 0]
-    r = 2 if balanced else 3
-    values = fn(*q, *dq, *ddq, *(np.full(samples, v) for v in robot.values()))
-    return values.reshape(samples * 2, r)
+    f = rp.balanced() if balanced else rp.engine()
+    return f.Y(q.T, dq.T, ddq.T, rp.values(robot)).reshape(samples * 2, f.r)
 
 
 def regressor_rank(robot: Robot, samples: int = 40, seed: int = 0, balanced: bool = False) -> int:
@@ -96,14 +81,11 @@ def minimality(robot: Robot) -> dict:
 
 def regressor_torque(robot: Robot, q, dq, ddq) -> np.ndarray:
     """Ex. 1b: Y(q, dq, ddq) a, the linear parametrization that must reproduce tau."""
-    return numeric.regressor(robot, q, dq, ddq) @ numeric.coefficients(robot)
-
-
-@cache
-def _balanced_coefficients():
-    return numeric.compile_expr(ROBOT_SYMBOLS, model.balanced_parametrization()[0])
+    return rp.engine().regressor_torque(
+        np.asarray(q, float), np.asarray(dq, float), np.asarray(ddq, float), rp.values(robot)
+    )
 
 
 def balanced_coefficients(robot: Robot) -> np.ndarray:
     """Ex. 1b with dc1 = 0: the two remaining dynamic coefficients (a1, a2) of the balanced link."""
-    return np.asarray(_balanced_coefficients()(*robot.values()), dtype=float).reshape(-1)
+    return rp.balanced().coefficients(rp.values(robot))

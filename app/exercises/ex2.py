@@ -5,9 +5,9 @@ from functools import cache
 import numpy as np
 import sympy as sp
 
-from app import numeric
 from app import symbols as s
 from app.cache import disk_cached
+from app.exercises import closed_form, rp
 from app.model import generalized_momentum
 from app.robot import Robot
 from app.steps import Step
@@ -70,17 +70,20 @@ def _compiled():
     d = derivation()
     args = (*TRAJ_ARGS, *s.ROBOT_SYMBOLS)
     return (
-        numeric.compile_vector(args, d["h"].expr),
-        numeric.compile_vector((s.t, *args), d["p_t"].expr),
-        numeric.compile_vector((s.t, *args), d["H_t"].expr),
-        numeric.compile_vector((s.t, *TRAJ_ARGS), trajectory_position()),
-        numeric.compile_vector((s.t, *TRAJ_ARGS), trajectory_velocity()),
+        closed_form.compile_vector(args, d["h"].expr),
+        closed_form.compile_vector((s.t, *args), d["H_t"].expr),
+        # q, dq and ddq of eq. (1) in one call: the states where the engine's model is asked
+        closed_form.compile_vector(
+            (s.t, *TRAJ_ARGS),
+            trajectory_position().col_join(trajectory_velocity()).col_join(trajectory_acceleration()),
+        ),
     )
 
 
 def warm() -> None:
     """Derive Ex. 2 and compile its answers, once per process."""
     _compiled()
+    rp.warm()
 
 
 def _times(t) -> np.ndarray:
@@ -92,20 +95,27 @@ def momentum_integral(robot: Robot, traj: Trajectory) -> np.ndarray:
     return _compiled()[0](*traj.values(), *robot.values())
 
 
+def joint_states(traj: Trajectory, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """q(t), dq(t) and ddq(t) of eq. (1) at the times t, each of shape (N, 2)."""
+    states = _compiled()[2](_times(t), *traj.values())
+    return states[:, 0:2], states[:, 2:4], states[:, 4:6]
+
+
 def joint_trajectory(traj: Trajectory, t) -> tuple[np.ndarray, np.ndarray]:
     """q(t) and dq(t) of eq. (1) at the times t, each of shape (N, 2)."""
-    t = _times(t)
-    return _compiled()[3](t, *traj.values()), _compiled()[4](t, *traj.values())
+    q, dq, _ = joint_states(traj, t)
+    return q, dq
 
 
 def momentum_along(robot: Robot, traj: Trajectory, t) -> np.ndarray:
-    """p(t) along (1) at the times t, shape (N, 2)."""
-    return _compiled()[1](_times(t), *traj.values(), *robot.values())
+    """p(t) = M(q(t)) dq(t) along (1) at the times t, shape (N, 2), M the engine's model."""
+    q, dq = joint_trajectory(traj, t)
+    return np.einsum("nij,nj->ni", rp.inertia(robot, q), dq)
 
 
 def running_integral(robot: Robot, traj: Trajectory, t) -> np.ndarray:
-    """The integral of p from 0 to t, shape (N, 2)."""
-    return _compiled()[2](_times(t), *traj.values(), *robot.values())
+    """The integral of p from 0 to t, shape (N, 2) (the closed form of the derivation)."""
+    return _compiled()[1](_times(t), *traj.values(), *robot.values())
 
 
 @cache
@@ -114,9 +124,6 @@ def _gauss_legendre(nodes: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def momentum_quadrature(robot: Robot, traj: Trajectory, nodes: int = 32) -> np.ndarray:
-    """h by Gauss-Legendre quadrature of p = M(q(t)) dq(t), evaluated numerically point by point."""
+    """h by Gauss-Legendre quadrature of p = M(q(t)) dq(t), M the engine's compiled model at the nodes."""
     x, w = _gauss_legendre(nodes)
-    t = 0.5 * traj.T * (x + 1.0)
-    q, dq = joint_trajectory(traj, t)
-    p = np.einsum("nij,nj->ni", numeric.inertia_along(robot, q), dq)
-    return 0.5 * traj.T * (w @ p)
+    return 0.5 * traj.T * (w @ momentum_along(robot, traj, 0.5 * traj.T * (x + 1.0)))

@@ -5,11 +5,12 @@ from functools import cache
 import numpy as np
 import sympy as sp
 
-from app import numeric
 from app import symbols as s
 from app.cache import disk_cached
+from app.exercises import rp
 from app.model import inertia_matrix
 from app.robot import Robot, check_number
+from app.robots.exercises.optimal_velocity import optimal_velocity_general
 from app.steps import Step
 
 
@@ -32,16 +33,10 @@ def derivation() -> dict[str, Step]:
     }
 
 
-@cache
-def _compiled():
-    args = (s.q1, s.q2, s.c, *s.ROBOT_SYMBOLS)
-    return numeric.compile_vector(args, derivation()["dq_star"].expr)
-
-
 def optimal_velocity(robot: Robot, q, c: float) -> np.ndarray:
-    """Ex. 3 for the RP robot: dq* = (c / M11(q2), 0)."""
+    """Ex. 3 for the RP robot: dq* = (M_aa^-1 c, 0) with n_a = 1, i.e. (c / M11(q2), 0), M the engine's."""
     c = check_number("c", c)
-    return _compiled()(q[0], q[1], c, *robot.values())
+    return optimal_velocity_general(rp.inertia(robot, q), 1, [c])
 
 
 def kinetic_energy(M, dq) -> float:
@@ -87,7 +82,7 @@ def general_derivation(n: int = 3, na: int = 2) -> dict[str, Step]:
 
 def momentum(robot: Robot, q, dq) -> np.ndarray:
     """Ex. 3: the generalized momentum p = M(q) dq; at dq* its first entry is the constrained p_a = c."""
-    return numeric.inertia(robot, q) @ np.asarray(dq, dtype=float)
+    return rp.inertia(robot, q) @ np.asarray(dq, dtype=float)
 
 
 @cache
@@ -98,8 +93,8 @@ def _optimal_flow_is_uniform() -> bool:
 
 
 def warm() -> None:
-    """Derive Ex. 3, compile its answer and decide the optimal flow's shape, once per process."""
-    _compiled()
+    """Derive Ex. 3, compile the engine's model and decide the optimal flow's shape, once per process."""
+    rp.warm()
     _optimal_flow_is_uniform()
 
 

@@ -8,10 +8,10 @@ from functools import cache
 import numpy as np
 import sympy as sp
 
-from app import numeric
 from app import symbols as s
 from app.cache import disk_cached
 from app.errors import NoSolutionError, ParameterError
+from app.exercises import closed_form
 from app.model import derivation as model_derivation
 from app.robot import Robot, check_number
 from app.steps import Step
@@ -323,7 +323,7 @@ def warm() -> None:
 @cache
 def _compiled_positions():
     pee = model_derivation()["p_ee"]
-    return numeric.compile_vector((s.q1, s.q2, *s.ROBOT_SYMBOLS), pee)
+    return closed_form.compile_vector((s.q1, s.q2, *s.ROBOT_SYMBOLS), pee)
 
 
 def control_law_structure() -> dict[str, Step]:
@@ -369,8 +369,8 @@ def _compiled_vectors():
     law_args = (s.q1, s.q2, s.dq1, s.dq2, s.Fx, s.Fy, *GAIN_ARGS, *s.ROBOT_SYMBOLS)
     J = model_derivation()["J"]
     return (
-        numeric.compile_vector(law_args, d["tau_law"].expr),
-        numeric.compile_vector((s.q1, s.q2, *s.ROBOT_SYMBOLS), J.reshape(4, 1)),
+        closed_form.compile_vector(law_args, d["tau_law"].expr),
+        closed_form.compile_vector((s.q1, s.q2, *s.ROBOT_SYMBOLS), J.reshape(4, 1)),
     )
 
 

@@ -6,11 +6,11 @@ from functools import cache
 import numpy as np
 import sympy as sp
 
-from app import numeric
 from app import symbols as s
 from app.cache import disk_cached
 from app.errors import NoSolutionError
-from app.exercises.ex2 import TRAJ_ARGS, along_trajectory
+from app.exercises import closed_form, rp
+from app.exercises.ex2 import TRAJ_ARGS, along_trajectory, joint_states
 from app.model import derivation as model_derivation
 from app.robot import Robot, check_number
 from app.steps import Step
@@ -54,21 +54,28 @@ def _compiled():
     args = (s.t, *TRAJ_ARGS, *s.ROBOT_SYMBOLS)
     sat_args = (s.a, s.b, s.k, s.tau_max1, *s.ROBOT_SYMBOLS)
     return (
-        numeric.compile_vector(args, d["tau_t"].expr),
+        closed_form.compile_vector(args, d["tau_t"].expr),
         sp.lambdify((*TRAJ_ARGS, *s.ROBOT_SYMBOLS), d["tau1_peak"].expr, modules="math"),
-        sp.lambdify(sat_args, [d["T_star"].expr, d["tau2_at_0"].expr, d["tau2_at_T"].expr], modules="math"),
+        sp.lambdify(sat_args, d["T_star"].expr, modules="math"),
     )
 
 
 def warm() -> None:
     """Derive Ex. 5 and compile its answers, once per process."""
     _compiled()
+    rp.warm()
 
 
 def torque_along(robot: Robot, traj: Trajectory, t) -> np.ndarray:
-    """Ex. 5: tau(t) along (1) with g0 = 0, shape (N, 2)."""
+    """Ex. 5: tau(t) along (1) with g0 = 0, shape (N, 2), from the derivation's closed form."""
     t = np.atleast_1d(np.asarray(t, dtype=float))
     return _compiled()[0](t, *traj.values(), *robot.values())
+
+
+def horizontal_torque(robot: Robot, traj: Trajectory, t) -> np.ndarray:
+    """tau = M ddq + c + g with g0 = 0 at the times t of (1), shape (N, 2), by the engine's model."""
+    q, dq, ddq = joint_states(traj, t)
+    return rp.engine().tau(q, dq, ddq, {**rp.values(robot), "g0": 0.0})
 
 
 def inverse_dynamics(robot: Robot, traj: Trajectory, samples: int = 201) -> tuple[np.ndarray, np.ndarray]:
@@ -76,7 +83,7 @@ def inverse_dynamics(robot: Robot, traj: Trajectory, samples: int = 201) -> tupl
     if isinstance(samples, bool) or not isinstance(samples, int) or not 2 <= samples <= MAX_SAMPLES:
         raise NoSolutionError(f"samples must be an integer in 2..{MAX_SAMPLES}; got {samples!r}.")
     t = np.linspace(0.0, traj.T, samples)
-    return t, torque_along(robot, traj, t)
+    return t, horizontal_torque(robot, traj, t)
 
 
 def tau1_peak(robot: Robot, traj: Trajectory) -> float:
@@ -94,10 +101,13 @@ class MinTime:
 
 
 def min_motion_time(robot: Robot, a: float, b: float, k: float, tau_max1: float) -> MinTime:
-    """Ex. 5: T* = pi sqrt((a1 + m2 k^2) b / tau_max1) and tau2 at t = 0 and t = T*."""
+    """Ex. 5: T* = pi sqrt((a1 + m2 k^2) b / tau_max1) (the derivation's), and tau2 at t = 0 and t = T*
+    (the engine's model on the trajectory of duration T*: tau1 peaks at the ends, so |tau1| = tau_max1 there)."""
     a = check_number("a", a, -np.inf)
     b, k, tau_max1 = check_number("b", b), check_number("k", k), check_number("tau_max1", tau_max1)
-    T_star, tau2_0, tau2_T = _compiled()[2](a, b, k, tau_max1, *robot.values())
+    T_star = _compiled()[2](a, b, k, tau_max1, *robot.values())
     if not np.isfinite(T_star) or T_star <= 0:
         raise NoSolutionError("No positive minimum time exists for these values.")
-    return MinTime(float(T_star), [0.0, float(T_star)], [float(tau2_0), float(tau2_T)])
+    times = [0.0, float(T_star)]
+    tau = horizontal_torque(robot, Trajectory(a, b, k, float(T_star)), times)
+    return MinTime(float(T_star), times, [float(tau[0, 1]), float(tau[1, 1])])

@@ -13,8 +13,8 @@ import pytest
 import sympy as sp
 from fastapi.testclient import TestClient
 
-from app import model, numeric, printed
-from app.exercises import ex1, ex3, ex4, ex5
+from app import model, printed
+from app.exercises import ex1, ex3, ex4, ex5, rp
 from app.main import create_app
 from app.robot import DEFAULT_ROBOT, Robot
 from app.settings import Settings
@@ -382,7 +382,7 @@ def test_inverse_dynamics_on_the_horizontal_plane(client):
         q = [traj["a"] + traj["b"] * (1 - math.cos(w * t[i])), traj["k"]]
         dq = [traj["b"] * w * math.sin(w * t[i]), 0.0]
         ddq = [traj["b"] * w * w * math.cos(w * t[i]), 0.0]
-        tau = numeric.torque(flat, q, dq, ddq)
+        tau = rp.torque(flat, q, dq, ddq)
         assert [body["tau1"][i], body["tau2"][i]] == pytest.approx(tau.tolist(), abs=1e-9)
     assert body["tau1_peak"] == pytest.approx(max(abs(v) for v in body["tau1"]))
 

@@ -5,9 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app import numeric
 from app.errors import NoSolutionError, ParameterError
-from app.exercises import ex2, ex3, ex4, ex5
+from app.exercises import ex2, ex3, ex4, ex5, rp
 from app.robot import Robot
 from app.robots.exercises.optimal_velocity import optimal_velocity_general, optimal_velocity_pseudoinverse
 from app.trajectory import Trajectory
@@ -30,7 +29,7 @@ def trapezoid_momentum_integral(robot: Robot, traj: Trajectory, n: int = 4001) -
     for ti in t:
         q = np.array([traj.a + traj.b * (1 - np.cos(w * ti)), traj.k])
         dq = np.array([traj.b * w * np.sin(w * ti), 0.0])
-        p.append(numeric.inertia(robot, q) @ dq)
+        p.append(rp.inertia(robot, q) @ dq)
     return np.trapezoid(np.array(p), t, axis=0)
 
 
@@ -97,7 +96,7 @@ def test_optimal_velocity_for_the_rp_robot():
     rng = np.random.default_rng(6)
     for _ in range(10):
         robot, q, c = random_robot(rng), rng.uniform(-2, 2, 2), rng.uniform(0.1, 5)
-        M = numeric.inertia(robot, q)
+        M = rp.inertia(robot, q)
         dq = ex3.optimal_velocity(robot, q, c)
         np.testing.assert_allclose(dq, kkt_solution(M, 1, np.array([c])), atol=1e-10)
         assert dq[1] == 0.0
@@ -197,8 +196,8 @@ def test_control_law_linearizes_the_end_effector_dynamics():
             rng.uniform(-5, 5, 2),
         )
         tau, a = ex4.control_torque(robot, gains, task, q, dq, F)
-        ddq = numeric.joint_acceleration(robot, q, dq, tau, F)
-        ddp = numeric.jacobian(robot, q) @ ddq + numeric.jacobian_derivative(robot, q, dq) @ dq
+        ddq = rp.joint_acceleration(robot, q, dq, tau, F)
+        ddp = rp.jacobian(robot, q) @ ddq + rp.jacobian_derivative(robot, q, dq) @ dq
         np.testing.assert_allclose(ddp, a, rtol=1e-8, atol=1e-8)
 
 
@@ -219,7 +218,7 @@ def test_singular_jacobian_is_a_clear_error():
 def test_inverse_kinematics_round_trip():
     robot = Robot()
     q = ex4.inverse_kinematics(robot, 0.61, -0.3)
-    np.testing.assert_allclose(numeric.end_effector(robot, q), [0.61, -0.3], atol=1e-12)
+    np.testing.assert_allclose(rp.end_effector(robot, q), [0.61, -0.3], atol=1e-12)
     assert q[1] + robot.l2 > 0
     with pytest.raises(NoSolutionError, match="not reachable"):
         ex4.inverse_kinematics(robot, 0.1, 0.1)
@@ -244,7 +243,7 @@ def test_inverse_dynamics_matches_the_model_on_the_trajectory():
         q = (traj.a + traj.b * (1 - np.cos(w * ti)), traj.k)
         dq = (traj.b * w * np.sin(w * ti), 0.0)
         ddq = (traj.b * w**2 * np.cos(w * ti), 0.0)
-        np.testing.assert_allclose(tau_i, numeric.torque(flat, q, dq, ddq), atol=1e-10)
+        np.testing.assert_allclose(tau_i, rp.torque(flat, q, dq, ddq), atol=1e-10)
 
 
 def peak_tau1_on_grid(robot, a, b, k, T) -> float:

@@ -5,10 +5,10 @@ import pytest
 import sympy as sp
 from hypothesis import given, settings
 
-from app import model, numeric
+from app import model
 from app import symbols as s
 from app.errors import ParameterError
-from app.exercises import ex1
+from app.exercises import ex1, rp
 from app.robot import Robot
 from app.steps import Step
 from tests.strategies import random_robot, robots, states, velocities
@@ -66,7 +66,7 @@ def test_torque_matches_euler_lagrange_by_finite_differences():
         robot = random_robot(rng)
         q, dq, ddq = rng.uniform(-1.5, 1.5, 2), rng.uniform(-2, 2, 2), rng.uniform(-2, 2, 2)
         expected = euler_lagrange_torque(robot, q, dq, ddq)
-        np.testing.assert_allclose(numeric.torque(robot, q, dq, ddq), expected, rtol=1e-4, atol=1e-3)
+        np.testing.assert_allclose(rp.torque(robot, q, dq, ddq), expected, rtol=1e-4, atol=1e-3)
 
 
 def test_regressor_times_coefficients_is_tau_symbolically():
@@ -94,7 +94,7 @@ def test_coefficients_follow_the_exams_choice_and_order():
     robot = Robot(l1=0.7, dc1=0.3, m1=2.0, m2=3.0, I1=0.4, I2=0.2)
     a1 = robot.I1 + robot.m1 * robot.dc1**2 + robot.I2 + robot.m2 * robot.l1**2
     a3 = robot.m1 * robot.dc1 + robot.m2 * robot.l1
-    np.testing.assert_allclose(numeric.coefficients(robot), [a1, robot.m2, a3])
+    np.testing.assert_allclose(rp.coefficients(robot), [a1, robot.m2, a3])
 
 
 def end_effector_by_geometry(robot: Robot, q) -> np.ndarray:
@@ -108,9 +108,7 @@ def test_jacobian_and_its_derivative_against_finite_differences():
     for _ in range(20):
         robot = random_robot(rng)
         q, dq = rng.uniform(-2, 2, 2), rng.uniform(-2, 2, 2)
-        np.testing.assert_allclose(
-            numeric.end_effector(robot, q), end_effector_by_geometry(robot, q), atol=1e-12
-        )
+        np.testing.assert_allclose(rp.end_effector(robot, q), end_effector_by_geometry(robot, q), atol=1e-12)
         J_fd = np.column_stack(
             [
                 (end_effector_by_geometry(robot, q + h * e) - end_effector_by_geometry(robot, q - h * e))
@@ -118,16 +116,16 @@ def test_jacobian_and_its_derivative_against_finite_differences():
                 for e in np.eye(2)
             ]
         )
-        np.testing.assert_allclose(numeric.jacobian(robot, q), J_fd, atol=1e-7)
-        Jdot_fd = (numeric.jacobian(robot, q + h * dq) - numeric.jacobian(robot, q - h * dq)) / (2 * h)
-        np.testing.assert_allclose(numeric.jacobian_derivative(robot, q, dq), Jdot_fd, atol=1e-7)
-        assert np.linalg.det(numeric.jacobian(robot, q)) == pytest.approx(-(q[1] + robot.l2), abs=1e-12)
+        np.testing.assert_allclose(rp.jacobian(robot, q), J_fd, atol=1e-7)
+        Jdot_fd = (rp.jacobian(robot, q + h * dq) - rp.jacobian(robot, q - h * dq)) / (2 * h)
+        np.testing.assert_allclose(rp.jacobian_derivative(robot, q, dq), Jdot_fd, atol=1e-7)
+        assert np.linalg.det(rp.jacobian(robot, q)) == pytest.approx(-(q[1] + robot.l2), abs=1e-12)
 
 
 @settings(max_examples=60, deadline=None)
 @given(robots, states)
 def test_inertia_matrix_is_symmetric_positive_definite(robot, q):
-    M = numeric.inertia(robot, q)
+    M = rp.inertia(robot, q)
     np.testing.assert_array_equal(M, M.T)
     assert np.all(np.linalg.eigvalsh(M) > 0)
 
@@ -154,12 +152,12 @@ def test_mdot_minus_2s_is_skew_symmetric_symbolically():
 def test_mdot_minus_2s_is_skew_numerically(robot, q, dq, w):
     h = 1e-6
     q, dq, w = (np.array(v) for v in (q, dq, w))
-    Mdot = (numeric.inertia(robot, q + h * dq) - numeric.inertia(robot, q - h * dq)) / (2 * h)
+    Mdot = (rp.inertia(robot, q + h * dq) - rp.inertia(robot, q - h * dq)) / (2 * h)
     # S from c = S dq is not unique; the Christoffel S is, and c(q, dq) = S(q, dq) dq must hold.
     S = np.asarray(
         sp.lambdify((*s.q, *s.dq, *s.ROBOT_SYMBOLS), model.factorization_matrix())(*q, *dq, *robot.values())
     )
-    np.testing.assert_allclose(S @ dq, numeric.coriolis(robot, q, dq), atol=1e-9)
+    np.testing.assert_allclose(S @ dq, rp.coriolis(robot, q, dq), atol=1e-9)
     assert abs(w @ (Mdot - 2 * S) @ w) < 1e-6 * (1 + np.abs(Mdot).max())
 
 
@@ -167,7 +165,7 @@ def rk4_free_motion(robot: Robot, q, dq, dt: float, steps: int):
     """The test's own RK4 of M ddq + c + g = 0."""
 
     def f(x):
-        return np.concatenate([x[2:], numeric.joint_acceleration(robot, x[:2], x[2:], (0.0, 0.0))])
+        return np.concatenate([x[2:], rp.joint_acceleration(robot, x[:2], x[2:], (0.0, 0.0))])
 
     x = np.concatenate([q, dq]).astype(float)
     for _ in range(steps):
@@ -182,11 +180,11 @@ def rk4_free_motion(robot: Robot, q, dq, dt: float, steps: int):
 def test_kinetic_energy_is_conserved_without_torque_or_gravity():
     robot = Robot(g0=0.0)
     q0, dq0 = np.array([0.2, 0.3]), np.array([1.5, -0.8])
-    T0 = numeric.kinetic_energy(robot, q0, dq0)
+    T0 = rp.kinetic_energy(robot, q0, dq0)
     drift = {}
     for dt in (2e-3, 1e-3):
         x = rk4_free_motion(robot, q0, dq0, dt, int(round(1.0 / dt)))
-        drift[dt] = abs(numeric.kinetic_energy(robot, x[:2], x[2:]) - T0)
+        drift[dt] = abs(rp.kinetic_energy(robot, x[:2], x[2:]) - T0)
     assert drift[1e-3] < 1e-8 * T0
     # Fourth order: halving the step cuts the drift by about 2^4 (allow rounding noise).
     assert drift[1e-3] < drift[2e-3] / 8 or drift[1e-3] < 1e-12
@@ -198,7 +196,7 @@ def test_total_energy_is_conserved_with_gravity():
     U = sp.lambdify((*s.q, *s.ROBOT_SYMBOLS), model.derivation()["U"])
 
     def energy(x):
-        return numeric.kinetic_energy(robot, x[:2], x[2:]) + U(*x[:2], *robot.values())
+        return rp.kinetic_energy(robot, x[:2], x[2:]) + U(*x[:2], *robot.values())
 
     x = rk4_free_motion(robot, q0, dq0, 1e-3, 500)
     assert energy(x) == pytest.approx(energy(np.concatenate([q0, dq0])), abs=1e-7)
@@ -213,7 +211,7 @@ def test_gravity_is_the_gradient_of_the_potential_by_finite_differences():
         grad = [
             (U(*(q + h * e), *robot.values()) - U(*(q - h * e), *robot.values())) / (2 * h) for e in np.eye(2)
         ]
-        np.testing.assert_allclose(numeric.gravity(robot, q), grad, atol=1e-7)
+        np.testing.assert_allclose(rp.gravity(robot, q), grad, atol=1e-7)
 
 
 def test_minimality_ranks():
@@ -234,7 +232,7 @@ def test_balanced_parametrization_reproduces_tau():
         q, dq, ddq = rng.uniform(-2, 2, 2), rng.uniform(-2, 2, 2), rng.uniform(-2, 2, 2)
         Yb = ex1.balanced_regressor(robot, q, dq, ddq)
         np.testing.assert_allclose(
-            Yb @ np.array(a_fn(*robot.values())), numeric.torque(robot, q, dq, ddq), atol=1e-10
+            Yb @ np.array(a_fn(*robot.values())), rp.torque(robot, q, dq, ddq), atol=1e-10
         )
 
 

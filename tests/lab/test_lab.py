@@ -12,8 +12,7 @@ import viser
 import websockets.sync.client
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 
-from app import numeric
-from app.exercises import ex4, ex5
+from app.exercises import ex4, ex5, rp
 from app.lab.geometry import RobotScene, plane_to_world
 from app.lab.panels import Chart
 from app.robot import DEFAULT_ROBOT, Robot
@@ -50,7 +49,7 @@ def test_drawn_end_effector_is_where_the_kinematics_put_it(local_viser, plane):
         q = rng.uniform([-math.pi, -0.5], [math.pi, 1.0])
         scene.set_robot(robot)
         scene.set_pose(q)
-        expected = plane_to_world(plane, numeric.end_effector(robot, q))
+        expected = plane_to_world(plane, rp.end_effector(robot, q))
         assert np.allclose(scene.end_effector_world(), expected, atol=1e-6)
 
 

@@ -5,8 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app import numeric
-from app.exercises import ex1, ex3
+from app.exercises import ex1, ex3, rp
 from app.robot import Robot
 
 finite = st.floats(-2.0, 2.0, allow_nan=False)
@@ -29,7 +28,7 @@ def test_balanced_coefficients_reproduce_tau_with_the_balanced_regressor(q, dq, 
     a = ex1.balanced_coefficients(robot)
     assert a.shape == (2,)
     tau = ex1.balanced_regressor(robot, q, dq, ddq) @ a
-    assert np.allclose(tau, numeric.torque(robot, q, dq, ddq), rtol=1e-9, atol=1e-9)
+    assert np.allclose(tau, rp.torque(robot, q, dq, ddq), rtol=1e-9, atol=1e-9)
 
 
 @pytest.mark.parametrize(("q0", "c"), [((0.0, 0.3), 1.0), ((-1.2, -0.4), 0.2), ((2.0, 0.9), 2.5)])
@@ -38,9 +37,9 @@ def test_motion_under_optimal_velocity_turns_joint_1_at_c_over_m11(q0, c):
     t = np.linspace(0.0, 3.0, 31)
     q = ex3.motion_under_optimal_velocity(robot, q0, c, t)
     # Independent route: M11 depends on q2 only and dq2* = 0, so q1 grows linearly at c / M11(q2).
-    m11 = numeric.inertia(robot, q0)[0, 0]
+    m11 = rp.inertia(robot, q0)[0, 0]
     assert np.allclose(q[:, 0], q0[0] + c / m11 * t, atol=1e-9)
     assert np.allclose(q[:, 1], q0[1], atol=1e-12)
     # Along the motion the constrained momentum stays p1 = c.
     for qi in q[::10]:
-        assert numeric.inertia(robot, qi)[0] @ ex3.optimal_velocity(robot, qi, c) == pytest.approx(c)
+        assert rp.inertia(robot, qi)[0] @ ex3.optimal_velocity(robot, qi, c) == pytest.approx(c)

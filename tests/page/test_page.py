@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from app import ROOT, numeric
+from app import ROOT
 from app import symbols as s
-from app.exercises import ex3, ex4
+from app.exercises import ex3, ex4, rp
 from app.figures import SCALE, figure1, figure2
 from app.page import page_html
 from app.page.examples import ORIGIN, examples
@@ -208,7 +208,7 @@ def test_every_printed_difference_is_shown_at_its_formula(html):
 def test_figures_are_drawn_from_the_kinematics():
     q = (0.7, 0.3)
     svg = figure1(DEFAULT_ROBOT, q, ident="t1")
-    x, y = numeric.end_effector(DEFAULT_ROBOT, q)
+    x, y = rp.end_effector(DEFAULT_ROBOT, q)
     slider = re.search(r'<line class="slider" x1="[^"]+" y1="[^"]+" x2="([^"]+)" y2="([^"]+)"', svg)
     assert float(slider.group(1)) == pytest.approx(x * SCALE, abs=0.06)
     assert float(slider.group(2)) == pytest.approx(-y * SCALE, abs=0.06)
@@ -264,13 +264,13 @@ def test_appended_ex4_law_structure_gives_the_control_torque():
     a = ex4.acceleration_command(gains, task, x, y, dx, dy)
     law = ex4.control_law_structure()["law"].expr
     numbers = {
-        "M": numeric.inertia(robot, q),
-        "J": numeric.jacobian(robot, q),
-        r"\dot{J}": numeric.jacobian_derivative(robot, q, dq),
+        "M": rp.inertia(robot, q),
+        "J": rp.jacobian(robot, q),
+        r"\dot{J}": rp.jacobian_derivative(robot, q, dq),
         r"\dot{q}": np.array(dq).reshape(2, 1),
         "a": np.array(a).reshape(2, 1),
-        "c": numeric.coriolis(robot, q, dq).reshape(2, 1),
-        "g": numeric.gravity(robot, q).reshape(2, 1),
+        "c": rp.coriolis(robot, q, dq).reshape(2, 1),
+        "g": rp.gravity(robot, q).reshape(2, 1),
         "F": np.array(F).reshape(2, 1),
     }
     subs = {m: sp.Matrix(numbers[m.name]) for m in law.atoms(sp.MatrixSymbol)}

@@ -15,7 +15,8 @@ import numpy as np
 import viser
 import viser.uplot as uplot
 
-from app import numeric, printed
+from app import printed
+from app.exercises import rp
 from app.lab.controls import Slider
 from app.lab.geometry import Plane
 from app.robot import DEFAULT_ROBOT, UNITS, Robot
@@ -55,7 +56,7 @@ class Motion:
 
 def end_effector_path(robot: Robot, q: np.ndarray) -> np.ndarray:
     """End-effector positions (N, 2) along joint positions q (N, 2), from the compiled kinematics."""
-    return np.array([numeric.end_effector(robot, qi) for qi in q])
+    return np.array([rp.end_effector(robot, qi) for qi in q])
 
 
 class Chart:

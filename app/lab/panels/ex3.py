@@ -5,8 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app import numeric
-from app.exercises import ex3
+from app.exercises import ex3, rp
 from app.lab.controls import all_finite, fmt, fmt_vector
 from app.lab.panels import Chart, Motion, Panel, end_effector_path
 from app.robot import Robot
@@ -57,7 +56,7 @@ class Ex3Panel(Panel):
         c = self.c.read()
         dq = ex3.optimal_velocity(robot, q, c)
         p = ex3.momentum(robot, q, dq)
-        energy = ex3.kinetic_energy(numeric.inertia(robot, q), dq)
+        energy = ex3.kinetic_energy(rp.inertia(robot, q), dq)
         t = np.linspace(0.0, DURATION, SAMPLES)
         motion = ex3.motion_under_optimal_velocity(robot, q, c, t)
         path = end_effector_path(robot, motion)

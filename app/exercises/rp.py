@@ -1,0 +1,133 @@
+"""The exam's RP robot as the engine serves it: the preset's description and compiled model at a Robot's values.
+
+Every term of the dynamic model (M, c, g, tau, Y, a) the exam's exercises use is the engine's
+(app.robots), the same compiled model the robot lab and /api/robots/* use for this preset. The
+end-effector's position, Jacobian and its derivative in the plane of motion (Exercise 4) are the exam's
+own steps of the engine's derivation (app.model), compiled here.
+"""
+
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+
+from app import model, robots
+from app.exercises.closed_form import ARGS, compile_expr
+from app.robot import Robot
+from app.robots.description import with_value
+from app.robots.numeric import CompiledRobot
+
+NAMES = ("l1", "l2", "dc1", "m1", "m2", "I1", "I2", "g0")  # Robot.values()'s order
+
+
+@cache
+def description() -> robots.Description:
+    """The preset of the exam's robot (Fig. 1)."""
+    return robots.robot(robots.EXAM)
+
+
+def _compiled(description: robots.Description) -> CompiledRobot:
+    f = robots.dynamics(description)
+    if not isinstance(f, CompiledRobot):  # a two-joint robot the engine derives is never routed elsewhere
+        raise TypeError(f"the exam's robot is not served by its compiled model: {type(f).__name__}")
+    return f
+
+
+@cache
+def engine() -> CompiledRobot:
+    """The engine's numeric model of the preset (derived and compiled once per process, from its cache)."""
+    return _compiled(description())
+
+
+@cache
+def balanced() -> CompiledRobot:
+    """The engine's numeric model of the preset with a balanced first link, dc1 = 0 (Ex. 1b)."""
+    return _compiled(with_value(description(), "dc1", 0))
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """p_ee, J and Jdot in the plane of motion; each takes (*STATE, *robot values)."""
+
+    p_ee: object
+    J: object
+    Jdot: object
+
+
+@cache
+def kinematics() -> Kinematics:
+    """The end-effector's steps of the derivation compiled once per process."""
+    d = model.derivation()
+    return Kinematics(**{name: compile_expr(ARGS, d[name]) for name in ("p_ee", "J", "Jdot")})
+
+
+def warm() -> None:
+    """Derive and compile the preset, its balanced case and the end-effector's steps once per process."""
+    engine()
+    balanced()
+    kinematics()
+
+
+def values(robot: Robot) -> dict[str, float]:
+    """The robot's parameters as the engine takes them: by name."""
+    return dict(zip(NAMES, robot.values(), strict=True))
+
+
+def _state(x) -> np.ndarray:
+    return np.asarray(x, dtype=float)
+
+
+def inertia(robot: Robot, q) -> np.ndarray:
+    """M(q), 2x2 (q one state) or (N, 2, 2) (q of shape (N, 2))."""
+    return engine().M(_state(q), values(robot))
+
+
+def coriolis(robot: Robot, q, dq) -> np.ndarray:
+    """c(q, dq)."""
+    return engine().c(_state(q), _state(dq), values(robot))
+
+
+def gravity(robot: Robot, q) -> np.ndarray:
+    """g(q)."""
+    return engine().g(_state(q), values(robot))
+
+
+def torque(robot: Robot, q, dq, ddq) -> np.ndarray:
+    """tau = M ddq + c + g."""
+    return engine().tau(_state(q), _state(dq), _state(ddq), values(robot))
+
+
+def coefficients(robot: Robot) -> np.ndarray:
+    """The dynamic coefficients a (3,)."""
+    return engine().coefficients(values(robot))
+
+
+def _args(robot: Robot, q, dq=(0.0, 0.0)) -> tuple[float, ...]:
+    return (q[0], q[1], dq[0], dq[1], 0.0, 0.0, *robot.values())
+
+
+def end_effector(robot: Robot, q) -> np.ndarray:
+    """p_ee(q) = (x, y) in the plane of motion."""
+    return np.asarray(kinematics().p_ee(*_args(robot, q)), dtype=float).reshape(2)
+
+
+def jacobian(robot: Robot, q) -> np.ndarray:
+    """J(q), 2x2."""
+    return np.asarray(kinematics().J(*_args(robot, q)), dtype=float)
+
+
+def jacobian_derivative(robot: Robot, q, dq) -> np.ndarray:
+    """Jdot(q, dq), 2x2."""
+    return np.asarray(kinematics().Jdot(*_args(robot, q, dq)), dtype=float)
+
+
+def joint_acceleration(robot: Robot, q, dq, tau, F=(0.0, 0.0)) -> np.ndarray:
+    """Forward dynamics of eq. (5): ddq = M^-1 (tau + J^T F - c - g)."""
+    rhs = _state(tau) + jacobian(robot, q).T @ _state(F)
+    return np.linalg.solve(inertia(robot, q), rhs - coriolis(robot, q, dq) - gravity(robot, q))
+
+
+def kinetic_energy(robot: Robot, q, dq) -> float:
+    """T = 1/2 dq^T M(q) dq."""
+    dq = _state(dq)
+    return 0.5 * float(dq @ inertia(robot, q) @ dq)
