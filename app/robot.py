@@ -42,13 +42,17 @@ RULES: dict[str, tuple[bool, float]] = {
 
 def check_number(field: str, value: float, lower: float = 0.0, strict: bool = True) -> float:
     """Return value as a float, or raise ParameterError naming the field and the rule."""
-    rule = "finite" if lower == -math.inf else f"{'>' if strict else '>='} {lower:g} and finite"
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ParameterError(field, f"a number {rule}", value)
-    v = float(value)
-    if not math.isfinite(v) or (v <= lower if strict else v < lower):
-        raise ParameterError(field, rule, value)
-    return v
+    if type(value) is float or (isinstance(value, int | float) and not isinstance(value, bool)):
+        v = float(value)
+        if math.isfinite(v) and (v > lower if strict else v >= lower):
+            return v
+        raise ParameterError(field, _rule(lower, strict), value)
+    raise ParameterError(field, f"a number {_rule(lower, strict)}", value)
+
+
+def _rule(lower: float, strict: bool) -> str:
+    # written only for a refusal: formatting it on every accepted number cost a request's numerics
+    return "finite" if lower == -math.inf else f"{'>' if strict else '>='} {lower:g} and finite"
 
 
 @dataclass(frozen=True)

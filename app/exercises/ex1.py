@@ -30,8 +30,8 @@ def dynamics(robot: Robot, q, dq, ddq) -> Dynamics:
         c=f.c(q, dq, v),
         g=f.g(q, v),
         tau=f.tau(q, dq, ddq, v),
-        Y=f.Y(q, dq, ddq, v),
-        coefficients=f.coefficients(v),
+        Y=rp.regressor(robot, q, dq, ddq),
+        coefficients=rp.coefficients(robot),
     )
 
 

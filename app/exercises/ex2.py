@@ -73,9 +73,9 @@ def _compiled():
         closed_form.compile_vector(args, d["h"].expr),
         closed_form.compile_vector((s.t, *args), d["H_t"].expr),
         # q, dq and ddq of eq. (1) in one call: the states where the engine's model is asked
-        closed_form.compile_vector(
+        closed_form.compile_expr(
             (s.t, *TRAJ_ARGS),
-            trajectory_position().col_join(trajectory_velocity()).col_join(trajectory_acceleration()),
+            list(trajectory_position().col_join(trajectory_velocity()).col_join(trajectory_acceleration())),
         ),
     )
 
@@ -97,8 +97,13 @@ def momentum_integral(robot: Robot, traj: Trajectory) -> np.ndarray:
 
 def joint_states(traj: Trajectory, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """q(t), dq(t) and ddq(t) of eq. (1) at the times t, each of shape (N, 2)."""
-    states = _compiled()[2](_times(t), *traj.values())
-    return states[:, 0:2], states[:, 2:4], states[:, 4:6]
+    t = _times(t)
+    # one row per joint quantity: the (N, 2) views' joints are then contiguous rows, which the
+    # engine's vectorized model reads faster than strided columns
+    rows = np.empty((6, len(t)))
+    for k, entry in enumerate(_compiled()[2](t, *traj.values())):
+        rows[k] = entry
+    return rows[0:2].T, rows[2:4].T, rows[4:6].T
 
 
 def joint_trajectory(traj: Trajectory, t) -> tuple[np.ndarray, np.ndarray]:

@@ -6,14 +6,16 @@ end-effector's position, Jacobian and its derivative in the plane of motion (Exe
 own steps of the engine's derivation (app.model), compiled here.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 
 import numpy as np
 
 from app import model, robots
 from app.exercises.closed_form import ARGS, compile_expr
 from app.robot import Robot
+from app.robots import straight_line
 from app.robots.description import with_value
 from app.robots.numeric import CompiledRobot
 
@@ -45,6 +47,34 @@ def balanced() -> CompiledRobot:
     return _compiled(with_value(description(), "dc1", 0))
 
 
+@cache
+def _regressor_of_one_state() -> Callable:
+    """The engine's Y printed by its straight-line printer for one state on floats: its batch function
+    cost tens of microseconds of numpy calls on one state, the whole of Ex. 1's other terms several times."""
+    m = robots.model(description())
+    size = m.n * m.r
+    tail = [
+        f"out = _empty({size})",
+        *(f"out[{k}] = e_{k}" for k in range(size)),
+        f"return out.reshape({m.n}, {m.r})",
+    ]
+    code = straight_line.code("Y", [m.q, m.dq, m.ddq, m.parameters], list(m.Y), tail)
+    return straight_line.loaded("Y", code, [p.name for p in m.parameters])
+
+
+def regressor(robot: Robot, q, dq, ddq) -> np.ndarray:
+    """Y(q, dq, ddq) of one state, n x r."""
+    return _regressor_of_one_state()(_floats(q), _floats(dq), _floats(ddq), values(robot))
+
+
+@lru_cache(maxsize=256)
+def coefficients(robot: Robot) -> np.ndarray:
+    """The dynamic coefficients a (r,), once per robot (a function of its parameters alone); read-only."""
+    a = engine().coefficients(values(robot))
+    a.flags.writeable = False
+    return a
+
+
 @dataclass(frozen=True)
 class Kinematics:
     """p_ee, J and Jdot in the plane of motion; each takes (*STATE, *robot values)."""
@@ -66,11 +96,16 @@ def warm() -> None:
     engine()
     balanced()
     kinematics()
+    _regressor_of_one_state()
 
 
 def values(robot: Robot) -> dict[str, float]:
     """The robot's parameters as the engine takes them: by name."""
     return dict(zip(NAMES, robot.values(), strict=True))
+
+
+def _floats(x) -> list[float]:
+    return np.asarray(x, dtype=float).tolist()
 
 
 def _state(x) -> np.ndarray:
@@ -95,11 +130,6 @@ def gravity(robot: Robot, q) -> np.ndarray:
 def torque(robot: Robot, q, dq, ddq) -> np.ndarray:
     """tau = M ddq + c + g."""
     return engine().tau(_state(q), _state(dq), _state(ddq), values(robot))
-
-
-def coefficients(robot: Robot) -> np.ndarray:
-    """The dynamic coefficients a (3,)."""
-    return engine().coefficients(values(robot))
 
 
 def _args(robot: Robot, q, dq=(0.0, 0.0)) -> tuple[float, ...]:

@@ -44,6 +44,20 @@ def _global_names(code: types.CodeType) -> set[str]:
     return out
 
 
+def _broadcast_shape(*groups) -> tuple[int, ...]:
+    """The shape the arrays among the groups' items broadcast to (floats count as ()): one compare per
+    item when they share a shape, as a batch's do, where np.broadcast_shapes cost tens of microseconds."""
+    shape: tuple[int, ...] = ()
+    for group in groups:
+        for x in group:
+            if type(x) is _ndarray:
+                if x.shape != shape:
+                    shape = np.broadcast_shapes(shape, x.shape)
+            elif not isinstance(x, int | float):  # a numpy scalar or a sequence
+                shape = np.broadcast_shapes(shape, np.shape(x))
+    return shape
+
+
 def _compile(lambdified: tuple[bytes, dict]) -> Callable:
     """The function of `_lambdified`; constant entries broadcast to the states' shape."""
     code, names = lambdified
@@ -53,10 +67,15 @@ def _compile(lambdified: tuple[bytes, dict]) -> Callable:
     fn = types.FunctionType(marshal.loads(code), namespace)
 
     def evaluate(*values):
-        out = [np.asarray(e, dtype=float) for e in fn(*values)]
+        entries = fn(*values)
         # the arguments' shape too: entries constant in the state (a gantry's M) keep the state axis
-        shape = np.broadcast_shapes(*(np.shape(v) for v in values), *(e.shape for e in out))
-        return np.stack([np.broadcast_to(e, shape) for e in out], axis=-1) if out else np.zeros((*shape, 0))
+        shape = _broadcast_shape(values, entries)
+        # each entry written into one new array (a constant one broadcast there): a few microseconds
+        # per call, where converting, broadcasting and stacking each entry cost tens on a short batch
+        out = np.empty((*shape, len(entries)))
+        for k, entry in enumerate(entries):
+            out[..., k] = entry
+        return out
 
     return evaluate
 
@@ -101,10 +120,10 @@ class CompiledRobot:
 
     def _args(self, q, dq=None, ddq=None) -> list:
         q = np.asarray(q, dtype=float)
-        zeros = np.zeros_like(q)
+        zeros = np.zeros_like(q) if dq is None or ddq is None else None
         dq = zeros if dq is None else np.asarray(dq, dtype=float)
         ddq = zeros if ddq is None else np.asarray(ddq, dtype=float)
-        return [*np.moveaxis(q, -1, 0), *np.moveaxis(dq, -1, 0), *np.moveaxis(ddq, -1, 0)]
+        return [*_joints(q), *_joints(dq), *_joints(ddq)]
 
     def _values(self, values: dict[str, float]) -> list[float]:
         return [float(values[name]) for name in self.parameter_names]
@@ -179,6 +198,11 @@ class CompiledRobot:
         """Every link's centre of mass in frame 0: shape (..., n, 3)."""
         out = self._coms(*self._args(q), *self._values(values))
         return out.reshape(*out.shape[:-1], self.n, 3)
+
+
+def _joints(x: np.ndarray):
+    """The joints' values of states (..., n), joint first: a transpose (a view) up to a batch of states."""
+    return x.T if x.ndim <= 2 else np.moveaxis(x, -1, 0)
 
 
 def _array(entries: list[str], shape: tuple[int, ...]) -> list[str]:
