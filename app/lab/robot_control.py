@@ -29,6 +29,7 @@ from app.lab.controls import all_finite, fmt, fmt_vector
 from app.lab.latest_solve import LatestSolve, note
 from app.lab.panels import Motion
 from app.lab.robot_playback import Playback
+from app.lab.shown_answer import ShownAnswer
 from app.robots import units
 from app.robots.control import adaptive as adaptive_law
 from app.robots.control.laws import (
@@ -271,7 +272,7 @@ def masses(d: robots.Description) -> list[str]:
     return [name for name in d.dynamic_names if d.units.get(name) == "kg"]
 
 
-class Control:
+class Control(ShownAnswer):
     """The Control folder of one tab: law, gains, reference, model error, simulate, charts, player;
     its sub-folders (a push on a link, a wall) are each made by `subfolders`' (control, lab, gui)."""
 
@@ -473,13 +474,8 @@ class Control:
 
     # -- under the tab's lock, for the newest request only
     def _refused(self, text: str) -> None:
-        self.result = None
-        self.playback.clear()
+        super()._refused(text)
         self._show_estimates(False)
-        self.out.content = text
-
-    def _progress(self, text: str) -> None:
-        self.out.content = text
 
     def _answered(self, request: Request, r: Closed) -> None:
         """Chart the answer and play it from t = 0."""

@@ -20,6 +20,7 @@ from app.lab.latest_solve import LatestSolve, note
 from app.lab.panels import Motion
 from app.lab.robot_control import SERIES_COLORS, samples_for
 from app.lab.robot_playback import Playback
+from app.lab.shown_answer import ShownAnswer
 from app.robots import units
 from app.robots.control import elastic
 from app.robots.control.gravity_bound import gravity_bound
@@ -94,7 +95,7 @@ def elastic_loop(r: ElasticRequest) -> Elastic:
     return Elastic(s, alpha, proven, rest, motion)
 
 
-class ElasticFolder:
+class ElasticFolder(ShownAnswer):
     """The elastic-joints sub-folder of one tab's Control folder."""
 
     def __init__(self, control, lab, gui: viser.GuiApi):
@@ -193,14 +194,6 @@ class ElasticFolder:
         """Nothing of its own in the scene: the robot alone shows the links' motion."""
 
     # -- under the tab's lock, for the newest request only
-    def _refused(self, text: str) -> None:
-        self.result = None
-        self.playback.clear()
-        self.out.content = text
-
-    def _progress(self, text: str) -> None:
-        self.out.content = text
-
     def _answered(self, request: ElasticRequest, r: Elastic) -> None:
         self.result = r
         m = r.motion
