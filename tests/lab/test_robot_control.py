@@ -1,5 +1,6 @@
 """The lab's Control folder: its charts are the engine's closed loop for the same inputs, a loop too
-stiff to simulate is the engine's message (and the folder works on), and the played loop moves the robot.
+stiff to simulate is the engine's message (and the folder works on), and the played loop moves the robot;
+the regulation folder's iterative gravity learning is the engine's, iteration by iteration.
 
 A real server process and a real websocket client (tests.viser_client): the charts' data is read off
 the wire as a browser would receive it, and compared with app.robots.control's simulate called here on
@@ -17,6 +18,8 @@ from app import robots
 from app.lab.controls import fmt
 from app.lab.robot_control import exciting_reference, sine_reference
 from app.robots import units
+from app.robots.control import regulation
+from app.robots.control.gravity_bound import gravity_bound
 from app.robots.control.laws import (
     Reference,
     computed_torque,
@@ -296,4 +299,75 @@ def test_the_adaptive_estimates_reach_a_under_an_exciting_reference_and_stall_at
         time.sleep(SETTLE)
         c.click(SIMULATE)
         c.wait_until(lambda: series(c, A_CHART) is None, timeout=120)
+    assert "Traceback" not in live_server.log()
+
+
+LEARNING = "PD + iterative gravity learning"
+ERRORS_CHART = "‖q_d − q_i‖ per iteration i, the learning's steady-state error"
+FEEDFORWARD_CHART = "u_i per iteration i, the learned feedforward (dashed: g(q_d))"
+Q_CHART = "q(t) converging to q_d"
+
+
+def test_the_regulation_folder_learns_gravity_as_the_engine_does(live_server):
+    """The iterations charted are the engine's iterative_learning for the same gains, γ and start: ‖q_d − q_i‖
+    contracts by the engine's ratio and u_i reaches g(q_d); the verdict follows λ_min(K_P) > α, γ ≥ 2."""
+    d = robots.robot("2R")
+    n = d.n
+    gamma, iterations, duration = 2.0, 4, 2.0
+    with ViserClient(f"{live_server.url}/lab/robot/2R/", timeout=60) as c:
+        c.wait_for_gui("regulation law")
+        c.set_value("regulation law", LEARNING)
+        c.set_value("γ, learning: the gain γ K_P (no unit)", gamma)
+        c.set_value("iterations, learning (count)", iterations)
+        c.set_value("duration of the regulation (s)", duration)
+        time.sleep(SETTLE)
+        c.click("simulate")
+        errors = c.wait_until(lambda: series(c, ERRORS_CHART), timeout=120)
+        feedforward = c.wait_until(lambda: series(c, FEEDFORWARD_CHART))
+        motion = c.wait_until(lambda: series(c, Q_CHART))
+
+        q_d = np.array([c.value(label) for label in labels(c, "q_d,")])
+        KP = np.array([c.value(label) for label in labels(c, "KP,")])
+        KD = np.array([c.value(label) for label in labels(c, "KD,")])
+        q0 = joint_values(c, d)
+        p = plant(d)
+        alpha = gravity_bound(d, [None] * n).alpha
+        samples = len(motion[0])
+        out = regulation.iterative_learning(
+            p, np.diag(KP), np.diag(KD), gamma, q_d, q0, iterations, duration, samples, alpha
+        )
+        its = out.iterations
+        np.testing.assert_allclose(errors[0], np.arange(1, iterations + 1))
+        np.testing.assert_allclose(errors[1], [it.error for it in its], rtol=1e-6, atol=1e-12)
+        np.testing.assert_allclose(np.array(feedforward[1 : n + 1]).T, [it.u for it in its], rtol=1e-6)
+        g = p.g(q_d)
+        np.testing.assert_allclose(np.array(feedforward[n + 1 : 2 * n + 1]).T, np.tile(g, (iterations, 1)))
+        # the motion is the last iteration's, from its own start
+        np.testing.assert_allclose(motion[0], out.loop.t[-samples:] - out.loop.t[-samples])
+        np.testing.assert_allclose(np.array(motion[1 : n + 1]).T, out.loop.q[-samples:], rtol=1e-6, atol=1e-9)
+        # what the proof guarantees: each error at most the ratio times the one before, u_i to g(q_d)
+        assert np.isfinite(out.ratio) and out.ratio < 1
+        e = [it.error for it in its]
+        assert all(b <= out.ratio * a + 1e-9 for a, b in zip(e, e[1:], strict=False))
+        assert np.abs(its[-1].u - g).max() < np.abs(its[0].u - g).max()
+        lam = float(KP.min())
+        assert lam > alpha
+        c.wait_until(lambda: c.text_containing("learning-condition"))
+        shown = c.text_containing("learning-condition")
+        assert fmt(lam, "N m/rad") in shown and fmt(alpha, "N m/rad") in shown
+        assert "<span id='learning-condition'>holds</span>" in shown
+        assert fmt(out.ratio) in shown
+
+        # γ below 2: the condition fails, whatever the gains
+        c.set_value("γ, learning: the gain γ K_P (no unit)", 1.0)
+        c.set_value("iterations, learning (count)", 2)
+        time.sleep(SETTLE)
+        c.click("simulate")
+        c.wait_until(lambda: "<span id='learning-condition'>fails</span>" in c.text_containing("learning-"))
+        # back to PD + gravity compensation: the iteration charts go
+        c.set_value("regulation law", "PD + gravity compensation g(q)")
+        time.sleep(SETTLE)
+        c.click("simulate")
+        c.wait_until(lambda: c.text_containing("regulation-error"))
+        c.wait_until(lambda: series(c, ERRORS_CHART) is None)
     assert "Traceback" not in live_server.log()
