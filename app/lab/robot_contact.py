@@ -1,26 +1,35 @@
-"""Contact on the lab's robot: the tool pressed against a compliant wall under impedance control.
+"""Contact on the lab's robot: the tool against a compliant wall (impedance, admittance) or sliding on a
+rigid frictionless surface (hybrid force/velocity control).
 
-The sub-folder reads where the wall is (a distance ahead of the tool along one task axis), its
-stiffness K_e and damping D_e, the target impedance (M_d, D_d, K_d, one value for every component),
-the rest point x_d past the tool and how the force is sensed; the engine simulates the loop on the
-robot at the lab's values from rest at the joint sliders' q with the wall's force mapped by Jᵀ
-(app.robots.control.interaction), and solves the steady state's contact force in closed form. The
-wall is drawn in the 3D scene; the normal force f(t) is charted against the steady state. Nothing
-here computes physics. The tool's position is the task, so the robot must be square (as many
-position components as joints).
+The sub-folder reads the law. Against the wall: where it is (a distance ahead of the tool along one
+task axis), its stiffness K_e and damping D_e, the target impedance (M_d, D_d, K_d, one value for every
+component), the rest point x_d past the tool, how the force is sensed, and for the admittance law the
+gains of the inner position loop that tracks the target's reference x_r; the engine simulates the loop
+on the robot at the lab's values from rest at the joint sliders' q with the wall's force mapped by Jᵀ
+(app.robots.control.interaction), and solves the steady state's contact force in closed form. On the
+surface (through the tool and the direction to the base): the normal force F_n, the speed v_t along it
+toward the base and the velocity gain K_v; the engine (app.robots.control.constraints) states the task's natural and artificial
+constraints, simulates the hybrid law with the surface's reaction as the constrained dynamics'
+multiplier, and that multiplier is the normal force. The wall or the surface is drawn in the 3D scene;
+the forces and the tangential velocity are charted against their set points. Nothing here computes
+physics. The tool's position is the task, so the robot must be square (as many position components as
+joints).
 """
 
 from dataclasses import dataclass
+from html import escape
 
 import numpy as np
 import viser
 
-from app.lab.controls import all_finite, fmt
+from app.lab.controls import all_finite, fmt, fmt_vector
 from app.lab.latest_solve import LatestSolve, note
 from app.lab.panels import Motion
-from app.lab.robot_control import samples_for
+from app.lab.robot_control import SERIES_COLORS, samples_for
 from app.lab.robot_playback import Playback
 from app.lab.robot_scene import rotation_between, wxyz
+from app.lab.shown_answer import ShownAnswer
+from app.robots.control import constraints as H
 from app.robots.control import interaction as I
 from app.robots.control.loop import simulate
 from app.robots.control.plant import plant
@@ -29,20 +38,30 @@ from app.robots.exercises import typed
 from app.robots.field_error import FieldError
 
 WALL_COLOR = (150, 150, 170)
+SURFACE_COLOR = (120, 130, 120)
 STEADY_COLOR = "#888888"
-SENSINGS = {
+ADMITTANCE = "admittance: x_r tracked by an inner position loop"
+HYBRID = "hybrid force/velocity on a rigid surface"
+LAWS = {
     "impedance, F measured (fed back)": "measured",
     "impedance, F_d in place of F": "desired",
     "impedance, no force sensor": "none",
+    ADMITTANCE: "admittance",
+    HYBRID: "hybrid",
 }
+F_CHART = "f(t), the wall's normal force (dashed: steady state)"
+X_R_CHART = "δ(t), depth into the wall of the tool and of x_r (dashed)"
+SURFACE_FORCE_CHART = "f(t), the surface's normal force on the tool (dashed: F_n)"
+V_T_CHART = "v_t(t), the tool's velocity along the surface (dashed: the set v_t)"
 
 
 @dataclass(frozen=True)
 class ContactRequest:
-    """One press of "simulate the contact": the robot, start, wall and target as they were then."""
+    """One press of "simulate the contact": the robot, start, law and its inputs as they were then."""
 
     d: Description
     q0: np.ndarray
+    law: str  # a value of LAWS
     distance: float  # m, from the tool to the wall, toward the base
     Ke: float
     De: float
@@ -50,13 +69,18 @@ class ContactRequest:
     D_d: float
     K_d: float
     depth: float  # m, x_d past the tool, toward the base
-    force: str
+    KP: float  # 1/s², the admittance's inner position loop
+    KD: float  # 1/s
+    F_n: float  # N, the hybrid law's normal force
+    v_t: float  # m/s, its speed along the surface's first tangent
+    K_v: float  # 1/s, its velocity gain
     T: float
 
 
 @dataclass(frozen=True)
 class Contact:
-    """The loop against the wall: t, q, the normal force f(t), the wall, and the steady state."""
+    """The loop against the wall: t, q, the normal force f(t), the wall, and the steady state; under the
+    admittance law the reference x_r(t) too."""
 
     t: np.ndarray
     q: np.ndarray
@@ -64,61 +88,122 @@ class Contact:
     wall: "I.Wall"
     steady: "I.SteadyState"
     axes: tuple[int, ...]
+    depth: np.ndarray  # (N,) m: the tool's penetration into the wall
+    x_r_depth: np.ndarray | None = None  # (N,) m: the admittance reference's
+
+
+@dataclass(frozen=True)
+class Slide:
+    """The hybrid loop on the surface: t, q, the surface's normal force f(t) (the multiplier), the tool's
+    tangential velocity v(t) (N, m-1), the task, its constraints and the largest drift off the surface."""
+
+    t: np.ndarray
+    q: np.ndarray
+    f: np.ndarray
+    v: np.ndarray
+    surface: "H.Surface"
+    task: "H.Hybrid"
+    constraints: list["H.Constraint"]
+    drift: float
+    axes: tuple[int, ...]
+
+
+def outward(space: "I.ToolSpace", q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The tool's position at q0 and the direction from the base to it. Pressing toward the base folds
+    the arm, where pressing outward would stretch it to the edge of its reach, J singular."""
+    x0 = space.position(q0)
+    return x0, x0 / max(float(np.linalg.norm(x0)), 1e-9)
 
 
 def contacted(r: ContactRequest) -> Contact:
-    """The engine's impedance loop against the wall (in an admitted job)."""
+    """The engine's impedance or admittance loop against the wall (in an admitted job)."""
     p, space = plant(r.d), I.tool_space(r.d)
     m = space.m
-    x0 = space.position(r.q0)
-    # toward the base: pressing there folds the arm, where pressing outward would stretch it to the
-    # edge of its reach, J singular
-    inward = -x0 / max(float(np.linalg.norm(x0)), 1e-9)
-    w = I.wall(x0 + r.distance * inward, -inward, r.Ke, r.De, m)
-    target = I.impedance([r.M_d] * m, [r.D_d] * m, [r.K_d] * m, x0 + r.depth * inward, None, m, r.force)
-    sensor, external = I.contact(space, w)
-    law = I.impedance_law(p, space, target, sensor, w, r.q0)
-    out = simulate(
-        p, law, r.q0, None, r.T, samples_for(r.T), external=external, omega=I.world_omega(p, space, w, r.q0)
-    )
-    f = np.array([w.push(*_tool(space, q, dq)) for q, dq in zip(out.q, out.dq, strict=True)])
-    if not all_finite(out.q, f):
+    x0, out_ = outward(space, r.q0)
+    w = I.wall(x0 - r.distance * out_, out_, r.Ke, r.De, m)
+    admits = LAWS[r.law] == "admittance"
+    force = "measured" if admits else LAWS[r.law]
+    target = I.impedance([r.M_d] * m, [r.D_d] * m, [r.K_d] * m, x0 - r.depth * out_, None, m, force)
+    inner = (r.KP * np.eye(m), r.KD * np.eye(m)) if admits else None
+    out, forces = I.simulate_contact(p, p, space, space, target, w, r.q0, None, r.T, samples_for(r.T), inner)
+    f = forces @ w.normal
+    depth = np.array([w.penetration(space.position(q)) for q in out.q])
+    x_r = np.array([w.penetration(x) for x in out.z[:, :m]]) if admits else None
+    if not all_finite(out.q, f, *(a for a in (x_r,) if a is not None)):
         raise FieldError("contact", "the simulation left the finite numbers (a wall too stiff?)")
-    return Contact(out.t, out.q, f, w, I.steady_state(target, w), space.axes)
+    return Contact(out.t, out.q, f, w, I.steady_state(target, w), space.axes, depth, x_r)
 
 
-def _tool(space, q, dq) -> tuple[np.ndarray, np.ndarray]:
-    x, J = space.jacobian(q)
-    return x, J @ dq
+def across(direction: np.ndarray) -> np.ndarray:
+    """A unit direction normal to `direction`: in the plane, it turned by +90 degrees; in space, the axis
+    least aligned with it, less its component along it."""
+    if direction.shape == (2,):
+        return np.array([-direction[1], direction[0]])
+    axis = np.eye(3)[int(np.argmin(np.abs(direction)))]
+    normal = axis - (axis @ direction) * direction
+    return normal / np.linalg.norm(normal)
 
 
-class ContactFolder:
+def slid(r: ContactRequest) -> Slide:
+    """The engine's hybrid force/velocity loop on the surface through the tool and the direction to the
+    base (in an admitted job): sliding toward the base folds the arm, where sliding across that direction
+    would stretch it out of its reach."""
+    p, space = plant(r.d), I.tool_space(r.d)
+    m, n = space.m, r.d.n
+    x0, out_ = outward(space, r.q0)
+    s = H.surface(x0, across(out_), m)
+    # the set speed toward the base in the surface's tangent frame (the direction lies in the surface)
+    task = H.hybrid(r.F_n, s.tangents.T @ (-r.v_t * out_), [r.K_v] * (m - 1), m)
+    rest = np.zeros(n)
+    H.start_on(space, s, r.q0, rest)
+    law = H.hybrid_law(p, space, s, task)
+    out = simulate(p, law, r.q0, rest, r.T, samples_for(r.T), H.constraint_torque(p, space, s, law))
+    f = np.array(
+        [H.multiplier(p, space, s, q, dq, tau) for q, dq, tau in zip(out.q, out.dq, out.tau, strict=True)]
+    )
+    v = np.array([s.tangents.T @ (space.jacobian(q)[1] @ dq) for q, dq in zip(out.q, out.dq, strict=True)])
+    drift = max(abs(s.distance(space.position(q))) for q in out.q)
+    if not all_finite(out.q, f, v, drift):
+        raise FieldError("hybrid", "the simulation left the finite numbers (the arm near a singular J?)")
+    constraints = H.task_constraints(s, task.F_n, task.v_t, space.names)
+    return Slide(out.t, out.q, f, v, s, task, constraints, float(drift), space.axes)
+
+
+def contact_loop(r: ContactRequest) -> Contact | Slide:
+    """The request's law on the engine: against the wall, or on the surface."""
+    return slid(r) if LAWS[r.law] == "hybrid" else contacted(r)
+
+
+class ContactFolder(ShownAnswer):
     """The contact sub-folder of one tab's Control folder (a note instead on a robot that is not square)."""
 
     def __init__(self, control, lab, gui: viser.GuiApi):
         self.control, self.lab = control, lab
-        self.result: Contact | None = None
-        self.wall = None
-        self.posed: np.ndarray | None = None  # the q the wall was last shown with
+        self.result: Contact | Slide | None = None
+        self.plate = None  # the wall or the surface drawn
+        self.posed: np.ndarray | None = None  # the q the plate was last shown with
         self.playbacks: list[Playback] = []
-        self.solves = LatestSolve(lab, contacted, self._answered, self._progress, self._refused)
-        with gui.add_folder("Contact: the tool against a wall", expand_by_default=False):
+        self.solves = LatestSolve(lab, contact_loop, self._answered, self._progress, self._refused)
+        with gui.add_folder("Contact: the tool against a wall or on a surface", expand_by_default=False):
             try:
-                I.tool_space(lab.d)  # a square robot, else why not
+                space = I.tool_space(lab.d)  # a square robot, else why not
             except FieldError as error:
                 gui.add_html(note(f"No contact here: {error.rule}."))
                 return
             gui.add_html(
                 "<div style='font-size:0.85em'>A compliant wall (K<sub>e</sub>, D<sub>e</sub>) between the "
-                "tool and the base (its {axes} components); the impedance law M<sub>d</sub> ë + D<sub>d</sub> ė + K<sub>d</sub> e = F "
+                "tool and the base; the impedance law M<sub>d</sub> ë + D<sub>d</sub> ė + K<sub>d</sub> e = F "
                 "(e = x − x<sub>d</sub>, x<sub>d</sub> inside the wall) presses the tool on it from rest "
                 "at the joint sliders' q; at rest f = K<sub>d</sub>K<sub>e</sub>/(K<sub>d</sub> + "
-                "K<sub>e</sub>) δ<sub>0</sub> with F fed back, the engine's closed form.</div>"
+                "K<sub>e</sub>) δ<sub>0</sub> with F fed back, the engine's closed form. The admittance "
+                "law turns the same target into a reference x<sub>r</sub> that an inner loop "
+                "a = ẍ<sub>r</sub> + K<sub>D</sub> (ẋ<sub>r</sub> − ẋ) + K<sub>P</sub> (x<sub>r</sub> − x) "
+                "tracks. The hybrid law slides the tool on a rigid frictionless surface through it and "
+                "the direction to the base, pressing on it with F<sub>n</sub>, toward the base at "
+                "v<sub>t</sub> (K<sub>v</sub> the velocity loop's gain).</div>"
             )
             keep = control.keep
-            self.sensing = keep(
-                gui.add_dropdown("force sensing", tuple(SENSINGS), initial_value=next(iter(SENSINGS)))
-            )
+            self.law = keep(gui.add_dropdown("contact law", tuple(LAWS), initial_value=next(iter(LAWS))))
             self.distance = keep(
                 gui.add_slider("wall from the tool, toward the base (m)", 0.0, 0.5, 0.005, 0.03)
             )
@@ -128,25 +213,49 @@ class ContactFolder:
             self.D_d = keep(gui.add_slider("D_d, target damping (N s/m)", 1.0, 1000.0, 1.0, 80.0))
             self.K_d = keep(gui.add_slider("K_d, target stiffness (N/m)", 1.0, 5000.0, 1.0, 500.0))
             self.depth = keep(gui.add_slider("x_d past the tool (m)", 0.0, 0.5, 0.005, 0.08))
+            self.KP = keep(
+                gui.add_slider("K_P, admittance's inner position loop (1/s²)", 1.0, 1e4, 1.0, 400.0)
+            )
+            self.KD = keep(
+                gui.add_slider("K_D, admittance's inner position loop (1/s)", 1.0, 500.0, 1.0, 40.0)
+            )
+            self.F_n = keep(gui.add_slider("F_n, hybrid: normal force pressed (N)", 0.0, 100.0, 0.5, 10.0))
+            self.v_t = keep(
+                gui.add_slider("v_t, hybrid: speed toward the base (m/s)", -0.5, 0.5, 0.005, 0.05)
+            )
+            self.K_v = keep(gui.add_slider("K_v, hybrid: velocity gain (1/s)", 0.1, 100.0, 0.1, 10.0))
             gui.add_button("simulate the contact").on_click(lambda _e: self.solves.request(self._request))
             self.out = gui.add_html("")
             self.playback = Playback(lab, gui, "t, contact (s)", self._readout)
-            self.f_chart = self.playback.chart(
-                "f(t), the wall's normal force (dashed: steady state)",
-                [("f (N)", "#c83737"), ("f at rest (N)", STEADY_COLOR)],
-                dashed=(1,),
+            chart = self.playback.chart
+            self.f_chart = chart(
+                F_CHART, [("f (N)", "#c83737"), ("f at rest (N)", STEADY_COLOR)], dashed=(1,)
+            )
+            self.x_r_chart = chart(
+                X_R_CHART, [("δ of the tool (m)", "#1f6fd1"), ("δ of x_r (m)", "#e07b00")], dashed=(1,)
+            )
+            self.surface_chart = chart(
+                SURFACE_FORCE_CHART, [("f (N)", "#c83737"), ("F_n (N)", STEADY_COLOR)], dashed=(1,)
+            )
+            tangents = space.m - 1
+            self.v_chart = chart(
+                V_T_CHART,
+                [(f"v_t{i + 1} (m/s)", _color(i)) for i in range(tangents)]
+                + [(f"set v_t{i + 1} (m/s)", _color(i)) for i in range(tangents)],
+                dashed=tuple(range(tangents, 2 * tangents)),
             )
             self.playbacks.append(self.playback)
-            self.playback.on_show = self._wall_at
+            self.playback.on_show = self._plate_at
 
     def _request(self) -> ContactRequest:
         number = self.control.number
-        if self.sensing.value not in SENSINGS:
-            raise FieldError("force sensing", ", ".join(SENSINGS))
+        if self.law.value not in LAWS:
+            raise FieldError("contact law", ", ".join(LAWS))
         values = {name: s.read() for name, s in self.lab.params.items()}
         return ContactRequest(
             typed.robot_at(self.lab.d.source, values),
             np.array([s.read() for s in self.lab.q]),
+            self.law.value,
             number(self.distance, "wall distance"),
             number(self.Ke, "K_e"),
             number(self.De, "D_e"),
@@ -154,7 +263,11 @@ class ContactFolder:
             number(self.D_d, "D_d"),
             number(self.K_d, "K_d"),
             number(self.depth, "x_d depth"),
-            SENSINGS[self.sensing.value],
+            number(self.KP, "K_P"),
+            number(self.KD, "K_D"),
+            number(self.F_n, "F_n"),
+            number(self.v_t, "v_t"),
+            number(self.K_v, "K_v"),
             number(self.control.T, "T"),
         )
 
@@ -162,22 +275,22 @@ class ContactFolder:
         self.solves.stop()
 
     def after_tick(self) -> None:
-        """The wall goes once the robot stands elsewhere than this folder's motion put it (another
+        """The plate goes once the robot stands elsewhere than this folder's motion put it (another
         folder's motion, the lab's own, a slider); played or scrubbed again, the motion shows it back."""
         drawing = self.lab.drawing
-        if self.wall is None or not self.wall.visible or self.posed is None or drawing is None:
+        if self.plate is None or not self.plate.visible or self.posed is None or drawing is None:
             return
         if drawing.pose is None or not np.array_equal(drawing.pose, self.posed):
-            self.wall.visible = False
+            self.plate.visible = False
             self.posed = None
 
-    def _wall_at(self, k: int) -> None:
-        """The played sample k poses the robot against the wall: the wall is shown."""
-        if self.result is None or self.wall is None:
+    def _plate_at(self, k: int) -> None:
+        """The played sample k poses the robot against the wall or on the surface: the plate is shown."""
+        if self.result is None or self.plate is None:
             return
         self.posed = np.array(self.result.q[k], dtype=float)
-        if not self.wall.visible:
-            self.wall.visible = True
+        if not self.plate.visible:
+            self.plate.visible = True
 
     def clear(self) -> None:
         if self.playbacks:
@@ -185,46 +298,89 @@ class ContactFolder:
 
     # -- under the tab's lock, for the newest request only
     def _refused(self, text: str) -> None:
-        self.result = None
-        self.playback.clear()
-        if self.wall is not None:
-            self.wall.visible = False
-        self.out.content = text
-
-    def _progress(self, text: str) -> None:
-        self.out.content = text
+        super()._refused(text)
+        if self.plate is not None:
+            self.plate.visible = False
 
     # LatestSolve calls back with (request, answer).
-    def _answered(self, request: ContactRequest, r: Contact) -> None:  # noqa: ARG002
+    def _answered(self, request: ContactRequest, r: Contact | Slide) -> None:  # noqa: ARG002
         self.result = r
-        s = r.steady
-        self.f_chart.set_data(r.t, [r.f, s.normal_force * np.ones(len(r.t))], 0.0)
-        self._draw_wall(r)
+        if isinstance(r, Slide):
+            ones = np.ones(len(r.t))
+            self.surface_chart.set_data(r.t, [r.f, r.task.F_n * ones], 0.0)
+            self.v_chart.set_data(r.t, [*r.v.T, *(v * ones for v in r.task.v_t)], 0.0)
+            self._draw_plate("/robot/surface", SURFACE_COLOR, r.surface.point, r.surface.normal, r.axes, True)
+            shown = (self.surface_chart, self.v_chart)
+        else:
+            self.f_chart.set_data(r.t, [r.f, r.steady.normal_force * np.ones(len(r.t))], 0.0)
+            if r.x_r_depth is not None:
+                self.x_r_chart.set_data(r.t, [r.depth, r.x_r_depth], 0.0)
+            self._draw_plate("/robot/wall", WALL_COLOR, r.wall.point, r.wall.normal, r.axes, False)
+            shown = (self.f_chart,) if r.x_r_depth is None else (self.f_chart, self.x_r_chart)
         self.playback.load(Motion(r.t, r.q))
+        for c in self.playback.charts:
+            if c.handle.visible != (c in shown):
+                c.handle.visible = c in shown
+        self.out.content = self._slide(r) if isinstance(r, Slide) else self._contact(r)
+
+    @staticmethod
+    def _contact(r: Contact) -> str:
+        s = r.steady
         rest = (
             f"at rest f = <span id='contact-steady'>{fmt(s.normal_force, 'N')}</span>, "
             f"penetration {fmt(s.penetration, 'm')} (k_n = {fmt(s.k_n, 'N/m')}, δ₀ = {fmt(s.delta_0, 'm')})"
             if s.in_contact
             else "at rest the tool does not reach the wall: f = 0 N"
         )
-        self.out.content = note(
+        reference = (
+            ""
+            if r.x_r_depth is None
+            else f"; x_r is {fmt(float(r.x_r_depth[-1]), 'm')} into the wall at T, the tool "
+            f"{fmt(float(r.depth[-1]), 'm')}"
+        )
+        return note(
             f"{rest}; f(T) = <span id='contact-final'>{fmt(float(r.f[-1]), 'N')}</span> "
-            f"at T = {fmt(float(r.t[-1]), 's')}"
+            f"at T = {fmt(float(r.t[-1]), 's')}{reference}"
         )
 
-    def _draw_wall(self, r: Contact) -> None:
-        """A thin plate through the wall's point, across its normal, in frame 0."""
+    @staticmethod
+    def _slide(r: Slide) -> str:
+        def listed(kind: str) -> str:
+            return "".join(f"<li>{escape(c.text)}</li>" for c in r.constraints if c.kind == kind)
+
+        speeds = ["m/s"] * len(r.task.v_t)
+        return note(
+            f"f(T) = <span id='hybrid-force'>{fmt(float(r.f[-1]), 'N')}</span> against F_n = "
+            f"{fmt(r.task.F_n, 'N')}; v_t(T) = <span id='hybrid-speed'>{fmt_vector(r.v[-1], speeds)}</span> "
+            f"against {fmt_vector(r.task.v_t, speeds)} at T = {fmt(float(r.t[-1]), 's')}; the tool stays "
+            f"within <span id='hybrid-drift'>{fmt(r.drift, 'm')}</span> of the surface"
+            f"<br>natural constraints (the surface's):<ul id='hybrid-natural'>{listed('natural')}</ul>"
+            f"artificial constraints (the task's):<ul id='hybrid-artificial'>{listed('artificial')}</ul>"
+        )
+
+    def _draw_plate(self, name: str, color, point_, normal_, axes, under: bool) -> None:
+        """A thin plate across the normal in frame 0: through the wall's point, or just under the surface
+        (the tool slides on its face)."""
         point, normal = np.zeros(3), np.zeros(3)
-        point[list(r.axes)], normal[list(r.axes)] = r.wall.point, r.wall.normal
-        size = 0.6 * self.lab.reach
-        self.wall = self.lab.client.scene.add_box(
-            "/robot/wall",
-            WALL_COLOR,
-            (size, size, 0.01 * self.lab.reach),
-            position=tuple(point),
+        point[list(axes)], normal[list(axes)] = point_, normal_
+        size, thickness = 0.6 * self.lab.reach, 0.01 * self.lab.reach
+        if self.plate is not None:
+            self.plate.remove()
+        self.plate = self.lab.client.scene.add_box(
+            name,
+            color,
+            (size, size, thickness),
+            position=tuple(point - (thickness / 2 if under else 0.0) * normal),
             wxyz=tuple(wxyz(rotation_between(np.array([0.0, 0.0, 1.0]), normal))),
             opacity=0.5,
         )
 
     def _readout(self, k: int) -> str:
-        return f"f = {fmt(float(self.result.f[k]), 'N')}"
+        r = self.result
+        if isinstance(r, Slide):
+            return f"f = {fmt(float(r.f[k]), 'N')}, v_t = {fmt_vector(r.v[k], ['m/s'] * len(r.v[k]))}"
+        return f"f = {fmt(float(r.f[k]), 'N')}"
+
+
+def _color(i: int) -> str:
+    return SERIES_COLORS[i % len(SERIES_COLORS)]

@@ -1,5 +1,6 @@
 """The Control folder in a real Chromium: a law is chosen in its dropdown (the gains' units follow), the
-closed loop is simulated, its error chart drawn and its readout shown, and the played loop pauses.
+closed loop is simulated, its error chart drawn and its readout shown, and the played loop pauses; the
+contact sub-folder's hybrid law and the regulation folder's gravity learning draw their charts.
 
 One test only: Chromium rendering a WebGL scene takes both cores of this machine.
 """
@@ -25,7 +26,7 @@ def test_the_control_folder_is_usable_in_chromium(browser, live_server, artifact
         page.get_by_text("Control", exact=True).wait_for(timeout=120000)
         dismiss_toast(page)
         page.get_by_text("Control", exact=True).click()
-        page.get_by_role("combobox", name="law").click()
+        page.get_by_role("combobox", name="law", exact=True).click()
         page.get_by_role("option", name="computed torque").click()
         page.get_by_text("Kp,1 (1/s²)", exact=True).wait_for(timeout=30000)  # the units follow the law
         page.get_by_role("button", name="simulate the closed loop").click()
@@ -33,21 +34,7 @@ def test_the_control_folder_is_usable_in_chromium(browser, live_server, artifact
         readout.wait_for(state="attached", timeout=120000)
         assert READOUT.match(readout.inner_text().strip()), readout.inner_text()
         assert page.locator("#control-max-tau").inner_text().count("N m") == 2
-        chart = page.locator(".u-title").filter(has_text="e(t) = q_d(t) − q(t), the tracking error")
-        chart.wait_for(timeout=30000)
-        # uPlot drew it: a canvas with a size (each shading update may redraw it: look again until the deadline)
-        canvas = page.locator(".uplot", has=chart).locator("canvas").first
-        deadline = time.monotonic() + 30
-        while True:
-            try:
-                chart.scroll_into_view_if_needed(timeout=2000)
-                box = canvas.bounding_box(timeout=2000)
-            except PlaywrightError:
-                box = None
-            if box is not None and box["width"] > 100 and box["height"] > 50:
-                break
-            assert time.monotonic() < deadline, box
-            time.sleep(0.2)
+        drawn(page, "e(t) = q_d(t) − q(t), the tracking error")
         # the loop plays once simulated (the only Pause shown); pressed, it pauses
         playing = page.get_by_role("button", name="Pause", exact=True)
         playing.wait_for(timeout=30000)
@@ -59,7 +46,44 @@ def test_the_control_folder_is_usable_in_chromium(browser, live_server, artifact
             timeout=30000,
         )
         page.screenshot(path=str(artifacts / "robot_lab_2R_control.png"))
+        # the contact sub-folder's hybrid law: the surface's force and the tangential velocity charted
+        page.get_by_text("Contact: the tool against a wall or on a surface", exact=True).click()
+        page.get_by_role("combobox", name="contact law", exact=True).click()
+        page.get_by_role("option", name="hybrid force/velocity on a rigid surface").click()
+        page.get_by_role("button", name="simulate the contact").click()
+        page.locator("#hybrid-natural").wait_for(state="attached", timeout=120000)
+        drawn(page, "v_t(t), the tool's velocity along the surface (dashed: the set v_t)")
+        drawn(page, "f(t), the surface's normal force on the tool (dashed: F_n)")
+        # the regulation folder's iterative gravity learning: its per-iteration charts
+        page.get_by_text("Exercise types on this robot", exact=True).click()
+        page.get_by_text("PD + gravity compensation to q_d", exact=True).click()
+        page.get_by_role("combobox", name="regulation law", exact=True).click()
+        page.get_by_role("option", name="PD + iterative gravity learning").click()
+        page.get_by_role("button", name="simulate", exact=True).click()
+        page.locator("#learning-condition").wait_for(state="attached", timeout=120000)
+        drawn(page, "‖q_d − q_i‖ per iteration i, the learning's steady-state error")
+        drawn(page, "u_i per iteration i, the learned feedforward (dashed: g(q_d))")
+        page.screenshot(path=str(artifacts / "robot_lab_2R_contact_learning.png"))
     finally:
         page.close()
     assert not errors, errors
     assert only_local(requests) == {"127.0.0.1"}
+
+
+def drawn(page, title: str) -> None:
+    """uPlot drew the chart of this title: a canvas with a size (each shading update may redraw it: look
+    again until the deadline)."""
+    chart = page.locator(".u-title").filter(has_text=title)
+    chart.wait_for(timeout=30000)
+    canvas = page.locator(".uplot", has=chart).locator("canvas").first
+    deadline = time.monotonic() + 30
+    while True:
+        try:
+            chart.scroll_into_view_if_needed(timeout=2000)
+            box = canvas.bounding_box(timeout=2000)
+        except PlaywrightError:
+            box = None
+        if box is not None and box["width"] > 100 and box["height"] > 50:
+            return
+        assert time.monotonic() < deadline, (title, box)
+        time.sleep(0.2)
