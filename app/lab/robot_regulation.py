@@ -260,17 +260,17 @@ class Regulator(ShownAnswer):
         duration = float(
             self._numbers([self.duration], "duration", 0.1, min(LONGEST_DURATION, MAX_DURATION))[0]
         )
+        q0 = np.array([s.read() for s in self.lab.q])
+        if self.law.value != LEARNING:  # γ and the iterations are the learning's alone
+            return Request(self.robot(), q_d, KP, KD, q0, duration)
         gamma = float(self._numbers([self.gamma], "γ", 0.01, GAMMA_MAX)[0])
         iterations = float(self._numbers([self.iterations], "iterations", 1, MOST_ITERATIONS)[0])
         if iterations != int(iterations):
             raise FieldError("iterations", "a whole number")
-        if self.law.value == LEARNING and iterations * duration > LONGEST_LEARNING:
+        if iterations * duration > LONGEST_LEARNING:
             raise FieldError("iterations", f"iterations × duration at most {LONGEST_LEARNING:g} s")
-        q0 = np.array([s.read() for s in self.lab.q])
         ranges = [None if k == "R" else tuple(self.lab.ranges.q[i][:2]) for i, k in enumerate(self.kinds)]
-        return Request(
-            self.robot(), q_d, KP, KD, q0, duration, self.law.value, gamma, int(iterations), ranges
-        )
+        return Request(self.robot(), q_d, KP, KD, q0, duration, LEARNING, gamma, int(iterations), ranges)
 
     # -- under the tab's lock, for the newest request only
     def _refused(self, text: str) -> None:

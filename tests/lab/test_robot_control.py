@@ -364,6 +364,12 @@ def test_the_regulation_folder_learns_gravity_as_the_engine_does(live_server):
         time.sleep(SETTLE)
         c.click("simulate")
         c.wait_until(lambda: "<span id='learning-condition'>fails</span>" in c.text_containing("learning-"))
+        # iterations beyond the route's bound (a crafted message): the folder's note names the field
+        c.set_value("iterations, learning (count)", 21)
+        time.sleep(SETTLE)
+        c.click("simulate")
+        c.wait_until(lambda: "⚠ iterations: numbers in [1, 20]" in c.text_containing("⚠ iterations"))
+        assert series(c, ERRORS_CHART) is None
         # back to PD + gravity compensation: the iteration charts go
         c.set_value("regulation law", "PD + gravity compensation g(q)")
         time.sleep(SETTLE)
