@@ -49,6 +49,8 @@ LAWS = {
     ADMITTANCE: "admittance",
     HYBRID: "hybrid",
 }
+WALL_INPUTS = ("distance", "Ke", "De", "M_d", "D_d", "K_d", "depth")
+USED = {"admittance": (*WALL_INPUTS, "KP", "KD"), "hybrid": ("F_n", "v_t", "K_v")}  # else the wall's
 F_CHART = "f(t), the wall's normal force (dashed: steady state)"
 X_R_CHART = "δ(t), depth into the wall of the tool and of x_r (dashed)"
 SURFACE_FORCE_CHART = "f(t), the surface's normal force on the tool (dashed: F_n)"
@@ -61,7 +63,7 @@ class ContactRequest:
 
     d: Description
     q0: np.ndarray
-    law: str  # a value of LAWS
+    law: str  # a value of LAWS; the inputs another law reads are 0
     distance: float  # m, from the tool to the wall, toward the base
     Ke: float
     De: float
@@ -252,23 +254,28 @@ class ContactFolder(ShownAnswer):
         if self.law.value not in LAWS:
             raise FieldError("contact law", ", ".join(LAWS))
         values = {name: s.read() for name, s in self.lab.params.items()}
+        # only the chosen law's inputs are read: another law's input out of its range refuses nothing
+        used = USED.get(LAWS[self.law.value], WALL_INPUTS)
+        fields = {
+            "distance": (self.distance, "wall distance"),
+            "Ke": (self.Ke, "K_e"),
+            "De": (self.De, "D_e"),
+            "M_d": (self.M_d, "M_d"),
+            "D_d": (self.D_d, "D_d"),
+            "K_d": (self.K_d, "K_d"),
+            "depth": (self.depth, "x_d depth"),
+            "KP": (self.KP, "K_P"),
+            "KD": (self.KD, "K_D"),
+            "F_n": (self.F_n, "F_n"),
+            "v_t": (self.v_t, "v_t"),
+            "K_v": (self.K_v, "K_v"),
+        }
         return ContactRequest(
-            typed.robot_at(self.lab.d.source, values),
-            np.array([s.read() for s in self.lab.q]),
-            self.law.value,
-            number(self.distance, "wall distance"),
-            number(self.Ke, "K_e"),
-            number(self.De, "D_e"),
-            number(self.M_d, "M_d"),
-            number(self.D_d, "D_d"),
-            number(self.K_d, "K_d"),
-            number(self.depth, "x_d depth"),
-            number(self.KP, "K_P"),
-            number(self.KD, "K_D"),
-            number(self.F_n, "F_n"),
-            number(self.v_t, "v_t"),
-            number(self.K_v, "K_v"),
-            number(self.control.T, "T"),
+            d=typed.robot_at(self.lab.d.source, values),
+            q0=np.array([s.read() for s in self.lab.q]),
+            law=self.law.value,
+            T=number(self.control.T, "T"),
+            **{key: number(handle, name) if key in used else 0.0 for key, (handle, name) in fields.items()},
         )
 
     def stop(self) -> None:

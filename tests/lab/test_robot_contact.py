@@ -194,6 +194,7 @@ def test_the_hybrid_law_presses_with_F_n_and_slides_at_v_t_on_the_surface(live_s
         c.set_value("v_t, hybrid: speed toward the base (m/s)", v_t)
         c.set_value("K_v, hybrid: velocity gain (1/s)", K_v)
         c.set_value("T, closed loop (s)", T)
+        c.set_value("K_e, wall stiffness (N/m)", -5.0)  # crafted, and the wall's: the hybrid law reads it not
         time.sleep(SETTLE)
         c.click("simulate the contact")
         force = c.wait_until(lambda: series(c, SURFACE_FORCE_CHART), timeout=120)
@@ -247,5 +248,6 @@ def test_the_hybrid_law_presses_with_F_n_and_slides_at_v_t_on_the_surface(live_s
         # reset: the law and its inputs back, nothing charted
         c.click("reset the control folder")
         c.wait_until(lambda: c.value("contact law") == "impedance, F measured (fed back)")
-        assert c.value("F_n, hybrid: normal force pressed (N)") == 10.0
+        c.wait_until(lambda: c.value("K_e, wall stiffness (N/m)") == 2000.0)
+        c.wait_until(lambda: c.value("F_n, hybrid: normal force pressed (N)") == 10.0)
     assert "Traceback" not in live_server.log()
