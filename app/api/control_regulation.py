@@ -274,7 +274,6 @@ def _regulation_job(d: robots.Description, body: RegulationIn) -> dict:
     b = gravity_bound(
         d, None if body.ranges is None else [None if r is None else tuple(r) for r in body.ranges]
     )
-    lam = float(np.linalg.eigvalsh(Kp).min())
     out: dict = {"alpha": _bound(b), "g_qd": finite("g", p.g(q_d))}
     lyapunov = {
         "V_text": regulation.V_TEXT,
@@ -284,10 +283,11 @@ def _regulation_job(d: robots.Description, body: RegulationIn) -> dict:
     }
     if body.law == "pd-constant-gravity":
         u = p.g(q_d)
+        lam, holds = regulation.gain_condition(Kp, b.alpha)
         out["condition"] = {
             "lambda_min_Kp": lam,
             "alpha": b.alpha,
-            "holds": bool(lam > b.alpha),
+            "holds": bool(holds),
             "statement": REGULATION_STATEMENT,
         }
         rest = regulation.equilibria(p, Kp, u, q_d)
@@ -299,11 +299,12 @@ def _regulation_job(d: robots.Description, body: RegulationIn) -> dict:
             p, Kp, Kd, body.gamma, q_d, q0, body.iterations, body.T, body.samples, b.alpha
         )
         loop = learning.loop
+        lam, holds = regulation.gain_condition(Kp, b.alpha, body.gamma)
         out["condition"] = {
             "lambda_min_Kp": lam,
             "alpha": b.alpha,
             "gamma": body.gamma,
-            "holds": bool(lam > b.alpha and body.gamma >= 2),
+            "holds": bool(holds),
             "ratio": learning.ratio if np.isfinite(learning.ratio) else None,
             "statement": LEARNING_STATEMENT,
         }

@@ -88,11 +88,7 @@ class Learned:
     t: np.ndarray
     q: np.ndarray
     error: np.ndarray
-
-    @property
-    def holds(self) -> bool:
-        """The contraction's condition as the engine states it: λ_min(K_P) > α and γ ≥ 2."""
-        return self.lam > self.alpha and self.gamma >= 2
+    holds: bool  # the contraction's condition as the engine states it: λ_min(K_P) > α and γ ≥ 2
 
 
 def simulated(request: Request) -> Regulation | Learned:
@@ -120,9 +116,9 @@ def learned(r: Request) -> Learned:
         raise FieldError("gains", "the simulation left the finite numbers (gains too large?)")
     last = slice(len(loop.t) - len(loop.t) // r.iterations, None)  # every iteration has as many samples
     t, q = loop.t[last], loop.q[last]
-    lam = float(np.linalg.eigvalsh(Kp).min())
+    lam, holds = regulation.gain_condition(Kp, bound.alpha, r.gamma)
     error = np.linalg.norm(r.q_d - q, axis=1)
-    return Learned(out, r.gamma, bound.alpha, bound.proven, lam, p.g(r.q_d), t - t[0], q, error)
+    return Learned(out, r.gamma, bound.alpha, bound.proven, lam, p.g(r.q_d), t - t[0], q, error, holds)
 
 
 def iteration_chart(gui: viser.GuiApi, title: str, series: list[tuple[str, str]], dashed=()):

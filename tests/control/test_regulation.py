@@ -191,3 +191,13 @@ def test_without_learning_pd_alone_leaves_an_error():
     Kp = np.eye(2) * 50.0
     loop = reg.simulate(p, Kp, np.eye(2) * 10.0, np.zeros(2), q_d, np.zeros(2), np.zeros(2), 10.0, 11)
     assert np.linalg.norm(loop.q[-1] - q_d) > 0.05
+
+
+def test_the_gain_conditions_compare_the_smallest_eigenvalue_of_kp_with_alpha():
+    """lambda_min of a non-diagonal Kp by hand (trace and determinant of a 2x2), against alpha and gamma."""
+    Kp = np.array([[4.0, 1.0], [1.0, 4.0]])  # eigenvalues 3 and 5
+    lam, holds = reg.gain_condition(Kp, 2.9)
+    assert lam == pytest.approx(3.0) and holds
+    assert not reg.gain_condition(Kp, 3.0)[1]  # strict: lambda_min(Kp) > alpha
+    assert reg.gain_condition(Kp, 2.9, gamma=2.0)[1]
+    assert not reg.gain_condition(Kp, 2.9, gamma=1.9)[1]  # the course's gamma >= 2

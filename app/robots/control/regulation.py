@@ -171,6 +171,16 @@ class Iteration:
     settled: bool  # the loop was at rest at the iteration's end (|dq| < SETTLED)
 
 
+LEARNING_GAMMA = 2.0  # the course's condition (b) on the learning scheme's gamma
+
+
+def gain_condition(Kp: np.ndarray, alpha: float, gamma: float | None = None) -> tuple[float, bool]:
+    """lambda_min(Kp) and whether the sufficient condition above holds: lambda_min(Kp) > alpha for
+    constant compensation, with gamma >= 2 beside it for the learning scheme (the course's (a), (b))."""
+    lam = float(np.linalg.eigvalsh(Kp).min())
+    return lam, lam > alpha and (gamma is None or gamma >= LEARNING_GAMMA)
+
+
 @dataclass(frozen=True)
 class Learning:
     iterations: list[Iteration]
