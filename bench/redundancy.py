@@ -1,6 +1,6 @@
 """Figure 13: redundancy resolution. One velocity-level solve of a 4R (the 2024-06-12 exam's pointing task with
 joint ranges in the null space), SNS for a 7-joint chain (a random 3 x 7 Jacobian: descriptions stop at 6
-joints), and a 10 s simulation of a 4R tracking a circle at 1 kHz."""
+joints; the greedy and the optimal variants), and a 10 s simulation of a 4R tracking a circle at 1 kHz."""
 
 import math
 import time
@@ -43,6 +43,16 @@ def sns_seconds(repeat: int) -> tuple[float, int]:
     return median_seconds(lambda: sns.sns(J, dr, low, high), repeat=repeat, number=20), saturated
 
 
+def optimal_sns_seconds(repeat: int) -> tuple[float, float]:
+    """The optimal SNS on the same task (every set of 3 free joints tried): the median time and its scale."""
+    rng = np.random.default_rng(7)
+    J = rng.uniform(-1, 1, (3, 7))
+    dr = np.array([2.0, -1.5, 1.0])
+    low, high = -0.5 * np.ones(7), 0.5 * np.ones(7)
+    scale = sns.sns_optimal(J, dr, low, high).scale
+    return median_seconds(lambda: sns.sns_optimal(J, dr, low, high), repeat=repeat, number=20), scale
+
+
 def simulation_seconds() -> tuple[float, float]:
     d = robots.robot("4R")
     c = chain(d)
@@ -57,6 +67,7 @@ def run(quick: bool = False) -> list[dict]:
     repeat = 5 if quick else 21
     solve_ms = solve_seconds(repeat) * 1e3
     sns_s, saturated = sns_seconds(repeat)
+    optimal_s, scale = optimal_sns_seconds(repeat)
     simulation, cpu = simulation_seconds()  # CPU time beside wall time: the machine may be shared
     return [
         figure(
@@ -73,6 +84,14 @@ def run(quick: bool = False) -> list[dict]:
             f"<= {SNS_TARGET_MS:g} ms",
             sns_s * 1e3 <= SNS_TARGET_MS,
             saturated=saturated,
+        ),
+        figure(
+            "13. redundancy: optimal SNS, 7 joints",
+            optimal_s * 1e3,
+            "ms",
+            f"<= {SNS_TARGET_MS:g} ms",
+            optimal_s * 1e3 <= SNS_TARGET_MS,
+            scale=round(scale, 4),
         ),
         figure(
             "13. redundancy: 10 s of a 4R at 1 kHz",

@@ -25,6 +25,7 @@ from app.api.robots import (
 )
 from app.api.schemas import Count, JointNumber
 from app.errors import RequestError
+from app.robots.control import dynamic_redundancy
 from app.robots.exercises import typed as typed_jobs
 from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
 from app.robots.field_error import FieldError
@@ -36,6 +37,7 @@ from app.robots.redundancy.solve import (
     ACCELERATION_SCHEMES,
     PRIORITY_SCHEMES,
     SCHEMES,
+    SNS_SCHEMES,
     Dynamics,
     Goal,
     Scheme,
@@ -62,7 +64,7 @@ class RedundancyTaskIn(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
     task: Literal[KINDS] = Field(  # type: ignore[valid-type]
         description="position (tool point), orientation (phi, or w components), point (on a link), "
-        "joint, pointing (the last link at a target, planar)"
+        "joint, pointing (the last link at a target: planar, or an axis of the last frame in space)"
     )
     components: list[Component] | None = Field(
         default=None,
@@ -75,19 +77,32 @@ class RedundancyTaskIn(BaseModel):
     )
     joint: JointNumber | None = Field(default=None, description="joint: its number (1-based)")
     target: list[Number] | None = Field(
-        default=None, min_length=2, max_length=2, description="pointing: the target in the plane [m]"
+        default=None,
+        min_length=2,
+        max_length=3,
+        description="pointing: the target, 2 entries in the plane or 3 in space (frame 0) [m]",
     )
-    direction: Number | None = Field(
-        default=None, description="pointing: a fixed direction in the plane instead [rad]"
+    direction: Number | Annotated[list[Number], Field(min_length=3, max_length=3)] | None = Field(
+        default=None,
+        description="pointing: a fixed direction instead, an angle in the plane [rad] or a vector [3] in space",
     )
-    gain: Gain = Field(default=0.0, description="pointing: k in J_r dq = J_alpha_d dp_t - k e [1/s]")
+    axis: Literal["x", "y", "z"] = Field(
+        default="z",
+        description="spatial pointing: the last frame's axis aimed from the tool point; the task is "
+        "e = (b1 . u, b2 . u), the unit direction u to the target along the frame's two other axes",
+    )
+    gain: Gain = Field(
+        default=0.0, description="pointing: k in J_r dq = feedforward - k e (the error decays as e^-kt) [1/s]"
+    )
     wrap: bool = Field(default=False, description="pointing: the error alpha_d - alpha wrapped to (-pi, pi]")
     velocity: Vector | None = Field(
         default=None,
         description="the task velocity, one per component (pointing: the target's velocity [m/s])",
     )
     acceleration: Vector | None = Field(
-        default=None, description="the task acceleration (acceleration-level schemes)"
+        default=None,
+        description="the task acceleration (acceleration-level schemes; spatial pointing: the "
+        "target's acceleration [m/s^2], the error driven by d2e/dt2 = -Kd de/dt - Kp e)",
     )
     value: Vector | None = Field(
         default=None, description="a desired task value r_d: adds Kp (r_d - r) (and Kd)"
@@ -235,13 +250,27 @@ def _task(c: Chain, t: RedundancyTaskIn, i: int, scheme: str) -> Task:
         raise _fail((*where, "link"), f"is required: a frame number 1..{n}")
     if t.task == "joint" and (t.joint is None or t.joint > n):
         raise _fail((*where, "joint"), f"is required: a joint number 1..{n}")
+    dims = 2
     if t.task == "pointing":
         if (t.target is None) == (t.direction is None):
             raise _fail((*where, "target"), "pointing needs a target or a direction (one of them)")
-        if scheme in ACCELERATION_SCHEMES:
+        dims = 3 if isinstance(t.direction, list) or (t.target is not None and len(t.target) == 3) else 2
+        if isinstance(t.direction, list) and not any(t.direction):
+            raise _fail((*where, "direction"), "must be a non-zero vector")
+        if scheme in ACCELERATION_SCHEMES and dims == 2:
             raise _fail(
-                ("scheme",), "acceleration-level schemes take position, orientation, point and joint tasks"
+                ("scheme",),
+                "acceleration-level schemes take position, orientation, point, joint and spatial pointing tasks",
             )
+        for name in ("velocity", "acceleration"):
+            given = getattr(t, name)
+            if given is not None and len(given) != dims:
+                raise _fail(
+                    (*where, name),
+                    f"pointing: the target's {name}, {dims} entries like the target",
+                    "length_error",
+                )
+    pointing = t.task == "pointing"
     task = Task(
         kind=t.task,
         components=components,
@@ -249,14 +278,14 @@ def _task(c: Chain, t: RedundancyTaskIn, i: int, scheme: str) -> Task:
         offset=tuple(t.offset),
         joint=t.joint,
         target=None if t.target is None else tuple(t.target),
-        direction=t.direction,
-        target_velocity=tuple(t.velocity or (0.0, 0.0)) if t.task == "pointing" else (0.0, 0.0),
+        direction=tuple(t.direction) if isinstance(t.direction, list) else t.direction,
+        target_velocity=tuple(t.velocity or (0.0,) * dims) if pointing else (0.0, 0.0),
+        target_acceleration=tuple(t.acceleration or ()) if pointing else (),
+        axis=t.axis,
         gain=t.gain,
         wrap=t.wrap,
     )
-    if t.task == "pointing" and t.velocity is not None and len(t.velocity) != 2:
-        raise _fail((*where, "velocity"), "pointing: the target's velocity, 2 entries in the plane")
-    if t.task != "pointing":
+    if not pointing:
         for name in ("velocity", "acceleration", "value"):
             given = getattr(t, name)
             if given is not None and len(given) != task.size:
@@ -330,8 +359,8 @@ def scheme_of(body: RedundancySchemeFields, n: int, tasks: int, m: int) -> Schem
             if len(set(body.basic)) != m or max(body.basic) > n:
                 raise _fail(("basic",), f"must be {m} distinct joint numbers 1..{n} (one per task component)")
             fields["basic"] = tuple(body.basic)
-    if name == "sns":
-        fields["low"], fields["high"] = _bounds(body, "dq_min", "dq_max", n, "sns")
+    if name in SNS_SCHEMES:
+        fields["low"], fields["high"] = _bounds(body, "dq_min", "dq_max", n, name)
     if name == "sns-acceleration":
         fields["low"], fields["high"] = _bounds(body, "ddq_min", "ddq_max", n, "sns-acceleration")
     if name == "acceleration":
@@ -407,12 +436,15 @@ async def _references(d: robots.Description, requests: dict) -> dict:
     return dict(zip(requests, answers, strict=True))
 
 
-def _simulated(c: Chain, tracked: list, *args) -> dict:
-    """simulate() with each typed reference compiled here, in the solve's thread, off the event loop."""
+def _simulated(c: Chain, tracked: list, scheme: Scheme, q0, T, rate, samples, Kp, Kd, dq0, dynamics) -> dict:
+    """simulate() with each typed reference compiled here, in the solve's thread, off the event loop; the
+    torque schemes drive the robot's dynamics through the one integrator (in continuous time)."""
     references = [
         simulation.Tracked(task, None if e is None else simulation.compiled(e)) for task, e in tracked
     ]
-    return simulation.simulate(c, references, *args)
+    if scheme.name == "min-torque":
+        return dynamic_redundancy.simulate(c, references, scheme, dynamics, q0, dq0, T, samples, Kp, Kd)
+    return simulation.simulate(c, references, scheme, q0, T, rate, samples, Kp, Kd, dq0, dynamics)
 
 
 def _json(value):
@@ -465,7 +497,7 @@ async def solution(body: RedundancyIn) -> tuple[robots.Description, Scheme, dict
         Goal(
             task,
             None if t.velocity is None or task.kind == "pointing" else np.array(t.velocity),
-            None if t.acceleration is None else np.array(t.acceleration),
+            None if t.acceleration is None or task.kind == "pointing" else np.array(t.acceleration),
             None if t.value is None else np.array(t.value),
             t.Kp,
             t.Kd,
@@ -490,7 +522,8 @@ class RedundancySimTaskIn(RedundancyTaskIn):
     trajectory: list[Expression] | None = Field(
         default=None,
         max_length=3,
-        description="r_d(t), one expression in t per component (pointing: the target's path, 2); "
+        description="r_d(t), one expression in t per component (pointing: the target's path, 2 in the "
+        "plane or 3 in space); "
         "none: the task is held where it starts",
     )
 
@@ -524,7 +557,13 @@ class RedundancySimulateIn(RedundancySchemeFields):
     dq: Vector | None = Field(default=None, description="dq(0) (acceleration level) [rad/s or m/s]")
     tasks: list[RedundancySimTaskIn] = Field(min_length=1, max_length=6)
     T: float = Field(gt=0, le=60, allow_inf_nan=False, description="duration [s]")
-    rate: float = Field(default=1000.0, ge=10, le=10000, allow_inf_nan=False, description="control rate [Hz]")
+    rate: float = Field(
+        default=1000.0,
+        ge=10,
+        le=10000,
+        allow_inf_nan=False,
+        description="control rate [Hz] (min-torque drives the robot's dynamics in continuous time: unused)",
+    )
     samples: Count = Field(default=201, ge=2, le=2001)
     Kp: Gain = Field(default=10.0, description="task feedback gain [1/s, or 1/s^2 at acceleration level]")
     Kd: Gain = Field(default=7.0, description="acceleration level: gain on the task velocity error [1/s]")
@@ -538,6 +577,12 @@ class RedundancySimulateOut(BaseModel):
     t: list[float]
     q: list[list[float]]
     dq: list[list[float]] = Field(description="the joint velocity at each sample [rad/s or m/s]")
+    dq_norm: list[float] = Field(
+        description="|dq(t)|, its growth over time: min-torque's null-space motion is unstable for "
+        "|tau|^2 and bounded for |tau|^2_{M^-2} [rad/s or m/s]"
+    )
+    dq_growth: float | None = Field(default=None, description="|dq(T)| / |dq(0)| (none from rest)")
+    tau: list[list[float]] | None = Field(default=None, description="min-torque: the torque [N m or N]")
     task_error: list[list[float]] = Field(description="r_d(t) - r(q(t)) per stacked component (pointing: e)")
     H: list[float] | None = Field(default=None, description="the objective H(q(t)), if any")
     scale: list[float] | None = Field(default=None, description="sns: the task scaling factor at each sample")
@@ -558,8 +603,12 @@ async def redundancy_simulate(body: RedundancySimulateIn) -> dict:
     if body.T * body.rate > MAX_STEPS:
         raise _fail(("T",), f"T * rate must be at most {MAX_STEPS} control steps")
     for i, t in enumerate(body.tasks):
-        if t.task == "pointing" and t.trajectory is not None and len(t.trajectory) != 2:
-            raise _fail(("tasks", i, "trajectory"), "must have 2 expressions", "length_error")
+        if t.task == "pointing" and t.trajectory is not None and len(t.trajectory) not in (2, 3):
+            raise _fail(
+                ("tasks", i, "trajectory"),
+                "must have 2 expressions (in the plane) or 3 (in space)",
+                "length_error",
+            )
     typed = await _references(
         d, {i: (t.trajectory, f"tasks[{i}].trajectory") for i, t in enumerate(body.tasks) if t.trajectory}
     )
@@ -581,13 +630,11 @@ async def redundancy_simulate(body: RedundancySimulateIn) -> dict:
             )
         expressions = None
         if t.trajectory is not None:
-            size = 2 if task.kind == "pointing" else task.size
+            size = len(task.target) if task.kind == "pointing" else task.size
             if len(t.trajectory) != size:
                 raise _fail(("tasks", i, "trajectory"), f"must have {size} expressions", "length_error")
             expressions = typed[i][0]
-        elif task.kind == "pointing":
-            if task.target is None:
-                raise _fail(("tasks", i, "trajectory"), "a pointing task needs the target's trajectory here")
+        elif task.kind == "pointing" and task.target is not None:
             expressions = simulation.constant(task.target)
         tracked.append((task, expressions))
     dynamics = await _dynamics(d, values, body.values) if _needs_dynamics(scheme) else None
@@ -607,16 +654,19 @@ async def redundancy_simulate(body: RedundancySimulateIn) -> dict:
         dynamics,
         time_limit=SOLVE_SECONDS,
     )
+    speed = np.linalg.norm(np.asarray(out["dq"], dtype=float), axis=1)
     answer = {
         "t": finite("t", out["t"]),
         "q": finite("q", out["q"]),
         "dq": finite("dq", out["dq"]),
+        "dq_norm": finite("dq_norm", speed),
+        "dq_growth": float(speed[-1] / speed[0]) if speed[0] > 1e-12 else None,
         "task_error": finite("task_error", out["error"]),
     }
     for key in ("H", "scale", "tau", "ddq"):
         if out[key]:
             answer[key] = finite(key, out[key])
-    if scheme.name == "sns":
+    if scheme.name in SNS_SCHEMES:
         low, high = np.array(scheme.low), np.array(scheme.high)
         dq = np.array(out["dq"])
         answer["dq_bounds"] = {"dq_min": list(scheme.low), "dq_max": list(scheme.high)}

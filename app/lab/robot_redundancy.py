@@ -3,7 +3,9 @@
 The folder reads the scheme and its parameters, builds the task (the tool point's position in the
 robot's plane, or x, y, z in space) and a circle about where the tool is at the joint sliders' q, and
 calls the solver of POST /api/robots/redundancy/simulate (app.robots.redundancy.simulate). Its answer
-is charted (q̇(t) against the bounds, the task error, H(q(t))) and played on the robot. The
+is charted (q̇(t) against the bounds, ‖q̇(t)‖, the task error, H(q(t))) and played on the robot; the
+dynamic schemes (the torques minimizing ‖τ‖², ‖τ‖²_{M⁻¹}, ‖τ‖²_{M⁻²}) drive the robot's dynamics
+(app.robots.control.dynamic_redundancy), where ‖q̇(t)‖ shows the minimum-torque one's growth. The
 self-motion (app.robots.redundancy.self_motion) is played the same way, λ as its time: the arm
 moves while the tool stays. Nothing here computes physics.
 """
@@ -19,16 +21,20 @@ from app.lab.latest_solve import LatestSolve, note
 from app.lab.panels import Motion
 from app.lab.robot_playback import Playback
 from app.robots import units
+from app.robots.control import dynamic_redundancy
+from app.robots.control.plant import plant
+from app.robots.description import Description
 from app.robots.field_error import FieldError
 from app.robots.redundancy import simulate as simulation
 from app.robots.redundancy.inverses import manipulability
 from app.robots.redundancy.kinematics import Chain, chain
 from app.robots.redundancy.self_motion import self_motion
-from app.robots.redundancy.solve import Scheme
+from app.robots.redundancy.solve import Dynamics, Scheme
 from app.robots.redundancy.tasks import Task, evaluate
 
 SAMPLES = 201
 RATE = 200.0  # Hz, the simulated control loop's (the route's default is 1 kHz; 200 Hz charts alike)
+KP, KD = 10.0, 7.0  # the route's default task feedback gains (1/s^2, 1/s at acceleration level)
 SELF_MOTION = 1.5  # λ from -1.5 to 1.5 (rad or m along the joints' unit null-space direction)
 SERIES_COLORS = ("#1f6fd1", "#e07b00", "#2a9d55", "#a23fb0", "#c83737", "#4b4bc8")
 BOUND_COLOR = "#888888"
@@ -38,7 +44,12 @@ SCHEMES = {
     "null space: raise manipulability (k)": "manipulability",
     "null space: keep mid joint range (k)": "joint-range",
     "SNS: saturate in the null space (bound)": "sns",
+    "SNS optimal: the largest task scale (bound)": "sns-optimal",
+    "dynamic: min ‖τ‖², the torque norm": "identity",
+    "dynamic: min ‖τ‖²_{M⁻¹}": "inverse-inertia",
+    "dynamic: min ‖τ‖²_{M⁻²}, the acceleration": "inverse-inertia-squared",
 }
+TORQUE_WEIGHTS = ("identity", "inverse-inertia", "inverse-inertia-squared")
 
 
 @dataclass(frozen=True)
@@ -48,6 +59,8 @@ class Request:
     c: Chain
     task: Task
     scheme: Scheme
+    d: Description  # with values: the robot's dynamics, for the torque schemes
+    values: dict[str, float]
     q0: np.ndarray
     center: np.ndarray
     radius: float
@@ -66,9 +79,15 @@ def tool_task(c: Chain) -> Task:
 def simulated(r: Request) -> dict:
     """The simulation route's solver on a circle about the tool's start (in an admitted job)."""
     reference = simulation.compiled(simulation.circle(r.center, r.radius, r.period, (0, 1)))
-    out = simulation.simulate(
-        r.c, [simulation.Tracked(r.task, reference)], r.scheme, r.q0, r.duration, RATE, SAMPLES
-    )
+    tracked = [simulation.Tracked(r.task, reference)]
+    if r.scheme.name == "min-torque":
+        robot = plant(r.d, r.values)
+        dynamics = Dynamics(M=robot.M, n=robot.bias)
+        out = dynamic_redundancy.simulate(
+            r.c, tracked, r.scheme, dynamics, r.q0, None, r.duration, SAMPLES, KP, KD
+        )
+    else:
+        out = simulation.simulate(r.c, tracked, r.scheme, r.q0, r.duration, RATE, SAMPLES)
     answer = {k: np.asarray(v, dtype=float) for k, v in out.items() if len(v)}
     if "H" not in answer:  # only the manipulability scheme needs it; the chart shows it for every scheme
         answer["H"] = np.array([manipulability(evaluate(r.c, r.task, q).J) for q in answer["q"]])
@@ -94,7 +113,8 @@ class Redundancy:
             gui.add_html(
                 "<div style='font-size:0.85em'>The task is the tool point's position; the reference a "
                 "circle through where the tool is at the joint sliders' q. Each scheme's q̇ is applied "
-                "at 200 Hz with feedback on the task error (the solver of "
+                "at 200 Hz with feedback on the task error; a dynamic scheme's torque drives the robot's "
+                "M(q) q̈ + n = τ from rest (the solver of "
                 "<code>POST /api/robots/redundancy/simulate</code>).</div>"
             )
             self.scheme = gui.add_dropdown("scheme", tuple(SCHEMES), initial_value=next(iter(SCHEMES)))
@@ -118,6 +138,10 @@ class Redundancy:
                 [(f"q̇{i + 1} ({rate[i]})", _color(i)) for i in range(n)]
                 + [("+bound", BOUND_COLOR), ("−bound", BOUND_COLOR)],
                 dashed=(n, n + 1),
+            )
+            self.speed_chart = self.playback.chart(
+                "‖q̇(t)‖, the joint speed (min ‖τ‖²'s null-space motion grows)",
+                [(f"‖q̇‖ ({self._speed_unit()})", "#a23fb0")],
             )
             self.e_chart = self.playback.chart("‖r_d − r(q)‖, the task error", [("‖e‖ (mm)", "#333333")])
             self.H_chart = self.playback.chart(
@@ -162,20 +186,24 @@ class Redundancy:
             scheme = Scheme(
                 "null-space", objective=name, gain=self._number(self.gain, "gain"), q_min=low, q_max=high
             )
-        elif name == "sns":
-            scheme = Scheme("sns", low=(-bound,) * n, high=(bound,) * n)
+        elif name in ("sns", "sns-optimal"):
+            scheme = Scheme(name, low=(-bound,) * n, high=(bound,) * n)
+        elif name in TORQUE_WEIGHTS:
+            scheme = Scheme("min-torque", weight=name)
         else:
             scheme = Scheme("pseudoinverse")
         return Request(
             c,
             task,
             scheme,
+            self.lab.d,
+            self.values(),
             q0,
             evaluate(c, task, q0).value,
             self._number(self.radius, "radius"),
             self._number(self.period, "period"),
             self._number(self.duration, "duration"),
-            bound if name == "sns" else None,
+            bound if name in ("sns", "sns-optimal") else None,
         )
 
     def _move(self) -> tuple[Chain, Task, np.ndarray]:
@@ -197,6 +225,8 @@ class Redundancy:
         ones = np.ones(len(t))
         bound = request.bound if request.bound is not None else np.nan
         self.dq_chart.set_data(t, [*dq.T, bound * ones, -bound * ones], 0.0)
+        speed = np.linalg.norm(dq, axis=1)
+        self.speed_chart.set_data(t, [speed], 0.0)
         error = np.linalg.norm(r["error"], axis=1)
         self.e_chart.set_data(t, [1e3 * error], 0.0)  # in mm: the charts' ticks show few digits
         if "H" in r and len(r["H"]) == len(t):
@@ -206,7 +236,8 @@ class Redundancy:
         scale = f", smallest task scale {fmt(float(r['scale'].min()))}" if "scale" in r else ""
         self.out.content = note(
             f"‖e(T)‖ = <span id='redundancy-error'>{fmt(float(error[-1]), 'm')}</span> "
-            f"(from {fmt(float(error[0]), 'm')}); largest |q̇i| = {fmt(largest)}{scale}"
+            f"(from {fmt(float(error[0]), 'm')}); largest |q̇i| = {fmt(largest)}{scale}; "
+            f"‖q̇(T)‖ = <span id='redundancy-speed'>{fmt(float(speed[-1]), self._speed_unit())}</span>"
         )
 
     def _progress_self(self, text: str) -> None:
@@ -243,6 +274,10 @@ class Redundancy:
         """The unit of a length in joint space: rad, m, or both mixed."""
         kinds = set(self.kinds)
         return "rad" if kinds == {"R"} else "m" if kinds == {"P"} else "rad or m"
+
+    def _speed_unit(self) -> str:
+        unit = self._joint_norm_unit()
+        return {"rad": "rad/s", "m": "m/s"}.get(unit, "rad/s or m/s")
 
     def stop(self) -> None:
         self.solves.stop()

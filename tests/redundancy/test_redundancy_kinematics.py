@@ -8,7 +8,9 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from app import robots
+from app.robots.redundancy import simulate as simulation
 from app.robots.redundancy.kinematics import chain, point
+from app.robots.redundancy.solve import Scheme
 from app.robots.redundancy.tasks import Task, evaluate
 from tests.redundancy_strategies import chains, vectors
 
@@ -108,3 +110,112 @@ def test_pointing_error_moves_as_its_jacobian_says(spec, data):
     rate = (rate + math.pi / H) % (2 * math.pi / H) - math.pi / H  # atan2 may wrap between the two
     assert s.velocity[0] == pytest.approx((s.details["J_alpha_d"] @ velocity)[0], abs=1e-12)
     assert (s.J @ dq)[0] - s.velocity[0] == pytest.approx(rate, abs=1e-5)
+
+
+def _spatial_pointing(target, velocity=(0.0, 0.0, 0.0), acceleration=(), axis="z", direction=None):
+    if direction is not None:
+        return Task("pointing", direction=tuple(direction), axis=axis)
+    return Task(
+        "pointing",
+        target=tuple(target),
+        target_velocity=tuple(velocity),
+        target_acceleration=tuple(acceleration),
+        axis=axis,
+    )
+
+
+@settings(max_examples=15, deadline=None)
+@given(chains(min_joints=2), st.data())
+def test_spatial_pointing_jacobian_and_its_derivative_against_finite_differences(spec, data):
+    """e = B^T u of a random spatial chain: J by central differences of e(q), J-dot dq by those of J along dq."""
+    d = robots.robot(spec)
+    c = chain(d)
+    q, dq = data.draw(vectors(d.n)), data.draw(vectors(d.n))
+    axis = data.draw(st.sampled_from("xyz"))
+    target = data.draw(vectors(3, -2.0, 2.0))
+    assume(np.linalg.norm(target - c.tool_position(q)) > 0.2)  # a direction to the target exists
+    assume(np.linalg.norm(target) > 0.1)  # ... and the target's vector is a direction too
+    for task in (_spatial_pointing(target, axis=axis), _spatial_pointing(None, axis=axis, direction=target)):
+        assert task.spatial and task.size == 2
+        s = evaluate(c, task, q, dq)
+        value = lambda x, task=task: evaluate(c, task, x).value  # noqa: E731
+        for j in range(d.n):
+            assert np.allclose(s.J[:, j], _fd(value, q, np.eye(d.n)[j]), atol=1e-6), task
+        J = lambda x, task=task: evaluate(c, task, x).J  # noqa: E731
+        assert np.allclose(s.dJdq, _fd(J, q, dq) @ dq, atol=1e-5), task
+        # e is the target direction's components along the two other axes of the last frame
+        R = c.frames(q)[-1, :3, :3]
+        others = [i for i in range(3) if i != "xyz".index(axis)]
+        u = s.details["u"]
+        assert np.allclose(s.value, R[:, others].T @ u, atol=1e-12)
+        assert s.details["alignment"] == pytest.approx(R[:, "xyz".index(axis)] @ u)
+
+
+@settings(max_examples=15, deadline=None)
+@given(chains(min_joints=2), st.data())
+def test_spatial_pointing_at_a_moving_target_first_and_second_derivatives(spec, data):
+    """Along q(t) = q + dq t + ddq t^2/2 and p_t(t) likewise: de/dt = J dq - feedforward (the velocity the task
+    asks at gain 0) and d2e/dt2 = J ddq + the drift term, both by central differences in t."""
+    d = robots.robot(spec)
+    c = chain(d)
+    q, dq, ddq = (data.draw(vectors(d.n)) for _ in range(3))
+    target, v, a = data.draw(vectors(3, -2.0, 2.0)), data.draw(vectors(3)), data.draw(vectors(3))
+    assume(np.linalg.norm(target - c.tool_position(q)) > 0.3)
+
+    def error(t):
+        task = _spatial_pointing(target + v * t + a * t * t / 2)
+        return evaluate(c, task, q + dq * t + ddq * t * t / 2).value
+
+    s = evaluate(c, _spatial_pointing(target, v, a), q, dq)
+    h = 1e-4
+    rate = (error(h) - error(-h)) / (2 * h)
+    second = (error(h) - 2 * error(0.0) + error(-h)) / h**2
+    assert np.allclose(s.J @ dq - s.details["feedforward"], rate, atol=1e-6)
+    assert np.allclose(s.J @ ddq + s.dJdq, second, atol=1e-3 * (1 + np.abs(second).max()))
+
+
+SPATIAL_4R = {
+    "name": "spatial 4R",
+    "joints": [
+        {"type": "R", "alpha": math.pi / 2, "a": 0.0, "d": 0.4, "theta": 0.0},
+        {"type": "R", "alpha": 0.0, "a": 0.5, "d": 0.0, "theta": 0.0},
+        {"type": "R", "alpha": -math.pi / 2, "a": 0.3, "d": 0.0, "theta": 0.0},
+        {"type": "R", "alpha": 0.0, "a": 0.2, "d": 0.1, "theta": 0.0},
+    ],
+    "links": [{"mass": 1.0, "com": [0.1, 0.0, 0.0], "inertia": {"xx": 0.01, "yy": 0.02, "zz": 0.03}}] * 4,
+    "gravity": [0, 0, 0],
+    "tool": [0.05, 0.0, 0.0],
+}
+
+
+@pytest.mark.parametrize("scheme", ["pseudoinverse", "acceleration"])
+def test_a_spatial_4r_keeps_pointing_at_a_moving_target(scheme):
+    """The last frame's z axis starts on the target, which then moves 0.3 m about 1 m away in 0.5 s: the error
+    stays within 2 mrad at 1 kHz (without the target's feedforward it lags by about |v| / Kp = 60 mrad)."""
+    c = chain(robots.robot(SPATIAL_4R))
+    q0 = np.array([0.3, 0.6, -0.5, 0.4])
+    T = c.frames(q0)[-1]
+    start = c.tool_position(q0) + 1.0 * T[:3, 2]
+    w = np.array([0.6, -0.6, 0.2])  # the target's path: start + w * (1 - cos t, sin t, t)
+    reference = simulation.Reference(
+        lambda t: start + w * np.array([1 - math.cos(t), math.sin(t), t]),
+        lambda t: w * np.array([math.sin(t), math.cos(t), 1.0]),
+        lambda t: w * np.array([math.cos(t), -math.sin(t), 0.0]),
+    )
+    task = Task("pointing", target=tuple(start), target_velocity=tuple(reference.dr(0.0)))
+    s = evaluate(c, task, q0)
+    assert np.allclose(s.value, 0, atol=1e-12) and s.details["alignment"] == pytest.approx(1.0)
+    dq0 = np.linalg.pinv(s.J) @ s.details["feedforward"]  # moving with the target from the start
+    Kp, Kd = (10.0, 7.0) if scheme == "pseudoinverse" else (100.0, 20.0)
+    out = simulation.simulate(
+        c, [simulation.Tracked(task, reference)], Scheme(scheme), q0, 0.5, 1000.0, 11, Kp, Kd, dq0
+    )
+    error = np.array(out["error"])
+    assert error.shape == (11, 2)
+    assert np.abs(error).max() < 2e-3
+    moved = [
+        evaluate(c, Task("pointing", target=tuple(reference.r(t))), q).details
+        for t, q in zip(out["t"], out["q"], strict=True)
+    ]
+    assert min(m["alignment"] for m in moved) > 0.999  # the axis points at the target, not away from it
+    assert np.linalg.norm(reference.r(0.5) - start) > 0.3

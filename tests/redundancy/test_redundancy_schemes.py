@@ -237,8 +237,7 @@ def test_sns_never_exceeds_a_bound_and_scales_only_when_infeasible(case, data):
 
 
 # A feasible task (scipy's LP finds s = 1) that the greedy SNS scales to 0.972: saturating the most
-# critical joint first is not optimal here. Kept as a known limitation (the optimal SNS variant, which
-# releases joints whose multipliers have the wrong sign, is not implemented).
+# critical joint first is not optimal here; the optimal variant meets it.
 GREEDY_SNS_CASE = (
     [
         [0.0, 0.0, 0.0, 0.83, -0.62, 0.78, -0.89],
@@ -251,11 +250,54 @@ GREEDY_SNS_CASE = (
 )
 
 
-@pytest.mark.xfail(strict=True, reason="greedy SNS is not optimal in every case (see GREEDY_SNS_CASE)")
-def test_sns_scales_only_when_no_feasible_solution_exists_even_where_greedy_saturation_fails():
+def test_optimal_sns_meets_the_feasible_task_where_greedy_saturation_scales_it():
     J, dr, low, high = (np.array(x) for x in GREEDY_SNS_CASE)
     assert max_scale(J, dr, low, high) == pytest.approx(1.0)
-    assert sns.sns(J, dr, low, high).scale == pytest.approx(1.0)
+    assert sns.sns(J, dr, low, high).scale < 0.98  # the course's greedy algorithm
+    result = sns.sns_optimal(J, dr, low, high)
+    assert result.scale == pytest.approx(1.0)
+    assert np.allclose(J @ result.dq, dr, atol=1e-9)
+    assert np.all(result.dq <= high + 1e-12) and np.all(result.dq >= low - 1e-12)
+
+
+def nearest_kkt_holds(J, dq, dq0, low, high, tol=1e-7):
+    """The KKT conditions of min |dq - dq0|^2 subject to J dq = J dq (fixed) and the bounds: dq - dq0 =
+    J^T lam + mu with mu = 0 for free joints, mu <= 0 at an upper bound, mu >= 0 at a lower one (by
+    nonnegative least squares over the multipliers' signs: scipy's nnls, an independent route)."""
+    from scipy.optimize import nnls
+
+    n = J.shape[1]
+    upper = np.flatnonzero(np.abs(dq - high) < 1e-9)
+    lower = np.flatnonzero(np.abs(dq - low) < 1e-9)
+    # variables: lam = lp - lm (free sign), -mu_upper >= 0, mu_lower >= 0
+    columns = [J.T, -J.T, -np.eye(n)[:, upper], np.eye(n)[:, lower]]
+    A = np.hstack(columns)
+    _, residual = nnls(A, dq - dq0, maxiter=50 * A.shape[1])
+    return residual <= tol * (1 + np.linalg.norm(dq - dq0))
+
+
+@settings(max_examples=60, deadline=None)
+@given(jacobians(max_rows=3, min_extra=1), st.data())
+def test_optimal_sns_scale_factor_is_the_linear_programs(case, data):
+    """s of the optimal SNS = max s subject to J dq = s dr and the bounds, by scipy's LP (HiGHS), on random
+    tasks; its command meets the scaled task within the bounds, nearest dq0 (the KKT conditions)."""
+    J, dr = case
+    assume(full_row_rank(J))
+    n = J.shape[1]
+    high = _vector(data.draw, n, 0.1, 2.0)
+    low = -_vector(data.draw, n, 0.1, 2.0)
+    dq0 = _vector(data.draw, n, -1.0, 1.0) if data.draw(st.booleans()) else np.zeros(n)
+    result = sns.sns_optimal(J, 3 * dr, low, high, dq0)
+    s_best = max_scale(J, 3 * dr, low, high)
+    assert result.scale == pytest.approx(s_best, abs=1e-7)
+    assert result.scale >= sns.sns(J, 3 * dr, low, high, dq0).scale - 1e-9  # never below the greedy one
+    dq = result.dq
+    assert np.all(dq <= high + 1e-9) and np.all(dq >= low - 1e-9)
+    assert np.allclose(J @ dq, result.scale * 3 * dr, atol=1e-7)
+    assert nearest_kkt_holds(J, dq, dq0, low, high)
+    plain = np.linalg.pinv(J) @ (3 * dr) + (np.eye(n) - np.linalg.pinv(J) @ J) @ dq0
+    if np.all(plain <= high) and np.all(plain >= low):  # nothing to saturate: the null-space solution itself
+        assert np.allclose(dq, plain, atol=1e-8) and result.saturated == []
 
 
 def test_sns_saturates_the_joint_the_pseudoinverse_pushes_too_far():

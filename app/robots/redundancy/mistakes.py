@@ -9,7 +9,7 @@ space, a bound that binds nothing) is left out by the caller's comparison, not h
 import numpy as np
 
 from app.robots.redundancy import inverses
-from app.robots.redundancy.solve import Scheme
+from app.robots.redundancy.solve import SNS_SCHEMES, Scheme
 
 Mistakes = dict[str, tuple[str, np.ndarray]]
 
@@ -20,7 +20,7 @@ def velocity_mistakes(scheme: Scheme, out: dict) -> Mistakes:
     J_pinv = inverses.pseudoinverse_matrix(J)
     plain = J_pinv @ dr
     found: Mistakes = {}
-    if scheme.name not in ("pseudoinverse", "damped", "sns"):  # SNS's own is "unsaturated"
+    if scheme.name not in ("pseudoinverse", "damped", *SNS_SCHEMES):  # SNS's own is "unsaturated"
         found["pseudoinverse_only"] = (
             "the plain pseudoinverse J#ṙ, without what the scheme adds to it",
             plain,
@@ -47,7 +47,7 @@ def velocity_mistakes(scheme: Scheme, out: dict) -> Mistakes:
                 plain - P @ dq0,
             )
             found.pop("null_space_sign")
-    if scheme.name == "sns":
+    if scheme.name in SNS_SCHEMES:
         low, high = np.asarray(scheme.low, dtype=float), np.asarray(scheme.high, dtype=float)
         preferred = np.zeros(J.shape[1]) if dq0 is None else np.asarray(dq0, dtype=float)
         free = plain + inverses.projector(J, J_pinv) @ preferred

@@ -127,22 +127,16 @@ def simulate(
     acceleration = scheme.name in ACCELERATION_SCHEMES
     q = np.asarray(q0, dtype=float).copy()
     dq = np.zeros(c.n) if dq0 is None else np.asarray(dq0, dtype=float).copy()
-    start = [
-        evaluate(c, tr.task, q, where=f"tasks[{i}]")
-        for i, tr in enumerate(tracked)
-        if tr.task.kind != "pointing"
-    ]
-    held = iter([s.value for s in start])
-    holds = [None if tr.task.kind == "pointing" or tr.reference else next(held) for tr in tracked]
-    out: dict = {"t": [], "q": [], "dq": [], "error": [], "H": [], "scale": [], "tau": [], "ddq": []}
+    holds = held(c, tracked, q)
+    out = recording()
     for k in range(steps + 1):
         if k % CHECK_EVERY == 0:
             checkpoint()
         t = k * dt
-        goals = [_goal(tr, hold, t, Kp, Kd) for tr, hold in zip(tracked, holds, strict=True)]
+        goals = [goal(tr, hold, t, Kp, Kd) for tr, hold in zip(tracked, holds, strict=True)]
         result = solve(c, goals, scheme, q, dq, dynamics)
         if k in record:
-            _record(out, c, goals, t, q, dq, result)
+            sample(out, c, goals, t, q, dq, result)
         if k == steps:
             break
         dq = dq + result["ddq"] * dt if acceleration else result["dq"]
@@ -150,10 +144,35 @@ def simulate(
     return out
 
 
-def _goal(tr: Tracked, hold, t: float, Kp: float, Kd: float) -> Goal:
+def held(c: Chain, tracked: list[Tracked], q0: np.ndarray) -> list:
+    """The value each task without a reference keeps: its value at q0 (None for the others)."""
+    return [
+        None
+        if tr.task.kind == "pointing" or tr.reference
+        else evaluate(c, tr.task, q0, where=f"tasks[{i}]").value
+        for i, tr in enumerate(tracked)
+    ]
+
+
+def recording() -> dict:
+    """The empty series a simulation fills, one entry per sample."""
+    return {"t": [], "q": [], "dq": [], "error": [], "H": [], "scale": [], "tau": [], "ddq": []}
+
+
+def goal(tr: Tracked, hold, t: float, Kp: float, Kd: float) -> Goal:
+    """What a tracked task asks at time t: its reference with feedback (a pointing task: its target now)."""
+    if tr.task.kind == "pointing" and tr.reference is None:  # a fixed direction
+        return Goal(replace(tr.task, gain=Kp), Kp=Kp, Kd=Kd)
     if tr.task.kind == "pointing":
-        target, velocity, _ = tr.reference.at(t)
-        return Goal(replace(tr.task, target=tuple(target), target_velocity=tuple(velocity), gain=Kp))
+        target, velocity, acceleration = tr.reference.at(t)
+        task = replace(
+            tr.task,
+            target=tuple(target),
+            target_velocity=tuple(velocity),
+            target_acceleration=tuple(acceleration),
+            gain=Kp,
+        )
+        return Goal(task, Kp=Kp, Kd=Kd)
     if tr.reference is None:
         zero = np.zeros(tr.task.size)
         return Goal(tr.task, zero, zero, hold, Kp, Kd)
@@ -161,7 +180,8 @@ def _goal(tr: Tracked, hold, t: float, Kp: float, Kd: float) -> Goal:
     return Goal(tr.task, dr, ddr, r, Kp, Kd)
 
 
-def _record(out: dict, c: Chain, goals: list[Goal], t: float, q, dq, result: dict) -> None:
+def sample(out: dict, c: Chain, goals: list[Goal], t: float, q, dq, result: dict) -> None:
+    """One sample's q, dq, task error and the scheme's figures, appended to `out`."""
     errors = []
     for i, g in enumerate(goals):
         state = evaluate(c, g.task, q, where=f"tasks[{i}]")

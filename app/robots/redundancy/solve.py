@@ -23,11 +23,13 @@ VELOCITY_SCHEMES = (
     "task-priority",
     "reverse-priority",
     "sns",
+    "sns-optimal",
     "reduced-gradient",
 )
 ACCELERATION_SCHEMES = ("acceleration", "sns-acceleration", "min-torque")
 SCHEMES = VELOCITY_SCHEMES + ACCELERATION_SCHEMES
 PRIORITY_SCHEMES = ("augmentation", "task-priority", "reverse-priority")
+SNS_SCHEMES = ("sns", "sns-optimal")  # the course's greedy algorithm, and the largest scale factor
 MAXIMIZED = ("manipulability", "obstacle")  # dq0 = +gain grad H; joint-range: -gain grad H (minimized)
 
 
@@ -41,7 +43,7 @@ class Scheme:
     damping: float | None = None  # damped: mu
     damping_max: float | None = None  # damped, manipulability-dependent: mu_max ...
     threshold: float | None = None  # ... below the manipulability w0
-    dq0: tuple[float, ...] | None = None  # null-space, sns: the velocity projected
+    dq0: tuple[float, ...] | None = None  # null-space, sns: the velocity projected (sns-optimal: nearest)
     objective: str | None = None  # manipulability | joint-range | obstacle
     gain: float = 1.0
     q_min: tuple[float, ...] | None = None  # joint-range
@@ -196,9 +198,9 @@ def solve(c: Chain, goals: list[Goal], scheme: Scheme, q, dq=None, dynamics: Dyn
         }
     elif name == "reverse-priority":
         dq_out = priority.reverse_priority([s.J for s in states], drs)
-    elif name == "sns":
+    elif name in SNS_SCHEMES:
         dq0 = preferred_velocity(c, goals, scheme, q, out)
-        result = sns.sns(J, dr, scheme.low, scheme.high, dq0)
+        result = (sns.sns if name == "sns" else sns.sns_optimal)(J, dr, scheme.low, scheme.high, dq0)
         dq_out = result.dq
         out |= {"scale": result.scale, "saturated": result.saturated, "iterations": result.iterations}
         if dq0 is not None:
@@ -225,10 +227,16 @@ def solve(c: Chain, goals: list[Goal], scheme: Scheme, q, dq=None, dynamics: Dyn
 def _acceleration_level(c, goals, states, scheme, q, dq, J, J_pinv, dJdq, dynamics, out) -> dict:
     if dJdq is None:
         raise FieldError(
-            "tasks", "acceleration-level schemes take position, orientation, point and joint tasks"
+            "tasks",
+            "acceleration-level schemes take position, orientation, point, joint and spatial pointing tasks",
         )
     accelerations = []
     for i, g in enumerate(goals):
+        if g.task.kind == "pointing":  # e -> 0: d2e/dt2 = -Kd de/dt - Kp e, de/dt = J dq - feedforward
+            state = states[i]
+            de = state.J @ dq - state.details["feedforward"]
+            accelerations.append(-g.Kd * de - g.Kp * state.value)
+            continue
         if g.acceleration is None:
             raise FieldError(
                 f"tasks[{i}].acceleration", "is required at acceleration level, one per component"

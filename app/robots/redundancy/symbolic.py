@@ -43,6 +43,9 @@ def task_jacobian(model: RobotModel, task: Task) -> tuple[sp.Matrix, str]:
     if task.kind == "point":
         rows = [AXES[k] for k in task.components]
         return _linear_rows(model, task.link, task.offset, rows), ", ".join(task.components)
+    if task.spatial:  # its two parts: the tool point's J_v and the last frame's J_w, stacked
+        J_v = sp.Matrix(list(model.tool[:3])).jacobian(sp.Matrix(model.q))
+        return J_v.col_join(_angular_rows(model, model.n, [0, 1, 2])), "p, w (the tool point, the last frame)"
     normal = model.plane_normal
     if task.kind == "orientation":
         rows = [normal] if task.components == ("phi",) else [AXES[k] for k in task.components]
@@ -59,9 +62,20 @@ def steps(model: RobotModel, tasks: list[Task]) -> list[Step]:
         J, rows = task_jacobian(model, task)
         J = J.applyfunc(sp.simplify)
         title = f"Task {i} ({task.kind}: {rows}): its Jacobian"
-        if task.kind == "pointing":
+        if task.spatial:
+            title += (
+                " [J_v; J_w]; J_r = (b_k x u)^T J_w - b_k^T (I - u u^T) J_v / |p_t - p| for the last frame's "
+                f"two axes b_k other than {task.axis}, u the unit direction from the tool point to the target"
+            )
+        elif task.kind == "pointing":
             title += " [J_p; J_alpha]; J_r = J_alpha_d J_p - J_alpha with J_alpha_d = (p_ty - p_y, -(p_tx - p_x)) / |p_t - p|^2"
         out.append(Step(f"J{i}", title, rf"J_{{{i}}}(q)", J))
+        if task.spatial:
+            others = [AXES[b] for b in AXES if b != task.axis]
+            B = model.frames[model.n][:3, :3].extract([0, 1, 2], others).applyfunc(sp.simplify)
+            out.append(
+                Step(f"B{i}", f"Task {i}: the last frame's axes b_1, b_2 (in frame 0)", rf"B_{{{i}}}(q)", B)
+            )
         dJ = sum((J.diff(qj) * dqj for qj, dqj in zip(model.q, model.dq, strict=True)), sp.zeros(*J.shape))
         out.append(
             Step(

@@ -6,6 +6,15 @@ a point on link k at an offset in frame k, a single joint, and pointing the last
 (planar): with alpha the last link's angle and alpha_d = atan2(p_t - p) the direction to the target,
 the pointing error e = alpha_d - alpha moves as de/dt = (J_alpha_d J_p - J_alpha) dq - J_alpha_d dp_t,
 so its task Jacobian is J_r = J_alpha_d J_p - J_alpha and the velocity to realize J_alpha_d dp_t - k e.
+
+Spatial pointing aims an axis a (x, y or z, default z) of the last frame, from the tool point p, at a
+3-D target p_t (unit direction u = (p_t - p) / rho, rho = |p_t - p|) or along a fixed unit direction u:
+its 2-D error is e = B^T u, the direction's components along the frame's two other axes b_1, b_2
+(zero when a is along u; e = sin of the angle between them times a unit vector, and the task is met
+with a . u = +1, which the details report). With b-dot = w x b and u-dot = G (dp_t - dp),
+G = (I - u u^T) / rho (zero for a fixed direction): de_i/dt = [(b_i x u)^T J_w - b_i^T G J_v] dq
++ b_i^T G dp_t, so J_r's rows are (b_i x u)^T J_w - b_i^T G J_v and the velocity to realize
+-b_i^T G dp_t - k e_i. Its "J-dot dq" is every term of d2e/dt2 not in ddq (the target's motion too).
 """
 
 import math
@@ -14,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.robots.field_error import FieldError
-from app.robots.redundancy.kinematics import Chain, point
+from app.robots.redundancy.kinematics import Chain, cross, point
 
 AXES = {"x": 0, "y": 1, "z": 2}
 KINDS = ("position", "orientation", "point", "joint", "pointing")
@@ -29,22 +38,34 @@ class Task:
     link: int | None = None  # point: the frame (1..n) the point is fixed to
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     joint: int | None = None  # joint: 1-based
-    target: tuple[float, ...] | None = None  # pointing: the target in the plane's two axes [m]
-    direction: float | None = None  # pointing: a fixed direction in the plane instead of a target [rad]
+    target: tuple[float, ...] | None = None  # pointing: the target in the plane's two axes, or in space [m]
+    # pointing: a fixed direction instead of a target: an angle in the plane [rad], or a vector in space
+    direction: float | tuple[float, ...] | None = None
     target_velocity: tuple[float, ...] = (0.0, 0.0)  # pointing: the target's velocity [m/s]
+    target_acceleration: tuple[float, ...] = ()  # spatial pointing, acceleration level [m/s^2]; () = 0
+    axis: str = "z"  # spatial pointing: the last frame's axis aimed
     gain: float = 0.0  # pointing: k of the feedback -k e
     wrap: bool = False  # pointing: e = alpha_d - alpha wrapped to (-pi, pi] (the exam writes it unwrapped)
 
     @property
+    def spatial(self) -> bool:
+        """A pointing task in space: a 3-D target or direction vector (the plane's takes 2-D and an angle)."""
+        if self.kind != "pointing":
+            return False
+        return isinstance(self.direction, tuple) or (self.target is not None and len(self.target) == 3)
+
+    @property
     def size(self) -> int:
-        return 1 if self.kind in ("joint", "pointing") else len(self.components)
+        if self.kind == "pointing":
+            return 2 if self.spatial else 1
+        return 1 if self.kind == "joint" else len(self.components)
 
     @property
     def labels(self) -> list[str]:
         if self.kind == "joint":
             return [f"q{self.joint}"]
         if self.kind == "pointing":
-            return ["e_alpha"]
+            return [f"e_{b}" for b in _other_axes(self.axis)] if self.spatial else ["e_alpha"]
         return list(self.components)
 
 
@@ -64,9 +85,16 @@ def wrap_angle(angle: float) -> float:
     return math.pi - (math.pi - angle) % (2 * math.pi)
 
 
+def _other_axes(axis: str) -> list[str]:
+    return [b for b in AXES if b != axis]
+
+
 def _planar(c: Chain, what: str) -> tuple[int, int, int]:
     if c.normal is None:
-        raise FieldError(what, "needs a planar robot (this one moves in space)")
+        raise FieldError(
+            what,
+            "needs a planar robot (this one moves in space): point at a 3-D target or along a direction [3]",
+        )
     u, v = c.plane
     return c.normal, u, v
 
@@ -99,7 +127,66 @@ def evaluate(c: Chain, task: Task, q, dq=None, T: np.ndarray | None = None, wher
             return TaskState(np.array([_angle(pm.R, normal, u, v)]), pm.Jw[[normal]], dJdq)
         rows = [AXES[k] for k in task.components]
         return TaskState(None, pm.Jw[rows], None if dq is None else pm.dJw[rows] @ dq)
+    if task.spatial:
+        return _spatial_pointing(task, pm, dq, where)
     return _pointing(c, task, pm, where)
+
+
+def _spatial_pointing(task: Task, pm, dq, where: str) -> TaskState:
+    """e = B^T u, its Jacobian and (with dq) every term of d2e/dt2 but J_r ddq (see the module's doc)."""
+    k = AXES[task.axis]
+    B = pm.R[:, [AXES[b] for b in _other_axes(task.axis)]]  # (3, 2): b_1, b_2
+    a = pm.R[:, k]
+    moving = task.target is not None and any(task.target_velocity)  # the default (0, 0) is a still target
+    v_t = np.asarray(task.target_velocity, dtype=float) if moving else np.zeros(3)
+    if task.target is None:
+        u = np.asarray(task.direction, dtype=float)
+        norm = float(np.linalg.norm(u))
+        if norm < 1e-12:
+            raise FieldError(f"{where}.direction", "must be a non-zero vector")
+        u, rho, G = u / norm, None, np.zeros((3, 3))
+    else:
+        d = np.asarray(task.target, dtype=float) - pm.p
+        rho = float(np.linalg.norm(d))
+        if rho < 1e-9:
+            raise FieldError(
+                f"{where}.target",
+                "is at the tool point, the pointing axis' origin: the direction to it is undefined",
+            )
+        u = d / rho
+        G = (np.eye(3) - np.outer(u, u)) / rho
+    e = B.T @ u
+    J = cross(B.T, u) @ pm.Jw - B.T @ G @ pm.Jv
+    feedforward = -(B.T @ G @ v_t)
+    drift = None
+    if dq is not None:
+        w, dp = pm.Jw @ dq, pm.Jv @ dq
+        dd = v_t - dp  # d/dt (p_t - p)
+        a_t = np.asarray(task.target_acceleration or (0.0, 0.0, 0.0), dtype=float)
+        if task.target is None:
+            du, ddu = np.zeros(3), np.zeros(3)
+        else:
+            du = G @ dd
+            drho = float(u @ dd)
+            dG = -(np.outer(du, u) + np.outer(u, du)) / rho - G * drho / rho
+            ddu = G @ (a_t - pm.dJv @ dq) + dG @ dd  # u's second derivative without the ddq term
+        dB = cross(w, B.T).T  # (3, 2): b_i-dot = w x b_i
+        ddB = (cross(pm.dJw @ dq, B.T) + cross(w, cross(w, B.T))).T
+        drift = ddB.T @ u + 2 * dB.T @ du + B.T @ ddu
+    details = {
+        "p": pm.p,
+        "J_v": pm.Jv,
+        "J_w": pm.Jw,
+        "axis": a,
+        "B": B,
+        "u": u,
+        "distance": rho,
+        "alignment": float(a @ u),  # cos of the angle between the axis and the direction: +1 when met
+        "error": e,
+        "feedforward": feedforward,
+    }
+    velocity = feedforward - task.gain * e
+    return TaskState(e, J, drift, velocity, details)
 
 
 def _pointing(c: Chain, task: Task, pm, where: str) -> TaskState:
