@@ -1,5 +1,5 @@
-"""The lab's redundancy folder: the circle it simulates is the simulation route's, and the self-motion
-moves the joints while the tool stays where it is.
+"""The lab's redundancy folder: the circle it simulates is the simulation route's (a kinematic scheme and a
+dynamic one, its joint speed charted), and the self-motion moves the joints while the tool stays where it is.
 
 The self-motion solver is checked against its definition (J n = 0, the tool held) on its own; the folder
 through a real server process and a real websocket client, its charts read off the wire.
@@ -71,6 +71,22 @@ def test_the_lab_circle_is_the_routes_and_sns_keeps_its_bounds(live_server):
         np.testing.assert_allclose(np.array(data[1:4]).T, route["dq"], rtol=1e-7, atol=1e-9)
         assert np.abs(np.array(data[1:4])).max() <= 0.6 + 1e-9  # SNS never exceeds a bound
         np.testing.assert_allclose(data[4], 0.6)
+        speed_title = "‖q̇(t)‖, the joint speed (min ‖τ‖²'s null-space motion grows)"
+        np.testing.assert_allclose(series(c, speed_title)[1], route["dq_norm"], rtol=1e-7, atol=1e-9)
+        # a dynamic scheme: its torque drives the robot's dynamics, the joint speed charted as the route's
+        c.set_value("scheme", "dynamic: min ‖τ‖², the torque norm")
+        c.set_value("duration T (s)", 2.0)
+        time.sleep(SETTLE)
+        c.click("simulate the circle")
+        speed = c.wait_until(
+            lambda: (s := series(c, speed_title)) is not None and abs(s[0][-1] - 2.0) < 1e-9 and s,
+            timeout=120,
+        )
+        body |= {"scheme": "min-torque", "weight": "identity", "T": 2.0}
+        del body["limits"]
+        torque = httpx.post(f"{live_server.url}/api/robots/redundancy/simulate", json=body, timeout=120)
+        assert torque.status_code == 200, torque.text[:300]
+        np.testing.assert_allclose(speed[1], torque.json()["dq_norm"], rtol=1e-6, atol=1e-9)
         # the self-motion: the joints move along the null space, the tool stays
         c.click("self-motion at the sliders' q")
         q_of_lambda = c.wait_until(lambda: series(c, "q(λ) along the self-motion"), timeout=120)

@@ -9,7 +9,7 @@ import sympy as sp
 
 from app import robots
 from app.robots.redundancy import symbolic
-from app.robots.redundancy.kinematics import chain
+from app.robots.redundancy.kinematics import chain, point
 from app.robots.redundancy.tasks import Task, evaluate
 
 Q3 = [0.3, 0.5, -0.4]
@@ -59,6 +59,7 @@ SCHEMES = [
     },
     {"scheme": "null-space", "objective": "obstacle", "obstacle": [0.5, 0.3, 0], "gain": 1},
     {"scheme": "sns", "limits": {"dq_min": [-2, -1.1, -2], "dq_max": [2, 1.1, 2]}},
+    {"scheme": "sns-optimal", "limits": {"dq_min": [-2, -1.1, -2], "dq_max": [2, 1.1, 2]}},
     {"scheme": "reduced-gradient", "objective": "manipulability"},
 ]
 
@@ -75,7 +76,7 @@ def test_every_velocity_scheme_meets_a_feasible_task(client, scheme):
         assert np.allclose(out["dq"], np.linalg.lstsq(stacked, [*XY["velocity"], 0, 0, 0], rcond=None)[0])
     else:
         assert np.allclose(J @ out["dq"], XY["velocity"], atol=1e-9)
-    if scheme["scheme"] == "sns":
+    if scheme["scheme"] in ("sns", "sns-optimal"):
         assert out["scale"] == 1.0 and abs(out["dq"][1]) <= 1.1 + 1e-12
         assert out["saturated"] == [2]  # the pseudoinverse would move joint 2 at -1.22 rad/s
 
@@ -209,6 +210,34 @@ def test_symbolic_jacobian_steps_agree_with_the_numeric_jacobian(client):
     assert all(s["latex"] and s["text"] for s in out["steps"])
 
 
+def test_spatial_pointing_steps_are_its_parts_and_compose_its_jacobian():
+    """The symbolic [J_v; J_w] and axes b_1, b_2 of the 3R-spatial at numbers: the chain's, and composed as
+    J_r = (b_k x u)^T J_w - b_k^T (I - u u^T) J_v / rho they give the task's numeric Jacobian."""
+    d = robots.robot("3R-spatial")
+    model = robots.model(d)
+    c = chain(d)
+    q, dq = np.array([0.3, -0.4, 0.7]), np.array([0.5, 0.2, -0.3])
+    target = c.tool_position(q) + [0.4, -0.3, 0.6]
+    task = Task("pointing", target=tuple(target), axis="y")
+    found = {s.key: s for s in symbolic.steps(model, [task])}
+    subs = {
+        **d.numeric_values(),
+        **dict(zip(model.q, q, strict=True)),
+        **dict(zip(model.dq, dq, strict=True)),
+    }
+    parts = np.array(found["J1"].expr.xreplace(subs).evalf(), dtype=float)
+    dparts = np.array(found["dJ1"].expr.xreplace(subs).evalf(), dtype=float)
+    B = np.array(found["B1"].expr.xreplace(subs).evalf(), dtype=float)
+    pm = point(c, q, d.n, c.tool, dq)
+    assert np.allclose(parts, np.vstack([pm.Jv, pm.Jw]), atol=1e-12)
+    assert np.allclose(dparts, np.vstack([pm.dJv, pm.dJw]), atol=1e-12)
+    assert np.allclose(B, c.frames(q)[-1, :3, [0, 2]].T, atol=1e-12)
+    rho = np.linalg.norm(target - pm.p)
+    u = (target - pm.p) / rho
+    J_r = np.cross(B.T, u) @ parts[3:] - B.T @ (np.eye(3) - np.outer(u, u)) @ parts[:3] / rho
+    assert np.allclose(J_r, evaluate(c, task, q).J, atol=1e-12)
+
+
 @pytest.mark.parametrize(
     ("change", "loc", "words"),
     [
@@ -255,6 +284,63 @@ def test_bad_requests_name_the_field(client, change, loc, words):
     body = {"robot": "3R", "q": Q3, "tasks": [XY], "scheme": "pseudoinverse"} | change
     detail = post(client, body, 422)["detail"]
     assert any(e["loc"] == loc and words in e["msg"] for e in detail), detail
+
+
+def _spatial_tool(q):
+    return chain(robots.robot("3R-spatial")).tool_position(q)
+
+
+def test_spatial_pointing_in_every_scheme_family_meets_its_task(client):
+    """Pointing the z axis of the 3R-spatial's last frame at a moving 3-D target: J dq = the velocity the task
+    asks (velocity level), J ddq + drift = -Kd de/dt - Kp e (acceleration level), J from the engine's chain."""
+    q, dq = [0.3, -0.4, 0.7], [0.2, 0.1, -0.3]
+    target = (_spatial_tool(q) + [0.4, 0.3, 0.5]).tolist()
+    task = {"task": "pointing", "target": target, "velocity": [0.1, 0, -0.2], "gain": 2.0}
+    c = chain(robots.robot("3R-spatial"))
+    state = evaluate(c, Task("pointing", target=tuple(target), target_velocity=(0.1, 0, -0.2), gain=2.0), q)
+    for scheme in ({"scheme": "pseudoinverse"}, {"scheme": "damped", "damping": 1e-6}):
+        out = post(client, {"robot": "3R-spatial", "q": q, "tasks": [task], **scheme})
+        assert np.allclose(out["J"], state.J, atol=1e-12)
+        assert np.allclose(state.J @ out["dq"], state.velocity, atol=1e-6)
+        assert out["pointing"][0]["alignment"] == pytest.approx(state.details["alignment"])
+    gains = {"Kp": 4.0, "Kd": 3.0, "acceleration": [0.5, 0.0, 0.1]}
+    body = {"robot": "3R-spatial", "q": q, "dq": dq, "tasks": [task | gains], "scheme": "min-torque"}
+    out = post(client, body)
+    moving = Task(
+        "pointing", target=tuple(target), target_velocity=(0.1, 0, -0.2), target_acceleration=(0.5, 0.0, 0.1)
+    )
+    s = evaluate(c, moving, q, dq)
+    de = s.J @ dq - s.details["feedforward"]
+    assert np.allclose(s.J @ out["ddq"] + s.dJdq, -3.0 * de - 4.0 * s.value, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("change", "loc", "words"),
+    [
+        ({"target": "tool"}, ["body", "tasks", 0, "target"], "undefined"),
+        ({"target": None, "direction": [0, 0, 0]}, ["body", "tasks", 0, "direction"], "non-zero"),
+        ({"velocity": [0.1, 0.2]}, ["body", "tasks", 0, "velocity"], "3 entries"),
+    ],
+)
+def test_spatial_pointing_refusals_name_the_field(client, change, loc, words):
+    """A target on the pointing axis' origin (the tool point) has no direction: a 422, never a 500."""
+    q = [0.3, -0.4, 0.7]
+    task = {"task": "pointing", "target": [1.0, 1.0, 1.0]} | change
+    if task["target"] == "tool":
+        task["target"] = _spatial_tool(q).tolist()
+    for path, extra in (("/api/robots/redundancy", {}), ("/api/robots/redundancy/simulate", {"T": 0.1})):
+        body = {"robot": "3R-spatial", "q": q, "tasks": [task], "scheme": "pseudoinverse", **extra}
+        detail = post(client, body, 422, path=path)["detail"]
+        assert any(e["loc"] == loc and words in e["msg"] for e in detail), detail
+
+
+def test_simulate_points_along_a_fixed_direction(client):
+    """No target, a direction [3]: the axis turns onto it, the error decaying as e^(-Kp t)."""
+    body = {"robot": "3R-spatial", "q": [0.3, -0.4, 0.7], "scheme": "pseudoinverse", "T": 0.5, "samples": 6}
+    body |= {"tasks": [{"task": "pointing", "direction": [0.2, 0.3, 1.0], "axis": "x"}], "Kp": 4.0}
+    out = post(client, body, path="/api/robots/redundancy/simulate")
+    error = np.linalg.norm(out["task_error"], axis=1)
+    assert np.allclose(error, error[0] * np.exp(-4.0 * np.array(out["t"])), rtol=0.02) and error[0] > 0.1
 
 
 def test_pointing_needs_a_planar_robot(client):
@@ -337,6 +423,7 @@ def test_simulate_min_torque_norm_at_acceleration_level(client):
     body |= {"scheme": "min-torque", "weight": "inverse-inertia", "T": 1.0, "rate": 500, "samples": 11}
     out = post(client, body, path="/api/robots/redundancy/simulate")
     assert len(out["tau"]) == 11 and np.isfinite(out["tau"]).all()
+    assert np.allclose(out["dq_norm"], np.linalg.norm(out["dq"], axis=1)) and out["dq_growth"] is None
 
 
 def test_simulate_follows_a_reference_with_a_kink(client):
