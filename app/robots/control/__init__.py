@@ -9,5 +9,6 @@
 - gravity_bound.py: alpha, the bound on ||dg/dq|| the regulation conditions compare gains with;
 - regulation.py: PD with constant or iteratively learned gravity compensation, equilibria and V;
 - elastic.py: elastic joints under motor-side PD with gravity compensation at the set point;
-- transmission.py: two masses coupled by a damped spring (model, regulation, inverse dynamics).
+- transmission.py: two masses coupled by a damped spring (model, regulation, inverse dynamics);
+- dynamic_redundancy.py: a redundant robot driven by the torque-norm-minimizing schemes.
 """
