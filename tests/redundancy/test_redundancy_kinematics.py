@@ -13,6 +13,7 @@ from app.robots.redundancy.kinematics import chain, point
 from app.robots.redundancy.solve import Scheme
 from app.robots.redundancy.tasks import Task, evaluate
 from tests.redundancy_strategies import chains, vectors
+from tests.robot_strategies import dh_robots
 
 H = 1e-6
 
@@ -124,10 +125,11 @@ def _spatial_pointing(target, velocity=(0.0, 0.0, 0.0), acceleration=(), axis="z
     )
 
 
-@settings(max_examples=15, deadline=None)
-@given(chains(min_joints=2), st.data())
+@settings(max_examples=20, deadline=None)
+@given(st.one_of(chains(min_joints=2), dh_robots()), st.data())
 def test_spatial_pointing_jacobian_and_its_derivative_against_finite_differences(spec, data):
-    """e = B^T u of a random spatial chain: J by central differences of e(q), J-dot dq by those of J along dq."""
+    """e = B^T u of a random chain (numeric DH rows, or a derivable robot with named parameters): J by central
+    differences of e(q), J-dot dq by those of J along dq."""
     d = robots.robot(spec)
     c = chain(d)
     q, dq = data.draw(vectors(d.n)), data.draw(vectors(d.n))
