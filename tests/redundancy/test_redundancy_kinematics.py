@@ -169,8 +169,8 @@ def test_spatial_pointing_at_a_moving_target_first_and_second_derivatives(spec, 
         return evaluate(c, task, q + dq * t + ddq * t * t / 2).value
 
     s = evaluate(c, _spatial_pointing(target, v, a), q, dq)
-    h = 1e-4
-    rate = (error(h) - error(-h)) / (2 * h)
+    rate = (error(H) - error(-H)) / (2 * H)
+    h = 1e-4  # a second difference needs a wider step: round-off grows as 1 / h^2
     second = (error(h) - 2 * error(0.0) + error(-h)) / h**2
     assert np.allclose(s.J @ dq - s.details["feedforward"], rate, atol=1e-6)
     assert np.allclose(s.J @ ddq + s.dJdq, second, atol=1e-3 * (1 + np.abs(second).max()))
