@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from app import robots
 from app.robots.redundancy import simulate as simulation
 from app.robots.redundancy.kinematics import chain, point
-from app.robots.redundancy.solve import Scheme
+from app.robots.redundancy.solve import ACCELERATION_SCHEMES, PRIORITY_SCHEMES, Goal, Scheme, solve
 from app.robots.redundancy.tasks import Task, evaluate
 from tests.redundancy_strategies import chains, vectors
 from tests.robot_strategies import dh_robots
@@ -221,3 +221,43 @@ def test_a_spatial_4r_keeps_pointing_at_a_moving_target(scheme):
     ]
     assert min(m["alignment"] for m in moved) > 0.999  # the axis points at the target, not away from it
     assert np.linalg.norm(reference.r(0.5) - start) > 0.3
+
+
+WIDE = {"low": (-50.0,) * 4, "high": (50.0,) * 4}
+RANGE = {"objective": "joint-range", "q_min": (-2.0,) * 4, "q_max": (2.0,) * 4}
+
+
+@pytest.mark.parametrize(
+    "scheme",
+    [
+        Scheme("pseudoinverse"),
+        Scheme("weighted", weights=(1.0, 2.0, 3.0, 4.0)),
+        Scheme("null-space", dq0=(0.1, -0.2, 0.3, 0.1)),
+        Scheme("augmentation"),
+        Scheme("task-priority"),
+        Scheme("reverse-priority"),
+        Scheme("sns", **WIDE),
+        Scheme("sns-optimal", **WIDE),
+        Scheme("reduced-gradient", **RANGE),
+        Scheme("acceleration"),
+        Scheme("sns-acceleration", **WIDE),
+    ],
+    ids=lambda s: s.name,
+)
+def test_spatial_pointing_is_met_by_every_kinematic_scheme(scheme):
+    """The 4R points at a moving target (first in priority, a joint task second): J dq is the velocity the
+    pointing asks, or at acceleration level J ddq + drift = -Kd de/dt - Kp e."""
+    c = chain(robots.robot(SPATIAL_4R))
+    q, dq = np.array([0.3, 0.6, -0.5, 0.4]), np.array([0.2, -0.1, 0.3, 0.1])
+    target = c.tool_position(q) + [0.3, 0.8, 0.4]
+    task = Task("pointing", target=tuple(target), target_velocity=(0.1, 0.2, -0.1), gain=3.0)
+    goals = [Goal(task, Kp=4.0, Kd=3.0)]
+    if scheme.name in PRIORITY_SCHEMES:
+        goals.append(Goal(Task("joint", joint=1), velocity=np.array([0.05])))
+    out = solve(c, goals, scheme, q, dq)
+    s = evaluate(c, task, q, dq)
+    if scheme.name in ACCELERATION_SCHEMES:
+        de = s.J @ dq - s.details["feedforward"]
+        assert np.allclose(s.J @ out["ddq"] + s.dJdq, -3.0 * de - 4.0 * s.value, atol=1e-9)
+    else:
+        assert np.allclose(s.J @ out["dq"], s.velocity, atol=1e-9)
