@@ -14,6 +14,7 @@ set is tried. Its secondary step is the joint velocity nearest dq0 realizing s d
 (a primal active-set method: saturated joints released while their multipliers have the wrong sign).
 """
 
+import functools
 import itertools
 from dataclasses import dataclass
 
@@ -90,6 +91,20 @@ def sns(J: np.ndarray, dr: np.ndarray, low, high, dq0: np.ndarray | None = None)
     raise AssertionError("SNS saturates at most n joints")  # pragma: no cover
 
 
+@functools.cache
+def _splits(n: int, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every choice of m free joints (C, m), the others held (C, n - m), and which bound each holds (P, n - m)."""
+    choices = list(itertools.combinations(range(n), m))
+    free = np.array(choices, dtype=int).reshape(len(choices), m)
+    held = np.array([[j for j in range(n) if j not in f] for f in choices], dtype=int).reshape(
+        len(choices), n - m
+    )
+    bits = np.array(list(itertools.product((0.0, 1.0), repeat=n - m)), dtype=float).reshape(
+        2 ** (n - m), n - m
+    )
+    return free, held, bits
+
+
 def sns_optimal(J: np.ndarray, dr: np.ndarray, low, high, dq0: np.ndarray | None = None) -> SNSResult:
     """The optimal SNS: the largest scale factor any saturated set allows, then the dq nearest dq0 for it."""
     low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
@@ -97,42 +112,35 @@ def sns_optimal(J: np.ndarray, dr: np.ndarray, low, high, dq0: np.ndarray | None
     dq0 = np.zeros(n) if dq0 is None else np.asarray(dq0, dtype=float)
     if rank(J) < m:  # no set of m free joints carries the task: the greedy algorithm's best
         return sns(J, dr, low, high, dq0)
-    best_s, best_dq = -1.0, None
-    for free in itertools.combinations(range(n), m):
-        F = list(free)
-        S = [j for j in range(n) if j not in free]
-        JF = J[:, F]
-        if rank(JF) < m:
-            continue
-        JF_inv = np.linalg.inv(JF)
-        # every choice of bound for the saturated joints: rows of V (2^k, k)
-        choices = list(itertools.product(*[(low[j], high[j]) for j in S]))
-        V = np.array(choices, dtype=float).reshape(len(choices), len(S))
-        a = JF_inv @ dr  # the free joints' velocity per unit of scale
-        b = -(JF_inv @ J[:, S] @ V.T).T  # (2^k, m): theirs at s = 0 with the saturated joints held
-        s_max, s_min = np.ones(len(V)), np.zeros(len(V))
-        for i, j in enumerate(F):
-            if abs(a[i]) < 1e-12:  # the scale does not move this joint: it is within its bounds or not
-                inside = (b[:, i] >= low[j] - TOLERANCE) & (b[:, i] <= high[j] + TOLERANCE)
-                s_max = np.where(inside, s_max, -np.inf)
-                continue
-            lo, hi = (low[j] - b[:, i]) / a[i], (high[j] - b[:, i]) / a[i]
-            s_max = np.minimum(s_max, np.maximum(lo, hi))
-            s_min = np.maximum(s_min, np.minimum(lo, hi))
-        s_max = np.where(s_min <= s_max + TOLERANCE, s_max, -np.inf)
-        k = int(np.argmax(s_max))
-        if s_max[k] > best_s + TOLERANCE:
-            s_k = max(float(s_max[k]), 0.0)
-            dq = np.empty(n)
-            dq[F], dq[S] = s_k * a + b[k], V[k]
-            if np.abs(J @ dq - s_k * dr).max() <= 1e-9 * (1 + np.abs(dr).max()):  # J_F well conditioned
-                best_s, best_dq = s_k, dq
-    if best_dq is None:  # not even s = 0 fits the bounds: the greedy algorithm's best effort
-        return sns(J, dr, low, high, dq0)
-    best_dq = np.clip(best_dq, low, high)  # round-off of the free joints that reach a bound
-    dq, steps = nearest_within(J, low, high, best_dq, dq0)
-    saturated = [i + 1 for i in range(n) if _at_bound(dq[i], low[i], high[i])]
-    return SNSResult(dq, best_s, saturated, steps)
+    free, held, bits = _splits(n, m)
+    JF = J[:, free].transpose(1, 0, 2)  # (C, m, m): each choice's free columns
+    sv = np.linalg.svd(JF, compute_uv=False)
+    invertible = sv[:, -1] > np.maximum(1e-9 * sv[:, 0], 1e-12)
+    free, held, JF = free[invertible], held[invertible], JF[invertible]
+    JF_inv = np.linalg.inv(JF)
+    V = low[held][:, None, :] + bits[None] * (high - low)[held][:, None, :]  # (C, P, n - m) held values
+    a = JF_inv @ dr  # (C, m): the free joints' velocity per unit of scale
+    b = -np.einsum("cij,cjk,cpk->cpi", JF_inv, J[:, held].transpose(1, 0, 2), V)  # (C, P, m): at s = 0
+    lo_F, hi_F, A = low[free][:, None, :], high[free][:, None, :], a[:, None, :]
+    moving = np.abs(A) > 1e-12  # a joint the scale does not move is within its bounds or not, whatever s
+    step = np.where(moving, A, 1.0)
+    ends = np.stack([(lo_F - b) / step, (hi_F - b) / step])
+    s_max = np.minimum(1.0, np.where(moving, ends.max(axis=0), np.inf).min(axis=2))
+    s_min = np.maximum(0.0, np.where(moving, ends.min(axis=0), -np.inf).max(axis=2))
+    outside = ~moving & ((b < lo_F - TOLERANCE) | (b > hi_F + TOLERANCE))
+    s_max = np.where((s_min <= s_max + TOLERANCE) & ~outside.any(axis=2), s_max, -np.inf)  # (C, P)
+    for flat in np.argsort(-s_max, axis=None)[:8]:  # the best first; an ill-conditioned J_F may miss
+        c, k = np.unravel_index(flat, s_max.shape)
+        if not np.isfinite(s_max[c, k]):
+            break
+        s_k = max(float(s_max[c, k]), 0.0)
+        dq = np.empty(n)
+        dq[free[c]], dq[held[c]] = s_k * a[c] + b[c, k], V[c, k]
+        if np.abs(J @ dq - s_k * dr).max() <= 1e-9 * (1 + np.abs(dr).max()):
+            dq, steps = nearest_within(J, low, high, np.clip(dq, low, high), dq0)
+            saturated = [i + 1 for i in range(n) if _at_bound(dq[i], low[i], high[i])]
+            return SNSResult(dq, s_k, saturated, steps)
+    return sns(J, dr, low, high, dq0)  # not even s = 0 fits the bounds: the greedy algorithm's best effort
 
 
 def _at_bound(x: float, low: float, high: float) -> bool:
