@@ -277,7 +277,7 @@ def nearest_kkt_holds(J, dq, dq0, low, high, tol=1e-7):
 
 
 @settings(max_examples=60, deadline=None)
-@given(jacobians(max_rows=3, min_extra=1), st.data())
+@given(jacobians(max_rows=3, min_extra=0), st.data())  # a square task too: no joint to spare
 def test_optimal_sns_scale_factor_is_the_linear_programs(case, data):
     """s of the optimal SNS = max s subject to J dq = s dr and the bounds, by scipy's LP (HiGHS), on random
     tasks; its command meets the scaled task within the bounds, nearest dq0 (the KKT conditions)."""
