@@ -75,14 +75,14 @@ def test_the_lab_circle_is_the_routes_and_sns_keeps_its_bounds(live_server):
         np.testing.assert_allclose(series(c, speed_title)[1], route["dq_norm"], rtol=1e-7, atol=1e-9)
         # a dynamic scheme: its torque drives the robot's dynamics, the joint speed charted as the route's
         c.set_value("scheme", "dynamic: min ‖τ‖², the torque norm")
-        c.set_value("duration T (s)", 2.0)
+        c.set_value("duration T (s)", 0.5)  # the whipping is fast: 0.5 s shows it, and costs less
         time.sleep(SETTLE)
         c.click("simulate the circle")
         speed = c.wait_until(
-            lambda: (s := series(c, speed_title)) is not None and abs(s[0][-1] - 2.0) < 1e-9 and s,
+            lambda: (s := series(c, speed_title)) is not None and abs(s[0][-1] - 0.5) < 1e-9 and s,
             timeout=120,
         )
-        body |= {"scheme": "min-torque", "weight": "identity", "T": 2.0}
+        body |= {"scheme": "min-torque", "weight": "identity", "T": 0.5}
         del body["limits"]
         torque = httpx.post(f"{live_server.url}/api/robots/redundancy/simulate", json=body, timeout=120)
         assert torque.status_code == 200, torque.text[:300]
