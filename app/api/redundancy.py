@@ -34,7 +34,6 @@ from app.robots.redundancy import symbolic
 from app.robots.redundancy.inverses import SingularError
 from app.robots.redundancy.kinematics import Chain, chain
 from app.robots.redundancy.solve import (
-    ACCELERATION_SCHEMES,
     PRIORITY_SCHEMES,
     SCHEMES,
     SNS_SCHEMES,
@@ -101,7 +100,7 @@ class RedundancyTaskIn(BaseModel):
     )
     acceleration: Vector | None = Field(
         default=None,
-        description="the task acceleration (acceleration-level schemes; spatial pointing: the "
+        description="the task acceleration (acceleration-level schemes; pointing: the "
         "target's acceleration [m/s^2], the error driven by d2e/dt2 = -Kd de/dt - Kp e)",
     )
     value: Vector | None = Field(
@@ -235,7 +234,7 @@ def _fail(loc: tuple, rule: str, kind: str = "value_error") -> RequestError:
     return RequestError(("body", *loc), rule, kind)
 
 
-def _task(c: Chain, t: RedundancyTaskIn, i: int, scheme: str) -> Task:
+def _task(c: Chain, t: RedundancyTaskIn, i: int) -> Task:
     where = ("tasks", i)
     n = c.n
     components = tuple(t.components or ())
@@ -257,11 +256,6 @@ def _task(c: Chain, t: RedundancyTaskIn, i: int, scheme: str) -> Task:
         dims = 3 if isinstance(t.direction, list) or (t.target is not None and len(t.target) == 3) else 2
         if isinstance(t.direction, list) and not any(t.direction):
             raise _fail((*where, "direction"), "must be a non-zero vector")
-        if scheme in ACCELERATION_SCHEMES and dims == 2:
-            raise _fail(
-                ("scheme",),
-                "acceleration-level schemes take position, orientation, point, joint and spatial pointing tasks",
-            )
         for name in ("velocity", "acceleration"):
             given = getattr(t, name)
             if given is not None and len(given) != dims:
@@ -467,7 +461,7 @@ def _prepare(body, d: robots.Description):
         c = chain(d, body.values)
     except robots.DescriptionError as error:  # pragma: no cover - the values were checked above
         raise RequestError(("body", *_loc(error.field)), error.rule, "description_error") from error
-    tasks = [_task(c, t, i, body.scheme) for i, t in enumerate(body.tasks)]
+    tasks = [_task(c, t, i) for i, t in enumerate(body.tasks)]
     scheme = scheme_of(body, d.n, len(tasks), sum(t.size for t in tasks))
     return values, c, tasks, scheme
 

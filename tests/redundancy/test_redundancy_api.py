@@ -413,6 +413,25 @@ def test_simulate_pointing_at_a_moving_target(client):
     assert np.allclose(error, error[0] * np.exp(-5.0 * t), rtol=0.03)  # de/dt = -Kp e, at 1 kHz
 
 
+def test_simulate_planar_pointing_at_acceleration_level(client):
+    """The planar pointing task has its drift term now, so the acceleration-level scheme takes it: with
+    d2e/dt2 = -Kd de/dt - Kp e the error of a still target decays without oscillating (Kd^2 = 4 Kp)."""
+    task = {"task": "pointing", "trajectory": ["-1", "5"], "wrap": True}
+    body = {
+        "robot": "4R",
+        "values": {f"l{i}": 1.0 for i in range(1, 5)},
+        "q": [0, math.pi / 2, 0, -math.pi / 4],
+        "dq": [0, 0, 0, 0],
+        "tasks": [task],
+    }
+    body |= {"scheme": "acceleration", "T": 1.0, "Kp": 25.0, "Kd": 10.0, "samples": 11}
+    out = post(client, body, path="/api/robots/redundancy/simulate")
+    error = np.array(out["task_error"])[:, 0]
+    t = np.array(out["t"])
+    critically_damped = error[0] * (1 + 5.0 * t) * np.exp(-5.0 * t)  # from rest: e(0) = e0, de/dt(0) = 0
+    assert np.allclose(error, critically_damped, atol=0.02 * abs(error[0]))
+
+
 def test_simulate_min_torque_norm_at_acceleration_level(client):
     body = {
         "robot": "3R",

@@ -113,6 +113,38 @@ def test_pointing_error_moves_as_its_jacobian_says(spec, data):
     assert (s.J @ dq)[0] - s.velocity[0] == pytest.approx(rate, abs=1e-5)
 
 
+@settings(max_examples=25, deadline=None)
+@given(chains(min_joints=2, planar=True), st.data())
+def test_planar_pointing_second_derivative_is_j_ddq_plus_its_drift(spec, data):
+    """Along q(t) = q + dq t + ddq t^2/2 and p_t(t) likewise (or a fixed direction): d2e/dt2 = J_r ddq + the
+    drift the engine gives, by central second differences in t, so acceleration-level schemes take it."""
+    d = robots.robot(spec)
+    c = chain(d)
+    q, dq, ddq = (data.draw(vectors(d.n)) for _ in range(3))
+    target, v, a = data.draw(vectors(2, 1.5, 3.0)), data.draw(vectors(2)), data.draw(vectors(2))
+    assume(np.linalg.norm(target - c.tool_position(q)[:2]) > 0.3)  # a direction to the target exists
+    h = 1e-4  # a second difference needs a wider step: round-off grows as 1 / h^2
+
+    def second(error):
+        values = [error(t) for t in (-h, 0.0, h)]
+        # an angle may wrap at +-pi between the three samples: unwrap around the middle one
+        values = [values[1] + (x - values[1] + math.pi) % (2 * math.pi) - math.pi for x in values]
+        return (values[2] - 2 * values[1] + values[0]) / h**2
+
+    moving = Task("pointing", target=tuple(target), target_velocity=tuple(v), target_acceleration=tuple(a))
+    s = evaluate(c, moving, q, dq)
+    along = second(
+        lambda t: evaluate(
+            c, Task("pointing", target=tuple(target + v * t + a * t * t / 2)), q + dq * t + ddq * t * t / 2
+        ).value[0]
+    )
+    assert (s.J @ ddq + s.dJdq)[0] == pytest.approx(along, abs=1e-3 * (1 + abs(along)))
+    fixed = Task("pointing", direction=0.4)
+    s = evaluate(c, fixed, q, dq)
+    along = second(lambda t: evaluate(c, fixed, q + dq * t + ddq * t * t / 2).value[0])
+    assert (s.J @ ddq + s.dJdq)[0] == pytest.approx(along, abs=1e-3 * (1 + abs(along)))
+
+
 def _spatial_pointing(target, velocity=(0.0, 0.0, 0.0), acceleration=(), axis="z", direction=None):
     if direction is not None:
         return Task("pointing", direction=tuple(direction), axis=axis)

@@ -228,7 +228,7 @@ def _acceleration_level(c, goals, states, scheme, q, dq, J, J_pinv, dJdq, dynami
     if dJdq is None:
         raise FieldError(
             "tasks",
-            "acceleration-level schemes take position, orientation, point, joint and spatial pointing tasks",
+            "acceleration-level schemes take tasks whose J-dot dq the engine gives (this one has none)",
         )
     accelerations = []
     for i, g in enumerate(goals):

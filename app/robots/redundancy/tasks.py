@@ -5,7 +5,8 @@ angle phi of the last frame's x axis in the plane; spatial: components of the an
 a point on link k at an offset in frame k, a single joint, and pointing the last link at a target
 (planar): with alpha the last link's angle and alpha_d = atan2(p_t - p) the direction to the target,
 the pointing error e = alpha_d - alpha moves as de/dt = (J_alpha_d J_p - J_alpha) dq - J_alpha_d dp_t,
-so its task Jacobian is J_r = J_alpha_d J_p - J_alpha and the velocity to realize J_alpha_d dp_t - k e.
+so its task Jacobian is J_r = J_alpha_d J_p - J_alpha and the velocity to realize J_alpha_d dp_t - k e;
+its "J-dot dq" is d(J_alpha_d)/dt (dp - dp_t) + J_alpha_d (J_p-dot dq - ddp_t) - J_alpha-dot dq.
 
 Spatial pointing aims an axis a (x, y or z, default z) of the last frame, from the tool point p, at a
 3-D target p_t (unit direction u = (p_t - p) / rho, rho = |p_t - p|) or along a fixed unit direction u:
@@ -42,7 +43,7 @@ class Task:
     # pointing: a fixed direction instead of a target: an angle in the plane [rad], or a vector in space
     direction: float | tuple[float, ...] | None = None
     target_velocity: tuple[float, ...] = (0.0, 0.0)  # pointing: the target's velocity [m/s]
-    target_acceleration: tuple[float, ...] = ()  # spatial pointing, acceleration level [m/s^2]; () = 0
+    target_acceleration: tuple[float, ...] = ()  # pointing, acceleration level [m/s^2]; () = 0
     axis: str = "z"  # spatial pointing: the last frame's axis aimed
     gain: float = 0.0  # pointing: k of the feedback -k e
     wrap: bool = False  # pointing: e = alpha_d - alpha wrapped to (-pi, pi] (the exam writes it unwrapped)
@@ -129,7 +130,7 @@ def evaluate(c: Chain, task: Task, q, dq=None, T: np.ndarray | None = None, wher
         return TaskState(None, pm.Jw[rows], None if dq is None else pm.dJw[rows] @ dq)
     if task.spatial:
         return _spatial_pointing(task, pm, dq, where)
-    return _pointing(c, task, pm, where)
+    return _pointing(c, task, pm, dq, where)
 
 
 def _spatial_pointing(task: Task, pm, dq, where: str) -> TaskState:
@@ -189,14 +190,18 @@ def _spatial_pointing(task: Task, pm, dq, where: str) -> TaskState:
     return TaskState(e, J, drift, velocity, details)
 
 
-def _pointing(c: Chain, task: Task, pm, where: str) -> TaskState:
+def _pointing(c: Chain, task: Task, pm, dq, where: str) -> TaskState:
+    """e = alpha_d - alpha in the plane, its Jacobian and (with dq) every term of d2e/dt2 but J_r ddq."""
     normal, u, v = _planar(c, f"{where}.task")
     alpha = _angle(pm.R, normal, u, v)
     J_alpha = pm.Jw[[normal]]
     p = pm.p[[u, v]]
     J_p = pm.Jv[[u, v]]
+    drift = None
     if task.target is None:  # a fixed direction: e = alpha_d - alpha, de/dt = -J_alpha dq
         alpha_d, J_alpha_d, J_r, feedforward = float(task.direction), None, -J_alpha, 0.0
+        if dq is not None:
+            drift = -(pm.dJw[[normal]] @ dq)
     else:
         d = np.asarray(task.target, dtype=float) - p
         rho2 = float(d @ d)
@@ -205,7 +210,14 @@ def _pointing(c: Chain, task: Task, pm, where: str) -> TaskState:
         alpha_d = math.atan2(d[1], d[0])
         J_alpha_d = np.array([[d[1], -d[0]]]) / rho2
         J_r = J_alpha_d @ J_p - J_alpha
-        feedforward = float((J_alpha_d @ np.asarray(task.target_velocity, dtype=float))[0])
+        v_t = np.asarray(task.target_velocity, dtype=float)
+        feedforward = float((J_alpha_d @ v_t)[0])
+        if dq is not None:
+            # de/dt = J_alpha_d (dp - dp_t) - J_alpha dq with J_alpha_d = (d_y, -d_x) / rho^2, d = p_t - p
+            dd = v_t - J_p @ dq
+            dJ_alpha_d = np.array([[dd[1], -dd[0]]]) / rho2 - 2 * float(d @ dd) / rho2 * J_alpha_d
+            a_t = np.asarray(task.target_acceleration or (0.0, 0.0), dtype=float)
+            drift = dJ_alpha_d @ (-dd) + J_alpha_d @ (pm.dJv[[u, v]] @ dq - a_t) - pm.dJw[[normal]] @ dq
     e = alpha_d - alpha
     if task.wrap:
         e = wrap_angle(e)
@@ -217,9 +229,10 @@ def _pointing(c: Chain, task: Task, pm, where: str) -> TaskState:
         "alpha_d": alpha_d,
         "error": e,
         "J_alpha_d": J_alpha_d,
+        "feedforward": np.array([feedforward]),
     }
     velocity = np.array([feedforward - task.gain * e])
-    return TaskState(np.array([e]), J_r, None, velocity, details)
+    return TaskState(np.array([e]), J_r, drift, velocity, details)
 
 
 def stack(states: list[TaskState]) -> tuple[np.ndarray, np.ndarray | None]:
