@@ -65,10 +65,10 @@ format: $(VENV)/.installed-test
 deps:
 	@sh tools/deps.sh
 
-# One pytest process by default. `make test TEST_WORKERS=2` runs two xdist workers, a file at a time
-# each (the files that drive Chromium all on one worker, tests/conftest.py): about 10 min instead of
-# 13 here, but on this 2-core machine a lab test now and then starved in three fresh-clone runs.
-TEST_WORKERS ?= 0
+# Two xdist workers by default, a file at a time each (the files that drive Chromium all on one
+# worker, tests/conftest.py; their tabs draw a few frames per second). `make test TEST_WORKERS=0`
+# runs in one process.
+TEST_WORKERS ?= 2
 test: deps lint
 	$(BIN)/python -m pytest $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadgroup)
 

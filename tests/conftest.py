@@ -101,7 +101,9 @@ class LiveServer:
         return [sys.executable, "-m", "app", "serve"]
 
     def get(self, path: str, **kwargs) -> httpx.Response:
-        """GET a path of this server (trusting its own certificate over HTTPS)."""
+        """GET a path of this server (trusting its own certificate over HTTPS); 30 s to answer unless
+        told (httpx's 5 s is less than a starved machine needs)."""
+        kwargs.setdefault("timeout", 30.0)
         return httpx.get(self.url + path, verify=self.ssl_context() or True, **kwargs)
 
     def ssl_context(self) -> ssl.SSLContext | None:
@@ -174,6 +176,60 @@ def _browser_missing_reason() -> str | None:
     return None
 
 
+# Headless Chromium draws Viser's 3D scene in software (SwiftShader) at 60 frames/s in every open tab:
+# that, not the test, was most of a browser test's CPU. A test that does not measure frames gets them
+# at a few per second: every callback asked for is still called, in order, with the frame's time, only
+# later (a message Viser applies in its next frame comes up to one period late; tests wait on events).
+FRAMES_PER_SECOND = 5
+THROTTLED_FRAMES = f"""(() => {{
+  const period = 1000 / {FRAMES_PER_SECOND};
+  const frame = window.requestAnimationFrame.bind(window);
+  let callbacks = new Map(), nextId = 1, pending = false, last = -Infinity;
+  const draw = (time) => {{
+    pending = false;
+    last = time;
+    const due = callbacks;
+    callbacks = new Map();
+    for (const callback of due.values()) {{
+      try {{ callback(time); }} catch (error) {{ setTimeout(() => {{ throw error; }}); }}
+    }}
+  }};
+  window.requestAnimationFrame = (callback) => {{
+    callbacks.set(nextId, callback);
+    if (!pending) {{
+      pending = true;
+      setTimeout(() => frame(draw), Math.max(0, last + period - performance.now()));
+    }}
+    return nextId++;
+  }};
+  window.cancelAnimationFrame = (id) => {{ callbacks.delete(id); }};
+}})();"""
+
+
+class Chromium:
+    """Playwright's Browser whose new pages and contexts get THROTTLED_FRAMES unless `real_frames`
+    (set for a test marked `frames`, one that measures frames)."""
+
+    def __init__(self, browser) -> None:
+        self._browser = browser
+        self.real_frames = False
+
+    def new_context(self, **kwargs):
+        context = self._browser.new_context(**kwargs)
+        if not self.real_frames:
+            context.add_init_script(THROTTLED_FRAMES)
+        return context
+
+    def new_page(self, **kwargs):
+        page = self._browser.new_page(**kwargs)
+        if not self.real_frames:
+            page.context.add_init_script(THROTTLED_FRAMES)
+        return page
+
+    def __getattr__(self, name: str):
+        return getattr(self._browser, name)
+
+
 @pytest.fixture(scope="session")
 def browser():
     """Debian's Chromium driven by Playwright; skips locally if absent, fails under CI=true."""
@@ -184,8 +240,20 @@ def browser():
 
     with sync_playwright() as p:
         chromium = p.chromium.launch(executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_ARGS)
-        yield chromium
+        yield Chromium(chromium)
         chromium.close()
+
+
+@pytest.fixture(autouse=True)
+def _frames(request):
+    """A test marked `frames` measures animation frames: its pages get Chromium's own, 60 per second."""
+    if request.node.get_closest_marker("frames") is None:
+        yield
+        return
+    chromium = request.getfixturevalue("browser")
+    chromium.real_frames = True
+    yield
+    chromium.real_frames = False
 
 
 @pytest.fixture

@@ -67,7 +67,9 @@ def _restore(obj: Any, buffers: list[bytes]) -> Any:
 class ViserClient:
     """One headless tab: connects, identifies itself with a camera, mirrors the GUI it is sent."""
 
-    def __init__(self, page_url: str, timeout: float = 20.0, headers: dict | None = None, ssl=None):
+    # What a wait gives the server by default: it ends at the awaited message, so a generous deadline
+    # costs nothing when things go well, and a starved machine (load 8-10) took more than 20 s.
+    def __init__(self, page_url: str, timeout: float = 60.0, headers: dict | None = None, ssl=None):
         self.url = websocket_url(page_url)
         self.timeout = timeout
         self.headers = headers  # extra handshake headers (a cookie, the internal token of in-process labs)

@@ -147,7 +147,7 @@ def test_serve_with_certfile_and_keyfile_speaks_https_only(certificate):
         url = presenter_url(server)
         assert url.startswith(f"https://127.0.0.1:{server.port}/classroom/presenter/")
         assert re.search(r"Students open\s+https://", server.log())
-        login = httpx.get(url, verify=server.ssl_context(), follow_redirects=False)
+        login = httpx.get(url, verify=server.ssl_context(), follow_redirects=False, timeout=30)
         assert "secure" in login.headers["set-cookie"].lower()  # the cookie never travels in clear
         with pytest.raises(httpx.HTTPError):  # nothing answers in clear text on that port
             httpx.get(f"http://127.0.0.1:{server.port}/api/health", timeout=3)

@@ -34,10 +34,10 @@ def test_lab_ex5_in_chromium(browser, live_server, artifacts):
     page.on("request", lambda r: requests.append(r.url))
     try:
         page.goto(live_server.url + "/lab/ex5/")
-        page.locator("canvas").first.wait_for(timeout=30000)
-        page.get_by_text("T (s)", exact=True).wait_for(timeout=30000)
+        page.locator("canvas").first.wait_for(timeout=90000)
+        page.get_by_text("T (s)", exact=True).wait_for(timeout=90000)
         readout = page.locator("#feasibility")
-        readout.wait_for(timeout=30000)
+        readout.wait_for(timeout=90000)
         assert "feasible" in readout.inner_text() and "INFEASIBLE" not in readout.inner_text()
         close_software_webgl_toast(page)
 
@@ -79,7 +79,7 @@ def test_lab_starts_paused_for_reduced_motion_and_names_its_controls(browser, li
     page = browser.new_page(viewport={"width": 1280, "height": 720}, reduced_motion="reduce")
     try:
         page.goto(live_server.url + "/lab/ex2/")
-        page.get_by_role("button", name="Play").first.wait_for(timeout=30000)
+        page.get_by_role("button", name="Play").first.wait_for(timeout=90000)
         assert page.title() == "3D lab · Exercise 2 · momentum integral · rplab"
         # Every slider thumb and number box is named by its row's label.
         names = page.eval_on_selector_all(
@@ -105,9 +105,9 @@ def test_a_typed_value_reaches_its_readout_without_waiting_for_a_frame(browser, 
     try:
         page.goto(live_server.url + "/lab/ex5/")
         readout = page.locator("#feasibility")
-        readout.wait_for(timeout=30000)
+        readout.wait_for(timeout=90000)
         close_software_webgl_toast(page)
-        page.get_by_role("button", name="Pause").first.wait_for(timeout=10000)  # playing
+        page.get_by_role("button", name="Pause").first.wait_for(timeout=60000)  # playing
         page.evaluate("() => { window.requestAnimationFrame = () => 0; }")  # no frame from now on
         page.wait_for_timeout(500)
         box = page.locator('input[aria-label="T (s)"]')
@@ -138,15 +138,16 @@ WebGL2RenderingContext.prototype.clear = function (...args) {
 """
 
 
+@pytest.mark.frames  # measures when frames start: Chromium's own
 def test_no_slow_frame_starts_between_a_typed_value_and_its_readout(browser, live_server):
     """While frames are slow, a key in the panel holds them until the answer (then they resume)."""
     page = browser.new_page(viewport={"width": 1280, "height": 720})
     page.add_init_script(SLOW_FRAMES)
     try:
         page.goto(live_server.url + "/lab/ex5/")
-        page.locator("#feasibility").wait_for(timeout=30000)
+        page.locator("#feasibility").wait_for(timeout=90000)
         close_software_webgl_toast(page)
-        page.get_by_role("button", name="Pause").first.wait_for(timeout=10000)  # playing
+        page.get_by_role("button", name="Pause").first.wait_for(timeout=60000)  # playing
         box = page.locator('input[aria-label="T (s)"]')
         for value in ("1.2", "2.5"):
             box.click()
@@ -177,18 +178,19 @@ def test_no_slow_frame_starts_between_a_typed_value_and_its_readout(browser, liv
             started = page.evaluate("() => window.__frameStarts")
             assert [s for s in started if enter < s < answered] == [], (enter, answered, started[-8:])
             assert any(s < enter for s in started)  # frames ran before (the robot was moving)
-            page.wait_for_function(f"() => window.__frameStarts.some(s => s > {answered})", timeout=30000)
+            page.wait_for_function(f"() => window.__frameStarts.some(s => s > {answered})", timeout=90000)
     finally:
         page.close()
 
 
+@pytest.mark.frames  # measures when frames start: Chromium's own
 def test_one_stalled_frame_does_not_freeze_the_next_ones(browser, live_server):
     """A frame that took seconds (a main thread stalled by other work) is followed at once, not after
     half as long again: the view, and the panel's own animations, keep going."""
     page = browser.new_page(viewport={"width": 1280, "height": 720})
     try:
         page.goto(live_server.url + "/lab/ex5/")
-        page.locator("#feasibility").wait_for(timeout=30000)
+        page.locator("#feasibility").wait_for(timeout=90000)
         gap = page.evaluate(
             """() => new Promise((resolve) => {
               requestAnimationFrame(() => {
@@ -213,7 +215,7 @@ def test_a_closed_collapse_leaves_no_hole_and_folders_still_open(browser, live_s
     closed = "[aria-hidden='true'][inert]"
     try:
         page.goto(live_server.url + "/lab/ex5/")
-        page.locator("#feasibility").wait_for(timeout=30000)
+        page.locator("#feasibility").wait_for(timeout=90000)
         # The race's leftover: an inline height on every closed collapse (the server controls among them).
         heights = page.evaluate(
             f"""() => [...document.querySelectorAll("{closed}")].map((e) => {{
@@ -225,7 +227,7 @@ def test_a_closed_collapse_leaves_no_hole_and_folders_still_open(browser, live_s
         mass = page.locator('input[aria-label^="m1"]').first
         assert mass.bounding_box() is None or mass.bounding_box()["height"] == 0 or not mass.is_visible()
         page.get_by_role("button", name="Robot parameters").click()  # a closed folder still opens
-        mass.wait_for(state="visible", timeout=10000)
+        mass.wait_for(state="visible", timeout=60000)
         assert mass.bounding_box()["height"] > 10
     finally:
         page.close()
@@ -249,7 +251,7 @@ def test_ex4_contact_force_is_in_view_at_1280x720(browser, live_server):
     try:
         page.goto(live_server.url + "/lab/ex4/")
         page.get_by_text("Kd (N/m)", exact=True).wait_for(timeout=60000)
-        page.wait_for_function(f"() => ({CONTACT_FORCE_SEEN})() !== null", timeout=30000)
+        page.wait_for_function(f"() => ({CONTACT_FORCE_SEEN})() !== null", timeout=90000)
         assert page.evaluate(CONTACT_FORCE_SEEN), "contact force below the fold of /lab/ex4/"
         # The exam page's embed of the same lab, its exercise scrolled to.
         page.goto(live_server.url + "/")
@@ -257,7 +259,7 @@ def test_ex4_contact_force_is_in_view_at_1280x720(browser, live_server):
         frame = page.frame_locator("#ex4 aside.lab iframe")
         frame.get_by_text("Kd (N/m)", exact=True).wait_for(timeout=60000)
         lab = next(f for f in page.frames if "/lab/ex4/" in f.url)
-        lab.wait_for_function(f"() => ({CONTACT_FORCE_SEEN})() !== null", timeout=30000)
+        lab.wait_for_function(f"() => ({CONTACT_FORCE_SEEN})() !== null", timeout=90000)
         assert lab.evaluate(CONTACT_FORCE_SEEN), "contact force below the fold of the embedded lab"
     finally:
         page.close()

@@ -95,7 +95,7 @@ def assert_no_grave_violation(browser, live_server, axe_source, paths) -> None:
         try:
             page.goto(live_server.url + path)
             if path.startswith("/lab/"):
-                page.locator('[role="slider"][aria-label]').first.wait_for(timeout=30000)
+                page.locator('[role="slider"][aria-label]').first.wait_for(timeout=90000)
                 page.wait_for_timeout(800)  # the wrapper labels what Viser rendered last
                 assert page.title().startswith("3D lab") and page.title() != "Viser"
             found = grave_violations(page, axe_source)

@@ -127,7 +127,7 @@ def test_lab_follows_the_reader_and_answers_are_checked(browser, live_server, ar
         # The embedded lab connects: its Viser client opens the websocket /lab/ex4 through our port.
         assert httpx.get(live_server.url + "/lab/ex4/", timeout=10).status_code == 200
         frame = page.frame_locator("#ex4 aside.lab iframe")
-        frame.locator("canvas").first.wait_for(timeout=30000)
+        frame.locator("canvas").first.wait_for(timeout=90000)
         for _ in range(100):  # the socket opens with the client; wait for it, at most ~10 s
             if any(urlsplit(u).path == "/lab/ex4" for u in sockets):
                 break
@@ -176,13 +176,13 @@ def test_embedded_lab_keeps_its_state_and_each_lab_downloads_once(browser, live_
             if n != 2:
                 continue
             visits_to_2 += 1
-            b_thumb.wait_for(timeout=30000)
+            b_thumb.wait_for(timeout=90000)
             if visits_to_2 == 1:
                 assert b_thumb.get_attribute("aria-valuenow") == "0.6"  # the default
                 b_box.fill("1.5")
                 b_box.press("Enter")
             # First visit: the value typed; second: the lab reloaded and restored it from memory.
-            page.wait_for_function(B_IS_1_5, timeout=30000)
+            page.wait_for_function(B_IS_1_5, timeout=90000)
             page.wait_for_timeout(600)  # the lab writes its memory a moment after a change
         assert visits_to_2 == 2
     finally:
