@@ -180,7 +180,7 @@ def _browser_missing_reason() -> str | None:
 # that, not the test, was most of a browser test's CPU. A test that does not measure frames gets them
 # at a few per second: every callback asked for is still called, in order, with the frame's time, only
 # later (a message Viser applies in its next frame comes up to one period late; tests wait on events).
-FRAMES_PER_SECOND = 5
+FRAMES_PER_SECOND = 3
 THROTTLED_FRAMES = f"""(() => {{
   const period = 1000 / {FRAMES_PER_SECOND};
   const frame = window.requestAnimationFrame.bind(window);
@@ -206,24 +206,31 @@ THROTTLED_FRAMES = f"""(() => {{
 }})();"""
 
 
+# Playwright's own 30 s for a click or a navigation given no timeout: a lab's button took longer to
+# appear on a starved machine (load 8-10). A wait ends at its event, so a longer one costs nothing.
+ACTION_TIMEOUT_MS = 90_000
+
+
 class Chromium:
     """Playwright's Browser whose new pages and contexts get THROTTLED_FRAMES unless `real_frames`
-    (set for a test marked `frames`, one that measures frames)."""
+    (set for a test marked `frames`, one that measures frames), and ACTION_TIMEOUT_MS."""
 
     def __init__(self, browser) -> None:
         self._browser = browser
         self.real_frames = False
 
-    def new_context(self, **kwargs):
-        context = self._browser.new_context(**kwargs)
+    def _prepared(self, context):
+        context.set_default_timeout(ACTION_TIMEOUT_MS)
         if not self.real_frames:
             context.add_init_script(THROTTLED_FRAMES)
         return context
 
+    def new_context(self, **kwargs):
+        return self._prepared(self._browser.new_context(**kwargs))
+
     def new_page(self, **kwargs):
         page = self._browser.new_page(**kwargs)
-        if not self.real_frames:
-            page.context.add_init_script(THROTTLED_FRAMES)
+        self._prepared(page.context)
         return page
 
     def __getattr__(self, name: str):
