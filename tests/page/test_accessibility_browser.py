@@ -5,12 +5,15 @@ labs' frames are left out there: each lab page is checked on its own). Also: no 
 at 320 px, and the page reaches its answer boxes by keyboard without a stop at every formula.
 """
 
+import time
+
 import pytest
 
 pytestmark = [pytest.mark.browser, pytest.mark.live]
 
 GRAVE = ("critical", "serious")
-LABS = ("/lab/", "/lab/ex1/", "/lab/ex2/", "/lab/ex3/", "/lab/ex4/", "/lab/ex5/")
+# Every lab page but Exercise 1's, which the every-folder-open test checks with more on it.
+LABS = ("/lab/", "/lab/ex2/", "/lab/ex3/", "/lab/ex4/", "/lab/ex5/")
 
 RUN_AXE = """async (exclude) => {
   const result = await axe.run({exclude}, {resultTypes: ["violations"]});
@@ -25,17 +28,26 @@ def grave_violations(page, axe_source: str, exclude=()) -> list[dict]:
     return [v for v in found if v["impact"] in GRAVE]
 
 
+# The presets' pages are one template (app/page/robot_pages.py) filled with each robot's derivation:
+# axe walks one planar revolute robot, one with a prismatic joint and one spatial robot (every preset's
+# page is rendered in Chromium by tests/page/test_robot_pages_browser.py). Every other page it links.
+REPRESENTATIVE_PRESETS = ("2R", "PRP", "3R-spatial")
+
+
 def robots_pages(live_server) -> list[str]:
     """The robot workbench pages (/robots/...), when this version has them."""
     import re
 
     import httpx
 
-    response = httpx.get(live_server.url + "/robots/", timeout=10)
+    from app import robots
+
+    response = httpx.get(live_server.url + "/robots/", timeout=30)
     if response.status_code != 200:
         return []
     links = set(re.findall(r'href="(/robots/[^"#?]+)"', response.text))
-    return ["/robots/", *sorted(links - {"/robots/"})]
+    skipped = {f"/robots/{name}" for name in robots.PRESETS if name not in REPRESENTATIVE_PRESETS}
+    return ["/robots/", *sorted(links - {"/robots/"} - skipped)]
 
 
 def test_exam_page_has_no_grave_violation_and_fits_a_phone(browser, live_server, axe_source):
@@ -80,13 +92,16 @@ def test_keyboard_reaches_every_answer_box_without_a_stop_per_formula(browser, l
         page.close()
 
 
+@pytest.mark.timeout(600)  # five labs, each built and walked: on a starved machine 50 s each
 def test_every_lab_page_has_no_grave_violation(browser, live_server, axe_source):
     assert_no_grave_violation(browser, live_server, axe_source, LABS)
 
 
 def test_every_robot_page_has_no_grave_violation(browser, live_server, axe_source):
-    """The workbench's pages apart from the labs: each its own time budget on a loaded machine."""
-    assert_no_grave_violation(browser, live_server, axe_source, robots_pages(live_server))
+    """The workbench's pages apart from the labs, the presets' by REPRESENTATIVE_PRESETS."""
+    paths = robots_pages(live_server)
+    assert {f"/robots/{name}" for name in REPRESENTATIVE_PRESETS} <= set(paths), paths
+    assert_no_grave_violation(browser, live_server, axe_source, paths)
 
 
 def assert_no_grave_violation(browser, live_server, axe_source, paths) -> None:
@@ -94,12 +109,18 @@ def assert_no_grave_violation(browser, live_server, axe_source, paths) -> None:
         page = browser.new_page(viewport={"width": 1280, "height": 720})
         try:
             page.goto(live_server.url + path)
-            if path.startswith("/lab/"):
-                page.locator('[role="slider"][aria-label]').first.wait_for(timeout=90000)
-                page.wait_for_timeout(800)  # the wrapper labels what Viser rendered last
-                assert page.title().startswith("3D lab") and page.title() != "Viser"
-            found = grave_violations(page, axe_source)
-            assert found == [], (path, found)
+            if not path.startswith("/lab/"):
+                found = grave_violations(page, axe_source)
+                assert found == [], (path, found)
+                continue
+            page.locator('[role="slider"][aria-label]').first.wait_for(timeout=90000)
+            assert page.title().startswith("3D lab") and page.title() != "Viser"
+            # The wrapper labels what Viser rendered last: axe is asked again until it finds nothing.
+            page.add_script_tag(content=axe_source)
+            deadline = time.monotonic() + 20
+            while found := [v for v in page.evaluate(RUN_AXE, [[]]) if v["impact"] in GRAVE]:
+                assert time.monotonic() < deadline, (path, found)
+                page.wait_for_timeout(300)
         finally:
             page.close()
 
@@ -121,8 +142,6 @@ NO_FOLDER_CLOSED = '() => !document.querySelector(\'[role="button"][aria-expande
 def test_a_lab_with_every_folder_open_has_no_grave_violation(browser, live_server, axe_source, path):
     """Open folders show what a first view hides: formulas wider than the panel, the robot lab's
     exercise folders with their text boxes (trajectories, typed as formulas of t)."""
-    import time
-
     page = browser.new_page(viewport={"width": 1280, "height": 720})
     try:
         page.goto(live_server.url + path)
