@@ -17,6 +17,7 @@ import pytest
 from websockets.exceptions import InvalidStatus
 from websockets.sync.client import connect
 
+from app.check.pool import BUDGET
 from app.lab.wire import CAMERA, SUBPROTOCOL
 from tests.check.test_check_hostile import runaway_answer
 from tests.conftest import LiveServer
@@ -184,13 +185,18 @@ def test_identical_checks_are_judged_once(server) -> None:
     # could not all get the same answer (the pool holds 2 running + 16 waiting, the rest get 503
     # at once); with it, they share one judgement.
     runaway = runaway_answer()
-    # (On a machine too busy to give it its second of CPU, one shared outcome may be a 503
-    # "overloaded", not cached, and the next requests share a fresh judgement.)
+    # (On a machine too busy to give it its second of CPU, a judgement stopped at its wall-time cap
+    # is not cached: the requests waiting then share its outcome, a 503 "overloaded" or what it had
+    # found, and the next ones share a fresh judgement, which may have found more. One judgement of
+    # this answer at a time, each at least BUDGET long: no more outcomes than budgets that passed.)
+    start = time.monotonic()
     with ThreadPoolExecutor(40) as pool:
         responses = list(pool.map(lambda _: check(server, runaway), range(40)))
+    rounds = 1 + int((time.monotonic() - start) / BUDGET)
     assert not [r for r in responses if r.status_code == 503 and "busy" in r.text]  # never queue-full
     assert {r.status_code for r in responses} <= {200, 503}
-    assert len({r.text for r in responses if r.status_code == 200}) <= 1
+    outcomes = {r.text for r in responses if r.status_code == 200}
+    assert len(outcomes) <= 1 or len(outcomes) < rounds, (rounds, outcomes)
     no_traceback(server)
 
 
@@ -217,7 +223,7 @@ def test_wrong_model_simulations_run_in_the_bounded_pool(server) -> None:
 
 
 def test_a_crowd_of_newton_euler_simulations_is_admitted_a_few_at_a_time(server) -> None:
-    """A 5R (too large to derive) regulated for 10 s with high gains and almost no damping: some 100 000
+    """A 5R (too large to derive) regulated for 4 s with high gains and almost no damping: some 40 000
     evaluations of its numeric dynamics, seconds of CPU each. Twenty at once get answers or an immediate
     503 + Retry-After, never a filled thread pool."""
     from tests.lab.test_robot_lab_numeric import planar_5r
@@ -228,7 +234,7 @@ def test_a_crowd_of_newton_euler_simulations_is_admitted_a_few_at_a_time(server)
         "KP": [400.0] * 5,
         "KD": [1e-3] * 5,
         "q0": [0.0] * 5,
-        "duration": 10.0,
+        "duration": 4.0,  # each admitted one runs to its end: 10 s of it cost the test minutes
         "samples": 11,
     }
     post = lambda _: httpx.post(server.url + "/api/robots/pd-gravity", json=body, timeout=300)  # noqa: E731
