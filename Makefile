@@ -65,10 +65,10 @@ format: $(VENV)/.installed-test
 deps:
 	@sh tools/deps.sh
 
-# Two xdist workers by default, a file at a time each (the files that drive Chromium all on one
-# worker, tests/conftest.py; their tabs draw a few frames per second). `make test TEST_WORKERS=0`
-# runs in one process.
-TEST_WORKERS ?= 2
+# One process by default: two xdist workers (`make test TEST_WORKERS=2`, a file at a time each, the
+# files that drive Chromium all on one worker) still starve a lab test now and then on this 2-core
+# machine, and one starved test fails the later ones that read its server's log.
+TEST_WORKERS ?= 0
 test: deps lint
 	$(BIN)/python -m pytest $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadgroup)
 
