@@ -101,8 +101,12 @@ def joint_states(traj: Trajectory, t) -> tuple[np.ndarray, np.ndarray, np.ndarra
     # one row per joint quantity: the (N, 2) views' joints are then contiguous rows, which the
     # engine's vectorized model reads faster than strided columns
     rows = np.empty((6, len(t)))
-    for k, entry in enumerate(_compiled()[2](t, *traj.values())):
-        rows[k] = entry
+    # numpy scalars, not Python floats: a T near the float range's end (T* of a vanishing torque bound)
+    # makes T**2 inf and ddq 0 where a Python float's power raises OverflowError
+    values = (np.float64(v) for v in traj.values())
+    with np.errstate(over="ignore"):
+        for k, entry in enumerate(_compiled()[2](t, *values)):
+            rows[k] = entry
     return rows[0:2].T, rows[2:4].T, rows[4:6].T
 
 

@@ -266,6 +266,17 @@ def test_min_time_matches_a_numerical_search(robot, b, k, tau_max):
     np.testing.assert_allclose(tau[:, 1], result.tau2_at_saturation, rtol=1e-9, atol=1e-12)
 
 
+def test_a_vanishing_torque_bound_gives_its_huge_t_star_not_an_overflow():
+    """tau_max1 = 5e-324 (the smallest float, schema-valid): T* ~ 1e162 s by the closed form, and tau2 there
+    a number (its acceleration terms underflow to 0) where T**2 of a Python float raised OverflowError."""
+    robot = Robot()
+    result = ex5.min_motion_time(robot, 0.3, 0.6, 0.4, 5e-324)
+    reference = ex5.min_motion_time(robot, 0.3, 0.6, 0.4, 1.0)
+    assert result.T_star == pytest.approx(reference.T_star / np.sqrt(5e-324), rel=1e-12)  # T* ~ 1/sqrt(tau)
+    assert np.isfinite(result.tau2_at_saturation).all()
+    assert np.abs(result.tau2_at_saturation).max() < 1e-300
+
+
 def test_torque_does_not_depend_on_a():
     robot = Robot()
     _, t1 = ex5.inverse_dynamics(robot, Trajectory(a=0.0), 50)
