@@ -6,11 +6,8 @@ One test only: Chromium rendering a WebGL scene takes both cores of this machine
 """
 
 import re
-import time
 
-from playwright.sync_api import Error as PlaywrightError
-
-from tests.lab.test_robot_workbench_browser import dismiss_toast, only_local
+from tests.lab.test_robot_workbench_browser import dismiss_toast, drawn, only_local
 
 READOUT = re.compile(r"^-?[0-9.]+(e-?[0-9]+)? rad$")
 
@@ -68,22 +65,3 @@ def test_the_control_folder_is_usable_in_chromium(browser, live_server, artifact
         page.close()
     assert not errors, errors
     assert only_local(requests) == {"127.0.0.1"}
-
-
-def drawn(page, title: str) -> None:
-    """uPlot drew the chart of this title: a canvas with a size (each shading update may redraw it: look
-    again until the deadline)."""
-    chart = page.locator(".u-title").filter(has_text=title)
-    chart.wait_for(timeout=30000)
-    canvas = page.locator(".uplot", has=chart).locator("canvas").first
-    deadline = time.monotonic() + 30
-    while True:
-        try:
-            chart.scroll_into_view_if_needed(timeout=2000)
-            box = canvas.bounding_box(timeout=2000)
-        except PlaywrightError:
-            box = None
-        if box is not None and box["width"] > 100 and box["height"] > 50:
-            return
-        assert time.monotonic() < deadline, (title, box)
-        time.sleep(0.2)

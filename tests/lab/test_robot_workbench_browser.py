@@ -32,6 +32,25 @@ def only_local(urls: list[str]) -> set:
     return {urlsplit(u).hostname for u in urls if not u.startswith(("data:", "blob:"))}
 
 
+def drawn(page, title: str) -> None:
+    """uPlot drew the chart of this title: a canvas with a size (each shading update may redraw it: look
+    again until the deadline)."""
+    chart = page.locator(".u-title").filter(has_text=title)
+    chart.wait_for(timeout=30000)
+    canvas = page.locator(".uplot", has=chart).locator("canvas").first
+    deadline = time.monotonic() + 30
+    while True:
+        try:
+            chart.scroll_into_view_if_needed(timeout=2000)
+            box = canvas.bounding_box(timeout=2000)
+        except PlaywrightError:
+            box = None
+        if box is not None and box["width"] > 100 and box["height"] > 50:
+            return
+        assert time.monotonic() < deadline, (title, box)
+        time.sleep(0.2)
+
+
 def test_exercise_charts_render_in_the_robot_lab(browser, live_server, artifacts):
     requests: list[str] = []
     page = browser.new_page(viewport={"width": 1280, "height": 900})
@@ -58,23 +77,7 @@ def test_exercise_charts_render_in_the_robot_lab(browser, live_server, artifacts
         titles.filter(has_text="running integral").wait_for(timeout=30000)
         page.get_by_text("PD + gravity compensation to q_d", exact=True).click()
         page.get_by_role("button", name="simulate").click()
-        chart = titles.filter(has_text="q(t) converging to q_d")
-        chart.wait_for(timeout=30000)
-        # uPlot drew its series: a canvas with a size inside the chart (laid out a moment after it shows).
-        # The motion plays meanwhile and each shading update may redraw the chart's element anew, so
-        # an element found a moment ago can be gone: look again until the deadline.
-        canvas = page.locator(".uplot", has=chart).locator("canvas").first
-        deadline = time.monotonic() + 30
-        while True:
-            try:
-                chart.scroll_into_view_if_needed(timeout=2000)
-                box = canvas.bounding_box(timeout=2000)
-            except PlaywrightError:
-                box = None
-            if box is not None and box["width"] > 100 and box["height"] > 50:
-                break
-            assert time.monotonic() < deadline, box
-            time.sleep(0.2)
+        drawn(page, "q(t) converging to q_d")
         page.screenshot(path=str(artifacts / "robot_lab_3R_charts.png"))
     finally:
         page.close()
