@@ -17,7 +17,7 @@ from app.api import install as install_api
 from app.api.body_limit import BodyLimit
 from app.api.lecturer import router as lecturer_router
 from app.api.redundancy import router as redundancy_router
-from app.compression import KeptGZip
+from app.compression import KeptCompression
 from app.head import HeadAsGet
 from app.lab import start_lab
 from app.lab.classroom.room import start_classroom
@@ -75,7 +75,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(WorkerHeader)
     # Text responses compressed, each distinct body once (the page: 300 kB, 32 kB gzipped); the lab
     # page comes pre-gzipped.
-    app.add_middleware(KeptGZip, minimum_size=1024)
+    app.add_middleware(KeptCompression, minimum_size=1024)
     if settings.cors_origins:
         app.add_middleware(
             CORSMiddleware,
