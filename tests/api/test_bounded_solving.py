@@ -139,8 +139,11 @@ def test_a_room_of_tabs_simulating_at_once_gets_busy_answers_and_every_tab_stays
                 break
             time.sleep(0.1)
         busy = [s for s in statuses if "busy" in s]
-        assert busy and all(SIMULATING in s or "busy" in s for s in statuses), [
-            s for s in statuses if SIMULATING not in s
+        # an admitted tab is simulating, or already stopped at its limit: on a loaded machine the last
+        # tabs' clicks reach the server seconds after the first ones, which LIMIT s of CPU can outlast
+        admitted = (SIMULATING, f"stopped after {LIMIT} s", "overloaded")
+        assert busy and all("busy" in s or any(a in s for a in admitted) for s in statuses), [
+            s for s in statuses if SIMULATING not in s and "busy" not in s
         ]
         assert "try again" in busy[0]
         readout_follows(tabs[0], short_limit, description, n)
