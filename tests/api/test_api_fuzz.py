@@ -123,13 +123,14 @@ def valid_robot(body: dict) -> dict:
     """A description must parse in the grammar, use only the names it gives values and make M positive
     definite: no JSON Schema says that of free text and numbers together, so a positive case's
     description is a valid one with the same number of joints (the schema ties the other fields to it).
-    Its names then replace the generated ones in `values` and `constants`."""
+    Its names then replace the generated ones in `values` and `constants`, an override of 0 made 0.1: zero
+    masses and inertias together (I2 = I3 = dc2 = 0 on the PRR) leave M(q) singular, the route's own 422."""
     robot = body.get("robot")
     if isinstance(robot, dict):
         body["robot"] = copy.deepcopy(pick(descriptions(len(robot["joints"])), robot))
         names = parameter_names(body["robot"])
         if isinstance(body.get("values"), dict):
-            body["values"] = renamed(names, body["values"])
+            body["values"] = {k: 0.1 if v == 0 else v for k, v in renamed(names, body["values"]).items()}
         if isinstance(body.get("constants"), dict):
             body["constants"] = {k: v for k, v in body["constants"].items() if k not in names}
     return body
