@@ -25,7 +25,7 @@ import viser.uplot as uplot
 from app import robots
 from app.lab.controls import all_finite, fmt, fmt_vector
 from app.lab.latest_solve import LatestSolve, note
-from app.lab.panels import Motion
+from app.lab.panels import Motion, series_specs
 from app.lab.robot_playback import Playback
 from app.lab.shown_answer import ShownAnswer
 from app.robots import units
@@ -123,12 +123,7 @@ def learned(r: Request) -> Learned:
 
 def iteration_chart(gui: viser.GuiApi, title: str, series: list[tuple[str, str]], dashed=()):
     """A chart over the learning's iterations i = 1, 2, ... (not over time: no player marks it)."""
-    specs = [uplot.Series(label="iteration i")]
-    for k, (label, color) in enumerate(series):
-        spec = uplot.Series(label=label, stroke=color, width=2)
-        if k in dashed:
-            spec["dash"] = [6, 4]
-        specs.append(spec)
+    specs = series_specs("iteration i", series, dashed)
     return gui.add_uplot(
         data=(np.array([0.0, 1.0]), *(np.zeros(2) for _ in series)),
         series=tuple(specs),

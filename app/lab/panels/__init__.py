@@ -59,6 +59,17 @@ def end_effector_path(robot: Robot, q: np.ndarray) -> np.ndarray:
     return np.array([rp.end_effector(robot, qi) for qi in q])
 
 
+def series_specs(x_label: str, series: list[tuple[str, str]], dashed=()) -> list:
+    """uPlot's series: the x axis, then each (label, colour), dashed where its index is in `dashed`."""
+    specs = [uplot.Series(label=x_label)]
+    for i, (label, color) in enumerate(series):
+        spec = uplot.Series(label=label, stroke=color, width=2)
+        if i in dashed:
+            spec["dash"] = [6, 4]
+        specs.append(spec)
+    return specs
+
+
 class Chart:
     """A uPlot chart over time with a shaded 'elapsed' region that marks the current time."""
 
@@ -72,12 +83,7 @@ class Chart:
         self.ys = [np.zeros(2) for _ in series]
         self._marked = -1.0
         self._shaded = -1  # how many samples the last sent shading covered
-        specs = [uplot.Series(label="t (s)")]
-        for i, (label, color) in enumerate(series):
-            spec = uplot.Series(label=label, stroke=color, width=2)
-            if i in dashed:
-                spec["dash"] = [6, 4]
-            specs.append(spec)
+        specs = series_specs("t (s)", series, dashed)
         specs.append(
             uplot.Series(
                 label="elapsed", scale="elapsed", stroke="rgba(0,0,0,0)", fill="rgba(40,90,200,0.08)", width=0
