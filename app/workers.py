@@ -374,7 +374,10 @@ class Worker:
         if self.process.is_alive():
             self.process.kill()
         self.process.join(timeout=2)
-        self.conn.close()
+        # the pipe may already be gone with a worker that failed (EBADF seen at shutdown): stopping must
+        # not raise, or the app's exit fails after its last answer
+        with contextlib.suppress(OSError):
+            self.conn.close()
 
 
 class WorkerPool:
