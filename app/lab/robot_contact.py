@@ -10,13 +10,15 @@ on the robot at the lab's values from rest at the joint sliders' q with the wall
 surface (through the tool and the direction to the base): the normal force F_n, the speed v_t along it
 toward the base and the velocity gain K_v; the engine (app.robots.control.constraints) states the task's natural and artificial
 constraints, simulates the hybrid law with the surface's reaction as the constrained dynamics'
-multiplier, and that multiplier is the normal force. The wall or the surface is drawn in the 3D scene;
+multiplier, and that multiplier is the normal force. Every law runs on the Control folder's model of
+the robot (its model error included): with the exact model the admittance's inner loop has nothing
+to correct, so only a model error shows what its gains do. The wall or the surface is drawn in the 3D scene;
 the forces and the tangential velocity are charted against their set points. Nothing here computes
-physics. The tool's position is the task, so the robot must be square (as many position components as
-joints).
+physics. The tool's position is the task: on a redundant arm (more joints than its components) the
+engine damps the self-motion; a robot of fewer joints than them has no contact folder.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from html import escape
 
 import numpy as np
@@ -25,7 +27,7 @@ import viser
 from app.lab.controls import all_finite, fmt, fmt_vector
 from app.lab.latest_solve import LatestSolve, note
 from app.lab.panels import Motion
-from app.lab.robot_control import SERIES_COLORS, samples_for
+from app.lab.robot_control import SERIES_COLORS, masses, samples_for
 from app.lab.robot_playback import Playback
 from app.lab.robot_scene import rotation_between, wxyz
 from app.lab.shown_answer import ShownAnswer
@@ -77,6 +79,7 @@ class ContactRequest:
     v_t: float  # m/s, its speed along the surface's first tangent
     K_v: float  # 1/s, its velocity gain
     T: float
+    model: dict[str, float] = field(default_factory=dict)  # the controller's own values (a model error)
 
 
 @dataclass(frozen=True)
@@ -110,6 +113,13 @@ class Slide:
     axes: tuple[int, ...]
 
 
+def task_space(d: Description) -> "I.ToolSpace":
+    """Every position component the tool moves along: a redundant arm's self-motion damped by the
+    engine's null-space term, and a robot of fewer joints than those components refused by its rule."""
+    task = I.position_task(d)
+    return I.tool_space(d, task=task if len(task) <= d.n else None)
+
+
 def outward(space: "I.ToolSpace", q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The tool's position at q0 and the direction from the base to it. Pressing toward the base folds
     the arm, where pressing outward would stretch it to the edge of its reach, J singular."""
@@ -119,7 +129,7 @@ def outward(space: "I.ToolSpace", q0: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 def contacted(r: ContactRequest) -> Contact:
     """The engine's impedance or admittance loop against the wall (in an admitted job)."""
-    p, space = plant(r.d), I.tool_space(r.d)
+    p, model, space = plant(r.d), plant(r.d, r.model), task_space(r.d)
     m = space.m
     x0, out_ = outward(space, r.q0)
     w = I.wall(x0 - r.distance * out_, out_, r.Ke, r.De, m)
@@ -127,7 +137,9 @@ def contacted(r: ContactRequest) -> Contact:
     force = "measured" if admits else LAWS[r.law]
     target = I.impedance([r.M_d] * m, [r.D_d] * m, [r.K_d] * m, x0 - r.depth * out_, None, m, force)
     inner = (r.KP * np.eye(m), r.KD * np.eye(m)) if admits else None
-    out, forces = I.simulate_contact(p, p, space, space, target, w, r.q0, None, r.T, samples_for(r.T), inner)
+    out, forces = I.simulate_contact(
+        p, model, space, space, target, w, r.q0, None, r.T, samples_for(r.T), inner
+    )
     f = forces @ w.normal
     depth = np.array([w.penetration(space.position(q)) for q in out.q])
     x_r = np.array([w.penetration(x) for x in out.z[:, :m]]) if admits else None
@@ -150,7 +162,7 @@ def slid(r: ContactRequest) -> Slide:
     """The engine's hybrid force/velocity loop on the surface through the tool and the direction to the
     base (in an admitted job): sliding toward the base folds the arm, where sliding across that direction
     would stretch it out of its reach."""
-    p, space = plant(r.d), I.tool_space(r.d)
+    p, model, space = plant(r.d), plant(r.d, r.model), task_space(r.d)
     m, n = space.m, r.d.n
     x0, out_ = outward(space, r.q0)
     s = H.surface(x0, across(out_), m)
@@ -158,7 +170,7 @@ def slid(r: ContactRequest) -> Slide:
     task = H.hybrid(r.F_n, s.tangents.T @ (-r.v_t * out_), [r.K_v] * (m - 1), m)
     rest = np.zeros(n)
     H.start_on(space, s, r.q0, rest)
-    law = H.hybrid_law(p, space, s, task)
+    law = H.hybrid_law(model, space, s, task)
     out = simulate(p, law, r.q0, rest, r.T, samples_for(r.T), H.constraint_torque(p, space, s, law))
     f = np.array(
         [H.multiplier(p, space, s, q, dq, tau) for q, dq, tau in zip(out.q, out.dq, out.tau, strict=True)]
@@ -177,7 +189,7 @@ def contact_loop(r: ContactRequest) -> Contact | Slide:
 
 
 class ContactFolder(ShownAnswer):
-    """The contact sub-folder of one tab's Control folder (a note instead on a robot that is not square)."""
+    """The contact sub-folder of one tab's Control folder (a note instead on a robot of too few joints)."""
 
     def __init__(self, control, lab, gui: viser.GuiApi):
         self.control, self.lab = control, lab
@@ -188,7 +200,7 @@ class ContactFolder(ShownAnswer):
         self.solves = LatestSolve(lab, contact_loop, self._answered, self._progress, self._refused)
         with gui.add_folder("Contact: the tool against a wall or on a surface", expand_by_default=False):
             try:
-                space = I.tool_space(lab.d)  # a square robot, else why not
+                space = task_space(lab.d)
             except FieldError as error:
                 gui.add_html(note(f"No contact here: {error.rule}."))
                 return
@@ -202,7 +214,11 @@ class ContactFolder(ShownAnswer):
                 "a = ẍ<sub>r</sub> + K<sub>D</sub> (ẋ<sub>r</sub> − ẋ) + K<sub>P</sub> (x<sub>r</sub> − x) "
                 "tracks. The hybrid law slides the tool on a rigid frictionless surface through it and "
                 "the direction to the base, pressing on it with F<sub>n</sub>, toward the base at "
-                "v<sub>t</sub> (K<sub>v</sub> the velocity loop's gain).</div>"
+                "v<sub>t</sub> (K<sub>v</sub> the velocity loop's gain). Each law runs on the Control "
+                "folder's model of the robot: with the exact model (factor 1) the admittance's inner loop "
+                "keeps the tool on x<sub>r</sub> whatever K<sub>P</sub> and K<sub>D</sub>, as its error "
+                "starts at 0 and obeys ë + K<sub>D</sub> ė + K<sub>P</sub> e = 0; a model error (a factor on "
+                "one mass) drives that error, and the inner gains set how far the tool strays.</div>"
             )
             keep = control.keep
             self.law = keep(gui.add_dropdown("contact law", tuple(LAWS), initial_value=next(iter(LAWS))))
@@ -270,8 +286,12 @@ class ContactFolder(ShownAnswer):
             "v_t": (self.v_t, "v_t"),
             "K_v": (self.K_v, "K_v"),
         }
+        d = typed.robot_at(self.lab.d.source, values)
+        mass = self.control.mass.value
+        model = {mass: number(self.control.factor, "factor") * d.values[mass]} if mass in masses(d) else {}
         return ContactRequest(
-            d=typed.robot_at(self.lab.d.source, values),
+            d=d,
+            model=model,
             q0=np.array([s.read() for s in self.lab.q]),
             law=self.law.value,
             T=number(self.control.T, "T"),
@@ -343,7 +363,9 @@ class ContactFolder(ShownAnswer):
             ""
             if r.x_r_depth is None
             else f"; x_r is {fmt(float(r.x_r_depth[-1]), 'm')} into the wall at T, the tool "
-            f"{fmt(float(r.depth[-1]), 'm')}"
+            f"{fmt(float(r.depth[-1]), 'm')}; the tool strays at most "
+            f"<span id='contact-stray'>{fmt(float(np.abs(r.depth - r.x_r_depth).max()), 'm')}</span> "
+            "from x_r along the normal"
         )
         return note(
             f"{rest}; f(T) = <span id='contact-final'>{fmt(float(r.f[-1]), 'N')}</span> "

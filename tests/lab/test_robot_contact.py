@@ -2,8 +2,9 @@
 same wall (and the admittance's reference x_r), the readout's steady state is the engine's closed form
 (and the simulation ends there), the wall is drawn where it is; under the hybrid law the surface's
 normal force and the tool's tangential velocity are the engine's constrained loop, which meets F_n and
-v_t, its constraints are the engine's text and the surface is drawn under the tool; a singular J and a
-robot that is not square say why there is no contact.
+v_t, its constraints are the engine's text and the surface is drawn under the tool; a singular J says
+why there is no contact; a redundant 3R presses as the engine's loop with its self-motion damped; and a
+model error in the controller makes the admittance's tool stray from x_r as the engine's law says.
 
 A real server process and a real websocket client (tests.viser_client), the chart and the wall read off
 the wire; the engine is called here on the same inputs, built from its own pieces.
@@ -98,11 +99,40 @@ def test_the_tool_presses_on_the_wall_as_the_engine_says(live_server):
         c.wait_until(lambda: [label for u, label in buttons(c) if u == lab_player] == ["Play"])
         c.set_value("t, contact (s)", T / 2)
         c.wait_until(lambda: wall_shown(c) is True)
-    # a robot whose tool has fewer components than joints: no contact, and why
+    # a redundant arm (3 joints, the tool's x and y): the engine's loop with its self-motion damped
+    d = robots.robot("3R")
     with ViserClient(f"{live_server.url}/lab/robot/3R/", timeout=60) as c:
-        said = c.wait_until(lambda: c.text_containing("No contact here"))
-        assert "interaction control here is for the square case" in said
-        assert c.find("simulate the contact") is None
+        c.wait_for_gui("simulate the contact")
+        c.set_value("T, closed loop (s)", 1.0)
+        time.sleep(SETTLE)
+        c.click("simulate the contact")
+        f_data = c.wait_until(lambda: series(c, F_CHART), timeout=120)
+        q0 = np.array([c.value(f"q{i} (rad)") for i in (1, 2, 3)])
+        p, space = plant(d), I.tool_space(d, task=("x", "y"))
+        x0 = space.position(q0)
+        inward = -x0 / np.linalg.norm(x0)
+        distance, Ke, De, M_d, D_d, K_d, depth = (
+            c.value(label)
+            for label in (
+                "wall from the tool, toward the base (m)",
+                "K_e, wall stiffness (N/m)",
+                "D_e, wall damping (N s/m)",
+                "M_d, target mass (kg)",
+                "D_d, target damping (N s/m)",
+                "K_d, target stiffness (N/m)",
+                "x_d past the tool (m)",
+            )
+        )
+        w = I.wall(x0 + distance * inward, -inward, Ke, De, 2)
+        target = I.impedance([M_d] * 2, [D_d] * 2, [K_d] * 2, x0 + depth * inward, None, 2, "measured")
+        sensor, external = I.contact(space, w)
+        law = I.impedance_law(p, space, target, sensor, w, q0)
+        out = simulate(
+            p, law, q0, None, 1.0, len(f_data[0]), external=external, omega=I.world_omega(p, space, w, q0)
+        )
+        f = np.array([np.linalg.norm(sensor(q, dq)) for q, dq in zip(out.q, out.dq, strict=True)])
+        np.testing.assert_allclose(f_data[1], f, rtol=1e-6, atol=1e-6)
+        assert f.max() > 0.0  # it reached the wall
     assert "Traceback" not in live_server.log()
 
 
@@ -181,6 +211,28 @@ def test_the_admittance_reference_and_the_force_are_the_engines(live_server):
         # tool is at x_r all along, whatever K_P and K_D
         np.testing.assert_allclose(depths[1], depths[2], atol=1e-6 * (depth - distance))
         assert fmt(steady.normal_force, "N") in c.text_containing("contact-steady")
+
+        # a model error (the Control folder's: m2 doubled in the controller's model) is what the inner
+        # gains correct: the tool strays from x_r, as the engine's law on that model says
+        c.set_value("model error on", "m2")
+        c.set_value("factor on that mass in the model", 2.0)
+        time.sleep(SETTLE)
+        c.click("simulate the contact")
+        wrong = c.wait_until(
+            lambda: (s := series(c, X_R_CHART)) is not None and not np.array_equal(s[1], depths[1]) and s,
+            timeout=120,
+        )
+        model = plant(d, {"m2": 2.0 * d.values["m2"]})
+        law = I.admittance_law(model, space, target, KP * np.eye(2), KD * np.eye(2), sensor, w, q0, None)
+        out = simulate(
+            p, law, q0, None, T, len(wrong[0]), external=external, omega=I.world_omega(p, space, w, q0)
+        )
+        tool = np.array([(w.point - space.position(q)) @ w.normal for q in out.q])
+        np.testing.assert_allclose(wrong[1], tool, rtol=1e-6, atol=1e-9)
+        np.testing.assert_allclose(wrong[2], (w.point - out.z[:, :2]) @ w.normal, rtol=1e-6, atol=1e-9)
+        stray = float(np.abs(tool - wrong[2]).max())
+        assert stray > 1e-3 * (depth - distance)
+        assert c.wait_until(lambda: fmt(stray, "m") in c.text_containing("contact-stray"))
     assert "Traceback" not in live_server.log()
 
 
