@@ -36,7 +36,10 @@ from app.variants import variant
 from app.warmup import warm_up
 
 app = create_app(Settings(lab=False))
-schema = schemathesis.openapi.from_asgi("/openapi.json", app)
+# The schema states /api/check's quantities, which the exam's model gives: on a fresh machine (no disk
+# cache) under load that derivation took over schemathesis' default 10 s, and collection failed.
+SCHEMA_DEADLINE = 300.0  # s
+schema = schemathesis.openapi.from_asgi("/openapi.json", app, timeout=SCHEMA_DEADLINE)
 SIMULATION = "/api/ex4/simulate"
 ROBOT_ROUTES = "^/api/robots/"
 
