@@ -7,10 +7,13 @@ from fastapi import APIRouter, HTTPException, Request
 from pydantic import BaseModel, Field, model_validator
 
 from app import check as checker
+from app.api.check_collision import QUANTITY_NAMES as COLLISION_NAMES
+from app.api.check_collision import CollisionCheckIn, check_collision
 from app.api.check_condition import QUANTITY_NAMES as CONDITION_NAMES
 from app.api.check_condition import ConditionIn, check_condition
 from app.api.redundancy import RedundancyIn, solution
 from app.api.robots import MAX_MODEL_JOINTS, RobotSpec, description_of, per_robot
+from app.check import collision as collision_answers
 from app.check import commands
 from app.check import control_law as laws
 from app.errors import RequestError
@@ -53,6 +56,15 @@ class CheckRequest(BaseModel):
         "robot's parameter names (and alpha, K1.. for a threshold), or an inequality: 'lambda_min(Kp) > alpha', "
         "'Kp > 41.6', 'Kp1 > alpha*(2*K1 - alpha)/(K1 - alpha)'",
     )
+    collision: CollisionCheckIn | None = Field(
+        default=None,
+        description="instead of the others: the momentum residual (diagonal gain K_O, exact model) under a "
+        "constant external torque from t0 (a force on a link at q, a joint torque or an actuator fault); "
+        "quantities r_inf1.. (the steady value, tau_ext = J_k^T F), time_constant1.. (1/K_O; time_constant "
+        "for equal gains), r1.. (r at t), detecting (the joints whose residual moves, or crosses the "
+        "threshold: '1, 3' or 'none'), detection_time1.., detection_time (the first crossing of the "
+        "threshold [s], or 'never'). The answer is a number or a constant expression",
+    )
     n: int | None = Field(
         default=None,
         ge=1,
@@ -73,12 +85,18 @@ class CheckRequest(BaseModel):
 
     @model_validator(mode="after")
     def one_subject(self) -> "CheckRequest":
-        subjects = (self.exercise, self.robot, self.redundancy, self.law, self.condition)
+        subjects = (*(getattr(self, name) for name in SUBJECTS),)
         if sum(x is not None for x in subjects) != 1:
-            raise ValueError("give one of exercise (1..5), robot, redundancy, law or condition")
+            raise ValueError(
+                "give one of exercise (1..5), " + ", ".join(SUBJECTS[1:-1]) + " or " + SUBJECTS[-1]
+            )
         if self.n is not None and self.law is None:
             raise ValueError("n is the size of a control law's instances: give it with law only")
         return self
+
+
+SUBJECTS = ("exercise", "robot", "redundancy", "law", "condition", "collision")
+NEW_SUBJECTS = ("collision",)  # each judged by its own module, with its own quantity names
 
 
 def _state_the_rules(schema: dict) -> None:
@@ -102,8 +120,19 @@ def _state_the_rules(schema: dict) -> None:
             "quantity": "Kp_min",
             "answer": "lambda_min(Kp) > alpha",
         },
+        {
+            "collision": {
+                "robot": "2R",
+                "q": [0.3, 0.5],
+                "K_O": [10, 10],
+                "push": {"link": 2, "offset": [-0.5, 0, 0], "force": [0, 5, 0]},
+            },
+            "quantity": "r_inf1",
+            "answer": "2.1",
+        },
     ]
-    no_law = {"law": {"type": "null"}, "n": {"type": "null"}, "condition": {"type": "null"}}
+    others = {name: {"type": "null"} for name in NEW_SUBJECTS}
+    no_law = {"law": {"type": "null"}, "n": {"type": "null"}, "condition": {"type": "null"}, **others}
     alone = {**no_law, "redundancy": {"type": "null"}}  # an exercise or a robot is the only subject
     exam = [
         {
@@ -147,6 +176,7 @@ def _state_the_rules(schema: dict) -> None:
             "law": {"enum": list(laws.LAWS)},
             "quantity": {"enum": ["tau"]},
             "condition": {"type": "null"},
+            **others,
         },
     }
     condition = {
@@ -159,9 +189,28 @@ def _state_the_rules(schema: dict) -> None:
             "law": {"type": "null"},
             "n": {"type": "null"},
             "quantity": {"pattern": CONDITION_NAMES},
+            **others,
         },
     }
-    schema["anyOf"] = [*exam, *robot, command, law, condition]
+    new = [
+        {
+            "required": [name],
+            "properties": {
+                name: {"type": "object"},
+                **{other: {"type": "null"} for other in SUBJECTS if other != name},
+                "n": {"type": "null"},
+                "quantity": {"pattern": pattern},
+            },
+        }
+        for name, pattern in NEW_PATTERNS.items()
+    ]
+    schema["anyOf"] = [*exam, *robot, command, law, condition, *new]
+
+
+NEW_PATTERNS = {"collision": COLLISION_NAMES}
+CATALOGUES = {
+    "collision": collision_answers.CATALOGUE,
+}
 
 
 COMMAND_NAMES = r"^((dq|ddq|tau)[1-6]|scale|H)$"  # app.robots.redundancy.mistakes.checkable
@@ -181,6 +230,7 @@ class CheckResponse(BaseModel):
     robot: str | None = Field(default=None, description="the robot's name, for a check about a robot")
     law: str | None = Field(default=None, description="the control law, for a check of a typed law")
     condition: str | None = Field(default=None, description="the gain condition's kind, for a check of one")
+    collision: str | None = Field(default=None, description="the residual, for a collision-detection check")
     n: int | None = Field(default=None, description="with law: the instances' number of joints, if fixed")
     quantity: str
     correct: bool
@@ -206,7 +256,10 @@ class CheckResponse(BaseModel):
         "somewhere), not_smallest (a bound or a sufficient gain, larger than the condition's), not_sufficient, "
         "inequality_direction, not_strict (≥ for >: right, noted), frobenius_norm, other_norm, "
         "entrywise_bound, entrywise_sum, one_configuration (‖∂g/∂q‖₂ at q = 0 or q_d), missing_K (the rigid "
-        "condition for elastic joints), alpha_on_one_block, other_joint"
+        "condition for elastic joints), alpha_on_one_block, other_joint; for a collision also gain_factor, inverse_gain, "
+        "jacobian_not_transposed, other_link, tool_jacobian, gain_for_time_constant, half_life, settling_time, "
+        "complement, from_zero, linearized, all_joints, joints_up_to_link, link_only, nonzero_entries, "
+        "never_crosses"
     )
     checks: dict[str, Any] = Field(description="what each test found (numeric points, symbolic stage)")
     units: dict[str, str | None] | None = None
@@ -247,9 +300,28 @@ class ExerciseQuantities(BaseModel):
     quantities: list[QuantityInfo]
 
 
+class SubjectQuantity(BaseModel):
+    """One quantity of a subject judged by the engine's numbers (<j>: a joint's number, 1..n)."""
+
+    name: str
+    meaning: str
+    unit: str | None
+
+
+class SubjectQuantities(BaseModel):
+    """A subject of POST /api/check beside the exercises: its quantities and what an answer is."""
+
+    subject: str
+    answer: str
+    quantities: list[SubjectQuantity]
+
+
 class QuantitiesResponse(BaseModel):
     syntax: dict[str, Any]
     exercises: list[ExerciseQuantities]
+    subjects: list[SubjectQuantities] = Field(
+        default_factory=list, description="collision, ...: the subjects judged by the engine's numbers"
+    )
 
 
 def _unprocessable(field: str, rule: str, msg: str, **ctx: Any) -> HTTPException:
@@ -264,7 +336,19 @@ def _unprocessable(field: str, rule: str, msg: str, **ctx: Any) -> HTTPException
 def check_quantities() -> dict:
     """Per exercise, the checkable quantities, and the accepted answer syntax."""
     checker.warm_in_background()  # the page asks for this first: start a judging process now
-    return {"syntax": checker.syntax(), "exercises": checker.catalogue()}
+    return {"syntax": checker.syntax(), "exercises": checker.catalogue(), "subjects": _subjects()}
+
+
+def _subjects() -> list[dict]:
+    """The subjects beside the exercises, from their modules' catalogues."""
+    return [
+        {
+            "subject": name,
+            "answer": catalogue["answer"],
+            "quantities": [{"name": q, "meaning": m, "unit": u} for q, m, u in catalogue["quantities"]],
+        }
+        for name, catalogue in CATALOGUES.items()
+    ]
 
 
 @router.get("/api/check/grammar")
@@ -295,6 +379,8 @@ async def check_answer(body: CheckRequest, request: Request) -> dict:
     try:
         if body.condition is not None:
             return await check_condition(body.condition, body.quantity, body.answer)
+        if body.collision is not None:
+            return await check_collision(body.collision, body.quantity, body.answer)
         if body.law is not None:
             if body.quantity != "tau":
                 raise _unprocessable(

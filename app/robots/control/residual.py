@@ -181,3 +181,22 @@ def visible(c: Chain, q: np.ndarray, push: Push, tolerance: float = 1e-9) -> tup
     tau = push.torque(c, q)
     scale = tolerance * (1.0 + float(np.abs(push.force).max(initial=0.0)))
     return tuple(j + 1 for j in range(c.n) if abs(tau[j]) > scale)
+
+
+def step_response(K_O: np.ndarray, tau_ext: np.ndarray, elapsed: float) -> np.ndarray:
+    """r at `elapsed` [s] after a constant tau_ext starts, the model exact and r = 0 before:
+    dr/dt = K_O (tau_ext - r) gives r = (I - e^{-K_O elapsed}) tau_ext (0 before the start)."""
+    if elapsed <= 0:
+        return np.zeros_like(np.asarray(tau_ext, dtype=float))
+    w, V = np.linalg.eig(np.asarray(K_O, dtype=float))
+    decay = (V @ np.diag(np.exp(-w * elapsed)) @ np.linalg.inv(V)).real
+    return tau_ext - decay @ tau_ext
+
+
+def crossing_time(k_O: float, tau: float, threshold: float, t0: float) -> float | None:
+    """When |r_j| of a diagonal gain k_O reaches `threshold` under a constant tau_j from t0: |r_j|
+    = (1 - e^{-k_O (t - t0)}) |tau_j| rises to |tau_j|, so t0 - ln(1 - threshold / |tau_j|) / k_O, or
+    None if |tau_j| does not exceed the threshold (the residual only approaches it)."""
+    if not abs(tau) > threshold:
+        return None
+    return float(t0 - np.log1p(-threshold / abs(tau)) / k_O)
