@@ -11,11 +11,14 @@ from app.api.check_collision import QUANTITY_NAMES as COLLISION_NAMES
 from app.api.check_collision import CollisionCheckIn, check_collision
 from app.api.check_condition import QUANTITY_NAMES as CONDITION_NAMES
 from app.api.check_condition import ConditionIn, check_condition
+from app.api.check_interaction import QUANTITY_NAMES as INTERACTION_NAMES
+from app.api.check_interaction import InteractionCheckIn, check_interaction
 from app.api.redundancy import RedundancyIn, solution
 from app.api.robots import MAX_MODEL_JOINTS, RobotSpec, description_of, per_robot
 from app.check import collision as collision_answers
 from app.check import commands
 from app.check import control_law as laws
+from app.check import interaction as interaction_answers
 from app.errors import RequestError
 from app.robots.redundancy.mistakes import checkable
 from app.services.models import Intractable, client_of, intractable, model_of
@@ -65,6 +68,13 @@ class CheckRequest(BaseModel):
         "threshold: '1, 3' or 'none'), detection_time1.., detection_time (the first crossing of the "
         "threshold [s], or 'never'). The answer is a number or a constant expression",
     )
+    interaction: InteractionCheckIn | None = Field(
+        default=None,
+        description="instead of the others: interaction control of the tool; impedance/admittance/contact "
+        "against a compliant wall: quantities f (the wall's normal force at rest [N]), penetration, rest_x.. "
+        "(the rest point [m]); hybrid on a rigid frictionless surface: natural and artificial (the "
+        "constraints, typed 'v_n = 0, f_t = 0' with directions x, y, z, n, t, t1, t2), f_n, v_t1..",
+    )
     n: int | None = Field(
         default=None,
         ge=1,
@@ -95,8 +105,11 @@ class CheckRequest(BaseModel):
         return self
 
 
-SUBJECTS = ("exercise", "robot", "redundancy", "law", "condition", "collision")
-NEW_SUBJECTS = ("collision",)  # each judged by its own module, with its own quantity names
+SUBJECTS = ("exercise", "robot", "redundancy", "law", "condition", "collision", "interaction")
+NEW_SUBJECTS = (
+    "collision",
+    "interaction",
+)  # each judged by its own module, with its own quantity names
 
 
 def _state_the_rules(schema: dict) -> None:
@@ -129,6 +142,18 @@ def _state_the_rules(schema: dict) -> None:
             },
             "quantity": "r_inf1",
             "answer": "2.1",
+        },
+        {
+            "interaction": {
+                "kind": "contact",
+                "robot": "rp-2024-09-19",
+                "K_d": 500,
+                "F_d": 5,
+                "x_E": [0.6, -0.3],
+                "wall": {"point": [0.6, -0.3], "normal": [-1, 0], "stiffness": 2000},
+            },
+            "quantity": "f",
+            "answer": "2000*5/500",
         },
     ]
     others = {name: {"type": "null"} for name in NEW_SUBJECTS}
@@ -207,9 +232,10 @@ def _state_the_rules(schema: dict) -> None:
     schema["anyOf"] = [*exam, *robot, command, law, condition, *new]
 
 
-NEW_PATTERNS = {"collision": COLLISION_NAMES}
+NEW_PATTERNS = {"collision": COLLISION_NAMES, "interaction": INTERACTION_NAMES}
 CATALOGUES = {
     "collision": collision_answers.CATALOGUE,
+    "interaction": interaction_answers.CATALOGUE,
 }
 
 
@@ -231,6 +257,9 @@ class CheckResponse(BaseModel):
     law: str | None = Field(default=None, description="the control law, for a check of a typed law")
     condition: str | None = Field(default=None, description="the gain condition's kind, for a check of one")
     collision: str | None = Field(default=None, description="the residual, for a collision-detection check")
+    interaction: str | None = Field(
+        default=None, description="the interaction task's kind, for a check of one"
+    )
     n: int | None = Field(default=None, description="with law: the instances' number of joints, if fixed")
     quantity: str
     correct: bool
@@ -259,7 +288,9 @@ class CheckResponse(BaseModel):
         "condition for elastic joints), alpha_on_one_block, other_joint; for a collision also gain_factor, inverse_gain, "
         "jacobian_not_transposed, other_link, tool_jacobian, gain_for_time_constant, half_life, settling_time, "
         "complement, from_zero, linearized, all_joints, joints_up_to_link, link_only, nonzero_entries, "
-        "never_crosses"
+        "never_crosses; for interaction also printed_solution (F_d for the wall's force), stiffness_swapped, "
+        "other_law, no_wall, target_point, swapped (natural for artificial), both_on_one_direction, "
+        "velocity_force, missing_constraint, unknown_direction, oblique, value"
     )
     checks: dict[str, Any] = Field(description="what each test found (numeric points, symbolic stage)")
     units: dict[str, str | None] | None = None
@@ -381,6 +412,8 @@ async def check_answer(body: CheckRequest, request: Request) -> dict:
             return await check_condition(body.condition, body.quantity, body.answer)
         if body.collision is not None:
             return await check_collision(body.collision, body.quantity, body.answer)
+        if body.interaction is not None:
+            return await check_interaction(body.interaction, body.quantity, body.answer)
         if body.law is not None:
             if body.quantity != "tau":
                 raise _unprocessable(
