@@ -13,12 +13,15 @@ from app.api.check_condition import QUANTITY_NAMES as CONDITION_NAMES
 from app.api.check_condition import ConditionIn, check_condition
 from app.api.check_interaction import QUANTITY_NAMES as INTERACTION_NAMES
 from app.api.check_interaction import InteractionCheckIn, check_interaction
+from app.api.check_tracking import QUANTITY_NAMES as TRACKING_NAMES
+from app.api.check_tracking import TrackingCheckIn, check_tracking
 from app.api.redundancy import RedundancyIn, solution
 from app.api.robots import MAX_MODEL_JOINTS, RobotSpec, description_of, per_robot
 from app.check import collision as collision_answers
 from app.check import commands
 from app.check import control_law as laws
 from app.check import interaction as interaction_answers
+from app.check import tracking as tracking_answers
 from app.errors import RequestError
 from app.robots.redundancy.mistakes import checkable
 from app.services.models import Intractable, client_of, intractable, model_of
@@ -75,6 +78,13 @@ class CheckRequest(BaseModel):
         "(the rest point [m]); hybrid on a rigid frictionless surface: natural and artificial (the "
         "constraints, typed 'v_n = 0, f_t = 0' with directions x, y, z, n, t, t1, t2), f_n, v_t1..",
     )
+    tracking: TrackingCheckIn | None = Field(
+        default=None,
+        description="instead of the others: a tracking law's closed loop with an exact model (computed torque "
+        "in joint or task space, passivity); quantity error_dynamics, an equation in e, de, dde (e_x, de_x, "
+        "dde_x; s, ds) and the matrix names: 'dde + Kd*de + Kp*e = 0'; with diagonal Kp, Kd: omega_n1.., "
+        "zeta1.. (a number)",
+    )
     n: int | None = Field(
         default=None,
         ge=1,
@@ -105,10 +115,11 @@ class CheckRequest(BaseModel):
         return self
 
 
-SUBJECTS = ("exercise", "robot", "redundancy", "law", "condition", "collision", "interaction")
+SUBJECTS = ("exercise", "robot", "redundancy", "law", "condition", "collision", "interaction", "tracking")
 NEW_SUBJECTS = (
     "collision",
     "interaction",
+    "tracking",
 )  # each judged by its own module, with its own quantity names
 
 
@@ -154,6 +165,11 @@ def _state_the_rules(schema: dict) -> None:
             },
             "quantity": "f",
             "answer": "2000*5/500",
+        },
+        {
+            "tracking": {"kind": "computed-torque", "Kp": [25, 25], "Kd": [10, 10]},
+            "quantity": "error_dynamics",
+            "answer": "dde + Kd*de + Kp*e = 0",
         },
     ]
     others = {name: {"type": "null"} for name in NEW_SUBJECTS}
@@ -232,10 +248,11 @@ def _state_the_rules(schema: dict) -> None:
     schema["anyOf"] = [*exam, *robot, command, law, condition, *new]
 
 
-NEW_PATTERNS = {"collision": COLLISION_NAMES, "interaction": INTERACTION_NAMES}
+NEW_PATTERNS = {"collision": COLLISION_NAMES, "interaction": INTERACTION_NAMES, "tracking": TRACKING_NAMES}
 CATALOGUES = {
     "collision": collision_answers.CATALOGUE,
     "interaction": interaction_answers.CATALOGUE,
+    "tracking": tracking_answers.CATALOGUE,
 }
 
 
@@ -257,6 +274,9 @@ class CheckResponse(BaseModel):
     law: str | None = Field(default=None, description="the control law, for a check of a typed law")
     condition: str | None = Field(default=None, description="the gain condition's kind, for a check of one")
     collision: str | None = Field(default=None, description="the residual, for a collision-detection check")
+    tracking: str | None = Field(
+        default=None, description="the tracking law, for a check of its error dynamics"
+    )
     interaction: str | None = Field(
         default=None, description="the interaction task's kind, for a check of one"
     )
@@ -290,7 +310,8 @@ class CheckResponse(BaseModel):
         "complement, from_zero, linearized, all_joints, joints_up_to_link, link_only, nonzero_entries, "
         "never_crosses; for interaction also printed_solution (F_d for the wall's force), stiffness_swapped, "
         "other_law, no_wall, target_point, swapped (natural for artificial), both_on_one_direction, "
-        "velocity_force, missing_constraint, unknown_direction, oblique, value"
+        "velocity_force, missing_constraint, unknown_direction, oblique, value; for tracking also gains_swapped, "
+        "inertia_left, joint_errors, gain_itself, damping_itself, over_Kp"
     )
     checks: dict[str, Any] = Field(description="what each test found (numeric points, symbolic stage)")
     units: dict[str, str | None] | None = None
@@ -414,6 +435,8 @@ async def check_answer(body: CheckRequest, request: Request) -> dict:
             return await check_collision(body.collision, body.quantity, body.answer)
         if body.interaction is not None:
             return await check_interaction(body.interaction, body.quantity, body.answer)
+        if body.tracking is not None:
+            return await check_tracking(body.tracking, body.quantity, body.answer)
         if body.law is not None:
             if body.quantity != "tau":
                 raise _unprocessable(
