@@ -9,7 +9,7 @@ import sympy as sp
 
 from app import robots
 from app.api.interaction import EXAMPLE, HYBRID_EXAMPLE, REDUNDANT_EXAMPLE
-from app.robots.redundancy.kinematics import chain
+from app.robots.redundancy.kinematics import chain, point
 
 PATH = "/api/robots/interaction/simulate"
 
@@ -246,3 +246,37 @@ def test_a_hybrid_task_of_one_component_is_refused_naming_the_task(client):
     body = _with(HYBRID_EXAMPLE, task=["x"], surface={"normal": [1]})
     detail = post(client, body, 422)["detail"]
     assert any(d["loc"][:2] == ["body", "task"] for d in detail), detail
+
+
+STRETCHED = [
+    0.3,
+    float(np.pi),
+]  # the 2R's elbow at pi in floating point: det J = l1 l2 sin(q2) ~ 1e-17, not 0
+
+
+@pytest.mark.parametrize(
+    "body",
+    [
+        {
+            "robot": "2R",
+            "q0": STRETCHED,
+            "T": 0.1,
+            "samples": 3,
+            "controller": {
+                "law": "impedance",
+                "M_d": [2, 2],
+                "D_d": [60, 60],
+                "K_d": [500, 500],
+                "x_d": [0.1, 0.05],
+            },
+            "environment": {"point": [0.2, 0], "normal": [-1, 0], "stiffness": 2000},
+        },
+        _with(HYBRID_EXAMPLE, q0=STRETCHED, T=0.1, samples=3),
+    ],
+)
+def test_a_nearly_singular_jacobian_is_refused_like_a_singular_one(client, body):
+    c = chain(robots.robot("2R"))
+    J = point(c, np.array(STRETCHED), 2, c.tool).Jv[:2]
+    assert 0 < abs(np.linalg.det(J)) < 1e-15  # not exactly singular: a det J = 0 test lets it through
+    detail = post(client, body, 422)["detail"]
+    assert any(d["loc"][:2] == ["body", "q0"] and "singular" in d["msg"] for d in detail), detail

@@ -249,6 +249,12 @@ def impedance(M_d, D_d, K_d, x_d, F_d, m: int, force: Sensing = "measured") -> I
 
 
 def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """J^-1 b, refused where J is singular to working precision: a test on det J = 0 or on solve's
+    LinAlgError misses a J whose det is 1e-17 (a 2R stretched to q2 = pi in floating point), whose
+    inverse then throws torques of 1e16 into the loop; the rule is relative, sigma_min / sigma_max."""
+    s = np.linalg.svd(A, compute_uv=False)
+    if not s.min() > RANK * max(float(s.max()), 1e-300):
+        raise FieldError("q0", SINGULAR_J)
     try:
         return np.linalg.solve(A, b)
     except np.linalg.LinAlgError:
