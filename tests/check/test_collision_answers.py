@@ -12,6 +12,8 @@ from app.check.numeric_answer import judge_number
 from app.robots.control.collision import Controller, collision
 from app.robots.control.residual import Push
 from app.robots.redundancy.kinematics import chain
+from tests.api.test_schema_rules import schema_accepts
+from tests.check.test_interaction_answers import CONTACT, HYBRID
 
 Q = [0.3, 0.5]
 K_O = [10.0, 25.0]
@@ -217,11 +219,27 @@ def test_collision_is_the_only_subject(client):
         ({"collision": BODY, "quantity": "r_inf1", "answer": "1"}, True),
         ({"collision": BODY, "quantity": "M11", "answer": "1"}, False),
         ({"collision": BODY, "law": "pd-gravity", "quantity": "r_inf1", "answer": "1"}, False),
+        # the other subjects judged by the engine's numbers, here to build the schema once
+        ({"interaction": CONTACT, "quantity": "f", "answer": "20"}, True),
+        ({"interaction": HYBRID, "quantity": "natural", "answer": "v_y = 0, f_x = 0"}, True),
+        ({"interaction": CONTACT, "quantity": "r_inf1", "answer": "1"}, False),
+        ({"interaction": CONTACT, "robot": "2R", "quantity": "f", "answer": "1"}, False),
+        ({"tracking": {"kind": "passivity"}, "quantity": "error_dynamics", "answer": "s"}, True),
+        ({"tracking": {"kind": "passivity"}, "quantity": "tau", "answer": "s"}, False),
+        ({"tracking": {"kind": "passivity"}, "n": 2, "quantity": "error_dynamics", "answer": "s"}, False),
     ],
 )
 def test_the_schema_states_what_the_route_enforces(client, body, accepted):
-    from tests.api.test_schema_rules import schema_accepts
-
     response = client.post("/api/check", json=body)
     assert (response.status_code == 200) is accepted, response.text
-    assert schema_accepts(client.get("/openapi.json").json(), "/api/check", body) is accepted
+    assert schema_accepts(openapi(client), "/api/check", body) is accepted
+
+
+_schema: list[dict] = []
+
+
+def openapi(client) -> dict:
+    """The schema, built once for the module (its generation costs seconds)."""
+    if not _schema:
+        _schema.append(client.get("/openapi.json").json())
+    return _schema[0]

@@ -215,20 +215,3 @@ def test_a_bad_constraint_text_is_a_422(client):
         response = post(client, HYBRID, "natural", typed)
         assert response.status_code == 422 and "answer" in response.json()["detail"][0]["loc"], typed
     assert post(client, {**HYBRID, "v_t": [0.1, 0.2]}, "f_n", "15").status_code == 422
-
-
-@pytest.mark.parametrize(
-    ("body", "accepted"),
-    [
-        ({"interaction": CONTACT, "quantity": "f", "answer": "20"}, True),
-        ({"interaction": HYBRID, "quantity": "natural", "answer": "v_y = 0, f_x = 0"}, True),
-        ({"interaction": CONTACT, "quantity": "r_inf1", "answer": "1"}, False),
-        ({"interaction": CONTACT, "robot": "2R", "quantity": "f", "answer": "1"}, False),
-    ],
-)
-def test_the_schema_states_what_the_route_enforces(client, body, accepted):
-    from tests.api.test_schema_rules import schema_accepts
-
-    response = client.post("/api/check", json=body)
-    assert (response.status_code == 200) is accepted, response.text
-    assert schema_accepts(client.get("/openapi.json").json(), "/api/check", body) is accepted

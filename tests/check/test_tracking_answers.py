@@ -165,19 +165,3 @@ def test_a_bad_tracking_body_is_a_422_naming_the_field(client, tracking, quantit
     response = post(client, tracking, quantity, answer)
     assert response.status_code == 422, response.text
     assert field in response.json()["detail"][0]["loc"], response.text
-
-
-@pytest.mark.parametrize(
-    ("body", "accepted"),
-    [
-        ({"tracking": {"kind": "passivity"}, "quantity": "error_dynamics", "answer": "s"}, True),
-        ({"tracking": {"kind": "passivity"}, "quantity": "tau", "answer": "s"}, False),
-        ({"tracking": {"kind": "passivity"}, "n": 2, "quantity": "error_dynamics", "answer": "s"}, False),
-    ],
-)
-def test_the_schema_states_what_the_route_enforces(client, body, accepted):
-    from tests.api.test_schema_rules import schema_accepts
-
-    response = client.post("/api/check", json=body)
-    assert (response.status_code == 200) is accepted, response.text
-    assert schema_accepts(client.get("/openapi.json").json(), "/api/check", body) is accepted
