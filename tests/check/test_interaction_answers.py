@@ -184,6 +184,13 @@ def test_the_route_judges_contact_and_hybrid_answers(client, seed):
     # measured: f = Ke (delta0 - f / Kd), delta0 = 0.05 m
     assert post(client, impedance, "f", "2000*0.05/(1 + 2000/500)").json()["correct"]
     assert post(client, {**impedance, "force": "desired"}, "f", "2000*0.05").json()["correct"]
+    described = {
+        "name": "described RR",
+        "joints": [{"type": "R", "a": 0.5}, {"type": "R", "a": 0.4}],
+        "links": [{"mass": 5.0, "com": [-0.25, 0, 0]}, {"mass": 4.0, "com": [-0.2, 0, 0]}],
+    }
+    on_described = post(client, {**impedance, "robot": described}, "rest_x", f"{0.65 - 20 / 500:.6g}").json()
+    assert on_described["correct"] and on_described["robot"] == "described RR", on_described
     listed = client.get("/api/check/quantities").json()["subjects"]
     assert {"collision", "interaction"} <= {s["subject"] for s in listed}
 

@@ -145,6 +145,10 @@ def test_the_route_judges_error_dynamics_and_frequencies(client):
     ]
     assert post(client, body, "zeta1", "3/5").json()["correct"]
     assert post(client, {"kind": "passivity"}, "error_dynamics", "M*ds + (C + Kd)*s").json()["correct"]
+    listed = client.get("/api/check/quantities").json()["subjects"]
+    assert "error_dynamics" in [
+        q["name"] for s in listed if s["subject"] == "tracking" for q in s["quantities"]
+    ]
 
 
 @pytest.mark.parametrize(
