@@ -123,9 +123,9 @@ function parameterRow(name, value) {
   return row;
 }
 
-// Friction, payloads and a base have no cells: they are edited as JSON, and kept as they are when the
-// table is edited (so a description loaded with them keeps them).
-const EXTRAS = ["friction", "payloads", "base"];
+// Friction, payloads, a base and the coordinates have no cells: they are edited as JSON, and kept as
+// they are when the table is edited (so a description loaded with them keeps them).
+const EXTRAS = ["friction", "payloads", "base", "coordinates"];
 
 function extrasGroup(d) {
   const present = Object.fromEntries(EXTRAS.filter((k) => d[k] !== undefined && d[k] !== null).map((k) => [k, d[k]]));
@@ -141,10 +141,10 @@ function extrasGroup(d) {
   return el(
     "fieldset",
     { class: "group extras" },
-    el("legend", { text: "Joint friction, payloads and base (JSON, optional)" }),
+    el("legend", { text: "Joint friction, payloads, base and coordinates (JSON, optional)" }),
     el("label", {
       for: id,
-      text: 'e.g. {"friction": [{"viscous": "Fv1", "coulomb": 0.2}, …], "payloads": [{"link": 2, "mass": "mp", "at": [0, 0, 0]}], "base": {"rotation": [0, 0, "pi/2"], "translation": [0, 0, 0.5]}}',
+      text: 'e.g. {"friction": [{"viscous": "Fv1", "coulomb": 0.2}, …], "payloads": [{"link": 2, "mass": "mp", "at": [0, 0, 0]}], "base": {"rotation": [0, 0, "pi/2"], "translation": [0, 0, 0.5]}, "coordinates": "absolute"}',
     }),
     area,
     el("span", { class: "cell-error", id: `${id}-err` }),
@@ -158,7 +158,7 @@ function extras() {
   if (!text) return {};
   const parsed = JSON.parse(text);
   if (typeof parsed !== "object" || parsed === null || Array.isArray(parsed)) {
-    throw new SyntaxError("an object with friction, payloads or base");
+    throw new SyntaxError("an object with friction, payloads, base or coordinates");
   }
   const unknown = Object.keys(parsed).filter((k) => !EXTRAS.includes(k));
   if (unknown.length) throw new SyntaxError(`${unknown[0]} is not one of ${EXTRAS.join(", ")}`);

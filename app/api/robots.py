@@ -209,6 +209,11 @@ class DescriptionIn(BaseModel):
         default=None, max_length=12, description="point masses on links (loads, motors), folded into them"
     )
     base: BaseIn | None = Field(default=None, description="a fixed transform from the world frame to frame 0")
+    coordinates: Literal["relative", "absolute"] = Field(
+        default="relative",
+        description="q_i as joint i's DH variable (relative), or, for a planar revolute arm, as link i's "
+        "angle to the base (absolute: q1 + ... + qi in DH terms), in which M, c, g, Y are derived and checked",
+    )
 
 
 def _spec_kind(value: object) -> str:

@@ -119,6 +119,19 @@ def links_table(d: robots.Description) -> str:
     )
 
 
+def coordinates_note(d: robots.Description) -> str:
+    """What q1..qn are, for a robot in absolute link angles (nothing for the DH joint variables)."""
+    if not d.absolute:
+        return ""
+    return (
+        '<p class="coordinates" role="note">Absolute link angles: q1 … q'
+        + str(d.n)
+        + " [rad] are the links' "
+        "angles, each the sum of the DH table's joint variables up to its joint (q_i = θ1 + … + θi, offsets "
+        "aside); every formula below and every answer checked reads them so.</p>"
+    )
+
+
 def base_table(d: robots.Description) -> str:
     """Where frame 0 is in the world frame; nothing for a robot without a base."""
     if d.base is None:
@@ -395,6 +408,7 @@ def robot_page(
         + f'<figure class="robot-figure">{robot_figure(d, m, "robot-fig")}<figcaption>The {esc(d.joint_types)} '
         + "robot drawn from its own kinematics (frame origins, centres of mass, tool).</figcaption></figure>"
         + dh_table(d)
+        + coordinates_note(d)
         + links_table(d)
         + base_table(d)
         + payloads_table(d)

@@ -238,6 +238,8 @@ def dynamics(description: Description) -> CompiledRobot | backend.Routed | Newto
     """
 
     def make() -> CompiledRobot | backend.Routed | NewtonEulerRobot:
+        if description.absolute:
+            return absolute_dynamics(description)
         stored = in_memory(description) or (cache.enabled() and on_disk(description))
         if heavy(description) and not stored:
             _why_not_derivable[description.key] = HEAVY_REASON
@@ -249,6 +251,18 @@ def dynamics(description: Description) -> CompiledRobot | backend.Routed | Newto
             return NewtonEulerRobot(description)
 
     return _dynamics.get(description.key, make)
+
+
+def absolute_dynamics(description: Description) -> CompiledRobot:
+    """A planar arm in absolute link angles: its compiled model only (Pinocchio's chain reads the DH
+    joint variables), derived whatever its cost estimate, as any planar arm of the course derives in
+    seconds."""
+    try:
+        return compiled(description)
+    except Intractable as error:
+        raise DescriptionError(
+            "coordinates", f"'absolute' link angles need the symbolic model: {error}"
+        ) from None
 
 
 HEAVY_REASON = (

@@ -19,8 +19,15 @@ from functools import partial
 import numpy as np
 import sympy as sp
 
-from app.robots.description import Description, expanded_size, joint_symbols, value_at
-from app.robots.parametrization import Parametrization, minimal_parametrization
+from app.robots.description import (
+    Description,
+    entries,
+    expanded_size,
+    joint_symbols,
+    polynomial,
+    value_at,
+)
+from app.robots.parametrization import Parametrization, WithColumns, minimal_parametrization
 from app.robots.trig import NotPolynomial, Shown, TrigRing, matmul, transpose
 from app.steps import Step
 
@@ -112,11 +119,15 @@ Vector = list  # of ring elements
 Matrix = list  # rows of ring elements
 
 
-def dh_matrix(ring: TrigRing, i: int, joint) -> Matrix:
-    """A_i = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha), with q_i in theta (R) or d (P)."""
+def dh_matrix(ring: TrigRing, i: int, joint, absolute: bool = False) -> Matrix:
+    """A_i = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha), with q_i in theta (R) or d (P); in absolute
+    link angles joint i turns by q_i - q_{i-1}."""
     el = ring.element
     if joint.type == "R":
         ct, st = ring.cos(i, joint.theta), ring.sin(i, joint.theta)
+        if absolute and i > 0:  # cos and sin of (q_i + theta) - q_{i-1}
+            c0, s0 = ring.c[i - 1], ring.s[i - 1]
+            ct, st = ct * c0 + st * s0, st * c0 - ct * s0
         d = el(joint.d)
     else:
         ct, st = ring.constant(sp.cos(joint.theta)), ring.constant(sp.sin(joint.theta))
@@ -146,7 +157,7 @@ def frames(ring: TrigRing, description: Description) -> list[Matrix]:
         ]
     ]
     for i, joint in enumerate(description.joints):
-        product = matmul(chain[-1], dh_matrix(ring, i, joint), R.zero)
+        product = matmul(chain[-1], dh_matrix(ring, i, joint, description.absolute), R.zero)
         chain.append([[ring.reduce(e) for e in row] for row in product])
     return chain
 
@@ -161,14 +172,35 @@ def point_in_frame(ring: TrigRing, frame: Matrix, point: tuple) -> Vector:
     return [ring.reduce(sum((frame[r][k] * local[k] for k in range(3)), frame[r][3])) for r in range(3)]
 
 
-def angular_velocities(ring: TrigRing, chain: list[Matrix]) -> list[Vector]:
-    """omega_i in frame 0: the sum of z_{j-1} dq_j over the revolute joints j <= i."""
+def angular_velocities(ring: TrigRing, chain: list[Matrix], absolute: bool = False) -> list[Vector]:
+    """omega_i in frame 0: the sum of z_{j-1} times joint j's rate over the revolute joints j <= i (in
+    absolute link angles joint j's rate is dq_j - dq_{j-1})."""
     omegas, omega = [], [ring.R.zero] * 3
+    rates = joint_rates(ring.dq, absolute)
     for i, revolute in enumerate(ring.revolute):
         if revolute:
-            omega = [omega[r] + chain[i][r][2] * ring.dq[i] for r in range(3)]
+            omega = [omega[r] + chain[i][r][2] * rates[i] for r in range(3)]
         omegas.append(omega)
     return omegas
+
+
+def joint_rates(dq: tuple, absolute: bool) -> list:
+    """Each joint's own rate: dq_i, or dq_i - dq_{i-1} when q holds absolute link angles (q_rel = T q)."""
+    return [v - dq[i - 1] if absolute and i > 0 else v for i, v in enumerate(dq)]
+
+
+def absolute_forces(forces: list) -> list:
+    """T^T f: joint forces f as the generalized forces of absolute link angles (q_rel = T q_abs, so the
+    power f . dq_rel = (T^T f) . dq_abs), f_i - f_{i+1}."""
+    return [f - forces[i + 1] if i + 1 < len(forces) else f for i, f in enumerate(forces)]
+
+
+def abbreviations(description: Description) -> tuple[tuple[sp.Symbol, sp.Expr], ...]:
+    """A symbol for each distinct entry that is a quotient: the derivation's ring stays polynomial in
+    them (so costs what a polynomial entry's does), and every formula shown puts the entry back."""
+    quotients = dict.fromkeys(e for _, e in entries(description) if not polynomial(e))
+    # a name no parameter takes (parameter names start with a letter)
+    return tuple((sp.Symbol(f"_e{k}", real=True), e) for k, e in enumerate(quotients, start=1))
 
 
 def plane_normal(ring: TrigRing, points: list[Vector], omegas: list[Vector]) -> int | None:
@@ -196,12 +228,13 @@ def cost(description: Description) -> int:
     """A cheap estimate of the derivation's cost, read off the description (no algebra): the joints
     squared (M has n^2 entries, each a sum over the links) times the expanded terms of the links'
     masses, centres of mass and inertias, which multiply through every product of the derivation."""
+
+    def size(e: sp.Expr) -> int:  # a quotient is one symbol of the ring
+        return expanded_size(e)[1] if polynomial(e) else 1
+
     terms = sum(
-        expanded_size(e)[1]
-        for link in description.links
-        for e in (link.mass, *link.com, *link.inertia)
-        if e != 0
-    ) + sum(expanded_size(e)[1] for p in description.payloads for e in (p.mass, *p.at) if e != 0)
+        size(e) for link in description.links for e in (link.mass, *link.com, *link.inertia) if e != 0
+    ) + sum(size(e) for p in description.payloads for e in (p.mass, *p.at) if e != 0)
     return description.n**2 * max(1, terms)
 
 
@@ -227,7 +260,7 @@ def kinetic_products(velocities: list[Vector], local_omegas: list[Vector], masse
 def _ring_of(description: Description, q, dq, ddq) -> TrigRing:
     """The polynomial ring of the robot; DH angles must have rational sines and cosines (0, pi/2, pi, ...)."""
     parameters = tuple(description.symbols[k] for k in description.values)
-    ring = TrigRing.of(q, dq, ddq, description.joint_types, parameters)
+    ring = TrigRing.of(q, dq, ddq, description.joint_types, parameters, abbreviations(description))
     if description.base is not None:
         try:
             rotation = sp.Matrix(3, 3, [ring.constant(e).as_expr() for e in description.base_rotation])
@@ -273,7 +306,7 @@ def derive(description: Description) -> RobotModel:
     # a payload is a particle of its link: its m v.v in the link's kinetic energy and its m g.p in the
     # link's potential is what folding it into the link's mass, centre of mass and inertia gives
     payloads = [point_in_frame(ring, chain[p.link + 1], p.at) for p in description.payloads]
-    omegas = angular_velocities(ring, chain)
+    omegas = angular_velocities(ring, chain, description.absolute)
     points = [*coms, *payloads, tool, *([f[r][3] for r in range(3)] for f in chain)]
     normal = plane_normal(ring, points, omegas)
     planar = normal is not None
@@ -377,7 +410,16 @@ def derive(description: Description) -> RobotModel:
     g = [ring.diff(U, i) for i in range(n)]
     step("g", "Gravity vector, the gradient of U", "g(q)", Shown(ring, g))
     tau = [sum((M[i][k] * ring.ddq[k] for k in range(n)), c[i] + g[i]) for i in range(n)]
-    friction = sp.Matrix(description.friction_torque(dq)) if description.friction else None
+    # the joints' friction acts on each joint's own rate, with abbreviated entries for the parametrization
+    short = {e: s for s, e in ring.abbreviations}
+    rates = joint_rates(dq, description.absolute)
+    friction_short = [
+        short.get(fv, fv) * v + short.get(fc, fc) * sp.sign(v)
+        for (fv, fc), v in zip(description.friction, rates, strict=bool(description.friction))
+    ]
+    if description.absolute:
+        friction_short = absolute_forces(friction_short)
+    friction = sp.Matrix(friction_short).xreplace(dict(ring.abbreviations)) if description.friction else None
     if friction is None:
         step("tau", "Dynamic model M(q) ddq + c + g", r"\tau", Shown(ring, tau))
     else:
@@ -386,7 +428,10 @@ def derive(description: Description) -> RobotModel:
         )
         step("tau", "Dynamic model M(q) ddq + c + g + tau_f", r"\tau", Plus(Shown(ring, tau), friction))
 
-    dynamic = tuple(description.symbols[k] for k in description.dynamic_names)
+    dynamic_names = set(description.dynamic_names)
+    dynamic = tuple(description.symbols[k] for k in description.dynamic_names) + tuple(
+        symbol for symbol, e in ring.abbreviations if {s.name for s in e.free_symbols} & dynamic_names
+    )
     com_names = tuple(
         name
         for name in description.dynamic_names
@@ -399,8 +444,10 @@ def derive(description: Description) -> RobotModel:
         description.gravity_names,
         com_names,
         partial(com_meaning, description),
-        friction=friction,
+        friction=sp.Matrix(friction_short) if description.friction else None,
     )
+    if ring.abbreviations:
+        par = restored(par, dict(ring.abbreviations))
     step("a", "Dynamic coefficients (a minimal set)", "a", Given(par.coefficients))
     step("Y", "Regressor matrix, extracted from tau", r"Y(q,\dot{q},\ddot{q})", par.shown_Y)
 
@@ -423,6 +470,14 @@ def derive(description: Description) -> RobotModel:
         shown_tool=Shown(ring, tool),
         plane_normal=normal,
     )
+
+
+def restored(par: Parametrization, long: dict[sp.Symbol, sp.Expr]) -> Parametrization:
+    """The parametrization with each abbreviation's entry put back (Y's ring columns do it on showing)."""
+    shown = par.shown_Y
+    if isinstance(shown, WithColumns):
+        shown = WithColumns(shown.of, shown.added.xreplace(long), shown.joined.xreplace(long))
+    return dataclasses.replace(par, coefficients=par.coefficients.xreplace(long), shown_Y=shown)
 
 
 class LazyStep(Step):

@@ -130,6 +130,13 @@ class Description:
     friction: tuple[tuple[sp.Expr, sp.Expr], ...] = ()  # (viscous, coulomb) per joint; () for none
     payloads: tuple[Payload, ...] = ()
     base: "Base | None" = None  # where frame 0 is in the world frame; None: frame 0 is the world's
+    # "relative": q_i is joint i's DH variable; "absolute" (planar revolute arms): q_i is link i's angle
+    # to the base, q_1 + ... + q_i in DH terms
+    coordinates: str = "relative"
+
+    @property
+    def absolute(self) -> bool:
+        return self.coordinates == "absolute"
 
     @property
     def base_rotation(self) -> sp.Matrix:
@@ -229,8 +236,8 @@ def expanded_size(expr: sp.Expr) -> tuple[int, int]:
         return max(d for d, _ in sizes), sum(t for _, t in sizes)
     if expr.is_Mul:
         return sum(d for d, _ in sizes), math.prod(t for _, t in sizes)
-    if expr.is_Pow:
-        (d, t), k = sizes[0], int(expr.exp)
+    if expr.is_Pow:  # a quotient's denominator counts as a factor
+        (d, t), k = sizes[0], abs(int(expr.exp))
         return d * k, t**k
     return MAX_DEGREE + 1, MAX_TERMS + 1
 
@@ -289,6 +296,34 @@ def value_at(expr: sp.Expr, values: dict[sp.Symbol, float]) -> float:
     return value if math.isfinite(value) else math.nan
 
 
+def entries(d: Description) -> list[tuple[str, sp.Expr]]:
+    """Every entry but the angles, with its JSON path: the entries a derivation multiplies through."""
+    out = [(f"joints[{i}].{f}", getattr(j, f)) for i, j in enumerate(d.joints) for f in ("a", "d")]
+    for i, link in enumerate(d.links):
+        out += [(f"links[{i}].mass", link.mass)]
+        out += [(f"links[{i}].com[{k}]", e) for k, e in enumerate(link.com)]
+        out += [(f"links[{i}].inertia.{k}", e) for k, e in zip(INERTIA_KEYS, link.inertia, strict=True)]
+    for i, pair in enumerate(d.friction):
+        out += [(f"friction[{i}].{k}", e) for k, e in zip(FRICTION_KEYS, pair, strict=True)]
+    for k, p in enumerate(d.payloads):
+        out += [(f"payloads[{k}].mass", p.mass), *((f"payloads[{k}].at[{j}]", e) for j, e in enumerate(p.at))]
+    out += [(f"gravity[{k}]", e) for k, e in enumerate(d.gravity)]
+    out += [(f"tool[{k}]", e) for k, e in enumerate(d.tool)]
+    if d.base is not None:
+        out += [(f"base.translation[{k}]", e) for k, e in enumerate(d.base.translation)]
+    return out
+
+
+def polynomial(expr: sp.Expr) -> bool:
+    """Whether an entry (a quotient of polynomials, as the reader admits) has no denominator."""
+    return all(p.exp >= 0 for p in expr.atoms(sp.Pow))
+
+
+def denominators(expr: sp.Expr) -> list[sp.Expr]:
+    """The polynomials an entry divides by."""
+    return [p.base for p in expr.atoms(sp.Pow) if p.exp < 0]
+
+
 def with_value(d: Description, name: str, value: float) -> Description:
     """The same robot with one parameter fixed to a number (a balanced link: dc1 = 0)."""
     sym, exact = d.symbols[name], _exact(value)
@@ -318,6 +353,7 @@ def with_value(d: Description, name: str, value: float) -> Description:
             tuple(map(sub, d.base.translation)),
             tuple(map(sub, d.base.angles)),
         ),
+        coordinates=d.coordinates,
     )
 
 

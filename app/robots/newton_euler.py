@@ -45,6 +45,20 @@ def friction_coefficients(description: Description, subs) -> tuple[np.ndarray, n
 # call each), cost several times more.
 
 
+def relative_rates(x: np.ndarray) -> np.ndarray:
+    """T x: absolute link angles (or their rates) as the joints' own, x_i - x_{i-1} over the last axis."""
+    out = np.array(x, dtype=float)
+    out[..., 1:] -= np.asarray(x, dtype=float)[..., :-1]
+    return out
+
+
+def absolute_forces(f: np.ndarray) -> np.ndarray:
+    """T^T f: the joints' forces as the generalized forces of absolute link angles, f_i - f_{i+1}."""
+    out = np.array(f, dtype=float)
+    out[..., :-1] -= np.asarray(f, dtype=float)[..., 1:]
+    return out
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b over the component axis (-2)."""
     a0, a1, a2 = a[..., 0, :], a[..., 1, :], a[..., 2, :]
@@ -115,10 +129,12 @@ class Kinematics:
 
 
 class NewtonEuler:
-    """tau, M, c, g of one description at its numeric values."""
+    """tau, M, c, g of one description at its numeric values, in its coordinates: the recursions run
+    in the joints' own (DH) variables, and absolute link angles (q_rel = T q_abs) map in and out."""
 
     def __init__(self, description: Description, values: dict[str, float] | None = None):
         subs = description.numeric_values(values)
+        self.absolute = description.absolute
         self.types = description.joint_types
         self.n = n = description.n
         rows = np.array(
@@ -171,7 +187,7 @@ class NewtonEuler:
         return out
 
     def _states(self, q) -> tuple[tuple, Kinematics]:
-        q = np.asarray(q, dtype=float)
+        q = relative_rates(q) if self.absolute else np.asarray(q, dtype=float)
         return q.shape, self.kinematics(np.ascontiguousarray(q.reshape(-1, self.n).T))
 
     def frames(self, q) -> list[np.ndarray]:
@@ -190,13 +206,18 @@ class NewtonEuler:
         return rigid + self.friction(dq) if friction else rigid
 
     def friction(self, dq) -> np.ndarray:
-        """F_v dq + F_c sign(dq), joint by joint."""
+        """F_v dq + F_c sign(dq), joint by joint (T^T of it at the joints' own rates T dq, in absolute angles)."""
+        if self.absolute:
+            dq = relative_rates(dq)
+            return absolute_forces(self.viscous * dq + self.coulomb * np.sign(dq))
         dq = np.asarray(dq, dtype=float)
         return self.viscous * dq + self.coulomb * np.sign(dq)
 
     def _rigid_tau(self, q, dq, ddq, gravity: bool) -> np.ndarray:
         q, dq, ddq = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (q, dq, ddq)))
         shape, k = self._states(q)
+        if self.absolute:
+            dq, ddq = relative_rates(dq), relative_rates(ddq)
         n = self.n
         dq, ddq = (x.reshape(-1, n).T[:, None, :] for x in (dq, ddq))
         r, p = self.revolute[:, None, None], self.prismatic[:, None, None]
@@ -219,7 +240,8 @@ class NewtonEuler:
         # the moment about o_{i-1}: the sum over l >= i of N_l + (p_l - o_{i-1}) x F_l
         torque = _beyond(moment + _cross(k.p, force)) - _cross(k.o, beyond)
         out = self.revolute[:, None] * _dot(z, torque) + self.prismatic[:, None] * _dot(z, beyond)
-        return out.T.reshape(shape)
+        out = out.T.reshape(shape)
+        return absolute_forces(out) if self.absolute else out
 
     def g(self, q) -> np.ndarray:
         zero = np.zeros_like(np.asarray(q, dtype=float))
@@ -246,7 +268,11 @@ class NewtonEuler:
         linear = mass * v0 - _cross(first, omega)
         upper = (omega[:, None] * angular[None]).sum(axis=2) + (v0[:, None] * linear[None]).sum(axis=2)
         M = np.where(np.triu(np.ones((n, n), dtype=bool))[..., None], upper, upper.transpose(1, 0, 2))
-        return M.transpose(2, 0, 1).reshape(*shape, n)
+        M = M.transpose(2, 0, 1).reshape(*shape, n)
+        if self.absolute:  # T^T M T, with T = 1 - (the ones below the diagonal)
+            T = np.eye(n) - np.eye(n, k=-1)
+            M = T.T @ M @ T
+        return M
 
     @functools.cached_property
     def composite(self):

@@ -32,7 +32,10 @@ from app.robots.description import (
     Payload,
     _exact,
     _finite,
+    denominators,
+    entries,
     expanded_size,
+    polynomial,
     rpy_matrix,
     value_at,
 )
@@ -50,7 +53,9 @@ FIELDS = (
     "friction",
     "payloads",
     "base",
+    "coordinates",
 )
+COORDINATES = ("relative", "absolute")
 MAX_PAYLOADS = 12
 MAX_PARAMETERS = 64
 
@@ -86,6 +91,7 @@ class _Reader:
         self.parameters = parameters
         self.vocabulary = {name: sp.Symbol(name, real=True) for name in parameters}
         self.roles: dict[str, list[tuple[str, str]]] = {}  # name -> [(field kind, path)]
+        self.quotients: list[tuple[str, sp.Expr]] = []  # (field kind, entry) of the entries that divide
 
     def expression(self, path: str, kind: str, value: object) -> sp.Expr:
         report(path)  # in a worker: the entry being read, named if the reading is stopped
@@ -107,6 +113,8 @@ class _Reader:
                     value,
                 ) from None
             raise DescriptionError(path, f"an expression in the /api/check grammar: {error}", value) from None
+        if kind not in ("alpha", "theta") and expr.has(sp.zoo, sp.oo, sp.nan):
+            raise DescriptionError(path, "a quotient whose denominator is not identically 0", value)
         if not expr.is_real and expr.is_real is not None:
             raise DescriptionError(path, "must be real", value)
         if kind in ("alpha", "theta"):
@@ -114,15 +122,18 @@ class _Reader:
                 raise DescriptionError(
                     path, "an angle must be a finite real number at the given values", value
                 )
-        elif not _rational_polynomial(expr):
+        elif not _rational_function(expr):
             raise DescriptionError(
                 path,
                 "must be a polynomial in the parameter names with rational coefficients (like l1/2 or "
-                "dc1 - l1): sqrt, sin, cos, exp, pi or division by a name are allowed in angles only",
+                "dc1 - l1), or a quotient of two (like (m2*dc2 + mp*l2)/(m2 + mp)): sqrt, sin, cos, exp "
+                "and pi are allowed in angles only",
                 value,
             )
         if kind not in ("alpha", "theta"):
-            degree, terms = expanded_size(expr)
+            # a quotient's numerator and denominators each (the derivation carries it as one symbol)
+            sizes = [expanded_size(p) for p in _polynomials(expr)]
+            degree, terms = max(d for d, _ in sizes), max(t for _, t in sizes)
             if degree > MAX_DEGREE or terms > MAX_TERMS:
                 raise DescriptionError(
                     path,
@@ -130,8 +141,12 @@ class _Reader:
                     f"(this one: degree {degree}, up to {terms} terms); write a new name for a compound quantity",
                     value,
                 )
+        # a quotient's names need not have its field's unit (the masses in a centre of mass m/(m + mp))
+        role = kind if kind in ("alpha", "theta") or polynomial(expr) else "quotient"
+        if role == "quotient":
+            self.quotients.append((kind, expr))
         for sym in expr.free_symbols:
-            self.roles.setdefault(sym.name, []).append((kind, path))
+            self.roles.setdefault(sym.name, []).append((role, path))
         return expr
 
     def vector(self, path: str, kind: str, value: object) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
@@ -140,11 +155,20 @@ class _Reader:
         return tuple(self.expression(f"{path}[{i}]", kind, v) for i, v in enumerate(value))
 
 
-def _rational_polynomial(expr: sp.Expr) -> bool:
-    """Whether expr is a polynomial in its names with rational coefficients, read off its tree (no expanding)."""
+def _rational_function(expr: sp.Expr) -> bool:
+    """Whether expr is a quotient of polynomials in its names with rational coefficients (a polynomial
+    included), read off its tree (no expanding)."""
     if expr.has(sp.I) or expr.atoms(sp.Function, sp.NumberSymbol):
         return False
-    return all(p.exp.is_Integer and p.exp >= 0 for p in expr.atoms(sp.Pow))
+    return all(p.exp.is_Integer for p in expr.atoms(sp.Pow))
+
+
+def _polynomials(expr: sp.Expr) -> list[sp.Expr]:
+    """The polynomials an entry is made of: itself, or a quotient's numerator and its denominators."""
+    divisions = [p for p in expr.atoms(sp.Pow) if p.exp < 0]
+    if not divisions:
+        return [expr]
+    return [expr.xreplace(dict.fromkeys(divisions, sp.Integer(1))), *(p.base**-p.exp for p in divisions)]
 
 
 def _real_at(expr: sp.Expr, values: dict[sp.Symbol, float]) -> bool:
@@ -178,7 +202,10 @@ def _parameters(data: dict) -> dict[str, float]:
 def _units(roles: dict[str, list[tuple[str, str]]]) -> dict[str, str]:
     """Each name's unit from the fields it appears in; a conflict between fields is an error."""
     units = {}
-    for name, seen in roles.items():
+    for name, every in roles.items():
+        seen = [(kind, path) for kind, path in every if kind in UNIT_OF_FIELD]
+        if not seen:  # in quotients only: no unit read off a field
+            continue
         strong = [(kind, path) for kind, path in seen if kind not in _WEAK_FIELDS]
         kinds = strong or seen
         unit, path0 = UNIT_OF_FIELD[kinds[0][0]], kinds[0][1]
@@ -190,6 +217,67 @@ def _units(roles: dict[str, list[tuple[str, str]]]) -> dict[str, str]:
                 )
         units[name] = unit
     return units
+
+
+# kg, m, s exponents of the units a field gives
+_DIMENSIONS = {
+    "m": (0, 1, 0),
+    "kg": (1, 0, 0),
+    "kg m^2": (1, 2, 0),
+    "m/s^2": (0, 1, -2),
+    "N m s/rad": (1, 2, -1),
+    "N s/m": (1, 0, -1),
+    "N m": (1, 2, -2),
+    "N": (1, 1, -2),
+}
+_UNIT_OF_DIMENSION = {dim: unit for unit, dim in _DIMENSIONS.items()}
+
+
+def _units_in_quotients(quotients: list[tuple[str, sp.Expr]], units: dict[str, str]) -> dict[str, str]:
+    """Units of the names that appear in quotients only, where the other names and the field fix them: each
+    term of a denominator has one dimension D, each term of the numerator the field's times D, so a term
+    with one name of no unit yet gives it (dc2 in (m2*dc2 + mp*l2)/(m2 + mp), a length in a centre of mass).
+    Names left undetermined have no unit."""
+    dims = {name: _DIMENSIONS.get(u, (0, 0, 0)) for name, u in units.items()}  # rad: a pure number
+    found: dict[str, str] = {}
+
+    def dimension(term: sp.Expr) -> tuple[tuple[int, ...], list[tuple[str, int]]]:
+        """The known part of a monomial's dimension and its names of no dimension yet (with exponents)."""
+        known, unknown = (0, 0, 0), []
+        for base, exp in term.as_powers_dict().items():
+            if base.is_Symbol:
+                if base.name in dims:
+                    known = tuple(k + exp * d for k, d in zip(known, dims[base.name], strict=True))
+                else:
+                    unknown.append((base.name, int(exp)))
+        return known, unknown
+
+    progress = True
+    while progress:
+        progress = False
+        for kind, expr in quotients:
+            field = _DIMENSIONS.get(UNIT_OF_FIELD[kind])
+            numerator, denominator = sp.fraction(sp.together(expr))
+            parts = [sp.Add.make_args(sp.expand(numerator)), sp.Add.make_args(sp.expand(denominator))]
+            if field is None:
+                continue
+            of_denominator = next((known for known, unknown in map(dimension, parts[1]) if not unknown), None)
+            if of_denominator is None:
+                continue
+            for terms, target in (
+                (parts[0], tuple(f + d for f, d in zip(field, of_denominator, strict=True))),
+                (parts[1], of_denominator),
+            ):
+                for term in terms:
+                    known, unknown = dimension(term)
+                    if len(unknown) == 1 and unknown[0][1] != 0:
+                        name, exp = unknown[0]
+                        dim = tuple((t - k) / exp for t, k in zip(target, known, strict=True))
+                        dims[name] = dim  # type: ignore[assignment]
+                        if dim in _UNIT_OF_DIMENSION:
+                            found[name] = _UNIT_OF_DIMENSION[dim]  # type: ignore[index]
+                        progress = True
+    return found
 
 
 def describe(data: object) -> Description:
@@ -258,9 +346,15 @@ def describe(data: object) -> Description:
     friction = _friction(reader, data.get("friction"), [j.type for j in joints])
     payloads = _payloads(reader, data.get("payloads"), len(joints))
     base = _base(reader, data.get("base"))
+    coordinates = data.get("coordinates", "relative")
+    if coordinates not in COORDINATES:
+        raise DescriptionError(
+            "coordinates", "'relative' (DH joint variables) or 'absolute' (link angles)", coordinates
+        )
     gravity = reader.vector("gravity", "gravity", data.get("gravity", [0, 0, 0]))
     tool = reader.vector("tool", "tool", data.get("tool", [0, 0, 0]))
     units = _units(reader.roles)
+    units |= _units_in_quotients(reader.quotients, units)
     symbols = _symbols(values, reader.roles)
     rename = {reader.vocabulary[k]: symbols[k] for k in values}
 
@@ -286,9 +380,27 @@ def describe(data: object) -> Description:
             tuple(map(sub, base.translation)),
             tuple(map(sub, base.angles)),
         ),
+        coordinates=coordinates,
     )
+    if description.absolute:
+        _check_absolute(description)
     check_values(description)
     return description
+
+
+def _check_absolute(d: Description) -> None:
+    """Absolute link angles (q_i = q1 + ... + qi in DH terms) are the angles of a planar arm of revolute
+    joints: every joint R and every axis parallel to the one before it (alpha = 0 up to the last row)."""
+    rule = (
+        "'absolute' link angles are for a planar arm of revolute joints: every joint 'R' and alpha = 0 in "
+        "every row but the last (parallel axes)"
+    )
+    if d.joint_types != "R" * d.n:
+        raise DescriptionError("coordinates", f"{rule}; this robot's joints are {d.joint_types}", "absolute")
+    subs = {d.symbols[k]: _exact(v) for k, v in d.values.items()}
+    for i, joint in enumerate(d.joints[:-1]):
+        if sp.sin(joint.alpha.xreplace(subs)) != 0 or sp.cos(joint.alpha.xreplace(subs)) != 1:
+            raise DescriptionError("coordinates", f"{rule}; joints[{i}].alpha is {joint.alpha}", "absolute")
 
 
 def _friction(reader: _Reader, data: object, types: list[str]) -> list[tuple[sp.Expr, sp.Expr]]:
@@ -449,6 +561,8 @@ def _normalized(data: dict, values: dict[str, float]) -> dict:
             {"link": p["link"], "mass": p["mass"], "at": list(p.get("at", [0, 0, 0]))}
             for p in data["payloads"]
         ]
+    if data.get("coordinates", "relative") != "relative":
+        out["coordinates"] = data["coordinates"]
     if isinstance(data.get("description"), str):
         out["description"] = data["description"][:300]
     return out
@@ -456,6 +570,14 @@ def _normalized(data: dict, values: dict[str, float]) -> dict:
 
 def check_values(d: Description) -> None:
     """Masses > 0 and inertia tensors positive semidefinite at the given values; every name used."""
+    exact = {d.symbols[k]: _exact(v) for k, v in d.values.items()}
+    for path, e in entries(d):
+        for denominator in denominators(e):
+            if denominator.xreplace(exact) == 0:
+                raise DescriptionError(
+                    path,
+                    f"a quotient whose denominator ({denominator}) is not 0 at the given values (it is 0)",
+                )
     subs = d.numeric_values()
     for i, link in enumerate(d.links):
         mass = float(link.mass.xreplace(subs))

@@ -38,19 +38,36 @@ class TrigRing:
     ddq: tuple[PolyElement, ...]
     state_count: int  # the first generators: s, c, prismatic q, dq, ddq
     parallel: bool = False  # every revolute axis parallel to every other (a planar robot)
+    # (symbol, entry): a generator standing for a description's entry that is a quotient, so that the
+    # ring stays polynomial; to_expr puts the entry back
+    abbreviations: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
 
     @classmethod
-    def of(cls, q, dq, ddq, types: str, parameters: tuple[sp.Symbol, ...]) -> "TrigRing":
+    def of(
+        cls,
+        q,
+        dq,
+        ddq,
+        types: str,
+        parameters: tuple[sp.Symbol, ...],
+        abbreviations: tuple[tuple[sp.Symbol, sp.Expr], ...] = (),
+    ) -> "TrigRing":
         revolute = tuple(t == "R" for t in types)
         names = []
         for i, r in enumerate(revolute):
             names += [sp.Dummy(f"s{i + 1}", real=True), sp.Dummy(f"c{i + 1}", real=True)] if r else [q[i]]
         names += [*dq, *ddq]
-        return cls.on(PolyRing([*names, *parameters], QQ), tuple(q), revolute)
+        ring = PolyRing([*names, *parameters, *(symbol for symbol, _ in abbreviations)], QQ)
+        return cls.on(ring, tuple(q), revolute, abbreviations=abbreviations)
 
     @classmethod
     def on(
-        cls, R: PolyRing, q: tuple[sp.Symbol, ...], revolute: tuple[bool, ...], parallel=False
+        cls,
+        R: PolyRing,
+        q: tuple[sp.Symbol, ...],
+        revolute: tuple[bool, ...],
+        parallel=False,
+        abbreviations=(),
     ) -> "TrigRing":
         """The robot's ring on R, whose first generators are the state's (as `of` orders them)."""
         gens = iter(R.gens)
@@ -70,16 +87,36 @@ class TrigRing:
         dqs = tuple(next(gens) for _ in range(n))
         ddqs = tuple(next(gens) for _ in range(n))
         state_count = sum(2 if r else 1 for r in revolute) + 2 * n
-        return cls(R, tuple(q), revolute, tuple(s), tuple(c), tuple(qp), dqs, ddqs, state_count, parallel)
+        return cls(
+            R,
+            tuple(q),
+            revolute,
+            tuple(s),
+            tuple(c),
+            tuple(qp),
+            dqs,
+            ddqs,
+            state_count,
+            parallel,
+            abbreviations,
+        )
 
     def __reduce__(self):
         # sympy's PolyRing does not pickle (its __getstate__ fails); its symbols and order do
-        return (_ring_on, (self.R.symbols, self.q, self.revolute, self.parallel))
+        return (_ring_on, (self.R.symbols, self.q, self.revolute, self.parallel, self.abbreviations))
+
+    @functools.cached_property
+    def _short(self) -> dict[sp.Expr, sp.Symbol]:
+        return {entry: symbol for symbol, entry in self.abbreviations}
+
+    @functools.cached_property
+    def _long(self) -> dict[sp.Symbol, sp.Expr]:
+        return dict(self.abbreviations)
 
     def element(self, expr: sp.Expr) -> PolyElement:
-        """A description's entry (a polynomial in the parameters) as a ring element."""
+        """A description's entry (a polynomial in the parameters, or an abbreviated quotient) as a ring element."""
         try:
-            return self.R.from_expr(expr)
+            return self.R.from_expr(self._short.get(expr, expr))
         except (CoercionFailed, GeneratorsError, ValueError) as error:
             raise NotPolynomial(str(expr)) from error
 
@@ -136,7 +173,7 @@ class TrigRing:
         """Back to sin(q_i), cos(q_i); for parallel revolute axes, sines/cosines of sums (c23)."""
         if self.parallel and len(self._sine_positions) >= 2:
             return self.fourier(p)
-        back = {}
+        back = dict(self._long)
         for i, (s, c) in enumerate(zip(self.s, self.c, strict=True)):
             if s is not None and c is not None:  # both or neither: a revolute joint
                 back[s.as_expr()], back[c.as_expr()] = sp.sin(self.q[i]), sp.cos(self.q[i])
@@ -170,16 +207,25 @@ class TrigRing:
             seen.update((freq, neg))
             plus = sp.Add(*terms[freq])
             if neg == freq:  # the constant term
-                out.append(sp.expand(plus))
+                out.append(self._coefficient(plus, sp.expand))
                 continue
             minus = sp.Add(*terms.get(neg, []))
             if next(k for k in freq if k != 0) < 0:
                 freq, plus, minus = neg, minus, plus
             angle = sp.Add(*(k * self.q[i] for k, i in zip(freq, joints, strict=True)))
             # plus e^{i angle} + minus e^{-i angle} = (plus + minus) cos + i (plus - minus) sin
-            out.append(sp.factor_terms(sp.expand(plus + minus)) * sp.cos(angle))
-            out.append(sp.factor_terms(sp.expand(sp.I * (plus - minus))) * sp.sin(angle))
+            out.append(self._coefficient(plus + minus) * sp.cos(angle))
+            out.append(self._coefficient(sp.I * (plus - minus)) * sp.sin(angle))
         return sp.Add(*out)
+
+    def _coefficient(
+        self, e: sp.Expr, form: Callable[[sp.Expr], sp.Expr] = lambda e: sp.factor_terms(sp.expand(e))
+    ):
+        """One coefficient of the Fourier form, with each abbreviation's entry put back and the quotients
+        cancelled (a folded payload's (m2 + mp) divides out of M where it does)."""
+        if not self.abbreviations:
+            return form(e)
+        return sp.factor_terms(sp.cancel(sp.expand(e).xreplace(self._long)))
 
 
 @functools.cache
@@ -209,9 +255,11 @@ def transpose(A: list[list]) -> list[list]:
     return [list(row) for row in zip(*A, strict=True)]
 
 
-def _ring_on(symbols: tuple, q: tuple, revolute: tuple, parallel: bool) -> TrigRing:
+def _ring_on(
+    symbols: tuple, q: tuple, revolute: tuple, parallel: bool, abbreviations: tuple = ()
+) -> TrigRing:
     """TrigRing.on, from what a pickle keeps of it."""
-    return TrigRing.on(PolyRing(symbols, QQ), q, revolute, parallel)
+    return TrigRing.on(PolyRing(symbols, QQ), q, revolute, parallel, abbreviations)
 
 
 class Shown:

@@ -1,6 +1,9 @@
-"""The routes with a description's friction, payloads and base (FastAPI's TestClient, the app without
-its lab): /api/robots/model lists their steps, /dynamics adds them, the robot's page shows their
-tables, the checker reads tau with sign(), and each bad one is a 422 naming its field."""
+"""The routes with a description's friction, payloads, base, quotients and absolute link angles
+(FastAPI's TestClient, the app without its lab): /api/robots/model lists their steps, /dynamics adds
+them, the robot's page shows their tables, the checker reads tau with sign() and M in the robot's own
+coordinates, and each bad one is a 422 naming its field."""
+
+from copy import deepcopy
 
 import numpy as np
 import pytest
@@ -8,12 +11,14 @@ import pytest
 from app import robots
 from app.robots.newton_euler import NewtonEuler
 from app.robots.pinocchio_chain import PinocchioChain
+from tests.robots.test_robots_absolute import absolute
 from tests.robots.test_robots_base import ROBOTS as BASES
 from tests.robots.test_robots_base import with_base
 from tests.robots.test_robots_friction import ROBOTS as FRICTIONS
 from tests.robots.test_robots_friction import _friction, with_friction
 from tests.robots.test_robots_payloads import ROBOTS as PAYLOADS
 from tests.robots.test_robots_payloads import with_payloads
+from tests.robots.test_robots_rational import FOLDED
 
 
 def test_the_api_gives_positions_in_the_world_frame(client):
@@ -143,3 +148,41 @@ def test_the_redundancy_torques_of_a_robot_with_friction_include_it(client):
         "/api/robots/dynamics", json={"robot": "3R", "q": q, "dq": dq, "ddq": out["ddq"]}
     ).json()
     assert not np.allclose(out["tau"], plain["tau"], atol=1e-3)  # the friction is there
+
+
+def test_the_model_route_and_the_checker_take_a_quotient(client):
+    body = client.post("/api/robots/model", json={"robot": FOLDED})
+    assert body.status_code == 200, body.text
+    m22 = body.json()["M"]["text"]
+    assert "mp" in m22 and "_e" not in m22
+    # M22 of the folded link: I2 + m2 dc2^2 + mp l2^2 about joint 2, whichever form it is typed in
+    right = client.post(
+        "/api/check", json={"robot": FOLDED, "quantity": "M22", "answer": "I2 + m2*dc2^2 + mp*l2^2"}
+    ).json()
+    assert right["correct"] is True, right
+    wrong = client.post(
+        "/api/check", json={"robot": FOLDED, "quantity": "M22", "answer": "I2 + m2*dc2^2"}
+    ).json()
+    assert wrong["correct"] is False, wrong
+    zero = deepcopy(FOLDED)
+    zero["links"][1]["mass"] = "m2*mp/(mp - 1.5)"
+    refused = client.post("/api/robots/model", json={"robot": zero})
+    assert refused.status_code == 422, refused.text
+    assert "denominator" in refused.text and "mass" in refused.text
+
+
+def test_the_model_route_and_the_checker_read_absolute_angles(client):
+    data = absolute("2R")
+    body = client.post("/api/robots/model", json={"robot": data})
+    assert body.status_code == 200, body.text
+    assert "q2 - q1" in body.json()["M"]["text"] or "q1 - q2" in body.json()["M"]["text"]
+
+    def check(answer: str) -> dict:
+        return client.post("/api/check", json={"robot": data, "quantity": "M12", "answer": answer}).json()
+
+    assert check("m2*l1*dc2*cos(q2 - q1)")["correct"] is True
+    assert check("I2 + m2*dc2^2 + m2*l1*dc2*cos(q2)")["correct"] is False  # the relative angles' M12
+    page = client.get(client.post("/api/robots/share", json={"robot": data}).json()["page"])
+    assert page.status_code == 200 and 'class="coordinates"' in page.text
+    refused = client.post("/api/robots/model", json={"robot": absolute("rp-2024-09-19")})
+    assert refused.status_code == 422 and "coordinates" in refused.text, refused.text

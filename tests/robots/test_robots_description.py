@@ -302,15 +302,16 @@ def test_an_entry_that_is_not_real(text):
     assert refused(data).field == "joints[0].a"
 
 
-@pytest.mark.parametrize("text", ["sqrt(l1)", "l1/l2", "1/l1", "sin(l1)", "exp(dc1)"])
+@pytest.mark.parametrize("text", ["sqrt(l1)", "l1^(1/2)", "sin(l1)", "exp(dc1)"])
 def test_a_length_that_is_not_a_polynomial_in_the_names(text):
-    """The engine derives with polynomials in the parameter names: say so here, not fail later."""
+    """The engine derives with polynomials in the parameter names and quotients of them: say so here,
+    not fail later."""
     data = changed(lambda d: d["joints"][0].update(a=text))
     error = refused(data)
     assert error.field == "joints[0].a" and "polynomial" in error.rule
 
 
-@pytest.mark.parametrize("text", ["l1/2", "0.5*l1", "(l1 + dc1)^2/4", "2*l1 - dc1"])
+@pytest.mark.parametrize("text", ["l1/2", "0.5*l1", "(l1 + dc1)^2/4", "2*l1 - dc1", "l1/l2", "1/l1"])
 def test_polynomials_with_rational_coefficients_are_accepted(text):
     data = changed(lambda d: d["joints"][0].update(a=text))
     assert robots.describe(data).joints[0].a.free_symbols

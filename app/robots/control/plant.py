@@ -13,7 +13,7 @@ import numpy as np
 from app import robots
 from app.robots.description import STOPPING_RATE, Description
 from app.robots.field_error import FieldError
-from app.robots.newton_euler import friction_coefficients
+from app.robots.newton_euler import absolute_forces, friction_coefficients, relative_rates
 
 SINGULAR = "M(q) is singular here: every joint must move some mass or inertia"
 STEP = 1e-6  # of the central difference of M along dq, relative to |q| + 1 (error ~1e-11 relative)
@@ -71,6 +71,9 @@ def plant(description: Description, values: dict[str, float] | None = None) -> P
 
     def friction(dq: np.ndarray) -> np.ndarray:
         # sign(dq) smoothed as every simulated loop of the engine takes it (app.robots.numeric.smoothed)
+        if description.absolute:  # at each joint's own rate, as generalized forces of the link angles
+            rates = relative_rates(dq)
+            return absolute_forces(viscous * rates + coulomb * np.tanh(rates / STOPPING_RATE))
         return viscous * dq + coulomb * np.tanh(dq / STOPPING_RATE)
 
     return Plant(
