@@ -34,7 +34,11 @@ the prose here says what the schema cannot.
   gravity, tool, parameter values; optionally each joint's viscous and Coulomb `friction`, a term
   tau_f = F_v dq + F_c sign(dq) of the model, its own step and its own columns of Y a; `payloads`,
   point masses on links folded into them; a `base`, frame 0 placed in the world frame, so positions,
-  Jacobians and gravity are the world's); `values`
+  Jacobians and gravity are the world's; `"coordinates": "absolute"` for a planar revolute arm, q_i then
+  link i's angle to the base, q1 + ... + qi in DH terms, in which the model is derived, shown and
+  checked). Every entry but an angle is a polynomial in the parameter names with rational coefficients
+  or a quotient of two (a load's centre of mass `(m2*dc2 + mp*l2)/(m2 + mp)`, a mass `m/(1 + k)`),
+  whose denominator is not 0 at the values (else a 422 naming the entry); `values`
   overrides parameter values for one request.
 
 ## Errors
