@@ -1,5 +1,6 @@
-"""The DH editor in a real Chromium keeps and sends a description's friction, payloads and base, edited
-as JSON beside the table: typed there, they reach the robot's page; a refusal of one is shown there."""
+"""The DH editor in a real Chromium keeps and sends a description's friction, payloads, base and
+coordinates, edited as JSON beside the table, and a quotient typed in a cell: typed there, they reach
+the robot's page; a refusal of one is shown there."""
 
 import json
 
@@ -24,17 +25,22 @@ def test_friction_typed_as_json_reaches_the_page_and_a_refusal_is_shown(browser,
         extras.fill("{not json")
         page.locator("#derive").click()
         assert extras.get_attribute("aria-invalid") == "true"
-        extras.fill(json.dumps({"friction": ROBOTS["2R mixed"]["friction"]}))
-        page.locator("#add-param").click()
-        page.locator('[data-role="param-name"]').last.fill("fc")
-        page.locator('[data-role="param-value"]').last.fill("0.7")
+        extras.fill(json.dumps({"friction": ROBOTS["2R mixed"]["friction"], "coordinates": "absolute"}))
+        for name, value in (("fc", "0.7"), ("mp", "1.5")):
+            page.locator("#add-param").click()
+            page.locator('[data-role="param-name"]').last.fill(name)
+            page.locator('[data-role="param-value"]').last.fill(value)
         page.locator("#add-joint").click()  # the table re-rendered: the JSON is kept
         page.locator(".joint-row").last.locator("button.remove").click()
-        assert "coulomb" in extras.input_value()
+        assert "coulomb" in extras.input_value() and "absolute" in extras.input_value()
+        # a cell may hold a quotient: link 2 with a load mp folded in at its tip
+        page.locator('input[data-path="links[1].mass"]').fill("m2 + mp")
+        page.locator('input[data-path="links[1].com[0]"]').fill("(m2*dc2 + mp*l2)/(m2 + mp) - l2")
         page.locator("#derive").click()
         page.wait_for_url("**/robots/custom?d=*", timeout=180_000)
         assert page.locator("table.friction").count() == 1
         assert page.locator('[data-step="tau_f"]').count() == 1
+        assert page.locator("p.coordinates").count() == 1  # q1, q2 read as the links' absolute angles
     finally:
         page.close()
 
