@@ -10,6 +10,7 @@ import numpy as np
 import sympy as sp
 
 from app import symbols as s
+from app.robots.numeric import broadcast_shape
 
 STATE = (s.q1, s.q2, s.dq1, s.dq2, s.ddq1, s.ddq2)
 ARGS = (*STATE, *s.ROBOT_SYMBOLS)
@@ -31,7 +32,7 @@ def compile_vector(args: tuple[sp.Symbol, ...], expr: sp.Matrix) -> Callable:
         # Each entry is written into one preallocated array (a constant one broadcast there): per
         # call a few microseconds, where stacking broadcast views cost tens for a short vector.
         entries = fn(*values)
-        shape = np.broadcast_shapes(*map(np.shape, entries))
+        shape = broadcast_shape(entries)
         out = np.empty((*shape, len(entries)))
         for i, entry in enumerate(entries):
             out[..., i] = entry

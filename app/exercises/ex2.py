@@ -1,5 +1,6 @@
 """Exercise 2: the integral h of the generalized momentum along trajectory (1)."""
 
+from collections.abc import Callable
 from functools import cache
 
 import numpy as np
@@ -31,9 +32,14 @@ def trajectory_acceleration() -> sp.Matrix:
     return sp.diff(trajectory_position(), s.t, 2)
 
 
+def trajectory_states() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+    """q, dq and ddq of eq. (1) as expressions of t, a, b, k, T."""
+    return trajectory_position(), trajectory_velocity(), trajectory_acceleration()
+
+
 def along_trajectory(expr: sp.Basic) -> sp.Basic:
     """Substitute eq. (1) and its derivatives for q, dq, ddq."""
-    qt, dqt, ddqt = trajectory_position(), trajectory_velocity(), trajectory_acceleration()
+    qt, dqt, ddqt = trajectory_states()
     sub = {s.q1: qt[0], s.q2: qt[1], s.dq1: dqt[0], s.dq2: dqt[1], s.ddq1: ddqt[0], s.ddq2: ddqt[1]}
     return expr.subs(sub)
 
@@ -80,9 +86,16 @@ def _compiled():
     )
 
 
+@cache
+def _momentum_along() -> Callable:
+    """p = M(q) dq of the engine's model along (1): one compiled function of (t, a, b, k, T, *Robot.values())."""
+    return rp.along(lambda m: m.M * sp.Matrix(m.dq), trajectory_states(), (s.t, *TRAJ_ARGS))
+
+
 def warm() -> None:
     """Derive Ex. 2 and compile its answers, once per process."""
     _compiled()
+    _momentum_along()
     rp.warm()
 
 
@@ -118,8 +131,9 @@ def joint_trajectory(traj: Trajectory, t) -> tuple[np.ndarray, np.ndarray]:
 
 def momentum_along(robot: Robot, traj: Trajectory, t) -> np.ndarray:
     """p(t) = M(q(t)) dq(t) along (1) at the times t, shape (N, 2), M the engine's model."""
-    q, dq = joint_trajectory(traj, t)
-    return np.einsum("nij,nj->ni", rp.inertia(robot, q), dq)
+    # numpy scalars, as in joint_states: a huge T makes T**2 inf rather than raise OverflowError
+    with np.errstate(over="ignore"):
+        return _momentum_along()(_times(t), *map(np.float64, traj.values()), *map(np.float64, robot.values()))
 
 
 def running_integral(robot: Robot, traj: Trajectory, t) -> np.ndarray:

@@ -1,5 +1,6 @@
 """Exercise 5: inverse dynamics on a horizontal plane, minimum time T*, tau2 where tau1 saturates."""
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 
@@ -10,7 +11,7 @@ from app import symbols as s
 from app.cache import disk_cached
 from app.errors import NoSolutionError
 from app.exercises import closed_form, rp
-from app.exercises.ex2 import TRAJ_ARGS, along_trajectory, joint_states
+from app.exercises.ex2 import TRAJ_ARGS, along_trajectory, joint_states, trajectory_states
 from app.model import derivation as model_derivation
 from app.robot import Robot, check_number
 from app.steps import Step
@@ -60,9 +61,16 @@ def _compiled():
     )
 
 
+@cache
+def _horizontal_along() -> Callable:
+    """The engine's tau with g0 = 0 along (1): one compiled function of (t, a, b, k, T, *Robot.values())."""
+    return rp.along(lambda m: m.tau, trajectory_states(), (s.t, *TRAJ_ARGS), zero=("g0",))
+
+
 def warm() -> None:
     """Derive Ex. 5 and compile its answers, once per process."""
     _compiled()
+    _horizontal_along()
     rp.warm()
 
 
@@ -83,7 +91,9 @@ def inverse_dynamics(robot: Robot, traj: Trajectory, samples: int = 201) -> tupl
     if isinstance(samples, bool) or not isinstance(samples, int) or not 2 <= samples <= MAX_SAMPLES:
         raise NoSolutionError(f"samples must be an integer in 2..{MAX_SAMPLES}; got {samples!r}.")
     t = np.linspace(0.0, traj.T, samples)
-    return t, horizontal_torque(robot, traj, t)
+    # numpy scalars, as in joint_states: a huge T makes T**2 inf rather than raise OverflowError
+    with np.errstate(over="ignore"):
+        return t, _horizontal_along()(t, *map(np.float64, traj.values()), *map(np.float64, robot.values()))
 
 
 def tau1_peak(robot: Robot, traj: Trajectory) -> float:

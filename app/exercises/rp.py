@@ -11,9 +11,10 @@ from dataclasses import dataclass
 from functools import cache, lru_cache
 
 import numpy as np
+import sympy as sp
 
 from app import model, robots
-from app.exercises.closed_form import ARGS, compile_expr
+from app.exercises.closed_form import ARGS, compile_expr, compile_vector
 from app.robot import Robot
 from app.robots import straight_line
 from app.robots.description import with_value
@@ -89,6 +90,29 @@ def kinematics() -> Kinematics:
     """The end-effector's steps of the derivation compiled once per process."""
     d = model.derivation()
     return Kinematics(**{name: compile_expr(ARGS, d[name]) for name in ("p_ee", "J", "Jdot")})
+
+
+def along(
+    quantity: Callable[[robots.RobotModel], sp.Matrix],
+    states: tuple[sp.Matrix, sp.Matrix, sp.Matrix],
+    args: tuple[sp.Symbol, ...],
+    zero: tuple[str, ...] = (),
+) -> Callable:
+    """A quantity of the engine's symbolic model along a motion, compiled as one vectorized function of
+    (*args, *Robot.values()): q, dq, ddq given as expressions of args, the parameters in `zero` set to 0.
+
+    On a batch of times this is one call, where the states' own function, their rows and transposes
+    and the terms a zero parameter cancels (gravity on a horizontal plane) cost more than the quantity.
+    """
+    m = robots.model(description())
+    by_name = {p.name: p for p in m.parameters}
+    if set(by_name) != set(NAMES):
+        raise TypeError(f"the exam's robot has parameters {sorted(by_name)}, not {sorted(NAMES)}")
+    expr = quantity(m).subs({by_name[name]: 0 for name in zero})
+    expr = expr.subs(dict(zip((*m.q, *m.dq, *m.ddq), [*states[0], *states[1], *states[2]], strict=True)))
+    # common factors taken out of each entry once the motion is in: tau1 = ddq1 (I1 + ...) is then one
+    # product on the batch instead of one per parameter and a sum of them
+    return compile_vector((*args, *(by_name[name] for name in NAMES)), expr.applyfunc(sp.factor_terms))
 
 
 def warm() -> None:

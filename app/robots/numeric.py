@@ -44,7 +44,7 @@ def _global_names(code: types.CodeType) -> set[str]:
     return out
 
 
-def _broadcast_shape(*groups) -> tuple[int, ...]:
+def broadcast_shape(*groups) -> tuple[int, ...]:
     """The shape the arrays among the groups' items broadcast to (floats count as ()): one compare per
     item when they share a shape, as a batch's do, where np.broadcast_shapes cost tens of microseconds."""
     shape: tuple[int, ...] = ()
@@ -69,7 +69,7 @@ def _compile(lambdified: tuple[bytes, dict]) -> Callable:
     def evaluate(*values):
         entries = fn(*values)
         # the arguments' shape too: entries constant in the state (a gantry's M) keep the state axis
-        shape = _broadcast_shape(values, entries)
+        shape = broadcast_shape(values, entries)
         # each entry written into one new array (a constant one broadcast there): a few microseconds
         # per call, where converting, broadcasting and stacking each entry cost tens on a short batch
         out = np.empty((*shape, len(entries)))

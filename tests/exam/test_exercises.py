@@ -246,6 +246,21 @@ def test_inverse_dynamics_matches_the_model_on_the_trajectory():
         np.testing.assert_allclose(tau_i, rp.torque(flat, q, dq, ddq), atol=1e-10)
 
 
+@settings(max_examples=25, deadline=None)
+@given(robots, trajectories, st.integers(2, 40))
+def test_the_one_call_torque_and_momentum_along_1_are_the_engines_at_its_states(robot, traj, samples):
+    """tau (g0 = 0) and p = M dq along (1), each one compiled call of t, against the engine's batch
+    route at the states of (1): its M and tau of (N, 2) arrays of states."""
+    t, tau = ex5.inverse_dynamics(robot, traj, samples)
+    q, dq, ddq = ex2.joint_states(traj, t)
+    values = rp.values(robot)
+    expected_tau = rp.engine().tau(q, dq, ddq, {**values, "g0": 0.0})
+    np.testing.assert_allclose(tau, expected_tau, rtol=1e-12, atol=1e-12 * np.abs(expected_tau).max())
+    expected_p = np.einsum("nij,nj->ni", rp.engine().M(q, values), dq)
+    p = ex2.momentum_along(robot, traj, t)
+    np.testing.assert_allclose(p, expected_p, rtol=1e-12, atol=1e-12 * np.abs(expected_p).max())
+
+
 def peak_tau1_on_grid(robot, a, b, k, T) -> float:
     t, tau = ex5.inverse_dynamics(robot, Trajectory(a, b, k, T), 4001)
     return float(np.abs(tau[:, 0]).max())
