@@ -5,12 +5,12 @@ from fastapi import APIRouter
 from app.api import schemas
 from app.api.convert import robot_from, robot_values, trajectory_from, trajectory_values
 from app.api.errors import blame
-from app.api.fastjson import AnswerCache, FastJSONResponse, checked, exact
+from app.api.fastjson import AnswerCache, BodyOnce, FastJSONResponse, checked, exact
 from app.exercises import ex2
 from app.robot import Robot
 from app.trajectory import Trajectory
 
-router = APIRouter(tags=["exercise 2"])
+router = APIRouter(tags=["exercise 2"], route_class=BodyOnce)
 ANSWERS = AnswerCache(256)  # of about a hundred bytes each
 
 

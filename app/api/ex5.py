@@ -6,12 +6,12 @@ from starlette.concurrency import run_in_threadpool
 from app.api import schemas
 from app.api.convert import robot_from, robot_values, trajectory_from, trajectory_values
 from app.api.errors import blame, finite
-from app.api.fastjson import AnswerCache, FastJSONResponse, checked, exact
+from app.api.fastjson import AnswerCache, BodyOnce, FastJSONResponse, checked, exact
 from app.exercises import ex5
 from app.robot import Robot
 from app.trajectory import Trajectory
 
-router = APIRouter(tags=["exercise 5"])
+router = APIRouter(tags=["exercise 5"], route_class=BodyOnce)
 
 # 32 answers of at most INLINE_SAMPLES samples (under 300 kB each) stay: 9 MB at most.
 ANSWERS = AnswerCache(32)

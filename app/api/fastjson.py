@@ -4,13 +4,19 @@ Used by the routes whose answers are thousands of samples; the schema is still t
 response_model, and tests check that these answers conform to it.
 """
 
+import inspect
 import struct
+import typing
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Coroutine
+from typing import Any
 
 import numpy as np
 import orjson
+from fastapi import Request
 from fastapi.responses import Response
+from fastapi.routing import APIRoute
+from pydantic import BaseModel
 
 from app.api.errors import finite
 
@@ -45,12 +51,12 @@ class AnswerCache:
         """The cached answer for key, or answer() serialized, kept and returned."""
         body = self.answers.get(key)
         if body is None:
-            body = FastJSONResponse(answer()).body
-            self.answers[key] = body
+            response = FastJSONResponse(answer())
+            self.answers[key] = response.body
             if len(self.answers) > self.size:
                 self.answers.popitem(last=False)
-        else:
-            self.answers.move_to_end(key)
+            return response
+        self.answers.move_to_end(key)
         return FastJSONResponse(body)
 
 
@@ -73,3 +79,49 @@ def all_checked(named: dict[str, object]) -> dict[str, np.ndarray]:
         for name, array in arrays.items():
             checked(name, array)
     return arrays
+
+
+class BodyOnce(APIRoute):
+    """A route whose one argument is its JSON body, read by pydantic straight from the bytes.
+
+    FastAPI decodes the JSON to Python objects, parses the content type and solves the route's
+    dependencies before pydantic reads those objects again: on a compute route that cost as much as
+    a health check. A body this does not accept as it stands (a bad field, another content type, no
+    body) goes FastAPI's own way, so every refusal is FastAPI's 422 to the letter. Any other route
+    is served as APIRoute serves it.
+    """
+
+    def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
+        handler = super().get_route_handler()
+        self.reads_bytes = False
+        d, field = self.dependant, self.body_field
+        model = field.field_info.annotation if field is not None else None
+        if not (
+            field is not None
+            and d.body_params == [field]
+            and not (d.path_params or d.query_params or d.header_params or d.cookie_params)
+            and not d.dependencies
+            and isinstance(model, type)
+            and issubclass(model, BaseModel)
+            and inspect.iscoroutinefunction(self.endpoint)
+            # an answer made a response by the route itself: FastAPI's serializing it is skipped either way
+            and _is_response(typing.get_type_hints(self.endpoint).get("return"))
+        ):
+            return handler
+        self.reads_bytes = True
+        endpoint, name, validate = self.endpoint, field.name, model.model_validate_json
+
+        async def body_once(request: Request) -> Response:
+            if request.headers.get("content-type") == "application/json":
+                try:
+                    body = validate(await request.body())
+                except ValueError:  # pydantic's ValidationError among them
+                    return await handler(request)  # the body, kept by the request, read again
+                return await endpoint(**{name: body})
+            return await handler(request)
+
+        return body_once
+
+
+def _is_response(annotation: object) -> bool:
+    return isinstance(annotation, type) and issubclass(annotation, Response)
