@@ -1,5 +1,7 @@
 """Exercise 5: POST /api/ex5/inverse-dynamics and /api/ex5/min-time (horizontal plane, g0 = 0)."""
 
+import math
+
 from fastapi import APIRouter
 from starlette.concurrency import run_in_threadpool
 
@@ -57,7 +59,8 @@ def inverse_dynamics(robot: Robot, traj: Trajectory, samples: int) -> dict:
         "t": checked("t", t),
         "tau1": checked("tau1", tau[:, 0]),
         "tau2": checked("tau2", tau[:, 1]),
-        "tau1_peak": finite("tau1_peak", peak),
+        # a float's own test: errors.finite's array round trip cost more than the peak's formula
+        "tau1_peak": peak if math.isfinite(peak) else finite("tau1_peak", peak),
     }
 
 
