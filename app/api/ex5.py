@@ -1,17 +1,19 @@
 """Exercise 5: POST /api/ex5/inverse-dynamics and /api/ex5/min-time (horizontal plane, g0 = 0)."""
 
+import math
+
 from fastapi import APIRouter
 from starlette.concurrency import run_in_threadpool
 
 from app.api import schemas
 from app.api.convert import robot_from, robot_values, trajectory_from, trajectory_values
 from app.api.errors import blame, finite
-from app.api.fastjson import AnswerCache, FastJSONResponse, checked, exact
+from app.api.fastjson import AnswerCache, BodyOnce, FastJSONResponse, checked, exact
 from app.exercises import ex5
 from app.robot import Robot
 from app.trajectory import Trajectory
 
-router = APIRouter(tags=["exercise 5"])
+router = APIRouter(tags=["exercise 5"], route_class=BodyOnce)
 
 # 32 answers of at most INLINE_SAMPLES samples (under 300 kB each) stay: 9 MB at most.
 ANSWERS = AnswerCache(32)
@@ -57,7 +59,8 @@ def inverse_dynamics(robot: Robot, traj: Trajectory, samples: int) -> dict:
         "t": checked("t", t),
         "tau1": checked("tau1", tau[:, 0]),
         "tau2": checked("tau2", tau[:, 1]),
-        "tau1_peak": finite("tau1_peak", peak),
+        # a float's own test: errors.finite's array round trip cost more than the peak's formula
+        "tau1_peak": peak if math.isfinite(peak) else finite("tau1_peak", peak),
     }
 
 
