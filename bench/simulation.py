@@ -66,7 +66,7 @@ def run(quick: bool = False) -> list[dict]:
             ratio=ratio,
         ),
         figure(
-            "3. ex4 simulate, wrong model (adaptive LSODA)",
+            "3. ex4 simulate, wrong model (the one integrator, LSODA)",
             wrong * 1e3,
             "ms",
             f"<= {WRONG_MODEL_TARGET_MS:g} ms",

@@ -1,76 +1,82 @@
-"""Ex. 4's closed loop by fixed-step RK4: the test's own integrator, the reference the app's routes meet.
+"""Ex. 4's closed loop by fixed-step RK4: the test's own law and integrator, the reference the app meets.
 
-The app integrates with LSODA (simulate_adaptive) or in closed form (simulate_exact); a classical RK4
-at a fixed step needs no error control and no closed form, so it is the independent route both are
-compared against. It shares only the plant and the law (5)-(6) with them, compiled once by ex4.
+The app answers in closed form with an exact model and on the engine's one integrator (LSODA) with a
+wrong one; a classical RK4 at a fixed step needs neither. Here the printed solution's law (6)-(8) is
+written again with J and J-dot differentiated by sympy from the preset's derived tool point, the wall's
+push from Fig. 2; only the plant (M, c, g of the derived model) is shared with the app.
 """
 
-import numpy as np
+from dataclasses import asdict
+from functools import cache
+from types import SimpleNamespace
 
-from app.errors import NoSolutionError
-from app.exercises import ex4
-from app.exercises.ex4 import SINGULAR_TOLERANCE, Gains, Simulation, Task, Wall, check_regular
-from app.robot import Robot
+import numpy as np
+import sympy as sp
+
+from app import robots
+from app.robots.control.plant import plant
+
+
+@cache
+def _tool():
+    """p(q), J(q) and J-dot(q, dq) dq of the preset's tool point in the plane, by sympy."""
+    d = robots.robot(robots.EXAM)
+    m = robots.model(d)
+    q, dq = sp.Matrix(m.q), sp.Matrix(m.dq)
+    p = sp.Matrix(m.tool[:2])
+    J = p.jacobian(q)
+    args = (*m.q, *m.dq, *m.parameters)
+    rows = (list(p), J.tolist(), list((J * dq).jacobian(q) * dq))
+    return d, m.parameters, [sp.lambdify(args, e, "math") for e in rows]
 
 
 def simulate_rk4(
-    plant: Robot,
-    gains: Gains,
-    task: Task,
-    wall: Wall,
-    q0,
-    dq0,
-    duration: float = 4.0,
-    dt: float = 1e-3,
-    belief: Robot | None = None,
-) -> Simulation:
-    """Ex. 4: the real plant (5) under law (6), RK4 with a fixed step dt, against the wall.
+    robot, gains, task, wall, q0, dq0, duration: float = 4.0, dt: float = 1e-3, belief=None
+) -> SimpleNamespace:
+    """The real plant under law (6) against the wall x = xE, RK4 at the fixed step dt; the controller
+    computes with `belief` (default: the plant), so a wrong model's loop can be compared too: the
+    samples t (N,), q, dq, tau (N, 2), the end-effector's x, y and the wall's push (N,)."""
+    d, parameters, (P, Jf, dJf) = _tool()
+    real, model = (asdict(r) for r in (robot, belief or robot))
+    true, ctrl = plant(d, real), plant(d, model)
+    at_real, at_model = ([v[p.name] for p in parameters] for v in (real, model))
 
-    The controller computes with ``belief`` (default: the plant itself), so a
-    wrong model's closed loop can be compared too.
-    """
-    belief = belief or plant
-    steps = ex4._step_count(duration, dt)
-    check_regular(belief, q0)
-    tau_law, ee_state, _, forward = ex4._compiled()
-    gv = ex4._gain_values(gains, task)
-    pv, bv = plant.values(), belief.values()
-    Ke, De, xE = wall.stiffness, wall.damping, task.xE
+    def kinematics(q, dq, values):
+        args = (*q, *dq, *values)
+        return np.ravel(P(*args)), np.asarray(Jf(*args), dtype=float), np.ravel(dJf(*args))
 
-    def closed_loop(q1, q2, dq1, dq2):
-        # The wall acts on the real end-effector; the controller measures that force.
-        x, _, dx, _ = ee_state(q1, q2, dq1, dq2, *pv)
-        pen = x - xE
-        Fx = -max(0.0, Ke * pen + De * dx) if pen > 0.0 else 0.0
-        if abs(q2 + belief.l2) < SINGULAR_TOLERANCE:
-            raise NoSolutionError(
-                "The motion reached the singularity q2 = -l2, where the law (6) is undefined."
-            )
-        t1, t2 = tau_law(q1, q2, dq1, dq2, Fx, 0.0, *gv, *bv)
-        ddq1, ddq2 = forward(q1, q2, dq1, dq2, t1, t2, Fx, 0.0, *pv)
-        return dq1, dq2, ddq1, ddq2, t1, t2, -Fx
+    def rate(state):
+        q, dq = state[:2], state[2:]
+        x, J, _ = kinematics(q, dq, at_real)
+        v = J @ dq
+        depth = x[0] - task.xE
+        push = max(0.0, wall.stiffness * depth + wall.damping * v[0]) if depth > 0 else 0.0
+        F = np.array([-push, 0.0])  # the wall pushes back along -x; the sensor measures it
+        xm, Jm, dJdq = kinematics(q, dq, at_model)
+        vm = Jm @ dq
+        a = np.array(
+            [
+                (task.Fd - gains.Dd * vm[0] - gains.Kd * (xm[0] - task.xE)) / gains.Md,
+                -gains.KD * vm[1] - gains.KP * (xm[1] - task.yE),
+            ]
+        )
+        tau = ctrl.M(q) @ np.linalg.solve(Jm, a - dJdq) + ctrl.bias(q, dq) - Jm.T @ F
+        ddq = np.linalg.solve(true.M(q), tau + J.T @ F - true.bias(q, dq))
+        return np.concatenate([dq, ddq]), tau, push, x
 
-    out = np.empty((steps + 1, 7))
-    state = np.array([q0[0], q0[1], dq0[0], dq0[1]], dtype=float)
+    steps = max(int(round(duration / dt)), 1)
+    rows = []
+    state = np.array([*q0, *dq0], dtype=float)
     for i in range(steps + 1):
-        k1 = closed_loop(*state)
-        out[i] = (state[0], state[1], state[2], state[3], k1[6], k1[4], k1[5])
+        k1, tau, push, x = rate(state)
+        rows.append((*state, *tau, push, *x))
         if i == steps:
             break
-        k1 = np.array(k1[:4])
-        k2 = np.array(closed_loop(*(state + 0.5 * dt * k1))[:4])
-        k3 = np.array(closed_loop(*(state + 0.5 * dt * k2))[:4])
-        k4 = np.array(closed_loop(*(state + dt * k3))[:4])
+        k2 = rate(state + 0.5 * dt * k1)[0]
+        k3 = rate(state + 0.5 * dt * k2)[0]
+        k4 = rate(state + dt * k3)[0]
         state = state + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        if not np.all(np.isfinite(state)) or np.abs(state).max() > 1e6:
-            raise NoSolutionError(f"The closed loop diverged at t = {(i + 1) * dt:.3f} s.")
-    xy = np.array([ee_state(*row[:4], *pv)[:2] for row in out])
-    return Simulation(
-        t=np.arange(steps + 1) * dt,
-        q=out[:, 0:2],
-        dq=out[:, 2:4],
-        x=xy[:, 0],
-        y=xy[:, 1],
-        contact_force=out[:, 4],
-        tau=out[:, 5:7],
-    )
+    out = np.array(rows)
+    t = np.arange(steps + 1) * dt
+    xs = {"x": out[:, 7], "y": out[:, 8], "contact_force": out[:, 6]}
+    return SimpleNamespace(t=t, q=out[:, :2], dq=out[:, 2:4], tau=out[:, 4:6], **xs)

@@ -1,19 +1,22 @@
 """Exercise 4: feedback-linearizing force/impedance regulation against a compliant wall."""
 
 import math
-import warnings
 from dataclasses import asdict, dataclass
-from functools import cache
+from functools import cache, lru_cache
 
 import numpy as np
 import sympy as sp
 
+from app import robots
 from app import symbols as s
 from app.cache import disk_cached
 from app.errors import NoSolutionError, ParameterError
-from app.exercises import closed_form
+from app.exercises import closed_form, rp
 from app.model import derivation as model_derivation
 from app.robot import Robot, check_number
+from app.robots.control import interaction as contact
+from app.robots.control.plant import Plant, plant
+from app.robots.field_error import FieldError
 from app.steps import Step
 
 # A Jacobian with |det J| = |q2 + l2| below this is treated as singular.
@@ -75,8 +78,6 @@ UNITS = {
     "damping": "N s/m",
 }
 
-GAIN_ARGS = (s.Md, s.Dd, s.Kd, s.KD, s.KP, s.Fd, s.xE, s.yE)
-
 
 def acceleration_command_law() -> sp.Matrix:
     """Eqs. (7)-(8): solve the target dynamics (2)-(3) for the accelerations (ax, ay)."""
@@ -119,33 +120,61 @@ def derivation() -> dict[str, Step]:
     }
 
 
-@cache
-def _compiled():
-    d = derivation()
-    law_args = (s.q1, s.q2, s.dq1, s.dq2, s.Fx, s.Fy, *GAIN_ARGS, *s.ROBOT_SYMBOLS)
-    tau_law = sp.lambdify(law_args, list(d["tau_law"].expr), modules="math", cse=True)
-    md = model_derivation()
-    pee, J = md["p_ee"], md["J"]
-    state_args = (s.q1, s.q2, s.dq1, s.dq2, *s.ROBOT_SYMBOLS)
-    ee_state = sp.lambdify(state_args, [*pee, *(J * s.dq)], modules="math", cse=True)
-    accel = sp.lambdify(
-        (s.q1, s.q2, s.dq1, s.dq2, s.x, s.y, s.dx, s.dy, *GAIN_ARGS),
-        list(acceleration_command_law()),
-        modules="math",
-    )
-    tau1, tau2 = sp.symbols("tau1 tau2")
-    plant = md["M"].LUsolve(sp.Matrix([tau1, tau2]) + J.T * sp.Matrix([s.Fx, s.Fy]) - md["c"] - md["g"])
-    forward = sp.lambdify(
-        (s.q1, s.q2, s.dq1, s.dq2, tau1, tau2, s.Fx, s.Fy, *s.ROBOT_SYMBOLS),
-        list(plant),
-        modules="math",
-        cse=True,
-    )
-    return tau_law, ee_state, accel, forward
+# The wall x = xE of Fig. 2 as the engine's compliant plane: its normal points back, toward the robot.
+NORMAL = (-1.0, 0.0)
 
 
-def _gain_values(gains: Gains, task: Task) -> tuple[float, ...]:
-    return (gains.Md, gains.Dd, gains.Kd, gains.KD, gains.KP, task.Fd, task.xE, task.yE)
+@lru_cache(maxsize=64)
+def _plant(robot: Robot) -> Plant:
+    """The engine's model of the preset (M, c, g) at the robot's values."""
+    return plant(rp.description(), rp.values(robot))
+
+
+@dataclass(frozen=True)
+class _PresetTool(contact.ToolSpace):
+    """The preset's tool space with x, J and J-dot dq compiled from the engine's derived tool point: the
+    same numbers as its chain's at a small part of the cost, as a simulation asks for them thousands
+    of times."""
+
+    values: tuple[float, ...] = ()
+
+    def motion(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        e = _compiled_tool()[3](q[0], q[1], dq[0], dq[1], *self.values)
+        return np.array(e[:2]), np.array(e[2:6]).reshape(2, 2), np.array(e[6:])
+
+    def jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x, J, _ = self.motion(q, ZERO)
+        return x, J
+
+    def position(self, q: np.ndarray) -> np.ndarray:
+        return self.motion(q, ZERO)[0]
+
+
+ZERO = np.zeros(2)
+
+
+@lru_cache(maxsize=64)
+def _space(robot: Robot) -> contact.ToolSpace:
+    """The engine's tool space of the preset in the plane of motion: x(q), J(q), J-dot(q, dq) dq."""
+    space = contact.tool_space(rp.description(), rp.values(robot))
+    return _PresetTool(space.chain, space.axes, _parameters(robot))
+
+
+def _parameters(robot: Robot) -> tuple[float, ...]:
+    """The robot's values in the order of the derivation's parameters."""
+    at = _plant(robot).values
+    return tuple(at[p.name] for p in robots.model(rp.description()).parameters)
+
+
+def _target(gains: Gains, task: Task) -> contact.Impedance:
+    """Eqs. (2)-(3) as the engine's 1-D contact target: the impedance along x, a position loop along y."""
+    return contact.contact_target(
+        NORMAL, gains.Md, gains.Dd, gains.Kd, task.Fd, gains.KP, gains.KD, (task.xE, task.yE), 2
+    )
+
+
+def _environment(task: Task, wall: Wall) -> contact.Wall:
+    return contact.wall((task.xE, task.yE), NORMAL, wall.stiffness, wall.damping, 2)
 
 
 def check_regular(robot: Robot, q) -> None:
@@ -158,30 +187,38 @@ def check_regular(robot: Robot, q) -> None:
 
 
 def end_effector_state(robot: Robot, q, dq) -> tuple[float, float, float, float]:
-    """(x, y, dx, dy) of the end-effector from p_ee(q) and J(q) dq."""
-    return tuple(_compiled()[1](q[0], q[1], dq[0], dq[1], *robot.values()))
+    """(x, y, dx, dy) of the end-effector from the engine's p_ee(q) and J(q) dq."""
+    x, J = _space(robot).jacobian(np.asarray(q, dtype=float))
+    return (*map(float, x), *map(float, J @ np.asarray(dq, dtype=float)))
+
+
+def _command(target: contact.Impedance, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
+    """Eqs. (7)-(8) on rows of states: M_d a = F_d - D_d x' - K_d (x - x_d), F_d in place of the measured F."""
+    rest = target.F_d - dx @ target.D_d.T - (x - target.x_d) @ target.K_d.T
+    return np.linalg.solve(target.M_d, rest.T).T
 
 
 def acceleration_command(gains: Gains, task: Task, x: float, y: float, dx: float, dy: float):
     """Eqs. (7)-(8): (ax, ay) from the end-effector state."""
-    return tuple(_compiled()[2](0.0, 0.0, 0.0, 0.0, x, y, dx, dy, *_gain_values(gains, task)))
+    return tuple(map(float, _command(_target(gains, task), np.array([x, y]), np.array([dx, dy]))))
 
 
 def control_torque(robot: Robot, gains: Gains, task: Task, q, dq, F) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. (6): tau = M J^-1 (a - Jdot dq) + c + g - J^T F; returns (tau, a)."""
+    """Eq. (6): tau = M J^-1 (a - Jdot dq) + c + g - J^T F (the engine's law); returns (tau, a)."""
     check_regular(robot, q)
-    x, y, dx, dy = end_effector_state(robot, q, dq)
-    a = acceleration_command(gains, task, x, y, dx, dy)
-    tau = _compiled()[0](q[0], q[1], dq[0], dq[1], F[0], F[1], *_gain_values(gains, task), *robot.values())
-    return np.array(tau, dtype=float), np.array(a, dtype=float)
+    q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
+    space = _space(robot)
+    motion = space.motion(q, dq)
+    a = _command(_target(gains, task), motion[0], motion[1] @ dq)
+    tau = contact.linearizing_torque(
+        _plant(robot), space, q, dq, a, np.asarray(F, dtype=float), motion=motion
+    )
+    return tau, a
 
 
 def wall_force(wall: Wall, task: Task, x: float, dx: float) -> float:
     """Normal force of the wall on the end-effector: -(Ke (x - xE) + De dx) in contact, never pulling."""
-    penetration = x - task.xE
-    if penetration <= 0.0:
-        return 0.0
-    return -max(0.0, wall.stiffness * penetration + wall.damping * dx)
+    return -_environment(task, wall).push(np.array([x, task.yE]), np.array([dx, 0.0]))
 
 
 @dataclass(frozen=True)
@@ -240,10 +277,7 @@ class Simulation:
     tau: np.ndarray
 
 
-RTOL, ATOL = 1e-8, 1e-10  # the adaptive integrator's tolerances (the tests' RK4 at 1 ms agrees to ~1e-9 rad)
-
-
-def simulate_adaptive(
+def simulate_model_error(
     plant: Robot,
     gains: Gains,
     task: Task,
@@ -254,76 +288,59 @@ def simulate_adaptive(
     dt: float = 1e-3,
     belief: Robot | None = None,
 ) -> Simulation:
-    """Ex. 4: the plant (5) under law (6) against the wall, sampled every dt by an adaptive integrator.
-
-    The closed loop integrated by LSODA (scipy's odeint) with error control:
-    a few hundred right-hand-side calls for 4 s instead of 16 000, so a wrong controller model costs
-    milliseconds. Samples, the wall's force and the torque follow vectorized from the states.
-    """
-    from scipy.integrate import ODEintWarning, odeint
-
+    """Ex. 4 with the controller's model at `belief`: the engine's impedance law against its wall on
+    the one integrator of the closed loops, sampled every dt."""
     belief = belief or plant
     steps = _step_count(duration, dt)
     check_regular(belief, q0)
-    tau_law, ee_state, _, forward = _compiled()
-    gv = _gain_values(gains, task)
-    pv, bv = plant.values(), belief.values()
-    Ke, De, xE = wall.stiffness, wall.damping, task.xE
-
-    def closed_loop(_t, state):
-        q1, q2, dq1, dq2 = state
-        x, _, dx, _ = ee_state(q1, q2, dq1, dq2, *pv)
-        pen = x - xE
-        Fx = -max(0.0, Ke * pen + De * dx) if pen > 0.0 else 0.0
-        if abs(q2 + belief.l2) < SINGULAR_TOLERANCE:
-            raise NoSolutionError(
-                "The motion reached the singularity q2 = -l2, where the law (6) is undefined."
-            )
-        t1, t2 = tau_law(q1, q2, dq1, dq2, Fx, 0.0, *gv, *bv)
-        ddq1, ddq2 = forward(q1, q2, dq1, dq2, t1, t2, Fx, 0.0, *pv)
-        return dq1, dq2, ddq1, ddq2
-
-    t = np.arange(steps + 1) * dt
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ODEintWarning)
-        states, info = odeint(
-            closed_loop,
-            [q0[0], q0[1], dq0[0], dq0[1]],
-            t,
-            tfirst=True,
-            rtol=RTOL,
-            atol=ATOL,
-            full_output=True,
+    space, environment = _space(plant), _environment(task, wall)
+    try:
+        out, forces = contact.simulate_contact(
+            _plant(plant),
+            _plant(belief),
+            space,
+            _space(belief),
+            _target(gains, task),
+            environment,
+            np.asarray(q0, dtype=float),
+            np.asarray(dq0, dtype=float),
+            steps * dt,
+            steps + 1,
         )
-    if info["message"] != "Integration successful." or not np.all(np.isfinite(states)):
-        reached = info["tcur"][-1] if len(info["tcur"]) else 0.0
-        raise NoSolutionError(
-            f"The closed loop could not be integrated past t = {reached:.3f} s ({info['message']})."
-        )
-    if np.abs(states).max() > 1e6:
+    except FieldError as e:
+        raise NoSolutionError(f"The closed loop cannot be simulated: {e.rule}.") from None
+    if max(np.abs(out.q).max(), np.abs(out.dq).max()) > 1e6:
         raise NoSolutionError("The closed loop diverged (a joint state beyond 1e6).")
-    q1, q2, dq1, dq2 = states.T
-    law, J = _compiled_vectors()
-    jac = J(q1, q2, *pv).reshape(-1, 2, 2)
-    xy = _compiled_positions()(q1, q2, *pv)
-    x, y = xy[:, 0], xy[:, 1]
-    dx = jac[:, 0, 0] * dq1 + jac[:, 0, 1] * dq2
-    pen = x - xE
-    push = np.where(pen > 0.0, np.maximum(0.0, Ke * pen + De * dx), 0.0)
-    tau = law(q1, q2, dq1, dq2, -push, 0.0, *gv, *bv)
-    return Simulation(t=t, q=states[:, :2], dq=states[:, 2:], x=x, y=y, contact_force=push, tau=tau)
+    x, _, _ = _tool_motion(plant, out.q, out.dq)
+    push = forces @ environment.normal
+    return Simulation(out.t, out.q, out.dq, x[:, 0], x[:, 1], push, out.tau)
+
+
+def _tool_motion(robot: Robot, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """x (N, 2), J (N, 2, 2) and J-dot dq (N, 2) on rows of states, from the engine's tool point."""
+    x, J, dJdq, _ = _compiled_tool()
+    args = (*q.T, *dq.T, *_parameters(robot))
+    return x(*args), J(*args).reshape(-1, 2, 2), dJdq(*args)
+
+
+@cache
+def _compiled_tool() -> tuple:
+    """The preset's derived tool point in the plane, its Jacobian and J-dot dq, compiled once: each
+    vectorized over rows of states, and all three of one state by one call on floats."""
+    m = robots.model(rp.description())
+    q, dq = sp.Matrix(m.q), sp.Matrix(m.dq)
+    x = sp.Matrix(m.tool[:2])
+    J = x.jacobian(q)
+    dJdq = (J * dq).jacobian(q) * dq
+    args = (*m.q, *m.dq, *m.parameters)
+    one = sp.lambdify(args, [*x, *J, *dJdq], modules="math", cse=True)
+    return (*(closed_form.compile_vector(args, e) for e in (x, J.reshape(4, 1), dJdq)), one)
 
 
 def warm() -> None:
     """Derive Ex. 4 and compile everything simulate() uses: the server's warm-up (the lab simulates in
     process) and each simulation worker (before its first job) call it once."""
-    _compiled(), _compiled_vectors(), _compiled_positions(), _equilibrium_fn()
-
-
-@cache
-def _compiled_positions():
-    pee = model_derivation()["p_ee"]
-    return closed_form.compile_vector((s.q1, s.q2, *s.ROBOT_SYMBOLS), pee)
+    derivation(), _equilibrium_fn()
 
 
 def control_law_structure() -> dict[str, Step]:
@@ -363,15 +380,14 @@ def target_response(mass: float, damping: float, stiffness: float, z0: float, dz
     return z, dz, ddz
 
 
-@cache
-def _compiled_vectors():
-    d = derivation()
-    law_args = (s.q1, s.q2, s.dq1, s.dq2, s.Fx, s.Fy, *GAIN_ARGS, *s.ROBOT_SYMBOLS)
-    J = model_derivation()["J"]
-    return (
-        closed_form.compile_vector(law_args, d["tau_law"].expr),
-        closed_form.compile_vector((s.q1, s.q2, *s.ROBOT_SYMBOLS), J.reshape(4, 1)),
-    )
+def _rows(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """A_k v_k for each row k."""
+    return (A @ v[..., None])[..., 0]
+
+
+def _solve(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """A_k^-1 v_k for each row k."""
+    return np.linalg.solve(A, v[..., None])[..., 0]
 
 
 def simulate_exact(
@@ -398,13 +414,17 @@ def simulate_exact(
     q1 = np.unwrap(np.arctan2(y, x) - np.arctan2(-reach, plant.l1))
     q1 += 2 * np.pi * np.round((q0[0] - q1[0]) / (2 * np.pi))
     q2 = reach - plant.l2
-    tau_fn, J_fn = _compiled_vectors()
-    J = J_fn(q1, q2, *plant.values()).reshape(-1, 2, 2)
-    dq = np.linalg.solve(J, np.stack([dx, dy], axis=1)[..., None])[..., 0]
+    q = np.stack([q1, q2], axis=1)
+    _, J, _ = _tool_motion(plant, q, np.zeros_like(q))
+    dq = _solve(J, np.stack([dx, dy], axis=1))
+    at, J, dJdq = _tool_motion(plant, q, dq)
     pen = x - task.xE
     push = np.where(pen > 0.0, np.maximum(0.0, wall.stiffness * pen + wall.damping * dx), 0.0)
-    tau = tau_fn(q1, q2, dq[:, 0], dq[:, 1], -push, 0.0, *_gain_values(gains, task), *plant.values())
-    return Simulation(t=t, q=np.stack([q1, q2], axis=1), dq=dq, x=x, y=y, contact_force=push, tau=tau)
+    # Law (6) on the exact model: J^-1 (a - J-dot dq) is the joint acceleration, tau = M ddq + c + g - J^T F
+    ddq = _solve(J, _command(_target(gains, task), at, _rows(J, dq)) - dJdq)
+    F = push[:, None] * np.array(NORMAL)
+    tau = rp.engine().tau(q, dq, ddq, _plant(plant).values) - _rows(np.swapaxes(J, 1, 2), F)
+    return Simulation(t=t, q=q, dq=dq, x=x, y=y, contact_force=push, tau=tau)
 
 
 def simulate(
@@ -418,13 +438,14 @@ def simulate(
     dt: float = 1e-3,
     belief: Robot | None = None,
 ) -> Simulation:
-    """Ex. 4: the closed loop against the wall; closed form when the controller's model is exact, else adaptive."""
+    """Ex. 4: the closed loop against the wall; closed form when the controller's model is exact, else
+    simulated by the engine."""
     try:
         with np.errstate(all="ignore"):
             if belief is None or belief == plant:
                 sim = simulate_exact(plant, gains, task, wall, q0, dq0, duration, dt)
             else:
-                sim = simulate_adaptive(plant, gains, task, wall, q0, dq0, duration, dt, belief)
+                sim = simulate_model_error(plant, gains, task, wall, q0, dq0, duration, dt, belief)
     except (NoSolutionError, ParameterError):
         raise
     except (ArithmeticError, ValueError) as e:  # overflow or a math domain error in extreme settings

@@ -201,6 +201,19 @@ def test_control_law_linearizes_the_end_effector_dynamics():
         np.testing.assert_allclose(ddp, a, rtol=1e-8, atol=1e-8)
 
 
+def test_wrong_model_loop_on_the_one_integrator_agrees_with_rk4():
+    # The controller believes m2 50 % heavier and l2 longer: the engine's law and integrator against the
+    # tests' own law (6)-(8) and RK4, from a point off the wall into contact.
+    robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall()
+    belief = robot.replace(m2=robot.m2 * 1.5, l2=robot.l2 + 0.02)
+    q0, dq0 = ex4.inverse_kinematics(robot, task.xE - 0.02, task.yE), (0.0, 0.0)
+    a = simulate_rk4(robot, gains, task, wall, q0, dq0, duration=0.3, dt=1e-3, belief=belief)
+    b = ex4.simulate(robot, gains, task, wall, q0, dq0, duration=0.3, dt=1e-3, belief=belief)
+    assert a.contact_force.max() > 1.0  # the loop reaches the wall within the run
+    for field in ("q", "dq", "x", "y", "contact_force", "tau"):  # RK4's error at 1 ms on a 2000 N/m wall
+        np.testing.assert_allclose(getattr(b, field), getattr(a, field), rtol=1e-4, atol=1e-4, err_msg=field)
+
+
 def test_wrong_model_in_the_controller_changes_the_rest_point():
     robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall()
     belief = robot.replace(m2=robot.m2 * 1.5)

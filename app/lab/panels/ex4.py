@@ -13,7 +13,7 @@ from app.lab.panels import Chart, Motion, Panel, escape, printed_note
 from app.robot import DEFAULT_ROBOT, Robot
 
 DURATION = 3.0  # s of closed loop simulated
-DT = 2e-3  # s, RK4 step
+DT = 2e-3  # s between samples
 PLOT_EVERY = 10  # plot one sample in ten (bandwidth)
 FORCE_SCALE = 0.01  # m of arrow per N of contact force
 WALL_DEPTH = 0.12  # m, drawn thickness of the wall (display only)
