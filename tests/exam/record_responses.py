@@ -139,6 +139,9 @@ def _control() -> list[Request]:
         {**SIMULATION, "dt": 0.0},
         {**SIMULATION, "duration": -1.0},
         {**SIMULATION, "wall": {"stiffness": 0}},
+        # a wrong model in the controller: the loop is integrated, not in closed form
+        {**SIMULATION, "belief": {"m2": 4.5}},
+        {"robot": HEAVY, **SIMULATION, "belief": {**HEAVY, "m2": 3.0, "I1": 0.2}, "duration": 0.3},
     ]
     return [("POST", torque, body) for body in torques] + [("POST", simulate, body) for body in simulations]
 
