@@ -5,9 +5,9 @@ from functools import cache
 
 import sympy as sp
 
+from app import robots
 from app import symbols as s
-from app.exercises import ex2, ex3, ex4, ex5
-from app.model import derivation
+from app.exercises import ex2, ex3, ex4, ex5, rp
 
 
 @dataclass(frozen=True)
@@ -29,7 +29,7 @@ class Quantity:
 @cache
 def quantities() -> dict[str, Quantity]:
     """All checkable quantities, derived by the solvers, keyed by name."""
-    d = derivation()
+    d = robots.model(rp.description())  # the engine's derivation of the exam's robot
     M, c, g, a, Y, J = d["M"], d["c"], d["g"], d["a"], d["Y"], d["J"]
     e2, e3, e4, e5 = ex2.derivation(), ex3.derivation(), ex4.derivation(), ex5.derivation()
     items = [
@@ -67,7 +67,7 @@ def quantities() -> dict[str, Quantity]:
             for i in range(2)
             for j in range(2)
         ),
-        Quantity(4, "detJ", r"\det J", "determinant of the Jacobian", d["detJ"]),
+        Quantity(4, "detJ", r"\det J", "determinant of the Jacobian", e4["detJ"].expr),
         Quantity(
             5, "tau1", r"\tau_{1}(t)", "torque at joint 1 along (1), horizontal plane", e5["tau_t"].expr[0]
         ),

@@ -12,7 +12,6 @@ from app import symbols as s
 from app.cache import disk_cached
 from app.errors import NoSolutionError, ParameterError
 from app.exercises import closed_form, rp
-from app.model import derivation as model_derivation
 from app.robot import Robot, check_number
 from app.robots.control import interaction as contact
 from app.robots.control.plant import Plant, plant
@@ -90,9 +89,12 @@ def acceleration_command_law() -> sp.Matrix:
 @cache
 @disk_cached("ex4")
 def derivation() -> dict[str, Step]:
-    """Acceleration command, the control law (6) in joint terms, and the equilibrium."""
-    d = model_derivation()
-    M, c, g, J, Jdot, pee = d["M"], d["c"], d["g"], d["J"], d["Jdot"], d["p_ee"]
+    """det J and J-dot, the acceleration command, the control law (6) in joint terms, the equilibrium."""
+    d = robots.model(rp.description())  # the engine's derivation of the preset
+    M, c, g, J, pee = d["M"], d["c"], d["g"], d["J"], d["p_ee"]
+    # J-dot by the chain rule, sum_i dJ/dq_i dq_i: the one term of law (6) the dynamic model lacks
+    Jdot = sum((sp.diff(J, qi) * dqi for qi, dqi in zip(s.q, s.dq, strict=True)), sp.zeros(*J.shape))
+    Jdot = Jdot.applyfunc(sp.factor_terms)
     a_cmd = acceleration_command_law()
     vee = J * s.dq
     a_of_q = a_cmd.subs({s.x: pee[0], s.y: pee[1], s.dx: vee[0], s.dy: vee[1]})
@@ -101,6 +103,8 @@ def derivation() -> dict[str, Step]:
     rest = sp.solve(list(a_cmd.subs({s.dx: 0, s.dy: 0})), [s.x, s.y], dict=True)[0]
     x_eq, y_eq = sp.expand(rest[s.x]), sp.expand(rest[s.y])
     return {
+        "detJ": Step("detJ", "Determinant of the Jacobian", r"\det J", sp.simplify(J.det())),
+        "Jdot": Step("Jdot", "Time derivative of the Jacobian", r"\dot{J}(q,\dot{q})", Jdot),
         "a_cmd": Step("a_cmd", "Acceleration command, eqs. (7)-(8)", r"a", a_cmd),
         "tau_law": Step("tau_law", "Control law (6) in the joint variables", r"\tau", tau),
         "x_eq": Step("x_eq", "Equilibrium abscissa", r"\bar{x}", x_eq),

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from app import ROOT
+from app import ROOT, robots
 from app import symbols as s
 from app.exercises import ex3, ex4, rp
 from app.figures import SCALE, figure1, figure2
@@ -144,16 +144,19 @@ def test_an_unresolved_placeholder_is_an_error(source):
         make_renderer(resolve)(source)
 
 
+def exam_model() -> robots.RobotModel:
+    """The engine's derivation of the exam's robot, whose steps the page shows."""
+    return robots.model(rp.description())
+
+
 def without_alttext(markup: str) -> str:
     return re.sub(r' alttext="[^"]*"', "", markup)
 
 
 def test_results_come_from_the_solvers_not_from_typed_tex(html):
-    # The displayed M(q) is the derivation's own MathML, byte for byte (the page adds an alttext).
-    from app.model import derivation
-
+    # The displayed M(q) is the engine's derivation's own MathML, byte for byte (the page adds an alttext).
     plain = without_alttext(html)
-    assert derivation().steps["M"].mathml in plain
+    assert exam_model().steps["M"].mathml in plain
     assert ex4.derivation()["x_eq"].mathml in plain
 
 
@@ -163,9 +166,7 @@ def test_every_formula_has_a_plain_text_alttext(html):
     missing = [f for f in formulas if not re.search(r'alttext="[^"]+"', f)]
     assert not missing, missing[:3]
     # A derived step's alttext is the checker's own syntax of its expression.
-    from app.model import derivation
-
-    assert f'alttext="M(q) = {derivation().steps["M"].text}"' in html
+    assert f'alttext="M(q) = {exam_model().steps["M"].text}"' in html
 
 
 def test_long_sums_are_broken_into_rows_and_keep_every_term(html):
