@@ -1,20 +1,14 @@
-"""The RP robot's parameters: defaults, units and validation (Exercise 1, Fig. 1)."""
+"""The RP robot's parameters as the exam's routes take them: the preset's values and units, the exam's rules."""
 
 import math
 from dataclasses import asdict, dataclass, fields
 
+from app import robots
 from app.errors import ParameterError
 
-UNITS: dict[str, str] = {
-    "l1": "m",
-    "l2": "m",
-    "dc1": "m",
-    "m1": "kg",
-    "m2": "kg",
-    "I1": "kg m^2",
-    "I2": "kg m^2",
-    "g0": "m/s^2",
-}
+# The exam's robot is the engine's preset: its parameters' defaults and units are the preset's.
+PRESET = robots.robot(robots.EXAM)
+UNITS: dict[str, str] = dict(PRESET.units)
 
 MEANINGS: dict[str, str] = {
     "l1": "distance between the two joint axes (DH a1, the base offset)",
@@ -64,14 +58,14 @@ class Robot:
     the torques are a few newton metres.
     """
 
-    l1: float = 0.5
-    l2: float = 0.2
-    dc1: float = 0.25
-    m1: float = 5.0
-    m2: float = 3.0
-    I1: float = 0.1
-    I2: float = 0.05
-    g0: float = 9.81
+    l1: float = PRESET.values["l1"]
+    l2: float = PRESET.values["l2"]
+    dc1: float = PRESET.values["dc1"]
+    m1: float = PRESET.values["m1"]
+    m2: float = PRESET.values["m2"]
+    I1: float = PRESET.values["I1"]
+    I2: float = PRESET.values["I2"]
+    g0: float = PRESET.values["g0"]
 
     def __post_init__(self) -> None:
         for f in fields(self):
