@@ -9,7 +9,7 @@ from app.api.fastjson import FastJSONResponse, checked
 from app.exercises import ex4
 from app.workers import WorkerPool, shared_pool
 
-SIMULATION_TIME_LIMIT = 10.0  # s; a maximum-size run with a wrong model takes about 0.05 s
+SIMULATION_TIME_LIMIT = 10.0  # s; a maximum-size run with a wrong model (20001 samples) takes about 2.5 s
 
 
 def compute_pool() -> WorkerPool:
