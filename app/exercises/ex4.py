@@ -282,19 +282,10 @@ class Simulation:
 
 
 def simulate_model_error(
-    plant: Robot,
-    gains: Gains,
-    task: Task,
-    wall: Wall,
-    q0,
-    dq0,
-    duration: float = 4.0,
-    dt: float = 1e-3,
-    belief: Robot | None = None,
+    plant: Robot, gains: Gains, task: Task, wall: Wall, q0, dq0, duration: float, dt: float, belief: Robot
 ) -> Simulation:
     """Ex. 4 with the controller's model at `belief`: the engine's impedance law against its wall on
     the one integrator of the closed loops, sampled every dt."""
-    belief = belief or plant
     steps = _step_count(duration, dt)
     check_regular(belief, q0)
     space, environment = _space(plant), _environment(task, wall)
