@@ -46,12 +46,15 @@ def gain_matrix(value, n: int, name: str) -> np.ndarray:
 @dataclass(frozen=True)
 class Law:
     """A control law: its torque, the rate of its own states z (none for most laws), and the fastest
-    oscillation of the loop it closes [rad/s] (the integrator's budget)."""
+    oscillation of the loop it closes [rad/s] (the integrator's budget); `torques`, where a law has it,
+    the same torque on rows of samples (t (N,), q, dq (N, n), z (N, states)) -> (N, n) at once, as a
+    simulation's thousands of samples cost far more one by one than its integration does."""
 
     torque: Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
     omega: float
     z0: np.ndarray = field(default_factory=lambda: np.zeros(0))
     rate: Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
+    torques: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
 
 
 def pd_gravity(model: Plant, reference: Reference, Kp: np.ndarray, Kd: np.ndarray, q0) -> Law:

@@ -18,6 +18,8 @@ from app.robots.control.laws import Law
 from app.robots.control.plant import Plant
 
 External = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+# The same world on rows of samples: t (N,), q, dq (N, n) -> tau_ext (N, n).
+Externals = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -54,10 +56,18 @@ def simulate(
     omega: float = 0.0,
     observer: Observer | None = None,
     breaks: Sequence[float] = (),
+    externals: Externals | None = None,
+    closed: Callable[[float, np.ndarray], np.ndarray] | None = None,
 ) -> Trajectory:
     """The closed loop from (q0, dq0) over [0, T], sampled at `samples` instants; `omega` adds the
     world's own fastest rate (a stiff wall's) to the law's for the integrator's budget; `breaks` are
-    the instants where `external` jumps (a push's start and end)."""
+    the instants where `external` jumps (a push's start and end).
+
+    `externals` is `external` on rows of samples, and `closed` the same loop's right-hand side of
+    x = (q, dq, z) compiled as one function (no observer beside it): the integrator then calls it
+    instead of assembling law, world and robot at each evaluation."""
+    if closed is not None and observer is not None:
+        raise ValueError("a compiled closed loop integrates no observer's states")
     n = robot.n
     q0, dq0 = np.asarray(q0, dtype=float), np.zeros(n) if dq0 is None else np.asarray(dq0, dtype=float)
     zeros = np.zeros(n)
@@ -78,8 +88,17 @@ def simulate(
         return np.concatenate([dq, ddq, dz, dw])
 
     fastest = law.omega + omega + (observer.omega if observer is not None else 0.0)
-    s = integrate(rhs, np.concatenate([q0, dq0, law.z0, w0]), T, samples, fastest, breaks=breaks)
+    x0 = np.concatenate([q0, dq0, law.z0, w0])
+    s = integrate(rhs if closed is None else closed, x0, T, samples, fastest, breaks=breaks)
     q, dq, z, w = s.x[:, :n], s.x[:, n : 2 * n], s.x[:, 2 * n : zs], s.x[:, zs:]
-    tau = np.array([law.torque(t, *x) for t, x in zip(s.t, zip(q, dq, z, strict=True), strict=True)])
-    tau_ext = np.array([pushed(t, a, b) for t, a, b in zip(s.t, q, dq, strict=True)])
-    return Trajectory(s.t, q, dq, z, tau, tau_ext.reshape(len(s.t), n), w)
+    if law.torques is not None:
+        tau = np.asarray(law.torques(s.t, q, dq, z), dtype=float)
+    else:
+        tau = np.array([law.torque(t, *x) for t, x in zip(s.t, zip(q, dq, z, strict=True), strict=True)])
+    if external is None:
+        tau_ext = np.zeros_like(q)
+    elif externals is not None:
+        tau_ext = np.asarray(externals(s.t, q, dq), dtype=float)
+    else:
+        tau_ext = np.array([external(t, a, b) for t, a, b in zip(s.t, q, dq, strict=True)])
+    return Trajectory(s.t, q, dq, z, tau.reshape(len(s.t), n), tau_ext.reshape(len(s.t), n), w)
