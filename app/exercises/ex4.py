@@ -1,8 +1,9 @@
 """Exercise 4: feedback-linearizing force/impedance regulation against a compliant wall."""
 
 import math
-from dataclasses import asdict, dataclass
-from functools import cache, lru_cache
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, replace
+from functools import cache, lru_cache, partial
 
 import numpy as np
 import sympy as sp
@@ -14,6 +15,7 @@ from app.errors import NoSolutionError, ParameterError
 from app.exercises import closed_form, rp
 from app.robot import Robot, check_number
 from app.robots.control import interaction as contact
+from app.robots.control import loop
 from app.robots.control.plant import Plant, plant
 from app.robots.field_error import FieldError
 from app.steps import Step
@@ -288,27 +290,129 @@ def simulate_model_error(
     the one integrator of the closed loops, sampled every dt."""
     steps = _step_count(duration, dt)
     check_regular(belief, q0)
-    space, environment = _space(plant), _environment(task, wall)
+    q0, dq0 = np.asarray(q0, dtype=float), np.asarray(dq0, dtype=float)
+    target, environment = _target(gains, task), _environment(task, wall)
+    space = _space(plant)
+    sensor, external = contact.contact(space, environment)
+    law = contact.impedance_law(_plant(belief), _space(belief), target, sensor, environment, q0)
+    law = replace(law, torques=partial(_torques, plant, belief, target, task, wall))
     try:
-        out, forces = contact.simulate_contact(
+        out = loop.simulate(
             _plant(plant),
-            _plant(belief),
-            space,
-            _space(belief),
-            _target(gains, task),
-            environment,
-            np.asarray(q0, dtype=float),
-            np.asarray(dq0, dtype=float),
+            law,
+            q0,
+            dq0,
             steps * dt,
             steps + 1,
+            external,
+            contact.world_omega(_plant(plant), space, environment, q0),
+            externals=partial(_external_torques, plant, task, wall),
+            closed=closed_loop(plant, gains, task, wall, belief),
         )
     except FieldError as e:
         raise NoSolutionError(f"The closed loop cannot be simulated: {e.rule}.") from None
     if max(np.abs(out.q).max(), np.abs(out.dq).max()) > 1e6:
         raise NoSolutionError("The closed loop diverged (a joint state beyond 1e6).")
-    x, _, _ = _tool_motion(plant, out.q, out.dq)
-    push = forces @ environment.normal
+    x, _, push = _contact(plant, task, wall, out.q, out.dq)
     return Simulation(out.t, out.q, out.dq, x[:, 0], x[:, 1], push, out.tau)
+
+
+def _contact(
+    robot: Robot, task: Task, wall: Wall, q: np.ndarray, dq: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """x (N, 2), J (N, 2, 2) and the wall's push [N] on rows of states: Ke (x - xE) + De x' in contact,
+    never pulling (the engine's Wall.push)."""
+    x, J = _tool_jacobian(robot, q)
+    depth = x[:, 0] - task.xE
+    rate = _rows(J, dq)[:, 0]
+    return x, J, np.where(depth > 0.0, np.maximum(0.0, wall.stiffness * depth + wall.damping * rate), 0.0)
+
+
+def _external_torques(robot: Robot, task: Task, wall: Wall, _t, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """tau_ext = J^T F of the wall's force F = push n on rows of states."""
+    _, J, push = _contact(robot, task, wall, q, dq)
+    return _transposed_rows(J, push[:, None] * np.array(NORMAL))
+
+
+def _torques(
+    plant: Robot,
+    belief: Robot,
+    target: contact.Impedance,
+    task: Task,
+    wall: Wall,
+    _t,
+    q: np.ndarray,
+    dq: np.ndarray,
+    _z,
+) -> np.ndarray:
+    """Law (6) on the belief over rows of samples: M J^-1 (a - J-dot dq) + c + g is the belief's inverse
+    dynamics at the commanded joint acceleration J^-1 (a - J-dot dq); the force is the plant's wall's."""
+    x, J, dJdq = _tool_motion(belief, q, dq)
+    ddq = _solve(J, _command(target, x, _rows(J, dq)) - dJdq)
+    F = _contact(plant, task, wall, q, dq)[2][:, None] * np.array(NORMAL)
+    return rp.engine().tau(q, dq, ddq, _plant(belief).values) - _transposed_rows(J, F)
+
+
+def closed_loop(
+    plant: Robot, gains: Gains, task: Task, wall: Wall, belief: Robot
+) -> Callable[[float, np.ndarray], np.ndarray]:
+    """dx/dt of x = (q, dq) under law (6) on the belief against the plant's wall: one compiled call."""
+    f = _compiled_loop()
+    numbers = (
+        *(getattr(gains, k) for k in ("Md", "Dd", "Kd", "KD", "KP")),
+        task.Fd,
+        task.xE,
+        task.yE,
+        wall.stiffness,
+        wall.damping,
+        *_parameters(plant),
+        *_parameters(belief),
+    )
+
+    def rhs(_t: float, x: np.ndarray) -> np.ndarray:
+        try:
+            return np.array(f(*x.tolist(), *numbers))
+        except ZeroDivisionError:  # J of the belief singular (det J = 0), as contact._solve refuses it
+            raise FieldError("q0", contact.SINGULAR_J) from None
+
+    return rhs
+
+
+@cache
+def _compiled_loop() -> Callable:
+    """The closed loop's right-hand side from the engine's derivation of the preset, compiled once: the
+    wall's force on the plant's tool point, law (6) of derivation() at the belief's parameters, then the
+    plant's M ddq = tau + J^T F - c - g (the preset has no friction), all in one scalar function."""
+    m = robots.model(rp.description())
+    if rp.description().friction:
+        raise NotImplementedError("the fused loop has no friction term; the preset has none")
+    d = derivation()
+    q, dq = sp.Matrix(m.q), sp.Matrix(m.dq)
+    believed = {p: sp.Dummy(f"{p.name}_belief", **p.assumptions0) for p in m.parameters}
+    x = sp.Matrix(m.tool[:2])
+    J = x.jacobian(q)
+    depth, rate = x[0] - s.xE, (J * dq)[0]
+    push = sp.Piecewise((sp.Max(0, s.Ke * depth + s.De * rate), depth > 0), (0, True))
+    F = push * sp.Matrix(NORMAL)
+    tau = d["tau_law"].expr.xreplace(believed).xreplace({s.Fx: F[0], s.Fy: F[1]})
+    ddq = m["M"].LUsolve(tau + J.T * F - m["c"] - m["g"])
+    args = (
+        *m.q,
+        *m.dq,
+        s.Md,
+        s.Dd,
+        s.Kd,
+        s.KD,
+        s.KP,
+        s.Fd,
+        s.xE,
+        s.yE,
+        s.Ke,
+        s.De,
+        *m.parameters,
+        *believed.values(),
+    )
+    return sp.lambdify(args, [*dq, *ddq], modules="math", cse=True)
 
 
 def _tool_motion(robot: Robot, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -316,6 +420,13 @@ def _tool_motion(robot: Robot, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarra
     x, J, dJdq, _ = _compiled_tool()
     args = (*q.T, *dq.T, *_parameters(robot))
     return x(*args), J(*args).reshape(-1, 2, 2), dJdq(*args)
+
+
+def _tool_jacobian(robot: Robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """x (N, 2) and J (N, 2, 2) on rows of positions (J-dot's terms left out)."""
+    x, J, _, _ = _compiled_tool()
+    args = (*q.T, *np.zeros_like(q).T, *_parameters(robot))
+    return x(*args), J(*args).reshape(-1, 2, 2)
 
 
 @cache
@@ -376,8 +487,13 @@ def target_response(mass: float, damping: float, stiffness: float, z0: float, dz
 
 
 def _rows(A: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """A_k v_k for each row k."""
-    return (A @ v[..., None])[..., 0]
+    """A_k v_k for each row k (einsum: matmul's per-row 2 x 2 products cost ~10x as much)."""
+    return np.einsum("...ij,...j->...i", A, v)
+
+
+def _transposed_rows(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """A_k^T v_k for each row k."""
+    return np.einsum("...ji,...j->...i", A, v)
 
 
 def _solve(A: np.ndarray, v: np.ndarray) -> np.ndarray:
