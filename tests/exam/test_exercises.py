@@ -214,6 +214,58 @@ def test_wrong_model_loop_on_the_one_integrator_agrees_with_rk4():
         np.testing.assert_allclose(getattr(b, field), getattr(a, field), rtol=1e-4, atol=1e-4, err_msg=field)
 
 
+def _generic_loop(robot: Robot, gains: ex4.Gains, task: ex4.Task, wall: ex4.Wall, belief: Robot, q0):
+    """The engine's generic contact loop of Ex. 4 (chain kinematics, Plant, interaction's law and
+    sensor), assembled here without ex4's compiled pieces: the route the fused one must agree with."""
+    from app.robots.control import interaction as contact
+    from app.robots.control.plant import plant
+
+    def space(r: Robot):
+        return contact.tool_space(rp.description(), rp.values(r))
+
+    target = contact.contact_target(
+        ex4.NORMAL, gains.Md, gains.Dd, gains.Kd, task.Fd, gains.KP, gains.KD, (task.xE, task.yE), 2
+    )
+    environment = contact.wall((task.xE, task.yE), ex4.NORMAL, wall.stiffness, wall.damping, 2)
+    sensor, external = contact.contact(space(robot), environment)
+    law = contact.impedance_law(
+        plant(rp.description(), rp.values(belief)), space(belief), target, sensor, environment, q0
+    )
+    return plant(rp.description(), rp.values(robot)), law, sensor, external
+
+
+def test_fused_right_hand_side_is_the_generic_closed_loop():
+    # Random states on both sides of the wall, with a belief wrong in a mass, an inertia and a length.
+    robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall(damping=35.0)
+    belief = robot.replace(m2=robot.m2 * 1.3, I2=robot.I2 * 0.7, l2=robot.l2 + 0.03)
+    rng = np.random.default_rng(7)
+    truth, law, _, external = _generic_loop(robot, gains, task, wall, belief, (0.0, 0.2))
+    rhs = ex4.closed_loop(robot, gains, task, wall, belief)
+    in_contact = 0
+    for _ in range(40):
+        q = np.array(ex4.inverse_kinematics(robot, task.xE + rng.uniform(-0.05, 0.05), rng.uniform(-0.5, 0)))
+        dq = rng.uniform(-2.0, 2.0, 2)
+        tau_ext = external(0.0, q, dq)
+        in_contact += bool(np.any(tau_ext))
+        expected = np.concatenate([dq, truth.acceleration(q, dq, law.torque(0.0, q, dq, law.z0) + tau_ext)])
+        np.testing.assert_allclose(rhs(0.0, np.concatenate([q, dq])), expected, rtol=1e-10, atol=1e-10)
+    assert 5 < in_contact < 35  # both sides of the wall were visited
+
+
+def test_wrong_model_samples_are_the_generic_law_and_sensor():
+    # The torques and forces taken over all samples at once against the generic law and sensor per sample.
+    robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall()
+    belief = robot.replace(m2=robot.m2 * 1.5, l2=robot.l2 + 0.02)
+    q0 = ex4.inverse_kinematics(robot, task.xE - 0.01, task.yE)
+    sim = ex4.simulate(robot, gains, task, wall, q0, (0.0, 0.0), duration=0.2, dt=2e-3, belief=belief)
+    _, law, sensor, _ = _generic_loop(robot, gains, task, wall, belief, q0)
+    tau = [law.torque(t, q, dq, law.z0) for t, q, dq in zip(sim.t, sim.q, sim.dq, strict=True)]
+    push = [-sensor(q, dq)[0] for q, dq in zip(sim.q, sim.dq, strict=True)]
+    assert max(push) > 1.0
+    np.testing.assert_allclose(sim.tau, tau, rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(sim.contact_force, push, rtol=1e-10, atol=1e-10)
+
+
 def test_wrong_model_in_the_controller_changes_the_rest_point():
     robot, gains, task, wall = Robot(), ex4.Gains(), ex4.Task(), ex4.Wall()
     belief = robot.replace(m2=robot.m2 * 1.5)
