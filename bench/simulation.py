@@ -48,6 +48,10 @@ def run(quick: bool = False) -> list[dict]:
         lambda: ex4.simulate(robot, gains, task, wall, q0, dq0, 4.0, 1e-3, belief=belief),
         repeat=5 if quick else 15,
     )
+    lab = median_seconds(  # the lab's own run: 3 s at 2 ms
+        lambda: ex4.simulate(robot, gains, task, wall, q0, dq0, 3.0, 2e-3, belief=belief),
+        repeat=5 if quick else 15,
+    )
     base = median_seconds(
         lambda: plain_rk4(robot, gains, task, wall, q0, dq0, 4.0, 1e-3), repeat=1 if quick else 3
     )
@@ -74,5 +78,12 @@ def run(quick: bool = False) -> list[dict]:
             baseline="plain-Python RK4",
             baseline_value=base * 1e3,
             ratio=base / wrong,
+        ),
+        figure(
+            "3. ex4 simulate, wrong model, the lab's 3 s at 2 ms",
+            lab * 1e3,
+            "ms",
+            f"<= {WRONG_MODEL_TARGET_MS:g} ms",
+            lab * 1e3 <= WRONG_MODEL_TARGET_MS,
         ),
     ]
