@@ -9,7 +9,9 @@ from app.api.fastjson import FastJSONResponse, checked
 from app.exercises import ex4
 from app.workers import WorkerPool, shared_pool
 
-SIMULATION_TIME_LIMIT = 10.0  # s; a maximum-size run with a wrong model (20001 samples) takes about 2.5 s
+# s; a maximum-size run with a wrong model (20001 samples) takes ~50 ms, a worker's first one ~0.5 s
+# more (it compiles the loop); the limit is for gains so stiff that the integrator crawls
+SIMULATION_TIME_LIMIT = 10.0
 
 
 def compute_pool() -> WorkerPool:

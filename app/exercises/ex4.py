@@ -450,7 +450,7 @@ def warm() -> None:
 
 
 def warm_simulation() -> None:
-    """Compile the wrong-model loop (~1.5 s): in the server's own warm-up only, as a worker's start-up
+    """Compile the wrong-model loop (~0.5 s after warm()): in the server's own warm-up only, as a worker's start-up
     must not derive the engine's model (a worker's first such job compiles it instead)."""
     _compiled_loop(), _compiled_tool()
 
