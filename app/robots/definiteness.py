@@ -85,8 +85,9 @@ def _numeric_M(d: Description, M: sp.Matrix) -> sp.Matrix:
     return M.xreplace(subs)
 
 
-def _one_variable(d: Description, M: sp.Matrix, i: int, q: sp.Symbol) -> str | None:
-    """The exact decision when M depends on joint i alone."""
+def _one_variable(d: Description, M: sp.Matrix, i: int, q: sp.Symbol) -> tuple[bool, str | None]:
+    """(decided, problem): the exact decision when M depends on joint i alone; not decided where M is
+    not a polynomial in sin q and cos q."""
     n = M.shape[0]
     revolute = d.joint_types[i] == "R"
     x = sp.Symbol("x", real=True)
@@ -94,31 +95,68 @@ def _one_variable(d: Description, M: sp.Matrix, i: int, q: sp.Symbol) -> str | N
         s, c = sp.Symbol("s"), sp.Symbol("c")
         trig = M.applyfunc(lambda e: sp.expand(sp.expand_trig(e)).xreplace({sp.sin(q): s, sp.cos(q): c}))
         if any(q in e.free_symbols for e in trig):
-            return None  # not a polynomial in sin q and cos q: leave it to sampling
-        degree = max((sp.Poly(e, s, c).total_degree() for e in trig if e != 0), default=0)
-        scale = 1 + x**2
-        entries = trig.applyfunc(
-            lambda e: sp.cancel(e.xreplace({s: 2 * x / scale, c: (1 - x**2) / scale}) * scale**degree)
-        )
+            return False, None  # not a polynomial in sin q and cos q: leave it to sampling
+        entries = _tan_half_entries(trig, s, c, x)
         at_pi = trig.xreplace({s: 0, c: -1})
     else:
-        entries, at_pi = M.xreplace({q: x}).applyfunc(sp.expand), None
+        entries, at_pi = _entries_in(M.xreplace({q: x}), [x]), None
     for k in range(1, n + 1):
-        P = sp.Poly(
-            DomainMatrix.from_Matrix(entries[:k, :k]).to_Matrix().det(method="bareiss"), x, domain="QQ"
-        )
+        P = _minor_in(entries, k, x)
         if P.is_zero:
-            return _message(k, _where({i: 0.0}, n), "zero everywhere")
+            return True, _message(k, _where({i: 0.0}, n), "zero everywhere")
         roots = P.count_roots()
         if roots:
             root = float(sp.real_roots(P)[0].evalf(20))
             value = 2 * math.atan(root) if revolute else root
-            return _message(k, _where({i: value}, n), "zero")
+            return True, _message(k, _where({i: value}, n), "zero")
         if P.eval(0) < 0:
-            return _message(k, _where({i: 0.0}, n), "negative")
+            return True, _message(k, _where({i: 0.0}, n), "negative")
         if at_pi is not None and not at_pi[:k, :k].det() > 0:
-            return _message(k, _where({i: math.pi}, n), "not positive")
-    return None
+            return True, _message(k, _where({i: math.pi}, n), "not positive")
+    return True, None
+
+
+def _entries_in(M: sp.Matrix, gens: list[sp.Symbol]) -> list[list[sp.Poly]] | sp.Matrix:
+    """M's entries as polynomials over QQ in `gens` (fast exact arithmetic); M's expanded entries
+    themselves where a coefficient is not rational."""
+    try:
+        return [[sp.Poly(e, *gens, domain="QQ") for e in row] for row in M.tolist()]
+    except (sp.PolynomialError, sp.polys.polyerrors.CoercionFailed):
+        return M.applyfunc(sp.expand)
+
+
+def _tan_half_entries(
+    trig: sp.Matrix, s: sp.Symbol, c: sp.Symbol, x: sp.Symbol
+) -> list[list[sp.Poly]] | sp.Matrix:
+    """Each entry p(s, c) at s = 2x/(1+x^2), c = (1-x^2)/(1+x^2), times (1+x^2)^degree (degree: the
+    entries' largest): a polynomial in x = tan(q/2) of the same sign, as D_k's roots need."""
+    in_sc = _entries_in(trig, [s, c])
+    if isinstance(in_sc, sp.Matrix):  # irrational coefficients: the same polynomials, by expressions
+        degree = max((sp.Poly(e, s, c).total_degree() for e in trig if e != 0), default=0)
+        scale = 1 + x**2
+        return trig.applyfunc(
+            lambda e: sp.cancel(e.xreplace({s: 2 * x / scale, c: (1 - x**2) / scale}) * scale**degree)
+        )
+    degree = max((p.total_degree() for row in in_sc for p in row if not p.is_zero), default=0)
+    two_x, one_minus, scale = (sp.Poly(e, x, domain="QQ") for e in (2 * x, 1 - x**2, 1 + x**2))
+    powers = [
+        [two_x**a * one_minus**b * scale ** (degree - a - b) for b in range(degree + 1 - a)]
+        for a in range(degree + 1)
+    ]
+    zero = sp.Poly(0, x, domain="QQ")
+    return [
+        [sum((powers[a][b] * coefficient for (a, b), coefficient in p.terms()), zero) for p in row]
+        for row in in_sc
+    ]
+
+
+def _minor_in(entries: list[list[sp.Poly]] | sp.Matrix, k: int, x: sp.Symbol) -> sp.Poly:
+    """The leading k x k minor of entries in one variable x, as a polynomial over QQ."""
+    if isinstance(entries, sp.Matrix):
+        return sp.Poly(
+            DomainMatrix.from_Matrix(entries[:k, :k]).to_Matrix().det(method="bareiss"), x, domain="QQ"
+        )
+    return _leading_minor(entries, k, [x])
 
 
 def in_sines_and_cosines(
@@ -542,23 +580,13 @@ def definiteness(d: Description, M: sp.Matrix, q: tuple[sp.Symbol, ...]) -> Verd
                 return Verdict(_message(k, _where({}, M.shape[0]), "not positive"), True, EXACT_CONSTANT)
         return Verdict(None, True, EXACT_CONSTANT)
     if len(joints) == 1:
-        problem = _one_variable(d, M, joints[0], q[joints[0]])
-        if problem is not None or _polynomial_in(d, M, joints[0], q[joints[0]]):
+        decided, problem = _one_variable(d, M, joints[0], q[joints[0]])
+        if decided:
             return Verdict(problem, True, EXACT_ONE)
         why = "its entries are not polynomials in the joint's sine and cosine"
     else:
-        decided = _boxes(d, M, joints, q)
-        if isinstance(decided, Verdict):
-            return decided
-        why = decided
+        boxed = _boxes(d, M, joints, q)
+        if isinstance(boxed, Verdict):
+            return boxed
+        why = boxed
     return Verdict(_sampled(d, M, joints, q), False, f"{SAMPLED} ({why})")
-
-
-def _polynomial_in(d: Description, M: sp.Matrix, i: int, q: sp.Symbol) -> bool:
-    """Whether the exact decision applied (M a polynomial in sin q, cos q or in q)."""
-    if d.joint_types[i] != "R":
-        return True
-    s, c = sp.Symbol("s"), sp.Symbol("c")
-    return not any(
-        q in sp.expand(sp.expand_trig(e)).xreplace({sp.sin(q): s, sp.cos(q): c}).free_symbols for e in M
-    )
