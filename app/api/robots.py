@@ -6,7 +6,7 @@ from typing import Annotated, Literal
 
 import numpy as np
 from fastapi import APIRouter, Request, Response
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Strict, Tag, model_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Strict, Tag, TypeAdapter, model_validator
 
 from app import robots
 from app.api.errors import finite
@@ -402,44 +402,70 @@ async def robot_model(body: ModelIn, request: Request) -> ModelOut:
         raise intractable(error) from error
     key = (d.key, json.dumps(d.source, sort_keys=True))
     rendered = _rendered.get(key)
-    if rendered is None:  # every step made, then printed as LaTeX, MathML and text: once, off the loop
-        # in a worker process: a six-joint robot's steps take tens of seconds of sympy, which in a server
-        # thread would hold the GIL the event loop needs
-        pool = shared_pool("render", size=1, queue=8, memory_limit=2 << 30)
-        rendered = await pool.run(_render_model, d, m, robots.verdict(d), time_limit=RENDER_SECONDS)
+    if rendered is None:
+        shared = _shapes.get(d.key)
+        if shared is None:
+            # every step made, then printed as LaTeX, MathML and text: once per shape, off the loop in
+            # a worker process: a six-joint robot's steps take tens of seconds of sympy, which in a server
+            # thread would hold the GIL the event loop needs
+            pool = shared_pool("render", size=1, queue=8, memory_limit=2 << 30)
+            shared = await pool.run(_shape_fields, m, time_limit=RENDER_SECONDS)
+            _shapes.put(d.key, shared)
+        rendered = _answer(d, shared, robots.verdict(d))
         _rendered.put(key, rendered)
     return Response(rendered, media_type="application/json")
 
 
 _rendered = descriptions.Remembered(64)  # the JSON bytes of each model answered
+# Each shape's printed fields of the answer: only a description's name and values (and M's verdict at
+# them) are its own, the rest comes from the derived model, the same for every robot of that shape; so
+# a known shape at new values (a class's 2R, each student's own lengths) prints no step again.
+_shapes = descriptions.Remembered(64)
 RENDER_SECONDS = 120.0  # CPU seconds to make and print every step (a 6R's: 30 s; the 3R's: 1 s)
+_FIELDS = {name: TypeAdapter(field.annotation) for name, field in ModelOut.model_fields.items()}
 
 
-def _render_model(d: robots.Description, m, verdict: robots.Verdict | None) -> bytes:
-    """The model route's answer as JSON bytes."""
-    out = ModelOut(
-        name=d.name,
-        n=m.n,
-        joint_types=m.joint_types,
-        planar=m.planar,
-        M=formula(m.M),
-        c=formula(m.c),
-        g=formula(m.g),
-        C=[formula(C) for C in m.christoffel()],
-        Y=formula(m.Y),
-        coefficients=[formula(a) for a in m.coefficients],
-        r=m.r,
-        special_cases=[
+def _field(name: str, value: object) -> bytes:
+    """One field of ModelOut as its JSON, validated as ModelOut validates it (an int parameter is 2.0)."""
+    adapter = _FIELDS[name]
+    return adapter.dump_json(adapter.validate_python(value))
+
+
+def _shape_fields(m) -> dict[str, bytes]:
+    """The JSON of each field of the model's answer that the derived model alone decides."""
+    values = {
+        "n": m.n,
+        "joint_types": m.joint_types,
+        "planar": m.planar,
+        "M": formula(m.M),
+        "c": formula(m.c),
+        "g": formula(m.g),
+        "C": [formula(C) for C in m.christoffel()],
+        "Y": formula(m.Y),
+        "coefficients": [formula(a) for a in m.coefficients],
+        "r": m.r,
+        "special_cases": [
             SpecialCaseOut(**{**vars(case), "names": list(case.names or (case.name,))})
             for case in m.parametrization.special_cases
         ],
-        dynamic_parameters=list(d.dynamic_names),
-        units=d.units,
-        parameters=d.values,
-        positive_definite=verdict.shown if verdict is not None else "not decided in this process",
-        steps=[StepOut(**st.as_dict()) for st in m.steps.values()],
+        "steps": [StepOut(**st.as_dict()) for st in m.steps.values()],
+    }
+    return {name: _field(name, value) for name, value in values.items()}
+
+
+def _answer(d: robots.Description, shared: dict[str, bytes], verdict: robots.Verdict | None) -> bytes:
+    """The model route's answer as JSON bytes: ModelOut's fields in its order, as its model_dump_json."""
+    own = {
+        "name": d.name,
+        "dynamic_parameters": list(d.dynamic_names),
+        "units": d.units,
+        "parameters": d.values,
+        "positive_definite": verdict.shown if verdict is not None else "not decided in this process",
+    }
+    fields = shared | {name: _field(name, value) for name, value in own.items()}
+    return (
+        b"{" + b",".join(b'"' + name.encode() + b'":' + fields[name] for name in ModelOut.model_fields) + b"}"
     )
-    return out.model_dump_json().encode()
 
 
 @router.post(

@@ -219,6 +219,29 @@ def test_an_angle_with_irrational_sine_is_derived_numerically_only(client):
     assert body.status_code == 200 and body.json()["method"] == "newton-euler"
 
 
+def test_a_known_shape_at_new_values_answers_its_own_name_values_and_verdict(client):
+    """The model of a shape answered already (the 2R at other values, by another name) keeps the
+    shape's printed steps and answers its own name, values and verdict, in ModelOut's own bytes."""
+    from app.api.robots import ModelOut
+    from app.robots.definiteness import definiteness
+
+    first = robots.preset("2R")
+    second = copy.deepcopy(first) | {"name": "another 2R"}
+    second["parameters"] = {k: round(1.25 * v, 6) for k, v in first["parameters"].items()}
+    a = client.post("/api/robots/model", json={"robot": first})
+    b = client.post("/api/robots/model", json={"robot": second})
+    assert a.status_code == b.status_code == 200, b.text
+    assert ModelOut.model_validate_json(b.content).model_dump_json().encode() == b.content
+    A, B = a.json(), b.json()
+    d = robots.robot(second)
+    m = robots.model(d)
+    assert B["name"] == "another 2R" and B["parameters"] == second["parameters"]
+    assert B["positive_definite"] == definiteness(d, m.M, m.q).shown
+    own = {"name", "parameters", "positive_definite", "dynamic_parameters", "units"}
+    assert {k: v for k, v in A.items() if k not in own} == {k: v for k, v in B.items() if k not in own}
+    assert A["parameters"] != B["parameters"]
+
+
 def zeroed(name: str, names: tuple[str, ...]) -> dict:
     """The preset with the given centre-of-mass names written as 0 in its links: a new robot."""
     data = robots.preset(name)
