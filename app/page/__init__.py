@@ -3,6 +3,7 @@
 Also the site's small pages: /checker/ (what the answer checker accepts) and the favicon.
 """
 
+import asyncio
 import threading
 from functools import cache
 
@@ -34,9 +35,11 @@ router = APIRouter()
 
 
 @router.get("/", response_class=HTMLResponse, include_in_schema=False)
-def index(request: Request) -> HTMLResponse:
+async def index(request: Request) -> HTMLResponse:
     """The five exercises with statements, figures, solutions, answer fields and labs."""
-    return HTMLResponse(served_from(page_html(), request))
+    # Rendered: answered on the event loop (a thread's hop costs more than the answer under load).
+    page = _rendered() if _rendered.cache_info().currsize else await asyncio.to_thread(page_html)
+    return HTMLResponse(served_from(page, request))
 
 
 @router.get("/favicon.ico", include_in_schema=False)

@@ -6,6 +6,8 @@ Task), so they stay valid when a default changes.
 
 import json
 import re
+import threading
+from collections import OrderedDict
 from dataclasses import asdict, dataclass
 
 from app.exercises import ex4
@@ -28,9 +30,28 @@ def request_origin(request) -> str:
 
 
 def served_from(page: bytes, request) -> bytes:
-    """A rendered page with its examples' origin made the request's."""
+    """A rendered page with its examples' origin made the request's (kept: the same bytes object for
+    every visitor of one address, whose compressed form app.compression finds by it)."""
     origin = request_origin(request)
-    return page if origin == ORIGIN else page.replace(ORIGIN.encode(), origin.encode())
+    if origin == ORIGIN:
+        return page
+    key = (page, origin)
+    with _served_lock:
+        found = _served.get(key)
+        if found is not None:
+            _served.move_to_end(key)
+            return found
+    found = page.replace(ORIGIN.encode(), origin.encode())
+    with _served_lock:
+        _served[key] = found
+        while len(_served) > SERVED_KEPT:
+            _served.popitem(last=False)
+    return found
+
+
+SERVED_KEPT = 16  # (page, origin) pairs: a server has one or two addresses; the Host header is the client's
+_served: OrderedDict[tuple[bytes, str], bytes] = OrderedDict()
+_served_lock = threading.Lock()
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ page that names the field and the rule, a derivation queue that is full a 503 wi
 """
 
 import asyncio
-from functools import cache, lru_cache
+from functools import cache
 
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import HTMLResponse, JSONResponse
@@ -28,11 +28,25 @@ def _gallery() -> str:
     return gallery_page()
 
 
-@lru_cache(maxsize=32)
-def _page(preset: str | None, token: str | None, lab: bool, symbolic: bool = True) -> str:
-    d = descriptions.preset(preset) if preset is not None else descriptions.remembered_token(token)
-    m = robots.model(d) if symbolic else None  # None: too large to derive, a numeric page and lab
-    return robot_page(d, m, preset=preset, token=token, lab=lab)
+_pages = descriptions.Remembered(32)  # (preset, token, symbolic) -> the page's bytes
+
+
+def _page(preset: str | None, token: str | None, symbolic: bool) -> bytes:
+    key = (preset, token, symbolic)
+    found = _pages.get(key)
+    if found is None:
+        d = descriptions.preset(preset) if preset is not None else descriptions.remembered_token(token)
+        m = robots.model(d) if symbolic else None  # None: too large to derive, a numeric page and lab
+        found = robot_page(d, m, preset=preset, token=token, lab=True).encode()
+        _pages.put(key, found)
+    return found
+
+
+async def _kept_page(preset: str | None, token: str | None, symbolic: bool = True) -> bytes:
+    """A robot's page with its lab: kept, at once on the event loop (a thread's hop costs more than the
+    answer under load); else rendered in a thread."""
+    found = _pages.get((preset, token, symbolic))
+    return found if found is not None else await asyncio.to_thread(_page, preset, token, symbolic)
 
 
 def _error(status: int, title: str, message: str, headers: dict | None = None) -> HTMLResponse:
@@ -43,14 +57,12 @@ async def _robot_response(d: robots.Description, request: Request, preset=None, 
     try:
         await model_of(d, client_of(request), numeric=True)
     except Intractable:
-        page = await asyncio.to_thread(_page, preset, token, True, False)
-        return HTMLResponse(served_from(page.encode(), request))
+        return HTMLResponse(served_from(await _kept_page(preset, token, False), request))
     except Busy as error:
         return _error(503, "Busy deriving other robots", str(error), {"Retry-After": str(error.retry_after)})
     except RequestError as error:  # e.g. a derivation stopped at its time limit
         return _error(422, "This robot could not be derived", error.msg)
-    page = await asyncio.to_thread(_page, preset, token, True)
-    return HTMLResponse(served_from(page.encode(), request))
+    return HTMLResponse(served_from(await _kept_page(preset, token), request))
 
 
 @router.get("/robots/", response_class=HTMLResponse)
