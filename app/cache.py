@@ -4,9 +4,13 @@ Deriving takes about 1.5 s; loading the pickled result takes a few milliseconds.
 The key hashes every module that shapes an expression and sympy's version, so a
 change to any of them derives afresh. Set RPLAB_NO_CACHE=1 to bypass it.
 
-Every robot a visitor describes adds a file, so the folder is capped: after each store, the least
-recently used files (by modification time, which a load renews) are removed until the folder holds
-at most RPLAB_CACHE_MAX_MB megabytes (default DEFAULT_MAX_MB; `rplab serve --cache-max-mb`).
+Every robot a visitor describes adds a file, so the folder is capped: after a store that may take it
+past the cap, the least recently used files (by modification time, which a load renews) are removed
+until the folder holds at most RPLAB_CACHE_MAX_MB megabytes (default DEFAULT_MAX_MB; `rplab serve
+--cache-max-mb`). "May" by this process's count, the folder's size when it last looked (at most
+RESCAN_SECONDS ago) plus what it stored since: looking means a stat of every file (about 90 ms for
+12 000 of them on a loaded machine), once per new robot before; other processes' stores since are
+seen at the next look.
 """
 
 import contextlib
@@ -15,6 +19,7 @@ import hashlib
 import os
 import pickle
 import tempfile
+import time
 import zlib
 from collections.abc import Callable
 from pathlib import Path
@@ -31,6 +36,8 @@ DEFAULT_MAX_MB = 100  # thousands of described robots (one takes 5 to 15 kB, com
 
 # Names of the derivations this process loaded from disk instead of deriving.
 loaded: set[str] = set()
+RESCAN_SECONDS = 10.0
+_sizes: dict[Path, tuple[int, float]] = {}  # folder -> (its bytes by this process's count, when looked at)
 
 _SOURCES = ("app/symbols.py", "app/steps.py", "app/model.py", "app/cache.py", "app/exercises", "app/robots")
 
@@ -107,11 +114,16 @@ def _store(path: Path, result: object) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=path.parent, delete=False) as f:
             # compressed: a model keeps its steps as ring elements' terms, repetitive and 5-15x smaller so
-            f.write(zlib.compress(pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL), 6))
+            data = zlib.compress(pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL), 6)
+            f.write(data)
         os.replace(f.name, path)
     except OSError:
         return
-    evict(path.parent, max_bytes(), keep=path)
+    limit, known = max_bytes(), _sizes.get(path.parent)
+    if known is not None and known[0] + len(data) <= limit and time.monotonic() - known[1] < RESCAN_SECONDS:
+        _sizes[path.parent] = (known[0] + len(data), known[1])
+        return
+    _sizes[path.parent] = (evict(path.parent, limit, keep=path), time.monotonic())
 
 
 def _touch(path: Path) -> None:
@@ -120,8 +132,9 @@ def _touch(path: Path) -> None:
         os.utime(path)
 
 
-def evict(folder: Path, limit: int, keep: Path | None = None) -> None:
-    """Remove the least recently used results until `folder` holds at most `limit` bytes of them."""
+def evict(folder: Path, limit: int, keep: Path | None = None) -> int:
+    """Remove the least recently used results until `folder` holds at most `limit` bytes of them; the
+    bytes left."""
     entries = []
     try:
         with os.scandir(folder) as it:
@@ -133,7 +146,7 @@ def evict(folder: Path, limit: int, keep: Path | None = None) -> None:
                         continue  # removed meanwhile by another process
                     entries.append((info.st_mtime, info.st_size, entry.path))
     except OSError:
-        return
+        return 0
     total = sum(size for _, size, _ in entries)
     for _, size, name in sorted(entries):
         if total <= limit:
@@ -143,3 +156,4 @@ def evict(folder: Path, limit: int, keep: Path | None = None) -> None:
         with contextlib.suppress(OSError):  # another process removed it first
             os.remove(name)
         total -= size
+    return total
