@@ -106,7 +106,8 @@ async def preset_robot(name: str, request: Request):
         return _error(
             404, "No such robot", f"There is no preset {name[:40]!r}; presets: {', '.join(robots.PRESETS)}."
         )
-    return await _robot_response(descriptions.preset(name), request, preset=name)
+    # read in a thread the first time (Newton-Euler's M at sampled q: up to 100 ms, not on the loop)
+    return await _robot_response(await descriptions.description(name), request, preset=name)
 
 
 @router.get("/robots/{name}/description.json")
