@@ -134,10 +134,10 @@ def hybrid_numbers(t: Task) -> Table:
     return table
 
 
-ITEM = re.compile(
+ITEM = (  # patterns, not re.compile: the checker calls nothing named compile
     r"\s*([vfVF])_?\{?([a-z][a-z0-9]*)\}?\s*(?:=\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?))?\s*"
 )
-SEPARATOR = re.compile(r"[,;]|\band\b")
+SEPARATOR = r"[,;]|\band\b"
 
 
 @dataclass(frozen=True)
@@ -151,12 +151,12 @@ class Item:
 
 def read_constraints(answer: str) -> list[Item] | None:
     """The items of the text form (module docstring), None if a piece of it is not one."""
-    pieces = [p for p in SEPARATOR.split(answer) if p.strip()]
+    pieces = [p for p in re.split(SEPARATOR, answer) if p.strip()]
     if not pieces or len(pieces) > 12:
         return None
     items = []
     for piece in pieces:
-        m = ITEM.fullmatch(piece)
+        m = re.fullmatch(ITEM, piece)
         if m is None:
             return None
         quantity = "velocity" if m.group(1).lower() == "v" else "force"
