@@ -17,6 +17,7 @@ from app.robot import Robot, check_number
 from app.robots.control import interaction as contact
 from app.robots.control import loop
 from app.robots.control.plant import Plant, plant
+from app.robots.description import MIN_MAGNITUDE
 from app.robots.field_error import FieldError
 from app.steps import Step
 
@@ -130,10 +131,17 @@ def derivation() -> dict[str, Step]:
 NORMAL = (-1.0, 0.0)
 
 
+def _engine_values(robot: Robot) -> dict[str, float]:
+    """The robot's values as the engine's models take them: a nonzero value below the engine's smallest
+    magnitude (1e-9 in SI units, which the exam's rules admit as >= 0) is 0 there, as it is to every
+    product of the model in floating point."""
+    return {k: 0.0 if abs(v) < MIN_MAGNITUDE else v for k, v in rp.values(robot).items()}
+
+
 @lru_cache(maxsize=64)
 def _plant(robot: Robot) -> Plant:
     """The engine's model of the preset (M, c, g) at the robot's values."""
-    return plant(rp.description(), rp.values(robot))
+    return plant(rp.description(), _engine_values(robot))
 
 
 @dataclass(frozen=True)
@@ -162,7 +170,7 @@ ZERO = np.zeros(2)
 @lru_cache(maxsize=64)
 def _space(robot: Robot) -> contact.ToolSpace:
     """The engine's tool space of the preset in the plane of motion: x(q), J(q), J-dot(q, dq) dq."""
-    space = contact.tool_space(rp.description(), rp.values(robot))
+    space = contact.tool_space(rp.description(), _engine_values(robot))
     return _PresetTool(space.chain, space.axes, _parameters(robot))
 
 

@@ -386,3 +386,14 @@ def test_extreme_settings_are_a_clear_error_not_a_crash(robot, gains):
             assert str(e)  # noqa: PT017
         else:
             assert np.all(np.isfinite(sim.tau)) and np.all(np.isfinite(sim.q))
+
+
+@pytest.mark.parametrize("belief", [None, Robot(m2=3.6)])
+def test_ex4_takes_a_length_below_the_engines_smallest_as_zero(belief):
+    """The exam admits dc1 >= 0, the engine's models no nonzero value below 1e-9: a subnormal dc1 is
+    simulated as the dc1 = 0 it equals in every product of the model (the fuzzer's case was refused)."""
+    args = (ex4.Gains(), ex4.Task(), ex4.Wall(), (0.59, 0.39), (0.0, 0.0), 0.2, 1e-3)
+    tiny = ex4.simulate(Robot(dc1=5e-324), *args, belief=belief)
+    zero = ex4.simulate(Robot(dc1=0.0), *args, belief=belief)
+    np.testing.assert_array_equal(tiny.q, zero.q)
+    np.testing.assert_array_equal(tiny.tau, zero.tau)
