@@ -1,5 +1,6 @@
 """A collision-detection answer checked (/api/check with "collision"): the setting, the verdict."""
 
+from dataclasses import replace
 from typing import Annotated
 
 import numpy as np
@@ -110,10 +111,12 @@ def _setting(d: robots.Description, body: CollisionCheckIn) -> answers.Setting:
     common = (np.asarray(body.K_O, dtype=float), body.t0, body.t, body.threshold)
     if body.push is not None:
         p = body.push
-        return answers.push_setting(chain(d), body.q, p.link, p.offset, p.force, *common)
-    if body.fault is not None:
-        return answers.fault_setting(d.n, body.fault.joint, body.fault.value, *common)
-    return answers.torque_setting(body.torque, *common)
+        setting = answers.push_setting(chain(d), body.q, p.link, p.offset, p.force, *common)
+    elif body.fault is not None:
+        setting = answers.fault_setting(d.n, body.fault.joint, body.fault.value, *common)
+    else:
+        setting = answers.torque_setting(body.torque, *common)
+    return replace(setting, kinds=d.joint_types)
 
 
 async def _robot(body: CollisionCheckIn) -> robots.Description:

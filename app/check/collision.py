@@ -18,6 +18,7 @@ import numpy as np
 
 from app.robots.control.residual import Fault, Push, crossing_time, step_response
 from app.robots.redundancy.kinematics import Chain, point
+from app.robots.units import force_unit
 
 Table = dict[str, tuple[str, str, float, dict[str, tuple[str, float]]]]  # as commands.judge_component
 NEVER = "never"
@@ -37,6 +38,11 @@ class Setting:
     threshold: float | None = None
     link: int | None = None
     wrong: dict[str, tuple[str, np.ndarray]] = field(default_factory=dict)
+    kinds: str = ""  # the joints' types (R, P), for each r_j's unit; "" when not known
+
+    def unit(self, j: int) -> str:
+        """r_j's unit: a torque on a revolute joint, a force on a prismatic one."""
+        return force_unit(self.kinds[j]) if self.kinds else "N m or N"
 
     @property
     def n(self) -> int:
@@ -120,7 +126,7 @@ def numbers(s: Setting) -> Table:
             "tau_ext / K_O: the residual's steady value carries no gain",
             float(tau[j] / K[j]),
         )
-        table[name] = (f"the steady value of r_{j + 1} (= tau_ext,{j + 1})", "N m or N", float(tau[j]), wrong)
+        table[name] = (f"the steady value of r_{j + 1} (= tau_ext,{j + 1})", s.unit(j), float(tau[j]), wrong)
         slow = {
             "gain_for_time_constant": ("K_O: the time constant is its inverse, 1 / K_O", float(K[j])),
             "half_life": ("ln 2 / K_O, the half-rise time; the time constant is 1 / K_O", math.log(2) / K[j]),
@@ -147,7 +153,7 @@ def numbers(s: Setting) -> Table:
         for j in range(n):
             table[f"r{j + 1}"] = (
                 f"r_{j + 1} at t = {t:g} s",
-                "N m or N",
+                s.unit(j),
                 float(right[j]),
                 {kind: (what, float(v[j])) for kind, (what, v) in usual.items()},
             )

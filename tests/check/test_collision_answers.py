@@ -172,6 +172,9 @@ def test_the_route_judges_a_preset_and_a_described_robot(client, simulated):
     assert body["correct"] and body["collision"] == "momentum-residual", body
     wrong = post(client, BODY, "time_constant1", "10").json()
     assert not wrong["correct"] and wrong["mistakes"] == ["gain_for_time_constant"], wrong
+    # a revolute joint's residual is a torque: its feedback says N m, not "N m or N"
+    off = post(client, BODY, "r1", "1").json()
+    assert not off["correct"] and "1 N m" in off["feedback"] and "or N" not in off["feedback"], off
     assert post(client, BODY, "detecting", "1, 2").json()["correct"]
     assert post(client, {**BODY, "threshold": 100.0}, "detection_time", "never").json()["correct"]
     fault = {"robot": "2R", "K_O": [20.0, 20.0], "fault": {"joint": 1, "value": 3.0}, "t0": 0.5}
