@@ -26,6 +26,9 @@ import schemathesis
 from hypothesis import HealthCheck, seed, settings
 
 from app import robots
+from app.api.check_collision import CollisionCheckIn
+from app.api.check_interaction import InteractionCheckIn
+from app.api.check_tracking import TrackingCheckIn
 from app.api.schemas import DEFAULT_GAINS, DEFAULT_ROBOT, DEFAULT_TASK
 from app.check import gain_condition
 from app.exercises import ex4
@@ -159,6 +162,21 @@ def motion_in(variable: str):
 def answer(body: dict) -> dict:
     """An answer must parse in the checker's grammar (no regular expression states balanced brackets)."""
     body["answer"] = pick(ANSWERS, body["answer"])
+    return body
+
+
+def answer_subject(body: dict) -> dict:
+    """A collision, interaction or tracking body: its vectors as long as the robot has joints and as each
+    other, and only its kind's own gains (rules no JSON Schema states, each tested in tests/check/): the
+    subject becomes its schema's first example, the quantity a number that example has."""
+    for key, model, quantity in (
+        ("collision", CollisionCheckIn, "r_inf1"),
+        ("interaction", InteractionCheckIn, "f"),
+        ("tracking", TrackingCheckIn, "omega_n1"),
+    ):
+        if isinstance(body.get(key), dict):
+            body[key] = copy.deepcopy(model.model_config["json_schema_extra"]["examples"][0])
+            body["quantity"] = quantity
     return body
 
 
@@ -487,7 +505,7 @@ BODY_REPAIRS = {
     "/api/ex3/optimal-velocity/general": spd,
     "/api/ex4/control-torque": regular_and_finite,
     SIMULATION: from_rest_point,
-    "/api/check": chain(valid_robot, redundancy_check, gain_condition_check, answer),
+    "/api/check": chain(valid_robot, redundancy_check, gain_condition_check, answer_subject, answer),
     "/api/robots/model": valid_robot,
     "/api/robots/share": valid_robot,
     "/api/robots/dynamics": valid_robot,

@@ -14,6 +14,7 @@ from app.robots.control.laws import gain_matrix
 from app.robots.control.loop import simulate
 from app.robots.control.plant import plant
 from app.robots.field_error import FieldError
+from app.robots.redundancy.kinematics import chain, point
 from tests.rk4_closed_loop import simulate_rk4
 
 # Square robots (as many tool components as joints) at configurations away from their singularities.
@@ -318,3 +319,15 @@ def test_a_start_off_the_surface_is_refused():
     with pytest.raises(FieldError) as e:
         C.start_on(space, s, q0, np.array([0.3, 0.0]))
     assert e.value.field == "dq0"
+
+
+def test_the_singular_jacobian_rule_does_not_change_with_a_joints_units():
+    """A J whose det is 0.5 m is regular however long the arm: a 1e6 m/rad column beside a 1 m/m one
+    (the exam's RP with l1 = 1e6 m, what a fuzzer sent) is solved; a 2R stretched to q2 = pi is not."""
+    long_rp = np.array([[-0.5, 1.0], [1e6, 0.0]])  # columns: d p / d q1 (m/rad), d p / d q2 (m/m)
+    b = np.array([1.0, 2.0])
+    np.testing.assert_allclose(I._solve(long_rp, b), np.linalg.solve(long_rp, b))
+    c = chain(robots.robot("2R"))
+    stretched = point(c, np.array([0.3, np.pi]), 2, c.tool).Jv[:2]
+    with pytest.raises(FieldError, match="singular"):
+        I._solve(stretched, b)

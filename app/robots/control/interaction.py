@@ -251,9 +251,12 @@ def impedance(M_d, D_d, K_d, x_d, F_d, m: int, force: Sensing = "measured") -> I
 def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """J^-1 b, refused where J is singular to working precision: a test on det J = 0 or on solve's
     LinAlgError misses a J whose det is 1e-17 (a 2R stretched to q2 = pi in floating point), whose
-    inverse then throws torques of 1e16 into the loop; the rule is relative, sigma_min / sigma_max."""
-    s = np.linalg.svd(A, compute_uv=False)
-    if not s.min() > RANK * max(float(s.max()), 1e-300):
+    inverse then throws torques of 1e16 into the loop. The rule is relative to J's columns,
+    |det J| / prod |J e_i| (Hadamard's ratio, 1 for orthogonal columns): unlike sigma_min / sigma_max it
+    does not change with a joint's units, so an RP arm 1 km long, whose columns are 1e6 m/rad and 1 m/m
+    and whose det is 0.5 m, is not taken for singular."""
+    columns = float(np.prod(np.linalg.norm(A, axis=0)))
+    if not abs(float(np.linalg.det(A))) > RANK * columns:
         raise FieldError("q0", SINGULAR_J)
     try:
         return np.linalg.solve(A, b)
