@@ -192,6 +192,15 @@ class ViserClient:
         """The first markdown/html content that contains `needle` ('' if none)."""
         return next((t for t in self.texts() if needle in t), "")
 
+    def wait_for_text(self, needle: str, expected: str, timeout: float | None = None) -> str:
+        """Wait until the content containing `needle` shows `expected`: a readout is sent after its charts."""
+        try:
+            return self.wait_until(
+                lambda: expected in self.text_containing(needle) and self.text_containing(needle), timeout
+            )
+        except TimeoutError:
+            raise AssertionError(f"{expected!r} never shown in {self.text_containing(needle)!r}") from None
+
     def set_value(self, label: str, value: Any) -> None:
         """What a user does moving a slider / typing a number: a GuiUpdateMessage with the new value."""
         uuid = self.find(label)

@@ -17,12 +17,13 @@ from collections.abc import Callable, Iterator
 
 import viser
 
-from app.lab import internal
+from app.lab import internal, viser_threads
 from app.lab.robot_panel import RobotLab
 from app.lab.session import PANELS, Session
 from app.settings import Settings
 
 log = logging.getLogger("rplab.lab")
+viser_threads.install()  # before any server: its buffers are made with it
 
 # The labs served: path name -> exercises it offers. "all" is /lab/, "ex4" is /lab/ex4/.
 LABS: dict[str, tuple[int, ...]] = {"all": tuple(PANELS), **{f"ex{n}": (n,) for n in PANELS}}

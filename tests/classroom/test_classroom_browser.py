@@ -8,6 +8,7 @@ from urllib.parse import urlsplit
 
 from tests.conftest import LiveServer
 from tests.lab.test_lab_browser import close_software_webgl_toast
+from tests.lab.test_robot_workbench_browser import choose
 from tests.page.test_accessibility_browser import grave_violations
 
 # A Viser client with software WebGL took 47 s to show its first panel here while other engineers'
@@ -51,8 +52,7 @@ def test_presenter_drives_and_a_student_follows_explores_and_follows(browser, ar
         assert grave_violations(student, axe_source, exclude=["iframe"]) == []
 
         # The lecturer opens Exercise 5 in the dropdown; the student's view follows.
-        lab.get_by_role("combobox", name="exercise").click()
-        lab.get_by_role("option", name="Ex. 5 · minimum time").click()
+        choose(lab, "exercise", "Ex. 5 · minimum time")
         view.locator("#feasibility").wait_for(timeout=WAIT_MS)
         student.wait_for_function(
             "() => document.querySelector('#view').contentDocument.querySelector('#classroom-status')"

@@ -79,7 +79,7 @@ def test_the_tool_presses_on_the_wall_as_the_engine_says(live_server):
         assert abs(steady.normal_force - K_d * Ke / (K_d + Ke) * (depth - distance)) < 1e-9
         np.testing.assert_allclose(f_data[2], steady.normal_force)
         assert abs(f[-1] - steady.normal_force) < 1e-3 * steady.normal_force  # it ends at rest there
-        assert fmt(steady.normal_force, "N") in c.text_containing("contact-steady")
+        c.wait_for_text("contact-steady", fmt(steady.normal_force, "N"))
         # the wall drawn: a thin plate through its point, its local z along the wall's normal
         box = c.wait_until(lambda: last(c, "BoxMessage", "/robot/wall"))
         width, _, thickness = np.asarray(box["props"]["dimensions"], dtype=float)
@@ -210,7 +210,7 @@ def test_the_admittance_reference_and_the_force_are_the_engines(live_server):
         # the inner loop starts on x_r at its velocity: with the exact model its error stays zero, so the
         # tool is at x_r all along, whatever K_P and K_D
         np.testing.assert_allclose(depths[1], depths[2], atol=1e-6 * (depth - distance))
-        assert fmt(steady.normal_force, "N") in c.text_containing("contact-steady")
+        c.wait_for_text("contact-steady", fmt(steady.normal_force, "N"))
 
         # a model error (the Control folder's: m2 doubled in the controller's model) is what the inner
         # gains correct: the tool strays from x_r, as the engine's law on that model says

@@ -154,9 +154,10 @@ def test_the_folder_charts_the_engines_closed_loop(live_server, name, law, sine,
         assert np.ptp(out.q, axis=0).max() > 0.05  # the robot moves: not a chart of a robot at rest
         # the readouts: |e(T)| and max |τi|, as the engine's numbers say
         unit = "rad" if set(d.joint_types) == {"R"} else "rad or m"
-        assert fmt(float(np.linalg.norm(e[-1])), unit) in c.text_containing("control-error")
+        c.wait_for_text("control-error", fmt(float(np.linalg.norm(e[-1])), unit))
         largest = np.abs(out.tau).max(axis=0)
-        assert all(fmt(v) in c.text_containing("control-max-tau") for v in largest)
+        for v in largest:
+            c.wait_for_text("control-max-tau", fmt(v))
 
         # the played loop moves the robot: paused, scrubbed to half, the robot stands at q there
         played_on_the_robot(c, d, "t, control (s)", out.t, out.q, E_CHART)

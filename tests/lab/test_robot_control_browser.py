@@ -7,7 +7,7 @@ One test only: Chromium rendering a WebGL scene takes both cores of this machine
 
 import re
 
-from tests.lab.test_robot_workbench_browser import dismiss_toast, drawn, only_local
+from tests.lab.test_robot_workbench_browser import choose, dismiss_toast, drawn, only_local
 
 READOUT = re.compile(r"^-?[0-9.]+(e-?[0-9]+)? rad$")
 
@@ -23,8 +23,7 @@ def test_the_control_folder_is_usable_in_chromium(browser, live_server, artifact
         page.get_by_text("Control", exact=True).wait_for(timeout=120000)
         dismiss_toast(page)
         page.get_by_text("Control", exact=True).click()
-        page.get_by_role("combobox", name="law", exact=True).click()
-        page.get_by_role("option", name="computed torque").click()
+        choose(page, "law", "computed torque")
         page.get_by_text("Kp,1 (1/s²)", exact=True).wait_for(timeout=30000)  # the units follow the law
         page.get_by_role("button", name="simulate the closed loop").click()
         readout = page.locator("#control-error")
@@ -45,8 +44,7 @@ def test_the_control_folder_is_usable_in_chromium(browser, live_server, artifact
         page.screenshot(path=str(artifacts / "robot_lab_2R_control.png"))
         # the contact sub-folder's hybrid law: the surface's force and the tangential velocity charted
         page.get_by_text("Contact: the tool against a wall or on a surface", exact=True).click()
-        page.get_by_role("combobox", name="contact law", exact=True).click()
-        page.get_by_role("option", name="hybrid force/velocity on a rigid surface").click()
+        choose(page, "contact law", "hybrid force/velocity on a rigid surface")
         page.get_by_role("button", name="simulate the contact").click()
         page.locator("#hybrid-natural").wait_for(state="attached", timeout=120000)
         drawn(page, "v_t(t), the tool's velocity along the surface (dashed: the set v_t)")
@@ -54,8 +52,7 @@ def test_the_control_folder_is_usable_in_chromium(browser, live_server, artifact
         # the regulation folder's iterative gravity learning: its per-iteration charts
         page.get_by_text("Exercise types on this robot", exact=True).click()
         page.get_by_text("PD + gravity compensation to q_d", exact=True).click()
-        page.get_by_role("combobox", name="regulation law", exact=True).click()
-        page.get_by_role("option", name="PD + iterative gravity learning").click()
+        choose(page, "regulation law", "PD + iterative gravity learning")
         page.get_by_role("button", name="simulate", exact=True).click()
         page.locator("#learning-condition").wait_for(state="attached", timeout=120000)
         drawn(page, "‖q_d − q_i‖ per iteration i, the learning's steady-state error")

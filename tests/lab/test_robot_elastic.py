@@ -58,9 +58,8 @@ def test_the_elastic_joints_are_the_engines_loop_and_its_condition(live_server):
         alpha = gravity_bound(d).alpha
         lam = float(np.linalg.eigvalsh(s.stiffness).min())
         assert lam > alpha  # these gains meet the condition
-        c.wait_until(lambda: c.text_containing("elastic-theta-d"))
-        assert fmt_vector(q_d + np.linalg.solve(K * np.eye(n), p.g(q_d)), ["rad"] * n) in c.text_containing(
-            "elastic-theta-d"
+        c.wait_for_text(
+            "elastic-theta-d", fmt_vector(q_d + np.linalg.solve(K * np.eye(n), p.g(q_d)), ["rad"] * n)
         )
         shown = c.text_containing("elastic-lambda")
         assert fmt(lam, "N m/rad") in shown and fmt(alpha, "N m/rad") in shown

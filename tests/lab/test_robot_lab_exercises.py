@@ -202,7 +202,7 @@ def test_the_lab_regulates_to_q_d_as_the_pd_gravity_route_does(live_server, name
         np.testing.assert_allclose(error[1], np.linalg.norm(np.array(route["q"]) - q_d, axis=1), atol=1e-12)
         # it converges: the distance left shrinks to (nearly) nothing, as the route says
         assert route["final_error"] < 1e-2 < error[1][0]
-        assert f"{route['final_error']:.4g}" in c.text_containing("regulation-error")
+        c.wait_for_text("regulation-error", f"{route['final_error']:.4g}")
         # paused and scrubbed to the end, the robot stands at q(T) (frame n where the compiled frames put it)
         c.click("Pause")  # the regulation plays once simulated; the lab's own motion is paused ("Play")
         c.wait_until(lambda: c.find("Pause") is None)

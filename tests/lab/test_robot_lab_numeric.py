@@ -180,12 +180,12 @@ def test_a_5r_lab_has_the_exercise_folders_and_they_compute(live_server):
         p = c.wait_until(lambda: series(c, "p(t) = M(q) q̇"))
         r = momentum_integral(d, motion(d, joint_texts(c, d.n, "t"), "t"), c.value("T (s)"), samples=201)
         np.testing.assert_allclose(np.array(p[1 : d.n + 1]).T, r.p, rtol=1e-12, atol=1e-12)
-        assert "no closed form: it needs a derivable robot" in c.text_containing("h = ∫")
+        c.wait_for_text("h = ∫", "no closed form: it needs a derivable robot")
 
         c.click("compute q̇* at the sliders' q")
         c.wait_until(lambda: c.text_containing("q̇* ="))
         v = optimal_velocity(d, q, 1, [c.value("c1 (p1 fixed)")])
-        assert f"T = {fmt(v.kinetic_energy, 'J')}" in c.text_containing("q̇* =")
+        c.wait_for_text("q̇* =", f"T = {fmt(v.kinetic_energy, 'J')}")
 
         c.click("compute T*")
         tau1 = c.wait_until(lambda: series(c, "τ1(t) at T and ±τmax,1"))
@@ -205,5 +205,5 @@ def test_a_5r_lab_has_the_exercise_folders_and_they_compute(live_server):
         KP = [c.value(label) for label in labels(c, "KP,")]
         KD = [c.value(label) for label in labels(c, "KD,")]
         route = pd_gravity_compensation(d, q_d, KP, KD, q, None, 0.5, 201)
-        assert f"{route.final_error:.4g}" in c.text_containing("regulation-error")
+        c.wait_for_text("regulation-error", f"{route.final_error:.4g}")
     assert "Traceback" not in live_server.log()

@@ -32,6 +32,21 @@ def only_local(urls: list[str]) -> set:
     return {urlsplit(u).hostname for u in urls if not u.startswith(("data:", "blob:"))}
 
 
+def choose(page, combobox: str, option: str, timeout: float = 90) -> None:
+    """Pick an option of a Viser dropdown. Its list may open while the folder above it still animates
+    open, or be closed by a GUI update, so a click can land on a moving option: try again until the
+    box shows the choice, within a deadline."""
+    box = page.get_by_role("combobox", name=combobox, exact=True)
+    deadline = time.monotonic() + timeout
+    while box.input_value(timeout=30000) != option:
+        assert time.monotonic() < deadline, (combobox, option, box.input_value())
+        try:
+            box.click(timeout=5000)
+            page.get_by_role("option", name=option, exact=True).click(timeout=5000)
+        except PlaywrightError:
+            page.keyboard.press("Escape")
+
+
 def drawn(page, title: str) -> None:
     """uPlot drew the chart of this title: a canvas with a size (each shading update may redraw it: look
     again until the deadline)."""
