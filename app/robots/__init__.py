@@ -79,15 +79,26 @@ class _Memo:
                 self.items.move_to_end(key)
                 return self.items[key]
         value = make()
+        self.put(key, value)
+        return value
+
+    def put(self, key: str, value) -> None:
         with self.lock:
             self.items[key] = value
+            self.items.move_to_end(key)
             while len(self.items) > self.size:
                 self.items.popitem(last=False)
-        return value
+
+    def peek(self, key: str):
+        """The value kept under key (None if none), without making it the newest."""
+        with self.lock:
+            return self.items.get(key)
 
 
 _models, _compiled, _dynamics = _Memo(), _Memo(), _Memo()
-_why_not_derivable: dict[str, str] = {}  # key -> the Intractable message, once found
+# Keyed by what a client sends (a shape; a shape and its values): bounded, so a client who sends new
+# robots or new numbers without end cannot grow the process; a forgotten entry is found again (from disk).
+_why_not_derivable = _Memo(4096)  # key -> the Intractable message, once found
 
 
 def model(description: Description) -> RobotModel:
@@ -110,10 +121,10 @@ def remember(description: Description, derived: RobotModel, verdict: Verdict) ->
     """Keep a model derived, and found positive definite at the description's values, elsewhere (a
     worker process) in this process's memory."""
     _models.get(description.key, lambda: derived)
-    _definite[values_key(description)] = verdict
+    _definite.put(values_key(description), verdict)
 
 
-_definite: dict[str, Verdict] = {}  # values_key -> the verdict of a M(q) found positive definite
+_definite = _Memo(4096)  # values_key -> the verdict of a M(q) found positive definite
 
 
 def values_key(description: Description) -> str:
@@ -129,24 +140,24 @@ def check_definite(description: Description, M, q) -> Verdict:
     Symbolic work (app.robots.definiteness), so it runs where the derivation does, in a worker process.
     """
     key = values_key(description)
-    if key in _definite:
-        return _definite[key]
+    if (known := _definite.peek(key)) is not None:
+        return known
     # Kept on disk like the model: the next process's first request for this robot costs no search.
     verdict = cache.cached(f"definiteness-{key}", lambda: definiteness(description, M, q))
     if verdict.problem is not None:
         raise NotPositiveDefinite(verdict.shown)
-    _definite[key] = verdict
+    _definite.put(key, verdict)
     return verdict
 
 
 def definite_known(description: Description) -> bool:
     """Whether this process already found M(q) positive definite at the description's values."""
-    return values_key(description) in _definite
+    return _definite.peek(values_key(description)) is not None
 
 
 def verdict(description: Description) -> Verdict | None:
     """How this process found M(q) positive definite at the description's values (None: not yet)."""
-    return _definite.get(values_key(description))
+    return _definite.peek(values_key(description))
 
 
 def with_values(description: Description, overrides: dict[str, float] | None) -> Description:
@@ -205,7 +216,7 @@ def in_memory(description: Description) -> bool:
 
 def known_intractable(description: Description) -> str | None:
     """Why this process already found the description too large to derive; None if it did not."""
-    return _why_not_derivable.get(description.key)
+    return _why_not_derivable.peek(description.key)
 
 
 def on_disk(description: Description) -> bool:
@@ -242,12 +253,12 @@ def dynamics(description: Description) -> CompiledRobot | backend.Routed | Newto
             return absolute_dynamics(description)
         stored = in_memory(description) or (cache.enabled() and on_disk(description))
         if heavy(description) and not stored:
-            _why_not_derivable[description.key] = HEAVY_REASON
+            _why_not_derivable.put(description.key, HEAVY_REASON)
             return NewtonEulerRobot(description)
         try:
             return backend.routed(compiled(description), NewtonEulerRobot(description))
         except Intractable as error:
-            _why_not_derivable[description.key] = str(error)
+            _why_not_derivable.put(description.key, str(error))
             return NewtonEulerRobot(description)
 
     return _dynamics.get(description.key, make)

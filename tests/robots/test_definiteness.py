@@ -307,3 +307,17 @@ def test_redundancy_overrides_are_checked_whatever_the_scheme():
             assert r.status_code == 422, r.text
             (error,) = r.json()["detail"]
             assert error["loc"] == ["body", "values", "I1"] and "positive semidefinite" in error["msg"], error
+
+
+def test_the_verdicts_kept_are_bounded_and_a_forgotten_one_is_found_again(monkeypatch):
+    # a client sending new numbers without end must not grow the process: the memory forgets the oldest
+    monkeypatch.setattr(robots._definite, "size", 3)
+    monkeypatch.setattr(robots._definite, "items", type(robots._definite.items)())
+    base = robots.robot("2R")
+    m = robots.model(base)
+    seen = [robots.with_values(base, {"m1": 1.0 + k}) for k in range(5)]
+    verdicts = [robots.check_definite(d, m.M, m.q) for d in seen]
+    assert len(robots._definite.items) == 3
+    assert not robots.definite_known(seen[0]) and robots.definite_known(seen[-1])
+    assert robots.check_definite(seen[0], m.M, m.q) == verdicts[0]  # checked again, the same verdict
+    assert robots.definite_known(seen[0])
