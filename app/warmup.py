@@ -33,7 +33,6 @@ def warm_up() -> float:
 
     for module in (rp, ex1, ex2, ex3, ex4, ex5):
         module.warm()
-    ex4.warm_simulation()
     quantities()
     return time.perf_counter() - start
 

@@ -211,6 +211,7 @@ class Outcome:
 # --- inside a worker process ------------------------------------------------------------------
 
 _conn: Connection | None = None
+_serving = False  # a partial result sent by the start-up function would be read as the worker's "ready"
 
 
 def in_worker() -> bool:
@@ -220,13 +221,13 @@ def in_worker() -> bool:
 
 def report(value: Any) -> None:
     """From a job inside a worker: send a partial result (kept if the job is stopped later)."""
-    if _conn is not None:
+    if _conn is not None and _serving:
         _conn.send(("partial", value))
 
 
 def _serve(conn: Connection, server_pid: int, memory_limit: int, initializer: str | None) -> None:
     """Worker loop: run each job received, send its messages, until the pipe ends."""
-    global _conn
+    global _conn, _serving
     _conn = conn
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the server, which then ends us
     with contextlib.suppress(ValueError, OSError):  # a lower hard limit already applies
@@ -242,6 +243,7 @@ def _serve(conn: Connection, server_pid: int, memory_limit: int, initializer: st
         conn.send(("ready", None))
     except OSError:  # the server stopped while this worker started (warmed just before a stop)
         return
+    _serving = True
     while True:
         try:
             fn, args = conn.recv()
@@ -310,7 +312,9 @@ class Worker:
         try:
             if not self.conn.poll(START_TIMEOUT):
                 raise EOFError
-            self.conn.recv()  # ("ready", None)
+            kind, _ = self.conn.recv()
+            if kind != "ready":
+                raise EOFError
         except (EOFError, OSError):
             self.stop()
             raise WorkerFailed("a worker process did not start") from None

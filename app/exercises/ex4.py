@@ -452,15 +452,9 @@ def _compiled_tool() -> tuple:
 
 
 def warm() -> None:
-    """Derive Ex. 4 and compile its closed forms: the server's warm-up (the lab simulates in process)
-    and each simulation worker (before its first job) call it once."""
-    derivation(), _equilibrium_fn()
-
-
-def warm_simulation() -> None:
-    """Compile the wrong-model loop (~0.5 s after warm()): in the server's own warm-up only, as a worker's start-up
-    must not derive the engine's model (a worker's first such job compiles it instead)."""
-    _compiled_loop(), _compiled_tool()
+    """Derive Ex. 4 and compile its closed forms and its loop: the server's warm-up (the lab simulates in
+    process) and each simulation worker (before its first job) call it once."""
+    derivation(), _equilibrium_fn(), _compiled_loop(), _compiled_tool()
 
 
 def control_law_structure() -> dict[str, Step]:
