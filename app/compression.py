@@ -14,11 +14,16 @@ from collections import OrderedDict
 import anyio.to_thread
 import brotli
 from starlette.middleware.gzip import GZipMiddleware, GZipResponder, IdentityResponder
-from starlette.types import Receive, Scope, Send
+from starlette.types import Message, Receive, Scope, Send
 
 # Brotli's quality 5 compresses the exam page in a few ms and still beats gzip -9; 11 would take about
 # a second of CPU for the first visitor of each page.
 BROTLI_QUALITY = 5
+# A JSON answer is compressed again for every new question (a new trajectory is a new body), where a
+# page is compressed once for all its visitors: a 58 kB Ex. 5 answer took 3.2 ms in Brotli 5 and 5.5 ms
+# in gzip 9, ten times its computing. The fastest levels send 6-13 % more bytes for a seventh of that.
+ANSWER_BROTLI_QUALITY = 1
+ANSWER_GZIP_LEVEL = 1
 
 KEPT_BYTES = 32 * 1024 * 1024  # bodies and their gzip together, least recently sent dropped first
 LARGEST_KEPT = 4 * 1024 * 1024  # a larger body is compressed each time, as before
@@ -47,6 +52,13 @@ class Kept:
             self.used -= len(old) + len(old_compressed)
 
 
+def is_answer(start: Message) -> bool:
+    """Whether a response (its http.response.start message) is a JSON answer."""
+    return any(
+        name == b"content-type" and value.startswith(b"application/json") for name, value in start["headers"]
+    )
+
+
 class KeptGZipResponder(GZipResponder):
     """GZipResponder that takes a whole body's gzip from `kept` (or compresses it and keeps it)."""
 
@@ -57,6 +69,8 @@ class KeptGZipResponder(GZipResponder):
             return await super().apply_compression(body, more_body=more_body)
         gzipped = self.kept.get(body)
         if gzipped is None:
+            if is_answer(self.initial_message):
+                self.compresslevel = ANSWER_GZIP_LEVEL
             gzipped = await super().apply_compression(body, more_body=False)
             self.kept.keep(body, gzipped)
         return gzipped
@@ -81,16 +95,17 @@ class KeptBrotliResponder(IdentityResponder):
             return out + (self._stream.flush() if more_body else self._stream.finish())
         compressed = self.kept.get(body)
         if compressed is None:
+            quality = ANSWER_BROTLI_QUALITY if is_answer(self.initial_message) else BROTLI_QUALITY
             if len(body) >= self.thread_minimum_size:  # a large page's first visit: off the event loop
-                compressed = await anyio.to_thread.run_sync(_brotli, body)
+                compressed = await anyio.to_thread.run_sync(_brotli, body, quality)
             else:
-                compressed = _brotli(body)
+                compressed = _brotli(body, quality)
             self.kept.keep(body, compressed)
         return compressed
 
 
-def _brotli(body: bytes) -> bytes:
-    return brotli.compress(body, quality=BROTLI_QUALITY)
+def _brotli(body: bytes, quality: int) -> bytes:
+    return brotli.compress(body, quality=quality)
 
 
 def accepted(headers: list[tuple[bytes, bytes]]) -> set[str]:

@@ -6,10 +6,18 @@ import brotli
 import pytest
 from fastapi.testclient import TestClient
 from starlette.applications import Starlette
-from starlette.responses import PlainTextResponse, StreamingResponse
+from starlette.responses import JSONResponse, PlainTextResponse, StreamingResponse
 from starlette.routing import Route
 
-from app.compression import LARGEST_KEPT, Kept, KeptCompression, accepted
+from app.compression import (
+    ANSWER_BROTLI_QUALITY,
+    ANSWER_GZIP_LEVEL,
+    BROTLI_QUALITY,
+    LARGEST_KEPT,
+    Kept,
+    KeptCompression,
+    accepted,
+)
 from app.main import create_app
 from app.settings import Settings
 
@@ -31,7 +39,10 @@ def small_app() -> tuple[KeptCompression, TestClient]:
 
         return StreamingResponse(pieces(), media_type="text/plain")
 
-    inner = Starlette(routes=[Route("/text/{key}", text), Route("/stream", stream)])
+    async def answer(request):  # noqa: ARG001 - a Starlette endpoint's signature
+        return JSONResponse({"tau": [i / 7 for i in range(2000)]})
+
+    inner = Starlette(routes=[Route("/text/{key}", text), Route("/stream", stream), Route("/answer", answer)])
     middleware = KeptCompression(inner, minimum_size=1024)
     return middleware, TestClient(middleware)
 
@@ -125,3 +136,16 @@ def test_brotli_refused_by_its_weight_gets_gzip():
     _, client = small_app()
     response, data = raw_get(client, "/text/a", "br;q=0, gzip")
     assert response.headers["content-encoding"] == "gzip" and gunzip(data) == TEXT["a"].encode()
+
+
+def test_a_json_answer_is_compressed_at_the_fast_level_and_a_page_at_the_thorough_one():
+    # An answer is compressed anew for each new question, a page once for all its visitors.
+    _, client = small_app()
+    plain = client.get("/answer", headers={"Accept-Encoding": "identity"}).content
+    _, brotli_answer = raw_get(client, "/answer", "br")
+    _, gzip_answer = raw_get(client, "/answer", "gzip")
+    _, brotli_text = raw_get(client, "/text/a", "br")
+    assert brotli_answer == brotli.compress(plain, quality=ANSWER_BROTLI_QUALITY)
+    assert gzip_answer[10:] == zlib.compress(plain, ANSWER_GZIP_LEVEL, -zlib.MAX_WBITS) + gzip_answer[-8:]
+    assert brotli_text == brotli.compress(TEXT["a"].encode(), quality=BROTLI_QUALITY)
+    assert ANSWER_BROTLI_QUALITY < BROTLI_QUALITY and gunzip(gzip_answer) == plain
