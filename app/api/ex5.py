@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 from fastapi import APIRouter
 from starlette.concurrency import run_in_threadpool
 
@@ -55,10 +56,15 @@ def inverse_dynamics(robot: Robot, traj: Trajectory, samples: int) -> dict:
     with blame():
         t, tau = ex5.inverse_dynamics(robot, traj, samples)
         peak = ex5.tau1_peak(robot, traj)
+    t = checked("t", t)
+    tau1, tau2 = tau.T.copy()  # both columns contiguous, as orjson wants them, in one copy
+    if not np.isfinite(tau).all():  # one test for both: each call cost as much as the test itself
+        checked("tau1", tau1)  # the 422 names the first that is not finite
+        checked("tau2", tau2)
     return {
-        "t": checked("t", t),
-        "tau1": checked("tau1", tau[:, 0]),
-        "tau2": checked("tau2", tau[:, 1]),
+        "t": t,
+        "tau1": tau1,
+        "tau2": tau2,
         # a float's own test: errors.finite's array round trip cost more than the peak's formula
         "tau1_peak": peak if math.isfinite(peak) else finite("tau1_peak", peak),
     }

@@ -90,10 +90,22 @@ def inverse_dynamics(robot: Robot, traj: Trajectory, samples: int = 201) -> tupl
     """Ex. 5: times t in [0, T] and tau(t), shapes (samples,) and (samples, 2)."""
     if isinstance(samples, bool) or not isinstance(samples, int) or not 2 <= samples <= MAX_SAMPLES:
         raise NoSolutionError(f"samples must be an integer in 2..{MAX_SAMPLES}; got {samples!r}.")
-    t = np.linspace(0.0, traj.T, samples)
+    t = sample_times(traj.T, samples)
     # numpy scalars, as in joint_states: a huge T makes T**2 inf rather than raise OverflowError
     with np.errstate(over="ignore"):
         return t, _horizontal_along()(t, *map(np.float64, traj.values()), *map(np.float64, robot.values()))
+
+
+def sample_times(T: float, samples: int) -> np.ndarray:
+    """np.linspace(0, T, samples), bit for bit (its own steps for a float stop), for samples >= 2."""
+    # linspace's generality (array bounds, dtypes, axes) cost a tenth of a new question's answer
+    step = T / (samples - 1)
+    if step == 0.0:  # a subnormal T: linspace divides first, then multiplies
+        return np.linspace(0.0, T, samples)
+    t = np.arange(samples, dtype=float)
+    t *= step
+    t[-1] = T
+    return t
 
 
 def tau1_peak(robot: Robot, traj: Trajectory) -> float:

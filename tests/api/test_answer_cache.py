@@ -173,3 +173,14 @@ def test_all_checked_names_the_first_result_that_is_not_finite():
                 checked(name, value)
 
         assert first_refusal(lambda values=values: all_checked(values)) == first_refusal(one_by_one)
+
+
+def test_a_torque_that_overflows_is_refused_naming_its_column():
+    # The schema's bounds keep a request's numbers from this; the solvers' Robot takes any finite one.
+    # tau2 / tau1 is about b k / (k^2 + l1^2): the second one alone overflows when b is large
+    for robot, traj, name in (
+        (Robot(m2=1e300), Trajectory(b=1e10, T=1e-3), "tau1"),
+        (Robot(m2=1e280), Trajectory(b=1e20, k=1.0, T=1.0), "tau2"),
+    ):
+        loc, msg = first_refusal(lambda robot=robot, traj=traj: ex5.inverse_dynamics(robot, traj, 5))
+        assert loc == ("body",) and msg.startswith(f"The result {name} is not a finite number")

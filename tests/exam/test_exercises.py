@@ -326,6 +326,16 @@ def test_the_one_call_torque_and_momentum_along_1_are_the_engines_at_its_states(
     np.testing.assert_allclose(p, expected_p, rtol=1e-12, atol=1e-12 * np.abs(expected_p).max())
 
 
+@settings(max_examples=300, deadline=None)
+@given(
+    st.one_of(st.floats(1e-3, 1e6), st.floats(5e-324, 1e300), st.sampled_from([5e-324, 1e-310, 2.0])),
+    st.one_of(st.integers(2, 2000), st.sampled_from([2, 1000, ex5.MAX_SAMPLES])),
+)
+def test_the_sample_times_are_linspaces_bit_for_bit(T, samples):
+    """Ex. 5's times: numpy's linspace(0, T, samples) to the last bit, its subnormal branch too."""
+    assert ex5.sample_times(T, samples).tobytes() == np.linspace(0.0, T, samples).tobytes()
+
+
 def peak_tau1_on_grid(robot, a, b, k, T) -> float:
     t, tau = ex5.inverse_dynamics(robot, Trajectory(a, b, k, T), 4001)
     return float(np.abs(tau[:, 0]).max())
