@@ -26,6 +26,17 @@ def worker(
     body = json.dumps(spec["body"]).encode() if spec.get("body") is not None else None
     headers = {"Content-Type": "application/json"} if body else {}
     fresh = spec.get("fresh")  # a path into the body whose number changes on every request
+    if fresh:
+        # the body's bytes around that number, made once: the client's own cost per request (a deep copy
+        # and a json.dumps took 50-100 us) is CPU the server under test shares on this machine
+        marked = json.loads(json.dumps(spec["body"]))
+        *outer, last = fresh
+        target = marked
+        for key in outer:
+            target = target[key]
+        number = float(target[last])
+        target[last] = "__fresh__"
+        prefix, suffix = (part.encode() for part in json.dumps(marked).split('"__fresh__"'))
     sent = 0
     while time.perf_counter() < deadline:
         with lock:
@@ -34,14 +45,8 @@ def worker(
             budget[0] -= 1
         if fresh:
             sent += 1
-            changed = json.loads(json.dumps(spec["body"]))
-            *outer, last = fresh
-            target = changed
-            for key in outer:
-                target = target[key]
             salt = (threading.get_ident() % 997) * 10**6 + sent  # unique across this run's connections
-            target[last] = target[last] * (1 + 1e-12 * salt)
-            body = json.dumps(changed).encode()
+            body = prefix + repr(number * (1 + 1e-12 * salt)).encode() + suffix
         start = time.perf_counter()
         conn.request(spec["method"], spec["path"], body=body, headers=headers)
         response = conn.getresponse()
