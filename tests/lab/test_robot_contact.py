@@ -22,7 +22,7 @@ from app.robots.control import constraints as H
 from app.robots.control import interaction as I
 from app.robots.control.loop import simulate
 from app.robots.control.plant import plant
-from tests.lab.test_robot_lab_exercises import SETTLE, buttons, played_on_the_robot, series
+from tests.lab.test_robot_lab_exercises import SETTLE, buttons, chart, drawable, played_on_the_robot, series
 from tests.viser_client import ViserClient
 
 F_CHART = "f(t), the wall's normal force (dashed: steady state)"
@@ -269,6 +269,7 @@ def test_the_hybrid_law_presses_with_F_n_and_slides_at_v_t_on_the_surface(live_s
         np.testing.assert_allclose(force[0], out.t)
         np.testing.assert_allclose(force[1], f, rtol=1e-6, atol=1e-6)
         np.testing.assert_allclose(force[2], F_n)
+        assert drawable(chart(c, SURFACE_FORCE_CHART))  # f is F_n to 1e-8: uPlot's own range draws nothing
         np.testing.assert_allclose(speed[1], v, rtol=1e-6, atol=1e-9)
         np.testing.assert_allclose(speed[2], -v_t)
         # what the law guarantees with an exact model: f = F_n, and v' = K_v (v_t - v) from rest

@@ -31,7 +31,7 @@ from app.robots.control.laws import (
 from app.robots.control.loop import simulate
 from app.robots.control.plant import plant
 from app.robots.control.tracking import passivity, pd_feedforward
-from tests.lab.test_robot_lab_exercises import SETTLE, chart, labels, played_on_the_robot, series
+from tests.lab.test_robot_lab_exercises import SETTLE, chart, drawable, labels, played_on_the_robot, series
 from tests.viser_client import ViserClient
 
 E_CHART = "e(t) = q_d(t) − q(t), the tracking error"
@@ -150,6 +150,7 @@ def test_the_folder_charts_the_engines_closed_loop(live_server, name, law, sine,
         scale = np.abs(out.tau).max()
         np.testing.assert_allclose(np.array(tau_data[1 : n + 1]).T, out.tau, rtol=1e-6, atol=1e-8 * scale)
         assert np.all(np.isnan(tau_data[n + 1])) and np.all(np.isnan(tau_data[n + 2]))  # no bound: none drawn
+        assert drawable(chart(c, TAU_CHART))  # and the torques still are
         np.testing.assert_allclose(e_data[1 : n + 1][0][0], e0, atol=1e-12)  # it starts at e(0)
         assert np.ptp(out.q, axis=0).max() > 0.05  # the robot moves: not a chart of a robot at rest
         # the readouts: |e(T)| and max |τi|, as the engine's numbers say

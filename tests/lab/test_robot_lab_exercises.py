@@ -30,6 +30,20 @@ def chart(client: ViserClient, title: str) -> dict | None:
     return None
 
 
+def drawable(props: dict) -> bool:
+    """Whether uPlot draws the chart's series (not its shading): measured in Chromium, its own y range
+    draws nothing where a value is NaN or the values spread by less than about 1e-7 of their size, so
+    such a chart must carry a y range, and one that holds its finite values."""
+    values = np.concatenate([np.asarray(a, dtype=float) for a in props["data"][1:-1]])
+    finite = values[np.isfinite(values)]
+    given = props["scales"].get("y")
+    if given is not None:
+        low, high = given["range"]
+        return not given["auto"] and low < high and bool(np.all((finite >= low) & (finite <= high)))
+    size = float(np.abs(values).max())
+    return bool(np.all(np.isfinite(values))) and (size == 0.0 or float(np.ptp(values)) > 1e-6 * size)
+
+
 def series(client: ViserClient, title: str) -> list[np.ndarray] | None:
     """The chart's x and y arrays if it is shown with more than its two placeholder points."""
     props = chart(client, title)

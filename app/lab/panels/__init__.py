@@ -70,6 +70,27 @@ def series_specs(x_label: str, series: list[tuple[str, str]], dashed=()) -> list
     return specs
 
 
+# uPlot's own y range fails, and the chart is drawn empty, where a value is NaN (a bound not drawn) or the
+# values spread less than about 1e-7 of their size (a force held at its set point); measured in Chromium.
+TIGHTEST = 1e-6  # the relative spread below which a chart is given its y range
+SHOWN_SPREAD = 1e-2  # the relative span of a range given to a chart that is nearly constant
+
+
+def y_range(ys: list[np.ndarray]) -> tuple[float, float] | None:
+    """The y range a chart of these series needs (None: uPlot's own): around their finite values."""
+    values = np.concatenate([np.ravel(y) for y in ys]) if ys else np.zeros(0)
+    finite = values[np.isfinite(values)]
+    size = float(np.abs(finite).max()) if finite.size else 0.0
+    spread = float(finite.max() - finite.min()) if finite.size else 0.0
+    if finite.size == values.size and (size == 0.0 or spread >= TIGHTEST * size):
+        return None
+    if not finite.size:
+        return (-1.0, 1.0)
+    middle = float(finite.max() + finite.min()) / 2
+    half = 0.55 * max(spread, SHOWN_SPREAD * size, 1e-12)
+    return (middle - half, middle + half)
+
+
 class Chart:
     """A uPlot chart over time with a shaded 'elapsed' region that marks the current time."""
 
@@ -92,17 +113,28 @@ class Chart:
         self.handle = gui.add_uplot(
             data=(self.x, *self.ys, np.zeros(2)),
             series=tuple(specs),
-            scales={
-                "x": uplot.Scale(time=False, auto=True),
-                "elapsed": uplot.Scale(auto=False, range=(0.0, 1.0)),
-            },
+            scales=self.scales(None),
             title=title,
             aspect=1.6,
         )
 
+    @staticmethod
+    def scales(y: tuple[float, float] | None) -> dict:
+        """uPlot's scales: x and y automatic (y given where `y_range` needs it), the shading's 0 to 1."""
+        scales = {
+            "x": uplot.Scale(time=False, auto=True),
+            "elapsed": uplot.Scale(auto=False, range=(0.0, 1.0)),
+        }
+        if y is not None:
+            scales["y"] = uplot.Scale(auto=False, range=y)
+        return scales
+
     def set_data(self, x: np.ndarray, ys: list[np.ndarray], t: float) -> None:
         self.x = np.asarray(x, dtype=float)
         self.ys = [np.asarray(y, dtype=float) for y in ys]
+        scales = self.scales(y_range(self.ys))
+        if scales != self.handle.scales:
+            self.handle.scales = scales
         self.mark(t, force=True)
 
     def mark(self, t: float, force: bool = False) -> None:
