@@ -18,8 +18,10 @@ physics. The tool's position is the task: on a redundant arm (more joints than i
 engine damps the self-motion; a robot of fewer joints than them has no contact folder.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from html import escape
+from typing import TypeVar
 
 import numpy as np
 import viser
@@ -34,12 +36,13 @@ from app.lab.shown_answer import ShownAnswer
 from app.robots.control import constraints as H
 from app.robots.control import interaction as I
 from app.robots.control.loop import simulate
-from app.robots.control.plant import plant
+from app.robots.control.plant import Plant, plant
 from app.robots.description import Description
 from app.robots.exercises import typed
 from app.robots.field_error import FieldError
 
 WALL_COLOR = (150, 150, 170)
+Result = TypeVar("Result")
 SURFACE_COLOR = (120, 130, 120)
 STEADY_COLOR = "#888888"
 ADMITTANCE = "admittance: x_r tracked by an inner position loop"
@@ -127,6 +130,25 @@ def outward(space: "I.ToolSpace", q0: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return x0, x0 / max(float(np.linalg.norm(x0)), 1e-9)
 
 
+def regular_at(model: Plant, space: "I.ToolSpace", q0: np.ndarray) -> None:
+    """Refuse a start where the tool's Jacobian is singular (the engine's rule, the arm at rest at q0)."""
+    zeros = np.zeros(space.m)
+    I.linearizing_torque(model, space, q0, np.zeros(len(q0)), zeros, zeros)
+
+
+def on_the_way(run: Callable[[], Result], field: str, advice: str) -> Result:
+    """run(), the loop from a regular q0, its singular Jacobian said to be met on the way: the engine
+    refuses one at every step as at q0, so its rule would send the student to a start that is fine."""
+    try:
+        return run()
+    except FieldError as error:
+        if error.rule not in (I.SINGULAR_J, I.SINGULAR_JJT):
+            raise
+        raise FieldError(
+            field, f"the arm reached a singular Jacobian on its way (stretched out or folded): {advice}"
+        ) from None
+
+
 def contacted(r: ContactRequest) -> Contact:
     """The engine's impedance or admittance loop against the wall (in an admitted job)."""
     p, model, space = plant(r.d), plant(r.d, r.model), task_space(r.d)
@@ -137,8 +159,13 @@ def contacted(r: ContactRequest) -> Contact:
     force = "measured" if admits else LAWS[r.law]
     target = I.impedance([r.M_d] * m, [r.D_d] * m, [r.K_d] * m, x0 - r.depth * out_, None, m, force)
     inner = (r.KP * np.eye(m), r.KD * np.eye(m)) if admits else None
-    out, forces = I.simulate_contact(
-        p, model, space, space, target, w, r.q0, None, r.T, samples_for(r.T), inner
+    regular_at(model, space, r.q0)
+    out, forces = on_the_way(
+        lambda: I.simulate_contact(
+            p, model, space, space, target, w, r.q0, None, r.T, samples_for(r.T), inner
+        ),
+        "contact",
+        "a shallower x_d or a stiffer wall",
     )
     f = forces @ w.normal
     depth = np.array([w.penetration(space.position(q)) for q in out.q])
@@ -170,8 +197,13 @@ def slid(r: ContactRequest) -> Slide:
     task = H.hybrid(r.F_n, s.tangents.T @ (-r.v_t * out_), [r.K_v] * (m - 1), m)
     rest = np.zeros(n)
     H.start_on(space, s, r.q0, rest)
+    regular_at(model, space, r.q0)
     law = H.hybrid_law(model, space, s, task)
-    out = simulate(p, law, r.q0, rest, r.T, samples_for(r.T), H.constraint_torque(p, space, s, law))
+    out = on_the_way(
+        lambda: simulate(p, law, r.q0, rest, r.T, samples_for(r.T), H.constraint_torque(p, space, s, law)),
+        "v_t",
+        "slide slower (v_t) or for a shorter T",
+    )
     f = np.array(
         [H.multiplier(p, space, s, q, dq, tau) for q, dq, tau in zip(out.q, out.dq, out.tau, strict=True)]
     )

@@ -3,8 +3,9 @@ same wall (and the admittance's reference x_r), the readout's steady state is th
 (and the simulation ends there), the wall is drawn where it is; under the hybrid law the surface's
 normal force and the tool's tangential velocity are the engine's constrained loop, which meets F_n and
 v_t, its constraints are the engine's text and the surface is drawn under the tool; a singular J says
-why there is no contact; a redundant 3R presses as the engine's loop with its self-motion damped; and a
-model error in the controller makes the admittance's tool stray from x_r as the engine's law says.
+why there is no contact, and one met on the way is said of v_t, not of the regular start; a redundant
+3R presses as the engine's loop with its self-motion damped; and a model error in the controller makes
+the admittance's tool stray from x_r as the engine's law says.
 
 A real server process and a real websocket client (tests.viser_client), the chart and the wall read off
 the wire; the engine is called here on the same inputs, built from its own pieces.
@@ -290,12 +291,21 @@ def test_the_hybrid_law_presses_with_F_n_and_slides_at_v_t_on_the_surface(live_s
         assert abs((at[:2] - x0) @ s.normal + thickness / 2) < 1e-6  # its top face through the tool
         played_on_the_robot(c, d, "t, contact (s)", out.t, out.q, SURFACE_FORCE_CHART)
 
+        # sliding fast for long, the tool leaves the arm's reach: J turns singular on the way, which the
+        # note says of v_t, not of the start q0, which is regular
+        c.set_value("v_t, hybrid: speed toward the base (m/s)", 0.5)
+        c.set_value("T, closed loop (s)", 5.0)
+        time.sleep(SETTLE)
+        c.click("simulate the contact")
+        away = c.wait_until(lambda: c.text_containing("singular Jacobian on its way"), timeout=120)
+        assert "⚠ v_t: " in away
+        assert series(c, SURFACE_FORCE_CHART) is None
         # the arm stretched along x (q = 0): J's first row is zero, the folder's note says so, no crash
         c.set_value("q1 (rad)", 0.0)
         c.set_value("q2 (rad)", 0.0)
         time.sleep(SETTLE)
         c.click("simulate the contact")
-        c.wait_until(lambda: "⚠" in c.text_containing("singular"), timeout=60)
+        c.wait_until(lambda: "⚠ q0: " in c.text_containing("Jacobian is singular here"), timeout=60)
         assert series(c, SURFACE_FORCE_CHART) is None
         c.wait_until(lambda: wall_shown(c, "/robot/surface") is False)
         # reset: the law and its inputs back, nothing charted
