@@ -141,11 +141,16 @@ class Collision:
         link = self.link.value
         if link not in [str(i) for i in range(1, len(self.kinds) + 1)]:
             raise FieldError("link", f"a link from 1 to {len(self.kinds)}")
+        loop, t0 = self.control.request(), number(self.t0, "push start")
+        if t0 >= loop.T:  # a push the loop ends before would read as one the residual misses
+            raise FieldError(
+                "push start", f"must be before T = {fmt(loop.T, 's')}, when the Control folder's loop ends"
+            )
         return PushRequest(
-            self.control.request(),
+            loop,
             int(link),
             np.array([number(h, f"F[{i}]") for i, h in enumerate(self.F)]),
-            number(self.t0, "push start"),
+            t0,
             number(self.duration, "push duration"),
             number(self.K_O, "K_O"),
             number(self.threshold, "threshold"),
@@ -188,6 +193,13 @@ class Collision:
         found = r.detection
         if found.time is None:
             verdict = f"no |r_j| reaches the threshold {fmt(h)}: the push is not detected"
+        elif found.time < request.t0:
+            verdict = (
+                f"a false alarm: |r_j| reaches the threshold {fmt(h)} at t = "
+                f"<span id='collision-detected'>{fmt(found.time, 's')}</span>, before the push "
+                f"(from {fmt(request.t0, 's')}): r is not 0 without a push where the model is wrong or the "
+                "threshold is at its noise"
+            )
         else:
             joints = ", ".join(f"r{j}" for j in found.detected)
             verdict = (
@@ -195,7 +207,8 @@ class Collision:
                 f"(push from {fmt(request.t0, 's')}) by {joints}: the push is on link "
                 f"{found.link_at_least} or one further out"
             )
-        self.out.content = note(verdict + f"; pushed: link {request.link}")
+        early = found.time is not None and found.time < request.t0
+        self.out.content = note(verdict + f"; pushed: link {request.link}", warn=early)
 
     def _readout(self, k: int) -> str:
         r = self.result

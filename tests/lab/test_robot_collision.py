@@ -1,6 +1,7 @@
 """The Control folder's collision sub-folder: r(t) is the engine's momentum residual for the same loop
 and push, the detection readout is the engine's, and the push is drawn as an arrow at its point while
-it acts (scrubbed inside the push, then after it).
+it acts (scrubbed inside the push, then after it); a model error's residual crossing before the push
+is a false alarm, and a push from T on is refused.
 
 A real server process and a real websocket client (tests.viser_client), the charts and the arrow read
 off the wire; the engine is called here on the same inputs, built from its own pieces.
@@ -125,4 +126,58 @@ def test_the_residual_follows_the_push_and_the_arrow_is_drawn_where_it_acts(live
         c.wait_until(lambda: [label for u, label in buttons(c) if u == other[0]] == ["Play"])
         c.set_value("t, collision (s)", inside - 0.05)
         c.wait_until(lambda: (a := arrow(c))[1] and np.allclose(a[0][1], at, atol=0.5))
+    assert "Traceback" not in live_server.log()
+
+
+def test_a_model_error_is_a_false_alarm_and_a_push_after_T_is_refused(live_server):
+    d = robots.robot("2R")
+    n, mass, factor = d.n, "m2", 0.5
+    T, t0, threshold, K_O = 2.0, 1.5, 1.0, 20.0
+    with ViserClient(f"{live_server.url}/lab/robot/2R/", timeout=60) as c:
+        c.wait_for_gui("simulate the push")
+        c.set_value("law", "computed torque")
+        c.wait_until(lambda: c.value("Kp,1 (1/s²)") == 25.0)
+        c.set_value(labels(c, "e(0), each joint")[0], 0.0)  # at rest on its set point: only the model moves r
+        c.set_value("model error on", mass)
+        c.set_value("factor on that mass in the model", factor)
+        c.set_value("T, closed loop (s)", T)
+        c.set_value("push starts at (s)", t0)
+        c.set_value("K_O, residual gain (1/s)", K_O)
+        c.set_value(labels(c, "threshold on |r_j|")[0], threshold)
+        time.sleep(SETTLE)
+        c.click("simulate the push")
+        r_data = c.wait_until(lambda: series(c, R_CHART), timeout=120)
+
+        # the engine's residual on the wrong model, before any push: it crosses the threshold anyway
+        q_d = np.array([c.value(f"q{i} (rad)") for i in range(1, n + 1)])
+        p, model = plant(d), plant(d, {mass: factor * d.values[mass]})
+        gains = gain_matrix([25.0] * n, n, "Kp"), gain_matrix([10.0] * n, n, "Kd")
+        law = computed_torque(model, constant_reference(q_d), *gains)
+        push = Push(n, np.zeros(3), np.array([0.0, 20.0, 0.0]), t0, 0.5)
+        observer = residuals(model, K_O * np.eye(n), 10.0, q_d, np.zeros(n))
+        out = simulate(
+            p,
+            law,
+            q_d,
+            None,
+            T,
+            len(r_data[0]),
+            push.external(chain(d)),
+            observer=observer.observer(),
+            breaks=push.breaks,
+        )
+        r, sigma = observer.of(out)
+        np.testing.assert_allclose(np.array(r_data[1 : n + 1]).T, r, rtol=1e-6, atol=1e-6)
+        found = detect(out.t, r, sigma, [threshold] * n, np.inf, push.breaks)
+        assert found.time is not None and found.time < t0
+        shown = c.wait_until(lambda: c.text_containing("collision-detected"))
+        assert "a false alarm" in shown and fmt(found.time, "s") in shown and "background:#fff3cd" in shown
+
+        # a push from T on acts on no sample of the loop: refused, not reported as missed
+        c.set_value("push starts at (s)", T)
+        time.sleep(SETTLE)
+        c.click("simulate the push")
+        refused = c.wait_until(lambda: c.text_containing("⚠ push start: "))
+        assert fmt(T, "s") in refused
+        assert series(c, R_CHART) is None
     assert "Traceback" not in live_server.log()
