@@ -195,7 +195,12 @@ class Regulator(ShownAnswer):
             self.iterations = gui.add_number(
                 "iterations, learning (count)", initial_value=6, min=1, max=MOST_ITERATIONS, step=1
             )
+            self.inputs = [  # (handle, default): what reset restores
+                (h, h.value)
+                for h in (self.law, *self.q_d, *self.KP, *self.KD, self.duration, self.gamma, self.iterations)
+            ]
             gui.add_button("simulate").on_click(lambda _e: self.simulate())
+            gui.add_button("reset the regulation folder").on_click(lambda _e: self.reset())
             self.out = gui.add_html("")
             self.errors_chart = iteration_chart(
                 gui, ERRORS_CHART, [(f"‖q_d − q_i‖ ({either(joint)})", "#333333")]
@@ -236,6 +241,17 @@ class Regulator(ShownAnswer):
     def stop(self) -> int:
         """Supersede every request so far (stopping the admitted simulation)."""
         return self.solves.stop()
+
+    def reset(self) -> None:
+        """The folder's inputs back to their defaults, no answer shown, any simulation stopped."""
+        self.stop()
+        with self.lab.lock:
+            if self.lab.closed:
+                return
+            for handle, default in self.inputs:
+                if handle.value != default:
+                    handle.value = default
+            self._refused("")
 
     def _request(self) -> Request:
         if self.law.value not in LAWS:

@@ -378,4 +378,19 @@ def test_the_regulation_folder_learns_gravity_as_the_engine_does(live_server):
         c.click("simulate")
         c.wait_until(lambda: c.text_containing("regulation-error"))
         c.wait_until(lambda: series(c, ERRORS_CHART) is None)
+        # the folder's reset: every input back to what it opened with, no answer shown
+        c.set_value("regulation law", LEARNING)
+        c.set_value(labels(c, "KP,")[0], 150.0)
+        c.set_value("iterations, learning (count)", 3)  # a chart of more points than its placeholder's 2
+        time.sleep(SETTLE)
+        c.click("simulate")
+        c.wait_until(lambda: series(c, ERRORS_CHART), timeout=120)
+        c.click("reset the regulation folder")
+        c.wait_until(lambda: series(c, Q_CHART) is None and series(c, ERRORS_CHART) is None)
+        assert c.value("regulation law") == "PD + gravity compensation g(q)"
+        assert [c.value(label) for label in labels(c, "KP,")] == [100.0] * n
+        assert c.value("γ, learning: the gain γ K_P (no unit)") == 2.0
+        assert c.value("iterations, learning (count)") == 6
+        assert c.value("duration of the regulation (s)") == 5.0
+        assert not c.text_containing("learning-condition") and not c.text_containing("regulation-error")
     assert "Traceback" not in live_server.log()
