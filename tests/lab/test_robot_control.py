@@ -31,7 +31,7 @@ from app.robots.control.laws import (
 from app.robots.control.loop import simulate
 from app.robots.control.plant import plant
 from app.robots.control.tracking import passivity, pd_feedforward
-from tests.lab.test_robot_lab_exercises import SETTLE, chart, labels, played_on_the_robot, series
+from tests.lab.test_robot_lab_exercises import SETTLE, chart, drawable, labels, played_on_the_robot, series
 from tests.viser_client import ViserClient
 
 E_CHART = "e(t) = q_d(t) − q(t), the tracking error"
@@ -150,6 +150,7 @@ def test_the_folder_charts_the_engines_closed_loop(live_server, name, law, sine,
         scale = np.abs(out.tau).max()
         np.testing.assert_allclose(np.array(tau_data[1 : n + 1]).T, out.tau, rtol=1e-6, atol=1e-8 * scale)
         assert np.all(np.isnan(tau_data[n + 1])) and np.all(np.isnan(tau_data[n + 2]))  # no bound: none drawn
+        assert drawable(chart(c, TAU_CHART))  # and the torques still are
         np.testing.assert_allclose(e_data[1 : n + 1][0][0], e0, atol=1e-12)  # it starts at e(0)
         assert np.ptp(out.q, axis=0).max() > 0.05  # the robot moves: not a chart of a robot at rest
         # the readouts: |e(T)| and max |τi|, as the engine's numbers say
@@ -377,4 +378,19 @@ def test_the_regulation_folder_learns_gravity_as_the_engine_does(live_server):
         c.click("simulate")
         c.wait_until(lambda: c.text_containing("regulation-error"))
         c.wait_until(lambda: series(c, ERRORS_CHART) is None)
+        # the folder's reset: every input back to what it opened with, no answer shown
+        c.set_value("regulation law", LEARNING)
+        c.set_value(labels(c, "KP,")[0], 150.0)
+        c.set_value("iterations, learning (count)", 3)  # a chart of more points than its placeholder's 2
+        time.sleep(SETTLE)
+        c.click("simulate")
+        c.wait_until(lambda: series(c, ERRORS_CHART), timeout=120)
+        c.click("reset the regulation folder")
+        c.wait_until(lambda: series(c, Q_CHART) is None and series(c, ERRORS_CHART) is None)
+        assert c.value("regulation law") == "PD + gravity compensation g(q)"
+        assert [c.value(label) for label in labels(c, "KP,")] == [100.0] * n
+        assert c.value("γ, learning: the gain γ K_P (no unit)") == 2.0
+        assert c.value("iterations, learning (count)") == 6
+        assert c.value("duration of the regulation (s)") == 5.0
+        assert not c.text_containing("learning-condition") and not c.text_containing("regulation-error")
     assert "Traceback" not in live_server.log()
