@@ -20,6 +20,7 @@ import viser
 from app.lab import internal, viser_threads
 from app.lab.robot_panel import RobotLab
 from app.lab.session import PANELS, Session
+from app.lab.tab import Tab
 from app.settings import Settings
 
 log = logging.getLogger("rplab.lab")
@@ -48,7 +49,7 @@ class Lab:
     def __init__(self, settings: Settings):
         self.settings = settings
         self._lock = threading.Lock()
-        self.sessions: dict[tuple[str, int], Session] = {}
+        self.sessions: dict[tuple[str, int], Tab] = {}
         self._departed: set[tuple[str, int]] = set()
         self.servers: dict[str, viser.ViserServer] = {}
         self._seeds: dict[str, Callable[[], dict | None]] = {}
@@ -64,7 +65,7 @@ class Lab:
         name: str,
         exercises: tuple[int, ...],
         seed: Callable[[], dict | None] | None = None,
-        session: Callable[[viser.ViserServer, viser.ClientHandle], Session | RobotLab] | None = None,
+        session: Callable[[viser.ViserServer, viser.ClientHandle], Tab] | None = None,
     ) -> viser.ViserServer:
         """Start one more lab server; each new tab on it starts from seed() when given (classroom mode).
 

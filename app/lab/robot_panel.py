@@ -6,22 +6,19 @@ Newton-Euler algorithm's M, c, g, tau (app.robots.newton_euler, as POST /api/rob
 (app.robots.motion.periodic_motion) and the readouts and the τ(t) chart follow the motion. Every number
 comes from app.robots; this module only reads controls, calls and draws.
 
-Viser runs sync callbacks concurrently on a pool: a moved control only marks the tab dirty, and one
-worker at a time recomputes from the controls' latest values (as app.lab.session does).
+The tab itself (its lock, life, player, recompute loop and animation) is app.lab.tab's; the other
+folders (exercise types, control) play motions of their own on the same robot.
 """
 
-import logging
 import math
-import threading
 from dataclasses import dataclass
 
 import numpy as np
 import viser
 
 from app import robots
-from app.lab.controls import Player, Slider, all_finite, fit_panel, fmt, fmt_vector
+from app.lab.controls import Slider, all_finite, fmt, fmt_vector
 from app.lab.panels import Chart, Motion, escape
-from app.lab.recompute import Coalesced
 from app.lab.robot_collision import Collision
 from app.lab.robot_contact import ContactFolder
 from app.lab.robot_control import Control
@@ -29,12 +26,11 @@ from app.lab.robot_elastic import ElasticFolder
 from app.lab.robot_exercises import ExerciseTypes
 from app.lab.robot_regulation import SERIES_COLORS
 from app.lab.robot_scene import RobotDrawing
+from app.lab.tab import StatusLine, Tab, warning
 from app.robots import units
 from app.robots.motion import periodic_motion
 from app.robots.newton_euler import NewtonEulerRobot
 from app.services.lab_address import description_at
-
-log = logging.getLogger("rplab.lab")
 
 SAMPLES = 241  # points along one period of the played motion
 READOUT_EVERY = 6  # ticks between readout updates while playing (5 Hz at 30 Hz)
@@ -122,57 +118,47 @@ class State:
     tool_path: np.ndarray
 
 
-class RobotLab(Coalesced):
+class RobotLab(Tab):
     """The robot lab of one connected tab."""
 
     def __init__(self, client: viser.ClientHandle, path: str | None):
-        self.client, self.path = client, path
-        self.lock = threading.RLock()
-        self.closed = False
-        Coalesced.__init__(self)
+        Tab.__init__(self, client)
+        self.path = path
         self.state: State | None = None
-        self.player: Player | None = None
         self.drawing: RobotDrawing | None = None
         self.exercises: ExerciseTypes | None = None
         self.control: Control | None = None
         self._ticks = 0
-        self._was_playing: dict[int, bool] = {}  # each player's state at the last tick (0: the lab's motion)
 
     # -- building
-    # Every lab's build(seed); a robot lab starts from its path, never from a snapshot.
-    def build(self, seed: dict | None = None) -> None:  # noqa: ARG002
-        """The tab's scene and panel for the robot its path names; a plain message if there is none."""
-        with self.lock:
-            if self.closed:
-                return
-            gui = self.client.gui
-            try:
-                d = description_at(self.path or "")
-            except robots.DescriptionError as error:
-                gui.add_html(_warning(f"No robot here: {error.field}: {error.rule}"))
-                return
-            f = robots.dynamics(d)  # derived already by the page's route, or Newton-Euler's numbers
-            if isinstance(f, NewtonEulerRobot):  # too large or too costly to derive
-                m = None
-                self.plane_normal = f.plane_normal(d.values)
-            else:
-                m = robots.model(d)
-                self.plane_normal = m.plane_normal
-            self.d, self.m, self.f = d, m, f
-            self.kinds = d.joint_types
-            self.reach = reach_of(f, d)
-            self.ranges = JointRanges.of(self.kinds, self.reach)
-            self.units_M = units.inertia_units(d)
-            self.units_force = [units.force_unit(k) for k in self.kinds]
-            if m is not None:
-                self.units_a = units.coefficient_units(d, m.coefficients)
-                self.units_Y = units.regressor_units(d, m.coefficients)
-            self.drawing = RobotDrawing(self.client.scene, d, f, self.reach, [r[:2] for r in self.ranges.q])
-            with self.suspended():
-                self._build_panel(gui)
-            self.frame_camera()
-            fit_panel(self.client)  # the 3D view keeps most of the frame, as in the exam's labs
-        self.request_recompute()
+    # A robot lab starts from its path, never from a snapshot.
+    def _build(self, seed: dict | None) -> bool:  # noqa: ARG002
+        """The scene and panel for the robot its path names; a plain message if there is none."""
+        gui = self.client.gui
+        try:
+            d = description_at(self.path or "")
+        except robots.DescriptionError as error:
+            gui.add_html(warning(f"No robot here: {error.field}: {error.rule}"))
+            return False
+        f = robots.dynamics(d)  # derived already by the page's route, or Newton-Euler's numbers
+        if isinstance(f, NewtonEulerRobot):  # too large or too costly to derive
+            m = None
+            self.plane_normal = f.plane_normal(d.values)
+        else:
+            m = robots.model(d)
+            self.plane_normal = m.plane_normal
+        self.d, self.m, self.f = d, m, f
+        self.kinds = d.joint_types
+        self.reach = reach_of(f, d)
+        self.ranges = JointRanges.of(self.kinds, self.reach)
+        self.units_M = units.inertia_units(d)
+        self.units_force = [units.force_unit(k) for k in self.kinds]
+        if m is not None:
+            self.units_a = units.coefficient_units(d, m.coefficients)
+            self.units_Y = units.regressor_units(d, m.coefficients)
+        self.drawing = RobotDrawing(self.client.scene, d, f, self.reach, [r[:2] for r in self.ranges.q])
+        self._build_panel(gui)
+        return True
 
     def _build_panel(self, gui: viser.GuiApi) -> None:
         d, n = self.d, self.d.n
@@ -183,7 +169,7 @@ class RobotLab(Coalesced):
         )
         if self.m is None:
             gui.add_html(_numeric_note())
-        self.status = gui.add_html("", visible=False)
+        self.status = StatusLine(gui)
         self.sliders: list[Slider] = []
 
         def slider(label, lo, hi, step, default) -> Slider:
@@ -218,8 +204,7 @@ class RobotLab(Coalesced):
                 top = self.ranges.q[self.kinds.index("P")][1]
                 self.amplitude_P = slider("amplitude, prismatic (m)", 0.0, top, top / 100, round(top / 4, 3))
             self.period = slider("period T (s)", 0.5, 20.0, 0.1, 4.0)
-            self.player = Player(gui, self.lock, self._seek)
-            self.player.toggle()  # start paused: the robot stands at the sliders' state
+            self.add_player(gui).toggle()  # start paused: the robot stands at the sliders' state
             self.chart = Chart(
                 gui,
                 "τ(t) along the motion",
@@ -236,6 +221,7 @@ class RobotLab(Coalesced):
                 self.params[name] = slider(label, *parameter_range(value, unit), value)
         self.exercises = ExerciseTypes(self, gui)  # the solvers take either numeric model
         self.control = Control(self, gui, subfolders=(Collision, ContactFolder, ElasticFolder))
+        self.folders = [self.exercises, self.control]
         with gui.add_folder("View", expand_by_default=False):
             self.frames_box = gui.add_checkbox("joint frames", initial_value=True)
             self.frames_box.on_update(lambda _e: self._show_frames())
@@ -244,7 +230,7 @@ class RobotLab(Coalesced):
             gui.add_button("Frame the robot", icon=viser.Icon.FOCUS_CENTERED).on_click(
                 lambda _e: self.frame_camera()
             )
-        gui.add_button("Reset to defaults", icon=viser.Icon.REFRESH).on_click(lambda _e: self.reset())
+        self.add_reset(gui)
 
     # -- controls
     def _show_frames(self) -> None:
@@ -270,40 +256,23 @@ class RobotLab(Coalesced):
 
     def reset(self) -> None:
         """Every control back to its default, the motion paused at t = 0, the camera reframed."""
-        with self.lock:
-            if self.closed or self.player is None:
-                return
-            with self.suspended():
-                for s in self.sliders:
-                    s.reset()
-                self.frames_box.value = True
-                self.trail_box.value = True
-                self.player.t = 0.0
-                if self.player.playing:
-                    self.player.toggle()
-                self.player.scrubber.value = 0.0
-        self.request_recompute()
+        Tab.reset(self)
         self.frame_camera()
 
-    def _seek(self, t: float) -> None:
-        if not self.closed and self.state is not None:
-            self.show(t, force=True)
+    def _defaults(self) -> None:
+        if self.player is None:
+            return
+        for s in self.sliders:
+            s.reset()
+        self.frames_box.value = True
+        self.trail_box.value = True
+        if self.player.playing:
+            self.player.toggle()
+        self.player.scrubber.value = 0.0
 
-    # -- recomputation, coalesced (latest value wins)
-    def _recompute_once(self) -> None:
-        try:
-            state = self.compute()
-            error = None
-        except Exception as e:  # a bug must not crash the tab: say so in the panel and log it
-            log.exception("robot lab recomputation failed")
-            state, error = None, f"This setting could not be computed ({type(e).__name__}: {e})."
-        with self.lock:
-            if self.closed:
-                return
-            if state is None:
-                self._show_status(error)
-                return
-            self.apply(state)
+    # -- what the tab computes and shows: the model at the sliders' state and along their motion
+    def recomputed(self) -> "RobotLab":
+        return self
 
     def compute(self) -> State:
         """Read the controls and evaluate the compiled model at the state and along the motion."""
@@ -342,7 +311,7 @@ class RobotLab(Coalesced):
             tool_path=f.tool(qs, values),
         )
 
-    def apply(self, s: State) -> None:
+    def apply(self, s: State) -> str | None:
         """Show a recomputation: geometry for new values, trail, chart, readouts, pose."""
         previous = self.state
         if previous is None or previous.values != s.values:
@@ -353,19 +322,13 @@ class RobotLab(Coalesced):
         self.player.set_duration(s.motion.duration)
         t = self.player.t
         self.chart.set_data(s.motion.t, list(s.motion_tau.T), t)
-        if not all_finite(s.M, s.c, s.g, s.tau, *(x for x in (s.Y, s.a) if x is not None)):
-            self._show_status("The model gave a non-finite number at this setting; readouts show —.")
-        else:
-            self._show_status(None)
         self.show(t, force=True)
+        if not all_finite(s.M, s.c, s.g, s.tau, *(x for x in (s.Y, s.a) if x is not None)):
+            return "The model gave a non-finite number at this setting; readouts show —."
+        return None
 
-    def _show_status(self, message: str | None) -> None:
-        if message is None:
-            if self.status.visible:
-                self.status.visible = False
-            return
-        self.status.content = _warning(message)
-        self.status.visible = True
+    def motion(self) -> Motion | None:
+        return None if self.state is None else self.state.motion
 
     # -- showing a time of the motion
     def _at_sliders(self) -> bool:
@@ -377,7 +340,7 @@ class RobotLab(Coalesced):
         if s is None:
             return
         if self._at_sliders():
-            if not self._exercise_playing():  # an exercise's played motion holds the robot
+            if not self.folder_playing():  # an exercise's played motion holds the robot
                 self.drawing.set_pose(s.q)
             self._readouts(s.q, s.dq, s.ddq, s.M, s.c, s.g, s.tau, s.Ya, s.Y, s.a, None)
             self.chart.mark(0.0, force=force)
@@ -436,51 +399,10 @@ class RobotLab(Coalesced):
             f"<b>Y a</b> = <span id='robot-Ya'>{fmt_vector(Ya, force)}</span> (equals τ)</div>"
         )
 
-    # -- animation
-    def _folders(self) -> list:
-        """The folders that play a motion of their own on the robot."""
-        return [f for f in (self.exercises, self.control) if f is not None]
-
-    def _playbacks(self) -> list:
-        return [p for f in self._folders() for p in f.playbacks]
-
-    def _exercise_playing(self) -> bool:
-        return any(p.playing for p in self._playbacks())
-
-    def _one_player_at_a_time(self) -> None:
-        """The player started since the last tick pauses the others: they all pose the same robot."""
-        players = [self.player, *(p.player for p in self._playbacks())]
-        playing = [p.playing for p in players]
-        if sum(playing) > 1:
-            started = [i for i, now in enumerate(playing) if now and not self._was_playing.get(i, False)]
-            keep = started[-1] if started else playing.index(True)
-            for i, p in enumerate(players):
-                if playing[i] and i != keep:
-                    p.toggle()
-        self._was_playing = {i: p.playing for i, p in enumerate(players)}
-
-    def tick(self, dt: float) -> None:
-        """Advance this tab's motion (or an exercise's) by dt seconds; skipped if the tab is busy."""
-        if not self.lock.acquire(blocking=False):
-            return
-        try:
-            if self.closed or self.player is None or self.state is None:
-                return
-            self._one_player_at_a_time()
-            if self.player.advance(dt):
-                self.show(self.player.t)
-            for folder in self._folders():
-                folder.tick(dt)
-        finally:
-            self.lock.release()
-
     def close(self) -> None:
         with self.lock:
-            self.closed = True
-            self.player = None
+            Tab.close(self)
             self.drawing = None
-            for folder in self._folders():
-                folder.stop()  # their solves end at their next step, unseen
 
 
 def _matrix(rows, unit_rows, element_id: str) -> str:
@@ -506,11 +428,4 @@ def _numeric_note() -> str:
         "M(q), c, g and τ are computed numerically by the Newton–Euler algorithm, as "
         "<code>POST /api/robots/dynamics</code> does, and so are the exercise types below. Y a, the "
         "symbolic linear parametrization, and h in closed form need a derivable robot.</div>"
-    )
-
-
-def _warning(message: str) -> str:
-    return (
-        "<div role='status' style='background:#fff3cd;color:#664d03;border:1px solid #e0c36a;"
-        f"padding:6px 8px;border-radius:4px;font-size:0.85em'>⚠ {escape(message)}</div>"
     )

@@ -1,18 +1,11 @@
-"""One browser tab's lab: its scene, its panel, its player; created on connect, released on disconnect.
+"""The exam's lab in one browser tab: one exercise shown at a time, a dropdown to choose it.
 
-Viser runs sync callbacks concurrently on a thread pool, so every tab guards its state with one lock.
-A dragged slider fires many callbacks; they only mark the tab dirty, and whichever callback finds no
-recomputation running becomes the tab's single worker and recomputes until the tab is clean again,
-always from the sliders' latest values. So the latest value wins and no backlog builds up.
+Each exercise is a panel (app.lab.panels) in a folder of its own; the tab itself (its lock, life,
+player, recompute loop and animation) is app.lab.tab's.
 """
-
-import logging
-import threading
 
 import viser
 
-from app.errors import NoSolutionError, ParameterError
-from app.lab.controls import Player, fit_panel
 from app.lab.geometry import RobotScene, set_camera
 from app.lab.panels import Panel
 from app.lab.panels.ex1 import Ex1Panel
@@ -20,54 +13,36 @@ from app.lab.panels.ex2 import Ex2Panel
 from app.lab.panels.ex3 import Ex3Panel
 from app.lab.panels.ex4 import Ex4Panel
 from app.lab.panels.ex5 import Ex5Panel
-from app.lab.recompute import Coalesced
+from app.lab.tab import Tab
 from app.robot import DEFAULT_ROBOT
 
-log = logging.getLogger("rplab.lab")
-
 PANELS: dict[int, type[Panel]] = {1: Ex1Panel, 2: Ex2Panel, 3: Ex3Panel, 4: Ex4Panel, 5: Ex5Panel}
-EXPECTED_ERRORS = (NoSolutionError, ParameterError)
 
 
-class Session(Coalesced):
+class Session(Tab):
     """The lab of one connected client, showing one exercise at a time."""
 
     def __init__(self, client: viser.ClientHandle, exercises: tuple[int, ...]):
-        self.client = client
+        Tab.__init__(self, client)
         self.exercises = exercises
-        self.lock = threading.RLock()
-        self.closed = False
-        Coalesced.__init__(self)
         self.panel: Panel | None = None
-        self.player: Player | None = None
         self._folder = None
 
-    def build(self, seed: dict | None = None) -> None:
-        """Create this tab's scene and GUI (on connect), from `seed` (a snapshot) if given.
-
-        Building and seeding happen under one hold of the lock, so a control the browser moves
-        meanwhile is applied after the seed, not overwritten by it. A tab that already left is skipped.
-        """
-        with self.lock:
-            if self.closed:
-                return
-            exercises = self.exercises
-            start = seed.get("exercise") if seed and seed.get("exercise") in exercises else exercises[0]
-            first = PANELS[start]
-            self.scene = RobotScene(self.client.scene, first.plane, DEFAULT_ROBOT)
-            gui = self.client.gui
-            gui.add_markdown("**RP robot lab** · Robotics 2, 19 Sep 2024")
-            if len(exercises) > 1:
-                options = {PANELS[n].title: n for n in exercises}
-                self.chooser = gui.add_dropdown("exercise", tuple(options), initial_value=first.title)
-                self.chooser.on_update(lambda _e: self._chosen(options))
-            if seed:
-                with self.suspended():
-                    self.switch(start)
-                self.restore(seed)
-            else:
-                self.switch(start)
-            fit_panel(self.client)
+    def _build(self, seed: dict | None) -> bool:
+        exercises = self.exercises
+        start = seed.get("exercise") if seed and seed.get("exercise") in exercises else exercises[0]
+        first = PANELS[start]
+        self.scene = RobotScene(self.client.scene, first.plane, DEFAULT_ROBOT)
+        gui = self.client.gui
+        gui.add_markdown("**RP robot lab** · Robotics 2, 19 Sep 2024")
+        if len(exercises) > 1:
+            options = {PANELS[n].title: n for n in exercises}
+            self.chooser = gui.add_dropdown("exercise", tuple(options), initial_value=first.title)
+            self.chooser.on_update(lambda _e: self._chosen(options))
+        self._show_exercise(start)
+        if seed:
+            self.restore(seed)
+        return True
 
     # -- exercise switching and building
     def _chosen(self, options: dict[str, int]) -> None:
@@ -79,88 +54,64 @@ class Session(Coalesced):
             self.chooser.value = self.panel.title
 
     def switch(self, number: int) -> None:
-        """Show exercise `number`: a fresh panel (and player) in a fresh folder, the right plane."""
+        """Show exercise `number` with its camera, then compute it once."""
         with self.lock:
             if self.closed or (self.panel is not None and self.panel.number == number):
                 return
-            if self.panel is not None:
-                self.panel.remove()
-            if self._folder is not None:
-                self._folder.remove()
-            cls = PANELS[number]
-            gui = self.client.gui
             with self.suspended():
-                self._folder = gui.add_folder(cls.title)
-                with self._folder:
-                    # The player first: play/pause is in view without scrolling the panel.
-                    self.player = None
-                    if cls.animated:
-                        with gui.add_folder("Animation"):
-                            self.player = Player(gui, self.lock, self._seek)
-                    self.panel = cls(self)
-                    self.panel.build()
-                    reset = gui.add_button("Reset to defaults", icon=viser.Icon.REFRESH)
-                    reset.on_click(lambda _e: self.reset())
-            self.scene.set_plane(cls.plane)
-            set_camera(self.client, cls.plane)
+                self._show_exercise(number)
+            self.frame_camera()
         self.request_recompute()
 
-    def reset(self) -> None:
-        """Every control of the current exercise back to its default, then one recomputation."""
-        with self.lock:
-            if self.panel is None:
-                return
-            with self.suspended():
-                self.panel.reset()
-                if self.player is not None:
-                    self.player.t = 0.0
-        self.request_recompute()
+    def _show_exercise(self, number: int) -> None:
+        """A fresh panel (and player) of exercise `number` in a fresh folder, the scene in its plane."""
+        if self.panel is not None:
+            self.panel.remove()
+        if self._folder is not None:
+            self._folder.remove()
+        cls = PANELS[number]
+        gui = self.client.gui
+        self._folder = gui.add_folder(cls.title)
+        with self._folder:
+            # The player first: play/pause is in view without scrolling the panel.
+            self.player = None
+            if cls.animated:
+                with gui.add_folder("Animation"):
+                    self.add_player(gui)
+            self.panel = cls(self)
+            self.panel.build()
+            self.add_reset(gui)
+        self.scene.set_plane(cls.plane)
 
-    def _seek(self, t: float) -> None:
-        if self.panel is not None and not self.closed:
-            self.panel.show(t)
+    def frame_camera(self) -> None:
+        """From the front for a vertical plane, from above for a horizontal one."""
+        if self.panel is not None:
+            set_camera(self.client, self.panel.plane)
 
-    # -- recomputation, coalesced
-    def _recompute_once(self) -> None:
+    def _defaults(self) -> None:
+        if self.panel is not None:
+            self.panel.reset()
+
+    # -- what the tab computes and shows: the exercise's panel
+    def recomputed(self) -> Panel | None:
+        return self.panel
+
+    def apply(self, result) -> None:
         panel = self.panel
-        if panel is None:
-            return
-        result, error = None, None
-        try:
-            result = panel.compute()  # solvers only; outside the lock so animation keeps ticking
-        except EXPECTED_ERRORS as e:
-            error = str(e)
-        except Exception as e:  # a bug must not crash the tab: say so in the panel and log it
-            log.exception("lab recomputation failed")
-            error = f"This setting could not be computed ({type(e).__name__}: {e})."
-        with self.lock:
-            if self.closed or panel is not self.panel:
-                return
-            if error is not None:
-                panel.show_error(error)
-                return
-            panel.clear_error()
-            t = self.player.t if self.player is not None else 0.0
-            panel.apply(result, t)
-            if self.player is not None and panel.motion is not None:
-                self.player.set_duration(panel.motion.duration)
-                t = self.player.t
-            panel.show(t)
-        # Sent now rather than in Viser's next 1/60 s window: the user is waiting for this readout.
-        self.client.flush()
+        assert panel is not None  # the tab checked that the result is this panel's
+        t = self.player.t if self.player is not None else 0.0
+        panel.apply(result, t)
+        if self.player is not None and panel.motion is not None:
+            self.player.set_duration(panel.motion.duration)
+            t = self.player.t
+        panel.show(t)
 
-    # -- animation
-    def tick(self, dt: float) -> None:
-        """Advance this tab's animation by dt seconds; skipped if the tab is busy (never blocks)."""
-        if not self.lock.acquire(blocking=False):
-            return
-        try:
-            if self.closed or self.player is None or self.panel is None or self.panel.motion is None:
-                return
-            if self.player.advance(dt):
-                self.panel.show(self.player.t)
-        finally:
-            self.lock.release()
+    def motion(self):
+        return None if self.panel is None else self.panel.motion
+
+    def show(self, t: float, force: bool = False) -> None:  # noqa: ARG002 - a panel's charts pace themselves
+        if self.panel is not None:
+            self.panel.show(t)
 
     # -- snapshots: what classroom mode mirrors and seeds (exercise, control values, player)
     def snapshot(self) -> dict | None:
@@ -191,21 +142,7 @@ class Session(Coalesced):
                         self.player.load(snap["player"])
         self.request_recompute()
 
-    def show_at(self, t: float) -> None:
-        """Pose this tab at animation time t of another clock (classroom followers); never blocks."""
-        if not self.lock.acquire(blocking=False):
-            return
-        try:
-            if self.closed or self.player is None or self.panel is None or self.panel.motion is None:
-                return
-            self.player.t = t
-            self.panel.show(t)
-        finally:
-            self.lock.release()
-
     def close(self) -> None:
-        """The client left: stop touching its handles (writes would only warn)."""
         with self.lock:
-            self.closed = True
+            Tab.close(self)
             self.panel = None
-            self.player = None

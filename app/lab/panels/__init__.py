@@ -19,6 +19,7 @@ from app import printed
 from app.exercises import rp
 from app.lab.controls import Slider
 from app.lab.geometry import Plane
+from app.lab.tab import StatusLine
 from app.robot import DEFAULT_ROBOT, UNITS, Robot
 from app.trajectory import DEFAULT_TRAJECTORY, Trajectory
 
@@ -133,7 +134,7 @@ class Panel:
         self.sliders: list[Slider] = []
         self.charts: list[Chart] = []
         self.motion: Motion | None = None
-        self.status = self.gui.add_html("", visible=False)
+        self.status = StatusLine(self.gui)  # a refused setting, shown by the tab
 
     # -- helpers for subclasses
     def slider(self, label: str, lo: float, hi: float, step: float, default: float) -> Slider:
@@ -168,18 +169,6 @@ class Panel:
     def robot(self) -> Robot:
         """The robot of the sliders (parameters without a slider keep their defaults)."""
         return DEFAULT_ROBOT.replace(**{name: s.read() for name, s in getattr(self, "params", {}).items()})
-
-    def show_error(self, message: str) -> None:
-        """A plain message in the panel; the last valid result stays on screen."""
-        self.status.content = (
-            "<div style='background:#fff3cd;color:#664d03;border:1px solid #e0c36a;padding:6px 8px;"
-            f"border-radius:4px;font-size:0.85em'>⚠ {_escape(message)}</div>"
-        )
-        self.status.visible = True
-
-    def clear_error(self) -> None:
-        if self.status.visible:
-            self.status.visible = False
 
     def reset(self) -> None:
         for s in self.sliders:
