@@ -3,7 +3,7 @@
 Each folder that computes a motion (the momentum integral's q(t), the minimum-time path at T, the
 simulated regulation) gets one: play, pause, scrub, speed and loop; the robot posed at the current
 time, its charts marked there, and a one-line readout of the sampled numbers at that time. The lab
-(app.lab.robot_panel) lets one player at a time move the robot.
+(app.lab.tab) lets one player at a time move the robot.
 """
 
 from collections.abc import Callable

@@ -12,11 +12,9 @@ clean again, always from the controls' latest values (app.lab.recompute). The so
 the lock, so the animation keeps ticking; their result is shown under it.
 """
 
-import contextlib
 import html
 import logging
 import threading
-from collections.abc import Iterator
 from typing import Protocol
 
 import viser
@@ -198,32 +196,37 @@ class Tab(Coalesced):
                     p.toggle()
         self._was_playing = {i: p.playing for i, p in enumerate(players)}
 
-    @contextlib.contextmanager
-    def _posable(self) -> Iterator[bool]:
-        """The lock held if it is free (never waits), and whether there is a motion to pose."""
+    def _held_to_pose(self) -> bool:
+        """Take the lock if it is free (never waits) and there is a motion to pose; False: not taken."""
         if not self.lock.acquire(blocking=False):
-            yield False
-            return
-        try:
-            yield not (self.closed or self.player is None or self.motion() is None)
-        finally:
+            return False
+        if self.closed or self.player is None or self.motion() is None:
             self.lock.release()
+            return False
+        return True
 
     def tick(self, dt: float) -> None:
         """Advance this tab's motion (or a folder's) by dt seconds; skipped if the tab is busy (never blocks)."""
-        with self._posable() as posable:
-            if not posable or self.player is None:
-                return
-            self._one_player_at_a_time()
+        if not self._held_to_pose():
+            return
+        try:
+            if self.folders:  # only then is there another player to pause
+                self._one_player_at_a_time()
+            assert self.player is not None  # held to pose: there is one
             if self.player.advance(dt):
                 self.show(self.player.t)
             for folder in self.folders:
                 folder.tick(dt)
+        finally:
+            self.lock.release()
 
     def show_at(self, t: float) -> None:
         """Pose this tab at time t of another clock (classroom followers); never blocks."""
-        with self._posable() as posable:
-            if not posable or self.player is None:
-                return
+        if not self._held_to_pose():
+            return
+        try:
+            assert self.player is not None  # held to pose: there is one
             self.player.t = t
             self.show(t)
+        finally:
+            self.lock.release()
