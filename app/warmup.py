@@ -64,6 +64,10 @@ def _warm() -> None:
     except BaseException as error:  # every gated request then reports it instead of waiting forever
         done.set_exception(error)
         warmed.set_exception(error)
+        from app import workers  # here: importing it at start-up would cost the port's first answer
+
+        if workers.closing():  # the server stopped while warming (its workers killed): no bug to print
+            return
         raise
     done.set_result(seconds)
     with _lock:

@@ -520,6 +520,11 @@ def shared_pool(name: str, **config: Any) -> WorkerPool:
         return _pools[name]
 
 
+def closing() -> bool:
+    """Whether the server is stopping (close_all called, open_all not since)."""
+    return _closing.is_set()
+
+
 def open_all() -> None:
     """At start-up: admitted jobs run again (an app started after another stopped, as tests do)."""
     _closing.clear()
