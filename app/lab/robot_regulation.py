@@ -200,8 +200,8 @@ class Regulator(ShownAnswer):
                 for h in (self.law, *self.q_d, *self.KP, *self.KD, self.duration, self.gamma, self.iterations)
             ]
             gui.add_button("simulate").on_click(lambda _e: self.simulate())
+            self.out = gui.add_html("")  # right below the button whose answer it says
             gui.add_button("reset the regulation folder").on_click(lambda _e: self.reset())
-            self.out = gui.add_html("")
             self.errors_chart = iteration_chart(
                 gui, ERRORS_CHART, [(f"‖q_d − q_i‖ ({either(joint)})", "#333333")]
             )
