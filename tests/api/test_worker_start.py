@@ -1,7 +1,6 @@
 """A worker whose start-up function reports progress (as the engine's derivation does) still starts and
 answers its first job: the progress must not be read as the worker's "ready"."""
 
-import asyncio
 import math
 
 from app.workers import WorkerPool, report
@@ -15,7 +14,7 @@ def reports_while_starting() -> None:
 def test_a_start_up_that_reports_progress_still_gives_a_working_worker():
     pool = WorkerPool("reporting-start", size=1, queue=2, initializer=f"{__name__}:reports_while_starting")
     try:
-        assert asyncio.run(pool.run(math.factorial, 5, time_limit=60)) == 120
-        assert asyncio.run(pool.run(math.factorial, 6, time_limit=60)) == 720  # and the next job on it
+        assert pool.call(math.factorial, 5, time_limit=60) == 120
+        assert pool.call(math.factorial, 6, time_limit=60) == 720  # and the next job on it
     finally:
         pool.close()
