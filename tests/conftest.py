@@ -115,6 +115,15 @@ class LiveServer:
             self._log.flush()
         return self.log_path.read_text()
 
+    def mark(self) -> None:
+        """Start of a test on this server: `new_log()` is what the server wrote since."""
+        self._mark = len(self.log())
+
+    def new_log(self) -> str:
+        """What the server wrote since `mark()` (the whole log if never marked): on a server the session
+        shares, one test's traceback is that test's failure, not every later test's too."""
+        return self.log()[getattr(self, "_mark", 0) :]
+
     def stop(self) -> None:
         if self.process.poll() is None:
             self.process.terminate()
@@ -141,11 +150,18 @@ def client():
 
 
 @pytest.fixture(scope="session")
-def live_server():
-    """One real rplab process (with the lab) shared by the tests that need it."""
+def _shared_server():
     server = LiveServer()
     yield server
     server.stop()
+
+
+@pytest.fixture
+def live_server(_shared_server):
+    """One real rplab process (with the lab) shared by the tests that need it, marked at each test's
+    start (LiveServer.new_log)."""
+    _shared_server.mark()
+    return _shared_server
 
 
 def missing(reason: str) -> None:
@@ -290,7 +306,7 @@ STARTS_A_PROCESS = re.compile(r"\bLiveServer\b|\blive_server\b|\bPopen\(")
 # property runs and solver sweeps being what costs. `make check` runs the rest.
 SLOW_FILES = frozenset(
     {
-        "test_api_fuzz.py",  # schemathesis: ~40 s to generate its cases at collection, minutes to run
+        "test_api_fuzz.py",  # schemathesis over 38 operations, ~650 cases each: minutes
         "test_robots_oracle.py",  # Kane and energy oracles on every preset and drawn robots: ~290 s
         "test_tracking.py",  # closed loops on drawn robots (each derived): 29 s
         "test_adaptive.py",  # the regressor on drawn robots (each derived), 40 s of adaptation: 20 s
@@ -342,7 +358,7 @@ def file_tiers(path: Path) -> frozenset[str]:
 
 def deselected_whole(path: Path, expression: str) -> bool:
     """True when `-m expression` leaves out every test of this file: then the file is not even
-    imported (collecting the fuzz file alone generates schemathesis' cases for ~40 s)."""
+    imported (collecting a file imports the app and what its tests build at import)."""
     if not expression or not path.name.startswith("test_") or path.suffix != ".py":
         return False
     from _pytest.mark.expression import Expression

@@ -18,12 +18,16 @@ derive, integrate and judge for real).
 import copy
 import json
 import math
+import re
 import zlib
 from types import SimpleNamespace
 
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, seed, settings
+from schemathesis.generation.feedback import FeedbackSources
+from schemathesis.pytest._test_builder import build_operation_test
+from schemathesis.python._constants.orchestrator import make_constants_value_source
 
 from app import robots
 from app.api.check_collision import CollisionCheckIn
@@ -38,20 +42,25 @@ from app.settings import Settings
 from app.variants import variant
 from app.warmup import warm_up
 
-app = create_app(Settings(lab=False))
 # The schema states /api/check's quantities, which the exam's model gives: on a fresh machine (no disk
-# cache) under load that derivation took over schemathesis' default 10 s, and collection failed.
+# cache) under load that derivation took over schemathesis' default 10 s, and loading failed.
 SCHEMA_DEADLINE = 300.0  # s
-schema = schemathesis.openapi.from_asgi("/openapi.json", app, timeout=SCHEMA_DEADLINE)
 SIMULATION = "/api/ex4/simulate"
 ROBOT_ROUTES = "^/api/robots/"
 
 
-@pytest.fixture(scope="module", autouse=True)
-def warmed() -> None:
-    """The model derived before the first case: the lifespan does not run under schemathesis' ASGI
-    client. A fixture, not an import-time call, so collecting the suite derives nothing here."""
-    warm_up()
+@pytest.fixture(scope="module")
+def api_schema():
+    """The app's own schema and schemathesis' feedback for it, loaded when the first fuzz test runs.
+    Through schemathesis' pytest plugin (`schema.parametrize()`), every operation's example and
+    coverage cases were built while pytest collected: ~85 s on this machine, in every xdist worker
+    and in every run that ran none of these tests. Here each operation's are built in its own test."""
+    warm_up()  # the lifespan does not run under schemathesis' ASGI client: the model derived first
+    loaded = schemathesis.openapi.from_asgi(
+        "/openapi.json", create_app(Settings(lab=False)), timeout=SCHEMA_DEADLINE
+    )
+    loaded.hook(map_case)
+    return loaded, FeedbackSources(constants_value_source=make_constants_value_source(loaded))
 
 
 # ------------------------------------------------------------------ values for the rules no schema can say
@@ -539,7 +548,6 @@ def seed_list(seeds: str) -> str:
     return f"{first},{first + 1}-{first + 3}"
 
 
-@schema.hook
 def map_case(context, case):  # noqa: ARG001 - schemathesis's hook signature
     """In a positive case, replace only the fields whose rules no JSON Schema can state."""
     if case.meta is None or not case.meta.generation.mode.is_positive:
@@ -553,30 +561,70 @@ def map_case(context, case):  # noqa: ARG001 - schemathesis's hook signature
     return case
 
 
-@schema.exclude(path=SIMULATION).exclude(path_regex=ROBOT_ROUTES).parametrize()
-@seed(20240919)
-@settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
-def test_every_route_conforms(case):
-    case.call_and_validate(timeout=DERIVATION_DEADLINE)
+def fuzzed(api_schema, method: str, path: str, test, **hypothesis_settings) -> None:
+    """Run schemathesis' test of one operation (its examples, fuzzing and coverage phases), as its
+    pytest plugin builds it, seeded so a failure reproduces."""
+    test = seed(20240919)(
+        settings(deadline=None, suppress_health_check=list(HealthCheck), **hypothesis_settings)(test)
+    )
+    schema, feedback = api_schema
+    build_operation_test(
+        config=schema.config,
+        operation=schema[path][method],
+        test_func=test,
+        given_kwargs={},
+        feedback=feedback,
+    )()
+
+
+def operations(keep) -> list:
+    """(method, path) of each operation of the app's schema whose path `keep` accepts."""
+    return [
+        pytest.param(method.upper(), path, id=f"{method.upper()} {path}")
+        for path, item in SPEC["paths"].items()
+        if keep(path)
+        for method in item
+        if method in HTTP_METHODS
+    ]
+
+
+HTTP_METHODS = {"get", "put", "post", "delete", "options", "head", "patch", "trace"}
+SPEC = create_app(Settings(lab=False)).openapi()  # ~1.5 s: the paths and methods, no case built
+
+
+@pytest.mark.parametrize(
+    ("method", "path"), operations(lambda p: p != SIMULATION and not re.match(ROBOT_ROUTES, p))
+)
+def test_every_route_conforms(api_schema, method, path):
+    def conforms(case):
+        case.call_and_validate(timeout=DERIVATION_DEADLINE)
+
+    fuzzed(api_schema, method, path, conforms, max_examples=25)
 
 
 # Each valid case of these derives, integrates or simulates a robot (up to seconds, not milliseconds):
 # fewer examples keep the suite within its 10 minutes; the rules are each tested in test_schema_rules.
-@schema.include(path_regex=ROBOT_ROUTES).parametrize()
-@seed(20240919)
-@settings(max_examples=6, deadline=None, suppress_health_check=list(HealthCheck))
-def test_every_robot_route_conforms(case):
-    case.call_and_validate(timeout=DERIVATION_DEADLINE)
+@pytest.mark.parametrize(("method", "path"), operations(lambda p: re.match(ROBOT_ROUTES, p)))
+def test_every_robot_route_conforms(api_schema, method, path):
+    def conforms(case):
+        case.call_and_validate(timeout=DERIVATION_DEADLINE)
+
+    fuzzed(api_schema, method, path, conforms, max_examples=6)
 
 
-@schema.include(path=SIMULATION).parametrize()
-@seed(20240919)
-@settings(max_examples=15, deadline=None, suppress_health_check=list(HealthCheck))
-def test_simulation_route_conforms(case):
-    # Each valid run is cut to at most 0.2 s of simulated time: validating thousands of samples against
-    # the schema is what costs here, and long runs are checked in tests/api/test_api.py. Invalid durations
-    # (> 20 s, not a number) are sent as generated.
-    body = case.body
-    if isinstance(body, dict) and type(body.get("duration")) in (int, float) and 0 < body["duration"] <= 20:
-        body["duration"] = min(body["duration"], 0.2)
-    case.call_and_validate()
+@pytest.mark.parametrize(("method", "path"), operations(lambda p: p == SIMULATION))
+def test_simulation_route_conforms(api_schema, method, path):
+    def conforms(case):
+        # Each valid run is cut to at most 0.2 s of simulated time: validating thousands of samples
+        # against the schema is what costs here, and long runs are checked in tests/api/test_api.py.
+        # Invalid durations (> 20 s, not a number) are sent as generated.
+        body = case.body
+        if (
+            isinstance(body, dict)
+            and type(body.get("duration")) in (int, float)
+            and 0 < body["duration"] <= 20
+        ):
+            body["duration"] = min(body["duration"], 0.2)
+        case.call_and_validate()
+
+    fuzzed(api_schema, method, path, conforms, max_examples=15)
