@@ -155,7 +155,7 @@ def test_hostile_values_never_show_nan_and_singular_setting_is_a_plain_message(l
         )
         assert "nan" not in text.lower() and "inf" not in text.lower()
         assert not any("Traceback" in t for t in c.texts())
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 def test_a_value_outside_a_sliders_range_comes_back_as_the_value_used(live_server):

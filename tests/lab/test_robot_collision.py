@@ -126,7 +126,7 @@ def test_the_residual_follows_the_push_and_the_arrow_is_drawn_where_it_acts(live
         c.wait_until(lambda: [label for u, label in buttons(c) if u == other[0]] == ["Play"])
         c.set_value("t, collision (s)", inside - 0.05)
         c.wait_until(lambda: (a := arrow(c))[1] and np.allclose(a[0][1], at, atol=0.5))
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 def test_a_model_error_is_a_false_alarm_and_a_push_after_T_is_refused(live_server):
@@ -180,4 +180,4 @@ def test_a_model_error_is_a_false_alarm_and_a_push_after_T_is_refused(live_serve
         refused = c.wait_until(lambda: c.text_containing("⚠ push start: "))
         assert fmt(T, "s") in refused
         assert series(c, R_CHART) is None
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()

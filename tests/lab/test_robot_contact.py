@@ -134,7 +134,7 @@ def test_the_tool_presses_on_the_wall_as_the_engine_says(live_server):
         f = np.array([np.linalg.norm(sensor(q, dq)) for q, dq in zip(out.q, out.dq, strict=True)])
         np.testing.assert_allclose(f_data[1], f, rtol=1e-6, atol=1e-6)
         assert f.max() > 0.0  # it reached the wall
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 ADMITTANCE = "admittance: x_r tracked by an inner position loop"
@@ -234,7 +234,7 @@ def test_the_admittance_reference_and_the_force_are_the_engines(live_server):
         stray = float(np.abs(tool - wrong[2]).max())
         assert stray > 1e-3 * (depth - distance)
         assert c.wait_until(lambda: fmt(stray, "m") in c.text_containing("contact-stray"))
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 def test_the_hybrid_law_presses_with_F_n_and_slides_at_v_t_on_the_surface(live_server):
@@ -313,4 +313,4 @@ def test_the_hybrid_law_presses_with_F_n_and_slides_at_v_t_on_the_surface(live_s
         c.wait_until(lambda: c.value("contact law") == "impedance, F measured (fed back)")
         c.wait_until(lambda: c.value("K_e, wall stiffness (N/m)") == 2000.0)
         c.wait_until(lambda: c.value("F_n, hybrid: normal force pressed (N)") == 10.0)
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()

@@ -162,7 +162,7 @@ def test_the_folder_charts_the_engines_closed_loop(live_server, name, law, sine,
 
         # the played loop moves the robot: paused, scrubbed to half, the robot stands at q there
         played_on_the_robot(c, d, "t, control (s)", out.t, out.q, E_CHART)
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 def test_a_loop_too_stiff_is_the_engines_message_and_the_folder_works_on(live_server):
@@ -209,7 +209,7 @@ def test_a_loop_too_stiff_is_the_engines_message_and_the_folder_works_on(live_se
         c.wait_until(lambda: c.value("law") == "PD + gravity compensation")
         c.wait_until(lambda: c.value("T, closed loop (s)") == 5.0)
         assert c.value("Kd,1 (N m s/rad)") == 20.0
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 A_CHART = "â(t), the adaptive law's estimates of a (dashed: the true a)"
@@ -301,7 +301,7 @@ def test_the_adaptive_estimates_reach_a_under_an_exciting_reference_and_stall_at
         time.sleep(SETTLE)
         c.click(SIMULATE)
         c.wait_until(lambda: series(c, A_CHART) is None, timeout=120)
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 LEARNING = "PD + iterative gravity learning"
@@ -393,4 +393,4 @@ def test_the_regulation_folder_learns_gravity_as_the_engine_does(live_server):
         assert c.value("iterations, learning (count)") == 6
         assert c.value("duration of the regulation (s)") == 5.0
         assert not c.text_containing("learning-condition") and not c.text_containing("regulation-error")
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()

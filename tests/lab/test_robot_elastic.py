@@ -78,4 +78,4 @@ def test_the_elastic_joints_are_the_engines_loop_and_its_condition(live_server):
         c.click("reset the control folder")
         c.wait_until(lambda: series(c, POSITIONS) is None)
         c.wait_until(lambda: c.value(labels(c, "K, joint")[0]) == 500.0)
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()

@@ -135,7 +135,7 @@ def test_hostile_slider_values_never_show_nan(live_server):
         c.wait_until(lambda: "4 rad/s" in c.text_containing("id='robot-M'"))
         shown = " ".join(c.texts()).lower()
         assert "nan" not in shown and "inf" not in shown and "traceback" not in shown
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 BAD_DESCRIPTION = robots.preset("PRP") | {"links": [{"mass": -1}, {"mass": "m2"}, {"mass": "m3"}]}
@@ -169,7 +169,7 @@ def test_bad_robot_socket_is_closed_with_the_reason(live_server):
         ws.recv(timeout=30)
     assert closed.value.rcvd.code == 1008
     assert closed.value.rcvd.reason.startswith("d: ")
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 def test_joint_ranges_cover_the_robot():

@@ -164,7 +164,7 @@ def test_momentum_and_min_time_charts_hold_the_solvers_series(live_server, name)
         c.click("use T = T*")
         c.wait_until(lambda: "≥ T*: feasible" in c.text_containing("T* ="))
         assert c.value("duration T (s), t = s T") == pytest.approx(T_star)
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 def last_position(client: ViserClient, name: str) -> np.ndarray | None:
@@ -234,7 +234,7 @@ def test_the_lab_regulates_to_q_d_as_the_pd_gravity_route_does(live_server, name
         c.click("simulate")
         c.wait_until(lambda: "⚠ KP: numbers in" in c.text_containing("KP"))
         assert series(c, title) is None
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 @pytest.mark.parametrize("name", ["2R", "PRP", "3R-spatial"])
@@ -306,7 +306,7 @@ def test_hostile_exercise_inputs_say_so_and_never_chart_nan(live_server):
         assert charts_are_finite(c)
         text = " ".join(c.texts()).lower()
         assert "nan" not in text and "traceback" not in text
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 @pytest.mark.parametrize("name", ["2R", "3R", robots.EXAM])

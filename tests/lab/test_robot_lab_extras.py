@@ -63,4 +63,4 @@ def test_the_lab_of_a_robot_with_a_base_payload_and_friction(live_server):
         assert abs(frames[0][2, 3] - 0.8) < 1e-12  # frame 0 is lifted by the base
         text = " ".join(c.texts()).lower()
         assert "nan" not in text and "traceback" not in text
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()

@@ -132,7 +132,7 @@ def test_a_5r_gets_a_working_numeric_lab(live_server):
         c.wait_until(lambda: "4 rad/s" in c.text_containing("id='robot-M'"))
         text = " ".join(c.texts()).lower()
         assert "nan" not in text and "traceback" not in text
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 def test_a_5r_page_embeds_its_numeric_lab(live_server):
@@ -165,7 +165,7 @@ def test_a_dh_angle_that_is_not_a_multiple_of_half_pi_gets_a_numeric_lab_too(liv
         body = {"robot": arm, "q": q, "dq": [0, 0], "ddq": [0, 0]}
         expected = httpx.post(f"{live_server.url}/api/robots/dynamics", json=body, timeout=60).json()
         np.testing.assert_allclose(matrix_readout(c), expected["M"], rtol=1e-3, atol=1e-4)
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
 
 
 def test_a_5r_lab_has_the_exercise_folders_and_they_compute(live_server):
@@ -206,4 +206,4 @@ def test_a_5r_lab_has_the_exercise_folders_and_they_compute(live_server):
         KD = [c.value(label) for label in labels(c, "KD,")]
         route = pd_gravity_compensation(d, q_d, KP, KD, q, None, 0.5, 201)
         c.wait_for_text("regulation-error", f"{route.final_error:.4g}")
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()

@@ -95,4 +95,4 @@ def test_the_lab_circle_is_the_routes_and_sns_keeps_its_bounds(live_server):
             np.abs(np.array(q_of_lambda[1:])).max() > 0.1 + np.abs(q0).max() or np.ptp(q_of_lambda[1]) > 0.5
         )
         assert np.max(drift[1]) < 1e-1  # ...and the tool does not (mm)
-    assert "Traceback" not in live_server.log()
+    assert "Traceback" not in live_server.new_log()
