@@ -21,11 +21,12 @@ def warmed() -> None:
             variant(template, seed)
 
 
-def peak_bytes(job) -> int:
+def peak_bytes(job) -> tuple[int, object]:
+    """The most memory Python held while `job` ran, and what it returned."""
     tracemalloc.start()
     try:
-        job()
-        return tracemalloc.get_traced_memory()[1]
+        result = job()
+        return tracemalloc.get_traced_memory()[1], result
     finally:
         tracemalloc.stop()
 
@@ -43,9 +44,8 @@ def questions(xml: bytes) -> list[tuple[str, str]]:
 
 def test_the_streamed_export_holds_far_less_than_the_file_it_writes(tmp_path):
     warmed()
-    whole = moodle.quiz(TEMPLATES, SEEDS)
-    held = peak_bytes(lambda: moodle.quiz(TEMPLATES, SEEDS))  # the export as one bytes object
-    streamed = peak_bytes(
+    held, whole = peak_bytes(lambda: moodle.quiz(TEMPLATES, SEEDS))  # the export as one bytes object
+    streamed, _ = peak_bytes(
         lambda: write_parts(tmp_path / "q.xml", moodle.parts(TEMPLATES, SEEDS, moodle.QTYPES, 10**9))
     )
     print(
