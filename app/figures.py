@@ -15,8 +15,8 @@ import numpy as np
 from app import model
 from app import symbols as s
 from app.exercises import closed_form, ex2, ex4
-from app.robot import DEFAULT_ROBOT, Robot
-from app.trajectory import DEFAULT_TRAJECTORY, Trajectory
+from app.exercises.rp import DEFAULT_ROBOT, Robot
+from app.exercises.trajectory import DEFAULT_TRAJECTORY, Trajectory
 
 SCALE = 400.0  # drawing units per metre
 MARGIN = 70.0

@@ -4,8 +4,8 @@ import numpy as np
 
 from app import symbols as s
 from app.exercises import ex2, ex3, ex4, ex5
-from app.robot import Robot
-from app.trajectory import Trajectory
+from app.exercises.rp import Robot
+from app.exercises.trajectory import Trajectory
 from bench.timing import figure, median_seconds
 
 TARGET_MS = 0.2  # per slider update, Exercises 2, 3 and 5

@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from app.exercises import ex4, rp
-from app.robot import Robot
+from app.exercises.rp import Robot
 from bench.timing import figure, median_seconds
 
 WRONG_MODEL_TARGET_MS = 20.0  # 4 s at 1 ms with a wrong controller model, fast enough for the lab

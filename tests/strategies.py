@@ -3,7 +3,7 @@
 import numpy as np
 from hypothesis import strategies as st
 
-from app.robot import Robot
+from app.exercises.rp import Robot
 
 _pos = st.floats(0.05, 2.0)
 _nonneg = st.floats(0.0, 2.0)

@@ -6,8 +6,8 @@ from app.api import schemas
 from app.api.errors import blame
 from app.api.fastjson import exact
 from app.exercises import ex4
-from app.robot import Robot
-from app.trajectory import Trajectory
+from app.exercises.rp import Robot
+from app.exercises.trajectory import Trajectory
 
 ROBOT_FIELDS = tuple(schemas.RobotIn.model_fields)
 TRAJECTORY_FIELDS = tuple(schemas.TrajectoryIn.model_fields)

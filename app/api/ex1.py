@@ -10,7 +10,7 @@ from app.api.convert import robot_from, robot_values
 from app.api.errors import blame
 from app.api.fastjson import AnswerCache, FastJSONResponse, all_checked, exact
 from app.exercises import ex1
-from app.robot import DEFAULT_ROBOT
+from app.exercises.rp import DEFAULT_ROBOT
 from app.steps import latex, text
 
 router = APIRouter(tags=["exercise 1"])

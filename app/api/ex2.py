@@ -7,8 +7,8 @@ from app.api.convert import robot_from, robot_values, trajectory_from, trajector
 from app.api.errors import blame
 from app.api.fastjson import AnswerCache, BodyOnce, FastJSONResponse, checked, exact
 from app.exercises import ex2
-from app.robot import Robot
-from app.trajectory import Trajectory
+from app.exercises.rp import Robot
+from app.exercises.trajectory import Trajectory
 
 router = APIRouter(tags=["exercise 2"], route_class=BodyOnce)
 ANSWERS = AnswerCache(256)  # of about a hundred bytes each

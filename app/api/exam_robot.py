@@ -4,12 +4,11 @@ from dataclasses import asdict
 
 from fastapi import APIRouter
 
-from app import robot as rp
 from app.api import schemas
-from app.exercises import ex4, ex5
+from app.exercises import ex4, ex5, rp
+from app.exercises.trajectory import DEFAULT_TRAJECTORY
+from app.exercises.trajectory import UNITS as TRAJECTORY_UNITS
 from app.robots.exercises.optimal_velocity import MAX_JOINTS as GENERAL_MAX_JOINTS
-from app.trajectory import DEFAULT_TRAJECTORY
-from app.trajectory import UNITS as TRAJECTORY_UNITS
 
 router = APIRouter(tags=["robot"])
 

@@ -11,10 +11,10 @@ from typing import Annotated
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationInfo, field_validator
 
 from app.exercises import ex4, ex5
-from app.robot import DEFAULT_ROBOT, MEANINGS, RULES, UNITS
+from app.exercises.rp import DEFAULT_ROBOT, MEANINGS, RULES, UNITS
+from app.exercises.trajectory import DEFAULT_TRAJECTORY
+from app.exercises.trajectory import UNITS as TRAJECTORY_UNITS
 from app.robots.exercises.optimal_velocity import MAX_JOINTS as GENERAL_MAX_JOINTS
-from app.trajectory import DEFAULT_TRAJECTORY
-from app.trajectory import UNITS as TRAJECTORY_UNITS
 
 # Largest magnitude of any number in a request (SI units): generous for a
 # classroom robot, small enough that no formula of the exam overflows.

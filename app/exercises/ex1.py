@@ -6,7 +6,7 @@ import numpy as np
 
 from app import model
 from app.exercises import rp
-from app.robot import Robot
+from app.exercises.rp import Robot
 
 
 @dataclass(frozen=True)

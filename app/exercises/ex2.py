@@ -9,10 +9,10 @@ import sympy as sp
 from app import symbols as s
 from app.cache import disk_cached
 from app.exercises import closed_form, rp
+from app.exercises.rp import Robot
+from app.exercises.trajectory import Trajectory
 from app.model import generalized_momentum
-from app.robot import Robot
 from app.steps import Step
-from app.trajectory import Trajectory
 
 TRAJ_ARGS = (s.a, s.b, s.k, s.T)
 

@@ -8,9 +8,10 @@ import sympy as sp
 from app import symbols as s
 from app.cache import disk_cached
 from app.exercises import rp
+from app.exercises.rp import Robot
 from app.model import inertia_matrix
-from app.robot import Robot, check_number
 from app.robots.exercises.optimal_velocity import optimal_velocity_general
+from app.robots.parameters import check_number
 from app.steps import Step
 
 

@@ -13,12 +13,13 @@ from app import symbols as s
 from app.cache import disk_cached
 from app.errors import NoSolutionError, ParameterError
 from app.exercises import closed_form, rp
-from app.robot import Robot, check_number
+from app.exercises.rp import Robot
 from app.robots.control import interaction as contact
 from app.robots.control import loop
 from app.robots.control.plant import Plant, plant
 from app.robots.description import MIN_MAGNITUDE
 from app.robots.field_error import FieldError
+from app.robots.parameters import check_number
 from app.steps import Step
 
 # A Jacobian with |det J| = |q2 + l2| below this is treated as singular.

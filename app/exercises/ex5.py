@@ -12,10 +12,11 @@ from app.cache import disk_cached
 from app.errors import NoSolutionError
 from app.exercises import closed_form, rp
 from app.exercises.ex2 import TRAJ_ARGS, along_trajectory, joint_states, trajectory_states
+from app.exercises.rp import Robot
+from app.exercises.trajectory import Trajectory
 from app.model import derivation as model_derivation
-from app.robot import Robot, check_number
+from app.robots.parameters import check_number
 from app.steps import Step
-from app.trajectory import Trajectory
 
 MAX_SAMPLES = 100_000
 

@@ -15,18 +15,34 @@ import sympy as sp
 
 from app import model, robots
 from app.exercises.closed_form import ARGS, compile_expr, compile_vector
-from app.robot import Robot
-from app.robots import straight_line
+from app.robots import parameters, straight_line
 from app.robots.description import with_value
 from app.robots.numeric import CompiledRobot
-
-NAMES = ("l1", "l2", "dc1", "m1", "m2", "I1", "I2", "g0")  # Robot.values()'s order
 
 
 @cache
 def description() -> robots.Description:
     """The preset of the exam's robot (Fig. 1)."""
     return robots.robot(robots.EXAM)
+
+
+# The exam's parameters are the preset's: its names, values (the defaults), units, meanings and rules.
+_DECLARED = parameters.rules(robots.EXAM)
+MEANINGS: dict[str, str] = _DECLARED.meanings
+RULES: dict[str, tuple[bool, float]] = _DECLARED.bounds  # name -> (strict?, lower bound)
+UNITS: dict[str, str] = dict(description().units)
+Robot = parameters.record_type(
+    "Robot",
+    robots.EXAM,
+    __name__,
+    """Kinematic and dynamic parameters of the RP robot (SI units); each refused value names its field.
+
+    The defaults are a table-top arm: a 0.5 m offset, a 3 kg slider with its centre of mass 0.2 m
+    behind the tip, so the animations fill the view and the torques are a few newton metres.
+    """,
+)
+DEFAULT_ROBOT = Robot()
+NAMES: tuple[str, ...] = tuple(DEFAULT_ROBOT.as_dict())  # Robot.values()'s order
 
 
 def _compiled(description: robots.Description) -> CompiledRobot:

@@ -19,7 +19,7 @@ from typing import Literal
 import numpy as np
 import viser
 
-from app.robot import Robot
+from app.exercises.rp import Robot
 
 Plane = Literal["vertical", "horizontal"]
 

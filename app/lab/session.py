@@ -6,6 +6,7 @@ player, recompute loop and animation) is app.lab.tab's.
 
 import viser
 
+from app.exercises.rp import DEFAULT_ROBOT
 from app.lab.geometry import RobotScene, set_camera
 from app.lab.panels import Panel
 from app.lab.panels.ex1 import Ex1Panel
@@ -14,7 +15,6 @@ from app.lab.panels.ex3 import Ex3Panel
 from app.lab.panels.ex4 import Ex4Panel
 from app.lab.panels.ex5 import Ex5Panel
 from app.lab.tab import Tab
-from app.robot import DEFAULT_ROBOT
 
 PANELS: dict[int, type[Panel]] = {1: Ex1Panel, 2: Ex2Panel, 3: Ex3Panel, 4: Ex4Panel, 5: Ex5Panel}
 

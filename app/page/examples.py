@@ -11,8 +11,8 @@ from collections import OrderedDict
 from dataclasses import asdict, dataclass
 
 from app.exercises import ex4
-from app.robot import DEFAULT_ROBOT
-from app.trajectory import DEFAULT_TRAJECTORY
+from app.exercises.rp import DEFAULT_ROBOT
+from app.exercises.trajectory import DEFAULT_TRAJECTORY
 
 # Rendered with this origin, then replaced by the request's when served (app.page.examples.served_from),
 # so the snippets show this server's address even without JavaScript.

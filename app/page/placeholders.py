@@ -18,12 +18,12 @@ import sympy as sp
 from app import ROOT, model
 from app import symbols as exam
 from app.exercises import ex1, ex2, ex3, ex4, ex5
+from app.exercises.rp import DEFAULT_ROBOT
 from app.page.breaking import broken, entrywise
 from app.page.mathdown import PlaceholderError, make_renderer
 from app.page.spoken import mathml, spoken
 from app.printed import REMARKS, differences
 from app.quantities import quantities
-from app.robot import DEFAULT_ROBOT
 from app.steps import Step, latex
 
 

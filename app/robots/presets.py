@@ -244,6 +244,40 @@ PRESETS: dict[str, dict] = {
 }
 
 
+# What a preset's routes say of each of its names, and the rules its values keep there beyond the
+# description's own (app.robots.parameters): the exam's routes take its robot's eight numbers one by
+# one, so each is bounded by itself, and M(q), singular at q2 = 0 unless I1 + I2 + m1 dc1^2 > 0
+# (det M = m2 (I1 + I2 + m1 dc1^2 + m2 q2^2)), is refused at I1 with that reason.
+PARAMETER_RULES: dict[str, dict] = {
+    EXAM: {
+        "meanings": {
+            "l1": "distance between the two joint axes (DH a1, the base offset)",
+            "l2": "distance from link 2's centre of mass to the end-effector",
+            "dc1": "distance of link 1's centre of mass from joint 1",
+            "m1": "mass of link 1",
+            "m2": "mass of link 2",
+            "I1": "inertia of link 1 about its centre of mass, axis normal to the plane",
+            "I2": "inertia of link 2 about its centre of mass, axis normal to the plane",
+            "g0": "gravity acceleration (0 on a horizontal plane)",
+        },
+        # name -> (strict?, lower bound)
+        "bounds": {
+            "l1": (True, 0.0),
+            "l2": (False, 0.0),
+            "dc1": (False, 0.0),
+            "m1": (True, 0.0),
+            "m2": (True, 0.0),
+            "I1": (False, 0.0),
+            "I2": (False, 0.0),
+            "g0": (False, 0.0),
+        },
+        "positive": (
+            {"field": "I1", "terms": ("I1", "I2", "m1 dc1^2"), "why": "otherwise M(q) is singular at q2 = 0"},
+        ),
+    },
+}
+
+
 def preset(name: str) -> dict:
     """A copy of one preset's description (callers may change it freely)."""
     return deepcopy(PRESETS[name])

@@ -15,10 +15,10 @@ from app.errors import RequestError
 from app.exercises import ex1 as ex1_solver
 from app.exercises import ex2 as ex2_solver
 from app.exercises import ex5 as ex5_solver
+from app.exercises.rp import DEFAULT_ROBOT, Robot
+from app.exercises.trajectory import Trajectory
 from app.main import create_app
-from app.robot import DEFAULT_ROBOT, Robot
 from app.settings import Settings
-from app.trajectory import Trajectory
 from tests.strategies import robots
 
 

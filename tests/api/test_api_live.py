@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from app.exercises import ex1, ex2, ex3, ex4, ex5
-from app.robot import DEFAULT_ROBOT, Robot
+from app.exercises.rp import DEFAULT_ROBOT, Robot
+from app.exercises.trajectory import Trajectory
 from app.robots.exercises.optimal_velocity import optimal_velocity_general
-from app.trajectory import Trajectory
 from tests.conftest import LiveServer
 
 pytestmark = pytest.mark.live

@@ -15,14 +15,14 @@ import websockets.sync.client
 from websockets.exceptions import InvalidStatus
 
 from app.exercises import ex2, ex5
+from app.exercises.rp import DEFAULT_ROBOT
+from app.exercises.trajectory import Trajectory
 from app.lab.classroom.pages import presenter_refused_page
 from app.lab.geometry import prismatic_position, revolute_wxyz
 from app.lab.panels import Motion
 from app.lab.panels.ex5 import SAMPLES
-from app.robot import DEFAULT_ROBOT
 from app.services import access
 from app.settings import Settings
-from app.trajectory import Trajectory
 from bench.classroom import swarm
 from tests.conftest import LiveServer
 from tests.viser_client import ViserClient

@@ -7,7 +7,7 @@ import pytest
 
 from app import robots
 from app.exercises import ex4
-from app.robot import Robot
+from app.exercises.rp import Robot
 from app.robots.control import constraints as C
 from app.robots.control import interaction as I
 from app.robots.control.laws import gain_matrix

@@ -9,7 +9,7 @@ from scipy.integrate import simpson, solve_ivp
 
 from app import robots
 from app.exercises import ex4
-from app.robot import Robot
+from app.exercises.rp import Robot
 from app.robots.control import constraints as C
 from app.robots.control import interaction as I
 from app.robots.control.loop import simulate

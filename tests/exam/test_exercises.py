@@ -7,9 +7,9 @@ from hypothesis import strategies as st
 
 from app.errors import NoSolutionError, ParameterError
 from app.exercises import ex2, ex3, ex4, ex5, rp
-from app.robot import Robot
+from app.exercises.rp import Robot
+from app.exercises.trajectory import Trajectory
 from app.robots.exercises.optimal_velocity import optimal_velocity_general, optimal_velocity_pseudoinverse
-from app.trajectory import Trajectory
 from tests.rk4_closed_loop import simulate_rk4
 from tests.strategies import random_robot, robots
 

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 import shapely
 
-from app import robot as robot_module
 from app.exercises import ex4
+from app.exercises import rp as robot_module
+from app.exercises.rp import DEFAULT_ROBOT
+from app.exercises.trajectory import DEFAULT_TRAJECTORY, Trajectory
 from app.figures import exercise_figure, figure1, figure2
-from app.robot import DEFAULT_ROBOT
-from app.trajectory import DEFAULT_TRAJECTORY, Trajectory
 
 SVG = "{http://www.w3.org/2000/svg}"
 TEXT_PX, SUB_PX = 22.0, 15.0  # static/page.css: svg.figure text, svg.figure .sub

@@ -9,7 +9,7 @@ from app import model
 from app import symbols as s
 from app.errors import ParameterError
 from app.exercises import ex1, rp
-from app.robot import Robot
+from app.exercises.rp import Robot
 from app.steps import Step
 from tests.strategies import random_robot, robots, states, velocities
 

@@ -5,8 +5,8 @@ import math
 import pytest
 
 from app.errors import ParameterError
-from app.robot import DEFAULT_ROBOT, RULES, UNITS, Robot
-from app.trajectory import Trajectory
+from app.exercises.rp import DEFAULT_ROBOT, RULES, UNITS, Robot
+from app.exercises.trajectory import Trajectory
 
 
 def test_defaults_have_units_and_rules():

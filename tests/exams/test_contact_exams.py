@@ -10,7 +10,7 @@ import sympy as sp
 from app import robots
 from app.exams import check, format, solve, types
 from app.exercises import ex4
-from app.robot import Robot
+from app.exercises.rp import Robot
 from app.robots.control.interaction import tool_space
 from app.robots.control.laws import Law
 from app.robots.control.loop import simulate

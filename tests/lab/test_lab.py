@@ -13,9 +13,9 @@ import websockets.sync.client
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 
 from app.exercises import ex4, ex5, rp
+from app.exercises.rp import DEFAULT_ROBOT, Robot
 from app.lab.geometry import RobotScene, plane_to_world
 from app.lab.panels import Chart
-from app.robot import DEFAULT_ROBOT, Robot
 from tests.conftest import LiveServer
 from tests.viser_client import ViserClient
 

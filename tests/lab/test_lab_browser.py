@@ -12,9 +12,9 @@ import pytest
 from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 from app.exercises import ex5
+from app.exercises.rp import DEFAULT_ROBOT
+from app.exercises.trajectory import DEFAULT_TRAJECTORY as D
 from app.lab.panels.ex5 import DEFAULT_TAU_MAX
-from app.robot import DEFAULT_ROBOT
-from app.trajectory import DEFAULT_TRAJECTORY as D
 
 
 def close_software_webgl_toast(page) -> None:

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from app.exercises import ex1, ex3, rp
-from app.robot import Robot
+from app.exercises.rp import Robot
 
 finite = st.floats(-2.0, 2.0, allow_nan=False)
 positive = st.floats(0.1, 3.0, allow_nan=False)

@@ -12,6 +12,7 @@ import sympy as sp
 from app import ROOT, robots
 from app import symbols as s
 from app.exercises import ex3, ex4, rp
+from app.exercises.rp import DEFAULT_ROBOT
 from app.figures import SCALE, figure1, figure2
 from app.page import page_html
 from app.page.examples import ORIGIN, examples
@@ -19,7 +20,6 @@ from app.page.mathdown import PLACEHOLDER, PlaceholderError, make_renderer
 from app.page.placeholders import resolve
 from app.printed import REMARKS, differences
 from app.quantities import quantities
-from app.robot import DEFAULT_ROBOT
 from app.robots.exercises.optimal_velocity import optimal_velocity_pseudoinverse
 from app.services.lab_page import lab_version
 from app.steps import latex, mathml

@@ -10,7 +10,7 @@ import pytest
 
 from app import ROOT
 from app.exercises import ex1
-from app.robot import DEFAULT_ROBOT
+from app.exercises.rp import DEFAULT_ROBOT
 from tests.conftest import ARTIFACTS, LiveServer, free_port
 
 OPEN_LINE = re.compile(r"rplab: open (http://127\.0\.0\.1:\d+/) in a browser")

@@ -10,10 +10,10 @@ from fastapi.testclient import TestClient
 
 from app import robots
 from app.exercises import ex5
+from app.exercises.rp import Robot
 from app.lab.robot_panel import JointRanges, reach_of
 from app.lab.robot_regulation import DEFAULT_DURATION, LONGEST_DURATION, goal_default
 from app.main import create_app
-from app.robot import Robot
 from app.robots.exercises.equilibria import arbitrary_joints, equilibria, pd_gravity_compensation
 from app.robots.exercises.min_time import inverse_dynamics, min_motion_time
 from app.robots.exercises.momentum import momentum_integral, momentum_integral_closed_form

@@ -17,11 +17,11 @@ import viser.uplot as uplot
 
 from app import printed
 from app.exercises import rp
+from app.exercises.rp import DEFAULT_ROBOT, UNITS, Robot
+from app.exercises.trajectory import DEFAULT_TRAJECTORY, Trajectory
 from app.lab.controls import Slider
 from app.lab.geometry import Plane
 from app.lab.tab import StatusLine
-from app.robot import DEFAULT_ROBOT, UNITS, Robot
-from app.trajectory import DEFAULT_TRAJECTORY, Trajectory
 
 # (low, high, step) of each robot parameter's slider; defaults come from the Robot dataclass.
 ROBOT_RANGES = {

@@ -7,9 +7,9 @@ import numpy as np
 
 from app import model
 from app.exercises import ex1
+from app.exercises.rp import Robot
 from app.lab.controls import all_finite, fmt_matrix, fmt_vector
 from app.lab.panels import Panel, escape, printed_note
-from app.robot import Robot
 
 TAU_UNITS = ("N m", "N")
 M_UNITS = (("kg m²", "kg m"), ("kg m", "kg"))

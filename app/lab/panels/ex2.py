@@ -5,10 +5,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.exercises import ex2
+from app.exercises.rp import Robot
+from app.exercises.trajectory import Trajectory
 from app.lab.controls import all_finite, fmt_vector
 from app.lab.panels import Chart, Motion, Panel, end_effector_path
-from app.robot import Robot
-from app.trajectory import Trajectory
 
 SAMPLES = 151
 P_UNITS = ("kg m²/s", "kg m/s")

@@ -6,9 +6,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.exercises import ex3, rp
+from app.exercises.rp import Robot
 from app.lab.controls import all_finite, fmt, fmt_vector
 from app.lab.panels import Chart, Motion, Panel, end_effector_path
-from app.robot import Robot
 
 DURATION = 4.0  # s of motion shown
 SAMPLES = 121

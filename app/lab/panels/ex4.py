@@ -7,10 +7,10 @@ import numpy as np
 
 from app.errors import NoSolutionError
 from app.exercises import ex4
+from app.exercises.rp import DEFAULT_ROBOT, Robot
 from app.lab.controls import all_finite, fmt
 from app.lab.geometry import COLORS
 from app.lab.panels import Chart, Motion, Panel, escape, printed_note
-from app.robot import DEFAULT_ROBOT, Robot
 
 DURATION = 3.0  # s of closed loop simulated
 DT = 2e-3  # s between samples

@@ -6,10 +6,10 @@ import numpy as np
 import viser
 
 from app.exercises import ex2, ex5
+from app.exercises.rp import Robot
+from app.exercises.trajectory import Trajectory
 from app.lab.controls import all_finite, fmt
 from app.lab.panels import Chart, Motion, Panel, end_effector_path, printed_note
-from app.robot import Robot
-from app.trajectory import Trajectory
 
 SAMPLES = 151
 DEFAULT_TAU_MAX = 5.0  # N m

@@ -2,7 +2,7 @@
 
 from dataclasses import asdict, dataclass
 
-from app.robot import check_number
+from app.robots.parameters import check_number
 
 UNITS = {"a": "rad", "b": "rad", "k": "m", "T": "s"}
 
