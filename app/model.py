@@ -14,7 +14,7 @@ from functools import cache
 import sympy as sp
 
 from app import robots
-from app import symbols as s
+from app import symbols as exam
 from app.cache import disk_cached
 from app.robots.description import with_value
 from app.steps import Step
@@ -22,7 +22,9 @@ from app.steps import Step
 
 def time_derivative(expr: sp.Matrix) -> sp.Matrix:
     """d/dt of an expression in q by the chain rule: sum_i d(expr)/dq_i dq_i."""
-    return sum((sp.diff(expr, qi) * dqi for qi, dqi in zip(s.q, s.dq, strict=True)), sp.zeros(*expr.shape))
+    return sum(
+        (sp.diff(expr, qi) * dqi for qi, dqi in zip(exam.q, exam.dq, strict=True)), sp.zeros(*expr.shape)
+    )
 
 
 @dataclass(frozen=True)
@@ -72,12 +74,12 @@ def derivation() -> Derivation:
 def _frame_origin(i: int, q: sp.Matrix) -> sp.Matrix:
     """Origin of DH frame i in the plane of motion (x0, y0)."""
     frames = robots.model(exam_robot()).frames
-    return frames[i][:2, 3].xreplace(dict(zip(s.q, q, strict=True)))
+    return frames[i][:2, 3].xreplace(dict(zip(exam.q, q, strict=True)))
 
 
 def link1_com(q: sp.Matrix) -> sp.Matrix:
     """Centre of mass of link 1, at dc1 along the link (Fig. 1)."""
-    return derivation()["p_c1"].xreplace(dict(zip(s.q, q, strict=True)))
+    return derivation()["p_c1"].xreplace(dict(zip(exam.q, q, strict=True)))
 
 
 def joint2_position(q: sp.Matrix) -> sp.Matrix:
@@ -87,12 +89,12 @@ def joint2_position(q: sp.Matrix) -> sp.Matrix:
 
 def link2_com(q: sp.Matrix) -> sp.Matrix:
     """Centre of mass of link 2, at q2 along the prismatic axis."""
-    return derivation()["p_c2"].xreplace(dict(zip(s.q, q, strict=True)))
+    return derivation()["p_c2"].xreplace(dict(zip(exam.q, q, strict=True)))
 
 
 def end_effector(q: sp.Matrix) -> sp.Matrix:
     """End-effector position, l2 beyond link 2's centre of mass (Exercise 4)."""
-    return derivation()["p_ee"].xreplace(dict(zip(s.q, q, strict=True)))
+    return derivation()["p_ee"].xreplace(dict(zip(exam.q, q, strict=True)))
 
 
 def inertia_matrix() -> sp.Matrix:
@@ -138,4 +140,4 @@ def balanced_parametrization() -> tuple[sp.Matrix, sp.Matrix]:
 
 def generalized_momentum() -> sp.Matrix:
     """p = M(q) dq (Exercises 2 and 3)."""
-    return inertia_matrix() * s.dq
+    return inertia_matrix() * exam.dq

@@ -9,48 +9,52 @@ from functools import cache
 
 import sympy as sp
 
-from app import symbols as s
+from app import symbols as exam
 from app.quantities import quantities
 
-s1, c1 = sp.sin(s.q1), sp.cos(s.q1)
-_a1 = s.I1 + s.m1 * s.dc1**2 + s.I2 + s.m2 * s.l1**2
-_wt = sp.pi * s.t / s.T
+s1, c1 = sp.sin(exam.q1), sp.cos(exam.q1)
+_a1 = exam.I1 + exam.m1 * exam.dc1**2 + exam.I2 + exam.m2 * exam.l1**2
+_wt = sp.pi * exam.t / exam.T
 
 
 @cache
 def printed_forms() -> dict[str, sp.Basic]:
     """Each checkable quantity as the printed solution gives it."""
     return {
-        "M11": _a1 + s.m2 * s.q2**2,
-        "M12": -s.m2 * s.l1,
-        "M22": s.m2,
-        "c1": 2 * s.m2 * s.q2 * s.dq1 * s.dq2,
-        "c2": -s.m2 * s.q2 * s.dq1**2,
-        "g1": s.g0 * ((s.m1 * s.dc1 + s.m2 * s.l1) * c1 + s.m2 * s.q2 * s1),
-        "g2": -s.g0 * s.m2 * c1,
+        "M11": _a1 + exam.m2 * exam.q2**2,
+        "M12": -exam.m2 * exam.l1,
+        "M22": exam.m2,
+        "c1": 2 * exam.m2 * exam.q2 * exam.dq1 * exam.dq2,
+        "c2": -exam.m2 * exam.q2 * exam.dq1**2,
+        "g1": exam.g0 * ((exam.m1 * exam.dc1 + exam.m2 * exam.l1) * c1 + exam.m2 * exam.q2 * s1),
+        "g2": -exam.g0 * exam.m2 * c1,
         "a1": _a1,
-        "a2": s.m2,
-        "a3": s.m1 * s.dc1 + s.m2 * s.l1,
-        "Y11": s.ddq1,
-        "Y12": -s.l1 * s.ddq2 + 2 * s.q2 * s.dq1 * s.dq2 + s.g0 * s.q2 * s1,
-        "Y13": s.g0 * c1,
+        "a2": exam.m2,
+        "a3": exam.m1 * exam.dc1 + exam.m2 * exam.l1,
+        "Y11": exam.ddq1,
+        "Y12": -exam.l1 * exam.ddq2 + 2 * exam.q2 * exam.dq1 * exam.dq2 + exam.g0 * exam.q2 * s1,
+        "Y13": exam.g0 * c1,
         "Y21": sp.Integer(0),
-        "Y22": s.ddq2 - s.l1 * s.ddq1 - s.g0 * c1,
+        "Y22": exam.ddq2 - exam.l1 * exam.ddq1 - exam.g0 * c1,
         "Y23": sp.Integer(0),
-        "h1": 2 * s.b * (_a1 + s.m2 * s.k**2),
-        "h2": -2 * s.b * s.m2 * s.l1,
-        "dq1_star": s.c / (_a1 + s.m2 * s.q2**2),
+        "h1": 2 * exam.b * (_a1 + exam.m2 * exam.k**2),
+        "h2": -2 * exam.b * exam.m2 * exam.l1,
+        "dq1_star": exam.c / (_a1 + exam.m2 * exam.q2**2),
         "dq2_star": sp.Integer(0),
-        "x_eq": s.xE + s.Fd / s.Kd,
-        "y_eq": s.yE,
-        "J11": -s.l1 * s1 + (s.q2 + s.l2) * c1,
+        "x_eq": exam.xE + exam.Fd / exam.Kd,
+        "y_eq": exam.yE,
+        "J11": -exam.l1 * s1 + (exam.q2 + exam.l2) * c1,
         "J12": s1,
-        "J21": s.l1 * c1 + (s.q2 + s.l2) * s1,
+        "J21": exam.l1 * c1 + (exam.q2 + exam.l2) * s1,
         "J22": -c1,
-        "detJ": -(s.q2 + s.l2),
-        "tau1": (_a1 + s.m2 * s.k**2) * s.b * sp.pi**2 / s.T**2 * sp.cos(_wt),
-        "tau2": -s.m2 * s.b * sp.pi**2 / s.T**2 * (s.l1 * sp.cos(_wt) + s.k * sp.sin(_wt) ** 2),
-        "T_star": sp.sqrt((_a1 + s.m2 * s.k**2) * s.b * sp.pi**2 / s.tau_max1),
+        "detJ": -(exam.q2 + exam.l2),
+        "tau1": (_a1 + exam.m2 * exam.k**2) * exam.b * sp.pi**2 / exam.T**2 * sp.cos(_wt),
+        "tau2": -exam.m2
+        * exam.b
+        * sp.pi**2
+        / exam.T**2
+        * (exam.l1 * sp.cos(_wt) + exam.k * sp.sin(_wt) ** 2),
+        "T_star": sp.sqrt((_a1 + exam.m2 * exam.k**2) * exam.b * sp.pi**2 / exam.tau_max1),
     }
 
 

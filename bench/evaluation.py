@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from app import symbols as s
+from app import symbols as exam
 from app.exercises import ex2, ex3, ex4, ex5
 from app.exercises.rp import Robot
 from app.exercises.trajectory import Trajectory
@@ -13,11 +13,11 @@ TARGET_MS = 0.2  # per slider update, Exercises 2, 3 and 5
 
 def _values(robot: Robot, traj: Trajectory) -> dict:
     return {
-        **dict(zip(s.ROBOT_SYMBOLS, robot.values(), strict=True)),
-        s.a: traj.a,
-        s.b: traj.b,
-        s.k: traj.k,
-        s.T: traj.T,
+        **dict(zip(exam.ROBOT_SYMBOLS, robot.values(), strict=True)),
+        exam.a: traj.a,
+        exam.b: traj.b,
+        exam.k: traj.k,
+        exam.T: traj.T,
     }
 
 
@@ -36,20 +36,20 @@ def run(quick: bool = False) -> list[dict]:
 
     ex4_values = {
         **values,
-        s.q1: 0.1,
-        s.q2: 0.3,
-        s.dq1: 0.1,
-        s.dq2: 0.2,
-        s.Fx: -1.0,
-        s.Fy: 0.0,
-        s.Md: gains.Md,
-        s.Dd: gains.Dd,
-        s.Kd: gains.Kd,
-        s.KD: gains.KD,
-        s.KP: gains.KP,
-        s.Fd: task.Fd,
-        s.xE: task.xE,
-        s.yE: task.yE,
+        exam.q1: 0.1,
+        exam.q2: 0.3,
+        exam.dq1: 0.1,
+        exam.dq2: 0.2,
+        exam.Fx: -1.0,
+        exam.Fy: 0.0,
+        exam.Md: gains.Md,
+        exam.Dd: gains.Dd,
+        exam.Kd: gains.Kd,
+        exam.KD: gains.KD,
+        exam.KP: gains.KP,
+        exam.Fd: task.Fd,
+        exam.xE: task.xE,
+        exam.yE: task.yE,
     }
     cases = [
         (
@@ -63,7 +63,9 @@ def run(quick: bool = False) -> list[dict]:
             "ex3 dq*",
             3,
             lambda: ex3.optimal_velocity(robot, (0.1, 0.4), 2.0),
-            lambda: _naive(ex3.derivation()["dq_star"].expr, {**values, s.q1: 0.1, s.q2: 0.4, s.c: 2.0}),
+            lambda: _naive(
+                ex3.derivation()["dq_star"].expr, {**values, exam.q1: 0.1, exam.q2: 0.4, exam.c: 2.0}
+            ),
             1,
         ),
         (
@@ -71,7 +73,8 @@ def run(quick: bool = False) -> list[dict]:
             5,
             lambda: ex5.torque_along(robot, traj, t1000),
             lambda: [
-                _naive(ex5.derivation()["tau_t"].expr, {**values, s.t: ti}) for ti in t1000[:baseline_samples]
+                _naive(ex5.derivation()["tau_t"].expr, {**values, exam.t: ti})
+                for ti in t1000[:baseline_samples]
             ],
             1000 / baseline_samples,
         ),
@@ -79,7 +82,7 @@ def run(quick: bool = False) -> list[dict]:
             "ex5 T*",
             5,
             lambda: ex5.min_motion_time(robot, traj.a, traj.b, traj.k, 10.0),
-            lambda: _naive([ex5.derivation()["T_star"].expr], {**values, s.tau_max1: 10.0}),
+            lambda: _naive([ex5.derivation()["T_star"].expr], {**values, exam.tau_max1: 10.0}),
             1,
         ),
         (

@@ -9,11 +9,11 @@ from collections.abc import Callable
 import numpy as np
 import sympy as sp
 
-from app import symbols as s
+from app import symbols as exam
 from app.robots.numeric import broadcast_shape
 
-STATE = (s.q1, s.q2, s.dq1, s.dq2, s.ddq1, s.ddq2)
-ARGS = (*STATE, *s.ROBOT_SYMBOLS)
+STATE = (exam.q1, exam.q2, exam.dq1, exam.dq2, exam.ddq1, exam.ddq2)
+ARGS = (*STATE, *exam.ROBOT_SYMBOLS)
 
 
 def compile_expr(args: tuple[sp.Symbol, ...], expr: sp.Basic, module: str = "numpy") -> Callable:

@@ -9,7 +9,7 @@ import numpy as np
 import sympy as sp
 
 from app import robots
-from app import symbols as s
+from app import symbols as exam
 from app.cache import disk_cached
 from app.errors import NoSolutionError, ParameterError
 from app.exercises import closed_form, rp
@@ -84,10 +84,10 @@ UNITS = {
 
 def acceleration_command_law() -> sp.Matrix:
     """Eqs. (7)-(8): solve the target dynamics (2)-(3) for the accelerations (ax, ay)."""
-    target_x = s.Md * s.ax + s.Dd * s.dx + s.Kd * (s.x - s.xE) - s.Fd
-    target_y = s.ay + s.KD * s.dy + s.KP * (s.y - s.yE)
-    sol = sp.solve([target_x, target_y], [s.ax, s.ay], dict=True)[0]
-    return sp.Matrix([sp.expand(sol[s.ax]), sp.expand(sol[s.ay])])
+    target_x = exam.Md * exam.ax + exam.Dd * exam.dx + exam.Kd * (exam.x - exam.xE) - exam.Fd
+    target_y = exam.ay + exam.KD * exam.dy + exam.KP * (exam.y - exam.yE)
+    sol = sp.solve([target_x, target_y], [exam.ax, exam.ay], dict=True)[0]
+    return sp.Matrix([sp.expand(sol[exam.ax]), sp.expand(sol[exam.ay])])
 
 
 @cache
@@ -97,15 +97,15 @@ def derivation() -> dict[str, Step]:
     d = robots.model(rp.description())  # the engine's derivation of the preset
     M, c, g, J, pee = d["M"], d["c"], d["g"], d["J"], d["p_ee"]
     # J-dot by the chain rule, sum_i dJ/dq_i dq_i: the one term of law (6) the dynamic model lacks
-    Jdot = sum((sp.diff(J, qi) * dqi for qi, dqi in zip(s.q, s.dq, strict=True)), sp.zeros(*J.shape))
+    Jdot = sum((sp.diff(J, qi) * dqi for qi, dqi in zip(exam.q, exam.dq, strict=True)), sp.zeros(*J.shape))
     Jdot = Jdot.applyfunc(sp.factor_terms)
     a_cmd = acceleration_command_law()
-    vee = J * s.dq
-    a_of_q = a_cmd.subs({s.x: pee[0], s.y: pee[1], s.dx: vee[0], s.dy: vee[1]})
-    F = sp.Matrix([s.Fx, s.Fy])
-    tau = M * J.inv() * (a_of_q - Jdot * s.dq) + c + g - J.T * F
-    rest = sp.solve(list(a_cmd.subs({s.dx: 0, s.dy: 0})), [s.x, s.y], dict=True)[0]
-    x_eq, y_eq = sp.expand(rest[s.x]), sp.expand(rest[s.y])
+    vee = J * exam.dq
+    a_of_q = a_cmd.subs({exam.x: pee[0], exam.y: pee[1], exam.dx: vee[0], exam.dy: vee[1]})
+    F = sp.Matrix([exam.Fx, exam.Fy])
+    tau = M * J.inv() * (a_of_q - Jdot * exam.dq) + c + g - J.T * F
+    rest = sp.solve(list(a_cmd.subs({exam.dx: 0, exam.dy: 0})), [exam.x, exam.y], dict=True)[0]
+    x_eq, y_eq = sp.expand(rest[exam.x]), sp.expand(rest[exam.y])
     return {
         "detJ": Step("detJ", "Determinant of the Jacobian", r"\det J", sp.simplify(J.det())),
         "Jdot": Step("Jdot", "Time derivative of the Jacobian", r"\dot{J}(q,\dot{q})", Jdot),
@@ -117,13 +117,13 @@ def derivation() -> dict[str, Step]:
             "impedance_force",
             "Impedance force at rest",
             r"K_{d}(\bar{x}-x_{E})",
-            sp.simplify(s.Kd * (x_eq - s.xE)),
+            sp.simplify(exam.Kd * (x_eq - exam.xE)),
         ),
         "wall_force": Step(
             "wall_force",
             "Force the wall really exerts at rest",
             r"K_{e}(\bar{x}-x_{E})",
-            sp.simplify(s.Ke * (x_eq - s.xE)),
+            sp.simplify(exam.Ke * (x_eq - exam.xE)),
         ),
     }
 
@@ -256,7 +256,7 @@ def equilibrium(gains: Gains, task: Task, wall: Wall) -> Equilibrium:
 def _equilibrium_fn():
     d = derivation()
     exprs = [d[k].expr for k in ("x_eq", "y_eq", "impedance_force", "wall_force")]
-    return sp.lambdify((s.Kd, s.KP, s.Fd, s.xE, s.yE, s.Ke), exprs, modules="math")
+    return sp.lambdify((exam.Kd, exam.KP, exam.Fd, exam.xE, exam.yE, exam.Ke), exprs, modules="math")
 
 
 def inverse_kinematics(robot: Robot, x: float, y: float) -> tuple[float, float]:
@@ -400,24 +400,24 @@ def _compiled_loop() -> Callable:
     believed = {p: sp.Dummy(f"{p.name}_belief", **p.assumptions0) for p in m.parameters}
     x = sp.Matrix(m.tool[:2])
     J = x.jacobian(q)
-    depth, rate = x[0] - s.xE, (J * dq)[0]
-    push = sp.Piecewise((sp.Max(0, s.Ke * depth + s.De * rate), depth > 0), (0, True))
+    depth, rate = x[0] - exam.xE, (J * dq)[0]
+    push = sp.Piecewise((sp.Max(0, exam.Ke * depth + exam.De * rate), depth > 0), (0, True))
     F = push * sp.Matrix(NORMAL)
-    tau = d["tau_law"].expr.xreplace(believed).xreplace({s.Fx: F[0], s.Fy: F[1]})
+    tau = d["tau_law"].expr.xreplace(believed).xreplace({exam.Fx: F[0], exam.Fy: F[1]})
     ddq = m["M"].LUsolve(tau + J.T * F - m["c"] - m["g"])
     args = (
         *m.q,
         *m.dq,
-        s.Md,
-        s.Dd,
-        s.Kd,
-        s.KD,
-        s.KP,
-        s.Fd,
-        s.xE,
-        s.yE,
-        s.Ke,
-        s.De,
+        exam.Md,
+        exam.Dd,
+        exam.Kd,
+        exam.KD,
+        exam.KP,
+        exam.Fd,
+        exam.xE,
+        exam.yE,
+        exam.Ke,
+        exam.De,
         *m.parameters,
         *believed.values(),
     )
