@@ -39,7 +39,7 @@ loaded: set[str] = set()
 RESCAN_SECONDS = 10.0
 _sizes: dict[Path, tuple[int, float]] = {}  # folder -> (its bytes by this process's count, when looked at)
 
-_SOURCES = ("app/symbols.py", "app/steps.py", "app/model.py", "app/cache.py", "app/exercises", "app/robots")
+_SOURCES = ("app/steps.py", "app/model.py", "app/cache.py", "app/exercises", "app/robots")
 
 
 def cache_dir() -> Path:

@@ -13,10 +13,10 @@ from functools import cache
 import numpy as np
 
 from app import model
-from app import symbols as exam
 from app.exercises import closed_form, ex2, ex4
 from app.exercises.rp import DEFAULT_ROBOT, Robot
 from app.exercises.trajectory import DEFAULT_TRAJECTORY, Trajectory
+from app.model import RP
 
 SCALE = 400.0  # drawing units per metre
 MARGIN = 70.0
@@ -53,7 +53,7 @@ DIRECTIONS = 24
 def _points():
     """The model's position functions compiled once: link 1's CoM, joint 2, link 2's CoM, end-effector."""
     return {
-        name: closed_form.compile_vector(closed_form.ARGS, fn(exam.q))
+        name: closed_form.compile_vector(closed_form.ARGS, fn(RP.q))
         for name, fn in (
             ("com1", model.link1_com),
             ("joint2", model.joint2_position),

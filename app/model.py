@@ -10,21 +10,19 @@ once per process; the engine compiles the model (app.exercises.rp) and the exam 
 
 from dataclasses import dataclass
 from functools import cache
+from types import SimpleNamespace
 
 import sympy as sp
 
 from app import robots
-from app import symbols as exam
 from app.cache import disk_cached
-from app.robots.description import with_value
+from app.robots.description import joint_symbols, with_value
 from app.steps import Step
 
 
 def time_derivative(expr: sp.Matrix) -> sp.Matrix:
     """d/dt of an expression in q by the chain rule: sum_i d(expr)/dq_i dq_i."""
-    return sum(
-        (sp.diff(expr, qi) * dqi for qi, dqi in zip(exam.q, exam.dq, strict=True)), sp.zeros(*expr.shape)
-    )
+    return sum((sp.diff(expr, qi) * dqi for qi, dqi in zip(RP.q, RP.dq, strict=True)), sp.zeros(*expr.shape))
 
 
 @dataclass(frozen=True)
@@ -40,6 +38,22 @@ class Derivation:
 def exam_robot() -> robots.Description:
     """The exam's RP robot as a description (Fig. 1; GET /api/robot's robot)."""
     return robots.robot(robots.EXAM)
+
+
+def _symbols() -> SimpleNamespace:
+    """The engine's symbols of the exam's robot: its joints' q, dq, ddq (as vectors and one by one) and the
+    preset's parameters (one by one, and `parameters` in the preset's order)."""
+    joints = joint_symbols(2)
+    parameters = exam_robot().symbols
+    return SimpleNamespace(
+        **dict(zip(("q", "dq", "ddq"), map(sp.Matrix, joints), strict=True)),
+        **{symbol.name: symbol for symbol in (*joints[0], *joints[1], *joints[2])},
+        **parameters,
+        parameters=tuple(parameters.values()),
+    )
+
+
+RP = _symbols()
 
 
 @cache
@@ -74,12 +88,12 @@ def derivation() -> Derivation:
 def _frame_origin(i: int, q: sp.Matrix) -> sp.Matrix:
     """Origin of DH frame i in the plane of motion (x0, y0)."""
     frames = robots.model(exam_robot()).frames
-    return frames[i][:2, 3].xreplace(dict(zip(exam.q, q, strict=True)))
+    return frames[i][:2, 3].xreplace(dict(zip(RP.q, q, strict=True)))
 
 
 def link1_com(q: sp.Matrix) -> sp.Matrix:
     """Centre of mass of link 1, at dc1 along the link (Fig. 1)."""
-    return derivation()["p_c1"].xreplace(dict(zip(exam.q, q, strict=True)))
+    return derivation()["p_c1"].xreplace(dict(zip(RP.q, q, strict=True)))
 
 
 def joint2_position(q: sp.Matrix) -> sp.Matrix:
@@ -89,12 +103,12 @@ def joint2_position(q: sp.Matrix) -> sp.Matrix:
 
 def link2_com(q: sp.Matrix) -> sp.Matrix:
     """Centre of mass of link 2, at q2 along the prismatic axis."""
-    return derivation()["p_c2"].xreplace(dict(zip(exam.q, q, strict=True)))
+    return derivation()["p_c2"].xreplace(dict(zip(RP.q, q, strict=True)))
 
 
 def end_effector(q: sp.Matrix) -> sp.Matrix:
     """End-effector position, l2 beyond link 2's centre of mass (Exercise 4)."""
-    return derivation()["p_ee"].xreplace(dict(zip(exam.q, q, strict=True)))
+    return derivation()["p_ee"].xreplace(dict(zip(RP.q, q, strict=True)))
 
 
 def inertia_matrix() -> sp.Matrix:
@@ -140,4 +154,4 @@ def balanced_parametrization() -> tuple[sp.Matrix, sp.Matrix]:
 
 def generalized_momentum() -> sp.Matrix:
     """p = M(q) dq (Exercises 2 and 3)."""
-    return inertia_matrix() * exam.dq
+    return inertia_matrix() * RP.dq

@@ -9,52 +9,53 @@ from functools import cache
 
 import sympy as sp
 
-from app import symbols as exam
+from app.exercises import ex3, ex4, ex5, trajectory
+from app.model import RP
 from app.quantities import quantities
 
-s1, c1 = sp.sin(exam.q1), sp.cos(exam.q1)
-_a1 = exam.I1 + exam.m1 * exam.dc1**2 + exam.I2 + exam.m2 * exam.l1**2
-_wt = sp.pi * exam.t / exam.T
+s1, c1 = sp.sin(RP.q1), sp.cos(RP.q1)
+_a1 = RP.I1 + RP.m1 * RP.dc1**2 + RP.I2 + RP.m2 * RP.l1**2
+_wt = sp.pi * trajectory.t / trajectory.T
 
 
 @cache
 def printed_forms() -> dict[str, sp.Basic]:
     """Each checkable quantity as the printed solution gives it."""
     return {
-        "M11": _a1 + exam.m2 * exam.q2**2,
-        "M12": -exam.m2 * exam.l1,
-        "M22": exam.m2,
-        "c1": 2 * exam.m2 * exam.q2 * exam.dq1 * exam.dq2,
-        "c2": -exam.m2 * exam.q2 * exam.dq1**2,
-        "g1": exam.g0 * ((exam.m1 * exam.dc1 + exam.m2 * exam.l1) * c1 + exam.m2 * exam.q2 * s1),
-        "g2": -exam.g0 * exam.m2 * c1,
+        "M11": _a1 + RP.m2 * RP.q2**2,
+        "M12": -RP.m2 * RP.l1,
+        "M22": RP.m2,
+        "c1": 2 * RP.m2 * RP.q2 * RP.dq1 * RP.dq2,
+        "c2": -RP.m2 * RP.q2 * RP.dq1**2,
+        "g1": RP.g0 * ((RP.m1 * RP.dc1 + RP.m2 * RP.l1) * c1 + RP.m2 * RP.q2 * s1),
+        "g2": -RP.g0 * RP.m2 * c1,
         "a1": _a1,
-        "a2": exam.m2,
-        "a3": exam.m1 * exam.dc1 + exam.m2 * exam.l1,
-        "Y11": exam.ddq1,
-        "Y12": -exam.l1 * exam.ddq2 + 2 * exam.q2 * exam.dq1 * exam.dq2 + exam.g0 * exam.q2 * s1,
-        "Y13": exam.g0 * c1,
+        "a2": RP.m2,
+        "a3": RP.m1 * RP.dc1 + RP.m2 * RP.l1,
+        "Y11": RP.ddq1,
+        "Y12": -RP.l1 * RP.ddq2 + 2 * RP.q2 * RP.dq1 * RP.dq2 + RP.g0 * RP.q2 * s1,
+        "Y13": RP.g0 * c1,
         "Y21": sp.Integer(0),
-        "Y22": exam.ddq2 - exam.l1 * exam.ddq1 - exam.g0 * c1,
+        "Y22": RP.ddq2 - RP.l1 * RP.ddq1 - RP.g0 * c1,
         "Y23": sp.Integer(0),
-        "h1": 2 * exam.b * (_a1 + exam.m2 * exam.k**2),
-        "h2": -2 * exam.b * exam.m2 * exam.l1,
-        "dq1_star": exam.c / (_a1 + exam.m2 * exam.q2**2),
+        "h1": 2 * trajectory.b * (_a1 + RP.m2 * trajectory.k**2),
+        "h2": -2 * trajectory.b * RP.m2 * RP.l1,
+        "dq1_star": ex3.constraint / (_a1 + RP.m2 * RP.q2**2),
         "dq2_star": sp.Integer(0),
-        "x_eq": exam.xE + exam.Fd / exam.Kd,
-        "y_eq": exam.yE,
-        "J11": -exam.l1 * s1 + (exam.q2 + exam.l2) * c1,
+        "x_eq": ex4.notation.xE + ex4.notation.Fd / ex4.notation.Kd,
+        "y_eq": ex4.notation.yE,
+        "J11": -RP.l1 * s1 + (RP.q2 + RP.l2) * c1,
         "J12": s1,
-        "J21": exam.l1 * c1 + (exam.q2 + exam.l2) * s1,
+        "J21": RP.l1 * c1 + (RP.q2 + RP.l2) * s1,
         "J22": -c1,
-        "detJ": -(exam.q2 + exam.l2),
-        "tau1": (_a1 + exam.m2 * exam.k**2) * exam.b * sp.pi**2 / exam.T**2 * sp.cos(_wt),
-        "tau2": -exam.m2
-        * exam.b
+        "detJ": -(RP.q2 + RP.l2),
+        "tau1": (_a1 + RP.m2 * trajectory.k**2) * trajectory.b * sp.pi**2 / trajectory.T**2 * sp.cos(_wt),
+        "tau2": -RP.m2
+        * trajectory.b
         * sp.pi**2
-        / exam.T**2
-        * (exam.l1 * sp.cos(_wt) + exam.k * sp.sin(_wt) ** 2),
-        "T_star": sp.sqrt((_a1 + exam.m2 * exam.k**2) * exam.b * sp.pi**2 / exam.tau_max1),
+        / trajectory.T**2
+        * (RP.l1 * sp.cos(_wt) + trajectory.k * sp.sin(_wt) ** 2),
+        "T_star": sp.sqrt((_a1 + RP.m2 * trajectory.k**2) * trajectory.b * sp.pi**2 / ex5.torque_bound),
     }
 
 

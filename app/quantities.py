@@ -6,8 +6,8 @@ from functools import cache
 import sympy as sp
 
 from app import robots
-from app import symbols as exam
 from app.exercises import ex2, ex3, ex4, ex5, rp
+from app.model import RP
 
 
 @dataclass(frozen=True)
@@ -80,4 +80,4 @@ def quantities() -> dict[str, Quantity]:
 
 
 # The symbols each exercise's answers may use, beyond those of the quantity itself.
-SHORTHAND = {"s1": sp.sin(exam.q1), "c1": sp.cos(exam.q1)}
+SHORTHAND = {"s1": sp.sin(RP.q1), "c1": sp.cos(RP.q1)}

@@ -7,36 +7,25 @@ from functools import cached_property
 import sympy as sp
 from latex2mathml.converter import convert as latex_to_mathml
 
-from app import symbols as exam
-
-# Display names in the exam's notation: dotted velocities, c1/s1 shorthand.
-_S1, _C1 = sp.symbols("s1 c1", real=True)
-LATEX_NAMES = {
-    exam.dq1: r"\dot{q}_{1}",
-    exam.dq2: r"\dot{q}_{2}",
-    exam.ddq1: r"\ddot{q}_{1}",
-    exam.ddq2: r"\ddot{q}_{2}",
-    exam.dc1: r"d_{c1}",
-    exam.g0: r"g_{0}",
-    exam.xE: r"x_{E}",
-    exam.yE: r"y_{E}",
-    exam.Md: r"M_{d}",
-    exam.Dd: r"D_{d}",
-    exam.Kd: r"K_{d}",
-    exam.KD: r"K_{D}",
-    exam.KP: r"K_{P}",
-    exam.Fd: r"F_{d}",
-    exam.Ke: r"K_{e}",
-    exam.De: r"D_{e}",
-    exam.tau_max1: r"\tau_{\max,1}",
-    exam.dx: r"\dot{x}",
-    exam.dy: r"\dot{y}",
-    exam.Fx: r"F_{x}",
-    exam.Fy: r"F_{y}",
-    exam.ax: r"a_{x}",
-    exam.ay: r"a_{y}",
-    _S1: r"s_{1}",
-    _C1: r"c_{1}",
+# The exam's notation for names the patterns below do not spell: subscripted capitals, the torque bound.
+NOTATION = {
+    "xE": r"x_{E}",
+    "yE": r"y_{E}",
+    "Md": r"M_{d}",
+    "Dd": r"D_{d}",
+    "Kd": r"K_{d}",
+    "KD": r"K_{D}",
+    "KP": r"K_{P}",
+    "Fd": r"F_{d}",
+    "Ke": r"K_{e}",
+    "De": r"D_{e}",
+    "tau_max1": r"\tau_{\max,1}",
+    "dx": r"\dot{x}",
+    "dy": r"\dot{y}",
+    "Fx": r"F_{x}",
+    "Fy": r"F_{y}",
+    "ax": r"a_{x}",
+    "ay": r"a_{y}",
 }
 
 
@@ -71,8 +60,10 @@ def _shorthand(expr: sp.Basic) -> dict:
 def latex(expr: sp.Basic) -> str:
     """LaTeX in the exam's notation (sin q1, cos(q2 + q3) shown as s1, c23)."""
     shown = expr.xreplace(_shorthand(expr)) if isinstance(expr, sp.Basic) else expr
-    names = {sym: latex_name(sym.name) for sym in getattr(shown, "free_symbols", ())}
-    return sp.latex(shown, symbol_names={**names, **LATEX_NAMES}, mat_delim="(")
+    names = {
+        sym: NOTATION.get(sym.name) or latex_name(sym.name) for sym in getattr(shown, "free_symbols", ())
+    }
+    return sp.latex(shown, symbol_names=names, mat_delim="(")
 
 
 def text(expr: sp.Basic) -> str:

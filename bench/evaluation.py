@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from app import symbols as exam
-from app.exercises import ex2, ex3, ex4, ex5
+from app.exercises import ex2, ex3, ex4, ex5, trajectory
 from app.exercises.rp import Robot
 from app.exercises.trajectory import Trajectory
+from app.model import RP
 from bench.timing import figure, median_seconds
 
 TARGET_MS = 0.2  # per slider update, Exercises 2, 3 and 5
@@ -13,11 +13,11 @@ TARGET_MS = 0.2  # per slider update, Exercises 2, 3 and 5
 
 def _values(robot: Robot, traj: Trajectory) -> dict:
     return {
-        **dict(zip(exam.ROBOT_SYMBOLS, robot.values(), strict=True)),
-        exam.a: traj.a,
-        exam.b: traj.b,
-        exam.k: traj.k,
-        exam.T: traj.T,
+        **dict(zip(RP.parameters, robot.values(), strict=True)),
+        trajectory.a: traj.a,
+        trajectory.b: traj.b,
+        trajectory.k: traj.k,
+        trajectory.T: traj.T,
     }
 
 
@@ -36,20 +36,20 @@ def run(quick: bool = False) -> list[dict]:
 
     ex4_values = {
         **values,
-        exam.q1: 0.1,
-        exam.q2: 0.3,
-        exam.dq1: 0.1,
-        exam.dq2: 0.2,
-        exam.Fx: -1.0,
-        exam.Fy: 0.0,
-        exam.Md: gains.Md,
-        exam.Dd: gains.Dd,
-        exam.Kd: gains.Kd,
-        exam.KD: gains.KD,
-        exam.KP: gains.KP,
-        exam.Fd: task.Fd,
-        exam.xE: task.xE,
-        exam.yE: task.yE,
+        RP.q1: 0.1,
+        RP.q2: 0.3,
+        RP.dq1: 0.1,
+        RP.dq2: 0.2,
+        ex4.notation.Fx: -1.0,
+        ex4.notation.Fy: 0.0,
+        ex4.notation.Md: gains.Md,
+        ex4.notation.Dd: gains.Dd,
+        ex4.notation.Kd: gains.Kd,
+        ex4.notation.KD: gains.KD,
+        ex4.notation.KP: gains.KP,
+        ex4.notation.Fd: task.Fd,
+        ex4.notation.xE: task.xE,
+        ex4.notation.yE: task.yE,
     }
     cases = [
         (
@@ -64,7 +64,7 @@ def run(quick: bool = False) -> list[dict]:
             3,
             lambda: ex3.optimal_velocity(robot, (0.1, 0.4), 2.0),
             lambda: _naive(
-                ex3.derivation()["dq_star"].expr, {**values, exam.q1: 0.1, exam.q2: 0.4, exam.c: 2.0}
+                ex3.derivation()["dq_star"].expr, {**values, RP.q1: 0.1, RP.q2: 0.4, ex3.constraint: 2.0}
             ),
             1,
         ),
@@ -73,7 +73,7 @@ def run(quick: bool = False) -> list[dict]:
             5,
             lambda: ex5.torque_along(robot, traj, t1000),
             lambda: [
-                _naive(ex5.derivation()["tau_t"].expr, {**values, exam.t: ti})
+                _naive(ex5.derivation()["tau_t"].expr, {**values, trajectory.t: ti})
                 for ti in t1000[:baseline_samples]
             ],
             1000 / baseline_samples,
@@ -82,7 +82,7 @@ def run(quick: bool = False) -> list[dict]:
             "ex5 T*",
             5,
             lambda: ex5.min_motion_time(robot, traj.a, traj.b, traj.k, 10.0),
-            lambda: _naive([ex5.derivation()["T_star"].expr], {**values, exam.tau_max1: 10.0}),
+            lambda: _naive([ex5.derivation()["T_star"].expr], {**values, ex5.torque_bound: 10.0}),
             1,
         ),
         (

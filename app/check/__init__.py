@@ -20,18 +20,16 @@ import sympy as sp
 from app.check.control_law import LAWS, UnknownLaw, judge_law
 from app.check.feedback import Context
 from app.check.pool import BUDGET, CheckerBusy, pool, read_and_judge, warm_in_background
+from app.check.vocabulary import DIMENSIONS, SHORTHAND, SYMBOLS, grammar, parse
 from app.grammar.dimensions import unit_of
 from app.grammar.parser import (
+    CONSTANTS,
     FUNCTIONS,
     MAX_DEPTH,
     MAX_LENGTH,
     MAX_NODES,
-    NAMES,
-    SHORTHAND,
     TWO_ARGUMENT_FUNCTIONS,
     AnswerSyntaxError,
-    grammar,
-    parse,
 )
 from app.printed import differences, printed_forms
 from app.quantities import quantities
@@ -82,7 +80,7 @@ def context(name: str) -> Context:
     return Context(
         name=name,
         meaning=q.meaning,
-        unit=unit_of(q.expr) if q.expr != 0 else None,
+        unit=unit_of(q.expr, DIMENSIONS) if q.expr != 0 else None,
         printed=printed_forms()[name] if name in corrected else None,
         explanation=corrected[name].explanation if name in corrected else None,
         others=others,
@@ -205,7 +203,7 @@ def _settle(verdict: concurrent.futures.Future, key: tuple, header: dict, outcom
 def syntax() -> dict:
     """The accepted syntax, for the page and for error messages."""
     return {
-        "symbols": list(NAMES),
+        "symbols": [*SYMBOLS, *CONSTANTS],
         "shorthand": {name: text(expr) for name, expr in SHORTHAND.items()},
         "functions": [*FUNCTIONS, *TWO_ARGUMENT_FUNCTIONS],
         "operators": ["+", "-", "*", "/", "^", "**", "(", ")"],
@@ -231,7 +229,7 @@ def catalogue() -> list[dict]:
                 "name": name,
                 "symbol": q.symbol,
                 "meaning": q.meaning,
-                "unit": unit_of(q.expr) if q.expr != 0 else None,
+                "unit": unit_of(q.expr, DIMENSIONS) if q.expr != 0 else None,
                 "symbols": uses,
                 "shorthand": [n for n in SHORTHAND if "q1" in uses],
                 "example": text(q.expr),

@@ -15,6 +15,7 @@ import numpy as np
 import sympy as sp
 
 from app.check.sampling import Comparison, close, compare, evaluate
+from app.check.vocabulary import DIMENSIONS
 from app.grammar.dimensions import Table, dimension_problem, unit_of, units_known
 
 MAX_TERMS_FOR_SUBSETS = 10  # 2^10 subsets of terms at most
@@ -145,7 +146,7 @@ def diagnose(answer: sp.Basic, expected: sp.Basic, cmp: Comparison, context: Con
         return Diagnosis(["rounding"], _rounded_constants_text(answer, expected) or rounding_text(), extra)
 
     # The units come first: a wrong unit explains every other symptom (skipped where units are unknown).
-    table = context.dimensions
+    table = DIMENSIONS if context.dimensions is None else context.dimensions
     if units_known(answer, table) and units_known(expected, table):
         answer_unit = unit_of(answer, table)
         extra["units"] = {"answer": answer_unit, "expected": context.unit}

@@ -7,7 +7,8 @@ when the symbolic one does not come back within the budget.
 """
 
 from app.check.judge import judge
-from app.grammar.parser import parse, plain
+from app.check.vocabulary import parse
+from app.grammar.parser import plain
 from app.workers import Busy, WorkerPool, report, shared_pool
 
 BUDGET = 1.0  # seconds for reading and judging one answer, enforced
@@ -21,7 +22,7 @@ def read_and_judge(answer: str, expected, context, names: dict | None = None) ->
 
     Reports what it has as it goes: the answer as read, then the numeric verdict.
     """
-    expr = parse(answer) if names is None else parse(answer, names=names)
+    expr = parse(answer, names)
     read_as = {"answer_read_as": plain(expr)}  # in the grammar it was read with: log, Abs, E parse back
     report(read_as)
     verdict = judge(expr, expected, context, report=lambda v: report({**read_as, **v}))

@@ -26,7 +26,8 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from app import symbols as exam
+from app.exercises import trajectory
+from app.model import RP
 
 # Ranges per symbol, from its assumptions (positive, nonnegative, real) and the exam's setting:
 # positive parameters away from 0 and from each other, q1 over a full turn, other reals of
@@ -34,7 +35,7 @@ from app import symbols as exam
 POSITIVE_RANGE = (0.4, 2.5)
 REAL_RANGE = (-2.0, 2.0)
 ANGLE_RANGE = (-np.pi, np.pi)
-ANGLES = {exam.q1}
+ANGLES = {RP.q1}
 POINTS = 48  # random points per comparison
 MIN_POINTS = 16  # points where the expected value must be defined for the numeric test to count
 RTOL = 1e-9  # relative tolerance of the floating-point explorations
@@ -52,10 +53,10 @@ def sample_points(symbols: set[sp.Symbol], n: int, seed: int) -> dict[sp.Symbol,
     rng = np.random.default_rng(seed)
     values: dict[sp.Symbol, np.ndarray] = {}
     wanted = set(symbols)
-    if exam.t in wanted:
-        wanted.add(exam.T)
+    if trajectory.t in wanted:
+        wanted.add(trajectory.T)
     for sym in sorted(wanted, key=lambda v: v.name):
-        if sym == exam.t:
+        if sym == trajectory.t:
             continue
         if sym in ANGLES:
             low, high = ANGLE_RANGE
@@ -64,8 +65,8 @@ def sample_points(symbols: set[sp.Symbol], n: int, seed: int) -> dict[sp.Symbol,
         else:
             low, high = REAL_RANGE
         values[sym] = _on_grid(rng.uniform(low, high, n))
-    if exam.t in wanted:
-        values[exam.t] = _on_grid(rng.uniform(0.0, 1.0, n) * values[exam.T])
+    if trajectory.t in wanted:
+        values[trajectory.t] = _on_grid(rng.uniform(0.0, 1.0, n) * values[trajectory.T])
     return values
 
 

@@ -1,7 +1,7 @@
 """The exam's own closed forms (h along (1), T*, dq*, the contact task's law) compiled once to numpy.
 
 The terms of the dynamic model itself are the engine's (app.exercises.rp); these are the steps the
-exam derives from them, functions of the state and the robot's parameters in app.symbols' order.
+exam derives from them, functions of the state and the robot's parameters in the preset's order.
 """
 
 from collections.abc import Callable
@@ -9,11 +9,11 @@ from collections.abc import Callable
 import numpy as np
 import sympy as sp
 
-from app import symbols as exam
+from app.model import RP
 from app.robots.numeric import broadcast_shape
 
-STATE = (exam.q1, exam.q2, exam.dq1, exam.dq2, exam.ddq1, exam.ddq2)
-ARGS = (*STATE, *exam.ROBOT_SYMBOLS)
+STATE = (RP.q1, RP.q2, RP.dq1, RP.dq2, RP.ddq1, RP.ddq2)
+ARGS = (*STATE, *RP.parameters)
 
 
 def compile_expr(args: tuple[sp.Symbol, ...], expr: sp.Basic, module: str = "numpy") -> Callable:

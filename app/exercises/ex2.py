@@ -6,30 +6,31 @@ from functools import cache
 import numpy as np
 import sympy as sp
 
-from app import symbols as exam
 from app.cache import disk_cached
-from app.exercises import closed_form, rp
+from app.exercises import closed_form, rp, trajectory
 from app.exercises.rp import Robot
 from app.exercises.trajectory import Trajectory
-from app.model import generalized_momentum
+from app.model import RP, generalized_momentum
 from app.steps import Step
 
-TRAJ_ARGS = (exam.a, exam.b, exam.k, exam.T)
+TRAJ_ARGS = trajectory.ARGS
 
 
 def trajectory_position() -> sp.Matrix:
     """Eq. (1): q(t) = (a + b (1 - cos(pi t / T)), k)."""
-    return sp.Matrix([exam.a + exam.b * (1 - sp.cos(sp.pi * exam.t / exam.T)), exam.k])
+    return sp.Matrix(
+        [trajectory.a + trajectory.b * (1 - sp.cos(sp.pi * trajectory.t / trajectory.T)), trajectory.k]
+    )
 
 
 def trajectory_velocity() -> sp.Matrix:
     """dq/dt of eq. (1)."""
-    return sp.diff(trajectory_position(), exam.t)
+    return sp.diff(trajectory_position(), trajectory.t)
 
 
 def trajectory_acceleration() -> sp.Matrix:
     """d2q/dt2 of eq. (1)."""
-    return sp.diff(trajectory_position(), exam.t, 2)
+    return sp.diff(trajectory_position(), trajectory.t, 2)
 
 
 def trajectory_states() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
@@ -41,12 +42,12 @@ def along_trajectory(expr: sp.Basic) -> sp.Basic:
     """Substitute eq. (1) and its derivatives for q, dq, ddq."""
     qt, dqt, ddqt = trajectory_states()
     sub = {
-        exam.q1: qt[0],
-        exam.q2: qt[1],
-        exam.dq1: dqt[0],
-        exam.dq2: dqt[1],
-        exam.ddq1: ddqt[0],
-        exam.ddq2: ddqt[1],
+        RP.q1: qt[0],
+        RP.q2: qt[1],
+        RP.dq1: dqt[0],
+        RP.dq2: dqt[1],
+        RP.ddq1: ddqt[0],
+        RP.ddq2: ddqt[1],
     }
     return expr.subs(sub)
 
@@ -57,8 +58,10 @@ def derivation() -> dict[str, Step]:
     """p(t) along (1), its running integral H(t), and h = H(T)."""
     tau_ = sp.Symbol("tau", positive=True)  # dummy integration variable
     p_t = along_trajectory(generalized_momentum()).applyfunc(sp.simplify)
-    running = p_t.subs(exam.t, tau_).applyfunc(lambda e: sp.simplify(sp.integrate(e, (tau_, 0, exam.t))))
-    h = running.subs(exam.t, exam.T).applyfunc(sp.factor)
+    running = p_t.subs(trajectory.t, tau_).applyfunc(
+        lambda e: sp.simplify(sp.integrate(e, (tau_, 0, trajectory.t)))
+    )
+    h = running.subs(trajectory.t, trajectory.T).applyfunc(sp.factor)
     return {
         "q_t": Step("q_t", "Trajectory (1)", r"q(t)", trajectory_position()),
         "p_t": Step("p_t", "Generalized momentum along (1)", r"p(t)", p_t),
@@ -81,13 +84,13 @@ def _independent_of() -> tuple[str, ...]:
 @cache
 def _compiled():
     d = derivation()
-    args = (*TRAJ_ARGS, *exam.ROBOT_SYMBOLS)
+    args = (*TRAJ_ARGS, *RP.parameters)
     return (
         closed_form.compile_vector(args, d["h"].expr),
-        closed_form.compile_vector((exam.t, *args), d["H_t"].expr),
+        closed_form.compile_vector((trajectory.t, *args), d["H_t"].expr),
         # q, dq and ddq of eq. (1) in one call: the states where the engine's model is asked
         closed_form.compile_expr(
-            (exam.t, *TRAJ_ARGS),
+            (trajectory.t, *TRAJ_ARGS),
             list(trajectory_position().col_join(trajectory_velocity()).col_join(trajectory_acceleration())),
         ),
     )
@@ -96,7 +99,7 @@ def _compiled():
 @cache
 def _momentum_along() -> Callable:
     """p = M(q) dq of the engine's model along (1): one compiled function of (t, a, b, k, T, *Robot.values())."""
-    return rp.along(lambda m: m.M * sp.Matrix(m.dq), trajectory_states(), (exam.t, *TRAJ_ARGS))
+    return rp.along(lambda m: m.M * sp.Matrix(m.dq), trajectory_states(), (trajectory.t, *TRAJ_ARGS))
 
 
 def warm() -> None:

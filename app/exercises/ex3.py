@@ -5,14 +5,15 @@ from functools import cache
 import numpy as np
 import sympy as sp
 
-from app import symbols as exam
 from app.cache import disk_cached
 from app.exercises import rp
 from app.exercises.rp import Robot
-from app.model import inertia_matrix
+from app.model import RP, inertia_matrix
 from app.robots.exercises.optimal_velocity import optimal_velocity_general
 from app.robots.parameters import check_number
 from app.steps import Step
+
+constraint = sp.Symbol("c", positive=True)  # the value c of the momentum constraint p_a = c
 
 
 def pseudoinverse_solution(M: sp.Matrix, na: int, c: sp.Matrix) -> sp.Matrix:
@@ -26,7 +27,7 @@ def pseudoinverse_solution(M: sp.Matrix, na: int, c: sp.Matrix) -> sp.Matrix:
 @disk_cached("ex3")
 def derivation() -> dict[str, Step]:
     """Eq. (4) applied to the RP robot's M(q) with na = 1, simplified by sympy."""
-    dq_star = pseudoinverse_solution(inertia_matrix(), 1, sp.Matrix([exam.c]))
+    dq_star = pseudoinverse_solution(inertia_matrix(), 1, sp.Matrix([constraint]))
     p_star = (inertia_matrix() * dq_star).applyfunc(sp.simplify)
     return {
         "dq_star": Step("dq_star", "Optimal joint velocity for the RP robot", r"\dot{q}^{*}", dq_star),
@@ -90,7 +91,7 @@ def momentum(robot: Robot, q, dq) -> np.ndarray:
 def _optimal_flow_is_uniform() -> bool:
     """True if dq* depends on q2 only and dq2* = 0, so q2 stays put and q1 turns at a constant rate."""
     dq_star = derivation()["dq_star"].expr
-    return sp.simplify(dq_star[1]) == 0 and not dq_star.has(exam.q1)
+    return sp.simplify(dq_star[1]) == 0 and not dq_star.has(RP.q1)
 
 
 def warm() -> None:

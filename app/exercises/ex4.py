@@ -4,16 +4,17 @@ import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from functools import cache, lru_cache, partial
+from types import SimpleNamespace
 
 import numpy as np
 import sympy as sp
 
 from app import robots
-from app import symbols as exam
 from app.cache import disk_cached
 from app.errors import NoSolutionError, ParameterError
 from app.exercises import closed_form, rp
 from app.exercises.rp import Robot
+from app.model import RP
 from app.robots.control import interaction as contact
 from app.robots.control import loop
 from app.robots.control.plant import Plant, plant
@@ -21,6 +22,18 @@ from app.robots.description import MIN_MAGNITUDE
 from app.robots.field_error import FieldError
 from app.robots.parameters import check_number
 from app.steps import Step
+
+# Ex. 4's symbols: the target impedance and position loop, the desired force and contact point (the
+# answer checker's Md ... yE), the end-effector's position, velocity, force and commanded acceleration,
+# and the wall.
+notation = SimpleNamespace(
+    **{name: sp.Symbol(name, positive=True) for name in ("Md", "Dd", "Kd", "KD", "KP", "Fd")},
+    **{
+        name: sp.Symbol(name, real=True)
+        for name in ("xE", "yE", "x", "y", "dx", "dy", "Fx", "Fy", "ax", "ay")
+    },
+    **{name: sp.Symbol(name, nonnegative=True) for name in ("Ke", "De")},
+)
 
 # A Jacobian with |det J| = |q2 + l2| below this is treated as singular.
 SINGULAR_TOLERANCE = 1e-6
@@ -84,10 +97,15 @@ UNITS = {
 
 def acceleration_command_law() -> sp.Matrix:
     """Eqs. (7)-(8): solve the target dynamics (2)-(3) for the accelerations (ax, ay)."""
-    target_x = exam.Md * exam.ax + exam.Dd * exam.dx + exam.Kd * (exam.x - exam.xE) - exam.Fd
-    target_y = exam.ay + exam.KD * exam.dy + exam.KP * (exam.y - exam.yE)
-    sol = sp.solve([target_x, target_y], [exam.ax, exam.ay], dict=True)[0]
-    return sp.Matrix([sp.expand(sol[exam.ax]), sp.expand(sol[exam.ay])])
+    target_x = (
+        notation.Md * notation.ax
+        + notation.Dd * notation.dx
+        + notation.Kd * (notation.x - notation.xE)
+        - notation.Fd
+    )
+    target_y = notation.ay + notation.KD * notation.dy + notation.KP * (notation.y - notation.yE)
+    sol = sp.solve([target_x, target_y], [notation.ax, notation.ay], dict=True)[0]
+    return sp.Matrix([sp.expand(sol[notation.ax]), sp.expand(sol[notation.ay])])
 
 
 @cache
@@ -97,15 +115,17 @@ def derivation() -> dict[str, Step]:
     d = robots.model(rp.description())  # the engine's derivation of the preset
     M, c, g, J, pee = d["M"], d["c"], d["g"], d["J"], d["p_ee"]
     # J-dot by the chain rule, sum_i dJ/dq_i dq_i: the one term of law (6) the dynamic model lacks
-    Jdot = sum((sp.diff(J, qi) * dqi for qi, dqi in zip(exam.q, exam.dq, strict=True)), sp.zeros(*J.shape))
+    Jdot = sum((sp.diff(J, qi) * dqi for qi, dqi in zip(RP.q, RP.dq, strict=True)), sp.zeros(*J.shape))
     Jdot = Jdot.applyfunc(sp.factor_terms)
     a_cmd = acceleration_command_law()
-    vee = J * exam.dq
-    a_of_q = a_cmd.subs({exam.x: pee[0], exam.y: pee[1], exam.dx: vee[0], exam.dy: vee[1]})
-    F = sp.Matrix([exam.Fx, exam.Fy])
-    tau = M * J.inv() * (a_of_q - Jdot * exam.dq) + c + g - J.T * F
-    rest = sp.solve(list(a_cmd.subs({exam.dx: 0, exam.dy: 0})), [exam.x, exam.y], dict=True)[0]
-    x_eq, y_eq = sp.expand(rest[exam.x]), sp.expand(rest[exam.y])
+    vee = J * RP.dq
+    a_of_q = a_cmd.subs({notation.x: pee[0], notation.y: pee[1], notation.dx: vee[0], notation.dy: vee[1]})
+    F = sp.Matrix([notation.Fx, notation.Fy])
+    tau = M * J.inv() * (a_of_q - Jdot * RP.dq) + c + g - J.T * F
+    rest = sp.solve(list(a_cmd.subs({notation.dx: 0, notation.dy: 0})), [notation.x, notation.y], dict=True)[
+        0
+    ]
+    x_eq, y_eq = sp.expand(rest[notation.x]), sp.expand(rest[notation.y])
     return {
         "detJ": Step("detJ", "Determinant of the Jacobian", r"\det J", sp.simplify(J.det())),
         "Jdot": Step("Jdot", "Time derivative of the Jacobian", r"\dot{J}(q,\dot{q})", Jdot),
@@ -117,13 +137,13 @@ def derivation() -> dict[str, Step]:
             "impedance_force",
             "Impedance force at rest",
             r"K_{d}(\bar{x}-x_{E})",
-            sp.simplify(exam.Kd * (x_eq - exam.xE)),
+            sp.simplify(notation.Kd * (x_eq - notation.xE)),
         ),
         "wall_force": Step(
             "wall_force",
             "Force the wall really exerts at rest",
             r"K_{e}(\bar{x}-x_{E})",
-            sp.simplify(exam.Ke * (x_eq - exam.xE)),
+            sp.simplify(notation.Ke * (x_eq - notation.xE)),
         ),
     }
 
@@ -256,7 +276,9 @@ def equilibrium(gains: Gains, task: Task, wall: Wall) -> Equilibrium:
 def _equilibrium_fn():
     d = derivation()
     exprs = [d[k].expr for k in ("x_eq", "y_eq", "impedance_force", "wall_force")]
-    return sp.lambdify((exam.Kd, exam.KP, exam.Fd, exam.xE, exam.yE, exam.Ke), exprs, modules="math")
+    return sp.lambdify(
+        (notation.Kd, notation.KP, notation.Fd, notation.xE, notation.yE, notation.Ke), exprs, modules="math"
+    )
 
 
 def inverse_kinematics(robot: Robot, x: float, y: float) -> tuple[float, float]:
@@ -400,24 +422,24 @@ def _compiled_loop() -> Callable:
     believed = {p: sp.Dummy(f"{p.name}_belief", **p.assumptions0) for p in m.parameters}
     x = sp.Matrix(m.tool[:2])
     J = x.jacobian(q)
-    depth, rate = x[0] - exam.xE, (J * dq)[0]
-    push = sp.Piecewise((sp.Max(0, exam.Ke * depth + exam.De * rate), depth > 0), (0, True))
+    depth, rate = x[0] - notation.xE, (J * dq)[0]
+    push = sp.Piecewise((sp.Max(0, notation.Ke * depth + notation.De * rate), depth > 0), (0, True))
     F = push * sp.Matrix(NORMAL)
-    tau = d["tau_law"].expr.xreplace(believed).xreplace({exam.Fx: F[0], exam.Fy: F[1]})
+    tau = d["tau_law"].expr.xreplace(believed).xreplace({notation.Fx: F[0], notation.Fy: F[1]})
     ddq = m["M"].LUsolve(tau + J.T * F - m["c"] - m["g"])
     args = (
         *m.q,
         *m.dq,
-        exam.Md,
-        exam.Dd,
-        exam.Kd,
-        exam.KD,
-        exam.KP,
-        exam.Fd,
-        exam.xE,
-        exam.yE,
-        exam.Ke,
-        exam.De,
+        notation.Md,
+        notation.Dd,
+        notation.Kd,
+        notation.KD,
+        notation.KP,
+        notation.Fd,
+        notation.xE,
+        notation.yE,
+        notation.Ke,
+        notation.De,
         *m.parameters,
         *believed.values(),
     )

@@ -7,34 +7,37 @@ from functools import cache
 import numpy as np
 import sympy as sp
 
-from app import symbols as exam
 from app.cache import disk_cached
 from app.errors import NoSolutionError
-from app.exercises import closed_form, rp
+from app.exercises import closed_form, rp, trajectory
 from app.exercises.ex2 import TRAJ_ARGS, along_trajectory, joint_states, trajectory_states
 from app.exercises.rp import Robot
 from app.exercises.trajectory import Trajectory
+from app.model import RP
 from app.model import derivation as model_derivation
 from app.robots.parameters import check_number
 from app.steps import Step
 
 MAX_SAMPLES = 100_000
+torque_bound = sp.Symbol("tau_max1", positive=True)  # the bound on |tau1|
 
 
 @cache
 @disk_cached("ex5")
 def derivation() -> dict[str, Step]:
     """tau(t) along (1) with g0 = 0, the peak of |tau1|, T* and tau2 at the saturation instants."""
-    tau_t = along_trajectory(model_derivation()["tau"].subs(exam.g0, 0)).applyfunc(sp.simplify)
+    tau_t = along_trajectory(model_derivation()["tau"].subs(RP.g0, 0)).applyfunc(sp.simplify)
     tau1 = tau_t[0]
     # tau1 is a multiple of cos(pi t / T): its peak is the amplitude, reached at t = 0 and t = T.
-    amplitude = sp.simplify(tau1.subs(exam.t, 0))
+    amplitude = sp.simplify(tau1.subs(trajectory.t, 0))
     shape = sp.simplify(tau1 / amplitude)
-    if sp.simplify(shape - sp.cos(sp.pi * exam.t / exam.T)) != 0:
+    if sp.simplify(shape - sp.cos(sp.pi * trajectory.t / trajectory.T)) != 0:
         raise RuntimeError(f"tau1 is not amplitude * cos(pi t / T): shape {shape}")
-    T_star = [r for r in sp.solve(sp.Eq(amplitude, exam.tau_max1), exam.T) if r.is_positive][0]
+    T_star = [r for r in sp.solve(sp.Eq(amplitude, torque_bound), trajectory.T) if r.is_positive][0]
     saturation_times = [sp.Integer(0), T_star]
-    tau2_sat = [sp.simplify(tau_t[1].subs(exam.t, ts).subs(exam.T, T_star)) for ts in saturation_times]
+    tau2_sat = [
+        sp.simplify(tau_t[1].subs(trajectory.t, ts).subs(trajectory.T, T_star)) for ts in saturation_times
+    ]
     return {
         "tau_t": Step("tau_t", "Inverse dynamics along (1) on a horizontal plane", r"\tau(t)", tau_t),
         "tau1_peak": Step(
@@ -53,11 +56,11 @@ def derivation() -> dict[str, Step]:
 @cache
 def _compiled():
     d = derivation()
-    args = (exam.t, *TRAJ_ARGS, *exam.ROBOT_SYMBOLS)
-    sat_args = (exam.a, exam.b, exam.k, exam.tau_max1, *exam.ROBOT_SYMBOLS)
+    args = (trajectory.t, *TRAJ_ARGS, *RP.parameters)
+    sat_args = (trajectory.a, trajectory.b, trajectory.k, torque_bound, *RP.parameters)
     return (
         closed_form.compile_vector(args, d["tau_t"].expr),
-        sp.lambdify((*TRAJ_ARGS, *exam.ROBOT_SYMBOLS), d["tau1_peak"].expr, modules="math"),
+        sp.lambdify((*TRAJ_ARGS, *RP.parameters), d["tau1_peak"].expr, modules="math"),
         sp.lambdify(sat_args, d["T_star"].expr, modules="math"),
     )
 
@@ -65,7 +68,7 @@ def _compiled():
 @cache
 def _horizontal_along() -> Callable:
     """The engine's tau with g0 = 0 along (1): one compiled function of (t, a, b, k, T, *Robot.values())."""
-    return rp.along(lambda m: m.tau, trajectory_states(), (exam.t, *TRAJ_ARGS), zero=("g0",))
+    return rp.along(lambda m: m.tau, trajectory_states(), (trajectory.t, *TRAJ_ARGS), zero=("g0",))
 
 
 def warm() -> None:

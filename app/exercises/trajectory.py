@@ -2,8 +2,14 @@
 
 from dataclasses import asdict, dataclass
 
+import sympy as sp
+
 from app.robots.parameters import check_number
 
+# Its symbols, named as the answer checker reads them (positive: sympy keeps the exam's forms).
+a, b, k, T = sp.symbols("a b k T", positive=True)
+t = sp.Symbol("t", nonnegative=True)
+ARGS = (a, b, k, T)  # Trajectory.values()'s order
 UNITS = {"a": "rad", "b": "rad", "k": "m", "T": "s"}
 
 

@@ -1,56 +1,24 @@
-"""Physical dimensions of the exam's symbols, to tell a student their answer has the wrong units.
+"""Physical dimensions of an answer's symbols, to tell a student their answer has the wrong units.
 
-A dimension is a tuple of exponents of (kg, m, s). Angles (q1, a, b) are dimensionless;
-q2 and k are lengths because the exam's joint 2 is prismatic. Another robot brings its own table
-(app.robots.units.dimensions_of: its joints' kinds, its parameters' units); symbols outside the
-table in use have unknown units: then no unit is claimed and unit feedback is skipped.
+A dimension is a tuple of exponents of (kg, m, s). Each vocabulary brings its own table: a robot's
+from its joints' kinds and its parameters' units (app.robots.units.dimensions_of), the exam's from
+the checker (app.check.vocabulary); symbols outside the table in use have unknown units: then no unit
+is claimed and unit feedback is skipped.
 """
 
 from fractions import Fraction
 
 import sympy as sp
 
-from app import symbols as exam
-
 Dimension = tuple[Fraction, Fraction, Fraction]
 
 
-def _dim(kg: int = 0, m: int = 0, sec: int = 0) -> Dimension:
+def dim(kg: int = 0, m: int = 0, sec: int = 0) -> Dimension:
+    """The dimension kg^kg m^m s^sec."""
     return (Fraction(kg), Fraction(m), Fraction(sec))
 
 
-NONE = _dim()
-DIMENSIONS: dict[sp.Symbol, Dimension] = {
-    exam.q1: NONE,
-    exam.q2: _dim(m=1),
-    exam.dq1: _dim(sec=-1),
-    exam.dq2: _dim(m=1, sec=-1),
-    exam.ddq1: _dim(sec=-2),
-    exam.ddq2: _dim(m=1, sec=-2),
-    exam.l1: _dim(m=1),
-    exam.l2: _dim(m=1),
-    exam.dc1: _dim(m=1),
-    exam.m1: _dim(kg=1),
-    exam.m2: _dim(kg=1),
-    exam.I1: _dim(kg=1, m=2),
-    exam.I2: _dim(kg=1, m=2),
-    exam.g0: _dim(m=1, sec=-2),
-    exam.a: NONE,
-    exam.b: NONE,
-    exam.k: _dim(m=1),
-    exam.T: _dim(sec=1),
-    exam.t: _dim(sec=1),
-    exam.c: _dim(kg=1, m=2, sec=-1),  # the constrained momentum of the revolute joint 1
-    exam.Md: _dim(kg=1),
-    exam.Dd: _dim(kg=1, sec=-1),
-    exam.Kd: _dim(kg=1, sec=-2),
-    exam.KD: _dim(sec=-1),
-    exam.KP: _dim(sec=-2),
-    exam.Fd: _dim(kg=1, m=1, sec=-2),
-    exam.xE: _dim(m=1),
-    exam.yE: _dim(m=1),
-    exam.tau_max1: _dim(kg=1, m=2, sec=-2),
-}
+NONE = dim()
 
 
 class Inconsistent(ValueError):
@@ -60,15 +28,13 @@ class Inconsistent(ValueError):
 Table = dict[sp.Symbol, Dimension]
 
 
-def units_known(expr: sp.Basic, table: Table | None = None) -> bool:
-    """Whether every symbol of the expression has known units (in `table`, by default the exam's)."""
-    table = DIMENSIONS if table is None else table
+def units_known(expr: sp.Basic, table: Table) -> bool:
+    """Whether every symbol of the expression has known units in `table`."""
     return all(sym in table for sym in expr.free_symbols)
 
 
-def dimension(expr: sp.Basic, table: Table | None = None) -> Dimension:
+def dimension(expr: sp.Basic, table: Table) -> Dimension:
     """The dimension of an expression; raises Inconsistent if it has none."""
-    table = DIMENSIONS if table is None else table
     if expr.is_Symbol:
         return table[expr]
     if not expr.free_symbols:
@@ -115,7 +81,7 @@ def unit(dim: Dimension) -> str:
     return text + "/" + (down[0] if len(down) == 1 else "(" + " ".join(down) + ")")
 
 
-def unit_of(expr: sp.Basic, table: Table | None = None) -> str | None:
+def unit_of(expr: sp.Basic, table: Table) -> str | None:
     """The SI units of an expression, or None if its dimension is inconsistent or unknown."""
     if not units_known(expr, table):
         return None
@@ -125,7 +91,7 @@ def unit_of(expr: sp.Basic, table: Table | None = None) -> str | None:
         return None
 
 
-def dimension_problem(expr: sp.Basic, table: Table | None = None) -> str | None:
+def dimension_problem(expr: sp.Basic, table: Table) -> str | None:
     """Why an expression has no consistent dimension, or None if it has one (or its units are unknown)."""
     if not units_known(expr, table):
         return None

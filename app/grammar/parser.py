@@ -48,8 +48,6 @@ from fractions import Fraction
 import sympy as sp
 from sympy.calculus.accumulationbounds import AccumBounds
 
-from app import symbols as exam
-
 # The bounds, all checked before any costly sympy work.
 MAX_LENGTH = 2000  # characters
 MAX_DEPTH = 40  # nested parentheses, calls, unary signs and powers
@@ -66,7 +64,6 @@ MAX_ROOT_BITS = 128  # size of an exact number under a root or fractional power 
 MAX_GROWTH_NUMBER = 10_000  # |number| in a growing function's constant argument (exp(1e4): 4343 digits)
 
 UNDEFINED = "the answer is undefined (a division by zero, e.g. tan(pi/2))"
-SHORTHAND: dict[str, sp.Basic] = {"s1": sp.sin(exam.q1), "c1": sp.cos(exam.q1)}
 CONSTANTS: dict[str, sp.Basic] = {"pi": sp.pi, "e": sp.E}
 FUNCTIONS = {
     "sin": sp.sin,
@@ -136,19 +133,15 @@ UNICODE_HINTS = {
 }
 
 
-# The exam's vocabulary: its symbols and the shorthand s1, c1 (pi and e come with every vocabulary).
-EXAM_VOCABULARY: dict[str, sp.Basic] = {**exam.BY_NAME, **SHORTHAND}
-NAMES: dict[str, sp.Basic] = {**exam.BY_NAME, **CONSTANTS}  # the exam's symbols and the constants
 RESERVED = {*CONSTANTS, *FUNCTIONS, *TWO_ARGUMENT_FUNCTIONS}
 
 
-def vocabulary(names: Mapping[str, sp.Basic] | None = None) -> dict[str, sp.Basic]:
-    """The names an answer may use, to their sympy values: `names` (default: the exam's), pi and e."""
-    chosen = EXAM_VOCABULARY if names is None else names
-    for name in chosen:
+def vocabulary(names: Mapping[str, sp.Basic]) -> dict[str, sp.Basic]:
+    """The names an answer may use, to their sympy values: `names` (a robot's, an exam's), pi and e."""
+    for name in names:
         if not _is_name(name) or name in RESERVED:
             raise ValueError(f"{name!r} cannot be a name of the vocabulary (not an identifier, or reserved)")
-    return {**chosen, **CONSTANTS}
+    return {**names, **CONSTANTS}
 
 
 def _is_name(word: str) -> bool:
@@ -156,7 +149,7 @@ def _is_name(word: str) -> bool:
     return re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", word) is not None
 
 
-def allowed_names(names: Mapping[str, sp.Basic] | None = None) -> list[str]:
+def allowed_names(names: Mapping[str, sp.Basic]) -> list[str]:
     """Every name an answer may use: the vocabulary's symbols (and shorthand), pi, e and the functions."""
     return [*vocabulary(names), *FUNCTIONS, *TWO_ARGUMENT_FUNCTIONS]
 
@@ -702,11 +695,11 @@ def node_has(expr: sp.Basic, x: sp.Symbol) -> bool:
     return x in expr.free_symbols
 
 
-def parse(text: str, names: Mapping[str, sp.Basic] | None = None) -> sp.Basic:
+def parse(text: str, names: Mapping[str, sp.Basic]) -> sp.Basic:
     """The sympy expression of an answer text; raises AnswerSyntaxError naming the column and rule.
 
-    `names` maps the allowed names to sympy values (any robot's l3, m4, q3, ...); it replaces the
-    exam's symbols and shorthand, while pi, e and the functions stay.
+    `names` maps the allowed names to sympy values (any robot's l3, m4, q3, ...; the exam's are the
+    checker's, app.check.vocabulary); pi, e and the functions come with every vocabulary.
     """
     return parse_exactly(text, vocabulary(names))
 
@@ -804,12 +797,13 @@ def plain(expr: sp.Basic) -> str:
     return re.sub(r"[A-Za-z_][A-Za-z0-9_]*", lambda m: _SYMPY_SPELLING.get(m.group(), m.group()), printed)
 
 
-def grammar() -> dict:
-    """What the parser accepts and refuses, each decision with examples read by the parser itself."""
+def grammar(symbols: Mapping[str, sp.Basic], shorthand: Mapping[str, sp.Basic]) -> dict:
+    """What the parser accepts and refuses in a vocabulary of symbols and shorthand, each decision with
+    examples read by the parser itself."""
 
     def read(example: str) -> dict:
         try:
-            return {"answer": example, "read_as": plain(parse(example))}
+            return {"answer": example, "read_as": plain(parse(example, {**symbols, **shorthand}))}
         except AnswerSyntaxError as exc:
             return {
                 "answer": example,
@@ -831,8 +825,8 @@ def grammar() -> dict:
             "A number takes the e only when digits follow: 2e-1 is 0.2 (type 2*e - 1 for that), 2e is 2*e"
         ),
         "names": {
-            "symbols": list(exam.BY_NAME),
-            "shorthand": {name: plain(expr) for name, expr in SHORTHAND.items()},
+            "symbols": list(symbols),
+            "shorthand": {name: plain(expr) for name, expr in shorthand.items()},
             "constants": {"pi": "π = 3.14159...", "e": "Euler's number 2.71828..."},
             "rule": "a name is the longest run of letters, digits and _: dc1 is one name, never d*c1; "
             "m2q2 is an unknown name (type m2*q2 or m2 q2)",

@@ -16,7 +16,7 @@ from functools import cache
 import sympy as sp
 
 from app import ROOT, model
-from app import symbols as exam
+from app.check.vocabulary import SYMBOLS
 from app.exercises import ex1, ex2, ex3, ex4, ex5
 from app.exercises.rp import DEFAULT_ROBOT
 from app.page.breaking import broken, entrywise
@@ -141,7 +141,7 @@ def minimality() -> str:
 def independent() -> str:
     """The trajectory parameters h does not depend on, as inline math."""
     names = ex2.independent_of()
-    return ", ".join(mathml(sp.latex(exam.BY_NAME[n]), "inline") for n in names)
+    return ", ".join(mathml(sp.latex(SYMBOLS[n]), "inline") for n in names)
 
 
 def resolve(kind: str, key: str, display: bool) -> str:

@@ -14,12 +14,12 @@ import sympy as sp
 from fastapi.testclient import TestClient
 
 from app import model, printed
+from app.check.vocabulary import SYMBOLS as BY_NAME
 from app.exercises import ex1, ex3, ex4, ex5, rp
 from app.exercises.rp import DEFAULT_ROBOT, Robot
 from app.exercises.trajectory import DEFAULT_TRAJECTORY
 from app.main import create_app
 from app.settings import Settings
-from app.symbols import BY_NAME
 
 RNG = np.random.default_rng(20240919)
 ROBOT = {"l1": 0.7, "l2": 0.15, "dc1": 0.3, "m1": 4.0, "m2": 2.5, "I1": 0.2, "I2": 0.08, "g0": 9.81}

@@ -11,13 +11,14 @@ import pytest
 import sympy as sp
 
 from app import ROOT
-from app import symbols as s
 from app.check import context, parse
 from app.check.judge import judge
-from app.grammar.parser import MAX_DEPTH, MAX_EXPONENT, AnswerSyntaxError, allowed_names
+from app.check.vocabulary import allowed_names
+from app.grammar.parser import MAX_DEPTH, MAX_EXPONENT, AnswerSyntaxError
 from app.printed import differences, printed_forms
 from app.quantities import quantities
 from app.steps import text
+from tests import exam_symbols as s
 
 QUANTITIES = quantities()
 NAMES = list(QUANTITIES)

@@ -10,10 +10,10 @@ from itertools import permutations
 import pytest
 import sympy as sp
 
-from app import symbols as s
 from app.check import parse
 from app.check.feedback import Context
 from app.check.judge import judge
+from tests import exam_symbols as s
 
 CONTEXT = Context(name="X", meaning="the expected expression", unit=None)
 

@@ -19,7 +19,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from app import ROOT
-from app.grammar.parser import MAX_LENGTH, AnswerSyntaxError, parse
+from app.check.vocabulary import parse
+from app.grammar.parser import MAX_LENGTH, AnswerSyntaxError
 from app.quantities import quantities
 from app.steps import text
 from tests.conftest import LiveServer

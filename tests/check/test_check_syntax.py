@@ -4,8 +4,9 @@ and what to type; and the bounds that keep parse() to milliseconds whatever the 
 import pytest
 import sympy as sp
 
-from app import symbols as s
-from app.grammar.parser import AnswerSyntaxError, grammar, parse, plain
+from app.check.vocabulary import grammar, parse
+from app.grammar.parser import AnswerSyntaxError, plain
+from tests import exam_symbols as s
 
 q1, q2, m2, l1, b = s.q1, s.q2, s.m2, s.l1, s.b
 

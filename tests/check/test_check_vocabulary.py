@@ -5,9 +5,10 @@ import sympy as sp
 
 from app.check.feedback import Context
 from app.check.judge import judge
-from app.grammar.parser import AnswerSyntaxError, parse
+from app.check.vocabulary import parse
+from app.grammar.parser import AnswerSyntaxError
 
-# A 4-joint robot's names, none of them in app.symbols.BY_NAME.
+# A 4-joint robot's names, none of them in the exam's vocabulary (app.check.vocabulary.SYMBOLS).
 q3, dq4, ddq6 = sp.symbols("q3 dq4 ddq6", real=True)
 l3, m4, dc3, I2x = sp.symbols("l3 m4 dc3 I2", positive=True)
 NAMES = {"q3": q3, "dq4": dq4, "ddq6": ddq6, "l3": l3, "m4": m4, "dc3": dc3, "I2": I2x}

@@ -6,11 +6,11 @@ import sympy as sp
 from hypothesis import given, settings
 
 from app import model
-from app import symbols as s
 from app.errors import ParameterError
 from app.exercises import ex1, rp
 from app.exercises.rp import Robot
 from app.steps import Step
+from tests import exam_symbols as s
 from tests.strategies import random_robot, robots, states, velocities
 
 

@@ -10,7 +10,6 @@ import pytest
 import sympy as sp
 
 from app import ROOT, robots
-from app import symbols as s
 from app.exercises import ex3, ex4, rp
 from app.exercises.rp import DEFAULT_ROBOT
 from app.figures import SCALE, figure1, figure2
@@ -23,6 +22,7 @@ from app.quantities import quantities
 from app.robots.exercises.optimal_velocity import optimal_velocity_pseudoinverse
 from app.services.lab_page import lab_version
 from app.steps import latex, mathml
+from tests import exam_symbols as s
 
 MATH = re.compile(r"<math\b.*?</math>", re.S)
 
