@@ -11,7 +11,7 @@ from typing import Annotated
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationInfo, field_validator
 
 from app.exercises import ex4, ex5
-from app.exercises.rp import DEFAULT_ROBOT, MEANINGS, RULES, UNITS
+from app.exercises.rp import DEFAULT_ROBOT, MEANINGS, RULES, SUMS, UNITS
 from app.exercises.trajectory import DEFAULT_TRAJECTORY
 from app.exercises.trajectory import UNITS as TRAJECTORY_UNITS
 from app.robots.exercises.optimal_velocity import MAX_JOINTS as GENERAL_MAX_JOINTS
@@ -80,9 +80,21 @@ def _robot_field(name: str) -> object:
     return number(f"{MEANINGS[name]}; {rule}", UNITS[name], getattr(DEFAULT_ROBOT, name), **bound)
 
 
-# I1 + I2 + m1 dc1^2 > 0 (M(q) regular at q2 = 0) with m1 > 0 and the others >= 0, as JSON Schema says it:
-# one of I1, I2, dc1 is positive (a missing one takes its positive default).
-POSITIVE_INERTIA = [{"properties": {name: {"exclusiveMinimum": 0}}} for name in ("I1", "I2", "dc1")]
+def _one_term_positive() -> list[dict]:
+    """The engine's sums that must be > 0 (I1 + I2 + m1 dc1^2: M(q) regular at q2 = 0) as JSON Schema says
+    them: one term positive, each term by its one name whose bound admits 0 (m1 > 0 already), so one of
+    I1, I2, dc1 is positive (a missing one takes its positive default)."""
+    out = []
+    for rule in SUMS:
+        for monomial in rule.monomials:
+            loose = [name for name, _ in monomial if not RULES[name][0]]
+            if len(loose) != 1:
+                raise ValueError(f"{rule.rule}: a term with one name that may be 0, not {loose}")
+            out.append({"properties": {loose[0]: {"exclusiveMinimum": 0}}})
+    return out
+
+
+POSITIVE_INERTIA = _one_term_positive()
 
 
 class RobotIn(Strict):

@@ -30,6 +30,7 @@ def description() -> robots.Description:
 _DECLARED = parameters.rules(robots.EXAM)
 MEANINGS: dict[str, str] = _DECLARED.meanings
 RULES: dict[str, tuple[bool, float]] = _DECLARED.bounds  # name -> (strict?, lower bound)
+SUMS: tuple[parameters.PositiveSum, ...] = _DECLARED.positive  # sums of terms that must be > 0
 UNITS: dict[str, str] = dict(description().units)
 Robot = parameters.record_type(
     "Robot",
