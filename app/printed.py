@@ -9,48 +9,53 @@ from functools import cache
 
 import sympy as sp
 
-from app import symbols as s
+from app.exercises import ex3, ex4, ex5, trajectory
+from app.model import RP
 from app.quantities import quantities
 
-s1, c1 = sp.sin(s.q1), sp.cos(s.q1)
-_a1 = s.I1 + s.m1 * s.dc1**2 + s.I2 + s.m2 * s.l1**2
-_wt = sp.pi * s.t / s.T
+s1, c1 = sp.sin(RP.q1), sp.cos(RP.q1)
+_a1 = RP.I1 + RP.m1 * RP.dc1**2 + RP.I2 + RP.m2 * RP.l1**2
+_wt = sp.pi * trajectory.t / trajectory.T
 
 
 @cache
 def printed_forms() -> dict[str, sp.Basic]:
     """Each checkable quantity as the printed solution gives it."""
     return {
-        "M11": _a1 + s.m2 * s.q2**2,
-        "M12": -s.m2 * s.l1,
-        "M22": s.m2,
-        "c1": 2 * s.m2 * s.q2 * s.dq1 * s.dq2,
-        "c2": -s.m2 * s.q2 * s.dq1**2,
-        "g1": s.g0 * ((s.m1 * s.dc1 + s.m2 * s.l1) * c1 + s.m2 * s.q2 * s1),
-        "g2": -s.g0 * s.m2 * c1,
+        "M11": _a1 + RP.m2 * RP.q2**2,
+        "M12": -RP.m2 * RP.l1,
+        "M22": RP.m2,
+        "c1": 2 * RP.m2 * RP.q2 * RP.dq1 * RP.dq2,
+        "c2": -RP.m2 * RP.q2 * RP.dq1**2,
+        "g1": RP.g0 * ((RP.m1 * RP.dc1 + RP.m2 * RP.l1) * c1 + RP.m2 * RP.q2 * s1),
+        "g2": -RP.g0 * RP.m2 * c1,
         "a1": _a1,
-        "a2": s.m2,
-        "a3": s.m1 * s.dc1 + s.m2 * s.l1,
-        "Y11": s.ddq1,
-        "Y12": -s.l1 * s.ddq2 + 2 * s.q2 * s.dq1 * s.dq2 + s.g0 * s.q2 * s1,
-        "Y13": s.g0 * c1,
+        "a2": RP.m2,
+        "a3": RP.m1 * RP.dc1 + RP.m2 * RP.l1,
+        "Y11": RP.ddq1,
+        "Y12": -RP.l1 * RP.ddq2 + 2 * RP.q2 * RP.dq1 * RP.dq2 + RP.g0 * RP.q2 * s1,
+        "Y13": RP.g0 * c1,
         "Y21": sp.Integer(0),
-        "Y22": s.ddq2 - s.l1 * s.ddq1 - s.g0 * c1,
+        "Y22": RP.ddq2 - RP.l1 * RP.ddq1 - RP.g0 * c1,
         "Y23": sp.Integer(0),
-        "h1": 2 * s.b * (_a1 + s.m2 * s.k**2),
-        "h2": -2 * s.b * s.m2 * s.l1,
-        "dq1_star": s.c / (_a1 + s.m2 * s.q2**2),
+        "h1": 2 * trajectory.b * (_a1 + RP.m2 * trajectory.k**2),
+        "h2": -2 * trajectory.b * RP.m2 * RP.l1,
+        "dq1_star": ex3.constraint / (_a1 + RP.m2 * RP.q2**2),
         "dq2_star": sp.Integer(0),
-        "x_eq": s.xE + s.Fd / s.Kd,
-        "y_eq": s.yE,
-        "J11": -s.l1 * s1 + (s.q2 + s.l2) * c1,
+        "x_eq": ex4.notation.xE + ex4.notation.Fd / ex4.notation.Kd,
+        "y_eq": ex4.notation.yE,
+        "J11": -RP.l1 * s1 + (RP.q2 + RP.l2) * c1,
         "J12": s1,
-        "J21": s.l1 * c1 + (s.q2 + s.l2) * s1,
+        "J21": RP.l1 * c1 + (RP.q2 + RP.l2) * s1,
         "J22": -c1,
-        "detJ": -(s.q2 + s.l2),
-        "tau1": (_a1 + s.m2 * s.k**2) * s.b * sp.pi**2 / s.T**2 * sp.cos(_wt),
-        "tau2": -s.m2 * s.b * sp.pi**2 / s.T**2 * (s.l1 * sp.cos(_wt) + s.k * sp.sin(_wt) ** 2),
-        "T_star": sp.sqrt((_a1 + s.m2 * s.k**2) * s.b * sp.pi**2 / s.tau_max1),
+        "detJ": -(RP.q2 + RP.l2),
+        "tau1": (_a1 + RP.m2 * trajectory.k**2) * trajectory.b * sp.pi**2 / trajectory.T**2 * sp.cos(_wt),
+        "tau2": -RP.m2
+        * trajectory.b
+        * sp.pi**2
+        / trajectory.T**2
+        * (RP.l1 * sp.cos(_wt) + trajectory.k * sp.sin(_wt) ** 2),
+        "T_star": sp.sqrt((_a1 + RP.m2 * trajectory.k**2) * trajectory.b * sp.pi**2 / ex5.torque_bound),
     }
 
 

@@ -4,22 +4,36 @@ import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from functools import cache, lru_cache, partial
+from types import SimpleNamespace
 
 import numpy as np
 import sympy as sp
 
 from app import robots
-from app import symbols as s
 from app.cache import disk_cached
 from app.errors import NoSolutionError, ParameterError
 from app.exercises import closed_form, rp
-from app.robot import Robot, check_number
+from app.exercises.rp import Robot
+from app.model import RP
 from app.robots.control import interaction as contact
 from app.robots.control import loop
 from app.robots.control.plant import Plant, plant
 from app.robots.description import MIN_MAGNITUDE
 from app.robots.field_error import FieldError
+from app.robots.parameters import check_number
 from app.steps import Step
+
+# Ex. 4's symbols: the target impedance and position loop, the desired force and contact point (the
+# answer checker's Md ... yE), the end-effector's position, velocity, force and commanded acceleration,
+# and the wall.
+notation = SimpleNamespace(
+    **{name: sp.Symbol(name, positive=True) for name in ("Md", "Dd", "Kd", "KD", "KP", "Fd")},
+    **{
+        name: sp.Symbol(name, real=True)
+        for name in ("xE", "yE", "x", "y", "dx", "dy", "Fx", "Fy", "ax", "ay")
+    },
+    **{name: sp.Symbol(name, nonnegative=True) for name in ("Ke", "De")},
+)
 
 # A Jacobian with |det J| = |q2 + l2| below this is treated as singular.
 SINGULAR_TOLERANCE = 1e-6
@@ -83,10 +97,15 @@ UNITS = {
 
 def acceleration_command_law() -> sp.Matrix:
     """Eqs. (7)-(8): solve the target dynamics (2)-(3) for the accelerations (ax, ay)."""
-    target_x = s.Md * s.ax + s.Dd * s.dx + s.Kd * (s.x - s.xE) - s.Fd
-    target_y = s.ay + s.KD * s.dy + s.KP * (s.y - s.yE)
-    sol = sp.solve([target_x, target_y], [s.ax, s.ay], dict=True)[0]
-    return sp.Matrix([sp.expand(sol[s.ax]), sp.expand(sol[s.ay])])
+    target_x = (
+        notation.Md * notation.ax
+        + notation.Dd * notation.dx
+        + notation.Kd * (notation.x - notation.xE)
+        - notation.Fd
+    )
+    target_y = notation.ay + notation.KD * notation.dy + notation.KP * (notation.y - notation.yE)
+    sol = sp.solve([target_x, target_y], [notation.ax, notation.ay], dict=True)[0]
+    return sp.Matrix([sp.expand(sol[notation.ax]), sp.expand(sol[notation.ay])])
 
 
 @cache
@@ -96,15 +115,17 @@ def derivation() -> dict[str, Step]:
     d = robots.model(rp.description())  # the engine's derivation of the preset
     M, c, g, J, pee = d["M"], d["c"], d["g"], d["J"], d["p_ee"]
     # J-dot by the chain rule, sum_i dJ/dq_i dq_i: the one term of law (6) the dynamic model lacks
-    Jdot = sum((sp.diff(J, qi) * dqi for qi, dqi in zip(s.q, s.dq, strict=True)), sp.zeros(*J.shape))
+    Jdot = sum((sp.diff(J, qi) * dqi for qi, dqi in zip(RP.q, RP.dq, strict=True)), sp.zeros(*J.shape))
     Jdot = Jdot.applyfunc(sp.factor_terms)
     a_cmd = acceleration_command_law()
-    vee = J * s.dq
-    a_of_q = a_cmd.subs({s.x: pee[0], s.y: pee[1], s.dx: vee[0], s.dy: vee[1]})
-    F = sp.Matrix([s.Fx, s.Fy])
-    tau = M * J.inv() * (a_of_q - Jdot * s.dq) + c + g - J.T * F
-    rest = sp.solve(list(a_cmd.subs({s.dx: 0, s.dy: 0})), [s.x, s.y], dict=True)[0]
-    x_eq, y_eq = sp.expand(rest[s.x]), sp.expand(rest[s.y])
+    vee = J * RP.dq
+    a_of_q = a_cmd.subs({notation.x: pee[0], notation.y: pee[1], notation.dx: vee[0], notation.dy: vee[1]})
+    F = sp.Matrix([notation.Fx, notation.Fy])
+    tau = M * J.inv() * (a_of_q - Jdot * RP.dq) + c + g - J.T * F
+    rest = sp.solve(list(a_cmd.subs({notation.dx: 0, notation.dy: 0})), [notation.x, notation.y], dict=True)[
+        0
+    ]
+    x_eq, y_eq = sp.expand(rest[notation.x]), sp.expand(rest[notation.y])
     return {
         "detJ": Step("detJ", "Determinant of the Jacobian", r"\det J", sp.simplify(J.det())),
         "Jdot": Step("Jdot", "Time derivative of the Jacobian", r"\dot{J}(q,\dot{q})", Jdot),
@@ -116,13 +137,13 @@ def derivation() -> dict[str, Step]:
             "impedance_force",
             "Impedance force at rest",
             r"K_{d}(\bar{x}-x_{E})",
-            sp.simplify(s.Kd * (x_eq - s.xE)),
+            sp.simplify(notation.Kd * (x_eq - notation.xE)),
         ),
         "wall_force": Step(
             "wall_force",
             "Force the wall really exerts at rest",
             r"K_{e}(\bar{x}-x_{E})",
-            sp.simplify(s.Ke * (x_eq - s.xE)),
+            sp.simplify(notation.Ke * (x_eq - notation.xE)),
         ),
     }
 
@@ -255,7 +276,9 @@ def equilibrium(gains: Gains, task: Task, wall: Wall) -> Equilibrium:
 def _equilibrium_fn():
     d = derivation()
     exprs = [d[k].expr for k in ("x_eq", "y_eq", "impedance_force", "wall_force")]
-    return sp.lambdify((s.Kd, s.KP, s.Fd, s.xE, s.yE, s.Ke), exprs, modules="math")
+    return sp.lambdify(
+        (notation.Kd, notation.KP, notation.Fd, notation.xE, notation.yE, notation.Ke), exprs, modules="math"
+    )
 
 
 def inverse_kinematics(robot: Robot, x: float, y: float) -> tuple[float, float]:
@@ -399,24 +422,24 @@ def _compiled_loop() -> Callable:
     believed = {p: sp.Dummy(f"{p.name}_belief", **p.assumptions0) for p in m.parameters}
     x = sp.Matrix(m.tool[:2])
     J = x.jacobian(q)
-    depth, rate = x[0] - s.xE, (J * dq)[0]
-    push = sp.Piecewise((sp.Max(0, s.Ke * depth + s.De * rate), depth > 0), (0, True))
+    depth, rate = x[0] - notation.xE, (J * dq)[0]
+    push = sp.Piecewise((sp.Max(0, notation.Ke * depth + notation.De * rate), depth > 0), (0, True))
     F = push * sp.Matrix(NORMAL)
-    tau = d["tau_law"].expr.xreplace(believed).xreplace({s.Fx: F[0], s.Fy: F[1]})
+    tau = d["tau_law"].expr.xreplace(believed).xreplace({notation.Fx: F[0], notation.Fy: F[1]})
     ddq = m["M"].LUsolve(tau + J.T * F - m["c"] - m["g"])
     args = (
         *m.q,
         *m.dq,
-        s.Md,
-        s.Dd,
-        s.Kd,
-        s.KD,
-        s.KP,
-        s.Fd,
-        s.xE,
-        s.yE,
-        s.Ke,
-        s.De,
+        notation.Md,
+        notation.Dd,
+        notation.Kd,
+        notation.KD,
+        notation.KP,
+        notation.Fd,
+        notation.xE,
+        notation.yE,
+        notation.Ke,
+        notation.De,
         *m.parameters,
         *believed.values(),
     )

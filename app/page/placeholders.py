@@ -16,14 +16,14 @@ from functools import cache
 import sympy as sp
 
 from app import ROOT, model
-from app import symbols as exam
+from app.check.vocabulary import SYMBOLS
 from app.exercises import ex1, ex2, ex3, ex4, ex5
+from app.exercises.rp import DEFAULT_ROBOT
 from app.page.breaking import broken, entrywise
 from app.page.mathdown import PlaceholderError, make_renderer
 from app.page.spoken import mathml, spoken
 from app.printed import REMARKS, differences
 from app.quantities import quantities
-from app.robot import DEFAULT_ROBOT
 from app.steps import Step, latex
 
 
@@ -141,7 +141,7 @@ def minimality() -> str:
 def independent() -> str:
     """The trajectory parameters h does not depend on, as inline math."""
     names = ex2.independent_of()
-    return ", ".join(mathml(sp.latex(exam.BY_NAME[n]), "inline") for n in names)
+    return ", ".join(mathml(sp.latex(SYMBOLS[n]), "inline") for n in names)
 
 
 def resolve(kind: str, key: str, display: bool) -> str:
