@@ -388,7 +388,7 @@ def pytest_collection_modifyitems(items):
     browser test wherever it lives. `make test`'s two xdist workers (--dist loadgroup): every file that
     drives Chromium goes to one worker, one file after another (two software-WebGL browsers at once
     starved each other's labs on two cores); every other file runs whole on either worker, its module
-    fixtures set up once."""
+    fixtures set up once, but a file of SPREAD_FILES, whose tests go to either worker one by one."""
     tiers = {path: file_tiers(path) for path in {item.path for item in items}}
     browser_files = {item.path for item in items if "browser" in getattr(item, "fixturenames", ())}
     for item in items:
@@ -396,4 +396,12 @@ def pytest_collection_modifyitems(items):
             item.add_marker(tier)
         if "browser" in getattr(item, "fixturenames", ()):
             item.add_marker("browser")
-        item.add_marker(pytest.mark.xdist_group("chromium" if item.path in browser_files else item.path.name))
+        if item.path.name not in SPREAD_FILES:
+            item.add_marker(
+                pytest.mark.xdist_group("chromium" if item.path in browser_files else item.path.name)
+            )
+
+
+# Files whose tests xdist may hand to either worker one by one: each test takes up to a minute and their
+# module fixtures cost seconds (the fuzz: 38 operations, ~650 cases each, one schema loaded per worker).
+SPREAD_FILES = frozenset({"test_api_fuzz.py"})
