@@ -15,13 +15,13 @@ from bench.timing import figure
 from tests.viser_client import ViserClient
 
 TARGET_MS = 2.0
-# exercise -> (lab name, panel attribute of the slider moved, two values to alternate)
+# exercise -> (lab name, label of the slider moved, two values to alternate)
 SLIDERS = {
     1: ("ex1", None, None),
-    2: ("ex2", "T", (1.5, 2.5)),
-    3: ("ex3", "c", (0.8, 1.6)),
-    4: ("ex4", "Kd", (400.0, 600.0)),
-    5: ("ex5", "T", (1.5, 2.5)),
+    2: ("ex2", "T (s)", (1.5, 2.5)),
+    3: ("ex3", "c (kg m²/s)", (0.8, 1.6)),
+    4: ("ex4", "Kd (N/m)", (400.0, 600.0)),
+    5: ("ex5", "T (s)", (1.5, 2.5)),
 }
 
 
@@ -30,7 +30,7 @@ def _session(lab, name: str):
     while time.monotonic() < deadline:
         with lab._lock:
             found = [s for (n, _), s in lab.sessions.items() if n == name]
-        if found and found[0].panel is not None:
+        if found and found[0].folder is not None:
             return found[0]
         time.sleep(0.05)
     raise TimeoutError(f"no session on lab {name}")
@@ -49,10 +49,11 @@ def _wait_idle(session, timeout: float = 10.0) -> None:
         time.sleep(0.0002)
 
 
-def _slider_handle(session, attr):
-    if attr is not None:
-        return getattr(session.panel, attr).handle
-    return session.panel.sliders[0].handle  # Ex. 1: its first robot parameter
+def _slider_handle(session, label):
+    sliders = session.folder.sliders
+    if label is not None:
+        return next(s.handle for s in sliders if s.handle.label == label)
+    return sliders[0].handle  # Ex. 1: its first robot parameter
 
 
 def run(quick: bool = False) -> list[dict]:
@@ -60,10 +61,10 @@ def run(quick: bool = False) -> list[dict]:
     lab = start_lab(Settings())
     rows = []
     try:
-        for number, (name, attr, values) in SLIDERS.items():
+        for number, (name, label, values) in SLIDERS.items():
             with ViserClient(f"http://127.0.0.1:{lab.port(name)}/", headers=internal.headers()):
                 session = _session(lab, name)
-                handle = _slider_handle(session, attr)
+                handle = _slider_handle(session, label)
                 if values is None:
                     v = float(handle.value)
                     values = (v * 0.9, v * 1.1)

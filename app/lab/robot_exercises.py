@@ -24,6 +24,7 @@ from app.lab.panels import Motion
 from app.lab.robot_playback import Playback
 from app.lab.robot_redundancy import Redundancy
 from app.lab.robot_regulation import SERIES_COLORS, Regulator
+from app.lab.tab import Folder
 from app.robots import units
 from app.robots.exercises import typed
 from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
@@ -63,21 +64,28 @@ def momentum_units(kinds: str) -> tuple[list[str], list[str]]:
     )
 
 
-class ExerciseTypes:
+class ExerciseTypes(Folder):
     """Momentum integral, KE-optimal velocity, minimum time, gravity equilibria and PD regulation."""
 
+    title = "Exercise types on this robot"
+
     def __init__(self, lab, gui: viser.GuiApi):
-        self.lab, d = lab, lab.d
-        self.kinds = d.joint_types
-        n = d.n
-        center = [s.default for s in lab.q]
-        force = [units.force_unit(k) for k in self.kinds]
-        p_units, h_units = momentum_units(self.kinds)
+        self.lab = lab
+        self.kinds = lab.d.joint_types
         self._serial_lock = threading.Lock()
         self._latest: dict[int, int] = {}
         self._stops: dict[int, threading.Event] = {}  # each folder's latest admitted solve's
         self._serial = 0
-        with gui.add_folder("Exercise types on this robot", expand_by_default=False):
+        Folder.__init__(self, lab, gui)
+
+    def build(self) -> None:
+        """A folder per exercise type: its inputs, its button, its answer and its played motion."""
+        gui = self.gui
+        lab, n = self.lab, self.lab.d.n
+        center = [s.default for s in lab.q]
+        force = [units.force_unit(k) for k in self.kinds]
+        p_units, h_units = momentum_units(self.kinds)
+        with gui.add_folder(self.title, expand_by_default=False):
             with gui.add_folder("Momentum integral h (Ex. 2)", expand_by_default=False):
                 self.q_t = [
                     gui.add_text(

@@ -1,22 +1,24 @@
 """The exam's lab in one browser tab: one exercise shown at a time, a dropdown to choose it.
 
-Each exercise is a panel (app.lab.panels) in a folder of its own; the tab itself (its lock, life,
-player, recompute loop and animation) is app.lab.tab's.
+Each exercise is a folder (app.lab.panels) in a GUI folder of its own, the tab's player first when
+it plays a motion, the reset button last; the tab itself (its lock, life, player, recompute loop,
+animation and snapshots) is app.lab.tab's. A snapshot also names the exercise shown.
 """
 
 import viser
 
 from app.lab.geometry import RobotScene, set_camera
-from app.lab.panels import Panel
-from app.lab.panels.ex1 import Ex1Panel
-from app.lab.panels.ex2 import Ex2Panel
-from app.lab.panels.ex3 import Ex3Panel
-from app.lab.panels.ex4 import Ex4Panel
-from app.lab.panels.ex5 import Ex5Panel
+from app.lab.panels import ExamFolder
+from app.lab.panels.ex1 import Ex1Folder
+from app.lab.panels.ex2 import Ex2Folder
+from app.lab.panels.ex3 import Ex3Folder
+from app.lab.panels.ex4 import Ex4Folder
+from app.lab.panels.ex5 import Ex5Folder
 from app.lab.tab import Tab
 from app.robot import DEFAULT_ROBOT
 
-PANELS: dict[int, type[Panel]] = {1: Ex1Panel, 2: Ex2Panel, 3: Ex3Panel, 4: Ex4Panel, 5: Ex5Panel}
+# The exam's exercises by number: each one's folder.
+PANELS: dict[int, type[ExamFolder]] = {1: Ex1Folder, 2: Ex2Folder, 3: Ex3Folder, 4: Ex4Folder, 5: Ex5Folder}
 
 
 class Session(Tab):
@@ -25,8 +27,12 @@ class Session(Tab):
     def __init__(self, client: viser.ClientHandle, exercises: tuple[int, ...]):
         Tab.__init__(self, client)
         self.exercises = exercises
-        self.panel: Panel | None = None
-        self._folder = None
+        self._gui_folder = None
+
+    @property
+    def folder(self) -> ExamFolder | None:
+        """The exercise shown; None before build and once closed."""
+        return self.folders[0] if self.folders else None
 
     def _build(self, seed: dict | None) -> bool:
         exercises = self.exercises
@@ -40,8 +46,6 @@ class Session(Tab):
             self.chooser = gui.add_dropdown("exercise", tuple(options), initial_value=first.title)
             self.chooser.on_update(lambda _e: self._chosen(options))
         self._show_exercise(start)
-        if seed:
-            self.restore(seed)
         return True
 
     # -- exercise switching and building
@@ -50,13 +54,13 @@ class Session(Tab):
         number = options.get(self.chooser.value)
         if number is not None:
             self.switch(number)
-        elif self.panel is not None:
-            self.chooser.value = self.panel.title
+        elif self.folder is not None:
+            self.chooser.value = self.folder.title
 
     def switch(self, number: int) -> None:
         """Show exercise `number` with its camera, then compute it once."""
         with self.lock:
-            if self.closed or (self.panel is not None and self.panel.number == number):
+            if self.closed or (self.folder is not None and self.folder.number == number):
                 return
             with self.suspended():
                 self._show_exercise(number)
@@ -64,85 +68,50 @@ class Session(Tab):
         self.request_recompute()
 
     def _show_exercise(self, number: int) -> None:
-        """A fresh panel (and player) of exercise `number` in a fresh folder, the scene in its plane."""
-        if self.panel is not None:
-            self.panel.remove()
-        if self._folder is not None:
-            self._folder.remove()
+        """A fresh folder (and player) of exercise `number` in a fresh GUI folder, the scene in its plane."""
+        if self.folder is not None:
+            self.folder.remove()
+        if self._gui_folder is not None:
+            self._gui_folder.remove()
         cls = PANELS[number]
         gui = self.client.gui
-        self._folder = gui.add_folder(cls.title)
-        with self._folder:
+        self._gui_folder = gui.add_folder(cls.title)
+        with self._gui_folder:
             # The player first: play/pause is in view without scrolling the panel.
             self.player = None
             if cls.animated:
                 with gui.add_folder("Animation"):
                     self.add_player(gui)
-            self.panel = cls(self)
-            self.panel.build()
+            self.folders = [cls(self, gui)]
             self.add_reset(gui)
         self.scene.set_plane(cls.plane)
 
     def frame_camera(self) -> None:
         """From the front for a vertical plane, from above for a horizontal one."""
-        if self.panel is not None:
-            set_camera(self.client, self.panel.plane)
+        if self.folder is not None:
+            set_camera(self.client, self.folder.plane)
 
-    def _defaults(self) -> None:
-        if self.panel is not None:
-            self.panel.reset()
-
-    # -- what the tab computes and shows: the exercise's panel
-    def recomputed(self) -> Panel | None:
-        return self.panel
-
-    def apply(self, result) -> None:
-        panel = self.panel
-        assert panel is not None  # the tab checked that the result is this panel's
-        t = self.player.t if self.player is not None else 0.0
-        panel.apply(result, t)
-        if self.player is not None and panel.motion is not None:
-            self.player.set_duration(panel.motion.duration)
-            t = self.player.t
-        panel.show(t)
-
-    def motion(self):
-        return None if self.panel is None else self.panel.motion
-
-    def show(self, t: float, force: bool = False) -> None:  # noqa: ARG002 - a panel's charts pace themselves
-        if self.panel is not None:
-            self.panel.show(t)
-
-    # -- snapshots: what classroom mode mirrors and seeds (exercise, control values, player)
+    # -- snapshots: the exercise shown, then the tab's (control values, player)
     def snapshot(self) -> dict | None:
         """The exercise shown, every control's value and the player's state; None before build."""
         with self.lock:
-            if self.closed or self.panel is None:
+            snap = Tab.snapshot(self)
+            if snap is None or self.folder is None:
                 return None
-            snap: dict = {"exercise": self.panel.number, "values": self.panel.values()}
-            if self.player is not None:
-                snap["player"] = self.player.state()
-            return snap
+            return {"exercise": self.folder.number, **snap}
 
-    def restore(self, snap: dict) -> None:
-        """Show snap's exercise with its control values and player state, then recompute once."""
+    def _load(self, snap: dict) -> None:
+        """Show snap's exercise, then take over its control values and player state."""
         number = snap.get("exercise")
-        with self.lock:
-            if self.closed:
-                return
-            with self.suspended():
-                if number in self.exercises and (self.panel is None or self.panel.number != number):
-                    chooser = getattr(self, "chooser", None)
-                    if chooser is not None:
-                        chooser.value = PANELS[number].title  # its callback switches
-                    self.switch(number)
-                if self.panel is not None and self.panel.number == number:
-                    self.panel.load(snap.get("values") or {})
-                    if self.player is not None and isinstance(snap.get("player"), dict):
-                        self.player.load(snap["player"])
-        self.request_recompute()
+        if number in self.exercises and (self.folder is None or self.folder.number != number):
+            chooser = getattr(self, "chooser", None)
+            if chooser is not None:
+                chooser.value = PANELS[number].title  # its callback switches
+            self.switch(number)
+        if self.folder is not None and self.folder.number == number:
+            Tab._load(self, snap)
 
     def close(self) -> None:
         with self.lock:
             Tab.close(self)
-            self.panel = None
+            self.folders = []

@@ -1,7 +1,8 @@
 """The one answer a lab folder shows: its status line, its played motion and the result they show.
 
-A folder that simulates on a button press (app.lab.latest_solve) is told, under the tab's lock, that
-the newest request is in progress or was refused; both end the same way in every such folder.
+A folder (app.lab.tab) that simulates on a button press (app.lab.latest_solve) is told, under the
+tab's lock, that the newest request is in progress or was refused; both end the same way in every
+such folder.
 """
 
 from typing import Any
@@ -9,9 +10,10 @@ from typing import Any
 import viser
 
 from app.lab.robot_playback import Playback
+from app.lab.tab import Folder
 
 
-class ShownAnswer:
+class ShownAnswer(Folder):
     """A folder's status line `out`, its `playback` and the `result` they show (None: no answer)."""
 
     out: viser.GuiHtmlHandle

@@ -170,8 +170,8 @@ class Classroom:
     def _tidy(self) -> None:
         """Drop the folders only shadows went into; slow the followers' chart marks."""
         self._broadcast.gui.prune_empty_folders()
-        panel = self.shared.panel
-        for chart in panel.charts if panel is not None else ():
+        folder = self.shared.folder
+        for chart in folder.charts if folder is not None else ():
             chart.MARK_PERIOD = CHART_PERIOD
 
     def _show_status(self, snap: dict | None, presenter: bool) -> None:

@@ -1,9 +1,10 @@
-"""A panel per exercise: controls, readouts with units, charts; the solvers do every computation.
+"""The exam's exercises as lab folders: controls, readouts with units, charts; the solvers compute.
 
-A panel's life in one browser tab: ``build()`` adds its controls (inside the session's folder),
-``compute()`` reads the controls and calls the solvers (pure, may raise NoSolutionError or
-ParameterError, runs outside the tab's lock), ``apply(result)`` shows the result (under the lock),
-``show(t)`` poses the robot at animation time t (under the lock, every tick while playing).
+Each exercise is a Folder (app.lab.tab) on the ExamFolder here: its constructor builds its controls
+(inside the exam lab's folder of its title), ``compute()`` reads them and calls the solvers (pure,
+may raise NoSolutionError or ParameterError, runs outside the tab's lock), ``apply(result)`` shows
+the result (under the lock), ``show(t)`` poses the robot at animation time t (under the lock, every
+tick while playing). Charts and sampled motions are shared with the robot lab.
 """
 
 import bisect
@@ -17,9 +18,8 @@ import viser.uplot as uplot
 
 from app import printed
 from app.exercises import rp
-from app.lab.controls import Slider
 from app.lab.geometry import Plane
-from app.lab.tab import StatusLine
+from app.lab.tab import Folder
 from app.robot import DEFAULT_ROBOT, UNITS, Robot
 from app.trajectory import DEFAULT_TRAJECTORY, Trajectory
 
@@ -151,92 +151,82 @@ class Chart:
         self.handle.data = (self.x, *self.ys, elapsed.astype(float))
 
 
-class Panel:
-    """Base class: the controls, status line and readouts of one exercise in one tab."""
+class RobotParameters:
+    """A slider per robot parameter of a folder (label with its unit), read back as the robot."""
 
-    number: int = 0
-    title: str = ""
-    plane: Plane = "vertical"
-    animated: bool = True
-
-    def __init__(self, session):
-        self.session = session
-        self.gui: viser.GuiApi = session.client.gui
-        self.scene = session.scene
-        self.sliders: list[Slider] = []
-        self.charts: list[Chart] = []
-        self.motion: Motion | None = None
-        self.status = StatusLine(self.gui)  # a refused setting, shown by the tab
-
-    # -- helpers for subclasses
-    def slider(self, label: str, lo: float, hi: float, step: float, default: float) -> Slider:
-        s = Slider(self.gui, label, lo, hi, step, default, self.session.request_recompute)
-        self.sliders.append(s)
-        return s
-
-    def robot_sliders(self, names=tuple(ROBOT_RANGES)) -> dict[str, Slider]:
-        """A slider per robot parameter (label with its unit); read them back with robot()."""
-        self.params = {
-            name: self.slider(
+    def __init__(self, folder: Folder, names=tuple(ROBOT_RANGES)):
+        self.sliders = {
+            name: folder.slider(
                 f"{name} ({UNITS[name].replace('^2', '²')})",
                 *ROBOT_RANGES[name],
                 getattr(DEFAULT_ROBOT, name),
             )
             for name in names
         }
-        return self.params
 
-    def trajectory_sliders(self) -> None:
-        """Sliders for a, b, k, T of trajectory (1); read them back with trajectory()."""
+    def values(self) -> dict[str, float]:
+        """Each parameter with a slider, by name."""
+        return {name: s.read() for name, s in self.sliders.items()}
+
+    def robot(self) -> Robot:
+        """The robot of the sliders (parameters without a slider keep their defaults)."""
+        return DEFAULT_ROBOT.replace(**self.values())
+
+
+class TrajectorySliders:
+    """Sliders for a, b, k, T of trajectory (1) in a folder, read back as the trajectory."""
+
+    def __init__(self, folder: Folder):
         d = DEFAULT_TRAJECTORY
-        self.a = self.slider("a (rad)", -math.pi, math.pi, 0.01, d.a)
-        self.b = self.slider("b (rad)", 0.05, 2.0, 0.01, d.b)
-        self.k = self.slider("k (m)", 0.05, 1.0, 0.01, d.k)
-        self.T = self.slider("T (s)", 0.2, 5.0, 0.01, d.T)
+        self.a = folder.slider("a (rad)", -math.pi, math.pi, 0.01, d.a)
+        self.b = folder.slider("b (rad)", 0.05, 2.0, 0.01, d.b)
+        self.k = folder.slider("k (m)", 0.05, 1.0, 0.01, d.k)
+        self.T = folder.slider("T (s)", 0.2, 5.0, 0.01, d.T)
 
     def trajectory(self) -> Trajectory:
         """Trajectory (1) of the sliders."""
         return Trajectory(self.a.read(), self.b.read(), self.k.read(), self.T.read())
 
-    def robot(self) -> Robot:
-        """The robot of the sliders (parameters without a slider keep their defaults)."""
-        return DEFAULT_ROBOT.replace(**{name: s.read() for name, s in getattr(self, "params", {}).items()})
 
-    def reset(self) -> None:
-        for s in self.sliders:
-            s.reset()
+class ExamFolder(Folder):
+    """An exercise of the exam in its lab (app.lab.session): the RP robot's scene, its plane, its charts.
 
-    def values(self) -> dict[str, float | bool | str]:
-        """Every control's current value by its label (classroom mirroring and seeding)."""
-        return {s.handle.label: s.read() for s in self.sliders}
+    Built in the exam lab's folder of its title (below the tab's player when `animated`), it is
+    recomputed whenever a control moves; `draw(result, t)` shows a result at the played time t.
+    """
 
-    def load(self, values: dict) -> None:
-        """Set the controls named in `values` (clamped to their ranges; unknown labels ignored)."""
-        for s in self.sliders:
-            value = values.get(s.handle.label)
-            if isinstance(value, int | float) and not isinstance(value, bool):
-                s.set(value)
+    number: int = 0
+    plane: Plane = "vertical"
+    animated: bool = True
+    computes = True
 
-    # -- the life cycle, overridden per exercise
-    def build(self) -> None:
+    def __init__(self, tab, gui: viser.GuiApi):
+        self.scene = tab.scene
+        self.charts: list[Chart] = []
+        self.motion: Motion | None = None
+        Folder.__init__(self, tab, gui)
+
+    def draw(self, result, t: float) -> None:
+        """Show a computed result, the charts marked at the played time t."""
         raise NotImplementedError
 
-    def compute(self) -> object:
-        raise NotImplementedError
+    def apply(self, result) -> None:
+        """Draw the result at the played time, the player over its motion, the robot posed."""
+        player = self.tab.player
+        t = player.t if player is not None else 0.0
+        self.draw(result, t)
+        if player is not None and self.motion is not None:
+            player.set_duration(self.motion.duration)
+            t = player.t
+        self.show(t)
 
-    def apply(self, result: object, t: float) -> None:
-        raise NotImplementedError
-
-    def show(self, t: float) -> None:
+    def show(self, t: float, force: bool = False) -> None:  # noqa: ARG002 - the charts pace themselves
         """Pose the robot at time t of the motion and mark t on the charts."""
         if self.motion is None:
             return
         self.scene.set_pose(self.motion.q[self.motion.index(t)])
         for chart in self.charts:
             chart.mark(t)
-
-    def remove(self) -> None:
-        """Remove scene nodes that only this exercise added (GUI goes with the session's folder)."""
 
 
 def printed_note(*keys: str) -> str:

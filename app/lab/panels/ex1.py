@@ -1,4 +1,4 @@
-"""Exercise 1 panel: the dynamic model M, c, g, tau and its linear parametrization Y a at one state."""
+"""Exercise 1's folder: the dynamic model M, c, g, tau and its linear parametrization Y a at one state."""
 
 import math
 from dataclasses import dataclass
@@ -8,7 +8,7 @@ import numpy as np
 from app import model
 from app.exercises import ex1
 from app.lab.controls import all_finite, fmt_matrix, fmt_vector
-from app.lab.panels import Panel, escape, printed_note
+from app.lab.panels import ExamFolder, RobotParameters, escape, printed_note
 from app.robot import Robot
 
 TAU_UNITS = ("N m", "N")
@@ -39,7 +39,7 @@ class Ex1Result:
     minimality: dict
 
 
-class Ex1Panel(Panel):
+class Ex1Folder(ExamFolder):
     number = 1
     title = "Ex. 1 · dynamic model"
     plane = "vertical"
@@ -48,9 +48,9 @@ class Ex1Panel(Panel):
     def build(self) -> None:
         gui = self.gui
         with gui.add_folder("Robot parameters"):
-            self.robot_sliders()
+            self.params = RobotParameters(self)
             self.balanced = gui.add_checkbox("balanced link 1 (dc1 = 0)", initial_value=False)
-            self.balanced.on_update(lambda _e: self.session.request_recompute())
+            self.balanced.on_update(lambda _e: self.tab.request_recompute(self))
         with gui.add_folder("State"):
             self.state = [self.slider(label, *spec) for label, spec in STATE.items()]
         with gui.add_folder("Model at this state"):
@@ -67,8 +67,8 @@ class Ex1Panel(Panel):
                 )
             )
 
-    def reset(self) -> None:
-        super().reset()
+    def defaults(self) -> None:
+        super().defaults()
         self.balanced.value = False
 
     def values(self) -> dict[str, float | bool | str]:
@@ -80,7 +80,7 @@ class Ex1Panel(Panel):
             self.balanced.value = values[self.balanced.label]
 
     def compute(self) -> Ex1Result:
-        values = {name: s.read() for name, s in self.params.items()}
+        values = self.params.values()
         balanced = bool(self.balanced.value)
         if balanced:
             values["dc1"] = 0.0
@@ -95,8 +95,8 @@ class Ex1Panel(Panel):
             raise ValueError("the model produced a non-finite number")
         return Ex1Result(robot, q, d, ya, balanced, bal_a, bal_y, ex1.minimality(robot))
 
-    # Every panel's apply(result, t); Ex. 1's readouts do not depend on t.
-    def apply(self, r: Ex1Result, t: float) -> None:  # noqa: ARG002
+    # Every exercise's draw(result, t); Ex. 1's readouts do not depend on t.
+    def draw(self, r: Ex1Result, t: float) -> None:  # noqa: ARG002
         d = r.d
         self.scene.set_robot(r.robot)
         self.scene.set_pose(r.q)
@@ -129,5 +129,5 @@ class Ex1Panel(Panel):
         )
         self.motion = None
 
-    def show(self, t: float) -> None:
+    def show(self, t: float, force: bool = False) -> None:
         """Exercise 1 has no motion: the robot stands at the chosen state."""

@@ -1,4 +1,4 @@
-"""Exercise 2 panel: trajectory (1) animated, p(t) and its running integral, h live."""
+"""Exercise 2's folder: trajectory (1) animated, p(t) and its running integral, h live."""
 
 from dataclasses import dataclass
 
@@ -6,7 +6,7 @@ import numpy as np
 
 from app.exercises import ex2
 from app.lab.controls import all_finite, fmt_vector
-from app.lab.panels import Chart, Motion, Panel, end_effector_path
+from app.lab.panels import Chart, ExamFolder, Motion, RobotParameters, TrajectorySliders, end_effector_path
 from app.robot import Robot
 from app.trajectory import Trajectory
 
@@ -28,7 +28,7 @@ class Ex2Result:
     path: np.ndarray
 
 
-class Ex2Panel(Panel):
+class Ex2Folder(ExamFolder):
     number = 2
     title = "Ex. 2 · momentum integral"
     plane = "vertical"
@@ -36,9 +36,9 @@ class Ex2Panel(Panel):
     def build(self) -> None:
         gui = self.gui
         with gui.add_folder("Trajectory (1)"):
-            self.trajectory_sliders()
+            self.trajectory = TrajectorySliders(self)
         with gui.add_folder("Robot parameters", expand_by_default=False):
-            self.robot_sliders()
+            self.params = RobotParameters(self)
         self.readout = gui.add_html("")
         gui.add_html(
             "<div style='font-size:0.8em'>"
@@ -51,8 +51,8 @@ class Ex2Panel(Panel):
         self.charts = [self.p_chart, self.h_chart]
 
     def compute(self) -> Ex2Result:
-        traj = self.trajectory()
-        robot = self.robot()
+        traj = self.trajectory.trajectory()
+        robot = self.params.robot()
         t = np.linspace(0.0, traj.T, SAMPLES)
         q, _ = ex2.joint_trajectory(traj, t)
         p = ex2.momentum_along(robot, traj, t)
@@ -64,7 +64,7 @@ class Ex2Panel(Panel):
             raise ValueError("the solvers produced a non-finite number")
         return Ex2Result(robot, traj, t, q, p, running, h, hq, path)
 
-    def apply(self, r: Ex2Result, t: float) -> None:
+    def draw(self, r: Ex2Result, t: float) -> None:
         self.scene.set_robot(r.robot)
         self.scene.set_trail(r.path)
         self.motion = Motion(r.t, r.q)

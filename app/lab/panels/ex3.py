@@ -1,4 +1,4 @@
-"""Exercise 3 panel: the kinetic-energy-optimal velocity dq* with p1 = c, and the robot moving under it."""
+"""Exercise 3's folder: the kinetic-energy-optimal velocity dq* with p1 = c, and the robot moving under it."""
 
 import math
 from dataclasses import dataclass
@@ -7,7 +7,7 @@ import numpy as np
 
 from app.exercises import ex3, rp
 from app.lab.controls import all_finite, fmt, fmt_vector
-from app.lab.panels import Chart, Motion, Panel, end_effector_path
+from app.lab.panels import Chart, ExamFolder, Motion, RobotParameters, end_effector_path
 from app.robot import Robot
 
 DURATION = 4.0  # s of motion shown
@@ -29,7 +29,7 @@ class Ex3Result:
     path: np.ndarray
 
 
-class Ex3Panel(Panel):
+class Ex3Folder(ExamFolder):
     number = 3
     title = "Ex. 3 · optimal velocity"
     plane = "vertical"
@@ -41,7 +41,7 @@ class Ex3Panel(Panel):
             self.q2 = self.slider("q2 (m)", -0.5, 1.0, 0.01, 0.3)
             self.c = self.slider("c (kg m²/s)", 0.05, 3.0, 0.05, 1.0)
         with gui.add_folder("Robot parameters", expand_by_default=False):
-            self.robot_sliders()
+            self.params = RobotParameters(self)
         self.readout = gui.add_html("")
         gui.add_html(
             "<div style='font-size:0.8em;overflow-x:auto'>"
@@ -51,7 +51,7 @@ class Ex3Panel(Panel):
         self.charts = [self.chart]
 
     def compute(self) -> Ex3Result:
-        robot = self.robot()
+        robot = self.params.robot()
         q = np.array([self.q1.read(), self.q2.read()])
         c = self.c.read()
         dq = ex3.optimal_velocity(robot, q, c)
@@ -64,7 +64,7 @@ class Ex3Panel(Panel):
             raise ValueError("the solvers produced a non-finite number")
         return Ex3Result(robot, q, dq, p, energy, t, motion, path)
 
-    def apply(self, r: Ex3Result, t: float) -> None:
+    def draw(self, r: Ex3Result, t: float) -> None:
         self.scene.set_robot(r.robot)
         self.scene.set_trail(r.path)
         self.motion = Motion(r.t, r.motion)

@@ -1,4 +1,4 @@
-"""Exercise 4 panel: force/impedance regulation against a compliant wall, simulated and animated."""
+"""Exercise 4's folder: force/impedance regulation against a compliant wall, simulated and animated."""
 
 import math
 from dataclasses import dataclass
@@ -9,7 +9,7 @@ from app.errors import NoSolutionError
 from app.exercises import ex4
 from app.lab.controls import all_finite, fmt
 from app.lab.geometry import COLORS
-from app.lab.panels import Chart, Motion, Panel, escape, printed_note
+from app.lab.panels import Chart, ExamFolder, Motion, RobotParameters, escape, printed_note
 from app.robot import DEFAULT_ROBOT, Robot
 
 DURATION = 3.0  # s of closed loop simulated
@@ -31,7 +31,7 @@ class Ex4Result:
     reach_warning: str | None
 
 
-class Ex4Panel(Panel):
+class Ex4Folder(ExamFolder):
     number = 4
     title = "Ex. 4 · force/impedance control"
     plane = "vertical"
@@ -61,7 +61,7 @@ class Ex4Panel(Panel):
             # As a ratio, so that changing the robot's m2 keeps the controller's model exact.
             self.m2_belief = self.slider("controller's m2 (× true m2)", 0.5, 2.0, 0.05, 1.0)
         with gui.add_folder("Robot parameters", expand_by_default=False):
-            self.robot_sliders()
+            self.params = RobotParameters(self)
         gui.add_html(printed_note("wall_force"))
         self.xy_chart = Chart(
             gui,
@@ -93,7 +93,7 @@ class Ex4Panel(Panel):
         gains = ex4.Gains(self.Md.read(), self.Dd.read(), self.Kd.read(), self.KD.read(), self.KP.read())
         task = ex4.Task(self.Fd.read(), self.xE.read(), self.yE.read())
         wall = ex4.Wall(self.Ke.read(), self.De.read())
-        robot = self.robot()
+        robot = self.params.robot()
         eq = ex4.equilibrium(gains, task, wall)
         try:
             ex4.inverse_kinematics(robot, eq.x, eq.y)
@@ -107,7 +107,7 @@ class Ex4Panel(Panel):
             raise NoSolutionError("The closed loop produced a non-finite number.")
         return Ex4Result(robot, task, eq, sim, reach_warning)
 
-    def apply(self, r: Ex4Result, t: float) -> None:
+    def draw(self, r: Ex4Result, t: float) -> None:
         self.result = r
         sim, eq, task = r.sim, r.eq, r.task
         d = ex4.derivation()  # the formulas shown beside the numbers come from the solver
@@ -136,8 +136,8 @@ class Ex4Panel(Panel):
         self.xy_chart.set_data(sim.t[s], [sim.x[s], sim.y[s], np.full(n, eq.x), np.full(n, eq.y)], t)
         self.f_chart.set_data(sim.t[s], [sim.contact_force[s], np.full(n, task.Fd)], t)
 
-    def show(self, t: float) -> None:
-        super().show(t)
+    def show(self, t: float, force: bool = False) -> None:
+        super().show(t, force)
         if self.motion is None:
             return
         r = self.result

@@ -1,4 +1,4 @@
-"""Exercise 5 panel: inverse dynamics on a horizontal plane, the minimum time T* and tau2 at saturation."""
+"""Exercise 5's folder: inverse dynamics on a horizontal plane, the minimum time T* and tau2 at saturation."""
 
 from dataclasses import dataclass
 
@@ -7,7 +7,15 @@ import viser
 
 from app.exercises import ex2, ex5
 from app.lab.controls import all_finite, fmt
-from app.lab.panels import Chart, Motion, Panel, end_effector_path, printed_note
+from app.lab.panels import (
+    Chart,
+    ExamFolder,
+    Motion,
+    RobotParameters,
+    TrajectorySliders,
+    end_effector_path,
+    printed_note,
+)
 from app.robot import Robot
 from app.trajectory import Trajectory
 
@@ -34,7 +42,7 @@ class Ex5Result:
         return self.traj.T >= self.min_time.T_star * (1 - FEASIBILITY_SLACK)
 
 
-class Ex5Panel(Panel):
+class Ex5Folder(ExamFolder):
     number = 5
     title = "Ex. 5 · minimum time"
     plane = "horizontal"
@@ -42,10 +50,12 @@ class Ex5Panel(Panel):
     def build(self) -> None:
         gui = self.gui
         with gui.add_folder("Trajectory (1) and torque limit"):
-            self.trajectory_sliders()
+            self.trajectory = TrajectorySliders(self)
             self.tau_max = self.slider("τmax,1 (N m)", 0.5, 50.0, 0.1, DEFAULT_TAU_MAX)
         with gui.add_folder("Robot parameters", expand_by_default=False):
-            self.robot_sliders(("l1", "l2", "dc1", "m1", "m2", "I1", "I2"))  # horizontal plane: no g0
+            self.params = RobotParameters(
+                self, ("l1", "l2", "dc1", "m1", "m2", "I1", "I2")
+            )  # no g0: horizontal
         self.use_t_star = gui.add_button("use T = T*", icon=viser.Icon.CLOCK)
         self.use_t_star.on_click(lambda _e: self._use_t_star())
         self.feasibility = gui.add_html("")
@@ -62,15 +72,16 @@ class Ex5Panel(Panel):
 
     def _use_t_star(self) -> None:
         """Set T to T* for the current a, b, k and tau_max (clamped to the slider's range)."""
+        traj = self.trajectory
         m = ex5.min_motion_time(
-            self.robot(), self.a.read(), self.b.read(), self.k.read(), self.tau_max.read()
+            self.params.robot(), traj.a.read(), traj.b.read(), traj.k.read(), self.tau_max.read()
         )
-        self.T.set(m.T_star)
+        traj.T.set(m.T_star)
 
     def compute(self) -> Ex5Result:
-        traj = self.trajectory()
+        traj = self.trajectory.trajectory()
         tau_max = self.tau_max.read()
-        robot = self.robot()
+        robot = self.params.robot()
         t, tau = ex5.inverse_dynamics(robot, traj, SAMPLES)
         q, _ = ex2.joint_trajectory(traj, t)
         peak = ex5.tau1_peak(robot, traj)
@@ -80,7 +91,7 @@ class Ex5Panel(Panel):
             raise ValueError("the solvers produced a non-finite number")
         return Ex5Result(robot, traj, tau_max, t, tau, q, peak, min_time, path)
 
-    def apply(self, r: Ex5Result, t: float) -> None:
+    def draw(self, r: Ex5Result, t: float) -> None:
         self.scene.set_robot(r.robot)
         self.scene.set_trail(r.path)
         self.motion = Motion(r.t, r.q)
