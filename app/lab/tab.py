@@ -68,7 +68,7 @@ class Folder:
     computes: bool = False  # recomputed by the tab's loop whenever its controls move
     status: StatusLine | None = None  # where a refused setting is said (a folder that computes)
     motion: object | None = None  # what the tab's player plays; None: nothing (yet)
-    playbacks: Sequence = ()  # motions it plays with players of its own (app.lab.robot_playback)
+    playbacks: Sequence = ()  # motions it plays with players of its own, set by its constructor
     sliders: Sequence[Slider] = ()  # the controls that the tab's reset and snapshots go through
 
     def __init__(self, tab: "Tab", gui: viser.GuiApi):
@@ -100,7 +100,7 @@ class Folder:
         """Pose the robot at time t of the folder's motion (force: every readout now, not paced)."""
 
     def tick(self, dt: float) -> None:
-        """Advance the folder's own played motions by dt seconds."""
+        """Advance the folder's own played motions (its playbacks) by dt seconds."""
 
     def defaults(self) -> None:
         """Its controls back to their defaults (the tab's reset, recomputation suspended)."""
@@ -148,8 +148,8 @@ class Tab(Coalesced):
     @folders.setter
     def folders(self, folders: Sequence[Folder]) -> None:
         self._folders = list(folders)
-        # Kept with the folders so that a tick with no other player to pause scans nothing.
-        self._with_players = any(folder.playbacks for folder in self._folders)
+        # Kept with the folders so that a tick scans no folder with nothing of its own to play.
+        self._playing_folders = [folder for folder in self._folders if folder.playbacks]
 
     # -- what a lab type defines
     def _build(self, seed: dict | None) -> bool:
@@ -300,7 +300,7 @@ class Tab(Coalesced):
 
     def playbacks(self) -> list:
         """The folders' players of their own motions."""
-        return [p for folder in self.folders for p in folder.playbacks]
+        return [p for folder in self._playing_folders for p in folder.playbacks]
 
     def folder_playing(self) -> bool:
         """True while a folder's motion plays (it holds the robot)."""
@@ -334,12 +334,12 @@ class Tab(Coalesced):
         if not self._held_to_pose():
             return
         try:
-            if self._with_players:  # only then is there another player to pause
+            if self._playing_folders:  # only then is there another player to pause
                 self._one_player_at_a_time()
             assert self.player is not None  # held to pose: there is one
             if self.player.advance(dt):
                 self.show(self.player.t)
-            for folder in self.folders:
+            for folder in self._playing_folders:
                 folder.tick(dt)
         finally:
             self.lock.release()
