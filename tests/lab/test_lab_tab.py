@@ -4,7 +4,7 @@ The lab type here is the smallest one: a folder with a slider x that shows x² a
 seconds long, a second folder computing x³ of a slider of its own, and a folder that plays a motion
 with a player of its own. Everything else (the lock, the life, the player, the recompute loop, the
 status lines, the tick, the reset and the snapshots) is the tab's, driven on a real in-process Viser
-server.
+server. The robot lab's model is such a folder too: the tab's reset is its, not the Control folder's.
 """
 
 import threading
@@ -274,3 +274,18 @@ def test_a_tab_that_left_before_its_build_builds_nothing(server):
 
 def test_the_exam_lab_and_the_robot_lab_are_tabs():
     assert issubclass(Session, Tab) and issubclass(RobotLab, Tab)
+
+
+def test_the_robot_lab_s_reset_puts_its_model_s_sliders_back_and_leaves_the_control_folder_s(server):
+    lab = RobotLab(client_of(server), "/lab/robot/2R/")
+    lab.build()
+    model, _, control = lab.folders
+    assert lab.motion() is model.motion is not None  # the model's motion is the tab's player's
+    default = lab.q[0].default
+    lab.q[0].handle.value = default + 0.5
+    assert model.state.q[0] == pytest.approx(default + 0.5)  # the model folder recomputed
+    control.T.value = 2.0  # the Control folder's duration: its own reset button restores it
+    lab.reset()
+    assert lab.q[0].read() == default and model.state.q[0] == pytest.approx(default)
+    assert control.T.value == 2.0
+    lab.close()
