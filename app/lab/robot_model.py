@@ -43,28 +43,43 @@ def parameter_range(value: float, unit: str) -> tuple[float, float, float]:
 
 
 @dataclass
+class Quantities:
+    """M, c, g, tau and Y a (None without a symbolic model) at one state, or at each sample of a motion."""
+
+    M: np.ndarray
+    c: np.ndarray
+    g: np.ndarray
+    tau: np.ndarray
+    Ya: np.ndarray | None
+
+    @classmethod
+    def of(cls, f, q, dq, ddq, values: dict[str, float], symbolic: bool) -> "Quantities":
+        """The compiled model's, at q, q̇, q̈ (one state, or a motion's samples row by row)."""
+        Ya = f.regressor_torque(q, dq, ddq, values) if symbolic else None
+        return cls(f.M(q, values), f.c(q, dq, values), f.g(q, values), f.tau(q, dq, ddq, values), Ya)
+
+    def sample(self, k: int) -> "Quantities":
+        """Sample k's of a motion's."""
+        return Quantities(
+            self.M[k], self.c[k], self.g[k], self.tau[k], None if self.Ya is None else self.Ya[k]
+        )
+
+
+@dataclass
 class State:
-    """What one recomputation produced: values, the state's quantities, the played motion."""
+    """What one recomputation produced: values, the state and its quantities, the played motion and its."""
 
     values: dict[str, float]
     q: np.ndarray
     dq: np.ndarray
     ddq: np.ndarray
-    M: np.ndarray
-    c: np.ndarray
-    g: np.ndarray
-    tau: np.ndarray
+    here: Quantities
     Y: np.ndarray | None  # None: no symbolic model, so no regressor
     a: np.ndarray | None
-    Ya: np.ndarray | None
     motion: Motion
     motion_dq: np.ndarray
     motion_ddq: np.ndarray
-    motion_M: np.ndarray
-    motion_c: np.ndarray
-    motion_g: np.ndarray
-    motion_tau: np.ndarray
-    motion_Ya: np.ndarray | None
+    along: Quantities  # at each sample of the motion
     tool_path: np.ndarray
 
 
@@ -148,21 +163,13 @@ class RobotModel(Folder):
             q=q,
             dq=dq,
             ddq=ddq,
-            M=f.M(q, values),
-            c=f.c(q, dq, values),
-            g=f.g(q, values),
-            tau=f.tau(q, dq, ddq, values),
+            here=Quantities.of(f, q, dq, ddq, values, symbolic),
             Y=f.Y(q, dq, ddq, values) if symbolic else None,
             a=f.coefficients(values) if symbolic else None,
-            Ya=f.regressor_torque(q, dq, ddq, values) if symbolic else None,
             motion=Motion(t, qs),
             motion_dq=dqs,
             motion_ddq=ddqs,
-            motion_M=f.M(qs, values),
-            motion_c=f.c(qs, dqs, values),
-            motion_g=f.g(qs, values),
-            motion_tau=f.tau(qs, dqs, ddqs, values),
-            motion_Ya=f.regressor_torque(qs, dqs, ddqs, values) if symbolic else None,
+            along=Quantities.of(f, qs, dqs, ddqs, values, symbolic),
             tool_path=f.tool(qs, values),
         )
 
@@ -176,9 +183,10 @@ class RobotModel(Folder):
         self.lab.drawing.set_trail(s.tool_path)
         self.lab.player.set_duration(s.motion.duration)
         t = self.lab.player.t
-        self.chart.set_data(s.motion.t, list(s.motion_tau.T), t)
+        self.chart.set_data(s.motion.t, list(s.along.tau.T), t)
         self.show(t, force=True)
-        if not all_finite(s.M, s.c, s.g, s.tau, *(x for x in (s.Y, s.a) if x is not None)):
+        here = s.here
+        if not all_finite(here.M, here.c, here.g, here.tau, *(x for x in (s.Y, s.a) if x is not None)):
             return "The model gave a non-finite number at this setting; readouts show —."
         return None
 
@@ -193,29 +201,20 @@ class RobotModel(Folder):
         if self._at_sliders():
             if not self.lab.folder_playing():  # an exercise's played motion holds the robot
                 self.lab.drawing.set_pose(s.q)
-            self._readouts(s.q, s.dq, s.ddq, s.M, s.c, s.g, s.tau, s.Ya, s.Y, s.a, None)
+            self._readouts(s.q, s.dq, s.ddq, s.here, s.Y, s.a, None)
             self.chart.mark(0.0, force=force)
             return
         k = s.motion.index(t)
         self.lab.drawing.set_pose(s.motion.q[k])
         self._ticks += 1
         if force or self._ticks % READOUT_EVERY == 0:
+            at = s.along.sample(k)
             self._readouts(
-                s.motion.q[k],
-                s.motion_dq[k],
-                s.motion_ddq[k],
-                s.motion_M[k],
-                s.motion_c[k],
-                s.motion_g[k],
-                s.motion_tau[k],
-                None if s.motion_Ya is None else s.motion_Ya[k],
-                None,
-                s.a,
-                float(s.motion.t[k]),
+                s.motion.q[k], s.motion_dq[k], s.motion_ddq[k], at, None, s.a, float(s.motion.t[k])
             )
         self.chart.mark(t, force=force)
 
-    def _readouts(self, q, dq, ddq, M, c, g, tau, Ya, Y, a, t: float | None) -> None:
+    def _readouts(self, q, dq, ddq, x: Quantities, Y, a, t: float | None) -> None:
         kinds, force = self.lab.kinds, self.lab.units_force
         where = (
             "at the sliders' state"
@@ -230,10 +229,10 @@ class RobotModel(Folder):
         self.readout.content = (
             f"<div style='font-size:0.85em'><p style='margin:0 0 4px'><i>{where}</i></p>"
             f"<p style='margin:0 0 4px'>{state}</p>"
-            f"<b>M(q)</b>{_matrix(M, self.lab.units_M, 'robot-M')}"
-            f"<b>c(q, q̇)</b> = <span id='robot-c'>{fmt_vector(c, force)}</span><br>"
-            f"<b>g(q)</b> = <span id='robot-g'>{fmt_vector(g, force)}</span><br>"
-            f"<b>τ</b> = M q̈ + c + g = <span id='robot-tau'>{fmt_vector(tau, force)}</span></div>"
+            f"<b>M(q)</b>{_matrix(x.M, self.lab.units_M, 'robot-M')}"
+            f"<b>c(q, q̇)</b> = <span id='robot-c'>{fmt_vector(x.c, force)}</span><br>"
+            f"<b>g(q)</b> = <span id='robot-g'>{fmt_vector(x.g, force)}</span><br>"
+            f"<b>τ</b> = M q̈ + c + g = <span id='robot-tau'>{fmt_vector(x.tau, force)}</span></div>"
         )
         if a is None:
             self.param_readout.content = numeric_note()
@@ -247,7 +246,7 @@ class RobotModel(Folder):
             "<div style='font-size:0.85em'>"
             f"<b>a</b> ({len(a)} coefficients, minimal) = {fmt_vector(a, self.lab.units_a)}<br>"
             f"{regressor}"
-            f"<b>Y a</b> = <span id='robot-Ya'>{fmt_vector(Ya, force)}</span> (equals τ)</div>"
+            f"<b>Y a</b> = <span id='robot-Ya'>{fmt_vector(x.Ya, force)}</span> (equals τ)</div>"
         )
 
 

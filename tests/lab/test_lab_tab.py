@@ -7,6 +7,7 @@ status lines, the tick, the reset and the snapshots) is the tab's, driven on a r
 server. The robot lab's model is such a folder too: the tab's reset is its, not the Control folder's.
 """
 
+import re
 import threading
 import types
 
@@ -15,11 +16,12 @@ import pytest
 import viser
 
 from app.errors import ParameterError
-from app.lab.controls import Player
+from app.lab.controls import Player, fmt
 from app.lab.panels import Motion
 from app.lab.robot_panel import RobotLab
 from app.lab.session import Session
 from app.lab.tab import Folder, Tab
+from app.robots.newton_euler import NewtonEuler
 
 
 @pytest.fixture(scope="module")
@@ -288,4 +290,22 @@ def test_the_robot_lab_s_reset_puts_its_model_s_sliders_back_and_leaves_the_cont
     lab.reset()
     assert lab.q[0].read() == default and model.state.q[0] == pytest.approx(default)
     assert control.T.value == 2.0
+    lab.close()
+
+
+def test_the_robot_lab_s_readouts_along_its_motion_are_newton_euler_s_at_the_played_sample(server):
+    lab = RobotLab(client_of(server), "/lab/robot/2R/")
+    lab.build()
+    s = lab.model.state
+    t = 0.37 * s.motion.duration
+    with lab.lock:
+        lab.player.t = t  # paused past t = 0: the readouts follow the motion, not the sliders
+        lab.show(t, force=True)
+    k = s.motion.index(t)
+    assert f"along the motion at t = {fmt(s.motion.t[k], 's')}" in lab.model.readout.content
+    shown = re.search(r"id='robot-tau'>\(([^)]*)\)", lab.model.readout.content).group(1)
+    numbers = [float(part.split()[0]) for part in shown.split(", ")]
+    ne = NewtonEuler(lab.d, {name: slider.read() for name, slider in lab.params.items()})
+    expected = ne.tau(s.motion.q[k], s.motion_dq[k], s.motion_ddq[k])
+    np.testing.assert_allclose(numbers, expected, rtol=1e-3, atol=1e-6)
     lab.close()
