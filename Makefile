@@ -65,10 +65,11 @@ format: $(VENV)/.installed-test
 deps:
 	@sh tools/deps.sh
 
-# One process by default: two xdist workers (`make test TEST_WORKERS=2`, a file at a time each, the
-# files that drive Chromium all on one worker) still starve a lab test now and then on this 2-core
-# machine, and one starved test fails the later ones that read its server's log.
-TEST_WORKERS ?= 0
+# Two xdist workers, a file at a time each (the files that drive Chromium all on one worker, the fuzz's
+# operations on either): 20 min against 30 in one process on this 2-core machine. Browser tabs draw 3
+# frames/s, waits end on events, and a test reads only its own part of a shared server's log, so a
+# starved lab test no longer fails the ones after it. TEST_WORKERS=0 runs in one process.
+TEST_WORKERS ?= 2
 test: deps lint
 	$(BIN)/python -m pytest $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadgroup)
 
