@@ -222,8 +222,9 @@ def main(argv: list[str] | None = None) -> int:
         return run(args)
     if args.command == "exam":
         from app.exams.check import run as check_exam
+        from app.page.worked import mistakes as page_check
 
-        return check_exam(args.folder, route_check)
+        return check_exam(args.folder, route_check, page_check)
     return 2
 
 

@@ -463,3 +463,12 @@ def exercise_figure(exercise: int) -> tuple[str, str]:
             "Figure 1 on a horizontal plane, with the motion of trajectory (1).",
         )
     raise ValueError(f"no exercise {exercise}")
+
+
+# The figures an exam may name (its `figure` key): each one's id on the page, in exercise order.
+FIGURE_NAMES = ("fig1", "fig1-ex2", "fig1-ex3", "fig2", "fig1-ex5")
+
+
+def named_figure(name: str) -> tuple[str, str]:
+    """The SVG and caption of the figure an exam names."""
+    return exercise_figure(FIGURE_NAMES.index(name) + 1)

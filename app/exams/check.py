@@ -31,6 +31,8 @@ def _loc(field: str) -> tuple:
 # A type its route solves, not the page: (type, the exercise's API body) -> None, or FieldError /
 # Unsolvable naming what its route refuses (the command line passes the routes' own validation).
 RouteCheck = Callable[[str, dict], None]
+# The page's own keys (a worked solution's placeholders, a figure, a lab...): their mistakes.
+PageCheck = Callable[[Exam], list[Mistake]]
 
 
 def solving_mistakes(exam: Exam, text: str, routes: RouteCheck | None = None) -> list[Mistake]:
@@ -75,23 +77,24 @@ def solving_mistakes(exam: Exam, text: str, routes: RouteCheck | None = None) ->
     return out
 
 
-def mistakes(folder: Path, routes: RouteCheck | None = None) -> list[Mistake]:
+def mistakes(folder: Path, routes: RouteCheck | None = None, page: PageCheck | None = None) -> list[Mistake]:
     """Every mistake of the exam in `folder` (empty: its page renders and every solvable exercise solves)."""
     workers.open_all()  # a check starts solves of its own, also after an app in this process stopped
     try:
         exam = format.read(folder)
     except ExamInvalid as error:
         return error.mistakes
-    return solving_mistakes(exam, (folder / EXAM_FILE).read_text(encoding="utf-8"), routes)
+    found = [] if page is None else page(exam)
+    return found + solving_mistakes(exam, (folder / EXAM_FILE).read_text(encoding="utf-8"), routes)
 
 
-def run(folder: str, routes: RouteCheck | None = None) -> int:
+def run(folder: str, routes: RouteCheck | None = None, page: PageCheck | None = None) -> int:
     """The command: the mistakes on stdout, one a line, prefixed by the folder; 1 if any."""
     path = Path(folder)
     if not path.is_dir():
         print(f"{folder}: no such folder")
         return 1
-    found = mistakes(path, routes)
+    found = mistakes(path, routes, page)
     for m in found:
         print(f"{path / m.file}:{m.line}: {m.field}: {m.rule}")
     if found:

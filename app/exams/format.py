@@ -17,6 +17,9 @@ from app.exams.locate import json_line, toml_line
 EXAM_FILE = "exam.toml"
 ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
 Text = Annotated[str, Field(min_length=1, max_length=300)]
+MarkdownFile = Annotated[
+    str, Field(pattern=r"^[A-Za-z0-9_.-]+\.md$", description="a Markdown file beside exam.toml")
+]
 
 
 @dataclass(frozen=True)
@@ -47,9 +50,22 @@ class ExerciseIn(BaseModel):
     short: Annotated[str, Field(min_length=1, max_length=30)] | None = Field(
         default=None, description="its name in the page's exercise bar (default: the title)"
     )
-    statement: Annotated[
-        str, Field(pattern=r"^[A-Za-z0-9_.-]+\.md$", description="a Markdown file beside exam.toml")
-    ]
+    statement: MarkdownFile
+    solution: MarkdownFile | None = Field(
+        default=None, description="a worked solution, placeholders resolved"
+    )
+    figure: Annotated[str, Field(min_length=1, max_length=40)] | None = Field(
+        default=None, description="a drawn figure of the exam's robot by its name (default: the robot's)"
+    )
+    answers: list[Annotated[str, Field(min_length=1, max_length=40)]] = Field(
+        default_factory=list, description="boxes for these quantities of the seed exam's checker"
+    )
+    call: Annotated[str, Field(min_length=1, max_length=80)] | None = Field(
+        default=None, description="the route of a documented example call, shown as curl and Python"
+    )
+    lab: Annotated[str, Field(min_length=1, max_length=80)] | None = Field(
+        default=None, description="a lab shown beside the exercise while it is read"
+    )
     type: Annotated[str, Field(min_length=1, max_length=40)]
     robot: str | dict[str, Any] | None = Field(default=None, description="this exercise's own robot")
     parameters: dict[str, Any] = Field(default_factory=dict)
@@ -62,7 +78,20 @@ class ExamIn(BaseModel):
     date: datetime.date = Field(strict=False, description="2024-06-12")
     title: Text
     robot: str | dict[str, Any]
+    intro: MarkdownFile | None = Field(default=None, description="an introduction under the heading")
+    subtitle: Text | None = Field(default=None, description="what the heading says the exam is about")
     exercise: list[ExerciseIn] = Field(min_length=1, max_length=20)
+
+
+@dataclass(frozen=True)
+class Worked:
+    """An exercise's optional keys: its own solution, figure, answer boxes, example call and lab."""
+
+    solution: str | None  # the Markdown text
+    figure: str | None
+    answers: tuple[str, ...]
+    call: str | None
+    lab: str | None
 
 
 @dataclass(frozen=True)
@@ -77,6 +106,7 @@ class Exercise:
     robot: str | dict  # a preset name or a description
     parameters: types.Parameters | None  # None for a type rplab does not solve yet
     errata: tuple[str, ...]
+    worked: Worked | None = None  # what a worked exercise shows in place of the engine's parts
 
     @property
     def solvable(self) -> bool:
@@ -92,6 +122,8 @@ class Exam:
     robot: str | dict
     exercises: tuple[Exercise, ...]
     folder: Path = field(compare=False)
+    intro: str | None = None  # the Markdown text
+    subtitle: str | None = None
 
 
 def read(folder: Path) -> Exam:
@@ -118,17 +150,39 @@ def read(folder: Path) -> Exam:
         if ex.id in seen:
             mistakes.append(_at(text, (*where, "id"), f"exercise id {ex.id!r} is used twice"))
         seen.add(ex.id)
-        statement = _statement(folder, ex.statement, (*where, "statement"), text, mistakes)
+        statement = _markdown(folder, ex.statement, (*where, "statement"), text, mistakes)
         own = robot if ex.robot is None else _robot(folder, ex.robot, (*where, "robot"), text, mistakes)
         parameters = _parameters(ex, where, text, mistakes)
+        worked = _worked(folder, ex, where, text, mistakes)
         exercises.append(
             Exercise(
-                ex.id, ex.title, ex.short or ex.title, statement, ex.type, own, parameters, tuple(ex.errata)
+                ex.id,
+                ex.title,
+                ex.short or ex.title,
+                statement,
+                ex.type,
+                own,
+                parameters,
+                tuple(ex.errata),
+                worked,
             )
         )
+    intro = None if exam.intro is None else _markdown(folder, exam.intro, ("intro",), text, mistakes)
     if mistakes:
         raise ExamInvalid(mistakes)
-    return Exam(folder.name, exam.course, exam.date, exam.title, robot, tuple(exercises), folder)
+    return Exam(
+        folder.name, exam.course, exam.date, exam.title, robot, tuple(exercises), folder, intro, exam.subtitle
+    )
+
+
+def _worked(folder: Path, ex: ExerciseIn, where: tuple, text: str, mistakes: list[Mistake]) -> Worked | None:
+    """The optional keys of an exercise, its solution file read (their values are the page's to check)."""
+    if (ex.solution, ex.figure, ex.answers, ex.call, ex.lab) == (None, None, [], None, None):
+        return None
+    solution = None
+    if ex.solution is not None:
+        solution = _markdown(folder, ex.solution, (*where, "solution"), text, mistakes)
+    return Worked(solution, ex.figure, tuple(ex.answers), ex.call, ex.lab)
 
 
 def _line_of_message(message: str) -> int:
@@ -161,7 +215,7 @@ def _mistakes(error: ValidationError, text: str, prefix: tuple = ()) -> list[Mis
 _UNION_TAGS = {"str", "dict[str,any]", "list[str]", "function-after[...]"}
 
 
-def _statement(folder: Path, name: str, loc: tuple, text: str, mistakes: list[Mistake]) -> str:
+def _markdown(folder: Path, name: str, loc: tuple, text: str, mistakes: list[Mistake]) -> str:
     path = folder / name
     if not path.is_file():
         mistakes.append(_at(text, loc, f"no file {name} beside {EXAM_FILE}"))
