@@ -8,13 +8,14 @@ has quantities, its robot's lab and the API call of its type; a type rplab lacks
 import json
 from dataclasses import dataclass
 
-from app import robots
+from app import __version__, robots
 from app.check import robot_quantities
 from app.exams import types
-from app.exams.format import Exam, Exercise, Mistake
+from app.exams.format import Exam, Exercise, Mistake, Worked
 from app.exams.solve import Solution, force_units, position_units
-from app.page.examples import Example
-from app.page.mathdown import PlaceholderError, make_renderer
+from app.page import worked
+from app.page.examples import ORIGIN, Example
+from app.page.mathdown import PlaceholderError
 from app.page.robot_pages import (
     LAB_SHARED_URL,
     LAB_URL,
@@ -29,8 +30,9 @@ from app.robot_figure import robot_figure
 from app.robots import share
 from app.robots.derivation import RobotModel
 from app.robots.redundancy.solve import ACCELERATION_SCHEMES
-from app.site import site_bar
+from app.site import head_links, site_bar
 
+HOME_EXAM = "2024-09-19"  # the exam of the site's home page, /
 SCRIPTS = ("/static/page.js", "/static/robot-page.js", "/static/exam-page.js")
 
 
@@ -44,11 +46,7 @@ class Solved:
     refused: str | None = None
 
 
-def _no_placeholders(kind: str, key: str, display: bool) -> str:  # noqa: ARG001
-    raise PlaceholderError(f"exam statements hold no placeholders: {{{{{kind}:{key}}}}}")
-
-
-render_markdown = make_renderer(_no_placeholders)
+NO_KEYS = Worked(None, None, (), None, None)
 
 
 def footer() -> str:
@@ -222,23 +220,39 @@ def _solution_body(ex: Exercise, solved: Solved, ident: str) -> str:
     )
 
 
+def _heading(ex: Exercise, ident: str, beside: bool) -> str:
+    if beside:
+        return f'<h2 id="{ident}-h"><span class="exno">Exercise {esc(ex.id)}</span> {esc(ex.title)}</h2>'
+    return f'<h2 id="{ident}-h">Exercise {esc(ex.id)}: {esc(ex.title)}</h2>'
+
+
+def engine_needed(w: Worked) -> bool:
+    """Whether a part of the exercise is left to the engine's type (a key not given)."""
+    return None in (w.solution, w.figure, w.call, w.lab) or not w.answers
+
+
 def exercise_section(ex: Exercise, solved: Solved | None, figure: bool = True) -> str:
-    ident = f"ex-{ex.id}"
+    """One exercise: each part by its key where exam.toml gives one, else by the engine's type."""
+    w = ex.worked or NO_KEYS
+    # beside its lab, the section is what the page's script reads (section.exercise#ex<id>)
+    beside = w.lab is not None
+    ident = anchor(ex)
     try:
-        statement = render_markdown(ex.statement)
+        statement = worked.render(ex.statement)
     except PlaceholderError as error:
         statement = f'<p class="error-message" role="alert">{esc(error)}</p>'
+    # a worked solution carries its own notes on the printed one, at their formulas
     errata = (
         f'<aside class="errata" aria-label="Notes on the printed solution of exercise {esc(ex.id)}">'
         "<h3>Notes on the printed solution</h3><ul>"
         + "".join(f"<li>{esc(e)}</li>" for e in ex.errata)
         + "</ul></aside>"
-        if ex.errata
+        if ex.errata and w.solution is None
         else ""
     )
-    heading = f'<h2 id="{ident}-h">Exercise {esc(ex.id)}: {esc(ex.title)}</h2>'
-    drawing = ""
-    if solved is not None:
+    heading = _heading(ex, ident, beside)
+    drawing = "" if w.figure is None else worked.figure(w.figure)
+    if solved is not None and w.figure is None:
         d, m = solved.robot, solved.model
         drawing = (
             f'<figure class="robot-figure">{robot_figure(d, m, f"{ident}-fig")}<figcaption>{esc(d.name)} '
@@ -246,7 +260,7 @@ def exercise_section(ex: Exercise, solved: Solved | None, figure: bool = True) -
             if figure
             else f'<p class="same-robot">The robot of the exercise above: {esc(d.name)}.</p>'
         )
-    if not ex.solvable or solved is None:
+    if engine_needed(w) and (not ex.solvable or solved is None):
         about = types.NOT_YET.get(ex.type, "")
         return (
             f'<section class="exam-exercise" id="{ident}" aria-labelledby="{ident}-h">{heading}'
@@ -254,33 +268,71 @@ def exercise_section(ex: Exercise, solved: Solved | None, figure: bool = True) -
             f'<p class="not-yet" role="note"><strong>Not yet solvable by rplab</strong> — needs '
             f"<code>{esc(ex.type)}</code>: {esc(about)}.</p>{errata}</section>"
         )
-    d, m = solved.robot, solved.model
-    checks = ""
-    if ex.type == "dynamic-model" and m is not None and solved.refused is None:
-        checks = _answer_forms(ex, d, m, ident)
-    elif ex.type == "redundancy" and solved.refused is None:
-        checks = _command_forms(ex, d, ident)
-    elif ex.type == "elastic-joints-pd" and solved.refused is None:
-        checks = _condition_forms(ex, ident)
-    route = types.ENGINE[ex.type][1]
-    call = Example(0, "", route, _api_body(ex))
+    if w.solution is not None:
+        solution = worked.render(w.solution)
+    else:
+        assert solved is not None  # the engine's part: solved, or the section above says why not
+        solution = _solution_body(ex, solved, ident)
+    reading = (
+        f'<div class="statement">{statement}</div>{drawing}'
+        f'<details class="solution" id="{ident}-solution"><summary>Show the solution</summary>'
+        f'<div class="solution-body">{solution}</div></details>'
+        + _checks(ex, solved, ident)
+        + ("" if beside or solved is None else _lab_link(ex, solved.robot))
+        + _code(ex, ident)
+        + errata
+    )
+    if beside:
+        return (
+            f'<section class="exercise" id="{ident}" aria-labelledby="{ident}-h" data-exercise="{esc(ex.id)}">'
+            f'{heading}<div class="layout"><div class="reading">{reading}</div>'
+            f"{worked.lab_aside(ex.id, w.lab)}</div></section>"
+        )
+    return f'<section class="exam-exercise" id="{ident}" aria-labelledby="{ident}-h">{heading}{reading}</section>'
+
+
+def _checks(ex: Exercise, solved: Solved | None, ident: str) -> str:
+    """The answer boxes: of the named quantities, else of the engine's type where it has some."""
+    if ex.worked is not None and ex.worked.answers:
+        return worked.answers_section(ex.id, ex.worked.answers, ident)
+    if solved is None or solved.refused is not None:
+        return ""
+    if ex.type == "dynamic-model" and solved.model is not None:
+        return _answer_forms(ex, solved.robot, solved.model, ident)
+    if ex.type == "redundancy":
+        return _command_forms(ex, solved.robot, ident)
+    if ex.type == "elastic-joints-pd":
+        return _condition_forms(ex, ident)
+    return ""
+
+
+def _lab_link(ex: Exercise, d: robots.Description) -> str:
     robot_link = (
         f'<a href="/robots/{esc(ex.robot)}">the robot\'s page</a> · ' if isinstance(ex.robot, str) else ""
     )
     return (
-        f'<section class="exam-exercise" id="{ident}" aria-labelledby="{ident}-h">{heading}'
-        f'<div class="statement">{statement}</div>{drawing}'
-        f'<details class="solution" id="{ident}-solution"><summary>Show the solution</summary>'
-        f'<div class="solution-body">{_solution_body(ex, solved, ident)}</div></details>'
-        f"{checks}"
         f'<p class="lab-link">{robot_link}<a href="{esc(_lab_url(ex, d))}">Open this robot\'s 3D lab</a></p>'
-        f'<h3 id="{ident}-api-h">From code: <code>POST {esc(route)}</code></h3>'
-        f"{_snippet(f'{ident}-curl', 'curl', call.curl())}{errata}</section>"
     )
 
 
-def exam_page(exam: Exam, solved: dict[str, Solved]) -> str:
-    """/exams/<id>/: the metadata, then each exercise through its type."""
+def _code(ex: Exercise, ident: str) -> str:
+    """The call from code: the documented example named, else the type's route with this exercise."""
+    if ex.worked is not None and ex.worked.call is not None:
+        return worked.code_section(ex.id, ex.worked.call, ident)
+    route = types.ENGINE[ex.type][1]
+    call = Example(0, "", route, _api_body(ex))
+    return (
+        f'<h3 id="{ident}-api-h">From code: <code>POST {esc(route)}</code></h3>'
+        f"{_snippet(f'{ident}-curl', 'curl', call.curl())}"
+    )
+
+
+def anchor(ex: Exercise) -> str:
+    """The id of an exercise's section: beside its lab, the one the page's script and links use."""
+    return f"ex{ex.id}" if ex.worked is not None and ex.worked.lab is not None else f"ex-{ex.id}"
+
+
+def _sections(exam: Exam, solved: dict[str, Solved]) -> str:
     parts, drawn = [], None
     for ex in exam.exercises:
         got = solved.get(ex.id)
@@ -288,12 +340,25 @@ def exam_page(exam: Exam, solved: dict[str, Solved]) -> str:
         key = None if got is None else got.robot.key
         parts.append(exercise_section(ex, got, figure=key != drawn))
         drawn = key if key is not None else drawn
-    sections = "".join(parts)
-    toc = "".join(
-        f'<li><a href="#ex-{esc(ex.id)}"><span class="navno">{esc(ex.id)}</span> '
+    return "".join(parts)
+
+
+def _toc(exam: Exam) -> str:
+    items = "".join(
+        f'<li><a href="#{anchor(ex)}"><span class="navno">{esc(ex.id)}</span> '
         f'<span class="navname">{esc(ex.short)}</span></a></li>'
         for ex in exam.exercises
     )
+    return f'<nav aria-label="Exercises"><ol>{items}</ol></nav>'
+
+
+def _intro(exam: Exam) -> str:
+    return "" if exam.intro is None else f'<div class="intro">{worked.render(exam.intro)}</div>'
+
+
+def exam_page(exam: Exam, solved: dict[str, Solved]) -> str:
+    """/exams/<id>/: the metadata, then each exercise through its type."""
+    about = "" if exam.subtitle is None else f"{esc(exam.subtitle)} · "
     return (
         head(f"{exam.title} · rplab", scripts=SCRIPTS)
         + '<a class="skip" href="#main">Skip to the exercises</a>'
@@ -301,13 +366,39 @@ def exam_page(exam: Exam, solved: dict[str, Solved]) -> str:
         + '<header class="site"><div class="site-inner">'
         + '<nav class="crumbs" aria-label="Pages"><a href="/exams/">All exams</a> · '
         + '<a href="/robots/">All robots</a></nav>'
-        + f"<h1>{esc(exam.title)} <span>{esc(exam.course)} · {exam.date.isoformat()} · "
-        + f"{len(exam.exercises)} exercises</span></h1></div>"
-        + f'<nav aria-label="Exercises"><ol>{toc}</ol></nav></header>'
+        + f"<h1>{esc(exam.title)} <span>{about}{esc(exam.course)} · {exam.date.isoformat()} · "
+        + f"{len(exam.exercises)} exercises</span></h1>{_intro(exam)}</div>"
+        + f"{_toc(exam)}</header>"
         + '<main id="main"><div class="reading">'
-        + sections
+        + _sections(exam, solved)
         + "</div></main>"
         + footer()
+    )
+
+
+def home_page(exam: Exam, solved: dict[str, Solved]) -> str:
+    """/: the site's own exam, each exercise beside its lab, through the same sections as every exam."""
+    day = f"{exam.date:%B} {exam.date.day}, {exam.date.year}"
+    about = exam.subtitle or exam.title
+    return (
+        '<!doctype html><html lang="en"><head><meta charset="utf-8">'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f"<title>{esc(exam.course)}, {day}: {esc(about)}</title>"
+        f"{head_links()}"
+        '<link rel="stylesheet" href="/static/page.css">'
+        f'<script type="module" src="/static/page.js" data-origin="{ORIGIN}"></script>'
+        # Without JavaScript the lab's "starts while you read" would stay for good: the noscript says why.
+        "<noscript><style>.lab-idle{display:none}</style></noscript>"
+        "</head><body>"
+        '<a class="skip" href="#main">Skip to the exercises</a>'
+        f"{site_bar('/')}"
+        '<header class="site"><div class="site-inner">'
+        f"<h1>{esc(exam.course)} · {day} <span>{esc(about)}, exercise by exercise</span></h1>"
+        f"{_intro(exam)}</div>{_toc(exam)}</header>"
+        f'<main id="main">{_sections(exam, solved)}</main>'
+        f'<footer><p>rplab {__version__} · <a href="/docs">JSON API</a> · every formula derived '
+        f"with sympy from the Lagrangian of {esc(about)}.</p></footer>"
+        "</body></html>"
     )
 
 

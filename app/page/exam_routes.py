@@ -16,7 +16,8 @@ from fastapi.responses import HTMLResponse, RedirectResponse
 from app import robots
 from app.exams import check, format, solve, types
 from app.exams.format import Exam, ExamInvalid
-from app.page.exam_pages import Solved, error_page, exam_page, exams_index
+from app.page import worked
+from app.page.exam_pages import HOME_EXAM, Solved, error_page, exam_page, exams_index
 from app.page.examples import served_from
 from app.robots.derivation import Intractable
 from app.robots.exercises import typed
@@ -79,6 +80,9 @@ def exam_without_slash(exam_id: str) -> RedirectResponse:
 @router.get("/exams/{exam_id}/", response_class=HTMLResponse)
 async def exam(exam_id: str, request: Request) -> HTMLResponse:
     """One exam: statements, figures, solutions, answer boxes, labs and API calls."""
+    if exam_id == HOME_EXAM:
+        # one exam, one address: the home page is this exam's page
+        return RedirectResponse("/")
     folder = check.CONTENT / exam_id
     if not re.fullmatch(format.ID_PATTERN, exam_id) or not (folder / format.EXAM_FILE).is_file():
         return HTMLResponse(
@@ -90,6 +94,9 @@ async def exam(exam_id: str, request: Request) -> HTMLResponse:
         return HTMLResponse(served_from(kept[1].encode(), request))
     try:
         found: Exam = await asyncio.to_thread(format.read, folder)
+        keys = await asyncio.to_thread(worked.mistakes, found)
+        if keys:
+            raise ExamInvalid(keys)
     except ExamInvalid as error:
         lines = [f"{exam_id}/{m}" for m in error.mistakes]
         return HTMLResponse(error_page("This exam folder has mistakes", lines), 422)

@@ -1,18 +1,43 @@
 """The exam pages over the app: /exams/ lists the content's exams, each renders, its numbers are the
 engine's routes' answers to the page's own copyable calls, its answer boxes are judged by the checker,
-and a type rplab lacks says what it needs."""
+and a type rplab lacks says what it needs. The home page's exam (at /) is rendered by its keys; here
+a copy of its folder without them stands in, every part by the engine's types."""
 
 import html
 import json
 import re
+import shutil
 
 import pytest
 
 from app import robots
-from app.exams import format, types
+from app.exams import check, format, types
 from app.exams.check import CONTENT, folders
+from app.page.exam_pages import HOME_EXAM
 
-EXAMS = [f.name for f in folders(CONTENT)]
+# The home page's exam with none of the keys that give its parts: the engine renders each of them.
+ENGINE_SEED = f"{HOME_EXAM}-engine"
+WORKED_KEYS = re.compile(r"^(solution|figure|answers|call|lab|intro|subtitle) = .*\n", re.M)
+EXAMS = [f.name for f in folders(CONTENT) if f.name != HOME_EXAM] + [ENGINE_SEED]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def content(tmp_path_factory):
+    """The content's exams and the engine's copy of the home page's, as the app's exam folders."""
+    root = tmp_path_factory.mktemp("exams")
+    for folder in folders(CONTENT):
+        (root / folder.name).symlink_to(folder)
+    copy = root / ENGINE_SEED
+    shutil.copytree(CONTENT / HOME_EXAM, copy)
+    toml = copy / "exam.toml"
+    toml.write_text(WORKED_KEYS.sub("", toml.read_text(encoding="utf-8")), encoding="utf-8")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(check, "CONTENT", root)
+        yield root
+
+
+def read(exam_id: str) -> format.Exam:
+    return format.read(check.CONTENT / exam_id)
 
 
 def page(client, exam_id: str) -> str:
@@ -44,14 +69,20 @@ def shown_numbers(block: str) -> list[float]:
 def test_the_index_lists_every_exam_of_the_content(client):
     text = client.get("/exams/").text
     assert len(EXAMS) >= 3
-    for name in EXAMS:
-        exam = format.read(CONTENT / name)
+    for name in [*EXAMS, HOME_EXAM]:
+        exam = read(name)
         assert f'href="/exams/{name}/"' in text and html.escape(exam.title) in text
+
+
+def test_the_home_pages_exam_is_the_home_page(client):
+    response = client.get(f"/exams/{HOME_EXAM}/", follow_redirects=False)
+    assert response.status_code == 307 and response.headers["location"] == "/"
+    assert not WORKED_KEYS.search((check.CONTENT / ENGINE_SEED / "exam.toml").read_text(encoding="utf-8"))
 
 
 @pytest.mark.parametrize("exam_id", EXAMS)
 def test_every_exam_renders_its_metadata_and_every_exercise(client, exam_id):
-    exam = format.read(CONTENT / exam_id)
+    exam = read(exam_id)
     text = page(client, exam_id)
     assert html.escape(exam.title) in text and exam.date.isoformat() in text and exam.course in text
     for ex in exam.exercises:
@@ -68,7 +99,8 @@ def test_every_exam_renders_its_metadata_and_every_exercise(client, exam_id):
 
 def _numeric_exercises():
     for name in EXAMS:
-        for ex in format.read(CONTENT / name).exercises:
+        # at collection, before the copy: its exercises are the home page's exam's
+        for ex in format.read(CONTENT / (HOME_EXAM if name == ENGINE_SEED else name)).exercises:
             if ex.type in ("momentum-integral", "optimal-velocity", "min-time", "equilibria"):
                 yield pytest.param(name, ex.id, ex.type, id=f"{name}-{ex.id}")
 
@@ -109,7 +141,7 @@ def test_the_seed_exam_points_at_the_general_types_with_its_preset():
 @pytest.mark.parametrize("exam_id", EXAMS)
 def test_a_redundancy_exercise_gives_a_call_its_route_answers(client, exam_id):
     text = page(client, exam_id)
-    for ex in format.read(CONTENT / exam_id).exercises:
+    for ex in read(exam_id).exercises:
         if ex.type == "redundancy":
             route, body = copyable_call(section(text, ex.id))
             answer = client.post(route, json=body)
@@ -118,7 +150,7 @@ def test_a_redundancy_exercise_gives_a_call_its_route_answers(client, exam_id):
 
 
 def test_answer_boxes_of_a_dynamic_model_are_judged_by_the_robot_checker(client):
-    exam = format.read(CONTENT / "2024-07-08")
+    exam = read("2024-07-08")
     ex = next(e for e in exam.exercises if e.type == "dynamic-model")
     block = section(page(client, "2024-07-08"), ex.id)
     asked = re.findall(r'<form class="answer" data-robot="([^"]+)" data-quantity="([^"]+)"', block)
@@ -130,7 +162,7 @@ def test_answer_boxes_of_a_dynamic_model_are_judged_by_the_robot_checker(client)
 
 
 def test_a_described_robots_boxes_carry_its_description(client):
-    exam = format.read(CONTENT / "2024-06-12")
+    exam = read("2024-06-12")
     ex = next(e for e in exam.exercises if e.type == "dynamic-model")
     block = section(page(client, "2024-06-12"), ex.id)
     ident = re.search(r'data-robot-json="([^"]+)"', block).group(1)
@@ -155,10 +187,8 @@ def test_an_unknown_exam_is_a_404_page(client):
 
 
 def test_a_folder_with_mistakes_is_a_422_page_naming_them_and_listed_apart(client, tmp_path, monkeypatch):
-    from app.exams import check
-
     for name in EXAMS:  # the real exams beside a broken one
-        (tmp_path / name).symlink_to(CONTENT / name)
+        (tmp_path / name).symlink_to(check.CONTENT / name)
     broken = tmp_path / "broken"
     broken.mkdir()
     (broken / "exam.toml").write_text(
@@ -174,7 +204,7 @@ def test_a_folder_with_mistakes_is_a_422_page_naming_them_and_listed_apart(clien
 
 
 def test_the_seed_ex4_is_solved_and_its_call_is_answered_with_the_pages_rest_point_and_force(client):
-    block = section(page(client, "2024-09-19"), "4")
+    block = section(page(client, ENGINE_SEED), "4")
     assert "Not yet solvable" not in block and 'id="step-ex-4-J"' in block  # J(q) of the robot's derivation
     route, body = copyable_call(block)
     assert route == "/api/robots/interaction/simulate"

@@ -128,7 +128,7 @@ def test_headings_in_order_and_ids_unique(html):
 
 
 def test_every_placeholder_in_content_resolves():
-    sources = sorted((ROOT / "content").glob("*.md"))
+    sources = sorted((ROOT / "content" / "exams" / "2024-09-19").glob("*.md"))
     found = [m.groups() for path in sources for m in PLACEHOLDER.finditer(path.read_text())]
     assert len(found) > 40
     for kind, key in found:

@@ -76,12 +76,12 @@ BAD_IMPORTS = {
     "grammar -> checker": ("grammar/dimensions.py", "app.check", FLOW),
     # the exam's solvers asking the checker
     "exam stack -> checker": ("exercises/ex1.py", "app.check.feedback", FLOW),
-    # one adapter asking another (the lab asking the exam page's layout)
-    "adapter -> adapter": ("lab/limits.py", "app.page.layout", FLOW),
+    # one adapter asking another (the lab asking the exam pages)
+    "adapter -> adapter": ("lab/limits.py", "app.page.exam_pages", FLOW),
     # the exam page asking the lab again for what both now take from a service (the lab page's version)
-    "page -> lab": ("page/layout.py", "app.lab.client", FLOW),
+    "page -> lab": ("page/worked.py", "app.lab.client", FLOW),
     # the classroom, inside the lab, is held to the lab's layer: it may not ask a page either
-    "classroom -> page": ("lab/classroom/pages.py", "app.page.layout", FLOW),
+    "classroom -> page": ("lab/classroom/pages.py", "app.page.exam_pages", FLOW),
     # the lab asking the classroom that is built on it
     "lab -> its classroom": ("lab/session.py", "app.lab.classroom.room", CIRCLE),
     # the variants, which the API and the pages serve, asking a page
