@@ -3,6 +3,8 @@
 Every exercise shows its statement, its robot's figure (from the kinematics), its solution by the
 engine's type (steps and numbers, each number with its unit), answer boxes where the robot checker
 has quantities, its robot's lab and the API call of its type; a type rplab lacks says what it needs.
+Where exam.toml gives a part by an optional key (app.page.worked), the key's part stands in its place,
+and an exercise with a lab is laid out beside it: the home page, /, is the seed exam so rendered.
 """
 
 import json

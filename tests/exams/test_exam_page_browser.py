@@ -10,9 +10,11 @@ from tests.page.test_page_browser import assert_only_local, track_requests
 
 pytestmark = [pytest.mark.browser, pytest.mark.live]
 
-EXAM = "/exams/2024-09-19/"
-# M11 of the exam's RP robot, as the course writes it (not taken from the derivation)
-M11 = "I1 + I2 + m1*dc1^2 + m2*(l1^2 + q2^2)"
+# An exam the engine renders (the seed exam is the home page, with its own browser tests)
+EXAM = "/exams/2024-07-08/"
+# M11 of the exam's PRR robot, as the course writes it (not taken from the derivation): the cart's
+# joint carries all three links
+M11 = "m1 + m2 + m3"
 
 
 @pytest.fixture(scope="module")
@@ -30,27 +32,23 @@ def test_an_exam_page_is_accessible_fits_and_checks_answers(
     urls = track_requests(page)
     try:
         page.goto(server.url + EXAM, timeout=120_000)
-        summary = page.locator("#ex-2-solution > summary")
+        summary = page.locator("#ex-4-solution > summary")
         summary.focus()
         page.keyboard.press("Enter")
-        page.wait_for_function("() => document.querySelector('#ex-2-solution').open")
-        assert page.locator("#ex-2-numbers .number").count() >= 2
+        page.wait_for_function("() => document.querySelector('#ex-4-solution').open")
+        assert page.locator("#ex-4-numbers .number").count() >= 2
         page.evaluate("document.querySelectorAll('details.solution').forEach(d => d.open = true)")
         page.wait_for_function("() => [...document.querySelectorAll('details.solution')].every(d => d.open)")
         assert page.evaluate("document.documentElement.scrollWidth") <= width, "sideways scroll"
         assert grave_violations(page, axe_source) == []
         box = page.locator("#ex-1-ans-M11")
-        for answer, mark in ((M11, "✓"), (M11.replace("I2 + ", ""), "✗")):
+        for answer, mark in ((M11, "✓"), (M11.replace(" + m3", ""), "✗")):
             box.fill(answer)
             box.press("Enter")
             page.wait_for_function(
                 "mark => document.querySelector('#ex-1-ans-M11-fb').textContent.startsWith(mark)", arg=mark
             )
-        # Ex. 4 solved: J(q), the rest point x̄ = x_E + F_d/K_d [m] and the wall's force K_e F_d/K_d [N]
-        assert page.locator("#ex-4 .not-yet").count() == 0 and page.locator("#step-ex-4-J").is_visible()
-        ex4 = page.locator("#ex-4-numbers").inner_text()
-        assert "x̄ = F_d/K_d + x_E" in ex4 and "0.61 m" in ex4 and "= F_d K_e/K_d" in ex4 and "20 N" in ex4
-        page.screenshot(path=str(artifacts / f"exam_2024-09-19_{width}.png"), full_page=True)
+        page.screenshot(path=str(artifacts / f"exam_2024-07-08_{width}.png"), full_page=True)
         assert_only_local(urls)
     finally:
         page.close()

@@ -206,6 +206,9 @@ def test_a_folder_with_mistakes_is_a_422_page_naming_them_and_listed_apart(clien
 def test_the_seed_ex4_is_solved_and_its_call_is_answered_with_the_pages_rest_point_and_force(client):
     block = section(page(client, ENGINE_SEED), "4")
     assert "Not yet solvable" not in block and 'id="step-ex-4-J"' in block  # J(q) of the robot's derivation
+    # the rest point x̄ = x_E + F_d/K_d [m] and the wall's force K_e F_d/K_d [N], each row with its unit
+    text = re.sub(r"<[^>]+>", "", html.unescape(block))
+    assert "x̄ = F_d/K_d + x_E" in text and "0.61 m" in text and "= F_d K_e/K_d" in text and "20 N" in text
     route, body = copyable_call(block)
     assert route == "/api/robots/interaction/simulate"
     answer = client.post(route, json=body)
