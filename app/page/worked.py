@@ -4,6 +4,7 @@ documented example call and the lab beside it; and the mistakes of those keys, b
 """
 
 import tomllib
+from functools import lru_cache
 
 from app.exams import format
 from app.exams.format import EXAM_FILE, Exam, Mistake
@@ -16,7 +17,9 @@ from app.page.spoken import mathml, spoken
 from app.quantities import quantities
 from app.services.lab_page import LAB_TITLES, lab_version
 
-render = make_renderer(resolve)
+# A folder's check and its render resolve the same placeholders: each one's MathML is made once.
+resolved = lru_cache(maxsize=1024)(resolve)
+render = make_renderer(resolved)
 # The labs a worked exercise may show beside it: one per exercise of the seed exam.
 LABS = tuple(f"/lab/{name}/" for name in LAB_TITLES if name != "all")
 
@@ -130,7 +133,7 @@ def _placeholder_mistakes(markdown: str | None, file: str | None, field: str) ->
         display = BLOCK_LINE.match(line.strip()) is not None
         for found in PLACEHOLDER.finditer(line):
             try:
-                resolve(found.group(1), found.group(2), display)
+                resolved(found.group(1), found.group(2), display)
             except PlaceholderError as error:
                 out.append(Mistake(file, number, field, str(error)))
     if not out:
