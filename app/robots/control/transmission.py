@@ -61,6 +61,7 @@ def model() -> tuple[sp.Expr, sp.Expr]:
     return equation(theta), equation(q)
 
 
+@functools.cache  # the model's and tau_d's sides are the same in every request: printed once per process
 def shown(expr: sp.Expr) -> str:
     """An equation's side as the course writes it: theta, q and their dots in place of sympy's functions."""
     theta, q = sp.Function("theta")(t), sp.Function("q")(t)
@@ -75,17 +76,25 @@ def shown(expr: sp.Expr) -> str:
 def inverse_dynamics(system: Transmission) -> tuple[sp.Expr, list[float]]:
     """tau_d(t) for a smooth q_d(t) when D = 0, and its coefficients on q_d, dq_d, ..., q_d'''' (the
     constant term is tau_d's offset, the coefficient list is c_1..c_4 at the system's values)."""
-    s = system.symbols()
+    tau_d = _inverse_dynamics()
+    q = sp.Function("q")(t)
+    coefficients = [float(tau_d.coeff(q.diff(t, k)).xreplace(system.values())) for k in range(1, 5)]
+    return tau_d, coefficients
+
+
+@functools.cache
+def _inverse_dynamics() -> sp.Expr:
+    """tau_d(t) with D = 0 in the system's names, solved once per process: sympy's solve and simplify
+    were 60 ms of each request's 70."""
+    s = {name: sp.Symbol(name, positive=True) for name in NAMES}
     motor, load = (e.xreplace({s["D"]: 0}) for e in model())
-    theta, q = sp.Function("theta")(t), sp.Function("q")(t)
+    theta = sp.Function("theta")(t)
     # the load's equation is linear in theta: theta_d(t) in q_d and its derivatives
     theta_d = sp.solve(sp.Eq(load, 0), theta)[0]
     replaced = motor
     for k in (2, 1, 0):
         replaced = replaced.subs(theta.diff(t, k) if k else theta, theta_d.diff(t, k) if k else theta_d)
-    tau_d = sp.expand(replaced)
-    coefficients = [float(tau_d.coeff(q.diff(t, k)).xreplace(system.values())) for k in range(1, 5)]
-    return tau_d, coefficients
+    return sp.expand(replaced)
 
 
 @dataclass(frozen=True)
