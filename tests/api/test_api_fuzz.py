@@ -25,6 +25,7 @@ from types import SimpleNamespace
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, seed, settings
+from schemathesis.config import SchemathesisConfig
 from schemathesis.generation.feedback import FeedbackSources
 from schemathesis.pytest._test_builder import build_operation_test
 from schemathesis.python._constants.orchestrator import make_constants_value_source
@@ -47,6 +48,16 @@ from app.warmup import warm_up
 SCHEMA_DEADLINE = 300.0  # s
 SIMULATION = "/api/ex4/simulate"
 ROBOT_ROUTES = "^/api/robots/"
+# Schemathesis' examples phase walks every path through a body's nested schemas for examples to combine:
+# /api/check's subjects share the robots', tasks' and laws' schemas, and the walk took ~60 s (of the
+# operation's ~150) to find just the 8 examples its body declares at the top. There the phase is off and
+# test_declared_examples_conform sends those examples through the same checks.
+EXAMPLES_SENT_DIRECTLY = ("/api/check",)
+CONFIG = {
+    "operations": [
+        {"include-path": path, "phases": {"examples": {"enabled": False}}} for path in EXAMPLES_SENT_DIRECTLY
+    ]
+}
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +68,10 @@ def api_schema():
     and in every run that ran none of these tests. Here each operation's are built in its own test."""
     warm_up()  # the lifespan does not run under schemathesis' ASGI client: the model derived first
     loaded = schemathesis.openapi.from_asgi(
-        "/openapi.json", create_app(Settings(lab=False)), timeout=SCHEMA_DEADLINE
+        "/openapi.json",
+        create_app(Settings(lab=False)),
+        config=SchemathesisConfig.from_dict(CONFIG),
+        timeout=SCHEMA_DEADLINE,
     )
     loaded.hook(map_case)
     return loaded, FeedbackSources(constants_value_source=make_constants_value_source(loaded))
@@ -600,6 +614,19 @@ def test_every_route_conforms(api_schema, method, path):
         case.call_and_validate(timeout=DERIVATION_DEADLINE)
 
     fuzzed(api_schema, method, path, conforms, max_examples=25)
+
+
+@pytest.mark.parametrize("path", EXAMPLES_SENT_DIRECTLY)
+def test_declared_examples_conform(api_schema, path):
+    """The examples a body declares, for an operation whose examples phase is off (EXAMPLES_SENT_DIRECTLY)."""
+    schema, _ = api_schema
+    assert not schema.config.phases_for(operation=schema[path]["POST"]).examples.enabled
+    body = SPEC["paths"][path]["post"]["requestBody"]["content"]["application/json"]["schema"]
+    examples = SPEC["components"]["schemas"][body["$ref"].rsplit("/", 1)[1]]["examples"]
+    assert len(examples) >= 8  # one per kind of subject the checker judges
+    for example in examples:
+        case = schema[path]["POST"].Case(body=example, media_type="application/json")
+        case.call_and_validate(timeout=DERIVATION_DEADLINE)
 
 
 # Each valid case of these derives, integrates or simulates a robot (up to seconds, not milliseconds):
