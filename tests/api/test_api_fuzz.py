@@ -575,11 +575,29 @@ def map_case(context, case):  # noqa: ARG001 - schemathesis's hook signature
     return case
 
 
+def once_each(test):
+    """The test, sent each distinct request once: the repairs above turn many coverage cases into the same
+    body (/api/check: 3040 positive cases, 459 bodies), and a repeat is the answer cache's, tested in
+    tests/api/test_answer_cache.py."""
+    sent: set[str] = set()
+
+    def test_once(case):
+        request = [case.method, case.path, case.path_parameters, case.query, case.body]
+        key = json.dumps(request, sort_keys=True, default=repr)
+        if key not in sent:
+            sent.add(key)
+            test(case)
+
+    return test_once
+
+
 def fuzzed(api_schema, method: str, path: str, test, **hypothesis_settings) -> None:
     """Run schemathesis' test of one operation (its examples, fuzzing and coverage phases), as its
     pytest plugin builds it, seeded so a failure reproduces."""
     test = seed(20240919)(
-        settings(deadline=None, suppress_health_check=list(HealthCheck), **hypothesis_settings)(test)
+        settings(deadline=None, suppress_health_check=list(HealthCheck), **hypothesis_settings)(
+            once_each(test)
+        )
     )
     schema, feedback = api_schema
     build_operation_test(
