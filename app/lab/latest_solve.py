@@ -17,10 +17,11 @@ import numpy as np
 from app import robots
 from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
 from app.robots.field_error import FieldError
-from app.workers import Busy, Stopped
+from app.workers import Busy, Stopped, TimeLimit, WorkerFailed
 
-# What a solver refuses with a sentence the student can act on (anything else is a bug, shown by name).
-EXPECTED = (FieldError, robots.DescriptionError, np.linalg.LinAlgError, ValueError)
+# What a solver refuses with a sentence the student can act on (anything else is a bug, shown by name);
+# a typed motion's worker stopped at its limit, or lost, says so too.
+EXPECTED = (FieldError, robots.DescriptionError, np.linalg.LinAlgError, ValueError, TimeLimit, WorkerFailed)
 
 
 def note(text: str, warn: bool = False) -> str:

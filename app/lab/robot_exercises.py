@@ -7,19 +7,19 @@ a wrong or infeasible input is a plain message naming the field, and the folder'
 rather than left showing an older answer. Nothing here computes physics.
 
 A solve runs as the routes' do: admitted among the exercise solvers' jobs with their time limit
-(app.robots.exercises.budget), never on the tab's callbacks; a folder's newer request stops its older one.
+(app.robots.exercises.budget), never on the tab's callbacks; a folder's newer request stops its older one
+and only the newest answer is shown (app.lab.latest_solve).
 """
 
 import html
-import threading
 from collections.abc import Callable
-from concurrent.futures import Future
 
 import numpy as np
 import viser
 
 from app import robots
 from app.lab.controls import all_finite, fmt, fmt_vector
+from app.lab.latest_solve import EXPECTED, LatestSolve, note
 from app.lab.panels import Motion
 from app.lab.robot_playback import Playback
 from app.lab.robot_redundancy import Redundancy
@@ -27,13 +27,12 @@ from app.lab.robot_regulation import SERIES_COLORS, Regulator
 from app.lab.tab import Folder
 from app.robots import units
 from app.robots.exercises import typed
-from app.robots.exercises.budget import SOLVE_SECONDS, SOLVING
+from app.robots.exercises.budget import SOLVE_SECONDS
 from app.robots.exercises.equilibria import arbitrary_joints, equilibria
 from app.robots.exercises.optimal_velocity import optimal_velocity
 from app.robots.field_error import FieldError
-from app.workers import Busy, Stopped, TimeLimit, WorkerFailed, within_budget
+from app.workers import TimeLimit, within_budget
 
-EXPECTED = (FieldError, robots.DescriptionError, np.linalg.LinAlgError, ValueError, TimeLimit, WorkerFailed)
 KILL_MARGIN = 5.0  # s beyond the solvers' own limit before a typed-motion job's worker is killed
 SAMPLES = 201  # points of each chart (the API routes' default)
 BOUND_COLOR = "#c92a2a"
@@ -41,11 +40,6 @@ BOUND_COLOR = "#c92a2a"
 FEASIBILITY_SLACK = 1e-9
 
 Drawn = tuple[str, Callable[[], None] | None]  # a folder's html, and what to draw under the tab's lock
-
-
-def _note(text: str, warn: bool = False) -> str:
-    style = "background:#fff3cd;color:#664d03;border:1px solid #e0c36a;padding:4px 6px;" if warn else ""
-    return f"<div role='status' style='font-size:0.85em;{style}'>{text}</div>"
 
 
 def _alarm(text: str) -> str:
@@ -72,10 +66,7 @@ class ExerciseTypes(Folder):
     def __init__(self, lab, gui: viser.GuiApi):
         self.lab = lab
         self.kinds = lab.d.joint_types
-        self._serial_lock = threading.Lock()
-        self._latest: dict[int, int] = {}
-        self._stops: dict[int, threading.Event] = {}  # each folder's latest admitted solve's
-        self._serial = 0
+        self.solves: list[LatestSolve] = []  # one per answer shown: a newer request stops its older one
         Folder.__init__(self, lab, gui)
 
     def build(self) -> None:
@@ -95,10 +86,11 @@ class ExerciseTypes(Folder):
                 ]
                 self.T_h = gui.add_number("T (s)", initial_value=2.0, min=0.01, max=1000.0, step=0.01)
                 gui.add_button("compute h").on_click(
-                    lambda _e: self._run(self._momentum, self.h_out, self.momentum_play)
+                    lambda _e: self._run(self.momentum_solves, self._momentum)
                 )
                 self.h_out = gui.add_html("")
                 self.momentum_play = Playback(lab, gui, "t, momentum (s)", self._momentum_at)
+                self.momentum_solves = self._answers(self.h_out, self.momentum_play)
                 self.p_chart = self.momentum_play.chart(
                     "p(t) = M(q) q̇", [(f"p{i + 1} ({p_units[i]})", _color(i)) for i in range(n)]
                 )
@@ -113,9 +105,10 @@ class ExerciseTypes(Folder):
                     for i in range(n)
                 ]
                 gui.add_button("compute q̇* at the sliders' q").on_click(
-                    lambda _e: self._run(self._optimal, self.v_out, None)
+                    lambda _e: self._run(self.optimal_solves, self._optimal)
                 )
                 self.v_out = gui.add_html("")
+                self.optimal_solves = self._answers(self.v_out, None)
             with gui.add_folder("Minimum time T* (Ex. 5)", expand_by_default=False):
                 self.q_s = [
                     gui.add_text(
@@ -135,6 +128,7 @@ class ExerciseTypes(Folder):
                 gui.add_button("use T = T*").on_click(lambda _e: self._use_t_star())
                 self.t_out = gui.add_html("")
                 self.min_time_play = Playback(lab, gui, "t, minimum time (s)", self._torque_at)
+                self.min_time_solves = self._answers(self.t_out, self.min_time_play)
                 self.tau_charts = [
                     self.min_time_play.chart(
                         f"τ{i + 1}(t) at T and ±τmax,{i + 1}",
@@ -150,9 +144,10 @@ class ExerciseTypes(Folder):
                 self.T_m.on_update(lambda _e: self._min_time_now())
             with gui.add_folder("Gravity equilibria g(q) = 0", expand_by_default=False):
                 gui.add_button("find them (all joints free)").on_click(
-                    lambda _e: self._run(self._equilibria, self.g_out, None)
+                    lambda _e: self._run(self.equilibria_solves, self._equilibria)
                 )
                 self.g_out = gui.add_html("")
+                self.equilibria_solves = self._answers(self.g_out, None)
             self.regulator = Regulator(lab, gui, self._robot)
             self.redundancy = Redundancy(lab, gui, self._values)
         self.playbacks = [
@@ -185,52 +180,38 @@ class ExerciseTypes(Folder):
         except TimeLimit as stopped:  # stuck in one call past the limit: the worker was killed
             raise FieldError(stopped.partial or "inputs", f"{stopped}; use a simpler expression") from None
 
-    def _run(self, solve: Callable[[], Drawn], out, playback: Playback | None) -> None:
-        """Solve in the solvers' admission and show the answer; a folder's newer request stops its older one."""
-        with self._serial_lock:
-            self._serial += 1
-            ticket = self._latest[id(out)] = self._serial
-            if id(out) in self._stops:
-                self._stops[id(out)].set()
-            stop = self._stops[id(out)] = threading.Event()
-        with self.lab.lock:
-            if self._latest.get(id(out)) == ticket:  # not a newer request's answer already
-                out.content = _note("computing…")
-        try:
-            future = SOLVING.submit(solve, time_limit=SOLVE_SECONDS, stop=stop)
-        except Busy as error:
-            self._show(ticket, out, playback, _note("⚠ " + html.escape(str(error)), warn=True), None)
-            return
-        future.add_done_callback(lambda done: self._done(ticket, out, playback, done))
+    def _answers(self, out, playback: Playback | None) -> LatestSolve:
+        """The solves whose answers `out` says (and `playback` plays): the newest request's only."""
 
-    def _done(self, ticket: int, out, playback: Playback | None, done: Future) -> None:
-        try:
-            text, draw = done.result()
-        except Stopped:
-            return  # superseded: the newer request answers
-        except (*EXPECTED, Busy) as error:
-            text, draw = _note("⚠ " + html.escape(str(error)), warn=True), None
-        except Exception as error:  # a solver bug must not crash the tab
-            text = _note(f"⚠ could not be computed ({html.escape(type(error).__name__)})", warn=True)
-            draw = None
-        self._show(ticket, out, playback, text, draw)
-
-    def _show(self, ticket: int, out, playback: Playback | None, text: str, draw) -> None:
-        """Under the tab's lock: the answer, if it is still the folder's newest request's."""
-        with self.lab.lock:
-            if self.lab.closed or self._latest.get(id(out)) != ticket:
-                return
+        def show(_job, answer: Drawn) -> None:
+            text, draw = answer
             out.content = text
             if draw is not None:
                 draw()
             elif playback is not None:
                 playback.clear()  # no chart or motion left beside a message
 
+        def refuse(text: str) -> None:
+            out.content = text
+            if playback is not None:
+                playback.clear()
+
+        def say(text: str) -> None:
+            out.content = text
+
+        solves = LatestSolve(self.lab, _solved, show, say, refuse)
+        self.solves.append(solves)
+        return solves
+
+    @staticmethod
+    def _run(solves: LatestSolve, job: Callable[[], Drawn]) -> None:
+        """Solve in the solvers' admission and show the answer; it supersedes the folder's older request."""
+        solves.request(lambda: job, "computing…")
+
     def stop(self) -> None:
         """Stop every folder's admitted solve (the tab is closing)."""
-        with self._serial_lock:
-            for stop in self._stops.values():
-                stop.set()
+        for solves in self.solves:
+            solves.stop()
         self.regulator.stop()
         self.redundancy.stop()
 
@@ -250,7 +231,7 @@ class ExerciseTypes(Folder):
         numeric = (
             "" if robots.derivable(d) else "; no closed form: it needs a derivable robot (M here is numeric)"
         )
-        text = _note(
+        text = note(
             f"h = ∫ M(q) q̇ dt = {fmt_vector(r.h, h_units)} (adaptive quadrature over [0, {fmt(r.t[-1], 's')}]"
             f"{numeric}); the charts show p(t) and its running integral, which ends at h"
         )
@@ -277,7 +258,7 @@ class ExerciseTypes(Folder):
         p_units, _ = momentum_units(self.kinds)
         r = optimal_velocity(d, q, na, c)
         return (
-            _note(
+            note(
                 f"q̇* = {fmt_vector(r.dq_star, [units.joint_unit(k, 1) for k in self.kinds])}<br>"
                 f"p = M q̇* = {fmt_vector(r.momentum, p_units)}<br>"
                 f"T = {fmt(r.kinetic_energy, 'J')} (the least with p1..p{na} fixed)"
@@ -287,12 +268,12 @@ class ExerciseTypes(Folder):
 
     # -- minimum time (Ex. 5's type)
     def _min_time_now(self) -> None:
-        self._run(self._min_time, self.t_out, self.min_time_play)
+        self._run(self.min_time_solves, self._min_time)
 
     def _use_t_star(self) -> None:
         """Set the duration to T*, found as every solve is (admitted, time-limited, in a worker process);
         the T input's update then recomputes the charts."""
-        self._run(self._t_star_used, self.t_out, self.min_time_play)
+        self._run(self.min_time_solves, self._t_star_used)
 
     def _t_star_used(self) -> Drawn:
         texts, tau_max = [str(w.value) for w in self.q_s], [float(w.value) for w in self.tau_max]
@@ -306,7 +287,7 @@ class ExerciseTypes(Folder):
         def draw() -> None:
             self.T_m.value = float(T_star)
 
-        return _note(f"T* = {fmt(T_star, 's')}: the duration is set to it"), draw
+        return note(f"T* = {fmt(T_star, 's')}: the duration is set to it"), draw
 
     def _min_time(self) -> Drawn:
         d = self.lab.d
@@ -337,12 +318,12 @@ class ExerciseTypes(Folder):
             if r.reason:
                 summary += f" ({html.escape(r.reason)})"
             if T < r.T_star * (1 - FEASIBILITY_SLACK):
-                head = _note(summary) + _alarm(
+                head = note(summary) + _alarm(
                     f"⚠ T = {fmt(T, 's')} &lt; T* = {fmt(r.T_star, 's')}: too fast, "
                     f"{exceeded or 'a torque'} exceeds its bound; every T ≥ T* is feasible."
                 )
             else:
-                head = _note(f"{summary}<br>T = {fmt(T, 's')} ≥ T*: feasible, every |τi(t)| ≤ τmax,i")
+                head = note(f"{summary}<br>T = {fmt(T, 's')} ≥ T*: feasible, every |τi(t)| ≤ τmax,i")
 
         def draw() -> None:
             self._torques_shown = tau
@@ -363,7 +344,7 @@ class ExerciseTypes(Folder):
         free = list(range(1, d.n + 1))
         found = equilibria(d, q, free)
         if not found:
-            return _note("no configuration found where g(q) = 0 (none, or gravity is zero everywhere)"), None
+            return note("no configuration found where g(q) = 0 (none, or gravity is zero everywhere)"), None
         rows = "<br>".join(fmt_vector(x, [units.joint_unit(k) for k in self.kinds]) for x in found[:12])
         arbitrary = arbitrary_joints(d, free)
         held = (
@@ -372,7 +353,12 @@ class ExerciseTypes(Folder):
             if arbitrary
             else ""
         )
-        return _note(f"g(q) = 0 at q = <br>{rows}{held}"), None
+        return note(f"g(q) = 0 at q = <br>{rows}{held}"), None
+
+
+def _solved(job: Callable[[], Drawn]) -> Drawn:
+    """A folder's job, run in an admitted solve (its inputs read there: typed motions take a while)."""
+    return job()
 
 
 def _color(i: int) -> str:
