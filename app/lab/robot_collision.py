@@ -14,10 +14,11 @@ import numpy as np
 import viser
 
 from app.lab.controls import all_finite, fmt
-from app.lab.latest_solve import LatestSolve, note
+from app.lab.latest_solve import note
 from app.lab.panels import Motion
 from app.lab.robot_control import SERIES_COLORS, Request, closed_loop, samples_for
 from app.lab.robot_playback import Playback
+from app.lab.shown_answer import ShownAnswer
 from app.robots import units
 from app.robots.control.loop import simulate
 from app.robots.control.residual import Detection, Push, detect, residuals
@@ -85,17 +86,16 @@ def pushed(r: PushRequest) -> Pushed:
     return Pushed(out.t, out.q, res, out.tau_ext, at, r.force, on, detection)
 
 
-class Collision:
+class Collision(ShownAnswer):
     """The collision sub-folder of one tab's Control folder."""
 
     def __init__(self, control, lab, gui: viser.GuiApi):
-        self.control, self.lab = control, lab
-        self.kinds = kinds = lab.kinds
+        ShownAnswer.__init__(self, lab, pushed)
+        self.control = control
+        kinds = self.kinds
         n = len(kinds)
         self.force_units = [units.force_unit(k) for k in kinds]
         either = " or ".join(sorted(set(self.force_units)))
-        self.result: Pushed | None = None
-        self.solves = LatestSolve(lab, pushed, self._answered, self._progress, self._refused)
         with gui.add_folder("Collision: a push on a link", expand_by_default=False):
             gui.add_html(
                 "<div style='font-size:0.85em'>The Control folder's loop, with a force F (frame 0) on the "
@@ -103,18 +103,18 @@ class Collision:
                 "p = M q̇, on the controller's model, follows τ<sub>ext</sub> = Jᵀ F at first order.</div>"
             )
             links = tuple(str(i) for i in range(1, n + 1))
-            self.link = control.keep(gui.add_dropdown("pushed link", links, initial_value=links[-1]))
+            self.link = self.keep(gui.add_dropdown("pushed link", links, initial_value=links[-1]))
             default = np.zeros(3)
             normal = getattr(chain(lab.d), "normal", None)
             default[1 if normal != 1 else 0] = 20.0  # in the plane of a planar robot
             self.F = [
-                control.keep(gui.add_slider(f"F{axis} (N)", -200.0, 200.0, 0.5, float(default[i])))
+                self.keep(gui.add_slider(f"F{axis} (N)", -200.0, 200.0, 0.5, float(default[i])))
                 for i, axis in enumerate("xyz")
             ]
-            self.t0 = control.keep(gui.add_slider("push starts at (s)", 0.0, 20.0, 0.05, 1.0))
-            self.duration = control.keep(gui.add_slider("push lasts (s)", 0.01, 20.0, 0.01, 0.5))
-            self.K_O = control.keep(gui.add_slider("K_O, residual gain (1/s)", 0.1, 500.0, 0.1, 20.0))
-            self.threshold = control.keep(
+            self.t0 = self.keep(gui.add_slider("push starts at (s)", 0.0, 20.0, 0.05, 1.0))
+            self.duration = self.keep(gui.add_slider("push lasts (s)", 0.01, 20.0, 0.01, 0.5))
+            self.K_O = self.keep(gui.add_slider("K_O, residual gain (1/s)", 0.1, 500.0, 0.1, 20.0))
+            self.threshold = self.keep(
                 gui.add_slider(f"threshold on |r_j| ({either})", 0.0, 100.0, 0.05, 1.0)
             )
             gui.add_button("simulate the push").on_click(lambda _e: self.solves.request(self._request))
@@ -156,10 +156,7 @@ class Collision:
             number(self.threshold, "threshold"),
         )
 
-    def stop(self) -> None:
-        self.solves.stop()
-
-    def after_tick(self) -> None:
+    def posed(self) -> None:
         """The arrow goes once the robot stands elsewhere than where it was drawn (another folder's
         motion, the lab's own, a slider): a push drawn on a robot it does not act on would mislead.
         Played or scrubbed again, this folder's motion draws it back."""
@@ -169,19 +166,10 @@ class Collision:
         if drawing.pose is None or not np.array_equal(drawing.pose, self.drawn_at):
             self._hide_arrow()
 
-    def clear(self) -> None:
-        """No answer shown (the Control folder was reset)."""
-        self._refused("")
-
     # -- under the tab's lock, for the newest request only
     def _refused(self, text: str) -> None:
-        self.result = None
-        self.playback.clear()
+        super()._refused(text)
         self._hide_arrow()
-        self.out.content = text
-
-    def _progress(self, text: str) -> None:
-        self.out.content = text
 
     def _answered(self, request: PushRequest, r: Pushed) -> None:
         self.result = r

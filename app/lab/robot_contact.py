@@ -27,7 +27,7 @@ import numpy as np
 import viser
 
 from app.lab.controls import all_finite, fmt, fmt_vector
-from app.lab.latest_solve import LatestSolve, note
+from app.lab.latest_solve import note
 from app.lab.panels import Motion
 from app.lab.robot_control import SERIES_COLORS, masses, samples_for
 from app.lab.robot_playback import Playback
@@ -224,12 +224,11 @@ class ContactFolder(ShownAnswer):
     """The contact sub-folder of one tab's Control folder (a note instead on a robot of too few joints)."""
 
     def __init__(self, control, lab, gui: viser.GuiApi):
-        self.control, self.lab = control, lab
-        self.result: Contact | Slide | None = None
+        ShownAnswer.__init__(self, lab, contact_loop)
+        self.control = control
         self.plate = None  # the wall or the surface drawn
-        self.posed: np.ndarray | None = None  # the q the plate was last shown with
+        self.shown_at: np.ndarray | None = None  # the q the plate was last shown with
         self.playbacks: list[Playback] = []
-        self.solves = LatestSolve(lab, contact_loop, self._answered, self._progress, self._refused)
         with gui.add_folder("Contact: the tool against a wall or on a surface", expand_by_default=False):
             try:
                 space = task_space(lab.d)
@@ -252,7 +251,7 @@ class ContactFolder(ShownAnswer):
                 "starts at 0 and obeys ë + K<sub>D</sub> ė + K<sub>P</sub> e = 0; a model error (a factor on "
                 "one mass) drives that error, and the inner gains set how far the tool strays.</div>"
             )
-            keep = control.keep
+            keep = self.keep
             self.law = keep(gui.add_dropdown("contact law", tuple(LAWS), initial_value=next(iter(LAWS))))
             self.distance = keep(
                 gui.add_slider("wall from the tool, toward the base (m)", 0.0, 0.5, 0.005, 0.03)
@@ -330,30 +329,27 @@ class ContactFolder(ShownAnswer):
             **{key: number(handle, name) if key in used else 0.0 for key, (handle, name) in fields.items()},
         )
 
-    def stop(self) -> None:
-        self.solves.stop()
-
-    def after_tick(self) -> None:
+    def posed(self) -> None:
         """The plate goes once the robot stands elsewhere than this folder's motion put it (another
         folder's motion, the lab's own, a slider); played or scrubbed again, the motion shows it back."""
         drawing = self.lab.drawing
-        if self.plate is None or not self.plate.visible or self.posed is None or drawing is None:
+        if self.plate is None or not self.plate.visible or self.shown_at is None or drawing is None:
             return
-        if drawing.pose is None or not np.array_equal(drawing.pose, self.posed):
+        if drawing.pose is None or not np.array_equal(drawing.pose, self.shown_at):
             self.plate.visible = False
-            self.posed = None
+            self.shown_at = None
 
     def _plate_at(self, k: int) -> None:
         """The played sample k poses the robot against the wall or on the surface: the plate is shown."""
         if self.result is None or self.plate is None:
             return
-        self.posed = np.array(self.result.q[k], dtype=float)
+        self.shown_at = np.array(self.result.q[k], dtype=float)
         if not self.plate.visible:
             self.plate.visible = True
 
     def clear(self) -> None:
-        if self.playbacks:
-            self._refused("")
+        if self.playbacks:  # else a note stands in the folder: nothing to clear
+            super().clear()
 
     # -- under the tab's lock, for the newest request only
     def _refused(self, text: str) -> None:

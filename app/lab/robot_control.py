@@ -26,7 +26,7 @@ import viser
 
 from app import robots
 from app.lab.controls import all_finite, fmt, fmt_vector
-from app.lab.latest_solve import LatestSolve, note
+from app.lab.latest_solve import note
 from app.lab.panels import Motion
 from app.lab.robot_playback import Playback
 from app.lab.shown_answer import ShownAnswer
@@ -274,19 +274,16 @@ def masses(d: robots.Description) -> list[str]:
 
 class Control(ShownAnswer):
     """The Control folder of one tab: law, gains, reference, model error, simulate, charts, player;
-    its sub-folders (a push on a link, a wall) are each made by `subfolders`' (control, lab, gui)."""
+    its parts (a push on a link, a wall) are each made by `subfolders`' (control, lab, gui)."""
 
     def __init__(self, lab, gui: viser.GuiApi, subfolders: Sequence[Callable] = ()):
-        self.lab = lab
-        self.kinds = kinds = lab.kinds
+        ShownAnswer.__init__(self, lab, simulated)
+        kinds = self.kinds
         n = len(kinds)
-        self.result: Closed | None = None
-        self.solves = LatestSolve(lab, simulated, self._answered, self._progress, self._refused)
         joint = [units.joint_unit(k) for k in kinds]
         self.force = [units.force_unit(k) for k in kinds]
         either = self._either_unit()
         row = next(iter(LAWS.values()))
-        self.inputs: list[tuple[object, object]] = []  # (handle, default): what reset restores
         with gui.add_folder("Control", expand_by_default=False):
             gui.add_html(
                 "<div style='font-size:0.85em'>The closed loop M(q) q̈ + c + g = τ of the robot at the "
@@ -340,8 +337,8 @@ class Control(ShownAnswer):
                 dashed=(n, n + 1),
             )
             self.a_chart, self.a_names = self._estimates_chart(gui)
-            self.subfolders = [make(self, lab, gui) for make in subfolders]
-        self.playbacks = [self.playback, *(p for f in self.subfolders for p in f.playbacks)]
+            self.parts = [make(self, lab, gui) for make in subfolders]
+        self.playbacks = [self.playback]
 
     def _estimates_chart(self, gui: viser.GuiApi):
         """The chart of â(t) against the true a (dashed) and the names of a's entries; none for a robot
@@ -371,11 +368,6 @@ class Control(ShownAnswer):
         for handle in (self.a_chart and self.a_chart.handle, self.a_names):
             if handle is not None and handle.visible != shown:
                 handle.visible = shown
-
-    def keep(self, handle):
-        """A control of the folder (or a sub-folder): reset restores the value it has now."""
-        self.inputs.append((handle, handle.value))
-        return handle
 
     def _either_unit(self) -> str:
         kinds = set(self.kinds)
@@ -453,25 +445,6 @@ class Control(ShownAnswer):
         """Ask for a simulation of the inputs as they are now; it supersedes any older request."""
         self.solves.request(self.request)
 
-    def stop(self) -> None:
-        """Supersede every request so far (stopping the admitted simulations)."""
-        self.solves.stop()
-        for folder in self.subfolders:
-            folder.stop()
-
-    def reset(self) -> None:
-        """The folder's inputs back to their defaults, no answer shown, any simulation stopped."""
-        self.stop()
-        with self.lab.lock:
-            if self.lab.closed:
-                return
-            for handle, default in self.inputs:
-                if handle.value != default:
-                    handle.value = default
-            self._refused("")
-            for folder in self.subfolders:
-                folder.clear()
-
     # -- under the tab's lock, for the newest request only
     def _refused(self, text: str) -> None:
         super()._refused(text)
@@ -521,13 +494,6 @@ class Control(ShownAnswer):
         joint = [units.joint_unit(kind) for kind in self.kinds]
         r = self.result
         return f"e = {fmt_vector(r.e[k], joint)}, τ = {fmt_vector(r.tau[k], self.force)}"
-
-    def tick(self, dt: float) -> None:
-        """Advance the played closed loops (under the tab's lock; one plays at a time)."""
-        for playback in self.playbacks:
-            playback.tick(dt)
-        for folder in self.subfolders:
-            folder.after_tick()
 
 
 def relative_error(a_hat: np.ndarray, a: np.ndarray) -> float:

@@ -16,7 +16,7 @@ import viser
 
 from app import robots
 from app.lab.controls import fmt, fmt_vector
-from app.lab.latest_solve import LatestSolve, note
+from app.lab.latest_solve import note
 from app.lab.panels import Motion
 from app.lab.robot_control import SERIES_COLORS, samples_for
 from app.lab.robot_playback import Playback
@@ -99,15 +99,14 @@ class ElasticFolder(ShownAnswer):
     """The elastic-joints sub-folder of one tab's Control folder."""
 
     def __init__(self, control, lab, gui: viser.GuiApi):
-        self.control, self.lab = control, lab
-        self.kinds = kinds = lab.kinds
+        ShownAnswer.__init__(self, lab, elastic_loop)
+        self.control = control
+        kinds = self.kinds
         n = len(kinds)
         self.joint = [units.joint_unit(k) for k in kinds]
         self.force = [units.force_unit(k) for k in kinds]
         self.stiffness_unit = either([stiffness_units(k) for k in kinds])
-        self.result: Elastic | None = None
-        self.solves = LatestSolve(lab, elastic_loop, self._answered, self._progress, self._refused)
-        keep = control.keep
+        keep = self.keep
         with gui.add_folder("Elastic joints: PD on the motors", expand_by_default=False):
             gui.add_html(
                 "<div style='font-size:0.85em'>Links q and motors θ coupled by springs K: "
@@ -182,16 +181,6 @@ class ElasticFolder(ShownAnswer):
             number(self.control.T, "T"),
             ranges,
         )
-
-    def stop(self) -> None:
-        self.solves.stop()
-
-    def clear(self) -> None:
-        """No answer shown (the Control folder was reset)."""
-        self._refused("")
-
-    def after_tick(self) -> None:
-        """Nothing of its own in the scene: the robot alone shows the links' motion."""
 
     # -- under the tab's lock, for the newest request only
     def _answered(self, request: ElasticRequest, r: Elastic) -> None:

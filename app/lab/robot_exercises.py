@@ -150,12 +150,8 @@ class ExerciseTypes(Folder):
                 self.equilibria_solves = self._answers(self.g_out, None)
             self.regulator = Regulator(lab, gui, self._robot)
             self.redundancy = Redundancy(lab, gui, self._values)
-        self.playbacks = [
-            self.momentum_play,
-            self.min_time_play,
-            self.regulator.playback,
-            *self.redundancy.playbacks,
-        ]
+        self.playbacks = [self.momentum_play, self.min_time_play]
+        self.parts = [self.regulator, self.redundancy]
         self._momentum_shown = self._torques_shown = None
 
     def _values(self) -> dict[str, float]:
@@ -212,13 +208,6 @@ class ExerciseTypes(Folder):
         """Stop every folder's admitted solve (the tab is closing)."""
         for solves in self.solves:
             solves.stop()
-        self.regulator.stop()
-        self.redundancy.stop()
-
-    def tick(self, dt: float) -> None:
-        """Advance the played exercise motions (under the tab's lock; one plays at a time)."""
-        for playback in self.playbacks:
-            playback.tick(dt)
 
     # -- momentum integral (Ex. 2's type)
     def _momentum(self) -> Drawn:

@@ -20,6 +20,7 @@ from app.lab.controls import all_finite, fmt, fmt_vector
 from app.lab.latest_solve import LatestSolve, note
 from app.lab.panels import Motion
 from app.lab.robot_playback import Playback
+from app.lab.tab import Folder
 from app.robots import units
 from app.robots.control import dynamic_redundancy
 from app.robots.control.plant import plant
@@ -96,11 +97,12 @@ def simulated(r: Request) -> dict:
     return answer
 
 
-class Redundancy:
+class Redundancy(Folder):
     """The folder of one tab: scheme, circle, simulate and self-motion buttons, readouts, charts, players."""
 
     def __init__(self, lab, gui: viser.GuiApi, values: Callable[[], dict[str, float]]):
-        self.lab, self.values = lab, values
+        self.lab = self.tab = lab
+        self.parameters = values  # the lab's parameter values now, by name
         self.kinds = kinds = lab.kinds
         self.result: dict | None = None
         self.path: np.ndarray | None = None
@@ -163,7 +165,7 @@ class Redundancy:
 
     # -- inputs, read in the tab's callback
     def _chain(self) -> Chain:
-        return chain(self.lab.d, self.values())
+        return chain(self.lab.d, self.parameters())
 
     def _number(self, handle, field: str) -> float:
         value = float(handle.value)
@@ -197,7 +199,7 @@ class Redundancy:
             task,
             scheme,
             self.lab.d,
-            self.values(),
+            self.parameters(),
             q0,
             evaluate(c, task, q0).value,
             self._number(self.radius, "radius"),
@@ -280,6 +282,7 @@ class Redundancy:
         return {"rad": "rad/s", "m": "m/s"}.get(unit, "rad/s or m/s")
 
     def stop(self) -> None:
+        """Supersede every request so far (stopping the admitted simulation and self-motion)."""
         self.solves.stop()
         self.moves.stop()
 

@@ -24,7 +24,7 @@ import viser.uplot as uplot
 
 from app import robots
 from app.lab.controls import all_finite, fmt, fmt_vector
-from app.lab.latest_solve import LatestSolve, note
+from app.lab.latest_solve import note
 from app.lab.panels import Motion, series_specs
 from app.lab.robot_playback import Playback
 from app.lab.shown_answer import ShownAnswer
@@ -138,11 +138,10 @@ class Regulator(ShownAnswer):
     """The folder of one tab: inputs, the simulate button, readouts, charts and the played regulation."""
 
     def __init__(self, lab, gui: viser.GuiApi, robot: Callable[[], robots.Description]):
-        self.lab, self.robot = lab, robot
-        self.kinds = kinds = lab.kinds
+        ShownAnswer.__init__(self, lab, simulated)
+        self.robot = robot
+        kinds = self.kinds
         n = len(kinds)
-        self.result: Regulation | Learned | None = None
-        self.solves = LatestSolve(lab, simulated, self._answered, self._progress, self._refused)
         self.joint = joint = [units.joint_unit(k) for k in kinds]
         self.force = [units.force_unit(k) for k in kinds]
         self.gain_unit = " or ".join(sorted({gain_units(k)[0] for k in kinds}))
@@ -195,10 +194,8 @@ class Regulator(ShownAnswer):
             self.iterations = gui.add_number(
                 "iterations, learning (count)", initial_value=6, min=1, max=MOST_ITERATIONS, step=1
             )
-            self.inputs = [  # (handle, default): what reset restores
-                (h, h.value)
-                for h in (self.law, *self.q_d, *self.KP, *self.KD, self.duration, self.gamma, self.iterations)
-            ]
+            for h in (self.law, *self.q_d, *self.KP, *self.KD, self.duration, self.gamma, self.iterations):
+                self.keep(h)
             gui.add_button("simulate").on_click(lambda _e: self.simulate())
             self.out = gui.add_html("")  # right below the button whose answer it says
             gui.add_button("reset the regulation folder").on_click(lambda _e: self.reset())
@@ -237,21 +234,6 @@ class Regulator(ShownAnswer):
     def simulate(self) -> None:
         """Ask for a simulation of the inputs as they are now; it supersedes any older request."""
         self.solves.request(self._request)
-
-    def stop(self) -> int:
-        """Supersede every request so far (stopping the admitted simulation)."""
-        return self.solves.stop()
-
-    def reset(self) -> None:
-        """The folder's inputs back to their defaults, no answer shown, any simulation stopped."""
-        self.stop()
-        with self.lab.lock:
-            if self.lab.closed:
-                return
-            for handle, default in self.inputs:
-                if handle.value != default:
-                    handle.value = default
-            self._refused("")
 
     def _request(self) -> Request:
         if self.law.value not in LAWS:

@@ -17,7 +17,7 @@ result is shown under it.
 import html
 import logging
 import threading
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import viser
 
@@ -61,7 +61,9 @@ class Folder:
     tab's lock. One that `computes` has a status line; its controls call `tab.request_recompute(self)`
     (its `slider`s do), and the tab's loop calls `compute()` outside the lock and `apply()` under it.
     The tab's player plays the first folder's `motion`; a folder may play motions of its own
-    (`playbacks`, advanced by `tick`). Every method but `compute` runs under the tab's lock.
+    (`playbacks`, advanced by `tick`). A folder may hold others (`parts`, its sub-folders in the
+    panel): the tab stops, ticks, resets and snapshots every folder of that tree, each on its own.
+    Every method but `compute` runs under the tab's lock.
     """
 
     title: str = ""  # what it is called in the panel (the exam lab's chooser lists these)
@@ -70,6 +72,7 @@ class Folder:
     motion: object | None = None  # what the tab's player plays; None: nothing (yet)
     playbacks: Sequence = ()  # motions it plays with players of its own, set by its constructor
     sliders: Sequence[Slider] = ()  # the controls that the tab's reset and snapshots go through
+    parts: Sequence["Folder"] = ()  # its sub-folders, in the panel's order, set by its constructor
 
     def __init__(self, tab: "Tab", gui: viser.GuiApi):
         self.tab, self.gui = tab, gui
@@ -101,6 +104,14 @@ class Folder:
 
     def tick(self, dt: float) -> None:
         """Advance the folder's own played motions (its playbacks) by dt seconds."""
+        for playback in self.playbacks:
+            playback.tick(dt)
+
+    def posed(self) -> None:
+        """Every played motion has ticked: hide what the folder drew for a pose the robot has left."""
+
+    def clear(self) -> None:
+        """Its own inputs back to their defaults and no answer shown (a reset button's, its own or a parent's)."""
 
     def defaults(self) -> None:
         """Its controls back to their defaults (the tab's reset, recomputation suspended)."""
@@ -125,6 +136,11 @@ class Folder:
         """The folder leaves a tab that stays: remove the scene nodes only it added."""
 
 
+def tree(folders: Iterable[Folder]) -> list[Folder]:
+    """The folders and their parts, each before its parts, in the panel's order."""
+    return [f for folder in folders for f in (folder, *tree(folder.parts))]
+
+
 class Tab(Coalesced):
     """The lab of one connected client: a lab type builds its scene and its folders."""
 
@@ -142,14 +158,15 @@ class Tab(Coalesced):
 
     @property
     def folders(self) -> list[Folder]:
-        """The tab's folders, in the panel's order."""
+        """The tab's folders, in the panel's order (their parts are in `tree`)."""
         return self._folders
 
     @folders.setter
     def folders(self, folders: Sequence[Folder]) -> None:
         self._folders = list(folders)
+        self._tree = tree(self._folders)
         # Kept with the folders so that a tick scans no folder with nothing of its own to play.
-        self._playing_folders = [folder for folder in self._folders if folder.playbacks]
+        self._playing_folders = [folder for folder in self._tree if folder.playbacks]
 
     # -- what a lab type defines
     def _build(self, seed: dict | None) -> bool:
@@ -164,7 +181,7 @@ class Tab(Coalesced):
 
     def _defaults(self) -> None:
         """Every control back to its default (under the lock, recomputation suspended)."""
-        for folder in self.folders:
+        for folder in self._tree:
             folder.defaults()
 
     # -- the life: built on connect, closed on disconnect
@@ -191,7 +208,7 @@ class Tab(Coalesced):
         with self.lock:
             self.closed = True
             self.player = None
-            for folder in self.folders:
+            for folder in self._tree:
                 folder.stop()
 
     def add_player(self, gui: viser.GuiApi) -> Player:
@@ -220,7 +237,7 @@ class Tab(Coalesced):
         with self.lock:
             if self.closed or not self.folders:
                 return None
-            snap: dict = {"values": {k: v for folder in self.folders for k, v in folder.values().items()}}
+            snap: dict = {"values": {k: v for folder in self._tree for k, v in folder.values().items()}}
             if self.player is not None:
                 snap["player"] = self.player.state()
             return snap
@@ -237,7 +254,7 @@ class Tab(Coalesced):
     def _load(self, snap: dict) -> None:
         """Set the folders' controls and the player from a snapshot (under the lock, suspended)."""
         values = snap.get("values") or {}
-        for folder in self.folders:
+        for folder in self._tree:
             folder.load(values)
         if self.player is not None and isinstance(snap.get("player"), dict):
             self.player.load(snap["player"])
@@ -258,7 +275,7 @@ class Tab(Coalesced):
             stale, everything = self._stale, self._all_stale
             self._stale, self._all_stale = set(), False
         # The list is replaced whole under the lock, never changed in place: reading it needs no lock.
-        return [f for f in self.folders if f.computes and (everything or f in stale)]
+        return [f for f in self._tree if f.computes and (everything or f in stale)]
 
     def _recompute_once(self) -> None:
         for folder in self._stale_folders():
@@ -274,7 +291,7 @@ class Tab(Coalesced):
             log.exception("lab recomputation failed")
             refusal = f"This setting could not be computed ({type(e).__name__}: {e})."
         with self.lock:
-            if self.closed or folder not in self.folders:  # a replaced folder's result is stale
+            if self.closed or folder not in self._tree:  # a replaced folder's result is stale
                 return
             assert folder.status is not None  # a folder that computes has one
             folder.status.show(refusal if refusal is not None else folder.apply(result))
@@ -341,6 +358,8 @@ class Tab(Coalesced):
                 self.show(self.player.t)
             for folder in self._playing_folders:
                 folder.tick(dt)
+            for folder in self._tree:
+                folder.posed()
         finally:
             self.lock.release()
 

@@ -9,7 +9,6 @@ server. The robot lab's model is such a folder too: the tab's reset is its, not 
 
 import re
 import threading
-import types
 
 import numpy as np
 import pytest
@@ -22,20 +21,7 @@ from app.lab.robot_panel import RobotLab
 from app.lab.session import Session
 from app.lab.tab import Folder, Tab
 from app.robots.newton_euler import NewtonEuler
-
-
-@pytest.fixture(scope="module")
-def server():
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield server
-    server.stop()
-
-
-def client_of(server: viser.ViserServer):
-    """What a tab takes for its client: the server's GUI and scene, a camera with no reports yet."""
-    return types.SimpleNamespace(
-        gui=server.gui, scene=server.scene, camera=types.SimpleNamespace(), flush=server.flush
-    )
+from tests.lab.in_process import client_of
 
 
 class Square(Folder):
