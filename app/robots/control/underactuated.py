@@ -22,7 +22,6 @@ import numpy as np
 import sympy as sp
 from scipy.linalg import solve_continuous_are
 from scipy.optimize import root
-from scipy.signal import place_poles
 
 from app import robots
 from app.robots.control.laws import Law
@@ -195,6 +194,10 @@ def placed_gain(lin: Linearization, poles) -> np.ndarray:
     if np.any(poles.real >= 0):
         raise FieldError("poles", "must all have a negative real part (an asymptotically stable loop)")
     real = poles.real if np.all(poles.imag == 0) else poles
+    # Imported here: scipy.signal (with the scipy.stats it pulls in) is half a second of every
+    # process's start-up, and only pole placement needs it.
+    from scipy.signal import place_poles
+
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the check below says whether the poles were placed
