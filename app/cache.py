@@ -50,12 +50,18 @@ def cache_dir() -> Path:
 @functools.cache
 def fingerprint() -> str:
     """Hash of the deriving source files and sympy's version."""
-    digest = hashlib.sha256(sp.__version__.encode())
-    for name in _SOURCES:
-        path = ROOT / name
-        for file in sorted(path.rglob("*.py")) if path.is_dir() else [path]:
-            digest.update(file.relative_to(ROOT).as_posix().encode())
-            digest.update(file.read_bytes())
+    return files_fingerprint([ROOT / name for name in _SOURCES], "*.py", sp.__version__)
+
+
+def files_fingerprint(paths: list[Path], pattern: str = "*", *versions: str) -> str:
+    """Hash of the files (folders walked for `pattern`), their names and the given versions."""
+    digest = hashlib.sha256("\0".join(versions).encode())
+    for path in paths:
+        top = path.parent  # names from there: a copy of a folder elsewhere hashes as the folder does
+        for file in sorted(path.rglob(pattern)) if path.is_dir() else [path]:
+            if file.is_file() and "__pycache__" not in file.parts:
+                digest.update(file.relative_to(top).as_posix().encode())
+                digest.update(file.read_bytes())
     return digest.hexdigest()[:16]
 
 

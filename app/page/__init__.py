@@ -8,11 +8,13 @@ import asyncio
 import contextlib
 import threading
 from functools import cache
+from importlib.metadata import version
 
 from fastapi import APIRouter, Request
 from fastapi.responses import FileResponse, HTMLResponse
 
 from app import ROOT
+from app import cache as disk_cache
 from app.exams import check, format
 from app.exams.format import ExamInvalid
 from app.page import worked
@@ -54,7 +56,18 @@ def _warm_page() -> None:
 
 @cache
 def _rendered() -> bytes:
-    return page().encode("utf-8")
+    # From the disk cache when nothing that shapes the page changed: rendering it is about 4 s of CPU,
+    # most of every start-up's warm-up.
+    return disk_cache.cached(f"home-page-{page_fingerprint()}", lambda: page().encode("utf-8"))
+
+
+def page_fingerprint() -> str:
+    """Hash of what the home page is rendered from: the app's code, its static files (their hashes
+    are in the page's links), the seed folder and the versions of the libraries that print the math."""
+    code = [ROOT / "app", ROOT / "static", check.CONTENT / HOME_EXAM]
+    return disk_cache.files_fingerprint(
+        code, "*", *(version(d) for d in ("sympy", "latex2mathml", "markdown-it-py"))
+    )
 
 
 also_warm(_warm_page)  # rendered after the derivations, so the first visitor usually finds it done

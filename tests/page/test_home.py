@@ -68,3 +68,16 @@ def test_another_exam_takes_the_same_keys_beside_its_engine_parts(client, exams)
     # the parts without a key are still the engine's: its M(q) and its robot checker's boxes
     assert 'id="step-ex1-M"' in block and 'data-robot="PRR" data-quantity="M11"' in block
     assert '<section class="exam-exercise" id="ex-2"' in text  # the other exercises as they were
+
+
+def test_the_page_kept_on_disk_is_the_page_rendered_afresh(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    home._rendered.cache_clear()
+    try:
+        stored = home.page_html()  # rendered, then kept on disk
+        assert [p.name.startswith("home-page-") for p in (tmp_path / "rplab").iterdir()] == [True]
+        home._rendered.cache_clear()
+        loaded = home.page_html()
+    finally:
+        home._rendered.cache_clear()
+    assert loaded == stored == home.page().encode("utf-8")
