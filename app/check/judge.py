@@ -14,13 +14,23 @@ This module runs inside a worker process (pool.py), which is killed when it over
 """
 
 from collections.abc import Callable
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
 import sympy as sp
 
 from app.check import feedback
-from app.check.sampling import MIN_POINTS, POINTS, Comparison, compare, precise, precise_equal, precision_for
+from app.check.sampling import (
+    MIN_POINTS,
+    POINTS,
+    Comparison,
+    PreciseValue,
+    compare,
+    precise,
+    precise_equal,
+    precision_for,
+)
 
 SYMBOLIC_STAGES: list[tuple[str, Callable[[sp.Basic], sp.Basic]]] = [
     ("expand", sp.expand),
@@ -46,9 +56,11 @@ def precise_comparison(answer: sp.Basic, expected: sp.Basic, cmp: Comparison) ->
     agree = np.zeros(n, dtype=bool)
     reliable = np.zeros(n, dtype=bool)
     hides = False
+    own = sorted(expected.free_symbols, key=lambda sym: sym.name)
     for i in range(n):
         point = {sym: float(vals[i]) for sym, vals in cmp.values.items()}
-        a, e = precise(answer, point, precision), precise(expected, point, precision)
+        a = precise(answer, point, precision)
+        e = expected_at(expected, tuple((sym, point[sym]) for sym in own), precision)
         if e.value is None or not e.reliable:
             continue
         usable[i] = True
@@ -59,6 +71,15 @@ def precise_comparison(answer: sp.Basic, expected: sp.Basic, cmp: Comparison) ->
             a_values[i] = a.value
             agree[i] = precise_equal(a, e, precision)
     return Comparison(cmp.values, a_values, e_values, usable, agree, reliable, hides)
+
+
+@lru_cache(maxsize=8192)
+def expected_at(
+    expected: sp.Basic, point: tuple[tuple[sp.Symbol, float], ...], precision: int
+) -> PreciseValue:
+    """The expected value at one point, remembered: every answer to a question is compared at the same
+    points, and the expected side (an entry of M, a torque) is most of a judgement's work."""
+    return precise(expected, dict(point), precision)
 
 
 def symbolic_difference(answer: sp.Basic, expected: sp.Basic) -> tuple[str, str]:

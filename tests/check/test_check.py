@@ -12,7 +12,8 @@ import sympy as sp
 
 from app import ROOT
 from app.check import context, parse
-from app.check.judge import judge
+from app.check.judge import expected_at, judge
+from app.check.sampling import POINTS
 from app.check.vocabulary import allowed_names
 from app.grammar.parser import MAX_DEPTH, MAX_EXPONENT, AnswerSyntaxError
 from app.printed import differences, printed_forms
@@ -311,3 +312,18 @@ def test_a_wrong_answer_comes_with_a_counterexample_point() -> None:
     point = {s.BY_NAME[k]: v for k, v in example["at"].items()}
     assert example["expected"] == pytest.approx(float(QUANTITIES["J11"].expr.subs(point)), rel=1e-9)
     assert example["answer"] != pytest.approx(example["expected"])
+
+
+def test_the_expected_values_are_evaluated_once_per_question_and_judge_as_fresh_ones() -> None:
+    expected = QUANTITIES["M11"].expr
+    answers = ["I1 + m1*dc1^2 + I2 + m2*(l1^2 + q2^2)", "I1 + m2*q2^2", "m2*q2 + I2"]
+    expected_at.cache_clear()
+    fresh = []
+    for answer in answers:
+        fresh.append(judge(parse(answer), expected, context("M11")))
+        expected_at.cache_clear()
+    for answer in answers:  # the second and third find the first's expected values
+        before = expected_at.cache_info()
+        assert judge(parse(answer), expected, context("M11")) == fresh[answers.index(answer)]
+        after = expected_at.cache_info()
+        assert after.misses - before.misses == (POINTS if answer == answers[0] else 0)
