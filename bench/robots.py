@@ -15,6 +15,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -43,6 +44,46 @@ start = time.perf_counter()
 m = derive(d)
 print(json.dumps({"seconds": time.perf_counter() - start, "planar": m.planar, "n": m.n}))
 """
+
+
+COLD_TAU = """
+import json, time
+import numpy as np
+from app import robots
+from app.robots import backend
+from app.robots.newton_euler import NewtonEulerRobot
+from bench.pinocchio_robot import puma_like
+d = robots.robot(puma_like())
+f = NewtonEulerRobot(d)
+f.dynamics(d.values)
+q = np.random.default_rng(0).uniform(-2, 2, (1000, d.n))
+start = time.perf_counter()
+f.tau(q, q, q, d.values)
+first = time.perf_counter() - start
+backend.compiled_tau(f).ready(wait=600)
+print(json.dumps({"first_batch": first, "ready": time.perf_counter() - start}))
+"""
+
+
+def cold_compiled_tau() -> dict:
+    """The PUMA-like 6R's compiled batch tau from nothing (a fresh process and an empty model cache):
+    how long its first batch took (Pinocchio's, while the build starts) and when the compiled one was
+    ready."""
+    with tempfile.TemporaryDirectory() as folder:
+        env = {**os.environ, "XDG_CACHE_HOME": folder}
+        out = subprocess.run(
+            [sys.executable, "-c", COLD_TAU], cwd=ROOT, env=env, capture_output=True, text=True, check=True
+        )
+    result = json.loads(out.stdout)
+    return figure(
+        f"7. tau x {STATES} compiled for the PUMA-like 6R, cold: ready after",
+        result["ready"],
+        "s",
+        "-",
+        None,
+        first_batch_ms=result["first_batch"] * 1e3,
+        load_average=os.getloadavg()[0],
+    )
 
 
 def cold_derivation(robot: str | dict) -> dict:
@@ -112,6 +153,9 @@ def _rows_of(pin, label: str, d, rng, repeat: int, one_state_target: bool, deriv
         f = robots.dynamics(d)
     ours = one_state_target and not isinstance(f, NewtonEulerRobot)
     values, n = d.values, d.n
+    compiled = backend.compiled_tau(f)
+    if compiled is not None:  # a server builds it after its first batch; the figure times it built
+        compiled.ready(wait=600)
     model = pinocchio_model(d)
     data, pool = model.createData(), pin.ModelPool(model, THREADS)
     q, dq, ddq = (rng.uniform(-2, 2, (STATES, n)) for _ in range(3))
@@ -147,6 +191,7 @@ def _rows_of(pin, label: str, d, rng, repeat: int, one_state_target: bool, deriv
             "tau": tau_batch,
             "rnea looped": lambda: [pin.rnea(model, data, q[k], dq[k], ddq[k]) for k in range(STATES)],
             "rneaInParallel": lambda: pin.rneaInParallel(THREADS, pool, qT, dqT, ddqT, out),
+            "rneaInParallel 1": lambda: pin.rneaInParallel(1, pool, qT, dqT, ddqT, out),
             "M": M_batch,
             "crba looped": crba_looped,
         },
@@ -172,20 +217,23 @@ def _rows_of(pin, label: str, d, rng, repeat: int, one_state_target: bool, deriv
             ratio=rnea / one,
         )
     )
-    mine, batch = medians["tau"], medians["rneaInParallel"]
+    mine, batch, single = medians["tau"], medians["rneaInParallel"], medians["rneaInParallel 1"]
     rows.append(
         figure(
             f"7. tau x {STATES}, {label} ({backend.source(f, 'tau', q)})",
             mine * 1e3,
             "ms",
-            "<= 1x pinocchio's batch (rneaInParallel), medians",
-            mine <= batch,
+            f"<= 1x pinocchio's batch (rneaInParallel on {THREADS} threads and on 1), medians",
+            mine <= min(batch, single),
             baseline=f"pinocchio rneaInParallel ({THREADS} threads), median",
             baseline_value=batch * 1e3,
             ratio=batch / mine,
+            ratio_one_thread=single / mine,
+            rneaInParallel_1_thread_median_ms=single * 1e3,
             rnea_looped_median_ms=medians["rnea looped"] * 1e3,
             best_round_ms=times["tau"] * 1e3,
             rneaInParallel_best_ms=times["rneaInParallel"] * 1e3,
+            rneaInParallel_1_thread_best_ms=times["rneaInParallel 1"] * 1e3,
             rnea_looped_best_ms=times["rnea looped"] * 1e3,
             max_difference_Nm=difference,
             load_average=os.getloadavg()[0],
@@ -278,6 +326,7 @@ def run(quick: bool = False) -> list[dict]:
     for spec in (planar_5r(), puma_like()):
         rows += guarded(f"7. cold derivation, {spec['name']}", lambda spec=spec: [cold_row(spec)])
     rows += guarded("7. tau and M beside Pinocchio", lambda: torque_rows(quick))
+    rows += guarded("7. tau compiled, cold", lambda: [cold_compiled_tau()])
     return rows + guarded("7. 20 s PD + gravity regulation", lambda: simulation_rows(quick))
 
 

@@ -1,6 +1,7 @@
 """Which code computes each numeric quantity of a robot: the compiled derivation, Pinocchio
-(app.robots.pinocchio_chain) or our composite rigid bodies printed for the robot (app.robots.crba),
-chosen by measurement; our vectorized numpy Newton-Euler and composite rigid bodies
+(app.robots.pinocchio_chain), our composite rigid bodies printed for the robot (app.robots.crba) or
+our Newton-Euler printed for it and compiled by numba (app.robots.compiled_rnea), chosen by
+measurement; our vectorized numpy Newton-Euler and composite rigid bodies
 (app.robots.newton_euler) were measured too, and lost.
 
 Measured on this 2-core machine on 2026-12-20 (fastest of interleaved rounds unless said), the
@@ -11,8 +12,15 @@ PUMA-like 6R:
   limits lifted) 3.7 ms; at 10 states 5 us, 10 us, 16 us, 330 us and 1.5 ms. But a parallel call
   waits for its slowest thread: with other sessions' work on both cores (load average 5), over
   20 s of calls back to back the medians were 10.6 ms on 2 threads, 0.94 ms on 1, 2.0 ms looped.
-  So a batch's tau, c and g are rneaInParallel's, on every core while the load leaves them free
-  and on one thread otherwise (pinocchio_chain.threads_to_use).
+  Newton-Euler printed for the robot as straight-line scalar code with its 0s and ±1s folded (505
+  operations a state for this 6R) and compiled by numba into one loop over the states
+  (app.robots.compiled_rnea), measured 2026-12-22 at load average 5.5-6.5 beside those calls in the
+  same process: 0.09 ms on 1 thread and 0.045 ms on 2 (fastest of 200 calls; medians 0.09-0.10 and
+  0.05 ms) against rneaInParallel's 0.71 and 0.36 ms (medians 0.72-0.73 and 0.47-16 ms): 8x on
+  either. So a batch's tau is that compiled loop once it is built, on every core while the load
+  leaves them free and on one thread otherwise (pinocchio_chain.threads_to_use), and
+  rneaInParallel's before (a build takes 5-7 s at that load, in a subprocess and a thread: a
+  request never waits for it) and for c and g, which keep Pinocchio's batch.
 - tau at one state: rnea 1.2 us, the compiled tau 32 us and c 25 us (the closed forms of c grow
   like n^3, rnea like n). So tau, c and the PD + gravity loop (aba) of a robot of PINOCCHIO_JOINTS
   joints or more are Pinocchio's, derivable or not. Below, the compiled ones: the 3R's one-state
@@ -45,6 +53,7 @@ import os
 
 import numpy as np
 
+from app.robots.compiled_rnea import BatchTau
 from app.robots.crba import BATCH_FROM
 from app.robots.newton_euler import NewtonEulerRobot
 from app.robots.numeric import CompiledRobot
@@ -100,6 +109,15 @@ def routed(compiled: CompiledRobot, numeric: NewtonEulerRobot) -> "CompiledRobot
     return compiled if compiled.n < PINOCCHIO_JOINTS else Routed(compiled, numeric)
 
 
+def compiled_tau(f, values: dict[str, float] | None = None) -> BatchTau | None:
+    """The compiled batch tau (app.robots.compiled_rnea) of a numeric model whose batch tau is not the
+    compiled derivation's, at the values (its robot's own if None); None for the others."""
+    numeric = f if isinstance(f, NewtonEulerRobot) else f.numeric if isinstance(f, Routed) else None
+    if numeric is None:
+        return None
+    return numeric.dynamics(numeric.description.values if values is None else values).batch_tau
+
+
 def source(f, quantity: str, q, values: dict[str, float] | None = None) -> str:
     """Which code computes `quantity` (tau, c, g, M) of the states q for the numeric model f at the
     values (its robot's own if None), in words."""
@@ -109,7 +127,11 @@ def source(f, quantity: str, q, values: dict[str, float] | None = None) -> str:
         if states(q) == 0:
             return "Pinocchio rnea"
         threads = threads_to_use(os.cpu_count() or 1)
-        return f"Pinocchio rneaInParallel, {threads} thread{'s' if threads > 1 else ''}"
+        on = f"{threads} thread{'s' if threads > 1 else ''}"
+        compiled = compiled_tau(f, values) if quantity == "tau" else None
+        if compiled is not None and compiled.built:
+            return f"rplab Newton-Euler printed for the robot, numba, {on}"
+        return f"Pinocchio rneaInParallel, {on}"
     if quantity == "M" and beyond and f.printed_M(q, f.description.values if values is None else values):
         return "rplab composite rigid bodies, printed numpy"
     if quantity == "M" and (beyond or isinstance(f, Routed) and M_by_crba(q)):

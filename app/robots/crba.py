@@ -66,7 +66,7 @@ class Negated(str):
         return str(self)
 
 
-class _Trace:
+class Trace:
     """The two straight-line programs: operations on Known numbers, and operations on rows of states;
     operations on exact numbers are done here."""
 
@@ -232,7 +232,7 @@ def numbers(
     return [float(x) for x in out]
 
 
-def _rotated_inertia(t: _Trace, at: int, axes: tuple[Vector, Vector, Vector]) -> dict:
+def _rotated_inertia(t: Trace, at: int, axes: tuple[Vector, Vector, Vector]) -> dict:
     """The entries (r, c), r <= c, of R I R^T, R's columns the axes, I's moments and principal axes the
     numbers from `at`: with I's principal axes v_k and moments l_k, R I R^T = sum_k l_k u_k u_k^T for
     u_k = R v_k, and as the u_k are orthonormal, = l_b 1 + sum_{k != b} (l_k - l_b) u_k u_k^T: the
@@ -258,7 +258,7 @@ def _programs(types: str, given: Sequence[float]) -> tuple[Callable, Callable]:
     """(the numbers' function, the states' function) of robots of these joint types whose numbers have
     the 0s and ±1s of `given`."""
     n = len(types)
-    t = _Trace(given)
+    t = Trace(given)
     base = n * JOINT
     R0 = [[t.number(base + 3 * r + col) for col in range(3)] for r in range(3)]
     x, y, z = ((R0[0][k], R0[1][k], R0[2][k]) for k in range(3))
@@ -361,7 +361,7 @@ def composite_inertia(
 ) -> Callable[[np.ndarray], np.ndarray]:
     """M of states q (N, n) as (N, n, n), for joints of these types, their numbers (`numbers`) and the
     joints' DH theta (a revolute joint's offset)."""
-    key = (types, _Trace(given).pattern)
+    key = (types, Trace(given).pattern)
     with _LOCK:
         found = _PROGRAMS.get(key)
         if found is not None:

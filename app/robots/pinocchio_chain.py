@@ -13,6 +13,7 @@ import threading
 
 import numpy as np
 
+from app.robots.compiled_rnea import BatchTau
 from app.robots.description import STOPPING_RATE, Description, rigid_bodies, value_at
 
 
@@ -65,9 +66,10 @@ def threads_to_use(cores: int) -> int:
 class PinocchioChain:
     """M, c, g, tau and the PD + gravity loop of one description at its numeric values.
 
-    One state: Pinocchio's rnea, computeGeneralizedGravity, crba. A batch of states: its rneaInParallel
-    for tau, c and g, on as many threads as `threads_to_use` says (app.robots.backend: why); M by
-    crba state by state, into one array.
+    One state: Pinocchio's rnea, computeGeneralizedGravity, crba. A batch of states: tau by Newton-Euler
+    compiled for the robot (app.robots.compiled_rnea) once built, rneaInParallel until then and for c
+    and g, on as many threads as `threads_to_use` says (app.robots.backend: why); M by crba state by
+    state, into one array.
     """
 
     def __init__(self, description: Description, values: dict[str, float] | None = None):
@@ -92,6 +94,7 @@ class PinocchioChain:
         pairs = description.friction
         self.viscous = np.array([value_at(fv, subs) for fv, _ in pairs]) if pairs else None
         self.coulomb = np.array([value_at(fc, subs) for _, fc in pairs]) if pairs else None
+        self.batch_tau = BatchTau(description, values)  # faster than rneaInParallel once compiled
 
     def friction(self, dq, sign=np.sign) -> np.ndarray | float:
         """F_v dq + F_c sign(dq), joint by joint (0 for a robot without friction)."""
@@ -133,7 +136,9 @@ class PinocchioChain:
             with self.lock:
                 return self.pin.rnea(self.model, self.data, *one) + self.friction(one[1])
         shape, (q, dq, ddq) = self._batch(q, dq, ddq)
-        out = self._parallel(self.pool, q, dq, ddq)
+        out = self.batch_tau(q, dq, ddq, threads_to_use(self.threads))
+        if out is None:  # until the compiled Newton-Euler is built
+            out = self._parallel(self.pool, q, dq, ddq)
         if self.viscous is not None:  # without friction, no copy of a batch's torques plus 0
             out += self.friction(dq)
         return out.reshape(shape)

@@ -145,7 +145,7 @@ def test_the_traces_folding_is_arithmetic():
     rng = np.random.default_rng(15)
     rows = {"c0": 0.3, "s0": -1.7, "q0": 2.2}
     for _ in range(200):
-        t = crba._Trace([0.7, 1.3])
+        t = crba.Trace([0.7, 1.3])
         pool = [*rows.items(), (t.number(0), 0.7), (t.number(1), 1.3), (1.0, 1.0), (-1.0, -1.0), (0.0, 0.0)]
         for _ in range(8):
             (a, x), (b, y) = (pool[k] for k in rng.integers(len(pool), size=2))
