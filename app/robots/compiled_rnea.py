@@ -1,14 +1,15 @@
 """tau of many states by recursive Newton-Euler printed for the robot as straight-line scalar code and
 compiled by numba, the states split over the cores.
 
-Why: a batch's tau of a robot of 5 joints or more was Pinocchio's rneaInParallel, and the same
-algorithm printed as numpy rows (app.robots.crba's way) costs a numpy call per operation, more than
-that C++ call. Traced once per pattern of the robot's 0s and ±1s (app.robots.crba's tracer: a product
+Why: a batch's tau of a robot routed to Pinocchio (5 joints or more, or beyond the derivation) was
+its rneaInParallel, which rplab could only tie, and the same algorithm printed as numpy rows
+(app.robots.crba's way) costs a numpy call per operation, more than that C++ call. Traced once per pattern of the robot's 0s and ±1s (app.robots.crba's tracer: a product
 by 0 dropped, by 1 taken as it is), the algorithm is a few hundred scalar operations per state, which
 numba compiles into one loop over the states (`prange`); the other numbers are computed once per
 parameter values and read by that loop.
 
-Compiling takes seconds, so it never happens in a request: the first batch of a pattern writes the
+Compiling takes seconds, so it never happens in a request: the first batch of BUILD_FROM states or
+more of a pattern writes the
 printed module into the model cache's folder (numba's `cache=True` needs its source in a real file),
 compiles it in a subprocess (which leaves numba's cache beside it) and loads that in a thread; until
 then, and wherever numba is missing or failed, the batch stays Pinocchio's (None here). numba is

@@ -114,3 +114,16 @@ def test_a_small_batch_starts_no_build(monkeypatch, tmp_path):
     q, dq, ddq = _states(d.n, compiled_rnea.BUILD_FROM - 1, 5)
     f.tau(q, dq, ddq, d.values)
     assert not list(tmp_path.iterdir())
+
+
+def test_the_joints_friction_is_added_to_the_compiled_batch_as_to_pinocchios():
+    description = random_robot(9, "RPRRPR", [True, False, True, False, True, False])
+    description["friction"] = [{"viscous": 0.1 * (k + 1), "coulomb": 0.05 * k} for k in range(6)]
+    d = robots.robot(description)
+    f = NewtonEulerRobot(d)
+    assert backend.compiled_tau(f).ready(wait=BUILD) is not None
+    q, dq, ddq = _states(d.n, 200, 6)
+    chain = f.dynamics(d.values)
+    theirs = chain._parallel(chain.pool, q, dq, ddq) + chain.friction(dq)
+    assert np.abs(chain.friction(dq)).max() > 0.1
+    assert _worst_relative(f.tau(q, dq, ddq, d.values), theirs) <= RELATIVE
