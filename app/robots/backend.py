@@ -20,7 +20,9 @@ PUMA-like 6R:
   either. So a batch's tau is that compiled loop once it is built, on every core while the load
   leaves them free and on one thread otherwise (pinocchio_chain.threads_to_use), and
   rneaInParallel's before (a build takes 5-7 s at that load, 10-12 s at load 20, in a subprocess
-  and a thread: a request never waits for it) and for c and g, which keep Pinocchio's batch.
+  and a thread: no request waits for the compile; loading it, numba's start, once per process,
+  holds the GIL for up to 0.3 s at a time at load 13) and for c and g, which keep Pinocchio's
+  batch.
 - tau at one state: rnea 1.2 us, the compiled tau 32 us and c 25 us (the closed forms of c grow
   like n^3, rnea like n). So tau, c and the PD + gravity loop (aba) of a robot of PINOCCHIO_JOINTS
   joints or more are Pinocchio's, derivable or not. Below, the compiled ones: the 3R's one-state
