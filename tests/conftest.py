@@ -340,6 +340,7 @@ SLOW_FILES = frozenset(
         "test_regulation_api.py",  # 39 s: the routes, the 2R derived cold in the workers
         "test_underactuated.py",  # 19 s: the route's first call derives the 2R cold in its worker
         "test_gain_condition.py",  # 15-34 s in a fresh process: the checker's judging workers start cold
+        "test_compiled_rnea.py",  # 60 s on a fresh machine: numba compiles four robots' Newton-Euler
     }
 )
 
