@@ -54,11 +54,10 @@ def inverse_dynamics_of(body: schemas.InverseDynamicsIn) -> dict:
 def inverse_dynamics(robot: Robot, traj: Trajectory, samples: int) -> dict:
     """tau(t) at `samples` times and the peak of |tau1|, checked finite (a 422 naming the result)."""
     with blame():
-        t, tau = ex5.inverse_dynamics(robot, traj, samples)
+        t, tau1, tau2 = ex5.torque_columns(robot, traj, samples)
         peak = ex5.tau1_peak(robot, traj)
-    t = checked("t", t)
-    tau1, tau2 = tau.T.copy()  # both columns contiguous, as orjson wants them, in one copy
-    if not np.isfinite(tau).all():  # one test for both: each call cost as much as the test itself
+    # t lies in [0, T] for a finite T (the trajectory's own check): only the torques can overflow
+    if not (np.isfinite(tau1).all() and np.isfinite(tau2).all()):
         checked("tau1", tau1)  # the 422 names the first that is not finite
         checked("tau2", tau2)
     return {

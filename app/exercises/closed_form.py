@@ -39,3 +39,28 @@ def compile_vector(args: tuple[sp.Symbol, ...], expr: sp.Matrix) -> Callable:
         return out
 
     return evaluate
+
+
+def compile_columns(args: tuple[sp.Symbol, ...], expr: sp.Matrix) -> Callable:
+    """compile_vector's function giving each entry as its own contiguous array: a tuple of len(expr).
+
+    The very code compile_vector runs, so the same numbers bit for bit; where the entries are wanted
+    one by one (a JSON answer's columns), writing them into an (N, k) array and copying each column out
+    again cost as much as two of the entries' own operations.
+    """
+    fn = sp.lambdify(args, list(expr), modules="numpy", cse=True)
+
+    def evaluate(*values):
+        entries = fn(*values)
+        shape = broadcast_shape(entries)
+        return tuple(_column(entry, shape) for entry in entries)
+
+    return evaluate
+
+
+def _column(entry, shape: tuple[int, ...]) -> np.ndarray:
+    """An entry as a float array of the batch's shape: the entry itself when it is one already."""
+    if type(entry) is np.ndarray and entry.shape == shape and entry.dtype == np.float64:
+        return entry
+    # a constant (or narrower) entry, broadcast as compile_vector's assignment broadcasts it
+    return np.full(shape, entry, dtype=float)

@@ -2,7 +2,7 @@
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 
 import numpy as np
 import sympy as sp
@@ -67,8 +67,15 @@ def _compiled():
 
 @cache
 def _horizontal_along() -> Callable:
-    """The engine's tau with g0 = 0 along (1): one compiled function of (t, a, b, k, T, *Robot.values())."""
-    return rp.along(lambda m: m.tau, trajectory_states(), (trajectory.t, *TRAJ_ARGS), zero=("g0",))
+    """The engine's tau with g0 = 0 along (1): one compiled function of (t, a, b, k, T, *Robot.values())
+    giving (tau1, tau2), each a contiguous array of t's shape."""
+    return rp.along(
+        lambda m: m.tau,
+        trajectory_states(),
+        (trajectory.t, *TRAJ_ARGS),
+        zero=("g0",),
+        compiler=closed_form.compile_columns,
+    )
 
 
 def warm() -> None:
@@ -92,12 +99,19 @@ def horizontal_torque(robot: Robot, traj: Trajectory, t) -> np.ndarray:
 
 def inverse_dynamics(robot: Robot, traj: Trajectory, samples: int = 201) -> tuple[np.ndarray, np.ndarray]:
     """Ex. 5: times t in [0, T] and tau(t), shapes (samples,) and (samples, 2)."""
+    t, tau1, tau2 = torque_columns(robot, traj, samples)
+    return t, np.column_stack((tau1, tau2))
+
+
+def torque_columns(robot: Robot, traj: Trajectory, samples: int = 201) -> tuple[np.ndarray, ...]:
+    """Ex. 5's inverse dynamics as columns: t in [0, T], tau1(t), tau2(t), each (samples,), contiguous."""
     if isinstance(samples, bool) or not isinstance(samples, int) or not 2 <= samples <= MAX_SAMPLES:
         raise NoSolutionError(f"samples must be an integer in 2..{MAX_SAMPLES}; got {samples!r}.")
     t = sample_times(traj.T, samples)
     # numpy scalars, as in joint_states: a huge T makes T**2 inf rather than raise OverflowError
     with np.errstate(over="ignore"):
-        return t, _horizontal_along()(t, *map(np.float64, traj.values()), *map(np.float64, robot.values()))
+        tau1, tau2 = _horizontal_along()(t, *map(np.float64, traj.values()), *map(np.float64, robot.values()))
+    return t, tau1, tau2
 
 
 def sample_times(T: float, samples: int) -> np.ndarray:
@@ -106,10 +120,17 @@ def sample_times(T: float, samples: int) -> np.ndarray:
     step = T / (samples - 1)
     if step == 0.0:  # a subnormal T: linspace divides first, then multiplies
         return np.linspace(0.0, T, samples)
-    t = np.arange(samples, dtype=float)
-    t *= step
+    t = _indices(samples) * step
     t[-1] = T
     return t
+
+
+@lru_cache(maxsize=8)
+def _indices(samples: int) -> np.ndarray:
+    """0.0, 1.0, ..., samples - 1 (read-only): each new T multiplies them, instead of filling them anew."""
+    indices = np.arange(samples, dtype=float)
+    indices.flags.writeable = False
+    return indices
 
 
 def tau1_peak(robot: Robot, traj: Trajectory) -> float:

@@ -114,9 +114,11 @@ def along(
     states: tuple[sp.Matrix, sp.Matrix, sp.Matrix],
     args: tuple[sp.Symbol, ...],
     zero: tuple[str, ...] = (),
+    compiler: Callable = compile_vector,
 ) -> Callable:
     """A quantity of the engine's symbolic model along a motion, compiled as one vectorized function of
     (*args, *Robot.values()): q, dq, ddq given as expressions of args, the parameters in `zero` set to 0.
+    `compiler` is closed_form's compile_vector (an (N, k) array) or compile_columns (k arrays).
 
     On a batch of times this is one call, where the states' own function, their rows and transposes
     and the terms a zero parameter cancels (gravity on a horizontal plane) cost more than the quantity.
@@ -129,7 +131,7 @@ def along(
     expr = expr.subs(dict(zip((*m.q, *m.dq, *m.ddq), [*states[0], *states[1], *states[2]], strict=True)))
     # common factors taken out of each entry once the motion is in: tau1 = ddq1 (I1 + ...) is then one
     # product on the batch instead of one per parameter and a sum of them
-    return compile_vector((*args, *(by_name[name] for name in NAMES)), expr.applyfunc(sp.factor_terms))
+    return compiler((*args, *(by_name[name] for name in NAMES)), expr.applyfunc(sp.factor_terms))
 
 
 def warm() -> None:

@@ -2,11 +2,12 @@
 
 import numpy as np
 import pytest
+import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from app.errors import NoSolutionError, ParameterError
-from app.exercises import ex2, ex3, ex4, ex5, rp
+from app.exercises import closed_form, ex2, ex3, ex4, ex5, rp, trajectory
 from app.exercises.rp import Robot
 from app.exercises.trajectory import Trajectory
 from app.robots.exercises.optimal_velocity import optimal_velocity_general, optimal_velocity_pseudoinverse
@@ -332,8 +333,47 @@ def test_the_one_call_torque_and_momentum_along_1_are_the_engines_at_its_states(
     st.one_of(st.integers(2, 2000), st.sampled_from([2, 1000, ex5.MAX_SAMPLES])),
 )
 def test_the_sample_times_are_linspaces_bit_for_bit(T, samples):
-    """Ex. 5's times: numpy's linspace(0, T, samples) to the last bit, its subnormal branch too."""
-    assert ex5.sample_times(T, samples).tobytes() == np.linspace(0.0, T, samples).tobytes()
+    """Ex. 5's times: numpy's linspace(0, T, samples) to the last bit, its subnormal branch too, and
+    finite for every finite T (the API answers them without a finiteness check of their own)."""
+    t = ex5.sample_times(T, samples)
+    assert t.tobytes() == np.linspace(0.0, T, samples).tobytes()
+    assert np.isfinite(t).all()
+
+
+@pytest.fixture(scope="module")
+def torque_as_one_array():
+    """Ex. 5's tau along (1) compiled as an (N, 2) array, the way the columns' code was compiled before."""
+    return rp.along(lambda m: m.tau, ex2.trajectory_states(), (trajectory.t, *ex2.TRAJ_ARGS), zero=("g0",))
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    robots,
+    trajectories,
+    st.one_of(st.integers(2, 1500), st.just(1000)),
+    st.sampled_from([None, 1e-300, 5e-324, 1e16, 1e154, 1e300]),
+)
+def test_the_torque_columns_are_the_one_array_bit_for_bit(torque_as_one_array, robot, traj, samples, b):
+    """tau1 and tau2 as contiguous columns: every bit of the (N, 2) array's columns, awkward sizes too."""
+    if b is not None:  # tau's scale: subnormal to overflowing
+        traj = Trajectory(traj.a, b, traj.k, traj.T)
+    t, tau1, tau2 = ex5.torque_columns(robot, traj, samples)
+    with np.errstate(over="ignore", invalid="ignore"):
+        tau = torque_as_one_array(t, *map(np.float64, traj.values()), *map(np.float64, robot.values()))
+    for column, expected in ((tau1, tau[:, 0]), (tau2, tau[:, 1])):
+        assert column.flags.c_contiguous and column.dtype == np.float64
+        assert column.tobytes() == np.ascontiguousarray(expected).tobytes()
+    assert ex5.inverse_dynamics(robot, traj, samples)[1].tobytes() == tau.tobytes()
+
+
+def test_compiled_columns_broadcast_a_constant_entry_as_the_one_array_does():
+    """compile_columns gives every entry the batch's shape, a constant one too, to the bit of compile_vector."""
+    x = sp.Symbol("x")
+    expr = sp.Matrix([sp.cos(x) / 3, sp.Rational(1, 3), 0])
+    x_values = np.linspace(-1.0, 1.0, 7)
+    columns = closed_form.compile_columns((x,), expr)(x_values)
+    expected = closed_form.compile_vector((x,), expr)(x_values)
+    assert [c.tobytes() for c in columns] == [np.ascontiguousarray(e).tobytes() for e in expected.T]
 
 
 def peak_tau1_on_grid(robot, a, b, k, T) -> float:
