@@ -4,19 +4,20 @@ Used by the routes whose answers are thousands of samples; the schema is still t
 response_model, and tests check that these answers conform to it.
 """
 
+import functools
 import inspect
 import struct
 import typing
 from collections import OrderedDict
-from collections.abc import Callable, Coroutine
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import orjson
-from fastapi import Request
 from fastapi.responses import Response
 from fastapi.routing import APIRoute
 from pydantic import BaseModel
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.api.errors import finite
 
@@ -85,18 +86,26 @@ class BodyOnce(APIRoute):
     """A route whose one argument is its JSON body, read by pydantic straight from the bytes.
 
     FastAPI decodes the JSON to Python objects, parses the content type and solves the route's
-    dependencies before pydantic reads those objects again: on a compute route that cost as much as
-    a health check. A body this does not accept as it stands (a bad field, another content type, no
-    body) goes FastAPI's own way, so every refusal is FastAPI's 422 to the letter. Any other route
-    is served as APIRoute serves it.
+    dependencies before pydantic reads those objects again, inside a Request and two exit stacks for
+    dependencies these routes have none of: on a compute route that cost as much as a health check.
+    Here the route's ASGI app reads the body itself. A body this does not accept as it stands (a bad
+    field, another content type, a client gone before its end) goes FastAPI's own way, so every
+    refusal is FastAPI's 422 to the letter; an error the endpoint raises goes to the app's exception
+    handlers as it would from FastAPI's. Any other route is served as APIRoute serves it.
     """
 
-    def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
-        handler = super().get_route_handler()
-        self.reads_bytes = False
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        field = self.body_field
+        self.reads_bytes = self._one_body_argument()
+        if self.reads_bytes and field is not None:
+            self._name, self._validate = field.name, field.field_info.annotation.model_validate_json
+            self.app = functools.partial(self._read_once, self.app)
+
+    def _one_body_argument(self) -> bool:
         d, field = self.dependant, self.body_field
         model = field.field_info.annotation if field is not None else None
-        if not (
+        return (
             field is not None
             and d.body_params == [field]
             and not (d.path_params or d.query_params or d.header_params or d.cookie_params)
@@ -106,21 +115,58 @@ class BodyOnce(APIRoute):
             and inspect.iscoroutinefunction(self.endpoint)
             # an answer made a response by the route itself: FastAPI's serializing it is skipped either way
             and _is_response(typing.get_type_hints(self.endpoint).get("return"))
-        ):
-            return handler
-        self.reads_bytes = True
-        endpoint, name, validate = self.endpoint, field.name, model.model_validate_json
+        )
 
-        async def body_once(request: Request) -> Response:
-            if request.headers.get("content-type") == "application/json":
-                try:
-                    body = validate(await request.body())
-                except ValueError:  # pydantic's ValidationError among them
-                    return await handler(request)  # the body, kept by the request, read again
-                return await endpoint(**{name: body})
-            return await handler(request)
+    async def _read_once(self, fastapi_app: ASGIApp, scope: Scope, receive: Receive, send: Send) -> None:
+        """The route's ASGI app: the JSON body validated from its bytes, the endpoint's response sent."""
+        if _content_type(scope) != b"application/json":
+            await fastapi_app(scope, receive, send)
+            return
+        body, last = await _whole_body(receive)
+        if last is not None:  # the client left, or the body limit refused the body, before its end
+            await fastapi_app(scope, _replay(body, receive, last), send)
+            return
+        try:
+            argument = self._validate(body)
+        except ValueError:  # pydantic's ValidationError among them
+            await fastapi_app(scope, _replay(body, receive), send)
+            return
+        # an error the endpoint raises reaches the app's exception handlers (ExceptionMiddleware) as
+        # it would from FastAPI's reading: only FastAPI's own exit stacks lie between, unused here
+        response = await self.endpoint(**{self._name: argument})
+        await response(scope, receive, send)
 
-        return body_once
+
+def _content_type(scope: Scope) -> bytes | None:
+    """The request's first Content-Type header, as Starlette's Headers.get finds it."""
+    for name, value in scope["headers"]:
+        if name == b"content-type":
+            return value
+    return None
+
+
+async def _whole_body(receive: Receive) -> tuple[bytes, Message | None]:
+    """The body's bytes, and the message that ended them early (a disconnect), if one did."""
+    chunks = []
+    while True:
+        message = await receive()
+        if message["type"] != "http.request":
+            return b"".join(chunks), message
+        chunks.append(message.get("body", b""))
+        if not message.get("more_body", False):
+            return b"".join(chunks), None
+
+
+def _replay(body: bytes, receive: Receive, last: Message | None = None) -> Receive:
+    """A receive giving the bytes already read as one message, then `last`, then the client's own."""
+    pending: list[Message] = [{"type": "http.request", "body": body, "more_body": last is not None}]
+    if last is not None:
+        pending.append(last)
+
+    async def replayed() -> Message:
+        return pending.pop(0) if pending else await receive()
+
+    return replayed
 
 
 def _is_response(annotation: object) -> bool:

@@ -1,5 +1,7 @@
 """A compute route reading its body straight from the bytes (BodyOnce) answers as FastAPI's reading does."""
 
+import asyncio
+
 import pytest
 from fastapi.testclient import TestClient
 
@@ -67,3 +69,58 @@ def test_only_the_routes_of_one_body_argument_and_a_response_of_their_own_read_t
     assert route(ex2.router, ROUTES[0]).reads_bytes
     assert route(ex5.router, ROUTES[1]).reads_bytes
     assert not route(ex5.router, "/api/ex5/min-time").reads_bytes  # answered in a thread, by its model
+
+
+def asgi_answer(app, path: str, content_type: bytes, messages: list[dict]) -> tuple:
+    """The status, body and raised error's type an ASGI app gives a POST whose body arrives as these messages."""
+    sent: list[dict] = []
+    pending = list(messages)
+
+    async def receive() -> dict:
+        return pending.pop(0) if pending else {"type": "http.disconnect"}
+
+    async def send(message: dict) -> None:
+        sent.append(message)
+
+    scope = {
+        "type": "http",
+        "asgi": {"version": "3.0"},
+        "http_version": "1.1",
+        "method": "POST",
+        "scheme": "http",
+        "path": path,
+        "raw_path": path.encode(),
+        "query_string": b"",
+        "root_path": "",
+        "headers": [(b"host", b"testserver"), (b"content-type", content_type)],
+        "client": ("127.0.0.1", 50000),
+        "server": ("testserver", 80),
+        "state": {},
+    }
+    raised = None
+    try:
+        asyncio.run(app(scope, receive, send))
+    except Exception as error:  # a client gone mid-body
+        raised = type(error).__name__
+    status = next((m["status"] for m in sent if m["type"] == "http.response.start"), None)
+    return status, b"".join(m.get("body", b"") for m in sent if m["type"] == "http.response.body"), raised
+
+
+@pytest.mark.parametrize("path", ROUTES)
+def test_a_body_in_pieces_or_cut_short_answers_as_fastapis_own_reading_answers_it(client, path):
+    """The bytes read from the ASGI messages themselves: a body sent in pieces is one body, and a client
+    gone before its end (or a body limit refusing it) is left to FastAPI's reading, as it arrived."""
+    body = b'{"trajectory": {"a": 0.3, "b": 0.6, "k": 0.4, "T": 2}}'
+    pieces = [body[:7], body[7:30], body[30:]]
+    in_pieces = [{"type": "http.request", "body": p, "more_body": i < 2} for i, p in enumerate(pieces)]
+    cut_short = [{"type": "http.request", "body": body[:30], "more_body": True}, {"type": "http.disconnect"}]
+    whole = client.post(path, content=body, headers={"content-type": "application/json"})
+    assert whole.status_code == 200
+    for messages, expected in ((in_pieces, (200, whole.content, None)), (cut_short, None)):
+        fast, own = (
+            asgi_answer(client.app, path, kind, messages)
+            for kind in (b"application/json", b"application/json; charset=utf-8")
+        )
+        assert fast == own
+        if expected is not None:
+            assert fast == expected
