@@ -222,6 +222,13 @@ THROTTLED_FRAMES = f"""(() => {{
 }})();"""
 
 
+# The keyword arguments of a page or context whose labs need not move: lab.js starts a lab paused
+# when the system asks for reduced motion. A test that checks layout, readouts or accessibility, not the
+# animation, opens its pages so: a playing lab cost its tab, Chromium's GPU process and the server's
+# 30 Hz ticker 0.35 s of CPU a second against 0.12 s paused (one /lab/ex5/ tab idle at 1280 x 720).
+STILL = {"reduced_motion": "reduce"}
+
+
 # Playwright's own 30 s for a click or a navigation given no timeout: a lab's button took longer to
 # appear on a starved machine (load 8-10). A wait ends at its event, so a longer one costs nothing.
 ACTION_TIMEOUT_MS = 90_000

@@ -6,7 +6,7 @@ Kept to one test: Chromium animating WebGL scenes takes both cores of this machi
 import re
 from urllib.parse import urlsplit
 
-from tests.conftest import LiveServer
+from tests.conftest import STILL, LiveServer
 from tests.lab.test_lab_browser import close_software_webgl_toast
 from tests.lab.test_robot_workbench_browser import choose
 from tests.page.test_accessibility_browser import grave_violations
@@ -19,7 +19,8 @@ WAIT_MS = 120_000
 def test_presenter_drives_and_a_student_follows_explores_and_follows(browser, artifacts, axe_source):
     server = LiveServer("--classroom", "--host", "127.0.0.1")
     requests: list[str] = []
-    context = browser.new_context(viewport={"width": 1300, "height": 850})
+    # The presenter's lab paused from its start (what the students follow is its exercise, not a motion).
+    context = browser.new_context(viewport={"width": 1300, "height": 850}, **STILL)
     context.on("request", lambda r: requests.append(r.url))
     try:
         presenter_url = re.search(r"presenter \(keep it to yourself\): (\S+)", server.log()).group(1)

@@ -15,6 +15,7 @@ from app.exercises import ex5
 from app.exercises.rp import DEFAULT_ROBOT
 from app.exercises.trajectory import DEFAULT_TRAJECTORY as D
 from app.lab.panels.ex5 import DEFAULT_TAU_MAX
+from tests.conftest import STILL
 
 
 def close_software_webgl_toast(page) -> None:
@@ -30,7 +31,7 @@ def close_software_webgl_toast(page) -> None:
 
 def test_lab_ex5_in_chromium(browser, live_server, artifacts):
     requests: list[str] = []
-    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    page = browser.new_page(viewport={"width": 1400, "height": 900}, **STILL)
     page.on("request", lambda r: requests.append(r.url))
     try:
         page.goto(live_server.url + "/lab/ex5/")
@@ -211,7 +212,7 @@ def test_one_stalled_frame_does_not_freeze_the_next_ones(browser, live_server):
 def test_a_closed_collapse_leaves_no_hole_and_folders_still_open(browser, live_server):
     """Mantine's collapse animation can race (open and shut within two frames, as the first controls
     arrive) and leave a closed collapse at its full height: lab.css keeps closed ones at zero height."""
-    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    page = browser.new_page(viewport={"width": 1280, "height": 720}, **STILL)
     closed = "[aria-hidden='true'][inert]"
     try:
         page.goto(live_server.url + "/lab/ex5/")
@@ -344,7 +345,7 @@ def embedded_lab(page, n: int, live_server, console: list):
 @pytest.mark.parametrize(("width", "height"), [(1280, 720), (1920, 1080), (390, 844)])
 def test_slider_end_labels_never_run_into_each_other(browser, live_server, width, height):
     """Viser's min/max labels ("-3.141593", "3.141593") on narrow sliders: shown only where they fit."""
-    page = browser.new_page(viewport={"width": width, "height": height})
+    page = browser.new_page(viewport={"width": width, "height": height}, **STILL)
     console = []  # what the labs' pages printed, told if an embedded lab never builds
     page.on("console", lambda m: console.append(f"{m.type}: {m.text}"[:200]))
     # Viser's websocket lives in a worker: its "Connected!" and "Disconnected! code=..." lines are there.

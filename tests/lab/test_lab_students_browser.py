@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from tests.conftest import LiveServer
+from tests.conftest import STILL, LiveServer
 from tests.lab.test_lab_browser import close_software_webgl_toast
 
 pytestmark = [pytest.mark.browser, pytest.mark.live]
@@ -70,7 +70,7 @@ def readout_says(page, text: str) -> None:
 def test_number_boxes_take_a_decimal_comma_and_say_what_they_clamped_or_refused(
     browser, live_server, artifacts
 ):
-    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    page = browser.new_page(viewport={"width": 1280, "height": 720}, **STILL)
     try:
         page.goto(live_server.url + "/lab/ex5/")
         page.locator("#feasibility").wait_for(timeout=WAIT_MS)
@@ -120,7 +120,7 @@ def test_number_boxes_take_a_decimal_comma_and_say_what_they_clamped_or_refused(
 
 def test_the_software_webgl_toast_is_small_shown_once_and_dismissable(browser, live_server, artifacts):
     """Headless Chromium draws with SwiftShader, so Viser's client raises its toast at every load."""
-    context = browser.new_context(viewport={"width": 1280, "height": 720})
+    context = browser.new_context(viewport={"width": 1280, "height": 720}, **STILL)
     try:
         page = context.new_page()
         page.goto(live_server.url + "/lab/ex4/")

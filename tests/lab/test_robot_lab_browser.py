@@ -10,6 +10,7 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from app import robots
+from tests.conftest import STILL
 from tests.lab.test_lab_browser import close_software_webgl_toast
 
 
@@ -22,7 +23,7 @@ def test_3R_lab_in_chromium_at_phone_size(browser, live_server, artifacts):
     d = robots.robot("3R")
     f = robots.compiled(d)
     requests: list[str] = []
-    page = browser.new_page(viewport={"width": 390, "height": 844})
+    page = browser.new_page(viewport={"width": 390, "height": 844}, **STILL)
     page.on("request", lambda r: requests.append(r.url))
     try:
         page.goto(live_server.url + "/lab/robot/3R/")
@@ -66,7 +67,7 @@ def visible_slider_widths(page) -> list[int]:
 def test_the_RRP_polar_panel_is_wide_at_every_load_at_1920(browser, live_server):
     """The panel was fitted to the first camera report alone: one load in two had 30 px sliders."""
     for load in range(4):  # one load in two failed before the fix: four miss it 1 time in 16
-        page = browser.new_page(viewport={"width": 1920, "height": 1080})
+        page = browser.new_page(viewport={"width": 1920, "height": 1080}, **STILL)
         try:
             page.goto(live_server.url + "/lab/robot/RRP-polar/")
             page.get_by_text("q3 (m)", exact=True).wait_for(timeout=60000)

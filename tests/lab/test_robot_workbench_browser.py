@@ -16,6 +16,7 @@ import numpy as np
 from playwright.sync_api import Error as PlaywrightError
 
 from app.robots import share
+from tests.conftest import STILL
 from tests.lab.test_lab_browser import close_software_webgl_toast
 from tests.lab.test_robot_lab_numeric import planar_5r
 
@@ -68,7 +69,7 @@ def drawn(page, title: str) -> None:
 
 def test_exercise_charts_render_in_the_robot_lab(browser, live_server, artifacts):
     requests: list[str] = []
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    page = browser.new_page(viewport={"width": 1280, "height": 900}, **STILL)
     page.on("request", lambda r: requests.append(r.url))
     errors: list[str] = []
     console: list[str] = []
@@ -104,7 +105,7 @@ def test_a_5r_page_embeds_a_lab_whose_M_follows_its_slider(browser, live_server,
     description = planar_5r()
     token = share.encode(description)
     requests: list[str] = []
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    page = browser.new_page(viewport={"width": 1280, "height": 900}, **STILL)
     page.on("request", lambda r: requests.append(r.url))
 
     def route_M(q) -> np.ndarray:

@@ -6,8 +6,11 @@ at 320 px, and the page reaches its answer boxes by keyboard without a stop at e
 """
 
 import time
+from urllib.parse import urlsplit
 
 import pytest
+
+from tests.conftest import STILL
 
 pytestmark = [pytest.mark.browser, pytest.mark.live]
 
@@ -20,6 +23,12 @@ RUN_AXE = """async (exclude) => {
   return result.violations.map(v => ({id: v.id, impact: v.impact,
     nodes: v.nodes.slice(0, 3).map(n => n.html.slice(0, 160))}));
 }"""
+
+
+def without_labs(page) -> None:
+    """The page's embedded labs are refused: the test checks the page around their frames, and a lab
+    built in one cost Chromium and the server seconds of CPU (each lab page is checked on its own)."""
+    page.route(lambda url: urlsplit(url).path.startswith("/lab/"), lambda route: route.abort())
 
 
 def grave_violations(page, axe_source: str, exclude=()) -> list[dict]:
@@ -55,6 +64,7 @@ def test_exam_page_has_no_grave_violation_and_fits_a_phone(browser, live_server,
     # (where formulas are widest), and the 320 px width for sideways scrolling only.
     for width, height, opened in ((1280, 720, False), (390, 844, True), (320, 640, True)):
         page = browser.new_page(viewport={"width": width, "height": height})
+        without_labs(page)
         try:
             page.goto(live_server.url + "/")
             if opened:
@@ -70,6 +80,7 @@ def test_exam_page_has_no_grave_violation_and_fits_a_phone(browser, live_server,
 
 def test_keyboard_reaches_every_answer_box_without_a_stop_per_formula(browser, live_server):
     page = browser.new_page(viewport={"width": 1280, "height": 720})
+    without_labs(page)
     try:
         page.goto(live_server.url + "/")
         page.evaluate("document.querySelectorAll('details.solution').forEach(d => d.open = true)")
@@ -106,7 +117,7 @@ def test_every_robot_page_has_no_grave_violation(browser, live_server, axe_sourc
 
 def assert_no_grave_violation(browser, live_server, axe_source, paths) -> None:
     for path in paths:
-        page = browser.new_page(viewport={"width": 1280, "height": 720})
+        page = browser.new_page(viewport={"width": 1280, "height": 720}, **STILL)
         try:
             page.goto(live_server.url + path)
             if not path.startswith("/lab/"):
@@ -142,7 +153,7 @@ NO_FOLDER_CLOSED = '() => !document.querySelector(\'[role="button"][aria-expande
 def test_a_lab_with_every_folder_open_has_no_grave_violation(browser, live_server, axe_source, path):
     """Open folders show what a first view hides: formulas wider than the panel, the robot lab's
     exercise folders with their text boxes (trajectories, typed as formulas of t)."""
-    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    page = browser.new_page(viewport={"width": 1280, "height": 720}, **STILL)
     try:
         page.goto(live_server.url + path)
         page.locator('[role="slider"][aria-label]').first.wait_for(timeout=90000)

@@ -8,6 +8,8 @@ from urllib.parse import urlsplit
 import httpx
 import pytest
 
+from tests.conftest import STILL
+
 pytestmark = [pytest.mark.browser, pytest.mark.live]
 
 
@@ -148,7 +150,7 @@ B_IS_1_5 = (
 
 def test_embedded_lab_keeps_its_state_and_each_lab_downloads_once(browser, live_server):
     """Ex. 2's b = 1.5 survives scrolling 1 -> 5 -> 1, and no lab page is downloaded twice."""
-    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    page = browser.new_page(viewport={"width": 1280, "height": 720}, **STILL)
     cdp = page.context.new_cdp_session(page)
     cdp.send("Network.enable")
     from_cache: set[str] = set()

@@ -7,6 +7,7 @@ the present view's panel.
 
 import pytest
 
+from tests.conftest import STILL
 from tests.lab.test_lab_browser import close_software_webgl_toast
 
 pytestmark = [pytest.mark.browser, pytest.mark.live]
@@ -51,7 +52,7 @@ def lab_frame(page, n: int):
 
 @pytest.mark.parametrize(("width", "height"), [(1280, 800), (1920, 1080)])
 def test_embedded_lab_gives_the_3d_view_most_of_its_frame(browser, live_server, width, height):
-    page = browser.new_page(viewport={"width": width, "height": height})
+    page = browser.new_page(viewport={"width": width, "height": height}, **STILL)
     try:
         page.goto(live_server.url + "/")
         frame = lab_frame(page, 2)
@@ -74,7 +75,7 @@ def test_embedded_lab_gives_the_3d_view_most_of_its_frame(browser, live_server, 
 
 
 def test_present_view_panel_text_is_at_least_16_px(browser, live_server, artifacts):
-    page = browser.new_page(viewport={"width": 1920, "height": 1080})
+    page = browser.new_page(viewport={"width": 1920, "height": 1080}, **STILL)
     try:
         page.goto(live_server.url + "/lab/ex5/?present")
         page.locator("#feasibility").wait_for(timeout=60000)
@@ -92,7 +93,7 @@ def test_present_view_panel_text_is_at_least_16_px(browser, live_server, artifac
 
 @pytest.mark.parametrize(("width", "height"), [(1280, 800), (1920, 1080)])
 def test_a_robot_pages_lab_gives_the_3d_view_most_of_its_frame(browser, live_server, width, height):
-    page = browser.new_page(viewport={"width": width, "height": height})
+    page = browser.new_page(viewport={"width": width, "height": height}, **STILL)
     try:
         page.goto(live_server.url + "/robots/3R")
         page.locator("aside.lab iframe").scroll_into_view_if_needed()

@@ -3,7 +3,8 @@
 
 import pytest
 
-from tests.page.test_accessibility_browser import grave_violations
+from tests.conftest import STILL
+from tests.page.test_accessibility_browser import grave_violations, without_labs
 
 pytestmark = [pytest.mark.browser, pytest.mark.live]
 
@@ -23,6 +24,7 @@ PAGES = {
 def test_pages_have_the_bar_pass_axe_and_fit_a_phone(browser, live_server, axe_source, artifacts, name):
     for width, height in SIZES:
         page = browser.new_page(viewport={"width": width, "height": height})
+        without_labs(page)  # the exam page's: axe leaves its frames out, the bar and the fit are checked
         try:
             page.goto(live_server.url + PAGES[name])
             bar = page.locator("nav.sitebar")
@@ -102,7 +104,7 @@ def test_editor_says_one_sentence_per_cell_in_the_students_words(browser, live_s
 
 
 def test_a_standalone_lab_keeps_its_address_and_reloads_from_the_cache(browser, live_server):
-    context = browser.new_context(viewport={"width": 1280, "height": 720})
+    context = browser.new_context(viewport={"width": 1280, "height": 720}, **STILL)
     page = context.new_page()
     try:
         page.goto(live_server.url + "/lab/ex5/")

@@ -7,6 +7,8 @@ widths are measured: no box in Ex. 4 scrolls sideways on a phone, and in print (
 
 import pytest
 
+from tests.page.test_accessibility_browser import without_labs
+
 pytestmark = [pytest.mark.browser, pytest.mark.live]
 
 PRINT_WIDTH = 718  # px: 190 mm of A4 at 96 px per inch
@@ -30,6 +32,7 @@ def open_every_solution(page) -> None:
 
 def test_ex4_law_fits_a_phone_and_paper(browser, live_server):
     page = browser.new_page(viewport={"width": 390, "height": 844})
+    without_labs(page)  # the law's layout is measured, not the lab beside it
     try:
         page.goto(live_server.url + "/")
         open_every_solution(page)
