@@ -18,11 +18,43 @@ GRAVE = ("critical", "serious")
 # Every lab page but Exercise 1's, which the every-folder-open test checks with more on it.
 LABS = ("/lab/", "/lab/ex2/", "/lab/ex3/", "/lab/ex4/", "/lab/ex5/")
 
+# axe runs only its rules that can find a critical or serious violation (a finding's impact is the
+# gravest of its failed checks', each check's impact fixed): the moderate and minor ones (regions,
+# landmarks, heading order) could fail no test here and were a quarter of a run on the exam page.
 RUN_AXE = """async (exclude) => {
-  const result = await axe.run({exclude}, {resultTypes: ["violations"]});
+  const grave = ["critical", "serious"];
+  const rules = axe._audit.rules.filter((rule) => rule.enabled !== false && (grave.includes(rule.impact)
+    || [...rule.any, ...rule.all, ...rule.none].some((c) => grave.includes(axe._audit.checks[c.id]?.metadata?.impact))));
+  const result = await axe.run({exclude}, {runOnly: {type: "rule", values: rules.map((r) => r.id)},
+                                           resultTypes: ["violations"]});
   return result.violations.map(v => ({id: v.id, impact: v.impact,
     nodes: v.nodes.slice(0, 3).map(n => n.html.slice(0, 160))}));
 }"""
+
+
+# A page with violations of every impact: an image with no text (critical), faint text and a nameless
+# box (serious), a skipped heading level and text outside any landmark (moderate).
+FLAWED = """<!doctype html><html lang="en"><head><title>flawed</title></head><body>
+<img src="data:image/gif;base64,R0lGODlhAQABAAAAACw="><p style="color:#bbb;background:#fff">faint</p>
+<h1>one</h1><h4>four</h4><input type="text"></body></html>"""
+FULL_AXE = (
+    "async () => (await axe.run({resultTypes: ['violations']})).violations.map((v) => [v.id, v.impact])"
+)
+
+
+def test_axe_run_on_its_grave_rules_finds_every_grave_violation_a_full_run_finds(browser, axe_source):
+    page = browser.new_page()
+    try:
+        page.set_content(FLAWED)
+        page.add_script_tag(content=axe_source)
+        full = page.evaluate(FULL_AXE)
+        restricted = {(v["id"], v["impact"]) for v in page.evaluate(RUN_AXE, [[]])}
+        assert {(i, impact) for i, impact in full if impact in GRAVE} == restricted
+        assert {impact for _, impact in restricted} == set(GRAVE), restricted
+        # The full run's moderate findings: rules the grave run did not run.
+        assert any(impact not in GRAVE for _, impact in full), full
+    finally:
+        page.close()
 
 
 def without_labs(page) -> None:
