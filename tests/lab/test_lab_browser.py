@@ -342,10 +342,19 @@ def embedded_lab(page, n: int, live_server, console: list):
     raise AssertionError(f"the embedded Ex. {n} lab never built, even after a reload: {seen}")
 
 
-@pytest.mark.parametrize(("width", "height"), [(1280, 720), (1920, 1080), (390, 844)])
-def test_slider_end_labels_never_run_into_each_other(browser, live_server, width, height):
-    """Viser's min/max labels ("-3.141593", "3.141593") on narrow sliders: shown only where they fit."""
-    page = browser.new_page(viewport={"width": width, "height": height}, **STILL)
+# The sizes each lab's panel is laid out at, widest first: a lab that did not fit its labels again after
+# a resize would keep the wider layout's labels, and the narrower check sees them run into each other.
+MARK_SIZES = ({"width": 1920, "height": 1080}, {"width": 1280, "height": 720}, {"width": 390, "height": 844})
+
+
+def test_slider_end_labels_never_run_into_each_other(browser, live_server):
+    """Viser's min/max labels ("-3.141593", "3.141593") on narrow sliders: shown only where they fit.
+
+    Each lab is built once and laid out at every size in turn (lab.js fits the labels again whenever
+    the sliders change width; resized, the panel docks or becomes the phone's sheet as when loaded at
+    that size): a build cost seconds of CPU, and the subject is the layout.
+    """
+    page = browser.new_page(viewport=MARK_SIZES[0], **STILL)
     console = []  # what the labs' pages printed, told if an embedded lab never builds
     page.on("console", lambda m: console.append(f"{m.type}: {m.text}"[:200]))
     # Viser's websocket lives in a worker: its "Connected!" and "Disconnected! code=..." lines are there.
@@ -353,14 +362,19 @@ def test_slider_end_labels_never_run_into_each_other(browser, live_server, width
     try:
         crowded = {}
         for path in ("/lab/ex2/", "/lab/ex4/", "/lab/robot/RRP-polar/"):
+            page.set_viewport_size(MARK_SIZES[0])
             page.goto(live_server.url + path)
             page.locator('[role="slider"][aria-label]').first.wait_for(timeout=60000)
-            crowded[path] = crowded_marks(page)
-        if width == 1280:  # the exam page's embedded labs: their panels are narrowest
-            page.goto(live_server.url + "/")
-            for n in range(1, 6):
-                lab = embedded_lab(page, n, live_server, console)
-                crowded[f"embedded ex{n}"] = crowded_marks(lab)
+            for size in MARK_SIZES:
+                page.set_viewport_size(size)
+                page.wait_for_function("(width) => innerWidth === width", arg=size["width"])
+                crowded[f"{path} at {size['width']}"] = crowded_marks(page)
+        # The exam page's embedded labs at 1280 x 720: their panels are narrowest.
+        page.set_viewport_size({"width": 1280, "height": 720})
+        page.goto(live_server.url + "/")
+        for n in range(1, 6):
+            lab = embedded_lab(page, n, live_server, console)
+            crowded[f"embedded ex{n}"] = crowded_marks(lab)
         assert not any(crowded.values()), crowded
     finally:
         page.close()

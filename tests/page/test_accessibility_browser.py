@@ -185,7 +185,7 @@ NO_FOLDER_CLOSED = '() => !document.querySelector(\'[role="button"][aria-expande
 def test_a_lab_with_every_folder_open_has_no_grave_violation(browser, live_server, axe_source, path):
     """Open folders show what a first view hides: formulas wider than the panel, the robot lab's
     exercise folders with their text boxes (trajectories, typed as formulas of t)."""
-    page = browser.new_page(viewport={"width": 1280, "height": 720}, **STILL)
+    page = browser.new_page(viewport={"width": 1280, "height": 720})
     try:
         page.goto(live_server.url + path)
         page.locator('[role="slider"][aria-label]').first.wait_for(timeout=90000)
