@@ -215,7 +215,7 @@ class RobotModel(Folder):
         self.chart.mark(t, force=force)
 
     def _readouts(self, q, dq, ddq, x: Quantities, Y, a, t: float | None) -> None:
-        kinds, force = self.lab.kinds, self.lab.units_force
+        kinds, force, n = self.lab.kinds, self.lab.units_force, len(q)
         where = (
             "at the sliders' state"
             if t is None
@@ -226,10 +226,11 @@ class RobotModel(Folder):
             f"q̇ = {fmt_vector(dq, [units.joint_unit(k, 1) for k in kinds])}<br>"
             f"q̈ = {fmt_vector(ddq, [units.joint_unit(k, 2) for k in kinds])}"
         )
+        inertia = _matrix(x.M, self.lab.units_M, "robot-M", _names("", n), _names("", n), "i \\ j")
         self.readout.content = (
             f"<div style='font-size:0.85em'><p style='margin:0 0 4px'><i>{where}</i></p>"
             f"<p style='margin:0 0 4px'>{state}</p>"
-            f"<b>M(q)</b>{_matrix(x.M, self.lab.units_M, 'robot-M')}"
+            f"<b>M(q)</b>{inertia}"
             f"<b>c(q, q̇)</b> = <span id='robot-c'>{fmt_vector(x.c, force)}</span><br>"
             f"<b>g(q)</b> = <span id='robot-g'>{fmt_vector(x.g, force)}</span><br>"
             f"<b>τ</b> = M q̈ + c + g = <span id='robot-tau'>{fmt_vector(x.tau, force)}</span></div>"
@@ -238,7 +239,7 @@ class RobotModel(Folder):
             self.param_readout.content = numeric_note()
             return
         regressor = (
-            f"<b>Y(q, q̇, q̈)</b>{_matrix(Y, self.lab.units_Y, 'robot-Y')}"
+            f"<b>Y(q, q̇, q̈)</b>{_matrix(Y, self.lab.units_Y, 'robot-Y', _names('a', len(a)), _names('τ', n), '')}"
             if Y is not None
             else "<i>Y along the motion: pause at t = 0 to see it at the sliders' state.</i><br>"
         )
@@ -250,17 +251,26 @@ class RobotModel(Folder):
         )
 
 
-def _matrix(rows, unit_rows, element_id: str) -> str:
-    """A matrix as an HTML table, each entry with its unit."""
+def _names(prefix: str, count: int) -> list[str]:
+    """Headers of a matrix's rows or columns: prefix1 ... prefixN."""
+    return [f"{prefix}{k}" for k in range(1, count + 1)]
+
+
+def _matrix(rows, unit_rows, element_id: str, columns: list[str], row_names: list[str], corner: str) -> str:
+    """A matrix as an HTML table, each entry with its unit, its rows and columns named in headers (a
+    screen reader says which entry it reads; axe requires them of a table beyond 3 x 3)."""
+    head = f"<th style='font-weight:normal;white-space:nowrap'>{corner}</th>" + "".join(
+        f"<th scope='col' style='font-weight:normal;padding:0 6px'>{name}</th>" for name in columns
+    )
     cells = "".join(
-        "<tr>"
+        f"<tr><th scope='row' style='font-weight:normal;padding:0 6px'>{name}</th>"
         + "".join(f"<td style='padding:0 6px'>{fmt(v, u)}</td>" for v, u in zip(row, urow, strict=True))
         + "</tr>"
-        for row, urow in zip(np.asarray(rows), unit_rows, strict=True)
+        for name, row, urow in zip(row_names, np.asarray(rows), unit_rows, strict=True)
     )
     return (
         f"<div style='overflow-x:auto'><table id='{element_id}' "
-        f"style='font-family:monospace;font-size:0.85em'>{cells}</table></div>"
+        f"style='font-family:monospace;font-size:0.85em'><tr>{head}</tr>{cells}</table></div>"
     )
 
 

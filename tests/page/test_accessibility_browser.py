@@ -184,8 +184,10 @@ NO_FOLDER_CLOSED = '() => !document.querySelector(\'[role="button"][aria-expande
 @pytest.mark.parametrize("path", ["/lab/ex1/", "/lab/robot/3R/"])
 def test_a_lab_with_every_folder_open_has_no_grave_violation(browser, live_server, axe_source, path):
     """Open folders show what a first view hides: formulas wider than the panel, the robot lab's
-    exercise folders with their text boxes (trajectories, typed as formulas of t)."""
-    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    exercise folders with their text boxes (trajectories, typed as formulas of t). The robot lab
+    starts paused (reduced motion): then it also shows Y at the sliders' state, a table wider than 3 x 3."""
+    still = STILL if path.startswith("/lab/robot/") else {}
+    page = browser.new_page(viewport={"width": 1280, "height": 720}, **still)
     try:
         page.goto(live_server.url + path)
         page.locator('[role="slider"][aria-label]').first.wait_for(timeout=90000)
