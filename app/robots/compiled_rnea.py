@@ -8,8 +8,8 @@ by 0 dropped, by 1 taken as it is), the algorithm is a few hundred scalar operat
 numba compiles into one loop over the states (`prange`); the other numbers are computed once per
 parameter values and read by that loop.
 
-Compiling takes seconds, so it never happens in a request: the first batch of BUILD_FROM states or
-more of a pattern writes the
+Compiling takes seconds, so it never happens in a request: the BUILD_AFTER-th batch of BUILD_FROM
+states or more of a pattern writes the
 printed module into the model cache's folder (numba's `cache=True` needs its source in a real file),
 compiles it in a subprocess (which leaves numba's cache beside it) and loads that in a thread; until
 then, and wherever numba is missing or failed, the batch stays Pinocchio's (None here). numba is
@@ -50,6 +50,10 @@ JOINT, GRAVITY, LINK = 6, 3, 10
 KERNELS = 16  # patterns compiled per process: each costs a compile of seconds, so a stream of new
 # robots cannot keep a core compiling
 BUILD_FROM = 100  # states: a smaller batch starts no build (rneaInParallel takes it in microseconds)
+# large batches of one pattern before its build starts: a robot asked for once (a visitor trying a
+# description, a fuzzer's) does not cost seconds of a core
+BUILD_AFTER = 3
+ASKED_KEPT = 4096  # patterns whose batches are counted
 
 
 def numbers(
@@ -269,6 +273,7 @@ class Kernel:
 
 _KERNELS: dict[Path, Kernel | None] = {}  # a pattern's kernel; None while it is built, or if it failed
 _BUILT: dict[Path, threading.Event] = {}
+_ASKED: dict[Path, int] = {}  # large batches asked per pattern (BUILD_AFTER)
 _LOCK = threading.Lock()
 
 
@@ -350,6 +355,17 @@ class BatchTau:
         self._kernel: Kernel | None = None
         self._constants: np.ndarray | None = None
         self.usable = not description.absolute
+        self._path: Path | None = None
+
+    def _asked(self) -> int:
+        """How many large batches of this pattern this process was asked for, this one included."""
+        if self._path is None:
+            self._path = module_path(self.types, self.given)
+        with _LOCK:
+            if len(_ASKED) >= ASKED_KEPT:  # a stream of new robots keeps no memory without end
+                _ASKED.clear()
+            _ASKED[self._path] = _ASKED.get(self._path, 0) + 1
+            return _ASKED[self._path]
 
     @property
     def built(self) -> bool:
@@ -367,8 +383,10 @@ class BatchTau:
 
     def __call__(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, threads: int) -> np.ndarray | None:
         """tau (N, n) of C-contiguous states (N, n) on `threads` threads, or None until the kernel is
-        built (a batch of BUILD_FROM states or more starts its build)."""
-        found = self._kernel or (self.ready() if len(q) >= BUILD_FROM else None)
+        built (the BUILD_AFTER-th batch of BUILD_FROM states or more of its pattern starts its build)."""
+        found = self._kernel or (
+            self.ready() if len(q) >= BUILD_FROM and self._asked() >= BUILD_AFTER else None
+        )
         if found is None:
             return None
         return found(q, dq, ddq, self.theta, self.numbers, self._constants, threads)

@@ -21,9 +21,12 @@ LABS = ("/lab/", "/lab/ex2/", "/lab/ex3/", "/lab/ex4/", "/lab/ex5/")
 # axe runs only its rules that can find a critical or serious violation (a finding's impact is the
 # gravest of its failed checks', each check's impact fixed): the moderate and minor ones (regions,
 # landmarks, heading order) could fail no test here and were a quarter of a run on the exam page.
+# Rules tagged experimental or deprecated stay out, as a default run leaves them out: naming a rule
+# in runOnly would run it.
 RUN_AXE = """async (exclude) => {
   const grave = ["critical", "serious"];
-  const rules = axe._audit.rules.filter((rule) => rule.enabled !== false && (grave.includes(rule.impact)
+  const standard = (rule) => rule.enabled !== false && !rule.tags.some((t) => t === "experimental" || t === "deprecated");
+  const rules = axe._audit.rules.filter((rule) => standard(rule) && (grave.includes(rule.impact)
     || [...rule.any, ...rule.all, ...rule.none].some((c) => grave.includes(axe._audit.checks[c.id]?.metadata?.impact))));
   const result = await axe.run({exclude}, {runOnly: {type: "rule", values: rules.map((r) => r.id)},
                                            resultTypes: ["violations"]});
@@ -33,10 +36,12 @@ RUN_AXE = """async (exclude) => {
 
 
 # A page with violations of every impact: an image with no text (critical), faint text and a nameless
-# box (serious), a skipped heading level and text outside any landmark (moderate).
-FLAWED = """<!doctype html><html lang="en"><head><title>flawed</title></head><body>
+# box (serious), a skipped heading level and text outside any landmark (moderate); and a 4 x 4 table
+# without headers, which only an experimental rule (td-has-header) reports.
+TABLE = "<table>" + "<tr><td>1</td><td>2</td><td>3</td><td>4</td></tr>" * 4 + "</table>"
+FLAWED = f"""<!doctype html><html lang="en"><head><title>flawed</title></head><body>
 <img src="data:image/gif;base64,R0lGODlhAQABAAAAACw="><p style="color:#bbb;background:#fff">faint</p>
-<h1>one</h1><h4>four</h4><input type="text"></body></html>"""
+<h1>one</h1><h4>four</h4><input type="text">{TABLE}</body></html>"""
 FULL_AXE = (
     "async () => (await axe.run({resultTypes: ['violations']})).violations.map((v) => [v.id, v.impact])"
 )

@@ -129,8 +129,9 @@ def test_a_failing_part_of_figure_7_leaves_its_other_rows(monkeypatch):
     monkeypatch.setattr(robots, "cold_derivation", lambda _name: {"seconds": 0.5, "planar": True, "n": 2})
     monkeypatch.setattr(robots, "torque_rows", broken)
     monkeypatch.setattr(robots, "simulation_rows", lambda _quick: [figure("7. 20 s", 0.1, "s", "-", None)])
+    monkeypatch.setattr(robots, "cold_compiled_tau", lambda: figure("7. tau compiled", 9.0, "s", "-", None))
     rows = robots.run(quick=True)
     names = [r["figure"] for r in rows]
-    assert names[-2:] == ["7. tau and M beside Pinocchio: FAILED", "7. 20 s"]
+    assert names[-3:] == ["7. tau and M beside Pinocchio: FAILED", "7. tau compiled", "7. 20 s"]
     assert sum(name.startswith("7. cold derivation") for name in names) == 5 + 2  # quick presets, 5R, 6R
-    assert "no such joint model" in rows[-2]["target"]
+    assert "no such joint model" in rows[-3]["target"]

@@ -24,6 +24,14 @@ DESCRIPTIONS = {"PUMA-like 6R": puma_like()} | {
 }
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _room_for_these_patterns():
+    """Builds of these robots are never refused for the patterns other tests of this process compiled."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(compiled_rnea, "KERNELS", len(compiled_rnea._KERNELS) + 32)
+        yield
+
+
 def _states(n: int, count: int, seed: int):
     rng = np.random.default_rng(seed)
     return tuple(np.ascontiguousarray(rng.uniform(-2.5, 2.5, (count, n))) for _ in range(3))
@@ -114,6 +122,19 @@ def test_a_small_batch_starts_no_build(monkeypatch, tmp_path):
     q, dq, ddq = _states(d.n, compiled_rnea.BUILD_FROM - 1, 5)
     f.tau(q, dq, ddq, d.values)
     assert not list(tmp_path.iterdir())
+
+
+def test_a_pattern_asked_for_once_or_twice_is_not_compiled(monkeypatch, tmp_path):
+    monkeypatch.setattr(compiled_rnea, "_FOLDER", [tmp_path])
+    d = robots.robot(random_robot(10, "RRPRRP", [True] * 6))
+    path = compiled_rnea.module_path(d.joint_types, compiled_rnea.numbers(d)[0])
+    q, dq, ddq = _states(d.n, compiled_rnea.BUILD_FROM, 7)
+    for _ in range(compiled_rnea.BUILD_AFTER - 1):
+        NewtonEulerRobot(d).tau(q, dq, ddq, d.values)  # a new robot object each time, as per request
+    assert path not in compiled_rnea._BUILT
+    NewtonEulerRobot(d).tau(q, dq, ddq, d.values)
+    assert path in compiled_rnea._BUILT  # the build started
+    assert compiled_rnea._BUILT[path].wait(BUILD)
 
 
 def test_the_joints_friction_is_added_to_the_compiled_batch_as_to_pinocchios():
