@@ -252,7 +252,9 @@ def test_ex4_contact_force_is_in_view_at_1280x720(browser, live_server):
     try:
         page.goto(live_server.url + "/lab/ex4/")
         page.get_by_text("Kd (N/m)", exact=True).wait_for(timeout=60000)
-        page.wait_for_function(f"() => ({CONTACT_FORCE_SEEN})() !== null", timeout=90000)
+        # In view once the lab has settled (a notice passing over it, folders still opening, is not
+        # the layout): it must get there within the deadline and stay for the check below.
+        page.wait_for_function(f"() => ({CONTACT_FORCE_SEEN})() === true", timeout=90000)
         assert page.evaluate(CONTACT_FORCE_SEEN), "contact force below the fold of /lab/ex4/"
         # The exam page's embed of the same lab, its exercise scrolled to.
         page.goto(live_server.url + "/")
@@ -260,7 +262,7 @@ def test_ex4_contact_force_is_in_view_at_1280x720(browser, live_server):
         frame = page.frame_locator("#ex4 aside.lab iframe")
         frame.get_by_text("Kd (N/m)", exact=True).wait_for(timeout=60000)
         lab = next(f for f in page.frames if "/lab/ex4/" in f.url)
-        lab.wait_for_function(f"() => ({CONTACT_FORCE_SEEN})() !== null", timeout=90000)
+        lab.wait_for_function(f"() => ({CONTACT_FORCE_SEEN})() === true", timeout=90000)
         assert lab.evaluate(CONTACT_FORCE_SEEN), "contact force below the fold of the embedded lab"
     finally:
         page.close()
