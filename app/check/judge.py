@@ -73,7 +73,9 @@ def precise_comparison(answer: sp.Basic, expected: sp.Basic, cmp: Comparison) ->
     return Comparison(cmp.values, a_values, e_values, usable, agree, reliable, hides)
 
 
-@lru_cache(maxsize=8192)
+# the points of the last 32 questions judged in this worker: each key holds its expected expression
+# (a described robot's torque can be thousands of nodes), so the memory stays small
+@lru_cache(maxsize=32 * POINTS)
 def expected_at(
     expected: sp.Basic, point: tuple[tuple[sp.Symbol, float], ...], precision: int
 ) -> PreciseValue:
